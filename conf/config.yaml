@@ -1,0 +1,29 @@
+# swarmvec: the thesis set-up (Tables 4.1, 4.2) and the calibrated constants.
+# Every key here is reachable from the command line by its path, e.g.
+#   python -m swarmvec.sweep prey_mass=3,4.5 recruit=on,off robot.motor.gear_ratio=25
+defaults:
+
+  - arena: thesis
+  - robot: thesis
+  - prey: thesis
+  - sensors: thesis
+  - controller: thesis
+  - _self_
+
+prey_mass: 3.0        # kg; thesis Table 4.1: {3, 4.5}
+recruit: true         # thesis section 3.3; accepts on/off/true/false
+n_robots: 5           # thesis Table 4.1
+trials: 50            # per grid point; thesis ran 50 per prey mass
+seed: 0               # master seed; each trial's seed is derived from it and the trial index
+out: null             # output directory; null = a new one under results/
+quiet: false          # no progress bar
+record: prey          # prey | robots (robots adds poses and FSM states for replays)
+record_every_s: 0.1   # trajectory decimation (SPEC section 1)
+
+sim:
+  dt_s: 0.01                 # thesis section 2.3: steps of 0.01 s
+  max_steps: 50000           # thesis section 2.3: at most 50,000 steps (500 s)
+  success_dist_m: 0.8        # SPEC section 2: |prey - nest| < 0.8 m counts as transported
+  time_limit_s_per_kg: 100.0 # thesis 4.3.1: 300 s at 3 kg, 450 s at 4.5 kg
+  contact_iterations: 5      # thesis 2.2.5: steps (2)-(3) repeated five times
+  gravity_mps2: 9.81

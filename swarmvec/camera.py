@@ -1,0 +1,82 @@
+"""The omni-directional camera (thesis 2.2.3, Table 4.2): at the robot's centre, range
+1 m; it sees the prey, the nest and robots whose LED is on, with colour, noisy
+distance (multiplicative, eq. 2.1) and noisy bearing; an object is seen when its
+noisy distance falls in range (thesis: "after adding noise to the distance").
+
+`look` fills a feature vector (indices CF_*) that event derivation reads.
+"""
+import numpy as np
+from numba import njit
+
+from .rng import STREAM_CAM, normal
+from .sensors import LED_FLAGGED, LED_OFF, LED_PURPLE, LED_RECRUITER, LED_WHITE, wrap
+
+(CF_PREY_SEEN, CF_PREY_D, CF_PREY_B, CF_NEST_SEEN, CF_NEST_D, CF_NEST_B,
+ CF_LEAD_SEEN, CF_LEAD_D, CF_LEAD_B, CF_WHITE_NEAR, CF_ASSIGNED, CF_RECRUITER,
+ CF_PURPLE, CF_OCCUPIED, N_CF) = range(15)
+
+
+@njit(cache=True)
+def look(out, i, key, step, x, y, phi, led, n_robots, prey_x, prey_y, prey_r, nest_x, nest_y,
+         nest_r, cam_range, d_sigma, b_sigma, pair_dist, free_dist, free_angle):
+    """Fill out[:N_CF] with what robot i's camera sees.
+
+    Distances are to the prey's and nest's rims and to other robots' centres (their
+    LED). The 'leader' is the nearest robot showing that it has found the prey
+    (white, recruiter or flagged); 'occupied' is a robot within free_dist and within
+    free_angle of the prey's bearing (thesis Fig. 3.3b).
+    """
+    out[:] = 0.0
+    xi = x[i]
+    yi = y[i]
+    ph = phi[i]
+    # prey
+    dx = prey_x - xi
+    dy = prey_y - yi
+    d = (np.sqrt(dx * dx + dy * dy) - prey_r)
+    if d - 4.0 * d_sigma * abs(d) <= cam_range:          # draw noise only when it can matter
+        d = d * (1.0 + d_sigma * normal(key, step, STREAM_CAM, 0))
+        if d <= cam_range:
+            out[CF_PREY_SEEN] = 1.0
+            out[CF_PREY_D] = max(d, 0.0)
+            out[CF_PREY_B] = wrap(np.arctan2(dy, dx) - ph + b_sigma * normal(key, step, STREAM_CAM, 1))
+    # nest
+    dx = nest_x - xi
+    dy = nest_y - yi
+    d = (np.sqrt(dx * dx + dy * dy) - nest_r)
+    if d - 4.0 * d_sigma * abs(d) <= cam_range:
+        d = d * (1.0 + d_sigma * normal(key, step, STREAM_CAM, 2))
+        if d <= cam_range:
+            out[CF_NEST_SEEN] = 1.0
+            out[CF_NEST_D] = max(d, 0.0)
+            out[CF_NEST_B] = wrap(np.arctan2(dy, dx) - ph + b_sigma * normal(key, step, STREAM_CAM, 3))
+    # robots with their LED on
+    lead_d = np.inf
+    reach = cam_range * (1.0 + 4.0 * d_sigma)
+    for j in range(n_robots):
+        c = led[j]
+        if j == i or c == LED_OFF:
+            continue
+        dx = x[j] - xi
+        dy = y[j] - yi
+        if abs(dx) > reach or abs(dy) > reach:
+            continue
+        d = np.sqrt(dx * dx + dy * dy) * (1.0 + d_sigma * normal(key, step, STREAM_CAM, 4 + 2 * j))
+        if d > cam_range:
+            continue
+        b = wrap(np.arctan2(dy, dx) - ph + b_sigma * normal(key, step, STREAM_CAM, 5 + 2 * j))
+        if (c == LED_WHITE or c == LED_RECRUITER or c == LED_FLAGGED) and d < lead_d:
+            lead_d = d
+            out[CF_LEAD_SEEN] = 1.0
+            out[CF_LEAD_D] = d
+            out[CF_LEAD_B] = b
+        if c == LED_WHITE and d < pair_dist:
+            out[CF_WHITE_NEAR] = 1.0
+        if c == LED_RECRUITER or c == LED_FLAGGED:
+            out[CF_ASSIGNED] = 1.0
+        if c == LED_RECRUITER:
+            out[CF_RECRUITER] = 1.0
+        if c == LED_PURPLE:
+            out[CF_PURPLE] = 1.0
+        if out[CF_PREY_SEEN] > 0.0 and d < free_dist and abs(wrap(b - out[CF_PREY_B])) < free_angle:
+            out[CF_OCCUPIED] = 1.0

@@ -1,0 +1,79 @@
+"""Collision detection at predicted positions and impulse response (thesis 2.2.5,
+eq. 2.8), and the prey's floor friction (eq. 2.7).
+
+Bodies are circles: robots 0..n-1 and the prey (index n) of one trial, with
+positions `px, py`, velocities `vx, vy`, radii `rad`, inverse masses `inv_m`
+and restitutions `rest` (all shape (n+1,)). Walls are the box [0, W] x [0, H]
+with infinite mass.
+"""
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, inline="always")
+def pair_impulse(pax, pay, pbx, pby, vax, vay, vbx, vby, ra, rb, inv_a, inv_b, e, dt):
+    """Impulse j along n (A to B) for one pair, eq. 2.8a; 0 if the pair does not
+    overlap at its predicted positions or is not approaching."""
+    dx = (pbx + vbx * dt) - (pax + vax * dt)
+    dy = (pby + vby * dt) - (pay + vay * dt)
+    d2 = dx * dx + dy * dy
+    rr = ra + rb
+    if d2 >= rr * rr or d2 == 0.0:
+        return 0.0, 0.0, 0.0
+    d = np.sqrt(d2)
+    nx = dx / d
+    ny = dy / d
+    vrel = (vbx - vax) * nx + (vby - vay) * ny
+    if vrel >= 0.0:          # separating: no impulse (thesis: only where (V_B - V_A).n < 0)
+        return 0.0, nx, ny
+    return -(1.0 + e) * vrel / (inv_a + inv_b), nx, ny
+
+
+@njit(cache=True)
+def resolve(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, iters, dt):
+    """Repeat detection and response `iters` times (thesis: five), in place on vx, vy.
+
+    Returns the number of impulses applied (for statistics)."""
+    hits = 0
+    for _ in range(iters):
+        for a in range(n_bodies):
+            for b in range(a + 1, n_bodies):
+                e = min(rest[a], rest[b])
+                j, nx, ny = pair_impulse(px[a], py[a], px[b], py[b], vx[a], vy[a], vx[b], vy[b],
+                                         rad[a], rad[b], inv_m[a], inv_m[b], e, dt)
+                if j > 0.0:
+                    vx[a] -= j * nx * inv_m[a]     # eq. 2.8b
+                    vy[a] -= j * ny * inv_m[a]
+                    vx[b] += j * nx * inv_m[b]     # eq. 2.8c
+                    vy[b] += j * ny * inv_m[b]
+                    hits += 1
+            hits += wall_impulse(a, px, py, vx, vy, rad, rest, width, height, wall_e, dt)
+    return hits
+
+
+@njit(cache=True, inline="always")
+def wall_impulse(a, px, py, vx, vy, rad, rest, width, height, wall_e, dt):
+    """eq. 2.8 against a wall of infinite mass: v.n -> -e v.n where the predicted
+    position crosses the wall and the body moves into it."""
+    e = min(rest[a], wall_e)
+    r = rad[a]
+    hits = 0
+    qx = px[a] + vx[a] * dt
+    qy = py[a] + vy[a] * dt
+    if (qx < r and vx[a] < 0.0) or (qx > width - r and vx[a] > 0.0):
+        vx[a] = -e * vx[a]
+        hits += 1
+    if (qy < r and vy[a] < 0.0) or (qy > height - r and vy[a] > 0.0):
+        vy[a] = -e * vy[a]
+        hits += 1
+    return hits
+
+
+@njit(cache=True, inline="always")
+def floor_friction(vx, vy, mu, grav, dt):
+    """Prey-floor friction as micro-impulses, eq. 2.7: V <- max(1 - mu g dt / |V|, 0) V."""
+    speed = np.sqrt(vx * vx + vy * vy)
+    if speed == 0.0:
+        return 0.0, 0.0
+    f = max(1.0 - mu * grav * dt / speed, 0.0)
+    return f * vx, f * vy

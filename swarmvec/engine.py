@@ -1,0 +1,260 @@
+"""The batch engine: one jitted call advances every trial of a batch up to a step
+limit, `prange` over trials, the time loop inside, each trial stopping on its own.
+
+One step of a trial (thesis 2.3, Fig. 2.1, 2.2.5):
+  1. every robot senses (IR, bumpers, camera, odometry) with the LEDs of the last
+     step, derives events, takes its FSM transition and picks its motor voltages;
+  2. velocities advance (eq. 2.2, 2.5, 2.6a-b);
+  3. contacts are detected at predicted positions and resolved with impulses
+     (eq. 2.8), five times;
+  4. prey-floor friction (eq. 2.7);
+  5. positions advance (eq. 2.6c-g); the wheels' lateral grip removes the sideways
+     velocity a contact left on a robot (it keeps the component along its heading);
+  6. odometry integrates the wheels (2.2.3); metrics, records, termination.
+Everything a trial computes depends only on its own arrays and its seed, so a trial
+is bit-identical alone, in any batch, on any number of threads.
+"""
+import numpy as np
+from numba import njit, prange
+
+from . import fsm as F
+from . import params as P
+from .behaviours import command
+from .camera import CF_LEAD_SEEN, CF_PREY_B, CF_PREY_D, CF_PREY_SEEN, N_CF, look
+from .contacts import floor_friction, resolve
+from .dynamics import advance_velocity
+from .motors import voltages, wheel_speeds
+from .odometry import integrate
+from .rng import STREAM_FSM, STREAM_IR, STREAM_ODO, STREAM_WALK, normal, robot_key, uniform
+from .sensors import bumpers, ir_distance, proximity
+
+N_IR_RAYS = 3
+N_BUMPERS = 5
+STATUS_OK, STATUS_NONFINITE, STATUS_ESCAPED = 0, 1, 2
+
+
+@njit(parallel=True, cache=True)
+def advance(prm, st, rec, point, seeds, step_limit):
+    """Advance every unfinished trial until it is done or has made `step_limit` steps.
+
+    prm: params.Params; st: state.State; rec: state.Records (all modified in place);
+    point: (n_trials,) grid point of each trial; seeds: (n_trials,) uint64 trial seeds.
+    """
+    for t in prange(point.shape[0]):
+        _trial(t, prm, st, rec, point[t], seeds[t], step_limit)
+
+
+@njit(cache=True)
+def _trial(t, prm, st, rec, g, seed, step_limit):
+    p = prm.phys[g]
+    table = prm.table[g]
+    action_of = prm.action[g]
+    led_of = prm.led[g]
+    timeout_s = prm.timeout[g]
+    enter_flags = prm.enter_flags[g]
+    pusher = prm.pusher[g]
+    # this trial's rows (views: writes go to the batch arrays)
+    x = st.x[t]
+    y = st.y[t]
+    phi = st.phi[t]
+    speed = st.speed[t]
+    yaw = st.yaw_rate[t]
+    x_est = st.x_est[t]
+    y_est = st.y_est[t]
+    phi_est = st.phi_est[t]
+    walk_heading = st.walk_heading[t]
+    mem_px = st.mem_prey_x[t]
+    mem_py = st.mem_prey_y[t]
+    fsm_state = st.fsm_state[t]
+    t_in_state = st.t_in_state[t]
+    flags = st.flags[t]
+    led = st.led[t]
+    turn_dir = st.turn_dir[t]
+    circle_dir = st.circle_dir[t]
+    prey_lost = st.prey_lost[t]
+    lead_lost = st.lead_lost[t]
+    occupancy = st.occupancy[t]
+    entries = st.entries[t]
+    n = st.n_active[t]
+
+    dt = p[P.DT]
+    rr = p[P.ROBOT_R]
+    width = p[P.ARENA_W]
+    height = p[P.ARENA_H]
+    prey_r = p[P.PREY_R]
+    max_steps = int(p[P.MAX_STEPS])
+    rec_every = int(p[P.RECORD_EVERY])
+    iters = int(p[P.CONTACT_ITERS])
+    record_robots = rec.robot_x.shape[1] > 0
+    timeout_steps = np.empty(timeout_s.shape[0], np.int64)
+    for s_ in range(timeout_s.shape[0]):
+        timeout_steps[s_] = int(round(timeout_s[s_] / dt))
+
+    keys = np.empty(n, np.uint64)
+    for i in range(n):
+        keys[i] = robot_key(seed, i)
+    cam = np.zeros(N_CF)
+    new_led = np.empty(n, np.int8)
+    u_l = np.empty(n)
+    u_r = np.empty(n)
+    bx = np.empty(n + 1)
+    by = np.empty(n + 1)
+    bvx = np.empty(n + 1)
+    bvy = np.empty(n + 1)
+    brad = np.full(n + 1, rr)
+    binv = np.full(n + 1, 1.0 / p[P.ROBOT_M])
+    brest = np.full(n + 1, p[P.ROBOT_E])
+    brad[n] = prey_r
+    binv[n] = 1.0 / p[P.PREY_M]
+    brest[n] = p[P.PREY_E]
+    walk_p = p[P.WALK_TURN_RATE] * dt          # Poisson heading changes per step
+
+    s = st.step[t]
+    if s == 0:
+        _record(t, 0, st, rec, n, record_robots, pusher)
+    while s < step_limit and not st.done[t]:
+        # 1. sense and decide, all robots on the LEDs of the last step
+        any_seen = False
+        for i in range(n):
+            key = keys[i]
+            d_l = ir_distance(i, p[P.IR_OFFSET], N_IR_RAYS, p[P.IR_OPEN], x, y, phi, n, rr,
+                              st.prey_x[t], st.prey_y[t], prey_r, width, height, p[P.IR_RANGE])
+            d_r = ir_distance(i, -p[P.IR_OFFSET], N_IR_RAYS, p[P.IR_OPEN], x, y, phi, n, rr,
+                              st.prey_x[t], st.prey_y[t], prey_r, width, height, p[P.IR_RANGE])
+            ir_l = proximity(d_l, p[P.IR_RANGE])
+            ir_r = proximity(d_r, p[P.IR_RANGE])
+            if ir_l > 0.0:
+                ir_l *= 1.0 + p[P.IR_SIGMA] * normal(key, s, STREAM_IR, 0)   # eq. 2.1
+            if ir_r > 0.0:
+                ir_r *= 1.0 + p[P.IR_SIGMA] * normal(key, s, STREAM_IR, 1)
+            bump = bumpers(i, N_BUMPERS, p[P.BUMP_SPAN], p[P.BUMP_SIZE], x, y, phi, n, rr,
+                           st.prey_x[t], st.prey_y[t], prey_r, width, height)
+            look(cam, i, key, s, x, y, phi, led, n, st.prey_x[t], st.prey_y[t], prey_r,
+                 p[P.NEST_X], p[P.NEST_Y], p[P.NEST_R], p[P.CAM_RANGE], p[P.CAM_DSIGMA],
+                 p[P.CAM_BSIGMA], p[P.PAIR_DIST], p[P.FREE_DIST], p[P.FREE_ANGLE])
+            prey_seen = cam[CF_PREY_SEEN] > 0.0
+            if prey_seen:
+                any_seen = True
+                prey_lost[i] = 0
+                a = phi_est[i] + cam[CF_PREY_B]
+                reach = cam[CF_PREY_D] + prey_r + rr
+                mem_px[i] = x_est[i] + reach * np.cos(a)
+                mem_py[i] = y_est[i] + reach * np.sin(a)
+            else:
+                prey_lost[i] += 1
+            if cam[CF_LEAD_SEEN] > 0.0:
+                lead_lost[i] = 0
+            else:
+                lead_lost[i] += 1
+            cur = fsm_state[i]
+            ev = F.events(cam, ir_l, ir_r, bump, flags[i], prey_lost[i], lead_lost[i],
+                          t_in_state[i], timeout_steps[cur], x_est[i], y_est[i], phi_est[i], p)
+            nxt = F.transition(cur, ev, table)
+            al = F.alpha(cam[CF_PREY_B], x_est[i], y_est[i], phi_est[i], p[P.NEST_X], p[P.NEST_Y])
+            if nxt != cur:
+                # generic entry: reset the state clock, set the state's memory bits, and
+                # choose turning sides from what is sensed now
+                fsm_state[i] = nxt
+                t_in_state[i] = 0
+                flags[i] |= enter_flags[nxt]
+                entries[nxt] += 1
+                if ir_l > ir_r:
+                    turn_dir[i] = -1
+                elif ir_r > ir_l:
+                    turn_dir[i] = 1
+                else:
+                    turn_dir[i] = 1 if uniform(key, s, STREAM_FSM, 0) < 0.5 else -1
+                if prey_seen:
+                    circle_dir[i] = -1 if al > 0.0 else 1
+                walk_heading[i] = phi_est[i]
+            else:
+                t_in_state[i] += 1
+            if prey_seen and abs(al) > p[P.ALPHA_REALIGN]:
+                circle_dir[i] = -1 if al > 0.0 else 1   # head for the back arc the short way
+            act = action_of[nxt]
+            if act == F.A_WALK and uniform(key, s, STREAM_WALK, 0) < walk_p:
+                walk_heading[i] += p[P.WALK_TURN_SIGMA] * normal(key, s, STREAM_WALK, 1)
+            fwd, turn = command(act, cam, ir_l, ir_r, x_est[i], y_est[i], phi_est[i],
+                                walk_heading[i], turn_dir[i], circle_dir[i], mem_px[i], mem_py[i], p)
+            u_l[i], u_r[i] = voltages(fwd, turn, p[P.U_MAX])
+            new_led[i] = led_of[nxt]
+            occupancy[nxt] += 1
+        for i in range(n):
+            led[i] = new_led[i]
+        if any_seen and st.first_seen_step[t] < 0:
+            st.first_seen_step[t] = s
+
+        # 2. velocities (eq. 2.2, 2.5, 2.6a-b), then the bodies' velocity vectors (eq. 2.6d-e)
+        for i in range(n):
+            speed[i], yaw[i] = advance_velocity(
+                speed[i], yaw[i], u_l[i], u_r[i], dt, p[P.ROBOT_M], p[P.ROBOT_I],
+                p[P.LIN_DAMP], p[P.ROT_DAMP], rr, p[P.WHEEL_R], p[P.C_T], p[P.C_E],
+                p[P.R_OHM], p[P.C_C], p[P.C_V], p[P.GEAR])
+            bx[i] = x[i]
+            by[i] = y[i]
+            bvx[i] = speed[i] * np.cos(phi[i])
+            bvy[i] = speed[i] * np.sin(phi[i])
+        bx[n] = st.prey_x[t]
+        by[n] = st.prey_y[t]
+        bvx[n] = st.prey_vx[t]
+        bvy[n] = st.prey_vy[t]
+        # 3. contacts at predicted positions, eq. 2.8
+        resolve(bx, by, bvx, bvy, brad, binv, brest, n + 1, width, height, p[P.WALL_E], iters, dt)
+        # 4. prey-floor friction, eq. 2.7
+        bvx[n], bvy[n] = floor_friction(bvx[n], bvy[n], p[P.PREY_MU], p[P.GRAV], dt)
+        # 5. positions, eq. 2.6c-g
+        for i in range(n):
+            c = np.cos(phi[i])
+            sn = np.sin(phi[i])
+            x[i] = min(max(x[i] + bvx[i] * dt, rr), width - rr)
+            y[i] = min(max(y[i] + bvy[i] * dt, rr), height - rr)
+            speed[i] = bvx[i] * c + bvy[i] * sn
+            phi[i] = phi[i] + yaw[i] * dt
+            # 6. odometry from the wheels' rotation this step
+            v_l, v_r = wheel_speeds(speed[i], yaw[i], rr)
+            x_est[i], y_est[i], phi_est[i] = integrate(
+                x_est[i], y_est[i], phi_est[i], v_l, v_r, rr, dt,
+                normal(keys[i], s, STREAM_ODO, 0), normal(keys[i], s, STREAM_ODO, 1), p[P.ODO_SIGMA])
+        ox = st.prey_x[t]
+        oy = st.prey_y[t]
+        st.prey_vx[t] = bvx[n]
+        st.prey_vy[t] = bvy[n]
+        st.prey_x[t] = min(max(ox + bvx[n] * dt, prey_r), width - prey_r)
+        st.prey_y[t] = min(max(oy + bvy[n] * dt, prey_r), height - prey_r)
+        st.path_m[t] += np.sqrt((st.prey_x[t] - ox) ** 2 + (st.prey_y[t] - oy) ** 2)
+        s += 1
+
+        if s % rec_every == 0:
+            _record(t, s // rec_every, st, rec, n, record_robots, pusher)
+        dnx = st.prey_x[t] - p[P.NEST_X]
+        dny = st.prey_y[t] - p[P.NEST_Y]
+        if dnx * dnx + dny * dny < p[P.SUCCESS_DIST] ** 2:
+            st.transport_step[t] = s
+            st.done[t] = True
+        elif s >= max_steps:
+            st.done[t] = True
+        if not (np.isfinite(st.prey_x[t]) and np.isfinite(st.prey_y[t]) and np.isfinite(x[0])):
+            st.status[t] = STATUS_NONFINITE
+            st.done[t] = True
+    st.step[t] = s
+
+
+@njit(cache=True)
+def _record(t, k, st, rec, n, robots, pusher):
+    if k >= rec.prey_x.shape[1]:
+        return
+    rec.prey_x[t, k] = st.prey_x[t]
+    rec.prey_y[t, k] = st.prey_y[t]
+    rec.prey_speed[t, k] = np.sqrt(st.prey_vx[t] ** 2 + st.prey_vy[t] ** 2)
+    c = 0
+    for i in range(n):
+        if pusher[st.fsm_state[t, i]]:
+            c += 1
+    rec.pushers[t, k] = c
+    if robots:
+        for i in range(n):
+            rec.robot_x[t, k, i] = st.x[t, i]
+            rec.robot_y[t, k, i] = st.y[t, i]
+            rec.robot_phi[t, k, i] = st.phi[t, i]
+            rec.robot_state[t, k, i] = st.fsm_state[t, i]
+            rec.robot_led[t, k, i] = st.led[t, i]

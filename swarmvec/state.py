@@ -1,0 +1,144 @@
+"""Dynamic state of a batch: struct-of-arrays, batch first.
+
+Robot fields are (n_trials, n_robots); prey and per-trial fields (n_trials,).
+Trials of different swarm sizes share a batch: a trial uses robots [0, n_active).
+"""
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from . import fsm as F
+from . import params as P
+from .rng import STREAM_INIT, robot_key, uniform
+
+
+class State(NamedTuple):
+    # robots: true pose and velocities
+    x: np.ndarray               # m
+    y: np.ndarray               # m
+    phi: np.ndarray             # rad, heading
+    speed: np.ndarray           # m/s, forward (eq. 2.5a)
+    yaw_rate: np.ndarray        # rad/s (eq. 2.5b)
+    # robots: what the brain knows and remembers
+    x_est: np.ndarray           # m, odometry
+    y_est: np.ndarray
+    phi_est: np.ndarray
+    walk_heading: np.ndarray    # rad, correlated random walk heading (odometry frame)
+    mem_prey_x: np.ndarray      # m, last estimate of the prey's centre (odometry frame)
+    mem_prey_y: np.ndarray
+    fsm_state: np.ndarray       # int16
+    t_in_state: np.ndarray      # int32, steps in the current state
+    flags: np.ndarray           # int8, memory bits (fsm.F_*)
+    led: np.ndarray             # int8, LED colour shown (sensors.LED_*)
+    turn_dir: np.ndarray        # int8, avoidance turn chosen on entry (+1 left)
+    circle_dir: np.ndarray      # int8, +1 circles the prey counter-clockwise
+    prey_lost: np.ndarray       # int32, consecutive steps without the prey in view
+    lead_lost: np.ndarray       # int32, consecutive steps without a leader in view
+    # prey
+    prey_x: np.ndarray          # (n_trials,) m
+    prey_y: np.ndarray
+    prey_vx: np.ndarray         # m/s
+    prey_vy: np.ndarray
+    # trial bookkeeping
+    step: np.ndarray            # int64, steps done
+    done: np.ndarray            # bool
+    status: np.ndarray          # int8: 0 ok, 1 non-finite state, 2 left the arena
+    transport_step: np.ndarray  # int64, step at which the prey reached the nest, -1 if not
+    first_seen_step: np.ndarray # int64, first step any robot saw the prey, -1 if none
+    path_m: np.ndarray          # prey centroid path length, every step
+    entries: np.ndarray         # (n_trials, n_states) int32, times each state was entered
+    occupancy: np.ndarray       # (n_trials, n_states) int64, robot-steps in each state
+    n_active: np.ndarray        # (n_trials,) int32, robots in this trial
+
+
+class Records(NamedTuple):
+    """Decimated samples; sample k is at step k * record_every."""
+    prey_x: np.ndarray          # (n_trials, n_rec)
+    prey_y: np.ndarray
+    prey_speed: np.ndarray
+    pushers: np.ndarray         # (n_trials, n_rec) int16, robots in a pushing state
+    robot_x: np.ndarray         # (n_trials, n_rec or 0, n_robots) float32
+    robot_y: np.ndarray
+    robot_phi: np.ndarray
+    robot_state: np.ndarray     # int8
+    robot_led: np.ndarray       # int8
+
+
+def allocate(n_trials: int, n_robots: int) -> State:
+    z = lambda dt=np.float64: np.zeros((n_trials, n_robots), dtype=dt)  # noqa: E731
+    t = lambda dt=np.float64, fill=0: np.full(n_trials, fill, dtype=dt)  # noqa: E731
+    return State(
+        x=z(), y=z(), phi=z(), speed=z(), yaw_rate=z(), x_est=z(), y_est=z(), phi_est=z(),
+        walk_heading=z(), mem_prey_x=z(), mem_prey_y=z(),
+        fsm_state=z(np.int16), t_in_state=z(np.int32), flags=z(np.int8), led=z(np.int8),
+        turn_dir=z(np.int8), circle_dir=z(np.int8), prey_lost=z(np.int32), lead_lost=z(np.int32),
+        prey_x=t(), prey_y=t(), prey_vx=t(), prey_vy=t(),
+        step=t(np.int64), done=t(np.bool_), status=t(np.int8), transport_step=t(np.int64, -1),
+        first_seen_step=t(np.int64, -1), path_m=t(),
+        entries=np.zeros((n_trials, F.N_STATES), np.int32),
+        occupancy=np.zeros((n_trials, F.N_STATES), np.int64),
+        n_active=t(np.int32))
+
+
+def allocate_records(n_trials: int, n_rec: int, n_robots: int, robots: bool) -> Records:
+    nr = n_rec if robots else 0
+    f = lambda: np.full((n_trials, n_rec), np.nan)  # noqa: E731
+    g = lambda dt: np.zeros((n_trials, nr, n_robots), dtype=dt)  # noqa: E731
+    return Records(prey_x=f(), prey_y=f(), prey_speed=f(),
+                   pushers=np.zeros((n_trials, n_rec), np.int16),
+                   robot_x=g(np.float32), robot_y=g(np.float32), robot_phi=g(np.float32),
+                   robot_state=g(np.int8), robot_led=g(np.int8))
+
+
+@njit(cache=True)
+def _place(t, seed, n, p, x, y, phi):
+    """Start poses of trial t: uniform in the start box without overlap (rejection),
+    heading uniform in [-h, h] (thesis Table 4.1). Returns False if they do not fit."""
+    r = p[P.ROBOT_R]
+    for i in range(n):
+        key = robot_key(seed, i)
+        placed = False
+        for attempt in range(20000):
+            cx = p[P.START_X0] + (p[P.START_X1] - p[P.START_X0]) * uniform(key, attempt, STREAM_INIT, 0)
+            cy = p[P.START_Y0] + (p[P.START_Y1] - p[P.START_Y0]) * uniform(key, attempt, STREAM_INIT, 1)
+            ok = True
+            for j in range(i):
+                if (cx - x[t, j]) ** 2 + (cy - y[t, j]) ** 2 < (2.0 * r) ** 2:
+                    ok = False
+                    break
+            if ok:
+                x[t, i] = cx
+                y[t, i] = cy
+                phi[t, i] = p[P.START_HEAD] * (2.0 * uniform(key, 0, STREAM_INIT, 2) - 1.0)
+                placed = True
+                break
+        if not placed:
+            return False
+    return True
+
+
+def initial(phys: np.ndarray, point: np.ndarray, seeds: np.ndarray, n_active: np.ndarray) -> State:
+    """The t = 0 state of every trial: robots at rest at their start poses, odometry exact
+    (each robot knows its start pose and the nest's position), prey at rest."""
+    n_trials = len(point)
+    st = allocate(n_trials, int(n_active.max()) if n_trials else 0)
+    for t in range(n_trials):
+        p = phys[point[t]]
+        n = int(n_active[t])
+        if not _place(t, np.uint64(seeds[t]), n, p, st.x, st.y, st.phi):
+            raise P.ParamError(f"n_robots={n}: that many robots of radius {p[P.ROBOT_R]} m do "
+                               f"not fit without overlap in the start box arena.start_x_m x "
+                               f"arena.start_y_m")
+        st.prey_x[t] = p[P.PREY_X0]
+        st.prey_y[t] = p[P.PREY_Y0]
+    st.x_est[:] = st.x
+    st.y_est[:] = st.y
+    st.phi_est[:] = st.phi
+    st.walk_heading[:] = st.phi
+    st.circle_dir[:] = 1
+    st.turn_dir[:] = 1
+    st.n_active[:] = n_active
+    return st
