@@ -1,0 +1,67 @@
+# swarmvec's front door. `make help` lists the targets.
+#   make sweep   the thesis's experiment: prey_mass 3, 4.5 x recruitment on, off
+#   make test    the whole test suite (slow end-to-end tests included; a few minutes)
+
+PYTHON ?= python3
+VENV   ?= .venv
+PY     := $(VENV)/bin/python
+# re-install only when the project's metadata changes
+STAMP  := $(VENV)/.swarmvec-installed
+PYTEST_ARGS ?=
+SWEEP_ARGS ?=
+
+.DEFAULT_GOAL := help
+.PHONY: help venv test test-fast sweep bench lint clean-cache check-install
+
+help:
+	@echo "make venv         create $(VENV) and install swarmvec editable with the dev extras"
+	@echo "make test         run the whole test suite (slow tests included)"
+	@echo "make test-fast    run the tests not marked slow"
+	@echo "make sweep        python -m swarmvec.sweep prey_mass=3,4.5 recruit=on,off (SWEEP_ARGS=... to add)"
+	@echo "make bench        python -m swarmvec.bench"
+	@echo "make lint         ruff check"
+	@echo "make clean-cache  remove Numba's on-disk caches (*.nbi, *.nbc)"
+	@echo "make check-install  pip install . (not editable) into a throwaway venv; compose a config from /"
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install -e '.[dev]'
+	@touch $@
+
+# pytest exits 5 when it collected no tests: that is a failure here, not a pass
+define run_pytest
+	@$(PY) -m pytest $(1) $(PYTEST_ARGS); rc=$$?; \
+	if [ $$rc -eq 5 ]; then echo "make: pytest collected no tests (exit 5): failing" >&2; fi; \
+	exit $$rc
+endef
+
+test: venv
+	$(call run_pytest,-q)
+
+test-fast: venv
+	$(call run_pytest,-q -m "not slow")
+
+sweep: venv
+	$(PY) -m swarmvec.sweep prey_mass=3,4.5 recruit=on,off $(SWEEP_ARGS)
+
+bench: venv
+	$(PY) -m swarmvec.bench
+
+lint: venv
+	$(PY) -m ruff check swarmvec tests
+
+clean-cache:
+	find . -path ./$(VENV) -prune -o -type f \( -name '*.nbi' -o -name '*.nbc' \) -print -exec rm -f {} +
+
+# the wheel must carry conf/ as swarmvec/conf: install it (not editable) into a throwaway
+# venv and compose a config from outside the repository
+check-install:
+	@tmp=$$(mktemp -d) && trap 'rm -rf "$$tmp"' EXIT && \
+	$(PYTHON) -m venv "$$tmp/venv" && \
+	"$$tmp/venv/bin/python" -m pip install -q . && \
+	cd / && "$$tmp/venv/bin/python" -c "import swarmvec.config as c; \
+	d = c.conf_dir(); assert 'site-packages' in str(d), d; \
+	cfg = c.compose_one(['prey_mass=4.5']); assert cfg['prey_mass'] == 4.5; \
+	print('check-install: ok, conf at', d)"
