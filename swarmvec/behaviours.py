@@ -45,7 +45,7 @@ def command(action, cam, ir_left, ir_right, x_est, y_est, phi_est, walk_heading,
         # counter-clockwise) at the target gap
         b = cam[CF_PREY_B]
         err = wrap(b - circle_dir * 0.5 * np.pi)
-        gap_err = cam[CF_PREY_D] - p[P.CIRCLE_GAP]
+        gap_err = cam[CF_PREY_D] - p[P.ROBOT_R] - p[P.CIRCLE_GAP]   # rim to rim
         turn = min(max(2.0 * err + circle_dir * p[P.CIRCLE_GAIN] * gap_err, -1.0), 1.0)
         fwd = p[P.CIRCLE_SPEED] * max(np.cos(err), 0.0)
     elif action == F.A_WAIT:

@@ -77,3 +77,35 @@ def floor_friction(vx, vy, mu, grav, dt):
         return 0.0, 0.0
     f = max(1.0 - mu * grav * dt / speed, 0.0)
     return f * vx, f * vy
+
+
+@njit(cache=True)
+def separate(px, py, rad, inv_m, n_bodies, slop):
+    """Position projection after the positions advance: pairs still overlapping by more
+    than `slop` (m) are moved apart along their normal, in inverse proportion to mass.
+
+    Not in the thesis: its five impulse iterations do not always converge when a robot
+    is wedged between others and the prey under motor push, and the residual overlap
+    then accumulates step after step until bodies pass through each other. Velocities
+    are not touched, so no momentum or energy is added. Returns the largest overlap
+    found (m) before correction."""
+    worst = 0.0
+    for a in range(n_bodies):
+        for b in range(a + 1, n_bodies):
+            dx = px[b] - px[a]
+            dy = py[b] - py[a]
+            rr = rad[a] + rad[b]
+            d2 = dx * dx + dy * dy
+            if d2 >= rr * rr:
+                continue
+            d = np.sqrt(d2)
+            depth = rr - d
+            worst = max(worst, depth)
+            if depth <= slop or d == 0.0:
+                continue
+            k = (depth - slop) / (inv_m[a] + inv_m[b]) / d
+            px[a] -= k * inv_m[a] * dx
+            py[a] -= k * inv_m[a] * dy
+            px[b] += k * inv_m[b] * dx
+            py[b] += k * inv_m[b] * dy
+    return worst

@@ -8,8 +8,9 @@ One step of a trial (thesis 2.3, Fig. 2.1, 2.2.5):
   3. contacts are detected at predicted positions and resolved with impulses
      (eq. 2.8), five times;
   4. prey-floor friction (eq. 2.7);
-  5. positions advance (eq. 2.6c-g); the wheels' lateral grip removes the sideways
-     velocity a contact left on a robot (it keeps the component along its heading);
+  5. positions advance (eq. 2.6c-g); residual overlaps are projected apart
+     (contacts.separate); the wheels' lateral grip removes the sideways velocity a
+     contact left on a robot (it keeps the component along its heading);
   6. odometry integrates the wheels (2.2.3); metrics, records, termination.
 Everything a trial computes depends only on its own arrays and its seed, so a trial
 is bit-identical alone, in any batch, on any number of threads.
@@ -21,7 +22,7 @@ from . import fsm as F
 from . import params as P
 from .behaviours import command
 from .camera import CF_LEAD_SEEN, CF_PREY_B, CF_PREY_D, CF_PREY_SEEN, N_CF, look
-from .contacts import floor_friction, resolve
+from .contacts import floor_friction, resolve, separate
 from .dynamics import advance_velocity
 from .motors import voltages, wheel_speeds
 from .odometry import integrate
@@ -31,6 +32,7 @@ from .sensors import bumpers, ir_distance, proximity
 N_IR_RAYS = 3
 N_BUMPERS = 5
 STATUS_OK, STATUS_NONFINITE, STATUS_ESCAPED = 0, 1, 2
+SLOP_M = 0.002   # overlap tolerated before position projection (contacts.separate)
 
 
 @njit(parallel=True, cache=True)
@@ -177,7 +179,7 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
             fwd, turn = command(act, cam, ir_l, ir_r, x_est[i], y_est[i], phi_est[i],
                                 walk_heading[i], turn_dir[i], circle_dir[i], mem_px[i], mem_py[i], p)
             u_l[i], u_r[i] = voltages(fwd, turn, p[P.U_MAX])
-            new_led[i] = led_of[nxt]
+            new_led[i] = led_of[nxt, 1 if flags[i] & F.F_FLAGGED else 0]
             occupancy[nxt] += 1
         for i in range(n):
             led[i] = new_led[i]
@@ -203,11 +205,17 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
         # 4. prey-floor friction, eq. 2.7
         bvx[n], bvy[n] = floor_friction(bvx[n], bvy[n], p[P.PREY_MU], p[P.GRAV], dt)
         # 5. positions, eq. 2.6c-g
+        ox = st.prey_x[t]
+        oy = st.prey_y[t]
+        for i in range(n + 1):
+            bx[i] += bvx[i] * dt
+            by[i] += bvy[i] * dt
+        separate(bx, by, brad, binv, n + 1, SLOP_M)
         for i in range(n):
             c = np.cos(phi[i])
             sn = np.sin(phi[i])
-            x[i] = min(max(x[i] + bvx[i] * dt, rr), width - rr)
-            y[i] = min(max(y[i] + bvy[i] * dt, rr), height - rr)
+            x[i] = min(max(bx[i], rr), width - rr)
+            y[i] = min(max(by[i], rr), height - rr)
             speed[i] = bvx[i] * c + bvy[i] * sn
             phi[i] = phi[i] + yaw[i] * dt
             # 6. odometry from the wheels' rotation this step
@@ -215,12 +223,10 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
             x_est[i], y_est[i], phi_est[i] = integrate(
                 x_est[i], y_est[i], phi_est[i], v_l, v_r, rr, dt,
                 normal(keys[i], s, STREAM_ODO, 0), normal(keys[i], s, STREAM_ODO, 1), p[P.ODO_SIGMA])
-        ox = st.prey_x[t]
-        oy = st.prey_y[t]
         st.prey_vx[t] = bvx[n]
         st.prey_vy[t] = bvy[n]
-        st.prey_x[t] = min(max(ox + bvx[n] * dt, prey_r), width - prey_r)
-        st.prey_y[t] = min(max(oy + bvy[n] * dt, prey_r), height - prey_r)
+        st.prey_x[t] = min(max(bx[n], prey_r), width - prey_r)
+        st.prey_y[t] = min(max(by[n], prey_r), height - prey_r)
         st.path_m[t] += np.sqrt((st.prey_x[t] - ox) ** 2 + (st.prey_y[t] - oy) ** 2)
         s += 1
 

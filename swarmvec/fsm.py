@@ -34,6 +34,8 @@ EVENT_NAMES = ("prey_lost", "timeout", "align_lost", "see_recruiter", "behind_as
 
 # memory bits
 F_RECRUIT_DONE = 1     # went through the recruitment decision: never recruits again
+F_FLAGGED = 2          # stayed behind while a partner recruits: shows the flagged colour
+                       # in every prey state, so newcomers see recruitment is assigned
 
 
 @njit(cache=True, inline="always")
@@ -61,7 +63,7 @@ def events(cam, ir_left, ir_right, bump, flags, prey_lost_steps, lead_lost_steps
         ev |= 1 << EV_TIMEOUT
     if cam[CF_PREY_SEEN] > 0.0:
         ev |= 1 << EV_PREY_SEEN
-        if cam[CF_PREY_D] < p[P.APPROACH_NEAR]:
+        if cam[CF_PREY_D] - p[P.ROBOT_R] < p[P.APPROACH_NEAR]:   # rim to rim
             ev |= 1 << EV_PREY_NEAR
         a = abs(alpha(cam[CF_PREY_B], x_est, y_est, phi_est, p[P.NEST_X], p[P.NEST_Y]))
         if a > p[P.ALPHA_REALIGN]:
@@ -73,7 +75,9 @@ def events(cam, ir_left, ir_right, bump, flags, prey_lost_steps, lead_lost_steps
                 ev |= 1 << EV_BEHIND_ASSIGNED
             if free and done:
                 ev |= 1 << EV_BEHIND_FREE_DONE
-            if cam[CF_WHITE_NEAR] > 0.0 and not done:
+            # the robot that has waited longer recruits: breaks the tie between two
+            # robots that see each other
+            if cam[CF_WHITE_NEAR] > 0.0 and not done and t_in_state * dt >= p[P.PAIR_MIN_WAIT]:
                 ev |= 1 << EV_BEHIND_PAIR
             if free:
                 ev |= 1 << EV_BEHIND_FREE

@@ -28,8 +28,8 @@ import numpy as np
  FOLLOW_SPEED, FOLLOW_MIN, FOLLOW_LOST,
  CIRCLE_SPEED, CIRCLE_GAP, CIRCLE_GAIN, ALPHA_BEHIND, FREE_DIST, FREE_ANGLE,
  PUSH_SPEED, FACE_GAIN, ALPHA_REALIGN, PREY_LOST,
- WAIT_TIMEOUT, PAIR_DIST, RECRUIT_SPEED, RECRUIT_TIMEOUT, NEST_REACHED,
- N_PHYS) = range(75)
+ WAIT_TIMEOUT, PAIR_DIST, PAIR_MIN_WAIT, RECRUIT_SPEED, RECRUIT_TIMEOUT, NEST_REACHED,
+ N_PHYS) = range(76)
 
 _DEG = math.pi / 180.0
 
@@ -80,6 +80,7 @@ _PHYS = [
     (PREY_LOST, "controller.transport.prey_lost_s", 1.0),
     (WAIT_TIMEOUT, "controller.recruitment.wait_timeout_s", 1.0),
     (PAIR_DIST, "controller.recruitment.pair_dist_m", 1.0),
+    (PAIR_MIN_WAIT, "controller.recruitment.pair_min_wait_s", 1.0),
     (RECRUIT_SPEED, "controller.recruitment.speed", 1.0),
     (RECRUIT_TIMEOUT, "controller.recruitment.out_timeout_s", 1.0),
     (NEST_REACHED, "controller.recruitment.nest_reached_m", 1.0),
@@ -97,7 +98,23 @@ _NONNEG = ["sim.success_dist_m", "sim.time_limit_s_per_kg", "prey.friction_coeff
            "robot.motor.viscous_nmspr", "sensors.ir.noise_sigma", "sensors.camera.dist_noise_sigma",
            "sensors.camera.bearing_noise_rad", "sensors.odometry.wheel_noise_sigma",
            "robot.motor.torque_const_nmpa", "robot.motor.emf_const_vspr"]
-_UNIT = ["arena.wall_restitution", "prey.restitution", "robot.restitution"]
+_UNIT = ["arena.wall_restitution", "prey.restitution", "robot.restitution",
+         # speeds are fractions of the full motor voltage; the IR threshold is a proximity
+         "controller.walk.speed", "controller.approach.speed", "controller.follow.speed",
+         "controller.prepare.circle_speed", "controller.transport.push_speed",
+         "controller.recruitment.speed", "controller.avoid.ir_threshold"]
+# gains, times and distances of the controller: a negative one inverts or breaks a behaviour
+_NONNEG += ["controller.walk.turn_rate_hz", "controller.walk.turn_sigma_deg",
+            "controller.walk.heading_gain", "controller.avoid.time_s", "controller.approach.near_m",
+            "controller.follow.min_dist_m", "controller.follow.lost_s", "controller.prepare.gap_m",
+            "controller.prepare.gap_gain", "controller.prepare.free_dist_m",
+            "controller.transport.face_gain", "controller.transport.prey_lost_s",
+            "controller.recruitment.wait_timeout_s", "controller.recruitment.pair_dist_m",
+            "controller.recruitment.out_timeout_s", "controller.recruitment.nest_reached_m"]
+# angles in degrees that are magnitudes or half-openings
+_HALF_TURN = ["arena.start_heading_deg", "sensors.ir.offset_deg", "sensors.ir.opening_deg",
+              "sensors.bumper.span_deg", "controller.prepare.alpha_behind_deg",
+              "controller.prepare.free_angle_deg", "controller.transport.alpha_realign_deg"]
 
 
 class ParamError(ValueError):
@@ -136,6 +153,13 @@ def validate(cfg: dict) -> None:
     for path in _UNIT:
         if not 0.0 <= _number(cfg, path) <= 1.0:
             raise ParamError(f"{path}={get(cfg, path)}: must be in [0, 1]")
+    for path in _HALF_TURN:
+        if not 0.0 <= _number(cfg, path) <= 180.0:
+            raise ParamError(f"{path}={get(cfg, path)}: must be in [0, 180] degrees")
+    # the walk changes heading with probability turn_rate * dt per step
+    if _number(cfg, "controller.walk.turn_rate_hz") * _number(cfg, "sim.dt_s") > 1.0:
+        raise ParamError(f"controller.walk.turn_rate_hz={get(cfg, 'controller.walk.turn_rate_hz')}: "
+                         f"must be <= 1/sim.dt_s (a per-step probability)")
     for path in ("sim.max_steps", "sim.contact_iterations", "n_robots"):
         if float(get(cfg, path)) != int(get(cfg, path)):
             raise ParamError(f"{path}={get(cfg, path)}: must be a whole number")
@@ -180,7 +204,8 @@ class Params(NamedTuple):
     phys:     (n_points, N_PHYS) float64, indexed by this module's constants
     table:    (n_points, n_states, n_events) int16, next state or -1 (fsm.py)
     action:   (n_points, n_states) int8, motor primitive of each state
-    led:      (n_points, n_states) int8, LED colour shown in each state
+    led:      (n_points, n_states, 2) int8, LED colour shown in each state, [:, :, 1]
+              for robots with the fsm.F_FLAGGED memory bit
     timeout:  (n_points, n_states) float64, s in a state before EV_TIMEOUT (0 = never)
     enter_flags: (n_points, n_states) int8, memory bits set on entering a state
     pusher:   (n_points, n_states) bool, the state counts as pushing the prey

@@ -21,7 +21,7 @@ class Strategy:
     def __init__(self):
         self.table = np.full((F.N_STATES, F.N_EVENTS), -1, dtype=np.int16)
         self.action = np.zeros(F.N_STATES, dtype=np.int8)
-        self.led = np.zeros(F.N_STATES, dtype=np.int8)
+        self.led = np.zeros((F.N_STATES, 2), dtype=np.int8)   # [state, flagged]
         self.timeout_key = [None] * F.N_STATES      # phys index of the state's timeout
         self.enter_flags = np.zeros(F.N_STATES, dtype=np.int8)
         self.pusher = np.zeros(F.N_STATES, dtype=np.bool_)
@@ -30,7 +30,8 @@ class Strategy:
         """Define state s; `on` maps event names to next states, `timeout` is the phys
         index of the state's time limit and `on_timeout` where it leads."""
         self.action[s] = action
-        self.led[s] = led
+        self.led[s, 0] = led
+        self.led[s, 1] = LED_FLAGGED if led == LED_WHITE else led
         self.timeout_key[s] = timeout
         self.enter_flags[s] = flags
         self.pusher[s] = pusher
@@ -56,14 +57,17 @@ def thesis(recruit: bool) -> Strategy:
     # 2. prepare: circle the prey until behind it with a free spot (Fig. 3.3)
     if recruit:
         st.state(F.S_CIRCLE, F.A_CIRCLE, LED_WHITE, prey_lost=F.S_WALK,
-                 behind_assigned=F.S_PUSH, behind_free_done=F.S_PUSH,
-                 behind_pair=F.S_RECRUIT_OUT, behind_free=F.S_WAIT)
+                 see_recruiter=F.S_PUSH_FLAGGED, behind_assigned=F.S_PUSH,
+                 behind_free_done=F.S_PUSH, behind_free=F.S_WAIT)
     else:
         st.state(F.S_CIRCLE, F.A_CIRCLE, LED_WHITE, prey_lost=F.S_WALK, behind_free=F.S_PUSH)
-    # 3. recruitment: wait for a partner; one recruits once, the other flags (3.3.3)
-    st.state(F.S_WAIT, F.A_WAIT, LED_WHITE, timeout=P.WAIT_TIMEOUT, on_timeout=F.S_PUSH,
+    # 3. recruitment (3.3.3): the first robot behind waits; when a second is ready
+    # beside it, the one that waited longer recruits (once) and the other, seeing the
+    # recruiter's colour, stays and pushes showing the flagged colour
+    # waited alone too long: push, flagged, so that later robots do not recruit either
+    st.state(F.S_WAIT, F.A_WAIT, LED_WHITE, timeout=P.WAIT_TIMEOUT, on_timeout=F.S_PUSH_FLAGGED,
              prey_lost=F.S_WALK, align_lost=F.S_CIRCLE, see_recruiter=F.S_PUSH_FLAGGED,
-             behind_assigned=F.S_PUSH)
+             behind_assigned=F.S_PUSH, behind_pair=F.S_RECRUIT_OUT)
     st.state(F.S_RECRUIT_OUT, F.A_TO_NEST, LED_RECRUITER, timeout=P.RECRUIT_TIMEOUT,
              on_timeout=F.S_RECRUIT_BACK, flags=F.F_RECRUIT_DONE, follower_seen=F.S_RECRUIT_BACK, at_nest=F.S_RECRUIT_BACK)
     st.state(F.S_RECRUIT_BACK, F.A_TO_PREY, LED_RECRUITER, timeout=P.RECRUIT_TIMEOUT,
@@ -71,7 +75,8 @@ def thesis(recruit: bool) -> Strategy:
     # 4. transport: face and push; realign when |alpha| grows; search when the prey is lost
     st.state(F.S_PUSH, F.A_PUSH, LED_WHITE, flags=F.F_RECRUIT_DONE, pusher=True,
              prey_lost=F.S_WALK, align_lost=F.S_CIRCLE)
-    st.state(F.S_PUSH_FLAGGED, F.A_PUSH, LED_FLAGGED, flags=F.F_RECRUIT_DONE, pusher=True,
+    st.state(F.S_PUSH_FLAGGED, F.A_PUSH, LED_FLAGGED, flags=F.F_RECRUIT_DONE | F.F_FLAGGED,
+             pusher=True,
              prey_lost=F.S_WALK, align_lost=F.S_CIRCLE)
     return st
 

@@ -4,8 +4,8 @@
 # Speeds are fractions of the full motor voltage.
 strategy: thesis           # thesis | random_walk (a one-state walk with avoidance, for tests)
 walk:                      # correlated random walk (thesis 3.3.1, [9])
-  speed: 0.8
-  turn_rate_hz: 0.4        # new heading drawn at Poisson times: mean run 2.5 s, ~1 m
+  speed: 1.0               # full voltage: 0.43 m/s (calibrated: discovery in ~30 s)
+  turn_rate_hz: 0.2        # new heading drawn at Poisson times: mean run 5 s, ~2 m
   turn_sigma_deg: 50.0     # persistence: a new heading is the old one + N(0, 50 deg)
   heading_gain: 1.5        # turn command per radian of heading error
 avoid:
@@ -22,17 +22,19 @@ prepare:                   # circle the prey by wall following (thesis 3.3.2, Fi
   circle_speed: 0.6
   gap_m: 0.08              # rim-to-rim distance kept while circling
   gap_gain: 4.0            # turn command per metre of gap error
-  alpha_behind_deg: 15.0   # |alpha| below this: the robot is behind the prey (Fig. 3.3a)
+  alpha_behind_deg: 45.0   # |alpha| below this: the robot is behind the prey (Fig. 3.3a); wide
+                           # enough for three robots side by side (calibrated)
   free_dist_m: 0.55        # a robot nearer than this, centre to centre,
   free_angle_deg: 50.0     # and within this angle of the prey's bearing, takes the spot (Fig. 3.3b)
 transport:                 # face the prey and push (thesis 3.3.4)
   push_speed: 1.0
   face_gain: 2.0           # turn command per radian of prey bearing
-  alpha_realign_deg: 40.0  # |alpha| above this: reposition (prepare again)
+  alpha_realign_deg: 85.0  # |alpha| above this: reposition (prepare again)
   prey_lost_s: 0.5         # prey unseen this long, in any prey state: search again
 recruitment:               # thesis 3.3.3; used only when recruit is on
-  wait_timeout_s: 60.0     # a robot waiting alone behind the prey gives up and pushes
-  pair_dist_m: 0.9         # a white robot this near while behind the prey: a partner is ready
-  speed: 0.5               # the recruiter goes "slowly" towards the nest
-  out_timeout_s: 40.0      # and turns back after this long if it has found nobody
+  wait_timeout_s: 20.0     # a robot waiting alone behind the prey gives up, pushes and flags
+  pair_dist_m: 0.9         # a white robot this near while waiting behind the prey: a partner is ready
+  pair_min_wait_s: 1.0     # only a robot that has waited this long recruits (breaks the tie)
+  speed: 0.6               # the recruiter goes "slowly" towards the nest (0.27 m/s)
+  out_timeout_s: 20.0      # and turns back after this long if it has found nobody
   nest_reached_m: 1.0      # or once odometry puts it this close to the nest

@@ -1,6 +1,8 @@
 # Body: thesis Table 4.1. Motor and drive train: not in the thesis; chosen so that a
-# robot's stall push is ~31 N (below the 3 kg prey's 35 N floor friction, so one robot
-# alone cannot transport it, SPEC section 2) and its free-running speed ~0.45 m/s.
+# robot's stall push is 22 N (below the 3 kg prey's 35 N floor friction, so one robot
+# alone cannot transport it; three are needed for the 4.5 kg prey's 53 N, the thesis's
+# working assumption) and its free-running speed 0.43 m/s (dynamics.steady_speed).
+# The resistance was the one motor constant calibrated against Tables 4.3/4.4.
 mass_kg: 3.0
 radius_m: 0.2                 # also the half wheel base R in eq. 2.3
 restitution: 0.5
@@ -12,7 +14,8 @@ motor:                        # eq. 2.2: a small 12 V gear motor
   voltage_max_v: 12.0
   torque_const_nmpa: 0.06     # c_t; equal to c_e in SI units for an ideal DC motor
   emf_const_vspr: 0.06        # c_e: no-load shaft speed 12/0.06 = 200 rad/s, 0.5 m/s at the rim
-  resistance_ohm: 18.0        # R: stall current 0.67 A; stall torque 0.04 N m at the shaft
+  resistance_ohm: 25.0        # R: calibrated (experiments/calibrate.py); stall torque 0.028 N m at the shaft
   coulomb_nm: 0.001           # c_C: brush and bearing friction
   viscous_nmspr: 1.0e-5       # c_v
-  gear_ratio: 20.0            # G: stall torque 0.8 N m at each wheel, 16 N of push
+  gear_ratio: 20.0            # G: stall torque 0.56 N m at each wheel: 11 N, 22 N per robot, so
+                              # two robots move the 3 kg prey (35 N) but the 4.5 kg one (53 N) needs three

@@ -1,0 +1,48 @@
+"""Quick calibration look: run a small grid and print the key statistics per point.
+Usage: python experiments/quick.py TRIALS SEED [override ...]"""
+import sys
+import time
+
+import numpy as np
+
+from swarmvec import batch, config, fsm
+try:
+    from swarmvec import schema
+    schema.register()
+except ImportError:
+    pass
+from swarmvec import params as P
+
+trials, seed, extra = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3:]
+pts = [(m, r) for m in (3.0, 4.5) for r in (True, False)]
+import enum
+
+
+def _plain(d):
+    if isinstance(d, dict):
+        return {k: _plain(v) for k, v in d.items()}
+    return d.value if isinstance(d, enum.Enum) else d
+
+
+cfgs = [_plain(config.compose_one([f"prey_mass={m}", f"recruit={r}"] + extra)) for m, r in pts]
+t0 = time.time()
+b = batch.make_batch(cfgs, trials, seed)
+batch.run(b)
+wall = time.time() - t0
+st = b.state
+dt = 0.01
+for g, (m, r) in enumerate(pts):
+    sel = b.point == g
+    ts = np.where(st.transport_step[sel] >= 0, st.transport_step[sel] * dt, np.nan)
+    lim = 100 * m
+    ok = ts <= lim
+    path = st.path_m[sel][ok]
+    fs = st.first_seen_step[sel] * dt
+    occ = st.occupancy[sel].sum(0) / st.occupancy[sel].sum()
+    occs = " ".join(f"{fsm.STATE_NAMES[k][:5]}={occ[k]:.2f}" for k in range(fsm.N_STATES) if occ[k] > 0.005)
+    print(f"m={m} rec={r!s:5} succ={ok.sum()}/{sel.sum()} time={np.nanmean(ts[ok]):6.1f}±{np.nanstd(ts[ok]):5.1f} "
+          f"[{np.nanmin(ts[ok]) if ok.any() else np.nan:.0f},{np.nanmax(ts[ok]) if ok.any() else np.nan:.0f}] "
+          f"all-reached={np.isfinite(ts).sum()} eff={np.mean(path)/11.27:.3f} first={np.mean(fs):.0f}s "
+          f"recr={st.entries[sel, fsm.S_RECRUIT_OUT].mean():.2f}")
+    print("    ", occs)
+print(f"wall {wall:.1f}s")
