@@ -11,12 +11,13 @@ PYTEST_ARGS ?=
 SWEEP_ARGS ?=
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test test-fast sweep bench lint clean-cache check-install
+.PHONY: help venv test test-fast test-nojit sweep bench lint clean-cache check-install
 
 help:
 	@echo "make venv         create $(VENV) and install swarmvec editable with the dev extras"
-	@echo "make test         run the whole test suite (slow tests included)"
+	@echo "make test         run the whole test suite (slow tests included), then test-nojit"
 	@echo "make test-fast    run the tests not marked slow"
+	@echo "make test-nojit   the kernel and physics tests as plain Python (NUMBA_DISABLE_JIT=1)"
 	@echo "make sweep        python -m swarmvec.sweep prey_mass=3,4.5 recruit=on,off (SWEEP_ARGS=... to add)"
 	@echo "make bench        python -m swarmvec.bench"
 	@echo "make lint         ruff check"
@@ -30,18 +31,26 @@ $(STAMP): pyproject.toml
 	$(PY) -m pip install -e '.[dev]'
 	@touch $@
 
-# pytest exits 5 when it collected no tests: that is a failure here, not a pass
+# $(call run_pytest,ARGS[,ENV]). pytest exits 5 when it collected no tests: that is a
+# failure here, not a pass
 define run_pytest
-	@$(PY) -m pytest $(1) $(PYTEST_ARGS); rc=$$?; \
+	@echo "$(2) $(PY) -m pytest $(1) $(PYTEST_ARGS)"
+	@$(2) $(PY) -m pytest $(1) $(PYTEST_ARGS); rc=$$?; \
 	if [ $$rc -eq 5 ]; then echo "make: pytest collected no tests (exit 5): failing" >&2; fi; \
 	exit $$rc
 endef
 
 test: venv
 	$(call run_pytest,-q)
+	$(MAKE) --no-print-directory test-nojit
 
 test-fast: venv
 	$(call run_pytest,-q -m "not slow")
+
+# the kernels' Python source, run uncompiled: coverage tools see it, and a kernel that only
+# works by accident of Numba's typing shows up
+test-nojit: venv
+	$(call run_pytest,-q tests/test_kernels.py tests/test_physics.py,NUMBA_DISABLE_JIT=1)
 
 sweep: venv
 	$(PY) -m swarmvec.sweep prey_mass=3,4.5 recruit=on,off $(SWEEP_ARGS)

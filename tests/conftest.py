@@ -1,0 +1,43 @@
+"""Shared fixtures. The `slow` marker is registered in pyproject.toml; it is repeated
+here so that the suite also runs from a checkout without the project installed."""
+from __future__ import annotations
+
+import copy
+import functools
+
+import numpy as np
+import pytest
+
+
+def pytest_configure(config):
+    config.addinivalue_line(
+        "markers", "slow: takes more than ~15 s (end-to-end runs, subprocesses)")
+
+
+@functools.lru_cache(maxsize=None)
+def _composed(overrides: tuple) -> dict:
+    from swarmvec.config import compose_one
+    return compose_one(list(overrides))
+
+
+def compose(*overrides: str) -> dict:
+    """A composed config (a fresh copy: tests may edit it)."""
+    return copy.deepcopy(_composed(tuple(overrides)))
+
+
+@pytest.fixture(scope="session")
+def cfg() -> dict:
+    """The default (thesis) config."""
+    return compose()
+
+
+@pytest.fixture(scope="session")
+def phys(cfg) -> np.ndarray:
+    """The default grid point's phys vector (params.build_phys)."""
+    from swarmvec.params import build_phys
+    return build_phys(cfg)
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    return np.random.default_rng(20240611)

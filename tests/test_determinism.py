@@ -1,0 +1,189 @@
+"""A trial is fully determined by (its config, its seed): bit-identical alone or inside a
+batch of 64 mixed grid points, on 1 or 2 Numba threads, in one chunk of steps or many."""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numba
+import numpy as np
+import pytest
+from conftest import compose
+
+import swarmvec
+from swarmvec import batch, fsm
+from swarmvec import state as S
+
+MASTER_SEED = 11
+RW = ("sim.max_steps=1500", "controller.strategy=random_walk")
+# the thesis controller with the prey just beside the start box, so that in a short run
+# robots find it, circle, wait, recruit and push (its rim is 1.2 m from the box's edge)
+THESIS = ("sim.max_steps=3000", "prey.x_m=8.4", "prey.y_m=3.0",
+          "controller.recruitment.wait_timeout_s=5")
+POINTS = [
+    RW,
+    RW + ("prey_mass=4.5",),
+    RW + ("n_robots=8",),                 # wider robot arrays than the 5-robot trials
+    THESIS + ("recruit=true",),
+    THESIS + ("recruit=false", "prey_mass=4.5"),
+]
+# (grid point, trial index) of the trials checked alone
+TARGETS = [(0, 5), (2, 1), (3, 2), (3, 9), (4, 7)]
+
+
+def batch_ids() -> np.ndarray:
+    """64 (point, trial) pairs, every point mixed in, shuffled; all TARGETS included."""
+    pairs = [(g, k) for k in range(13) for g in range(len(POINTS))]
+    pairs = [p for p in pairs if p not in TARGETS][:64 - len(TARGETS)] + TARGETS
+    order = np.random.default_rng(3).permutation(len(pairs))
+    return np.array([pairs[i] for i in order], dtype=np.int64)
+
+
+def run(cfgs, ids, threads=None, chunk_steps=2500) -> batch.Batch:
+    b = batch.make_batch(cfgs, 0, MASTER_SEED, record_robots=True, trial_ids=ids)
+    before = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(threads)
+    try:
+        batch.run(b, chunk_steps=chunk_steps)
+    finally:
+        numba.set_num_threads(before)
+    return b
+
+
+def trial_arrays(b: batch.Batch, t: int) -> dict:
+    """Every State and Records field of trial t, robots cut to the trial's own."""
+    n = int(b.state.n_active[t])
+    out = {}
+    for name in S.State._fields:
+        a = getattr(b.state, name)[t]
+        out["state." + name] = a[:n] if (a.ndim == 1 and a.shape[0] == b.state.x.shape[1]
+                                         and name not in ("entries", "occupancy")) else a
+    for name in S.Records._fields:
+        a = getattr(b.rec, name)[t]
+        out["rec." + name] = a[..., :n] if a.ndim == 2 else a
+    return out
+
+
+def assert_identical(got: dict, want: dict, where: str):
+    assert got.keys() == want.keys()
+    for k in want:
+        g, w = np.ascontiguousarray(got[k]), np.ascontiguousarray(want[k])
+        if k.startswith("rec.") and g.shape[0] > w.shape[0]:
+            # a batch with a longer step cap keeps more samples; the extra ones stay as
+            # allocated (NaN or 0)
+            extra = g[w.shape[0]:]
+            blank = (np.isnan(extra) | (extra == 0)) if extra.dtype.kind == "f" else extra == 0
+            assert blank.all(), (where, k)
+            g = g[:w.shape[0]]
+        assert g.dtype == w.dtype and g.shape == w.shape, (where, k, g.shape, w.shape)
+        if g.tobytes() != w.tobytes():
+            bad = np.argwhere(~((g == w) | (np.isnan(g) & np.isnan(w)) if g.dtype.kind == "f" else g == w))
+            pytest.fail(f"{where}: {k} differs at {bad[:5].tolist()} ({bad.shape[0]} entries)")
+
+
+@pytest.fixture(scope="module")
+def cfgs():
+    return [compose(*p) for p in POINTS]
+
+
+@pytest.fixture(scope="module")
+def big(cfgs):
+    """The 64-trial batch, on the default number of threads."""
+    ids = batch_ids()
+    return ids, run(cfgs, ids)
+
+
+def test_the_batch_exercises_the_engine(big):
+    """Guard against a vacuous comparison: robots moved, the thesis trials went through
+    their states, the prey was pushed in some."""
+    ids, b = big
+    assert b.state.done.all() and (b.state.status == 0).all()
+    assert np.all(b.state.step == np.where(ids[:, 0] >= 3, 3000, 1500))
+    thesis = ids[:, 0] >= 3
+    for s in (fsm.S_APPROACH, fsm.S_CIRCLE, fsm.S_PUSH):
+        assert b.state.entries[thesis, s].sum() > 0, fsm.STATE_NAMES[s]
+    assert b.state.entries[~thesis][:, fsm.S_AVOID].sum() > 0
+    assert (b.state.path_m[thesis] > 0).any()
+    moved = np.hypot(b.rec.robot_x[:, -1] - b.rec.robot_x[:, 0], b.rec.robot_y[:, -1] - b.rec.robot_y[:, 0])
+    assert (moved[~thesis][:, :5] > 0.5).mean() > 0.5
+
+
+@pytest.mark.parametrize("target", TARGETS)
+def test_trial_alone_equals_trial_in_a_mixed_batch(cfgs, big, target):
+    ids, b = big
+    g, k = target
+    alone = run([cfgs[g]], np.array([[0, k]]))
+    t = int(np.flatnonzero((ids[:, 0] == g) & (ids[:, 1] == k))[0])
+    assert_identical(trial_arrays(b, t), trial_arrays(alone, 0), f"trial {target}")
+    # the batch's robot columns beyond this trial's swarm were never touched
+    n = int(b.state.n_active[t])
+    init = batch.make_batch(cfgs, 0, MASTER_SEED, trial_ids=ids).state
+    for name in ("x", "y", "phi", "speed", "fsm_state", "led"):
+        assert np.array_equal(getattr(b.state, name)[t, n:], getattr(init, name)[t, n:]), name
+
+
+def test_other_seeds_give_other_trials(cfgs):
+    a = run([cfgs[0]], np.array([[0, 5]]))
+    b = run([cfgs[0]], np.array([[0, 6]]))
+    assert not np.array_equal(a.state.x, b.state.x)
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 Numba threads "
+                    "(the subprocess test covers it)")
+def test_one_and_two_threads_agree(cfgs, big):
+    ids, b = big
+    one = run(cfgs, ids, threads=1)
+    two = run(cfgs, ids, threads=2)
+    for t in range(len(ids)):
+        want = trial_arrays(b, t)
+        assert_identical(trial_arrays(one, t), want, f"1 thread, trial {t}")
+        assert_identical(trial_arrays(two, t), want, f"2 threads, trial {t}")
+
+
+def test_chunking_does_not_matter(cfgs, big):
+    """batch.run stops and resumes the engine every chunk (progress bars, checkpoints)."""
+    ids, b = big
+    chunked = run(cfgs, ids, chunk_steps=137)
+    for t in range(len(ids)):
+        assert_identical(trial_arrays(chunked, t), trial_arrays(b, t), f"chunked, trial {t}")
+
+
+_SUBPROCESS = """
+import json, sys
+import numpy as np
+sys.path.insert(0, {tests!r})
+import test_determinism as T
+from swarmvec.config import compose_one
+ids = T.batch_ids()
+b = T.run([compose_one(list(p)) for p in T.POINTS], ids)
+arrays = {{f"{{t}}/{{k}}": v for t in range(len(ids)) for k, v in T.trial_arrays(b, t).items()}}
+np.savez({out!r}, **arrays)
+import numba
+print(json.dumps(dict(threads=numba.get_num_threads(), layer=numba.threading_layer())))
+"""
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("n_threads", [1, 2])
+def test_fresh_processes_with_1_and_2_threads_agree(big, tmp_path, n_threads):
+    """NUMBA_NUM_THREADS fixes the pool at start-up: run the batch in a new process."""
+    ids, b = big
+    out = tmp_path / "arrays.npz"
+    root = str(Path(swarmvec.__file__).resolve().parent.parent)
+    env = dict(os.environ, NUMBA_NUM_THREADS=str(n_threads),
+               PYTHONPATH=os.pathsep.join([root, os.environ.get("PYTHONPATH", "")]))
+    code = _SUBPROCESS.format(tests=str(Path(__file__).parent), out=str(out))
+    proc = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    info = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert info["threads"] == n_threads
+    got = np.load(out)
+    for t in range(len(ids)):
+        want = trial_arrays(b, t)
+        assert_identical({k: got[f"{t}/{k}"] for k in want}, want,
+                         f"{n_threads} threads ({info['layer']}), trial {t}")

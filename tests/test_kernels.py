@@ -1,0 +1,551 @@
+"""Every kernel against its slow twin in naive.py, on random inputs."""
+from __future__ import annotations
+
+import math
+
+import naive
+import numba
+import numpy as np
+import pytest
+from numba import njit
+
+from swarmvec import camera, contacts, dynamics, fsm, motors, odometry, rng, sensors, strategies
+from swarmvec import params as P
+
+SEEDS = [0, 1, 2]
+
+
+def motor_consts(g: np.random.Generator) -> tuple:
+    """Random but physically plausible (c_t, c_e, R, c_C, c_v, G)."""
+    return (g.uniform(0.01, 0.1), g.uniform(0.01, 0.1), g.uniform(1.0, 30.0),
+            g.uniform(0.0, 0.01), g.uniform(0.0, 1e-4), g.uniform(5.0, 50.0))
+
+
+# ---------------------------------------------------------------------------- motors, eq. 2.2
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_output_torque_matches_eq_2_2(seed):
+    g = np.random.default_rng(seed)
+    for _ in range(300):
+        consts = motor_consts(g)
+        volt = g.uniform(-12, 12)
+        shaft = 0.0 if g.random() < 0.1 else g.uniform(-400, 400)   # sign(0) = 0
+        got = motors.output_torque(volt, shaft, *consts)
+        assert got == pytest.approx(naive.output_torque(volt, shaft, *consts), rel=1e-12, abs=1e-15)
+
+
+def test_output_torque_limits(phys):
+    """Stall torque G c_t U / R; no-load shaft speed where tau_g balances the friction."""
+    c = tuple(phys[[P.C_T, P.C_E, P.R_OHM, P.C_C, P.C_V, P.GEAR]])
+    c_t, c_e, r_ohm, c_c, c_v, gear = c
+    u = phys[P.U_MAX]
+    assert motors.output_torque(u, 0.0, *c) == pytest.approx(gear * c_t * u / r_ohm)
+    w0 = (c_t / r_ohm * u - c_c) / (c_e * c_t / r_ohm + c_v)
+    assert motors.output_torque(u, w0, *c) == pytest.approx(0.0, abs=1e-12)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_wheel_speeds_and_voltages(seed):
+    g = np.random.default_rng(seed)
+    for _ in range(200):
+        v, w, hb = g.uniform(-1, 1), g.uniform(-5, 5), g.uniform(0.05, 0.5)
+        assert motors.wheel_speeds(v, w, hb) == pytest.approx(naive.wheel_speeds(v, w, hb), rel=1e-14)
+        f, t, um = g.uniform(-1.5, 1.5), g.uniform(-1.5, 1.5), g.uniform(1, 24)
+        assert motors.voltages(f, t, um) == pytest.approx(naive.voltages(f, t, um), rel=1e-14)
+
+
+# ---------------------------------------------------------------------------- dynamics, eq. 2.5/2.6
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_advance_velocity_matches_eq_2_5(seed):
+    g = np.random.default_rng(seed)
+    for _ in range(300):
+        args = (g.uniform(-0.8, 0.8), g.uniform(-4, 4), g.uniform(-12, 12), g.uniform(-12, 12),
+                g.uniform(0.001, 0.05), g.uniform(0.5, 5), g.uniform(0.01, 0.2), g.uniform(0, 5),
+                g.uniform(0, 0.5), g.uniform(0.05, 0.3), g.uniform(0.02, 0.1)) + motor_consts(g)
+        got = dynamics.advance_velocity(*args)
+        want = naive.advance_velocity(*args)
+        assert got == pytest.approx(want, rel=1e-11, abs=1e-12)
+
+
+def test_advance_velocity_symmetry(phys):
+    """Equal voltages drive straight; opposite voltages turn on the spot."""
+    body = (phys[P.DT], phys[P.ROBOT_M], phys[P.ROBOT_I], phys[P.LIN_DAMP], phys[P.ROT_DAMP],
+            phys[P.ROBOT_R], phys[P.WHEEL_R], phys[P.C_T], phys[P.C_E], phys[P.R_OHM],
+            phys[P.C_C], phys[P.C_V], phys[P.GEAR])
+    v, w = dynamics.advance_velocity(0.0, 0.0, 6.0, 6.0, *body)
+    assert v > 0 and w == 0.0
+    v, w = dynamics.advance_velocity(0.0, 0.0, -6.0, 6.0, *body)
+    assert v == 0.0 and w > 0          # right wheel forward: counter-clockwise (eq. 2.3b)
+
+
+# ---------------------------------------------------------------------------- contacts, eq. 2.7/2.8
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_pair_impulse_matches_eq_2_8a(seed):
+    g = np.random.default_rng(seed)
+    n_contact = 0
+    for _ in range(400):
+        ra, rb = g.uniform(0.1, 1.0, 2)
+        pa = g.uniform(2, 4, 2)
+        direction = g.normal(size=2)
+        pb = pa + direction / np.linalg.norm(direction) * (ra + rb) * g.uniform(0.5, 1.2)
+        va, vb = g.uniform(-1, 1, 2), g.uniform(-1, 1, 2)
+        inv_a, inv_b = 1 / g.uniform(0.5, 5), (0.0 if g.random() < 0.1 else 1 / g.uniform(0.5, 5))
+        e, dt = g.uniform(0, 1), g.uniform(0.001, 0.05)
+        j, nx, ny = contacts.pair_impulse(pa[0], pa[1], pb[0], pb[1], va[0], va[1], vb[0], vb[1],
+                                          ra, rb, inv_a, inv_b, e, dt)
+        j_ref, n_ref = naive.pair_impulse(pa, pb, va, vb, ra, rb, inv_a, inv_b, e, dt)
+        assert j == pytest.approx(j_ref, rel=1e-12, abs=1e-14)
+        if j_ref > 0:
+            n_contact += 1
+            assert (nx, ny) == pytest.approx(tuple(n_ref), rel=1e-12, abs=1e-14)
+    assert n_contact > 50      # the sample exercised the contact branch
+
+
+def random_bodies(g, n, width, height):
+    """n circles crowded near the arena's lower-left corner (contacts with walls and each
+    other likely), the last one heavy and large like the prey."""
+    rad = np.full(n, 0.2)
+    rad[-1] = g.uniform(0.3, 1.0)
+    px = g.uniform(0.1, 1.6, n)
+    py = g.uniform(0.1, 1.6, n)
+    vx = g.uniform(-1, 1, n)
+    vy = g.uniform(-1, 1, n)
+    inv_m = 1 / g.uniform(1, 5, n)
+    rest = g.uniform(0, 1, n)
+    return px, py, vx, vy, rad, inv_m, rest
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_resolve_matches_sequential_impulses(seed):
+    g = np.random.default_rng(seed)
+    total_hits = 0
+    for _ in range(100):
+        n = int(g.integers(2, 8))
+        width, height, wall_e, dt = 3.0, 2.5, g.uniform(0, 1), 0.01 * g.uniform(0.5, 5)
+        iters = int(g.integers(1, 6))
+        px, py, vx, vy, rad, inv_m, rest = random_bodies(g, n, width, height)
+        kvx, kvy = vx.copy(), vy.copy()
+        hits = contacts.resolve(px, py, kvx, kvy, rad, inv_m, rest, n, width, height, wall_e,
+                                iters, dt)
+        rvx, rvy, rhits = naive.resolve(px, py, vx, vy, rad, inv_m, rest, n, width, height, wall_e,
+                                        iters, dt)
+        assert hits == rhits
+        np.testing.assert_allclose(kvx, rvx, rtol=1e-11, atol=1e-13)
+        np.testing.assert_allclose(kvy, rvy, rtol=1e-11, atol=1e-13)
+        total_hits += hits
+    assert total_hits > 100
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_resolve_conserves_momentum_and_never_adds_energy(seed):
+    """Away from the walls impulses exchange momentum only; with e <= 1 none adds
+    kinetic energy."""
+    g = np.random.default_rng(seed)
+    for _ in range(100):
+        n = int(g.integers(2, 8))
+        px, py, vx, vy, rad, inv_m, rest = random_bodies(g, n, 3.0, 3.0)
+        px += 5.0
+        py += 5.0          # far from every wall of a 20 x 20 arena
+        m = 1 / inv_m
+        p0 = np.array([np.sum(m * vx), np.sum(m * vy)])
+        ke0 = 0.5 * np.sum(m * (vx ** 2 + vy ** 2))
+        contacts.resolve(px, py, vx, vy, rad, inv_m, rest, n, 20.0, 20.0, 1.0, 5, 0.01)
+        np.testing.assert_allclose([np.sum(m * vx), np.sum(m * vy)], p0, atol=1e-12)
+        assert 0.5 * np.sum(m * (vx ** 2 + vy ** 2)) <= ke0 * (1 + 1e-12) + 1e-15
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_floor_friction_matches_eq_2_7(seed):
+    g = np.random.default_rng(seed)
+    for _ in range(300):
+        vx, vy = (0.0, 0.0) if g.random() < 0.05 else tuple(g.normal(0, 0.3, 2))
+        mu, grav, dt = g.uniform(0, 2), g.uniform(1, 10), g.uniform(0.001, 0.05)
+        got = contacts.floor_friction(vx, vy, mu, grav, dt)
+        assert got == pytest.approx(naive.floor_friction(vx, vy, mu, grav, dt), rel=1e-12, abs=1e-15)
+
+
+def test_floor_friction_stops_slow_prey_and_keeps_direction():
+    assert contacts.floor_friction(0.01, -0.01, 1.2, 9.81, 0.01) == (0.0, 0.0)
+    vx, vy = contacts.floor_friction(0.6, 0.8, 1.2, 9.81, 0.01)
+    assert math.hypot(vx, vy) == pytest.approx(1.0 - 1.2 * 9.81 * 0.01)
+    assert vy / vx == pytest.approx(0.8 / 0.6)
+
+
+# ---------------------------------------------------------------------------- rays and sensors
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_ray_circle_matches_projection(seed):
+    g = np.random.default_rng(seed)
+    n_hit = 0
+    for _ in range(500):
+        o = g.uniform(-2, 2, 2)
+        a = g.uniform(-np.pi, np.pi)
+        d = np.array([np.cos(a), np.sin(a)])
+        c = g.uniform(-2, 2, 2)
+        r = g.uniform(0.05, 1.5)
+        got = sensors.ray_circle(o[0], o[1], d[0], d[1], c[0], c[1], r)
+        want = naive.ray_circle(o, d, c, r)
+        if math.isinf(want):
+            assert math.isinf(got)
+            continue
+        assert got == pytest.approx(want, rel=1e-9, abs=1e-9)
+        if got > 0:
+            n_hit += 1
+            # the hit lies on the circle, and nothing before it is inside the circle
+            assert np.linalg.norm(o + got * d - c) == pytest.approx(r, rel=1e-9)
+            ts = np.linspace(0, got, 50, endpoint=False)
+            assert np.all(np.linalg.norm(o + ts[:, None] * d - c, axis=1) > r - 1e-12)
+    assert n_hit > 20
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_ray_box_matches_wall_lines(seed):
+    g = np.random.default_rng(seed)
+    for _ in range(500):
+        width, height = g.uniform(1, 20, 2)
+        o = g.uniform(0, 1, 2) * (width, height)
+        a = g.choice([0.0, np.pi / 2, np.pi, -np.pi / 2]) if g.random() < 0.1 else g.uniform(-np.pi, np.pi)
+        d = np.array([np.cos(a), np.sin(a)])
+        d[np.abs(d) < 1e-15] = 0.0
+        got = sensors.ray_box(o[0], o[1], d[0], d[1], width, height)
+        assert got == pytest.approx(naive.ray_box(o, d, width, height), rel=1e-12)
+        q = o + got * d      # the exit point is on the boundary
+        assert min(q[0], width - q[0], q[1], height - q[1]) == pytest.approx(0.0, abs=1e-9)
+
+
+@pytest.mark.parametrize("dist", [0.0, 0.2, 0.799, 0.8, 3.0, math.inf])
+def test_proximity(dist):
+    assert sensors.proximity(dist, 0.8) == pytest.approx(naive.proximity(dist, 0.8))
+
+
+def test_wrap():
+    g = np.random.default_rng(0)
+    for a in list(g.uniform(-30, 30, 300)) + [0.0, np.pi, -np.pi, 3 * np.pi]:
+        w = sensors.wrap(a)
+        assert -np.pi <= w < np.pi
+        assert naive.angle_diff(w, a) < 1e-12
+
+
+def random_swarm(g, n, width=4.0, height=3.0):
+    """Robots scattered round a prey in a small arena: many rays and bumpers hit something."""
+    x = g.uniform(0.25, width - 0.25, n)
+    y = g.uniform(0.25, height - 0.25, n)
+    phi = g.uniform(-np.pi, np.pi, n)
+    prey = (g.uniform(1.0, width - 1.0), g.uniform(1.0, height - 1.0), g.uniform(0.3, 1.0))
+    return x, y, phi, prey
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("n_rays", [1, 3, 5])
+def test_ir_distance_matches_all_bodies_raycast(seed, n_rays):
+    g = np.random.default_rng(seed)
+    width, height, robot_r, range_m = 4.0, 3.0, 0.2, 0.8
+    n_in_range = 0
+    for _ in range(40):
+        n = int(g.integers(1, 9))
+        x, y, phi, (qx, qy, qr) = random_swarm(g, n, width, height)
+        for i in range(n):
+            for side in (np.pi / 4, -np.pi / 4):
+                args = (i, side, n_rays, np.pi / 3, x, y, phi, n, robot_r, qx, qy, qr, width,
+                        height, range_m)
+                got = sensors.ir_distance(*args)
+                want = naive.ir_distance(*args)
+                if want < range_m:
+                    n_in_range += 1
+                    assert got == pytest.approx(want, rel=1e-9, abs=1e-12)
+                else:      # beyond the range only "nothing in range" matters (the kernel culls)
+                    assert got >= range_m
+    assert n_in_range > 50
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_bumpers_match_polygon_overlap(seed):
+    g = np.random.default_rng(seed)
+    width, height, robot_r = 3.0, 2.5, 0.2
+    fired = total = 0
+    for _ in range(60):
+        n = int(g.integers(1, 10))
+        x, y, phi, (qx, qy, qr) = random_swarm(g, n, width, height)
+        for i in range(n):
+            args = (i, 5, np.pi / 3, 0.05, x, y, phi, n, robot_r, qx, qy, qr, width, height)
+            got = sensors.bumpers(*args)
+            assert got == naive.bumpers(*args), (i, bin(got), bin(naive.bumpers(*args)))
+            fired += bin(got).count("1")
+            total += 5
+    assert 0.02 * total < fired < 0.9 * total     # both branches well exercised
+
+
+def test_bumpers_contact_geometry():
+    """Touching fires the facing bumper and its neighbours, not the outer ones; a gap just
+    under the bumper's depth fires only the facing one; a wider gap none."""
+    x = np.array([5.0, 5.4])
+    y = np.array([5.0, 5.0])
+    phi = np.array([0.0, np.pi])
+    args = (5, np.pi / 3, 0.05)
+    world = (20.0, 20.0, 1.0, 30.0, 30.0)    # prey far away, in a 30 x 30 m arena
+    assert sensors.bumpers(0, *args, x, y, phi, 2, 0.2, *world) == 0b01110
+    x[1] = 5.4 + 0.051
+    assert sensors.bumpers(0, *args, x, y, phi, 2, 0.2, *world) == 0
+    x[1] = 5.4 + 0.049
+    assert sensors.bumpers(0, *args, x, y, phi, 2, 0.2, *world) == 0b00100
+
+
+# ---------------------------------------------------------------------------- camera
+
+def test_naive_camera_indices_follow_the_kernel():
+    assert naive.N_CF == camera.N_CF
+    for name, k in naive.CF.items():
+        assert getattr(camera, "CF_" + name.upper()) == k
+    assert (naive.LED_OFF, naive.LED_WHITE, naive.LED_PURPLE, naive.LED_RECRUITER,
+            naive.LED_FLAGGED) == (sensors.LED_OFF, sensors.LED_WHITE, sensors.LED_PURPLE,
+                                   sensors.LED_RECRUITER, sensors.LED_FLAGGED)
+    assert naive.STREAM_CAM == rng.STREAM_CAM
+
+
+FREE_ANGLE = np.deg2rad(50.0)
+
+
+def kernel_look(i, key, step, x, y, phi, led, n, prey, nest, cam_range, d_sigma, b_sigma,
+                pair_dist=0.9, free_dist=0.55, free_angle=FREE_ANGLE):
+    out = np.full(camera.N_CF, -7.0)        # look must overwrite every slot
+    camera.look(out, i, np.uint64(key), step, x, y, phi, led, n, *prey, *nest, cam_range,
+                d_sigma, b_sigma, pair_dist, free_dist, free_angle)
+    return out
+
+
+def test_look_zero_noise_geometry():
+    """Exact distances to rims and centres, bearings relative to the heading."""
+    x = np.array([5.0, 5.5, 4.0])
+    y = np.array([5.0, 5.0, 5.0])
+    phi = np.array([np.pi / 2, 0.0, 0.0])
+    led = np.array([0, sensors.LED_WHITE, sensors.LED_PURPLE], dtype=np.int8)
+    prey = (5.0, 6.5, 1.0)            # rim 0.5 m straight ahead
+    nest = (2.0, 5.0, 0.2)            # rim 2.8 m away: out of range
+    out = kernel_look(0, 1, 0, x, y, phi, led, 3, prey, nest, 1.0, 0.0, 0.0)
+    assert out[camera.CF_PREY_SEEN] == 1 and out[camera.CF_PREY_D] == pytest.approx(0.5)
+    assert out[camera.CF_PREY_B] == pytest.approx(0.0, abs=1e-12)
+    assert out[camera.CF_NEST_SEEN] == 0
+    # robot 1 (white) 0.5 m to the right: bearing -90 deg, the leader, a partner nearby
+    assert out[camera.CF_LEAD_SEEN] == 1 and out[camera.CF_LEAD_D] == pytest.approx(0.5)
+    assert out[camera.CF_LEAD_B] == pytest.approx(-np.pi / 2)
+    assert out[camera.CF_WHITE_NEAR] == 1 and out[camera.CF_PURPLE] == 1
+    assert out[camera.CF_ASSIGNED] == 0 and out[camera.CF_RECRUITER] == 0
+    assert out[camera.CF_OCCUPIED] == 0          # 90 deg off the prey's bearing
+    # an LED that is off hides the robot
+    led[1] = sensors.LED_OFF
+    out = kernel_look(0, 1, 0, x, y, phi, led, 3, prey, nest, 1.0, 0.0, 0.0)
+    assert out[camera.CF_LEAD_SEEN] == 0 and out[camera.CF_WHITE_NEAR] == 0
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("sigmas", [(0.0, 0.0), (0.05, 0.05), (0.3, 0.2)])
+def test_look_matches_twin_with_the_same_draws(seed, sigmas):
+    g = np.random.default_rng(seed)
+    d_sigma, b_sigma = sigmas
+    seen = {"prey": 0, "lead": 0, "occupied": 0}
+    for _ in range(60):
+        n = int(g.integers(1, 9))
+        x, y, phi, prey = random_swarm(g, n, 4.0, 3.0)
+        nest = (g.uniform(0, 4), g.uniform(0, 3), 0.2)
+        led = g.integers(0, sensors.N_LED, n).astype(np.int8)
+        key, step = int(g.integers(0, 2 ** 63)), int(g.integers(0, 50000))
+        for i in range(n):
+            got = kernel_look(i, key, step, x, y, phi, led, n, prey, nest, 1.0, d_sigma, b_sigma)
+            want = naive.look(i, key, step, x, y, phi, led, n, *prey, *nest, 1.0, d_sigma, b_sigma,
+                              0.9, 0.55, FREE_ANGLE)
+            np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
+            seen["prey"] += got[camera.CF_PREY_SEEN] > 0
+            seen["lead"] += got[camera.CF_LEAD_SEEN] > 0
+            seen["occupied"] += got[camera.CF_OCCUPIED] > 0
+    assert min(seen.values()) > 0, seen
+
+
+def test_look_noise_is_eq_2_1():
+    """Distance noise is multiplicative, S' = S N(1, sigma): its spread scales with S."""
+    x, y, phi = np.array([5.0]), np.array([5.0]), np.array([0.0])
+    led = np.zeros(1, np.int8)
+    for rim in (0.2, 0.6):
+        ds = [kernel_look(0, 99, s, x, y, phi, led, 1, (5.0 + 1.0 + rim, 5.0, 1.0),
+                          (0.0, 0.0, 0.2), 5.0, 0.05, 0.0)[camera.CF_PREY_D] for s in range(4000)]
+        assert np.mean(ds) == pytest.approx(rim, rel=0.01)
+        assert np.std(ds) == pytest.approx(0.05 * rim, rel=0.05)
+
+
+# ---------------------------------------------------------------------------- odometry
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_odometry_integrate_matches_eq_2_3_2_6(seed):
+    g = np.random.default_rng(seed)
+    for _ in range(300):
+        args = (g.uniform(0, 14), g.uniform(0, 10), g.uniform(-np.pi, np.pi), g.uniform(-0.6, 0.6),
+                g.uniform(-0.6, 0.6), g.uniform(0.1, 0.3), g.uniform(0.001, 0.05), g.normal(),
+                g.normal(), g.uniform(0, 0.2))
+        assert odometry.integrate(*args) == pytest.approx(naive.odometry(*args), rel=1e-12, abs=1e-14)
+
+
+def test_odometry_noise_free_follows_the_true_pose():
+    """With sigma = 0 odometry integrates the same Euler steps as the body (eq. 2.6)."""
+    x = y = ph = 0.0
+    xe, ye, pe = x, y, ph
+    for k in range(1000):
+        v, w = 0.3, 0.5 * np.sin(k / 100)
+        vl, vr = motors.wheel_speeds(v, w, 0.2)
+        xe, ye, pe = odometry.integrate(xe, ye, pe, vl, vr, 0.2, 0.01, 1.0, -1.0, 0.0)
+        x, y, ph = x + v * np.cos(ph) * 0.01, y + v * np.sin(ph) * 0.01, ph + w * 0.01
+    assert (xe, ye, pe) == pytest.approx((x, y, ph), abs=1e-12)
+
+
+# ---------------------------------------------------------------------------- rng
+
+@njit
+def _fill(key, n_steps, stream, out_u, out_n):
+    for s in range(n_steps):
+        for k in range(out_u.shape[1]):
+            out_u[s, k] = rng.uniform(key, s, stream, k)
+            out_n[s, k] = rng.normal(key, s, stream, k)
+
+
+def test_rng_matches_pure_python_twin():
+    g = np.random.default_rng(5)
+    for _ in range(300):
+        seed, robot = int(g.integers(0, 2 ** 63)), int(g.integers(0, 4096))
+        step, stream, k = int(g.integers(0, 2 ** 31)), int(g.integers(0, 256)), int(g.integers(0, 2 ** 20))
+        key = np.uint64(rng.robot_key(np.uint64(seed), robot))   # uint64, as in the engine
+        assert int(key) == naive.robot_key(seed, robot)
+        assert int(rng.draw_u64(key, step, stream, k)) == naive.draw_u64(int(key), step, stream, k)
+        assert rng.uniform(key, step, stream, k) == naive.uniform(int(key), step, stream, k)
+        assert rng.normal(key, step, stream, k) == pytest.approx(
+            naive.normal(int(key), step, stream, k), rel=1e-13, abs=1e-13)
+
+
+def test_rng_uniform_and_normal_moments():
+    # 10**6 draws of each (10**5 when the kernels run as plain Python, NUMBA_DISABLE_JIT=1)
+    n_steps, n_k = (200 if numba.config.DISABLE_JIT else 2000), 500
+    u = np.empty((n_steps, n_k))
+    z = np.empty((n_steps, n_k))
+    _fill(np.uint64(rng.robot_key(np.uint64(123456789), 3)), n_steps, rng.STREAM_WALK, u, z)
+    assert u.min() >= 0.0 and u.max() < 1.0
+    se = 1 / np.sqrt(u.size)
+    assert abs(u.mean() - 0.5) < 5 * se * np.sqrt(1 / 12)
+    assert abs(u.var() - 1 / 12) < 5 * se * np.sqrt(1 / 180)
+    counts, _ = np.histogram(u, bins=20, range=(0, 1))
+    chi2 = np.sum((counts - u.size / 20) ** 2 / (u.size / 20))
+    assert chi2 < 50          # 19 dof: p ~ 1e-4
+    assert abs(z.mean()) < 5 * se
+    assert abs(z.var() - 1) < 5 * se * np.sqrt(2)
+    assert abs(np.mean(z ** 3)) < 5 * se * np.sqrt(15)
+    assert abs(np.mean(z ** 4) - 3) < 5 * se * np.sqrt(96)
+    assert np.all(np.isfinite(z))
+    # neighbouring counters are not correlated
+    assert abs(np.corrcoef(u[:, :-1].ravel(), u[:, 1:].ravel())[0, 1]) < 5 * se
+    assert abs(np.corrcoef(u[:-1].ravel(), u[1:].ravel())[0, 1]) < 5 * se
+
+
+def test_rng_is_a_pure_function_of_its_counters():
+    key = np.uint64(rng.robot_key(np.uint64(42), 1))
+    a = [rng.uniform(key, s, rng.STREAM_IR, k) for s in range(5) for k in range(3)]
+    rng.uniform(np.uint64(rng.robot_key(np.uint64(7), 0)), 3, rng.STREAM_ODO, 0)   # other draws in between
+    b = [rng.uniform(key, s, rng.STREAM_IR, k) for s in range(5) for k in range(3)]
+    assert a == b
+    # every counter component changes the draw
+    base = rng.uniform(key, 10, rng.STREAM_IR, 0)
+    assert base != rng.uniform(key, 11, rng.STREAM_IR, 0)
+    assert base != rng.uniform(key, 10, rng.STREAM_CAM, 0)
+    assert base != rng.uniform(key, 10, rng.STREAM_IR, 1)
+    for other in (rng.robot_key(np.uint64(42), 2), rng.robot_key(np.uint64(43), 1)):
+        assert base != rng.uniform(np.uint64(other), 10, rng.STREAM_IR, 0)
+
+
+def test_derive_trial_seed():
+    seeds = [rng.derive_trial_seed(7, k) for k in range(10000)]
+    assert len(set(seeds)) == len(seeds)
+    assert all(0 <= s < 2 ** 63 for s in seeds)
+    assert seeds == [rng.derive_trial_seed(7, k) for k in range(10000)]
+    assert rng.derive_trial_seed(8, 0) != seeds[0]
+    with pytest.raises(ValueError):
+        rng.derive_trial_seed(-1, 0)
+    with pytest.raises(ValueError):
+        rng.derive_trial_seed(0, -1)
+
+
+# ---------------------------------------------------------------------------- FSM
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_transition_matches_priority_scan(seed):
+    g = np.random.default_rng(seed)
+    for _ in range(300):
+        n_s, n_e = fsm.N_STATES, fsm.N_EVENTS
+        table = np.where(g.random((n_s, n_e)) < 0.3, g.integers(0, n_s, (n_s, n_e)), -1).astype(np.int16)
+        state = int(g.integers(0, n_s))
+        ev = int(g.integers(0, 2 ** n_e)) & int(g.integers(0, 2 ** n_e))   # sparse-ish masks
+        assert fsm.transition(state, ev, table) == naive.transition(state, ev, table)
+
+
+def test_transition_on_the_strategies(cfg):
+    """Every single event against every state of the real tables."""
+    for st in (strategies.thesis(True), strategies.thesis(False), strategies.random_walk()):
+        for s in range(fsm.N_STATES):
+            for k in range(fsm.N_EVENTS):
+                for ev in (1 << k, (1 << k) | (1 << (fsm.N_EVENTS - 1)), (2 ** fsm.N_EVENTS - 1)):
+                    assert fsm.transition(s, ev, st.table) == naive.transition(s, ev, st.table)
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+def test_alpha_matches_vector_angle(seed):
+    g = np.random.default_rng(seed)
+    for _ in range(300):
+        args = (g.uniform(-np.pi, np.pi), g.uniform(0, 14), g.uniform(0, 10), g.uniform(-10, 10),
+                1.2, 1.2)
+        got = fsm.alpha(*args)
+        assert -np.pi <= got < np.pi
+        assert naive.angle_diff(got, naive.alpha(*args)) < 1e-10
+
+
+def test_alpha_zero_behind_the_prey():
+    """A robot with the prey between itself and the nest has alpha = 0 (Fig. 3.3a)."""
+    # robot at (5, 5) facing east, nest at (1.2, 1.2) to the south-west, prey seen on that line
+    to_nest = np.arctan2(1.2 - 5, 1.2 - 5)
+    bearing = sensors.wrap(to_nest - 0.0)
+    assert fsm.alpha(bearing, 5.0, 5.0, 0.0, 1.2, 1.2) == pytest.approx(0.0, abs=1e-12)
+    assert fsm.alpha(bearing + 0.3, 5.0, 5.0, 0.0, 1.2, 1.2) == pytest.approx(0.3)
+
+
+@pytest.mark.parametrize("name,recruit", [("thesis", True), ("thesis", False), ("random_walk", False)])
+def test_strategy_tables_have_no_dead_ends(name, recruit):
+    st = strategies.build(name, recruit)
+    reachable = fsm.check_table(st.table)
+    assert fsm.S_WALK in reachable
+    assert np.all(st.table < fsm.N_STATES)
+    if name == "thesis":
+        assert fsm.S_PUSH in reachable
+        assert (fsm.S_RECRUIT_OUT in reachable) == recruit
+
+
+def _events(phys, cam, ir=(0.0, 0.0), bump=0):
+    return fsm.events(cam, ir[0], ir[1], bump, 0, 0, 0, 0, 0, 5.0, 5.0, 0.0, phys)
+
+
+def test_events_prey_near_is_rim_to_rim(phys):
+    """controller.approach.near_m is a rim-to-rim gap (conf/controller): a robot whose
+    rim is closer than that to the prey's rim is near it. The camera measures from the
+    robot's centre to the prey's rim, so that distance is robot radius + gap."""
+    cam = np.zeros(camera.N_CF)
+    cam[camera.CF_PREY_SEEN] = 1.0
+    cam[camera.CF_PREY_B] = 0.0
+    near = 1 << fsm.EV_PREY_NEAR
+    for gap, is_near in ((0.5 * phys[P.APPROACH_NEAR], True), (0.0, True),
+                         (1.5 * phys[P.APPROACH_NEAR], False)):
+        cam[camera.CF_PREY_D] = phys[P.ROBOT_R] + gap
+        assert bool(_events(phys, cam) & near) == is_near, gap
+    assert _events(phys, cam) & (1 << fsm.EV_PREY_SEEN)
+
+
+def test_events_obstacle_from_ir_or_bumpers(phys):
+    cam = np.zeros(camera.N_CF)
+    obstacle = 1 << fsm.EV_OBSTACLE
+    thr = phys[P.AVOID_THR]
+    assert not _events(phys, cam, ir=(0.5 * thr, 0.0)) & obstacle
+    assert _events(phys, cam, ir=(0.0, min(1.0, 1.1 * thr))) & obstacle
+    assert _events(phys, cam, bump=0b00100) & obstacle

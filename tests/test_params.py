@@ -1,0 +1,205 @@
+"""Parameters a simulation cannot run with raise params.ParamError naming the parameter,
+before anything is simulated; good ones become the numbers the engine reads."""
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+from conftest import compose
+
+from swarmvec import batch, strategies
+from swarmvec import params as P
+
+NAN, INF = float("nan"), float("inf")
+BAD = [
+    # (parameter, a value that cannot be simulated)
+    ("robot.mass_kg", 0.0), ("robot.mass_kg", -3.0),
+    ("prey_mass", 0.0), ("prey_mass", -4.5),
+    ("robot.radius_m", 0.0), ("robot.radius_m", -0.2),
+    ("prey.radius_m", 0.0), ("prey.radius_m", -1.0),
+    ("sim.dt_s", 0.0), ("sim.dt_s", -0.01),
+    ("prey_mass", NAN), ("robot.mass_kg", NAN), ("sim.dt_s", NAN),
+    ("robot.motor.gear_ratio", NAN), ("sensors.ir.noise_sigma", NAN),
+    ("robot.inertia_kgm2", INF), ("robot.radius_m", -INF),
+    ("prey.friction_coeff", -0.1), ("robot.restitution", 1.5),
+    ("n_robots", 0), ("sim.max_steps", 0),
+    ("robot.mass_kg", "heavy"), ("robot.mass_kg", True),
+]
+
+
+def set_path(cfg: dict, path: str, value) -> dict:
+    node = cfg
+    *parents, leaf = path.split(".")
+    for part in parents:
+        node = node[part]
+    node[leaf] = value
+    return cfg
+
+
+def with_value(path: str, value) -> dict:
+    """The default config with one value replaced after composition (as a caller of the
+    engine may hand it any dict)."""
+    return set_path(compose(), path, value)
+
+
+def override_text(path: str, value) -> str:
+    v = str(value).lower() if isinstance(value, bool) else value
+    if isinstance(v, float) and math.isnan(v):
+        v = "nan"
+    elif isinstance(v, float) and math.isinf(v):
+        v = "inf" if v > 0 else "-inf"
+    return f"{path}={v}"
+
+
+def key_pattern(path: str) -> str:
+    return r"(^|\W)" + re.escape(path) + r"\b"
+
+
+@pytest.fixture
+def no_simulation(monkeypatch):
+    """Fail the test if the engine is ever called."""
+    calls = []
+    monkeypatch.setattr(batch, "advance", lambda *a, **k: calls.append(a))
+    yield calls
+    assert calls == [], "the engine ran with bad parameters"
+
+
+def make_and_run(cfgs, trials=2):
+    b = batch.make_batch(cfgs, trials, 0)
+    return batch.run(b)
+
+
+@pytest.mark.parametrize("path,value", BAD)
+def test_bad_parameter_raises_param_error_naming_it(path, value, no_simulation):
+    cfg = with_value(path, value)
+    with pytest.raises(P.ParamError, match=key_pattern(path)):
+        P.build_phys(cfg)
+    with pytest.raises(P.ParamError, match=key_pattern(path)):
+        make_and_run([cfg])
+
+
+@pytest.mark.parametrize("path,value", BAD)
+def test_bad_parameter_on_the_command_line_is_rejected_at_composition(path, value):
+    """From the overrides a user types: composition (or at the latest the batch) rejects
+    the value with a ValueError that names the key."""
+    from swarmvec.config import compose_one
+    with pytest.raises(ValueError, match=re.escape(path)):
+        batch.make_batch([compose_one([override_text(path, value)])], 1, 0)
+
+
+@pytest.mark.parametrize("path,value", [("robot.mass_kg", 0.0), ("prey_mass", NAN)])
+def test_one_bad_grid_point_stops_the_whole_batch(path, value, no_simulation):
+    with pytest.raises(P.ParamError, match=key_pattern(path)):
+        make_and_run([compose(), with_value(path, value)])
+
+
+def test_missing_parameter_is_named(no_simulation):
+    cfg = compose()
+    del cfg["robot"]["mass_kg"]
+    with pytest.raises(P.ParamError, match=key_pattern("robot.mass_kg")):
+        make_and_run([cfg])
+
+
+@pytest.mark.parametrize("changes", [
+    {"n_robots": 500},                                                 # the default 6 x 4 m box
+    {"n_robots": 5, "arena.start_x_m": [1.0, 1.5], "arena.start_y_m": [1.0, 1.5]},  # 4 fit at most
+])
+def test_more_robots_than_fit_in_the_start_box(changes, no_simulation):
+    cfg = compose()
+    for path, value in changes.items():
+        set_path(cfg, path, value)
+    with pytest.raises(P.ParamError, match="n_robots"):
+        make_and_run([cfg])
+
+
+def test_start_box_outside_the_arena_is_rejected(no_simulation):
+    with pytest.raises(P.ParamError, match="start_x_m"):
+        make_and_run([with_value("arena.start_x_m", [1.0, 20.0])])
+
+
+def test_prey_outside_the_arena_is_rejected(no_simulation):
+    with pytest.raises(P.ParamError, match="prey"):
+        make_and_run([with_value("prey.x_m", 13.5)])   # radius 1 m: its disc crosses the east wall
+
+
+def test_param_error_is_a_value_error():
+    assert issubclass(P.ParamError, ValueError)
+
+
+# ---------------------------------------------------------------------------- good parameters
+
+def test_default_config_becomes_the_thesis_numbers(cfg, phys):
+    assert phys.shape == (P.N_PHYS,) and np.all(np.isfinite(phys))
+    assert phys[P.DT] == 0.01 and phys[P.MAX_STEPS] == 50_000
+    assert (phys[P.ARENA_W], phys[P.ARENA_H]) == (14.0, 10.0)
+    assert (phys[P.NEST_X], phys[P.NEST_Y], phys[P.NEST_R]) == (1.2, 1.2, 0.2)
+    assert (phys[P.PREY_X0], phys[P.PREY_Y0], phys[P.PREY_R]) == (11.5, 7.5, 1.0)
+    assert (phys[P.PREY_MU], phys[P.PREY_E]) == (1.2, 0.5)
+    assert (phys[P.ROBOT_R], phys[P.ROBOT_M], phys[P.ROBOT_E]) == (0.2, 3.0, 0.5)
+    assert phys[P.IR_OFFSET] == pytest.approx(math.pi / 4)
+    assert phys[P.IR_OPEN] == pytest.approx(math.pi / 3)
+    assert phys[P.IR_RANGE] == 0.8 and phys[P.CAM_RANGE] == 1.0
+    assert phys[P.BUMP_SPAN] == pytest.approx(math.pi / 3) and phys[P.BUMP_SIZE] == 0.05
+    assert phys[P.START_HEAD] == pytest.approx(3 * math.pi / 4)
+    assert (phys[P.START_X0], phys[P.START_X1], phys[P.START_Y0], phys[P.START_Y1]) == (1, 7, 1, 5)
+    assert phys[P.CONTACT_ITERS] == 5 and phys[P.SUCCESS_DIST] == 0.8
+    assert phys[P.TIME_LIMIT] == pytest.approx(300.0)
+    assert phys[P.RECORD_EVERY] == 10
+
+
+def test_time_limit_scales_with_prey_mass():
+    assert P.build_phys(compose("prey_mass=4.5"))[P.TIME_LIMIT] == pytest.approx(450.0)
+
+
+@pytest.mark.parametrize("override", ["robot.restitution=0", "robot.restitution=1",
+                                      "prey.friction_coeff=0", "sensors.ir.noise_sigma=0",
+                                      "n_robots=1", "n_robots=12"])
+def test_boundary_values_are_accepted(override):
+    P.build_phys(compose(override))
+    batch.make_batch([compose(override)], 1, 0)
+
+
+def test_start_poses_are_in_the_box_without_overlap():
+    cfg = compose("n_robots=12")
+    st = batch.make_batch([cfg], 20, 3).state
+    assert np.all((st.x >= 1) & (st.x <= 7) & (st.y >= 1) & (st.y <= 5))
+    assert np.all(np.abs(st.phi) <= 3 * math.pi / 4)
+    for t in range(20):
+        d = np.hypot(st.x[t, :, None] - st.x[t, None, :], st.y[t, :, None] - st.y[t, None, :])
+        assert d[~np.eye(12, dtype=bool)].min() >= 0.4
+    assert np.all(st.speed == 0) and np.all(st.prey_vx == 0)       # at rest (Table 4.1)
+    assert np.array_equal(st.x_est, st.x) and np.array_equal(st.phi_est, st.phi)
+
+
+@pytest.mark.xfail(strict=True, reason="state._place checks robots against each other only: "
+                   "with the prey over the start box robots start inside the prey, and "
+                   "params.validate does not reject that set-up")
+def test_start_poses_never_overlap_the_prey():
+    """A prey placed over the start box must either be rejected by name or the robots
+    placed clear of it; robots must never start inside the prey."""
+    cfg = compose("prey.x_m=4.0", "prey.y_m=3.0")
+    try:
+        st = batch.make_batch([cfg], 20, 0).state
+    except P.ParamError as e:
+        assert "prey" in str(e)
+        return
+    gap = np.hypot(st.x - 4.0, st.y - 3.0) - (cfg["prey"]["radius_m"] + cfg["robot"]["radius_m"])
+    assert gap.min() >= 0.0, f"{(gap < 0).sum()} robots start overlapping the prey"
+
+
+@pytest.mark.parametrize("value,recruit", [("on", True), ("off", False), ("true", True),
+                                           ("false", False)])
+def test_recruit_switch_selects_the_strategy_table(value, recruit):
+    """SPEC section 1: recruit accepts on/off/true/false."""
+    prm = batch.build_params([compose(f"recruit={value}")])
+    want = strategies.thesis(recruit).table
+    assert np.array_equal(prm.table[0], want), f"recruit={value} built the wrong table"
+
+
+def test_unknown_strategy_is_rejected():
+    cfg = compose()
+    cfg["controller"]["strategy"] = "telepathy"
+    with pytest.raises(P.ParamError, match="controller.strategy"):
+        batch.make_batch([cfg], 1, 0)

@@ -1,0 +1,228 @@
+"""Closed-form physics: collisions (eq. 2.8), friction (eq. 2.7), the motor's steady
+speed (eq. 2.2 + 2.5), IR ranges (2.2.3), with the thesis's constants from conf/."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from conftest import compose
+
+from swarmvec import batch, contacts, dynamics, sensors
+from swarmvec import params as P
+
+WIDTH, HEIGHT = 14.0, 10.0
+
+
+def bodies(*specs):
+    """Arrays for contacts.resolve from (x, y, vx, vy, radius, mass, restitution) tuples."""
+    cols = list(zip(*specs, strict=True))
+    px, py, vx, vy, rad, m, e = (np.array(c, dtype=float) for c in cols)
+    return px, py, vx, vy, rad, 1.0 / m, e
+
+
+# ---------------------------------------------------------------------------- collisions, eq. 2.8
+
+@pytest.mark.parametrize("who", ["robot-robot", "robot-prey"])
+@pytest.mark.parametrize("va,vb", [(0.5, -0.3), (0.4, 0.0), (0.45, 0.1)])
+def test_head_on_collision_conserves_momentum_and_applies_restitution(phys, who, va, vb):
+    r, m, e = phys[P.ROBOT_R], phys[P.ROBOT_M], phys[P.ROBOT_E]
+    rb, mb, eb = (r, m, e) if who == "robot-robot" else (phys[P.PREY_R], phys[P.PREY_M], phys[P.PREY_E])
+    dt = phys[P.DT]
+    gap = 0.5 * (va - vb) * dt          # they would overlap after this step
+    px, py, vx, vy, rad, inv_m, rest = bodies((5.0, 5.0, va, 0.0, r, m, e),
+                                              (5.0 + r + rb + gap, 5.0, vb, 0.0, rb, mb, eb))
+    hits = contacts.resolve(px, py, vx, vy, rad, inv_m, rest, 2, WIDTH, HEIGHT,
+                            phys[P.WALL_E], int(phys[P.CONTACT_ITERS]), dt)
+    assert hits == 1          # one impulse; afterwards they separate, so no more
+    assert m * vx[0] + mb * vx[1] == pytest.approx(m * va + mb * vb, rel=1e-12)
+    e_pair = min(e, eb)       # eq. 2.8: the smaller restitution
+    assert vx[1] - vx[0] == pytest.approx(-e_pair * (vb - va), rel=1e-12)
+    assert vy[0] == 0.0 and vy[1] == 0.0
+
+
+def test_oblique_collision_keeps_tangential_velocity(phys):
+    """The impulse acts along the contact normal only; the normal is the one between the
+    predicted positions (thesis 2.2.5: detection at the candidate positions)."""
+    r, m, e, dt = phys[P.ROBOT_R], phys[P.ROBOT_M], phys[P.ROBOT_E], phys[P.DT]
+    n0 = np.array([np.cos(0.6), np.sin(0.6)])
+    pa = np.array([5.0, 5.0])
+    pb = pa + n0 * (2 * r - 0.001)
+    va = 0.4 * n0 + 0.2 * np.array([-n0[1], n0[0]])
+    vb = -0.1 * n0 - 0.3 * np.array([-n0[1], n0[0]])
+    gap = (pb + vb * dt) - (pa + va * dt)
+    n = gap / np.linalg.norm(gap)
+    t = np.array([-n[1], n[0]])
+    px, py, vx, vy, rad, inv_m, rest = bodies((*pa, *va, r, m, e), (*pb, *vb, r, m, e))
+    contacts.resolve(px, py, vx, vy, rad, inv_m, rest, 2, WIDTH, HEIGHT, 1.0, 5, dt)
+    v_after = np.stack([vx, vy], axis=1)
+    assert v_after[0] @ t == pytest.approx(va @ t, rel=1e-12)
+    assert v_after[1] @ t == pytest.approx(vb @ t, rel=1e-12)
+    assert (v_after[1] - v_after[0]) @ n == pytest.approx(-e * (vb - va) @ n, rel=1e-12)
+    assert m * v_after.sum(axis=0) == pytest.approx(m * (va + vb), rel=1e-12)
+
+
+def test_separating_bodies_get_no_impulse(phys):
+    r, m, e = phys[P.ROBOT_R], phys[P.ROBOT_M], phys[P.ROBOT_E]
+    px, py, vx, vy, rad, inv_m, rest = bodies((5.0, 5.0, -0.1, 0.0, r, m, e),
+                                              (5.0 + 2 * r - 0.05, 5.0, 0.1, 0.0, r, m, e))
+    assert contacts.resolve(px, py, vx, vy, rad, inv_m, rest, 2, WIDTH, HEIGHT, 1.0, 5, 0.01) == 0
+    assert (vx[0], vx[1]) == (-0.1, 0.1)
+
+
+@pytest.mark.parametrize("wall", ["left", "right", "bottom", "top"])
+def test_robot_bounces_off_a_wall(phys, wall):
+    r, m, e = phys[P.ROBOT_R], phys[P.ROBOT_M], phys[P.ROBOT_E]
+    v = 0.4
+    pos, vel = {"left": ((r + 0.001, 5.0), (-v, 0.1)), "right": ((WIDTH - r - 0.001, 5.0), (v, 0.1)),
+                "bottom": ((5.0, r + 0.001), (0.1, -v)), "top": ((5.0, HEIGHT - r - 0.001), (0.1, v))}[wall]
+    px, py, vx, vy, rad, inv_m, rest = bodies((*pos, *vel, r, m, e))
+    contacts.resolve(px, py, vx, vy, rad, inv_m, rest, 1, WIDTH, HEIGHT, phys[P.WALL_E],
+                     int(phys[P.CONTACT_ITERS]), phys[P.DT])
+    e_wall = min(e, phys[P.WALL_E])
+    normal_axis = 0 if wall in ("left", "right") else 1
+    after = (vx[0], vy[0])
+    assert after[normal_axis] == pytest.approx(-e_wall * vel[normal_axis], rel=1e-12)   # v -> -e v
+    assert after[1 - normal_axis] == vel[1 - normal_axis]                               # no friction
+
+
+def test_robot_bounces_out_of_a_corner(phys):
+    r = phys[P.ROBOT_R]
+    px, py, vx, vy, rad, inv_m, rest = bodies((r + 0.001, r + 0.001, -0.3, -0.2, r, 3.0, 0.5))
+    contacts.resolve(px, py, vx, vy, rad, inv_m, rest, 1, WIDTH, HEIGHT, 1.0, 5, 0.01)
+    assert (vx[0], vy[0]) == pytest.approx((0.15, 0.1))
+
+
+# ---------------------------------------------------------------------------- friction, eq. 2.7
+
+@pytest.mark.parametrize("v0", [0.3, 1.0, 2.5])
+def test_sliding_prey_stopping_time_and_distance(phys, v0):
+    """Eq. 2.7 takes mu g dt off the speed each step: the prey stops after v0/(mu g) s,
+    having slid v0^2/(2 mu g) m, up to the Euler error (one step's worth)."""
+    mu, g, dt = phys[P.PREY_MU], phys[P.GRAV], phys[P.DT]
+    heading = np.array([0.8, -0.6])
+    v = v0 * heading
+    pos = np.zeros(2)
+    steps = 0
+    while np.hypot(*v) > 0.0:
+        v = np.array(contacts.floor_friction(v[0], v[1], mu, g, dt))
+        pos += v * dt           # positions advance after friction (2.2.5, step 5)
+        steps += 1
+        assert steps < 10_000
+    assert steps * dt == pytest.approx(v0 / (mu * g), abs=dt)
+    assert np.linalg.norm(pos) == pytest.approx(v0 ** 2 / (2 * mu * g), abs=v0 * dt)
+    assert pos / np.linalg.norm(pos) == pytest.approx(heading)        # straight line
+
+
+def test_sliding_prey_in_the_engine():
+    """The same through the whole engine: a prey launched at 2 m/s, far from robots
+    and walls, stops where eq. 2.7 says, and the trial's path length says so too."""
+    cfg = compose("controller.strategy=random_walk", "n_robots=1", "sim.max_steps=60",
+                  "record_every_s=0.01")
+    b = batch.make_batch([cfg], 1, 0)
+    v0 = 2.0
+    b.state.prey_vx[:] = -v0          # towards the nest side, 10 m of floor ahead
+    batch.run(b)
+    mu, g, dt = cfg["prey"]["friction_coeff"], cfg["sim"]["gravity_mps2"], cfg["sim"]["dt_s"]
+    x0 = cfg["prey"]["x_m"]
+    slid = x0 - b.state.prey_x[0]
+    assert slid == pytest.approx(v0 ** 2 / (2 * mu * g), abs=v0 * dt)
+    assert b.state.path_m[0] == pytest.approx(slid, rel=1e-12)
+    assert b.state.prey_y[0] == cfg["prey"]["y_m"]
+    speed = b.rec.prey_speed[0]
+    stop = int(np.argmax(speed == 0.0))
+    assert stop * dt == pytest.approx(v0 / (mu * g), abs=dt)
+    assert np.all(np.diff(speed[1:stop + 1]) < 0) and np.all(speed[stop:] == 0.0)
+
+
+# ---------------------------------------------------------------------------- motor steady state
+
+@pytest.mark.parametrize("volt", [3.0, 6.0, 12.0, -8.0])
+@pytest.mark.parametrize("gear", [None, 10.0, 30.0])
+def test_constant_voltage_reaches_steady_speed(phys, volt, gear):
+    p = phys.copy()
+    if gear is not None:
+        p[P.GEAR] = gear
+    motor = (p[P.C_T], p[P.C_E], p[P.R_OHM], p[P.C_C], p[P.C_V], p[P.GEAR])
+    v, w = 0.0, 0.0
+    for _ in range(20_000):       # 200 s: many time constants
+        v, w = dynamics.advance_velocity(v, w, volt, volt, p[P.DT], p[P.ROBOT_M], p[P.ROBOT_I],
+                                         p[P.LIN_DAMP], p[P.ROT_DAMP], p[P.ROBOT_R], p[P.WHEEL_R],
+                                         *motor)
+    want = math.copysign(dynamics.steady_speed(abs(volt), p[P.ROBOT_M], p[P.LIN_DAMP],
+                                               p[P.WHEEL_R], *motor), volt)
+    assert v == pytest.approx(want, rel=1e-9)
+    assert w == 0.0
+
+
+def test_thesis_motor_constants_are_physical(phys):
+    """SPEC section 2: top speed of the order of 0.5 m/s, stall push of the order of 30 N,
+    and one robot alone cannot move the light prey (mu m g = 35 N)."""
+    motor = (phys[P.C_T], phys[P.C_E], phys[P.R_OHM], phys[P.C_C], phys[P.C_V], phys[P.GEAR])
+    top = dynamics.steady_speed(phys[P.U_MAX], phys[P.ROBOT_M], phys[P.LIN_DAMP], phys[P.WHEEL_R],
+                                *motor)
+    assert 0.25 < top < 1.0
+    stall_push = 2 * phys[P.GEAR] * phys[P.C_T] * phys[P.U_MAX] / phys[P.R_OHM] / phys[P.WHEEL_R]
+    assert 15.0 < stall_push < 60.0
+    assert stall_push < phys[P.PREY_MU] * phys[P.PREY_M] * phys[P.GRAV]
+
+
+# ---------------------------------------------------------------------------- IR rays
+
+RANGE = 0.8
+
+
+def ir(i, angle, n_rays, x, y, phi, prey=(50.0, 50.0, 1.0), width=WIDTH, height=HEIGHT,
+       robot_r=0.2):
+    d = sensors.ir_distance(i, angle, n_rays, np.pi / 3, np.asarray(x, float), np.asarray(y, float),
+                            np.asarray(phi, float), len(x), robot_r, *prey, width, height, RANGE)
+    return d, sensors.proximity(d, RANGE)
+
+
+@pytest.mark.parametrize("d", [0.05, 0.3, 0.5, 0.79])
+def test_ir_straight_ray_against_a_wall(d):
+    """A ray along the heading from the rim reads 1 - d/range for a wall d m ahead."""
+    x = WIDTH - 0.2 - d
+    dist, prox = ir(0, 0.0, 1, [x], [5.0], [0.0])
+    assert dist == pytest.approx(d, rel=1e-12)
+    assert prox == pytest.approx(1 - d / RANGE, rel=1e-12)
+
+
+@pytest.mark.parametrize("d", [0.1, 0.4, 0.7])
+def test_ir_thesis_sensor_against_a_wall(d):
+    """The thesis's sensor at +pi/4 with rays at +-pi/6 around it: facing a wall, the ray
+    nearest the normal (at pi/4 - pi/6 = 15 deg) hits first, at d/cos(15 deg)."""
+    r = 0.2
+    sx_to_wall = d * np.cos(np.pi / 12)        # so that the hit is d along the ray
+    x = WIDTH - sx_to_wall - r * np.cos(np.pi / 4)
+    dist, prox = ir(0, np.pi / 4, 3, [x], [5.0], [0.0])
+    assert dist == pytest.approx(d, rel=1e-12)
+    assert prox == pytest.approx(1 - d / RANGE, rel=1e-12)
+    # the sensor at -pi/4 sees the same wall the same way (mirror image)
+    assert ir(0, -np.pi / 4, 3, [x], [5.0], [0.0])[0] == pytest.approx(d, rel=1e-12)
+
+
+@pytest.mark.parametrize("d", [0.05, 0.35, 0.75])
+@pytest.mark.parametrize("target", ["prey", "robot"])
+def test_ir_against_a_circle(d, target):
+    """The middle ray aimed at a circle's centre hits its rim at |c - s| - radius; the
+    rays at +-30 deg meet it farther away."""
+    r, heading = 0.2, 0.7
+    a0 = heading + np.pi / 4
+    s = np.array([5.0 + r * np.cos(a0), 4.0 + r * np.sin(a0)])
+    radius = 1.0 if target == "prey" else r
+    c = s + (d + radius) * np.array([np.cos(a0), np.sin(a0)])
+    if target == "prey":
+        dist, prox = ir(0, np.pi / 4, 3, [5.0], [4.0], [heading], prey=(*c, 1.0))
+    else:
+        dist, prox = ir(0, np.pi / 4, 3, [5.0, c[0]], [4.0, c[1]], [heading, 0.0])
+    assert dist == pytest.approx(d, rel=1e-9)
+    assert prox == pytest.approx(1 - d / RANGE, rel=1e-9)
+
+
+def test_ir_reads_zero_when_nothing_is_in_range():
+    dist, prox = ir(0, np.pi / 4, 3, [7.0], [5.0], [0.0])
+    assert dist > RANGE and prox == 0.0
+    # just out of range: still 0
+    x = WIDTH - 0.2 - 0.8001
+    assert ir(0, 0.0, 1, [x], [5.0], [0.0])[1] == 0.0
