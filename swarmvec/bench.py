@@ -1,0 +1,234 @@
+"""Throughput benchmark of the batch engine on the full thesis scenario, and its CI check.
+
+    python -m swarmvec.bench [trials=256] [steps=2000] [threads=N] [reps=5] [seed=0]
+                             [--out FILE] [--ci] [--baseline FILE] [--write-baseline FILE]
+
+Scenario: the composed default config (conf/) with prey_mass=3, recruit=true, n_robots=5,
+the thesis controller. `sim.max_steps` is set to steps + 1 so no trial stops on the step
+cap, and within a few thousand steps no trial transports the prey (it starts far from the
+robots and the nest), so every trial makes exactly `steps` steps. That is checked on
+`b.state.step` after every repetition (a mismatch is an error, not a silent miscount).
+
+Measurement:
+  * compile_s: the first `engine.advance` call of the process, on a 1-trial, 2-step batch.
+    It is "cold" (Numba compiles) when the on-disk cache held no `engine.advance` entry
+    before the call, otherwise "warm" (Numba loads the cached machine code).
+  * then `reps` repetitions, each on a fresh batch (make_batch is not timed); only the
+    `engine.advance(...)` call is timed (time.perf_counter).
+
+Definitions (per repetition, wall = seconds of the advance call):
+  robot_steps_per_s = trials * robots * steps / wall
+  sim_s_per_s       = trials * steps * dt / wall          simulated trial-seconds per wall s
+  trials_per_s      = (trials * steps / 50_000) / wall    full 50,000-step (500 s) trial
+                                                          equivalents per wall second
+The printed figures are the median over repetitions, with min/max as the spread; `wall_s`
+in the JSON is the median wall time of one repetition.
+
+The last line printed is one JSON object (also written to --out FILE).
+
+CI check (--ci): trials=64, steps=1000, reps=3, threads=1 unless given. Machines differ
+and are noisy, so the same process also times `_reference_kernel`, a fixed amount of
+scalar float work (sqrt/sin/cos/multiply-add, the engine's mix) compiled with
+@njit(cache=True); ratio = robot_steps_per_s / reference_ops_per_s. It fails (exit 1)
+when ratio < 0.6 x the ratio in experiments/bench_baseline.json. threads=1 by default
+in CI: the reference kernel is serial, so the ratio then does not depend on core count.
+"""
+from __future__ import annotations
+
+import json
+import os
+import resource
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numba
+import numpy as np
+from numba import njit
+
+ROBOTS = 5
+FULL_TRIAL_STEPS = 50_000
+CI_TOLERANCE = 0.6
+BASELINE = Path(__file__).resolve().parent.parent / "experiments" / "bench_baseline.json"
+REF_ITERS = 20_000_000
+USAGE = ("usage: python -m swarmvec.bench [trials=256] [steps=2000] [threads=N] [reps=5] "
+         "[seed=0] [--out FILE] [--ci] [--baseline FILE] [--write-baseline FILE]")
+
+
+@njit(cache=True)
+def _reference_kernel(n):
+    """A fixed amount of serial float work: n iterations of a dependent chain of
+    multiply-adds, one sqrt, one sin and one cos (the engine's kind of arithmetic)."""
+    x = 0.5
+    y = 0.25
+    acc = 0.0
+    for i in range(n):
+        x = x * 0.999 + 0.001 * y
+        y = np.sqrt(x * x + 1.0) - 0.5
+        acc += np.sin(x + i * 1e-9) * np.cos(y)
+    return acc
+
+
+def reference_ops_per_s(reps: int = 3, iters: int = REF_ITERS) -> float:
+    """Median iterations per second of `_reference_kernel` (compiled first, not timed)."""
+    _reference_kernel(10)
+    rates = []
+    for _ in range(max(reps, 1)):
+        t0 = time.perf_counter()
+        _reference_kernel(iters)
+        rates.append(iters / (time.perf_counter() - t0))
+    return statistics.median(rates)
+
+
+def scenario_configs(steps: int) -> list[dict]:
+    """The thesis scenario as one composed config (plain values, strategy as a string)."""
+    from . import schema
+    from .config import compose_one
+    schema.register()   # idempotent; config.py also calls it on import
+    cfg = compose_one(["prey_mass=3", "recruit=true", f"n_robots={ROBOTS}",
+                       f"sim.max_steps={steps + 1}"])
+    strat = cfg["controller"]["strategy"]
+    if hasattr(strat, "value"):   # an Enum from the schema
+        cfg["controller"]["strategy"] = strat.value
+    return [cfg]
+
+
+def _cache_has_engine() -> bool:
+    """Whether Numba's on-disk cache already holds engine.advance (-> a 'warm' load)."""
+    from . import engine
+    root = os.environ.get("NUMBA_CACHE_DIR")
+    dirs = [Path(root)] if root else [Path(engine.__file__).resolve().parent / "__pycache__"]
+    return any(any(d.rglob("engine.advance-*.nbi")) for d in dirs if d.is_dir())
+
+
+def _advance(b, steps: int) -> float:
+    from .engine import advance
+    t0 = time.perf_counter()
+    advance(b.params, b.state, b.rec, b.point, b.seeds, steps)
+    return time.perf_counter() - t0
+
+
+def run_bench(trials: int = 256, steps: int = 2000, threads: int | None = None,
+              reps: int = 5, seed: int = 0, verbose: bool = True) -> dict:
+    """Measure; returns the result dict (see the module docstring for the definitions)."""
+    from .batch import make_batch
+    if trials < 1 or steps < 1 or reps < 1:
+        raise ValueError("trials, steps and reps must be >= 1")
+    n_cores = numba.config.NUMBA_NUM_THREADS
+    threads = n_cores if threads is None else int(threads)
+    if not 1 <= threads <= n_cores:
+        raise ValueError(f"threads={threads}: must be in 1..{n_cores}")
+    prev_threads = numba.get_num_threads()
+    numba.set_num_threads(threads)
+    try:
+        cfgs = scenario_configs(steps)
+        dt = float(cfgs[0]["sim"]["dt_s"])
+        cache = "warm" if _cache_has_engine() else "cold"
+        tiny = make_batch(cfgs, 1, seed)
+        compile_s = _advance(tiny, 2)
+        walls = []
+        for _ in range(reps):
+            b = make_batch(cfgs, trials, seed)
+            walls.append(_advance(b, steps))
+            done = b.state.step
+            if not (done == steps).all() or b.state.done.any():
+                raise RuntimeError(f"bench: trials made {sorted(set(done.tolist()))} steps "
+                                   f"(done={int(b.state.done.sum())}), expected exactly {steps}")
+        layer = numba.threading_layer()
+    finally:
+        numba.set_num_threads(prev_threads)
+
+    robot_steps = trials * ROBOTS * steps
+    rs = [robot_steps / w for w in walls]
+    ss = [trials * steps * dt / w for w in walls]
+    ts = [trials * steps / FULL_TRIAL_STEPS / w for w in walls]
+    maxrss_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0   # KiB on Linux
+    res = {
+        "robot_steps_per_s": statistics.median(rs),
+        "robot_steps_per_s_min": min(rs), "robot_steps_per_s_max": max(rs),
+        "sim_s_per_s": statistics.median(ss),
+        "trials_per_s": statistics.median(ts),
+        "trials": trials, "robots": ROBOTS, "steps": steps, "reps": reps,
+        "robot_steps": robot_steps, "threads": threads, "cores": n_cores,
+        "threading_layer": layer, "compile_s": compile_s, "compile": cache,
+        "wall_s": statistics.median(walls), "wall_s_all": walls,
+        "peak_rss_mb": maxrss_mb,
+    }
+    if verbose:
+        print(f"swarmvec bench: {trials} trials x {ROBOTS} robots x {steps} steps, "
+              f"threads={threads}/{n_cores} ({layer}), reps={reps}")
+        print(f"  compile/load ({cache}): {compile_s:.2f} s")
+        print(f"  robot-steps/s : {res['robot_steps_per_s']:.4g}  (min {min(rs):.4g}, max {max(rs):.4g})")
+        print(f"  sim_s/s       : {res['sim_s_per_s']:.4g}  (min {min(ss):.4g}, max {max(ss):.4g})")
+        print(f"  trials/s      : {res['trials_per_s']:.4g}  (50,000-step trial equivalents; "
+              f"min {min(ts):.4g}, max {max(ts):.4g})")
+        print(f"  wall/rep      : {res['wall_s']:.3f} s median; peak RSS {maxrss_mb:.0f} MB")
+    return res
+
+
+def _parse(argv: list[str]) -> dict:
+    opts = {"trials": None, "steps": None, "threads": None, "reps": None, "seed": 0,
+            "out": None, "ci": False, "baseline": str(BASELINE), "write_baseline": None}
+    it = iter(argv)
+    for a in it:
+        if a == "--ci":
+            opts["ci"] = True
+        elif a in ("--out", "--baseline", "--write-baseline"):
+            try:
+                opts[a[2:].replace("-", "_")] = next(it)
+            except StopIteration:
+                raise SystemExit(f"bench: {a} needs a file\n{USAGE}") from None
+        elif a in ("-h", "--help"):
+            print(__doc__)
+            raise SystemExit(0)
+        elif "=" in a and a.split("=", 1)[0] in ("trials", "steps", "threads", "reps", "seed"):
+            k, v = a.split("=", 1)
+            try:
+                opts[k] = int(v)
+            except ValueError:
+                raise SystemExit(f"bench: {k}={v}: not an integer\n{USAGE}") from None
+        else:
+            raise SystemExit(f"bench: unknown argument {a!r}\n{USAGE}")
+    ci = opts["ci"] or opts["write_baseline"]
+    defaults = (64, 1000, 1, 3) if ci else (256, 2000, None, 5)
+    for k, d in zip(("trials", "steps", "threads", "reps"), defaults):
+        if opts[k] is None:
+            opts[k] = d
+    return opts
+
+
+def main(argv: list[str] | None = None) -> int:
+    o = _parse(sys.argv[1:] if argv is None else list(argv))
+    try:
+        res = run_bench(o["trials"], o["steps"], o["threads"], o["reps"], o["seed"])
+    except (ValueError, RuntimeError) as e:
+        print(f"bench: {e}", file=sys.stderr)
+        return 2
+    rc = 0
+    if o["ci"] or o["write_baseline"]:
+        ref = reference_ops_per_s()
+        ratio = res["robot_steps_per_s"] / ref
+        res.update(reference_ops_per_s=ref, ratio=ratio)
+        print(f"  reference kernel: {ref:.4g} iterations/s; ratio = {ratio:.4g} "
+              f"robot-steps per reference iteration")
+        if o["write_baseline"]:
+            Path(o["write_baseline"]).write_text(json.dumps(res, indent=1) + "\n")
+            print(f"  wrote {o['write_baseline']}")
+        if o["ci"]:
+            base = json.loads(Path(o["baseline"]).read_text())
+            floor = CI_TOLERANCE * float(base["ratio"])
+            res.update(baseline_ratio=float(base["ratio"]), ci_floor=floor, ci_pass=ratio >= floor)
+            print(f"  CI: ratio {ratio:.4g} vs baseline {base['ratio']:.4g} "
+                  f"(fail below {CI_TOLERANCE} x = {floor:.4g}): "
+                  f"{'PASS' if ratio >= floor else 'FAIL'}")
+            rc = 0 if ratio >= floor else 1
+    line = json.dumps(res)
+    print(line)
+    if o["out"]:
+        Path(o["out"]).write_text(line + "\n")
+    return rc
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,24 @@
+"""swarmvec.bench end to end, tiny: the JSON line's keys and the robot-step count."""
+import json
+
+from swarmvec import bench
+
+KEYS = {"robot_steps_per_s", "trials", "robots", "steps", "threads", "compile_s", "wall_s",
+        "sim_s_per_s", "trials_per_s", "threading_layer", "peak_rss_mb", "robot_steps"}
+
+
+def test_bench_main_json(capsys, tmp_path):
+    out = tmp_path / "bench.json"
+    assert bench.main(["trials=4", "steps=50", "reps=1", "--out", str(out)]) == 0
+    res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert KEYS <= set(res)
+    assert (res["trials"], res["robots"], res["steps"]) == (4, 5, 50)
+    assert res["robot_steps"] == res["trials"] * res["robots"] * res["steps"] == 1000
+    assert res["robot_steps_per_s"] > 0 and res["wall_s"] > 0
+    assert json.loads(out.read_text()) == res
+
+
+def test_bench_every_trial_makes_all_steps():
+    """run_bench raises unless b.state.step == steps for every trial (none finished)."""
+    res = bench.run_bench(trials=2, steps=30, threads=1, reps=1, verbose=False)
+    assert res["robot_steps"] == 2 * 5 * 30 and res["threads"] == 1
