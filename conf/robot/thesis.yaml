@@ -14,7 +14,7 @@ motor:                        # eq. 2.2: a small 12 V gear motor
   voltage_max_v: 12.0
   torque_const_nmpa: 0.06     # c_t; equal to c_e in SI units for an ideal DC motor
   emf_const_vspr: 0.06        # c_e: no-load shaft speed 12/0.06 = 200 rad/s, 0.5 m/s at the rim
-  resistance_ohm: 25.0        # R: calibrated (experiments/calibrate.py); stall torque 0.028 N m at the shaft
+  resistance_ohm: 24.5        # R: calibrated (experiments/calibrate.py); stall torque 0.028 N m at the shaft
   coulomb_nm: 0.001           # c_C: brush and bearing friction
   viscous_nmspr: 1.0e-5       # c_v
   gear_ratio: 20.0            # G: stall torque 0.56 N m at each wheel: 11 N, 22 N per robot, so

@@ -1,0 +1,86 @@
+"""Calibration check: the thesis grid (prey_mass 3, 4.5 x recruit on, off), 50 trials
+per point, for several master seeds, set beside the thesis's Tables 4.3/4.4 and
+checked against SPEC section 4's acceptance bands.
+
+    python experiments/calibrate.py [--seeds 0 1 2] [--trials 50] [override ...]
+
+Exits 1 if any band fails for any seed. The constants in conf/ were tuned with this
+(and experiments/quick.py for single looks), once for all seeds, never per seed.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+
+import numpy as np
+
+import swarmvec
+
+THESIS = {  # SPEC section 4: (path mean, sd, efficiency, time mean, sd, min, max)
+    (3.0, True): (13.068, 0.67, 1.159, 186.7, 25.6, 133.3, 232.6),
+    (3.0, False): (13.161, 1.51, 1.167, 169.6, 72.3, 110.9, 246.6),
+    (4.5, True): (13.37, 1.24, 1.186, 331.8, 84.4, 221.4, 446.0),
+    (4.5, False): (13.43, 0.87, 1.191, 320.8, 62.7, 228.2, 402.2),
+}
+BANDS = {3.0: dict(success=0.90, time=(150, 210)), 4.5: dict(success=0.80, time=(280, 380))}
+
+
+def check(trials) -> list[str]:
+    """Band failures of one sweep's trials table (empty if all hold)."""
+    bad = []
+    ok = trials[trials.success]
+    means = {}
+    for m, band in BANDS.items():
+        sel = trials[trials.prey_mass == m]
+        rate = sel.success.mean()
+        if rate < band["success"]:
+            bad.append(f"{m} kg: success {rate:.0%} < {band['success']:.0%}")
+        for rec in (True, False):
+            t = ok[(ok.prey_mass == m) & (ok.recruit == rec)]
+            means[m, rec] = t.transport_time_s.mean()
+            lo, hi = band["time"]
+            if not lo <= means[m, rec] <= hi:
+                bad.append(f"{m} kg recruit={rec}: mean time {means[m, rec]:.1f} s not in [{lo}, {hi}]")
+            eff = t.path_efficiency.mean()
+            if not 1.10 <= eff <= 1.25:
+                bad.append(f"{m} kg recruit={rec}: path efficiency {eff:.3f} not in [1.10, 1.25]")
+    for rec in (True, False):
+        r = means[4.5, rec] / means[3.0, rec]
+        if r < 1.4:
+            bad.append(f"recruit={rec}: heavy/light time ratio {r:.2f} < 1.4")
+    return bad
+
+
+def table(trials) -> str:
+    rows = []
+    for (m, rec), th in THESIS.items():
+        sel = trials[(trials.prey_mass == m) & (trials.recruit == rec)]
+        ok = sel[sel.success]
+        t = ok.transport_time_s
+        rows.append(f"{m:>4} kg {'with' if rec else 'w/o':>4} recruit | {sel.success.sum():>2}/{len(sel)} | "
+                    f"path {ok.path_length_m.mean():6.2f} ± {ok.path_length_m.std():4.2f} (thesis {th[0]:.2f} ± {th[1]:.2f}) | "
+                    f"eff {ok.path_efficiency.mean():.3f} ({th[2]:.3f}) | "
+                    f"time {t.mean():5.1f} ± {t.std():4.1f} [{t.min():5.1f}, {t.max():5.1f}] "
+                    f"(thesis {th[3]:.1f} ± {th[4]:.1f} [{th[5]:.1f}, {th[6]:.1f}])")
+    return "\n".join(rows)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--trials", type=int, default=50)
+    ap.add_argument("overrides", nargs="*")
+    a = ap.parse_args(argv)
+    failed = False
+    for seed in a.seeds:
+        trials, _ = swarmvec.run(overrides=["prey_mass=3,4.5", "recruit=on,off"] + a.overrides,
+                                 trials=a.trials, seed=seed, out=None, quiet=True)
+        bad = check(trials)
+        print(f"== master seed {seed}: {'all bands hold' if not bad else 'FAILS: ' + '; '.join(bad)}")
+        print(table(trials))
+        failed |= bool(bad)
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,230 @@
+"""The thesis controller (chapter 3): tables, events, transitions, scenarios."""
+import numpy as np
+import pytest
+
+from swarmvec import batch, camera as C, config, engine, fsm as F, params as P, strategies
+from swarmvec.sensors import LED_FLAGGED, LED_OFF, LED_PURPLE, LED_RECRUITER, LED_WHITE
+
+RECRUIT_STATES = {F.S_WAIT, F.S_RECRUIT_OUT, F.S_RECRUIT_BACK, F.S_PUSH_FLAGGED}
+
+
+def cfg(*ov):
+    c = config.compose_one(list(ov))
+    return c
+
+
+@pytest.fixture(scope="module")
+def phys():
+    return P.build_phys(cfg())
+
+
+# ---- tables -----------------------------------------------------------------------
+
+def test_recruit_on_table_reaches_every_state_and_none_is_a_dead_end():
+    assert F.check_table(strategies.thesis(True).table) == set(range(F.N_STATES))
+
+
+def test_recruit_off_table_never_reaches_a_recruitment_state():
+    reach = F.check_table(strategies.thesis(False).table)
+    assert reach == set(range(F.N_STATES)) - RECRUIT_STATES
+
+
+def test_random_walk_table_is_walk_and_avoid_only():
+    assert F.check_table(strategies.random_walk().table) == {F.S_WALK, F.S_AVOID}
+
+
+def test_leds_follow_the_thesis_colours():
+    st = strategies.thesis(True)
+    assert st.led[F.S_WALK, 0] == LED_OFF
+    assert st.led[F.S_APPROACH, 0] == LED_WHITE and st.led[F.S_PUSH, 0] == LED_WHITE
+    assert st.led[F.S_FOLLOW, 0] == LED_PURPLE
+    assert st.led[F.S_RECRUIT_OUT, 0] == LED_RECRUITER
+    assert st.led[F.S_PUSH_FLAGGED, 0] == LED_FLAGGED
+    # the flag is sticky: a flagged robot shows it in every white state
+    assert st.led[F.S_CIRCLE, 1] == LED_FLAGGED and st.led[F.S_WALK, 1] == LED_OFF
+
+
+def test_unknown_strategy_is_rejected_by_name():
+    with pytest.raises(P.ParamError, match="controller.strategy"):
+        strategies.build("telepathy", True)
+
+
+# ---- events -----------------------------------------------------------------------
+
+def _cam(**kw):
+    c = np.zeros(C.N_CF)
+    for k, v in kw.items():
+        c[getattr(C, "CF_" + k.upper())] = v
+    return c
+
+
+def _events(phys, cam, ir=(0.0, 0.0), bump=0, flags=0, prey_lost=0, lead_lost=0, t_in=0,
+            timeout=0, pose=(12.0, 8.0, np.pi)):
+    ev = F.events(cam, ir[0], ir[1], bump, flags, prey_lost, lead_lost, t_in, timeout, *pose, phys)
+    return {F.EVENT_NAMES[k] for k in range(F.N_EVENTS) if (ev >> k) & 1}
+
+
+def behind_pose(phys, dist=1.25):
+    """A pose right behind the prey on the nest line, facing the prey (alpha = 0)."""
+    px, py, nx, ny = phys[P.PREY_X0], phys[P.PREY_Y0], phys[P.NEST_X], phys[P.NEST_Y]
+    u = np.array([px - nx, py - ny]) / np.hypot(px - nx, py - ny)
+    x, y = px + dist * u[0], py + dist * u[1]
+    return x, y, np.arctan2(-u[1], -u[0])
+
+
+def test_prey_in_view_and_near(phys):
+    far = _events(phys, _cam(prey_seen=1, prey_d=0.9, prey_b=0.0))
+    near = _events(phys, _cam(prey_seen=1, prey_d=phys[P.ROBOT_R] + 0.05, prey_b=0.0))
+    assert "prey_seen" in far and "prey_near" not in far
+    assert "prey_near" in near
+
+
+def test_behind_and_free_only_when_alpha_small(phys):
+    pose = behind_pose(phys)
+    ev = _events(phys, _cam(prey_seen=1, prey_d=0.3, prey_b=0.0), pose=pose)
+    assert "behind_free" in ev and "align_lost" not in ev
+    side = _events(phys, _cam(prey_seen=1, prey_d=0.3, prey_b=np.radians(100)), pose=pose)
+    assert "behind_free" not in side and "align_lost" in side
+    taken = _events(phys, _cam(prey_seen=1, prey_d=0.3, prey_b=0.0, occupied=1), pose=pose)
+    assert "behind_free" not in taken
+
+
+def test_pairing_needs_a_wait_and_no_earlier_recruitment(phys):
+    pose = behind_pose(phys)
+    cam = _cam(prey_seen=1, prey_d=0.3, prey_b=0.0, white_near=1)
+    wait_steps = int(phys[P.PAIR_MIN_WAIT] / phys[P.DT])
+    assert "behind_pair" not in _events(phys, cam, t_in=wait_steps - 1, pose=pose)
+    assert "behind_pair" in _events(phys, cam, t_in=wait_steps, pose=pose)
+    assert "behind_pair" not in _events(phys, cam, t_in=wait_steps, flags=F.F_RECRUIT_DONE, pose=pose)
+
+
+def test_lost_timeout_and_obstacle(phys):
+    lost = int(np.ceil(phys[P.PREY_LOST] / phys[P.DT]))
+    assert "prey_lost" in _events(phys, _cam(), prey_lost=lost)
+    assert "prey_lost" not in _events(phys, _cam(), prey_lost=lost - 1)
+    assert "timeout" in _events(phys, _cam(), t_in=100, timeout=100)
+    assert "timeout" not in _events(phys, _cam(), t_in=100, timeout=0)    # 0 = no timeout
+    assert "obstacle" in _events(phys, _cam(), ir=(0.9, 0.0))
+    assert "obstacle" in _events(phys, _cam(), bump=0b100)
+    assert "obstacle" not in _events(phys, _cam(), ir=(0.1, 0.2))
+
+
+# ---- transitions: (table, state, events) -> next state ---------------------------
+
+def _mask(*names):
+    return sum(1 << F.EVENT_NAMES.index(n) for n in names)
+
+
+ON, OFF = strategies.thesis(True).table, strategies.thesis(False).table
+CASES = [
+    (ON, F.S_WALK, ("prey_seen", "obstacle", "leader_seen"), F.S_APPROACH),   # prey first
+    (ON, F.S_WALK, ("obstacle", "leader_seen"), F.S_FOLLOW),
+    (ON, F.S_WALK, ("obstacle",), F.S_AVOID),
+    (ON, F.S_AVOID, ("timeout",), F.S_WALK),
+    (ON, F.S_FOLLOW, ("prey_seen",), F.S_APPROACH),
+    (ON, F.S_FOLLOW, ("leader_lost",), F.S_WALK),
+    (ON, F.S_APPROACH, ("prey_seen", "prey_near"), F.S_CIRCLE),
+    (ON, F.S_APPROACH, ("prey_lost",), F.S_WALK),
+    (ON, F.S_CIRCLE, ("prey_seen", "behind_free"), F.S_WAIT),
+    (OFF, F.S_CIRCLE, ("prey_seen", "behind_free"), F.S_PUSH),
+    (ON, F.S_CIRCLE, ("prey_seen", "behind_free", "behind_free_done"), F.S_PUSH),
+    (ON, F.S_CIRCLE, ("prey_seen", "behind_free", "behind_assigned"), F.S_PUSH),
+    (ON, F.S_CIRCLE, ("prey_seen", "behind_free", "see_recruiter"), F.S_PUSH_FLAGGED),
+    (OFF, F.S_CIRCLE, ("prey_seen", "see_recruiter"), F.S_CIRCLE),
+    (ON, F.S_WAIT, ("prey_seen", "behind_pair"), F.S_RECRUIT_OUT),
+    (ON, F.S_WAIT, ("prey_seen", "see_recruiter", "behind_pair"), F.S_PUSH_FLAGGED),
+    (ON, F.S_WAIT, ("timeout", "behind_pair"), F.S_PUSH_FLAGGED),
+    (ON, F.S_RECRUIT_OUT, ("prey_lost", "prey_seen"), F.S_RECRUIT_OUT),   # recruiter ignores the prey
+    (ON, F.S_RECRUIT_OUT, ("follower_seen",), F.S_RECRUIT_BACK),
+    (ON, F.S_RECRUIT_OUT, ("at_nest",), F.S_RECRUIT_BACK),
+    (ON, F.S_RECRUIT_BACK, ("prey_seen",), F.S_APPROACH),
+    (ON, F.S_PUSH, ("prey_seen", "align_lost"), F.S_CIRCLE),
+    (ON, F.S_PUSH, ("prey_lost", "align_lost"), F.S_WALK),              # losing the prey wins
+    (ON, F.S_PUSH, ("prey_seen", "behind_free", "behind_pair"), F.S_PUSH),
+]
+
+
+@pytest.mark.parametrize("table,state,evs,expected", CASES)
+def test_transition(table, state, evs, expected):
+    assert F.transition(state, _mask(*evs), table) == expected
+
+
+def test_recruitment_states_mark_the_robot_done():
+    st = strategies.thesis(True)
+    for s in (F.S_RECRUIT_OUT, F.S_PUSH, F.S_PUSH_FLAGGED):
+        assert st.enter_flags[s] & F.F_RECRUIT_DONE
+    assert not st.enter_flags[F.S_WAIT] & F.F_RECRUIT_DONE
+
+
+# ---- scenarios on hand-built situations --------------------------------------------
+
+def _one_robot(recruit, x, y, phi, state=F.S_WALK):
+    c = cfg("n_robots=1", f"recruit={recruit}", "sim.max_steps=20000")
+    b = batch.make_batch([c], 1, 0, record_robots=True)
+    st = b.state
+    for arr, v in ((st.x, x), (st.y, y), (st.phi, phi), (st.x_est, x), (st.y_est, y),
+                   (st.phi_est, phi), (st.walk_heading, phi)):
+        arr[0, 0] = v
+    st.fsm_state[0, 0] = state
+    return b
+
+
+def _states(b, upto):
+    engine.advance(b.params, b.state, b.rec, b.point, b.seeds, upto)
+    n = upto // int(b.params.phys[0, P.RECORD_EVERY])
+    return b.rec.robot_state[0, :n, 0]
+
+
+def test_robot_behind_the_prey_starts_pushing(phys):
+    x, y, phi = behind_pose(phys, dist=1.5)
+    b = _one_robot(False, x, y, phi)
+    s = _states(b, 500)
+    assert F.S_PUSH in set(s)
+    assert s[-1] == F.S_PUSH
+
+
+def test_robot_on_the_wrong_side_circles_round_to_the_back(phys):
+    px, py, nx, ny = phys[P.PREY_X0], phys[P.PREY_Y0], phys[P.NEST_X], phys[P.NEST_Y]
+    u = np.array([px - nx, py - ny]) / np.hypot(px - nx, py - ny)
+    x, y = px - 1.5 * u[0], py - 1.5 * u[1]              # between prey and nest
+    b = _one_robot(False, x, y, np.arctan2(u[1], u[0]))  # facing the prey
+    s = _states(b, 12000)
+    first_circle = np.argmax(s == F.S_CIRCLE)
+    assert s[first_circle] == F.S_CIRCLE
+    assert F.S_PUSH in set(s[first_circle:])
+    # it got round: at the first push it is on the far side of the prey from the nest
+    k = first_circle + np.argmax(s[first_circle:] == F.S_PUSH)
+    rx, ry = b.rec.robot_x[0, k, 0], b.rec.robot_y[0, k, 0]
+    assert (rx - px) * u[0] + (ry - py) * u[1] > 0.5
+
+
+def test_robot_that_loses_the_prey_searches_again(phys):
+    x, y, phi = behind_pose(phys, dist=1.25)
+    b = _one_robot(False, x, y, phi)
+    _states(b, 300)
+    assert b.state.fsm_state[0, 0] in (F.S_PUSH, F.S_CIRCLE)
+    b.state.prey_x[0], b.state.prey_y[0] = 3.0, 8.0          # the prey vanishes from view
+    s = _states(b, 400)
+    assert s[-1] in (F.S_WALK, F.S_AVOID)
+
+
+def test_recruitment_happens_at_most_once_per_robot_and_never_without_it():
+    c_on, c_off = cfg("recruit=on", "sim.max_steps=25000"), cfg("recruit=off", "sim.max_steps=25000")
+    b = batch.make_batch([c_on, c_off], 6, 11, record_robots=True)
+    batch.run(b)
+    s = b.rec.robot_state
+    entered = (s[:, 1:] == F.S_RECRUIT_OUT) & (s[:, :-1] != F.S_RECRUIT_OUT)
+    on = b.point == 0
+    assert entered[on].sum(axis=1).max() <= 1
+    assert b.state.entries[on, F.S_RECRUIT_OUT].sum() >= 1            # it does happen
+    for st in RECRUIT_STATES:
+        assert b.state.occupancy[~on, st].sum() == 0
+
+
+@pytest.mark.slow
+def test_thesis_setup_transports_the_light_prey_in_most_trials():
+    b = batch.make_batch([cfg("prey_mass=3", "recruit=off")], 12, 5)
+    batch.run(b)
+    t = b.state.transport_step * b.params.phys[0, P.DT]
+    ok = (b.state.transport_step > 0) & (t <= b.params.phys[0, P.TIME_LIMIT])
+    assert ok.sum() >= 10
