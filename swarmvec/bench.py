@@ -83,9 +83,12 @@ def reference_ops_per_s(reps: int = 3, iters: int = REF_ITERS) -> float:
 
 def scenario_configs(steps: int) -> list[dict]:
     """The thesis scenario as one composed config (plain values, strategy as a string)."""
-    from . import schema
+    try:   # the typed schema, where the checkout has one (config.py also registers it)
+        from . import schema
+        schema.register()
+    except ImportError:
+        pass
     from .config import compose_one
-    schema.register()   # idempotent; config.py also calls it on import
     cfg = compose_one(["prey_mass=3", "recruit=true", f"n_robots={ROBOTS}",
                        f"sim.max_steps={steps + 1}"])
     strat = cfg["controller"]["strategy"]
