@@ -2,7 +2,7 @@
 # Every key here is reachable from the command line by its path, e.g.
 #   python -m swarmvec.sweep prey_mass=3,4.5 recruit=on,off robot.motor.gear_ratio=25
 defaults:
-
+  - schema              # typed schema (swarmvec/schema.py): typos and wrong types are rejected
   - arena: thesis
   - robot: thesis
   - prey: thesis

@@ -1,11 +1,52 @@
 """Config composition: conf/ (shipped inside the package as swarmvec/conf when
-installed) composed with Hydra's compose API."""
+installed) composed with Hydra's compose API against the typed schema (schema.py).
+
+This is the one place that builds configs:
+  compose_one(overrides)  one config, as a plain dict;
+  expand(overrides)       a grid: Hydra's override grammar (`a=1,2`, `range()`,
+                          `choice()`, `glob()` for config groups), one composed
+                          config per grid point, in the order Hydra's basic sweeper
+                          would run them.
+Every user mistake surfaces as a one-line ConfigError naming the key.
+"""
 from __future__ import annotations
 
+import difflib
+import itertools
+import typing
+from dataclasses import dataclass, field, fields, is_dataclass
+from enum import Enum
 from pathlib import Path
 
 from hydra import compose, initialize_config_dir
+from hydra.core.global_hydra import GlobalHydra
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.errors import HydraException, MissingConfigException, OverrideParseException
 from omegaconf import OmegaConf
+from omegaconf.errors import (
+    ConfigAttributeError,
+    ConfigKeyError,
+    MissingMandatoryValue,
+    OmegaConfBaseException,
+    ValidationError,
+)
+
+from . import params as P
+from . import schema
+from .schema import RUN_KEYS
+
+schema.register()
+
+GRAMMAR_URL = "https://hydra.cc/docs/advanced/override_grammar/basic/"
+# always grid columns, in this order, whether swept or not (SPEC section 1)
+ALWAYS_COLUMNS = ("prey_mass", "recruit", "n_robots")
+
+
+class ConfigError(ValueError):
+    """A user's mistake in the overrides or run settings; str() is one line naming the key."""
+
+    def __init__(self, msg: str):
+        super().__init__(" ".join(str(msg).split()))
 
 
 def conf_dir() -> Path:
@@ -16,8 +57,303 @@ def conf_dir() -> Path:
     raise FileNotFoundError("swarmvec: conf/config.yaml not found beside the package")
 
 
+@dataclass
+class Point:
+    """One grid point: its own overrides, the swept values and the composed config."""
+    index: int
+    overrides: list[str]
+    grid: dict[str, object]
+    config: dict
+
+
+@dataclass
+class Plan:
+    points: list[Point]
+    grid_keys: list[str]                 # swept keys, in the user's order
+    run: dict                            # trials, seed, out, quiet, record
+    given: set[str] = field(default_factory=set)   # run keys set in the overrides
+    overrides: list[str] = field(default_factory=list)   # as the user gave them
+
+    @property
+    def columns(self) -> list[str]:
+        """Grid columns of the result tables: the always-present ones, then the swept keys."""
+        return list(ALWAYS_COLUMNS) + [k for k in self.grid_keys if k not in ALWAYS_COLUMNS]
+
+
 def compose_one(overrides: list[str] | None = None) -> dict:
-    """One composed config as a plain dict."""
+    """One composed, schema-checked config as a plain dict (raises ConfigError)."""
     with initialize_config_dir(config_dir=str(conf_dir()), version_base=None):
-        cfg = compose(config_name="config", overrides=list(overrides or []))
-    return OmegaConf.to_container(cfg, resolve=True)
+        return _compose(list(overrides or []))
+
+
+def expand(overrides: list[str] | None = None, multirun: bool = False) -> Plan:
+    """The grid of `overrides`: every grid point's overrides and composed config.
+
+    A comma list, `range()`, `choice()` or `glob()` sweeps its key; single values apply to
+    every point. The run settings (trials, seed, out, quiet, record) cannot be swept: one
+    batch is one run. Raises ConfigError naming the key for any mistake, before anything runs.
+    multirun=True checks a grid for Hydra's -m instead: each point is a run of its own, so
+    run settings may be swept, and a continuous sweep (interval()) is left to the sweeper.
+    """
+    overrides = list(overrides or [])
+    with initialize_config_dir(config_dir=str(conf_dir()), version_base=None):
+        loader = GlobalHydra.instance().hydra.config_loader
+        parser = OverridesParser.create(config_loader=loader)
+        axes: dict[str, list[str]] = {}        # key -> ["key=value", ...], Hydra's BasicSweeper
+        grid_keys: list[str] = []
+        for text in overrides:
+            ov = _parse(parser, text)
+            key = ov.get_key_element()
+            name = ov.key_or_group
+            if ov.is_hydra_override() or name.startswith("hydra/"):
+                if multirun:        # Hydra's own settings (launcher, sweep dir): Hydra checks them
+                    continue
+                raise ConfigError(f"{text}: Hydra settings apply only with -m/--multirun")
+            if multirun and ov.is_sweep_override() and not ov.is_discrete_sweep():
+                continue
+            if ov.is_sweep_override():
+                if name in RUN_KEYS and not multirun:
+                    raise ConfigError(f"{text}: {name} is a setting of the whole run and takes one "
+                                      f"value (sweepable are the simulation's keys)")
+                if not ov.is_discrete_sweep():
+                    kind = ov.value_type.name.lower().replace("_sweep", "")
+                    raise ConfigError(f"{text}: {kind} sweeps need a sweeper plugin with -m; "
+                                      f"here use a list a,b,c or range()")
+                try:
+                    values = list(ov.sweep_string_iterator())
+                except (HydraException, OmegaConfBaseException) as e:
+                    raise ConfigError(f"{text}: {_first_line(e)}") from None
+                if not values:
+                    raise ConfigError(f"{text}: the sweep of {name} is empty; give at least one value")
+                axes[key] = [f"{key}={v}" for v in values]
+                if name not in grid_keys:
+                    grid_keys.append(name)
+            else:
+                axes[key] = [f"{key}={ov.get_value_element_as_str()}"]
+                if name in grid_keys:      # a later single value replaces an earlier sweep
+                    grid_keys.remove(name)
+        points = []
+        for i, combo in enumerate(itertools.product(*axes.values())):
+            cfg = _compose(list(combo))
+            grid = {k: _grid_value(cfg, k, combo) for k in grid_keys}
+            points.append(Point(i, list(combo), grid, cfg))
+    run = {k: points[0].config[k] for k in RUN_KEYS}
+    given = {_parse_key(t) for t in overrides} & set(RUN_KEYS)
+    for p in points:
+        check_run({k: p.config[k] for k in RUN_KEYS})
+    return Plan(points, grid_keys, run, given, overrides)
+
+
+def plan_of_job(cfg, overrides: list[str]) -> Plan:
+    """The one-point Plan of a Hydra job (-m), from the config Hydra composed for it and
+    the job's overrides; every overridden simulation key becomes a grid column."""
+    d = _checked(cfg, overrides)
+    keys = []
+    for item in overrides:
+        k = _parse_key(item)
+        if k not in RUN_KEYS and not k.startswith("hydra") and k not in keys:
+            keys.append(k)
+    point = Point(0, list(overrides), {k: _grid_value(d, k, overrides) for k in keys}, d)
+    run = {k: d[k] for k in RUN_KEYS}
+    check_run(run)
+    return Plan([point], keys, run, {_parse_key(t) for t in overrides} & set(RUN_KEYS),
+                list(overrides))
+
+
+def check_run(run: dict) -> None:
+    """Ranges of the run settings (their types are the schema's)."""
+    t, s = run["trials"], run["seed"]
+    if isinstance(t, bool) or not isinstance(t, int) or t < 1:
+        raise ConfigError(f"trials={t!r}: must be a whole number >= 1")
+    if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s < 2 ** 64:
+        raise ConfigError(f"seed={s!r}: must be a whole number in [0, 2**64)")
+    if run["record"] not in ("prey", "robots"):
+        raise ConfigError(f"record={run['record']!r}: must be one of prey, robots")
+    if not isinstance(run["quiet"], bool):
+        raise ConfigError(f"quiet={run['quiet']!r}: must be true or false")
+    if run["out"] is not None and not isinstance(run["out"], (str, Path)):
+        raise ConfigError(f"out={run['out']!r}: must be a directory path")
+
+
+def keys_help() -> list[tuple[str, str]]:
+    """(key, type) of every config key, for --help."""
+    out = []
+
+    def walk(cls, prefix):
+        hints = typing.get_type_hints(cls)
+        for f in fields(cls):
+            tp = hints[f.name]
+            if is_dataclass(tp):
+                walk(tp, prefix + f.name + ".")
+            else:
+                out.append((prefix + f.name, _type_words(tp)))
+    walk(schema.Config, "")
+    return out
+
+
+# ---- internals --------------------------------------------------------------------------
+
+def _compose(overrides: list[str]) -> dict:
+    """Compose inside an initialized Hydra context; schema, types and ranges checked."""
+    try:
+        cfg = compose(config_name="config", overrides=overrides)
+    except MissingConfigException as e:
+        raise ConfigError(_missing_option(e, overrides)) from None
+    except OverrideParseException as e:
+        raise ConfigError(f"{' '.join(overrides)}: {_first_line(e)}; see {GRAMMAR_URL}") from None
+    except (HydraException, OmegaConfBaseException) as e:
+        raise ConfigError(_explain(e, overrides)) from None
+    return _checked(cfg, overrides)
+
+
+def _checked(cfg, overrides: list[str]) -> dict:
+    """A composed DictConfig as a plain dict, checked against the schema and params.validate."""
+    try:
+        cfg = OmegaConf.to_container(cfg, resolve=True, enum_to_str=True, throw_on_missing=True)
+    except OmegaConfBaseException as e:
+        raise ConfigError(_explain(e, overrides)) from None
+    _check_bools(overrides)
+    extra = _extra_keys(cfg, schema.Config, "")
+    if extra:
+        raise ConfigError(_unknown_key(extra[0]))
+    try:
+        P.validate(cfg)
+    except P.ParamError as e:
+        raise ConfigError(str(e)) from None
+    return cfg
+
+
+def _parse(parser, text: str):
+    try:
+        return parser.parse_overrides([text])[0]
+    except OverrideParseException as e:
+        raise ConfigError(f"{text}: cannot parse this override ({_first_line(e)}); the form is "
+                          f"key=value or key=a,b,c; see {GRAMMAR_URL}") from None
+
+
+def _parse_key(text: str) -> str:
+    return text.split("=", 1)[0].lstrip("+~")
+
+
+def _grid_value(cfg: dict, key: str, combo) -> object:
+    v = P.get(cfg, key)
+    if isinstance(v, dict):      # a config-group choice: the option's name
+        return _value_of(key, list(combo))
+    # a list is kept as text so that the column stays one plain Arrow type
+    return str(v) if isinstance(v, list) else v
+
+
+def _first_line(e: BaseException) -> str:
+    lines = [ln.strip() for ln in str(e).splitlines() if ln.strip()]
+    return lines[0] if lines else type(e).__name__
+
+
+def _schema_node(path: str):
+    """The schema type at a dotted path, or (None, deepest dataclass, unknown part)."""
+    cls = schema.Config
+    parts = path.split(".")
+    for i, part in enumerate(parts):
+        hints = typing.get_type_hints(cls) if is_dataclass(cls) else {}
+        if part not in hints:
+            return None, cls, ".".join(parts[:i])
+        cls = hints[part]
+    return cls, None, None
+
+
+def _type_words(tp) -> str:
+    origin = typing.get_origin(tp)
+    args = [a for a in typing.get_args(tp) if a is not type(None)]
+    if origin is typing.Union and len(args) == 1:
+        return _type_words(args[0]) + " or null"
+    if origin in (list, typing.List):
+        return "a list of numbers like [1.0, 7.0]"
+    if isinstance(tp, type) and issubclass(tp, Enum):
+        return "one of " + ", ".join(m.name for m in tp)
+    if tp is bool:
+        return "true/false (or on/off)"
+    if tp is int:
+        return "a whole number"
+    if tp is float:
+        return "a number"
+    if tp is str:
+        return "a string"
+    if is_dataclass(tp):
+        return "a group of keys (set one of them, e.g. " + \
+            f"{fields(tp)[0].name}=...)"
+    return str(tp)
+
+
+def _unknown_key(path: str) -> str:
+    tp, parent, prefix = _schema_node(path)
+    if parent is None:
+        return f"{path}: unknown key"
+    if not is_dataclass(parent):
+        return f"{path}: unknown key ({prefix} is a single value, not a group of keys)"
+    known = [f.name for f in fields(parent)]
+    full = [(prefix + "." if prefix else "") + k for k in known]
+    near = difflib.get_close_matches(path, full, n=1, cutoff=0.6)
+    hint = f"did you mean {near[0]}? " if near else ""
+    where = f"under {prefix}" if prefix else "at the top level"
+    return f"{path}: unknown key; {hint}keys {where}: {', '.join(known)}"
+
+
+def _value_of(path: str, overrides: list[str]) -> str | None:
+    for item in reversed(overrides):
+        k, _, v = item.partition("=")
+        if k.lstrip("+~") == path:
+            return v
+    return None
+
+
+def _explain(e: Exception, overrides: list[str]) -> str:
+    cause = e.__cause__ if e.__cause__ is not None else e
+    key = getattr(cause, "full_key", None)
+    if isinstance(cause, (ConfigAttributeError, ConfigKeyError)) and key:
+        return _unknown_key(key)
+    if isinstance(cause, MissingMandatoryValue) and key:
+        return f"{key}: missing; it must be set (it was deleted or has no value in conf/)"
+    if isinstance(cause, ValidationError) and key:
+        tp, _, _ = _schema_node(key)
+        val = _value_of(key, overrides)
+        shown = f"{key}={val}" if val is not None else key
+        return f"{shown}: must be {_type_words(tp)}" if tp is not None else f"{shown}: {_first_line(cause)}"
+    return f"{' '.join(overrides)}: {_first_line(cause)}"
+
+
+def _missing_option(e: MissingConfigException, overrides: list[str]) -> str:
+    group = None
+    for line in str(e).splitlines():
+        if line.startswith("Available options in '"):
+            group = line.split("'")[1]
+    if group is None:
+        return _first_line(e)
+    loader = GlobalHydra.instance().hydra.config_loader
+    opts = loader.get_group_options(group)
+    val = _value_of(group, overrides)
+    return f"{group}={val}: no such option; available: {', '.join(opts)}"
+
+
+_BOOL_WORDS = {"true", "false", "on", "off", "yes", "no", "1", "0"}
+
+
+def _check_bools(overrides: list[str]) -> None:
+    # OmegaConf turns any int into a bool (recruit=2 -> true); only accept what reads as one
+    for item in overrides:
+        k, _, v = item.partition("=")
+        k = k.lstrip("+~")
+        tp, _, _ = _schema_node(k) if k else (None, None, None)
+        if tp is bool and v.strip().lower() not in _BOOL_WORDS:
+            raise ConfigError(f"{k}={v}: must be {_type_words(bool)}")
+
+
+def _extra_keys(d: dict, cls, prefix: str) -> list[str]:
+    """Keys of the composed dict that the schema does not declare (e.g. from +key=value)."""
+    hints = typing.get_type_hints(cls)
+    out = []
+    for k, v in d.items():
+        path = prefix + str(k)
+        if k not in hints:
+            out.append(path)
+        elif is_dataclass(hints[k]) and isinstance(v, dict):
+            out.extend(_extra_keys(v, hints[k], path + "."))
+    return out

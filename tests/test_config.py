@@ -1,0 +1,157 @@
+"""Config composition against the schema, grid expansion with Hydra's override grammar,
+and one-line ConfigErrors naming the key (no engine runs here)."""
+from __future__ import annotations
+
+import typing
+from dataclasses import fields, is_dataclass
+
+import pytest
+
+from swarmvec import config as C
+from swarmvec import params as P
+from swarmvec import schema
+
+
+def schema_paths(cls=schema.Config, prefix="") -> set[str]:
+    out = set()
+    hints = typing.get_type_hints(cls)
+    for f in fields(cls):
+        if is_dataclass(hints[f.name]):
+            out |= schema_paths(hints[f.name], prefix + f.name + ".")
+        else:
+            out.add(prefix + f.name)
+    return out
+
+
+def leaf_paths(d: dict, prefix="") -> set[str]:
+    out = set()
+    for k, v in d.items():
+        out |= leaf_paths(v, prefix + k + ".") if isinstance(v, dict) else {prefix + k}
+    return out
+
+
+# ------------------------------------------------------------------ schema <-> conf <-> params
+
+def test_schema_and_conf_declare_the_same_keys():
+    """A key added to conf/ needs a field in schema.py (and the reverse)."""
+    assert leaf_paths(C.compose_one()) == schema_paths()
+
+
+def test_every_engine_parameter_has_a_schema_field():
+    paths = schema_paths()
+    missing = [path for _, path, _ in P._PHYS if path not in paths]
+    assert missing == []
+
+
+def test_schema_is_first_in_the_defaults_list():
+    text = (C.conf_dir() / "config.yaml").read_text()
+    defaults = text.split("defaults:")[1].split("\n\n")[0]
+    items = [ln.split("#")[0].strip() for ln in defaults.splitlines() if ln.strip().startswith("-")]
+    assert items[0] == "- schema"
+
+
+def test_composed_values_have_the_schema_types():
+    cfg = C.compose_one(["recruit=off", "prey_mass=3", "n_robots=4"])
+    assert cfg["recruit"] is False
+    assert isinstance(cfg["prey_mass"], float) and cfg["prey_mass"] == 3.0
+    assert cfg["n_robots"] == 4 and isinstance(cfg["n_robots"], int)
+    assert cfg["controller"]["strategy"] == "thesis" and cfg["record"] == "prey"
+
+
+@pytest.mark.parametrize("word,value", [("on", True), ("off", False), ("true", True),
+                                        ("false", False), ("True", True), ("OFF", False)])
+def test_recruit_accepts_on_off_true_false(word, value):
+    assert C.compose_one([f"recruit={word}"])["recruit"] is value
+
+
+# ------------------------------------------------------------------ grid expansion
+
+def test_the_users_grid_has_four_points_in_sweeper_order():
+    plan = C.expand(["prey_mass=3,4.5", "recruit=on,off"])
+    assert [(p.grid["prey_mass"], p.grid["recruit"]) for p in plan.points] == \
+        [(3.0, True), (3.0, False), (4.5, True), (4.5, False)]
+    assert plan.grid_keys == ["prey_mass", "recruit"]
+    assert [p.config["prey_mass"] for p in plan.points] == [3.0, 3.0, 4.5, 4.5]
+    assert [p.config["recruit"] for p in plan.points] == [True, False, True, False]
+    assert plan.points[1].overrides == ["prey_mass=3", "recruit=off"]
+
+
+def test_single_values_apply_to_every_point_and_are_not_grid_keys():
+    plan = C.expand(["prey_mass=3,4.5", "robot.motor.gear_ratio=25", "trials=7"])
+    assert len(plan.points) == 2 and plan.grid_keys == ["prey_mass"]
+    assert all(p.config["robot"]["motor"]["gear_ratio"] == 25.0 for p in plan.points)
+    assert plan.run["trials"] == 7 and plan.given == {"trials"}
+    assert plan.columns == ["prey_mass", "recruit", "n_robots"]
+
+
+def test_range_choice_and_nested_keys_sweep():
+    plan = C.expand(["n_robots=range(3,6)", "sensors.ir.noise_sigma=choice(0,0.1)"])
+    assert [(p.grid["n_robots"], p.grid["sensors.ir.noise_sigma"]) for p in plan.points] == \
+        [(3, 0.0), (3, 0.1), (4, 0.0), (4, 0.1), (5, 0.0), (5, 0.1)]
+    assert plan.columns == ["prey_mass", "recruit", "n_robots", "sensors.ir.noise_sigma"]
+
+
+def test_config_group_choices_sweep_with_glob():
+    plan = C.expand(["arena=glob(*)", "controller=thesis"])
+    assert [p.grid["arena"] for p in plan.points] == ["thesis"]
+    assert plan.points[0].config["arena"]["width_m"] == 14.0
+
+
+def test_no_overrides_is_one_point():
+    plan = C.expand([])
+    assert len(plan.points) == 1 and plan.grid_keys == []
+    assert plan.run == {"trials": 50, "seed": 0, "out": None, "quiet": False, "record": "prey"}
+
+
+# ------------------------------------------------------------------ mistakes
+
+BAD = [
+    # (overrides, a fragment the one-line message must hold)
+    (["prey_mas=3"], "prey_mas: unknown key; did you mean prey_mass?"),
+    (["robot.motor.gear=20"], "robot.motor.gear: unknown key; did you mean robot.motor.gear_ratio?"),
+    (["+foo=1"], "foo: unknown key"),
+    (["prey_mass=heavy"], "prey_mass=heavy: must be a number"),
+    (["n_robots=2.5"], "n_robots=2.5: must be a whole number"),
+    (["recruit=maybe"], "recruit=maybe: must be true/false"),
+    (["recruit=2"], "recruit=2: must be true/false"),
+    (["record=all"], "record=all: must be one of prey, robots"),
+    (["controller.strategy=ants"], "controller.strategy=ants: must be one of thesis"),
+    (["arena.start_x_m=3"], "arena.start_x_m=3: must be a list"),
+    (["arena=big"], "arena=big: no such option; available: thesis"),
+    (["prey_mass=-1"], "prey_mass=-1.0: must be > 0"),
+    (["controller.walk.speed=1.5"], "controller.walk.speed=1.5: must be in [0, 1]"),
+    (["controller.prepare.alpha_behind_deg=270"], "controller.prepare.alpha_behind_deg=270.0"),
+    (["controller.walk.turn_rate_hz=500"], "controller.walk.turn_rate_hz=500.0"),
+    (["prey_mass=range(1,1)"], "prey_mass=range(1,1): the sweep of prey_mass is empty"),
+    (["seed=1,2"], "seed=1,2: seed is a setting of the whole run"),
+    (["trials=0"], "trials=0: must be a whole number >= 1"),
+    (["seed=-1"], "seed=-1: must be a whole number"),
+    (["prey_mass=interval(1,5)"], "prey_mass=interval(1,5): interval sweeps need a sweeper"),
+    (["prey_mass=3,"], "prey_mass=3,: cannot parse"),
+    (["hydra.run.dir=x"], "hydra.run.dir=x: Hydra settings apply only with -m"),
+    (["~prey_mass"], "prey_mass"),
+]
+
+
+@pytest.mark.parametrize("overrides,fragment", BAD)
+def test_mistakes_are_one_line_config_errors_naming_the_key(overrides, fragment):
+    with pytest.raises(C.ConfigError) as e:
+        C.expand(overrides)
+    msg = str(e.value)
+    assert fragment in msg and "\n" not in msg
+
+
+def test_a_mistake_in_one_grid_point_stops_the_plan():
+    with pytest.raises(C.ConfigError, match="prey_mass=-3.0"):
+        C.expand(["prey_mass=3,-3"])
+
+
+def test_multirun_check_allows_what_hydra_handles():
+    plan = C.expand(["seed=1,2", "prey_mass=interval(1,5)", "hydra/launcher=basic"], multirun=True)
+    assert [p.config["seed"] for p in plan.points] == [1, 2]
+
+
+def test_keys_help_lists_every_key_with_its_type():
+    keys = dict(C.keys_help())
+    assert set(keys) == schema_paths()
+    assert keys["recruit"].startswith("true/false") and keys["record"] == "one of prey, robots"
