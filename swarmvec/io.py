@@ -1,0 +1,195 @@
+"""The one place that writes results, and reads them back.
+
+Every file is written atomically: to a hidden temp name in its final directory, then
+`os.replace`, so a reader (or an interrupted run) never sees half a file. Each Parquet
+file carries a `swarmvec` key in its schema metadata, so `read_table` can tell a results
+table from a foreign or corrupt file.
+
+Layout of a results directory:
+    trials.parquet, trajectories.parquet, [robots.parquet], config.yaml, manifest.json
+manifest.json is written last: its presence marks a complete run.
+
+Chunked writers (interrupt/resume) append `write_part(out, table, k)` files under
+`<table>.parts/` as trials complete and call `merge_parts` at the end; `read_table` reads
+the merged file, or the parts while no merged file exists yet.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from . import __version__
+from .config import ConfigError
+
+FORMAT = "swarmvec-results/1"
+TABLES = ("trials", "trajectories", "robots")
+MANIFEST = "manifest.json"
+CONFIG = "config.yaml"
+_META_KEY = b"swarmvec"
+
+
+class ResultsError(ValueError):
+    """A results directory or file that cannot be read as swarmvec results."""
+
+
+@dataclass
+class Target:
+    """An output directory made ready for a run; `discard()` undoes what prepare made."""
+    path: Path
+    created: list[Path]
+
+    def discard(self) -> None:
+        # only directories this run created, deepest first; an existing directory is left alone
+        for d in reversed(self.created):
+            shutil.rmtree(d, ignore_errors=True)
+
+
+def table_path(out: Path | str, table: str) -> Path:
+    return Path(out) / f"{table}.parquet"
+
+
+def prepare_out(out: Path | str, unique: bool = False) -> Target:
+    """Create `out` (and missing parents), check it is writable and holds no results yet.
+    With `unique`, `out` is a base name: the first of out, out-2, out-3, ... that this call
+    creates itself is used (safe against concurrent runs). Raises ConfigError naming `out`
+    otherwise, leaving nothing behind."""
+    path = Path(out).expanduser()
+    if path.exists() and not path.is_dir() and not unique:
+        raise ConfigError(f"out={out}: exists and is not a directory; give a directory path")
+    if not unique and path.is_dir() and any((path / n).exists() for n in (MANIFEST, "trials.parquet")):
+        raise ConfigError(f"out={out}: already holds results; give a new directory")
+    for d in path.parents:
+        if d.exists() and not d.is_dir():
+            raise ConfigError(f"out={out}: cannot write there ({d} is a file); give a directory path")
+    created = [d for d in reversed(path.parents) if not d.exists()]
+    target = Target(path, created)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        k = 1
+        while True:
+            try:
+                path.mkdir()
+                created.append(path)
+                break
+            except FileExistsError:
+                if not unique:
+                    break           # an existing directory without results: use it
+                k += 1
+                path = target.path = path.with_name(f"{Path(out).name}-{k}")
+        with tempfile.TemporaryFile(dir=path):
+            pass
+    except OSError as e:
+        target.discard()
+        raise ConfigError(f"out={out}: cannot write there ({e.strerror or e}); give a writable "
+                          f"directory") from None
+    return target
+
+
+def _atomic(path: Path, write) -> None:
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def write_table(df: pd.DataFrame, path: Path | str, table: str) -> None:
+    """One DataFrame as Parquet, atomically, tagged with swarmvec metadata."""
+    path = Path(path)
+    at = pa.Table.from_pandas(df, preserve_index=False)
+    tag = json.dumps({"format": FORMAT, "table": table, "swarmvec": __version__}).encode()
+    at = at.replace_schema_metadata({**(at.schema.metadata or {}), _META_KEY: tag})
+    _atomic(path, lambda tmp: pq.write_table(at, tmp))
+
+
+def write_text(text: str, path: Path | str) -> None:
+    _atomic(Path(path), lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+
+
+def write_json(obj, path: Path | str) -> None:
+    write_text(json.dumps(obj, indent=1, default=str) + "\n", path)
+
+
+def write_results(out: Path | str, frames: dict[str, pd.DataFrame], manifest: dict,
+                  config_yaml: str) -> None:
+    """All files of a run; the manifest last."""
+    out = Path(out)
+    for name, df in frames.items():
+        write_table(df, table_path(out, name), name)
+    write_text(config_yaml, out / CONFIG)
+    write_json(manifest, out / MANIFEST)
+
+
+def write_part(out: Path | str, table: str, k: int, df: pd.DataFrame) -> Path:
+    """Part k of a table written in chunks (e.g. as trials complete)."""
+    d = Path(out) / f"{table}.parts"
+    d.mkdir(exist_ok=True)
+    path = d / f"part-{k:06d}.parquet"
+    write_table(df, path, table)
+    return path
+
+
+def merge_parts(out: Path | str, table: str) -> Path:
+    """Concatenate the parts of a table, in order, into `<table>.parquet`; drop the parts."""
+    d = Path(out) / f"{table}.parts"
+    parts = sorted(d.glob("part-*.parquet"))
+    df = pd.concat([read_table(p, table) for p in parts], ignore_index=True)
+    path = table_path(out, table)
+    write_table(df, path, table)
+    shutil.rmtree(d)
+    return path
+
+
+def read_table(path: Path | str, table: str) -> pd.DataFrame:
+    """A swarmvec table; ResultsError with the reason for anything else."""
+    path = Path(path)
+    parts = path.with_suffix(".parts")
+    if not path.exists() and parts.is_dir():
+        return pd.concat([read_table(p, table) for p in sorted(parts.glob("part-*.parquet"))],
+                         ignore_index=True)
+    if not path.is_file():
+        raise ResultsError(f"{path}: no such file")
+    try:
+        at = pq.read_table(path)
+    except (pa.ArrowException, OSError) as e:
+        raise ResultsError(f"{path}: not a readable Parquet file ({_one_line(e)})") from None
+    meta = (at.schema.metadata or {}).get(_META_KEY)
+    try:
+        tag = json.loads(meta) if meta else None
+    except ValueError:
+        tag = None
+    if not tag or tag.get("format") != FORMAT:
+        raise ResultsError(f"{path}: a Parquet file, but not one written by swarmvec "
+                           f"(no '{FORMAT}' tag in its metadata)")
+    if tag.get("table") != table:
+        raise ResultsError(f"{path}: holds the swarmvec '{tag.get('table')}' table, not '{table}'")
+    return at.to_pandas()
+
+
+def read_json(path: Path | str) -> dict:
+    path = Path(path)
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ResultsError(f"{path}: no such file") from None
+    except (OSError, ValueError) as e:
+        raise ResultsError(f"{path}: not readable JSON ({_one_line(e)})") from None
+
+
+def _one_line(e: BaseException) -> str:
+    return " ".join(str(e).split()) or type(e).__name__
+
+
+__all__ = ["FORMAT", "TABLES", "ResultsError", "Target", "prepare_out", "write_table",
+           "write_text", "write_json", "write_results", "write_part", "merge_parts",
+           "read_table", "read_json", "table_path"]

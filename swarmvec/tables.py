@@ -1,0 +1,148 @@
+"""A finished Batch as DataFrames: one row per trial, one per recorded sample, and (with
+record=robots) one per robot per sample. Arrow-friendly dtypes throughout: bool,
+float64, int64 and strings; units in the names of the columns this module chooses.
+
+Per-trial metrics come from the engine's per-step counters (State), not from the
+decimated samples (SPEC section 5).
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from . import fsm as F
+from . import params as P
+from . import sensors
+from .batch import Batch
+from .engine import STATUS_ESCAPED, STATUS_NONFINITE, STATUS_OK
+
+STATUS_NAMES = {STATUS_OK: "ok", STATUS_NONFINITE: "nonfinite", STATUS_ESCAPED: "escaped"}
+LED_NAMES = {sensors.LED_OFF: "off", sensors.LED_WHITE: "white", sensors.LED_PURPLE: "purple",
+             sensors.LED_RECRUITER: "recruiter", sensors.LED_FLAGGED: "flagged"}
+OCC_COLUMNS = [f"occ_{name}" for name in F.STATE_NAMES]
+
+# trials.parquet after point, trial, seed and the grid columns
+METRIC_COLUMNS = [
+    "success",             # bool: transported within time_limit_s
+    "transported",         # bool: reached the nest at all before the step cap
+    "transport_time_s",    # NaN if never transported
+    "time_limit_s",        # sim.time_limit_s_per_kg * prey_mass
+    "path_length_m",       # prey centroid path, summed every step
+    "path_efficiency",     # path_length_m / (|prey0 - nest| - sim.success_dist_m)
+    "steps",
+    "sim_time_s",          # steps * dt
+    "first_discovery_s",   # first time any robot saw the prey; NaN if never
+    "recruitments",        # entries into recruit_out
+    "mean_pushers",        # robots in a pushing state, averaged over the trial's steps
+    "final_nest_dist_m",   # |prey - nest| when the trial ended
+    "status",              # ok | nonfinite | escaped
+] + OCC_COLUMNS            # fraction of robot-steps spent in each FSM state
+ID_COLUMNS = ["point", "trial", "seed"]
+
+
+def grid_frame(grids: list[dict]) -> pd.DataFrame:
+    """One row per grid point (index = point id), one column per grid column, with the
+    dtypes pandas infers from the values (bool, float64, int64, str)."""
+    g = pd.DataFrame(grids)
+    g.index.name = "point"
+    return g
+
+
+def _per_trial(grid: pd.DataFrame, point: np.ndarray) -> pd.DataFrame:
+    return grid.iloc[point].reset_index(drop=True)
+
+
+def trials(b: Batch, grid: pd.DataFrame) -> pd.DataFrame:
+    """One row per trial of the finished batch `b`."""
+    st, ph = b.state, b.params.phys[b.point]
+    dt = ph[:, P.DT]
+    steps = st.step.astype(np.int64)
+    reached = st.transport_step >= 0
+    t_transport = np.where(reached, st.transport_step * dt, np.nan)
+    limit = ph[:, P.TIME_LIMIT]
+    straight = np.hypot(ph[:, P.PREY_X0] - ph[:, P.NEST_X], ph[:, P.PREY_Y0] - ph[:, P.NEST_Y]) \
+        - ph[:, P.SUCCESS_DIST]
+    steps_f = np.maximum(steps, 1).astype(np.float64)          # a trial has >= 1 step when done
+    robot_steps = steps_f * st.n_active
+    pusher = b.params.pusher[b.point]                           # (n_trials, n_states)
+    cols = {
+        "point": b.point.astype(np.int64),
+        "trial": b.trial.astype(np.int64),
+        "seed": b.seeds.astype(np.int64),      # derived seeds are < 2**63 (rng.py)
+    }
+    df = pd.DataFrame(cols)
+    df = pd.concat([df, _per_trial(grid, b.point)], axis=1)
+    metrics = {
+        "success": reached & (t_transport <= limit + 1e-9),
+        "transported": reached.copy(),
+        "transport_time_s": t_transport,
+        "time_limit_s": limit,
+        "path_length_m": st.path_m.astype(np.float64),
+        "path_efficiency": st.path_m / straight,
+        "steps": steps,
+        "sim_time_s": steps * dt,
+        "first_discovery_s": np.where(st.first_seen_step >= 0, st.first_seen_step * dt, np.nan),
+        "recruitments": st.entries[:, F.S_RECRUIT_OUT].astype(np.int64),
+        "mean_pushers": (st.occupancy * pusher).sum(axis=1) / steps_f,
+        "final_nest_dist_m": np.hypot(st.prey_x - ph[:, P.NEST_X], st.prey_y - ph[:, P.NEST_Y]),
+        "status": [STATUS_NAMES.get(int(s), str(int(s))) for s in st.status],
+    }
+    for k, name in enumerate(OCC_COLUMNS):
+        metrics[name] = st.occupancy[:, k] / robot_steps
+    return pd.concat([df, pd.DataFrame(metrics)], axis=1)
+
+
+def _samples(b: Batch):
+    """(trial index, sample index, t_s) of every recorded sample inside its trial."""
+    valid = np.isfinite(b.rec.prey_x)          # NaN past a trial's end
+    ti, ki = np.nonzero(valid)
+    ph = b.params.phys[b.point[ti]]
+    return ti, ki, ki * ph[:, P.RECORD_EVERY] * ph[:, P.DT]
+
+
+def trajectories(b: Batch, grid: pd.DataFrame) -> pd.DataFrame:
+    """Long format: one row per recorded prey sample (sample k at t = k * record_every_s)."""
+    ti, ki, t_s = _samples(b)
+    df = pd.DataFrame({"point": b.point[ti].astype(np.int64), "trial": b.trial[ti].astype(np.int64)})
+    df = pd.concat([df, _per_trial(grid, b.point[ti])], axis=1)
+    rec = b.rec
+    df["t_s"] = t_s
+    df["prey_x"] = rec.prey_x[ti, ki]
+    df["prey_y"] = rec.prey_y[ti, ki]
+    df["prey_speed"] = rec.prey_speed[ti, ki]
+    df["pushers"] = rec.pushers[ti, ki].astype(np.int64)
+    return df
+
+
+def robots(b: Batch) -> pd.DataFrame:
+    """Long format: one row per robot per recorded sample (needs record=robots)."""
+    rec = b.rec
+    if rec.robot_x.shape[1] == 0:
+        raise ValueError("the batch was run without robot records (record=robots)")
+    n_rob = rec.robot_x.shape[2]
+    valid = np.isfinite(rec.prey_x)[:, :, None] & \
+        (np.arange(n_rob)[None, None, :] < b.state.n_active[:, None, None])
+    ti, ki, ri = np.nonzero(valid)
+    ph = b.params.phys[b.point[ti]]
+    state_names = np.array(F.STATE_NAMES, dtype=object)
+    led_names = np.array([LED_NAMES[k] for k in range(sensors.N_LED)], dtype=object)
+    return pd.DataFrame({
+        "point": b.point[ti].astype(np.int64),
+        "trial": b.trial[ti].astype(np.int64),
+        "t_s": ki * ph[:, P.RECORD_EVERY] * ph[:, P.DT],
+        "robot": ri.astype(np.int64),
+        "x_m": rec.robot_x[ti, ki, ri].astype(np.float64),
+        "y_m": rec.robot_y[ti, ki, ri].astype(np.float64),
+        "phi_rad": rec.robot_phi[ti, ki, ri].astype(np.float64),
+        "state": state_names[rec.robot_state[ti, ki, ri]],
+        "led": led_names[rec.robot_led[ti, ki, ri]],
+    })
+
+
+def frames(b: Batch, grids: list[dict]) -> dict[str, pd.DataFrame]:
+    """All tables of a finished batch; `grids[g]` maps grid column -> value at point g."""
+    grid = grid_frame(grids)
+    out = {"trials": trials(b, grid), "trajectories": trajectories(b, grid)}
+    if b.rec.robot_x.shape[1] > 0:
+        out["robots"] = robots(b)
+    return out

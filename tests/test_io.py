@@ -1,0 +1,98 @@
+"""The results writer: atomic files, tagged Parquet, clear errors for foreign or corrupt
+files, output directories that are checked before a run and removed if it fails."""
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from swarmvec import io
+from swarmvec.config import ConfigError
+
+
+def frame(n=5, start=0) -> pd.DataFrame:
+    return pd.DataFrame({"trial": np.arange(start, start + n, dtype=np.int64),
+                         "success": np.arange(n) % 2 == 0, "t_s": np.linspace(0, 1, n),
+                         "status": ["ok"] * n})
+
+
+def test_table_round_trip_keeps_dtypes_and_leaves_no_temp_files(tmp_path):
+    df = frame()
+    io.write_table(df, tmp_path / "trials.parquet", "trials")
+    back = io.read_table(tmp_path / "trials.parquet", "trials")
+    pd.testing.assert_frame_equal(back, df, check_dtype=False)
+    assert back["trial"].dtype == np.int64 and back["success"].dtype == bool
+    assert back["t_s"].dtype == np.float64
+    assert pd.read_parquet(tmp_path / "trials.parquet").shape == df.shape   # plain pandas reads it
+    assert sorted(os.listdir(tmp_path)) == ["trials.parquet"]
+
+
+def test_failed_write_keeps_the_old_file_and_no_temp(tmp_path, monkeypatch):
+    path = tmp_path / "trials.parquet"
+    io.write_table(frame(3), path, "trials")
+
+    def boom(at, where):
+        open(where, "wb").write(b"half a file")
+        raise OSError("disk full")
+    monkeypatch.setattr(io.pq, "write_table", boom)
+    with pytest.raises(OSError):
+        io.write_table(frame(9), path, "trials")
+    assert len(io.read_table(path, "trials")) == 3
+    assert sorted(os.listdir(tmp_path)) == ["trials.parquet"]
+
+
+def test_foreign_parquet_is_rejected_with_the_reason(tmp_path):
+    frame().to_parquet(tmp_path / "trials.parquet")
+    with pytest.raises(io.ResultsError, match="not one written by swarmvec"):
+        io.read_table(tmp_path / "trials.parquet", "trials")
+
+
+def test_corrupt_parquet_is_rejected_with_the_reason(tmp_path):
+    (tmp_path / "trials.parquet").write_bytes(b"PAR1 this is not parquet")
+    with pytest.raises(io.ResultsError, match="not a readable Parquet file"):
+        io.read_table(tmp_path / "trials.parquet", "trials")
+
+
+def test_a_table_read_under_the_wrong_name_is_rejected(tmp_path):
+    io.write_table(frame(), tmp_path / "x.parquet", "trajectories")
+    with pytest.raises(io.ResultsError, match="'trajectories' table, not 'trials'"):
+        io.read_table(tmp_path / "x.parquet", "trials")
+
+
+def test_parts_are_read_in_order_then_merged_into_one_file(tmp_path):
+    for k in range(3):
+        io.write_part(tmp_path, "trials", k, frame(2, start=2 * k))
+    parts = io.read_table(tmp_path / "trials.parquet", "trials")     # no merged file yet
+    assert parts["trial"].tolist() == list(range(6))
+    io.merge_parts(tmp_path, "trials")
+    assert sorted(os.listdir(tmp_path)) == ["trials.parquet"]
+    assert io.read_table(tmp_path / "trials.parquet", "trials")["trial"].tolist() == list(range(6))
+
+
+def test_prepare_out_creates_missing_parents_and_discard_removes_only_those(tmp_path):
+    t = io.prepare_out(tmp_path / "a" / "b")
+    assert (tmp_path / "a" / "b").is_dir()
+    t.discard()
+    assert not (tmp_path / "a").exists() and tmp_path.is_dir()
+
+
+def test_prepare_out_accepts_an_existing_empty_directory_and_leaves_it(tmp_path):
+    t = io.prepare_out(tmp_path)
+    t.discard()
+    assert tmp_path.is_dir()
+
+
+@pytest.mark.parametrize("make,fragment", [
+    (lambda p: (p / "f").write_text("x") and p / "f", "not a directory"),
+    (lambda p: (p / "f").write_text("x") and p / "f" / "sub", "cannot write there"),
+    (lambda p: (p / "manifest.json").write_text("{}") and p, "already holds results"),
+])
+def test_prepare_out_rejects_unusable_directories(tmp_path, make, fragment):
+    out = make(tmp_path)
+    before = sorted(os.listdir(tmp_path))
+    with pytest.raises(ConfigError, match=fragment) as e:
+        io.prepare_out(out)
+    assert str(e.value).startswith(f"out={out}")
+    assert sorted(os.listdir(tmp_path)) == before
