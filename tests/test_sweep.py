@@ -1,0 +1,278 @@
+"""The sweep end to end: grid -> one batch -> trials/trajectories/manifest/config in out/,
+through the Python API and the command; bad input is one stderr line and exit code 2."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from omegaconf import OmegaConf
+
+import swarmvec
+from swarmvec import analysis, fsm
+from swarmvec import sweep as sweep_cli
+from swarmvec.config import ConfigError
+from swarmvec.rng import derive_trial_seed
+
+ROOT = Path(__file__).resolve().parent.parent
+FAST = ["sim.max_steps=3000"]                 # 30 s of simulated time: seconds of wall time
+OVERRIDES = ["prey_mass=3,4.5", "recruit=on,off", *FAST]
+TRIALS, SEED = 3, 5
+GRID = [(3.0, True), (3.0, False), (4.5, True), (4.5, False)]
+
+
+def command(*args, cwd=None, timeout=300):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.Popen([sys.executable, "-m", "swarmvec.sweep", *args], cwd=cwd or ROOT,
+                            env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def finish(p, timeout=300):
+    out, err = p.communicate(timeout=timeout)
+    return p.returncode, out, err
+
+
+@pytest.fixture(scope="module")
+def sweep(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sweep") / "run"
+    trials, traj = swarmvec.run(OVERRIDES, trials=TRIALS, seed=SEED, out=out)
+    return out, trials, traj
+
+
+# ------------------------------------------------------------------ the grid and the tables
+
+def test_the_grid_has_four_points_of_n_trials_each(sweep):
+    _, trials, _ = sweep
+    assert len(trials) == 4 * TRIALS
+    per = trials.groupby("point").agg(n=("trial", "size"), m=("prey_mass", "first"),
+                                      r=("recruit", "first"))
+    assert per["n"].tolist() == [TRIALS] * 4
+    assert list(zip(per["m"], per["r"])) == GRID
+    assert trials.groupby("point")["trial"].apply(list).tolist() == [list(range(TRIALS))] * 4
+
+
+def test_trials_parquet_schema_and_dtypes(sweep):
+    out, _, _ = sweep
+    t = pd.read_parquet(out / "trials.parquet")
+    expect = {"point": "int64", "trial": "int64", "seed": "int64", "prey_mass": "float64",
+              "recruit": "bool", "n_robots": "int64", "success": "bool", "transported": "bool",
+              "transport_time_s": "float64", "time_limit_s": "float64", "path_length_m": "float64",
+              "path_efficiency": "float64", "steps": "int64", "sim_time_s": "float64",
+              "first_discovery_s": "float64", "recruitments": "int64", "mean_pushers": "float64",
+              "final_nest_dist_m": "float64"}
+    expect.update({f"occ_{s}": "float64" for s in fsm.STATE_NAMES})
+    assert {c: str(t[c].dtype) for c in expect} == expect
+    assert pd.api.types.is_string_dtype(t["status"]) and set(t["status"]) <= {"ok", "nonfinite", "escaped"}
+
+
+def test_trial_metrics_agree_with_their_definitions(sweep):
+    _, t, _ = sweep
+    straight = math.hypot(11.5 - 1.2, 7.5 - 1.2) - 0.8                 # 11.27 m
+    assert np.allclose(t["path_efficiency"], t["path_length_m"] / straight)
+    assert t["time_limit_s"].tolist() == [100.0 * m for m in t["prey_mass"]]
+    assert (t["transport_time_s"].isna() == ~t["transported"]).all()
+    assert (t["success"] <= t["transported"]).all()
+    assert (t["steps"] <= 3000).all() and np.allclose(t["sim_time_s"], t["steps"] * 0.01)
+    occ = t[[f"occ_{s}" for s in fsm.STATE_NAMES]].sum(axis=1)
+    assert np.allclose(occ, 1.0)
+    assert ((t["mean_pushers"] >= 0) & (t["mean_pushers"] <= t["n_robots"])).all()
+    assert t["seed"].tolist() == [derive_trial_seed(SEED, k) for k in t["trial"]]
+    assert (t[t["recruit"] == False]["recruitments"] == 0).all()     # noqa: E712
+
+
+def test_trajectories_are_long_format_without_rows_past_the_end(sweep):
+    out, trials, _ = sweep
+    tj = pd.read_parquet(out / "trajectories.parquet")
+    assert list(tj.columns) == ["point", "trial", "prey_mass", "recruit", "n_robots", "t_s",
+                                "prey_x", "prey_y", "prey_speed", "pushers"]
+    assert str(tj["pushers"].dtype) == "int64" and str(tj["recruit"].dtype) == "bool"
+    assert not tj[["prey_x", "prey_y", "prey_speed"]].isna().any().any()
+    for (g, k), p in tj.groupby(["point", "trial"]):
+        steps = int(trials[(trials["point"] == g) & (trials["trial"] == k)]["steps"].iloc[0])
+        assert np.allclose(p["t_s"], np.arange(len(p)) * 0.1)        # sample k at k * 0.1 s
+        assert len(p) == steps // 10 + 1
+    first = tj[tj["t_s"] == 0]
+    assert np.allclose(first["prey_x"], 11.5) and np.allclose(first["prey_y"], 7.5)
+
+
+def test_returned_frames_are_the_written_tables(sweep):
+    out, trials, traj = sweep
+    t, tj = analysis.load(out)
+    pd.testing.assert_frame_equal(t, trials, check_dtype=False)
+    pd.testing.assert_frame_equal(tj, traj, check_dtype=False)
+
+
+def test_manifest_lists_every_grid_point_its_seeds_and_versions(sweep):
+    out, _, _ = sweep
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["n_points"] == 4 and m["trials_per_point"] == TRIALS and m["master_seed"] == SEED
+    assert m["overrides"] == OVERRIDES and m["grid_keys"] == ["prey_mass", "recruit"]
+    seeds = [derive_trial_seed(SEED, k) for k in range(TRIALS)]
+    for p, (mass, rec) in zip(m["points"], GRID):
+        assert p["grid"] == {"prey_mass": mass, "recruit": rec}
+        assert p["overrides"][:2] == [f"prey_mass={mass:g}", f"recruit={'on' if rec else 'off'}"]
+        assert p["config"]["prey_mass"] == mass and p["config"]["recruit"] is rec
+        assert p["config"]["sim"]["max_steps"] == 3000 and p["seeds"] == seeds
+    assert {"swarmvec", "numba", "numpy"} <= set(m["versions"])
+    assert m["versions"]["swarmvec"] == swarmvec.__version__
+    assert "git" in m and m["wall_time_s"] > 0
+    assert (m["git"] is None) or len(m["git"]["commit"]) == 40
+
+
+def test_config_yaml_is_the_resolved_config(sweep):
+    out, _, _ = sweep
+    cfg = OmegaConf.to_container(OmegaConf.load(out / "config.yaml"))
+    assert cfg["trials"] == TRIALS and cfg["seed"] == SEED and cfg["sim"]["max_steps"] == 3000
+    assert cfg["arena"]["nest_x_m"] == 1.2 and "recruit" in cfg
+    assert "prey_mass=3,4.5 recruit=on,off" in (out / "config.yaml").read_text()
+
+
+def test_same_seed_gives_identical_tables_and_another_seed_does_not(sweep, tmp_path):
+    _, trials, traj = sweep
+    t2, tj2 = swarmvec.run(OVERRIDES, trials=TRIALS, seed=SEED, out=tmp_path / "again")
+    pd.testing.assert_frame_equal(t2, trials)
+    pd.testing.assert_frame_equal(tj2, traj)
+    t3, _ = swarmvec.run(OVERRIDES, trials=TRIALS, seed=SEED + 1)
+    assert not t3["seed"].equals(trials["seed"])
+
+
+def test_a_trial_is_the_same_alone_as_in_the_grid(sweep):
+    _, trials, traj = sweep
+    t1, tj1 = swarmvec.run(["prey_mass=4.5", "recruit=off", *FAST], trials=TRIALS, seed=SEED)
+    mine = trials[trials["point"] == 3].drop(columns="point").reset_index(drop=True)
+    pd.testing.assert_frame_equal(t1.drop(columns="point"), mine)
+
+
+def test_record_robots_adds_robot_poses_and_states(tmp_path):
+    out = tmp_path / "rob"
+    trials, _ = swarmvec.run(["n_robots=3,5", "sim.max_steps=500"], trials=2, seed=1, out=out,
+                             record="robots")
+    rob = analysis.load_robots(out)
+    assert list(rob.columns) == ["point", "trial", "t_s", "robot", "x_m", "y_m", "phi_rad",
+                                 "state", "led"]
+    assert set(rob["state"]) <= set(fsm.STATE_NAMES)
+    per = rob.groupby(["point", "trial"])["robot"].nunique()
+    assert per.tolist() == [3, 3, 5, 5]
+    assert len(rob) == (3 * 2 + 5 * 2) * 51
+    assert ((rob["x_m"] > 0) & (rob["x_m"] < 14)).all()
+    assert "robots" in json.loads((out / "manifest.json").read_text())["files"]
+
+
+def test_without_out_nothing_is_written(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    trials, _ = swarmvec.run(["sim.max_steps=200"], trials=2)
+    assert len(trials) == 2 and os.listdir(tmp_path) == []
+
+
+def test_a_setting_given_twice_is_an_error():
+    with pytest.raises(ConfigError, match="trials: given twice"):
+        swarmvec.run(["trials=3"], trials=4)
+
+
+def test_too_many_robots_for_the_start_box_is_a_config_error(tmp_path):
+    with pytest.raises(ConfigError, match="n_robots=500"):
+        swarmvec.run(["n_robots=500", *FAST], trials=1, out=tmp_path / "x")
+    assert not (tmp_path / "x").exists()
+
+
+# ------------------------------------------------------------------ the command
+
+@pytest.mark.slow
+def test_the_command_runs_the_grid_and_prints_the_thesis_table(tmp_path):
+    out = tmp_path / "cli"
+    rc, stdout, stderr = finish(command(*OVERRIDES, "trials=2", "seed=3", f"out={out}", "quiet=true"))
+    assert rc == 0, stderr
+    assert stderr == ""                                   # quiet: no progress bar
+    assert "with recruitment" in stdout and "without recruitment" in stdout
+    assert "48/50" in stdout and "186.7 ± 25.6" in stdout and str(out) in stdout
+    assert {"trials.parquet", "trajectories.parquet", "manifest.json", "config.yaml"} <= \
+        set(os.listdir(out))
+    t, _ = analysis.load(out)
+    assert len(t) == 8 and t["seed"].tolist() == [derive_trial_seed(3, k % 2) for k in range(8)]
+
+
+@pytest.mark.slow
+def test_the_command_defaults_out_to_a_new_directory_under_results(tmp_path):
+    runs = [command("sim.max_steps=100", "trials=1", cwd=tmp_path) for _ in range(2)]
+    for p in runs:
+        rc, _, err = finish(p)
+        assert rc == 0, err
+    made = sorted(os.listdir(tmp_path / "results"))
+    assert len(made) == 2 and all(d.startswith("sweep-") for d in made)
+
+
+def test_help_lists_the_main_keys(capsys):
+    assert sweep_cli.main(["--help"]) == 0
+    out = capsys.readouterr().out
+    for key in ("prey_mass=3.0", "recruit=true", "trials=50", "seed=0", "out=null", "n_robots=5",
+                "quiet=false", "record=prey", "-m, --multirun"):
+        assert key in out
+
+
+def bad_cases(root: Path) -> dict:
+    """case -> (arguments, out dir, what the one stderr line must name)."""
+    (root / "afile").write_text("x")
+    (root / "used").mkdir()
+    (root / "used" / "manifest.json").write_text("{}")
+    return {
+        "unknown key": (["prey_mas=3"], root / "o1", "prey_mas: unknown key; did you mean prey_mass?"),
+        "wrong type": (["prey_mass=heavy"], root / "o2", "prey_mass=heavy: must be a number"),
+        "wrong bool": (["recruit=maybe"], root / "o3", "recruit=maybe: must be true/false"),
+        "out of range": (["prey_mass=3,-4.5"], root / "o4", "prey_mass=-4.5: must be > 0"),
+        "empty grid": (["prey_mass=range(1,1)"], root / "o5",
+                       "prey_mass=range(1,1): the sweep of prey_mass is empty"),
+        "unwritable out": ([], root / "afile" / "sub", "cannot write there"),
+        "out holds results": ([], root / "used", "already holds results"),
+        "too many robots": (["n_robots=500"], root / "o6", "n_robots=500"),
+        "swept seed": (["seed=1,2"], root / "o7", "seed=1,2"),
+        "unknown option": (["--frobnicate"], root / "o8", "--frobnicate: unknown option"),
+    }
+
+
+CASES = ["unknown key", "wrong type", "wrong bool", "out of range", "empty grid", "unwritable out",
+         "out holds results", "too many robots", "swept seed", "unknown option"]
+
+
+def check_rejected(rc, stdout, stderr, out, fragment):
+    assert rc == 2, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1, stderr
+    assert "Traceback" not in stderr and lines[0].startswith("swarmvec.sweep: error: ")
+    assert fragment in lines[0]
+    assert stdout == ""
+    if out.name == "used":
+        assert os.listdir(out) == ["manifest.json"]
+    else:
+        assert not out.exists()
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_bad_input_is_one_stderr_line_exit_2_and_no_output(case, tmp_path, capsys):
+    args, out, fragment = bad_cases(tmp_path)[case]
+    rc = sweep_cli.main([*args, *FAST, "trials=1", f"out={out}"])
+    cap = capsys.readouterr()
+    check_rejected(rc, cap.out, cap.err, out, fragment)
+
+
+@pytest.fixture(scope="module")
+def bad_runs(tmp_path_factory):
+    """Every bad command as its own process, as many at a time as there are cores."""
+    cases = bad_cases(tmp_path_factory.mktemp("bad"))
+    done, todo = {}, list(cases)
+    while todo:
+        now, todo = todo[:os.cpu_count() or 1], todo[os.cpu_count() or 1:]
+        procs = {k: command(*cases[k][0], *FAST, "trials=1", f"out={cases[k][1]}") for k in now}
+        done.update({k: (*finish(p), *cases[k][1:]) for k, p in procs.items()})
+    return done
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", CASES)
+def test_bad_command_exits_2_with_one_stderr_line_and_no_output(bad_runs, case):
+    check_rejected(*bad_runs[case])
