@@ -241,18 +241,21 @@ def fig_snapshot(cfg: dict, frame: pd.DataFrame, zoom: bool = True):
         draw_arena(ax, cfg)
         draw_prey(ax, cfg, frame.attrs["prey_x"], frame.attrs["prey_y"])
         draw_robots(ax, cfg, frame, detail=True)
-        if k == 1:
-            xs = np.r_[frame["x_m"], frame.attrs["prey_x"]]
-            ys = np.r_[frame["y_m"], frame.attrs["prey_y"]]
-            pad = 1.3
+        if k == 1:          # close in on the prey and the robots near it
+            px, py = frame.attrs["prey_x"], frame.attrs["prey_y"]
+            near = np.hypot(frame["x_m"] - px, frame["y_m"] - py) < cfg["prey"]["radius_m"] + 1.5
+            xs = np.r_[frame["x_m"][near], px]
+            ys = np.r_[frame["y_m"][near], py]
+            pad = cfg["prey"]["radius_m"] + 0.5
             ax.set_xlim(xs.min() - pad, xs.max() + pad)
             ax.set_ylim(ys.min() - pad, ys.max() + pad)
+            ax.set_title("near the prey", fontsize=9)
     handles = [Circle((0, 0), 1, fc=c, ec="k", label=f"LED {n}") for n, c in LED_COLOURS.items()]
-    axes.flat[-1].legend(handles=handles, loc="upper left", fontsize=7, framealpha=0.9)
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8, frameon=False)
     states = ", ".join(f"{s}: {n}" for s, n in frame["state"].value_counts().items())
     fig.suptitle(f"Snapshot at t = {frame.attrs['t_s']:.1f} s ({states}); thesis Fig. 2.4",
                  fontsize=10)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     return fig
 
 

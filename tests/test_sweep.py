@@ -276,3 +276,50 @@ def bad_runs(tmp_path_factory):
 @pytest.mark.parametrize("case", CASES)
 def test_bad_command_exits_2_with_one_stderr_line_and_no_output(bad_runs, case):
     check_rejected(*bad_runs[case])
+
+
+# ------------------------------------------------------------------ progress
+
+class FakeTTY:
+    def __init__(self):
+        self.text = ""
+
+    def isatty(self):
+        return True
+
+    def write(self, s):
+        self.text += s
+
+    def flush(self):
+        pass
+
+
+def fake_batch(done):
+    from types import SimpleNamespace
+    return SimpleNamespace(state=SimpleNamespace(done=np.array(done)))
+
+
+def test_progress_shows_trials_done_simulated_time_and_eta():
+    from swarmvec import params as P
+    from swarmvec.progress import Progress
+    phys = np.zeros((1, P.N_PHYS))
+    phys[0, P.DT], phys[0, P.MAX_STEPS] = 0.01, 50_000
+    tty = FakeTTY()
+    with Progress(4, phys, quiet=False, file=tty) as prog:
+        prog(fake_batch([False] * 4), 1000)
+        prog(fake_batch([True, False, False, False]), 2000)
+    last = tty.text.replace("\r", "\n").strip().splitlines()[-1]
+    assert "1/4 trials" in last and "sim 20/500 s" in last and "ETA <" in last
+
+
+@pytest.mark.parametrize("quiet,tty", [(True, True), (False, False)])
+def test_progress_is_silent_when_quiet_or_not_a_terminal(quiet, tty):
+    from swarmvec import params as P
+    from swarmvec.progress import Progress
+    phys = np.zeros((1, P.N_PHYS))
+    phys[0, P.DT], phys[0, P.MAX_STEPS] = 0.01, 1000
+    f = FakeTTY()
+    f.isatty = lambda: tty
+    with Progress(2, phys, quiet=quiet, file=f) as prog:
+        prog(fake_batch([True, True]), 1000)
+    assert f.text == ""
