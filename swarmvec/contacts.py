@@ -36,6 +36,7 @@ def resolve(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, i
     Returns the number of impulses applied (for statistics)."""
     hits = 0
     for _ in range(iters):
+        before = hits
         for a in range(n_bodies):
             for b in range(a + 1, n_bodies):
                 e = min(rest[a], rest[b])
@@ -48,6 +49,8 @@ def resolve(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, i
                     vy[b] += j * ny * inv_m[b]
                     hits += 1
             hits += wall_impulse(a, px, py, vx, vy, rad, rest, width, height, wall_e, dt)
+        if hits == before:      # nothing changed: the remaining passes would find the same
+            break
     return hits
 
 

@@ -139,7 +139,7 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
                 any_seen = True
                 prey_lost[i] = 0
                 a = phi_est[i] + cam[CF_PREY_B]
-                reach = cam[CF_PREY_D] + prey_r + rr
+                reach = cam[CF_PREY_D] + prey_r      # camera to rim, plus the radius
                 mem_px[i] = x_est[i] + reach * np.cos(a)
                 mem_py[i] = y_est[i] + reach * np.sin(a)
             else:
@@ -239,7 +239,10 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
             st.done[t] = True
         elif s >= max_steps:
             st.done[t] = True
-        if not (np.isfinite(st.prey_x[t]) and np.isfinite(st.prey_y[t]) and np.isfinite(x[0])):
+        finite = np.isfinite(st.prey_x[t]) and np.isfinite(st.prey_y[t])
+        for i in range(n):
+            finite = finite and np.isfinite(x[i]) and np.isfinite(y[i]) and np.isfinite(phi[i])
+        if not finite:
             st.status[t] = STATUS_NONFINITE
             st.done[t] = True
     st.step[t] = s

@@ -95,7 +95,8 @@ def allocate_records(n_trials: int, n_rec: int, n_robots: int, robots: bool) -> 
 
 @njit(cache=True)
 def _place(t, seed, n, p, x, y, phi):
-    """Start poses of trial t: uniform in the start box without overlap (rejection),
+    """Start poses of trial t: uniform in the start box without overlap with each other
+    or the prey (rejection),
     heading uniform in [-h, h] (thesis Table 4.1). Returns False if they do not fit."""
     r = p[P.ROBOT_R]
     for i in range(n):
@@ -104,7 +105,8 @@ def _place(t, seed, n, p, x, y, phi):
         for attempt in range(20000):
             cx = p[P.START_X0] + (p[P.START_X1] - p[P.START_X0]) * uniform(key, attempt, STREAM_INIT, 0)
             cy = p[P.START_Y0] + (p[P.START_Y1] - p[P.START_Y0]) * uniform(key, attempt, STREAM_INIT, 1)
-            ok = True
+            # clear of the prey too (a prey moved over the start box)
+            ok = (cx - p[P.PREY_X0]) ** 2 + (cy - p[P.PREY_Y0]) ** 2 >= (p[P.PREY_R] + r) ** 2
             for j in range(i):
                 if (cx - x[t, j]) ** 2 + (cy - y[t, j]) ** 2 < (2.0 * r) ** 2:
                     ok = False
@@ -130,8 +132,8 @@ def initial(phys: np.ndarray, point: np.ndarray, seeds: np.ndarray, n_active: np
         n = int(n_active[t])
         if not _place(t, np.uint64(seeds[t]), n, p, st.x, st.y, st.phi):
             raise P.ParamError(f"n_robots={n}: that many robots of radius {p[P.ROBOT_R]} m do "
-                               f"not fit without overlap in the start box arena.start_x_m x "
-                               f"arena.start_y_m")
+                               f"not fit without overlap (with each other and the prey) in the "
+                               f"start box arena.start_x_m x arena.start_y_m")
         st.prey_x[t] = p[P.PREY_X0]
         st.prey_y[t] = p[P.PREY_Y0]
     st.x_est[:] = st.x

@@ -173,9 +173,6 @@ def test_start_poses_are_in_the_box_without_overlap():
     assert np.array_equal(st.x_est, st.x) and np.array_equal(st.phi_est, st.phi)
 
 
-@pytest.mark.xfail(strict=True, reason="state._place checks robots against each other only: "
-                   "with the prey over the start box robots start inside the prey, and "
-                   "params.validate does not reject that set-up")
 def test_start_poses_never_overlap_the_prey():
     """A prey placed over the start box must either be rejected by name or the robots
     placed clear of it; robots must never start inside the prey."""
