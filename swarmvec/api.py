@@ -7,6 +7,7 @@ thin layer over `execute`.
 """
 from __future__ import annotations
 
+import json
 import os
 import platform
 import shlex
@@ -15,6 +16,7 @@ import time
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 import pandas as pd
@@ -25,6 +27,7 @@ from . import batch as B
 from . import params as P
 from .config import ConfigError, Plan, check_run, expand
 from .progress import Progress
+from .rng import derive_trial_seed
 from .schema import RUN_KEYS
 
 
@@ -77,41 +80,204 @@ def settle(plan: Plan, given: dict, defaults: dict | None = None) -> dict:
     return s
 
 
+class Interrupted(KeyboardInterrupt):
+    """The run was stopped (Ctrl-C, SIGTERM) after `done` of `total` trials were saved in
+    `out` (None: nothing was kept); the same command with the same out resumes it."""
+
+    def __init__(self, signum: int, done: int = 0, total: int = 0, out: Path | None = None):
+        super().__init__(signum)
+        self.signum, self.done, self.total, self.out = signum, done, total, out
+
+
 def execute(plan: Plan, settings: dict, argv: list[str] | None = None,
-            chunk_steps: int = 1000, unique_out: bool = False) -> Result:
+            chunk_steps: int = 1000, unique_out: bool = False,
+            on_chunk: Callable[[dict], None] | None = None) -> Result:
     """Run every trial of every grid point of `plan` in one batch; write `settings["out"]`
-    (with `unique_out`, a base name made unique, see io.prepare_out)."""
+    (with `unique_out`, a base name made unique, see io.prepare_out).
+
+    With an out, the trials finished in each chunk of `chunk_steps` steps are written at
+    once as part files (atomically), and an out that holds an interrupted run of the same
+    config is resumed: its finished trials are skipped, the rest run, and the merged tables
+    equal those of an uninterrupted run. A different config there is a ConfigError.
+    `on_chunk(info)` is called after each chunk (tests: interruption, memory)."""
     started = datetime.now(timezone.utc)
     t0 = time.perf_counter()
     cfgs = [p.config for p in plan.points]
     _check_memory(cfgs, settings)
-    try:
-        b = B.make_batch(cfgs, settings["trials"], settings["seed"],
-                         record_robots=settings["record"] == "robots")
-    except P.ParamError as e:
-        raise ConfigError(str(e)) from None
-    # the out directory is made only once everything else has been checked
-    target = None
-    if settings["out"] is not None:
-        target = io.prepare_out(settings["out"], unique=unique_out)
-        settings = {**settings, "out": str(target.path)}
     for p in plan.points:          # the configs say what actually ran
         p.config.update({k: settings[k] for k in RUN_KEYS})
-    try:
+    n_total = settings["trials"] * len(cfgs)
+    ids = np.stack([np.repeat(np.arange(len(cfgs)), settings["trials"]),
+                    np.tile(np.arange(settings["trials"]), len(cfgs))], axis=1).astype(np.int64)
+    record_robots = settings["record"] == "robots"
+    grids = [{c: (p.grid[c] if c in p.grid else p.config[c]) for c in plan.columns}
+             for p in plan.points]
+    fingerprint = _fingerprint(plan, settings)
+
+    if settings["out"] is None:
+        b = _make(cfgs, settings, ids, record_robots)
         with Progress(len(b.point), b.params.phys, settings["quiet"]) as progress:
-            B.run(b, chunk_steps=chunk_steps, progress=progress)
-        grids = [{c: (p.grid[c] if c in p.grid else p.config[c]) for c in plan.columns}
-                 for p in plan.points]
+            B.run(b, chunk_steps=chunk_steps, progress=_hooked(progress, on_chunk))
         frames = tables.frames(b, grids)
-        manifest = _manifest(plan, settings, b, argv, started, time.perf_counter() - t0)
-        if target is not None:
-            io.write_results(target.path, frames, manifest, _config_yaml(plan, settings))
-    except BaseException:
-        if target is not None:
+        manifest = _manifest(plan, settings, frames, argv, started, time.perf_counter() - t0, 0)
+        return Result(frames["trials"], frames["trajectories"], frames.get("robots"), None,
+                      manifest, plan)
+
+    # the out directory is made only once everything before has been checked
+    target = io.prepare_out(settings["out"], unique=unique_out)
+    out = target.path
+    settings = {**settings, "out": str(out)}
+    for p in plan.points:
+        p.config["out"] = settings["out"]
+    done_before: set = set()
+    k_next = 0
+    if target.partial:
+        _check_resumable(out, settings["out"], fingerprint)
+        try:
+            done_before, k_next = io.finished_trials(out)
+        except io.ResultsError as e:
+            raise ConfigError(f"out={settings['out']}: holds an interrupted run whose parts cannot "
+                              f"be read ({e}); give a new directory") from None
+        todo = np.array([r for r in ids.tolist() if tuple(r) not in done_before],
+                        dtype=np.int64).reshape(-1, 2)
+    else:
+        todo = ids
+    writer = None
+    try:
+        b = _make(cfgs, settings, todo, record_robots)
+        if not target.partial:
+            io.write_json({"format": io.FORMAT, "fingerprint": fingerprint,
+                           "started_utc": started.isoformat(timespec="seconds")}, out / io.RUN_STATE)
+        writer = _ChunkWriter(out, b, grids, k_next, len(done_before), n_total, on_chunk)
+        with Progress(n_total, b.params.phys, settings["quiet"], already=len(done_before)) as progress:
+            writer.progress = progress
+            B.run(b, chunk_steps=chunk_steps, progress=writer)
+        merged = {"trials": io.merge_sorted(out, "trials", ["point", "trial"]),
+                  "trajectories": io.merge_sorted(out, "trajectories", ["point", "trial"])}
+        if record_robots:
+            merged["robots"] = io.merge_sorted(out, "robots", ["point", "trial"])
+        _check_complete(merged["trials"], ids, settings["out"])
+        manifest = _manifest(plan, settings, merged, argv, started, time.perf_counter() - t0,
+                             len(done_before))
+        io.write_text(_config_yaml(plan, settings), out / io.CONFIG)
+        io.write_json(manifest, out / io.MANIFEST)
+        io.drop_parts(out)
+    except BaseException as e:
+        saved = len(done_before) + (writer.written if writer is not None else 0)
+        kept = target.partial or saved > 0
+        if not kept:
             target.discard()
+        if isinstance(e, KeyboardInterrupt):
+            raise Interrupted(getattr(e, "signum", 2), saved, n_total, out if kept else None) from None
         raise
-    return Result(frames["trials"], frames["trajectories"], frames.get("robots"),
-                  target.path if target else None, manifest, plan)
+    return Result(merged["trials"], merged["trajectories"], merged.get("robots"), out, manifest, plan)
+
+
+def _make(cfgs, settings, ids, record_robots) -> B.Batch:
+    try:
+        return B.make_batch(cfgs, settings["trials"], settings["seed"], record_robots=record_robots,
+                            trial_ids=ids)
+    except P.ParamError as e:
+        raise ConfigError(str(e)) from None
+
+
+def _hooked(progress, on_chunk):
+    if on_chunk is None:
+        return progress
+
+    def call(b, limit):
+        progress(b, limit)
+        on_chunk({"step_limit": limit, "done": int(b.state.done.sum()), "chunk": None})
+    return call
+
+
+def subset(b: B.Batch, idx: np.ndarray) -> B.Batch:
+    """The trials `idx` of a batch as a batch of their own (for their tables)."""
+    from . import state as S
+    return B.Batch(b.params, b.point[idx], b.trial[idx], b.seeds[idx],
+                   S.State(*(a[idx] for a in b.state)), S.Records(*(a[idx] for a in b.rec)))
+
+
+class _ChunkWriter:
+    """batch.run's progress callback with an out: after each chunk, the trials finished in
+    it as part k of every table (trials last: a trial is saved once its trials row is)."""
+
+    def __init__(self, out: Path, b: B.Batch, grids, k: int, already: int, total: int, on_chunk):
+        self.out, self.grids, self.k, self.on_chunk = out, grids, k, on_chunk
+        self.already, self.total = already, total
+        self.saved = np.zeros(len(b.point), dtype=bool)
+        self.written = 0
+        self.progress = None
+
+    def __call__(self, b: B.Batch, limit: int) -> None:
+        new = np.flatnonzero(b.state.done & ~self.saved)
+        if len(new):
+            frames = tables.frames(subset(b, new), self.grids)
+            for name in ("robots", "trajectories", "trials"):
+                if name in frames:
+                    io.write_part(self.out, name, self.k, frames[name])
+            self.saved[new] = True
+            self.written += len(new)
+            self.k += 1
+        if self.progress is not None:
+            self.progress(b, limit)
+        if self.on_chunk is not None:
+            self.on_chunk({"step_limit": limit, "chunk": self.k - 1 if len(new) else None,
+                           "new": len(new), "done": self.already + self.written,
+                           "total": self.total})
+
+
+def _fingerprint(plan: Plan, settings: dict) -> dict:
+    """What must match for an out's interrupted run to be resumed by this one: every
+    point's config and grid values, the trials, seed and record, the swarmvec version."""
+    fp = {"swarmvec": __version__, "trials": settings["trials"], "seed": settings["seed"],
+          "record": settings["record"], "grid_columns": plan.columns,
+          "points": [{"grid": p.grid, "config": {k: v for k, v in p.config.items()
+                                                  if k not in ("out", "quiet")}}
+                     for p in plan.points]}
+    return json.loads(json.dumps(fp, default=str))
+
+
+def _first_difference(a, b, path: str = "") -> str:
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in list(a) + [k for k in b if k not in a]:
+            if k not in a or k not in b or a[k] != b[k]:
+                if k in a and k in b:
+                    return _first_difference(a[k], b[k], f"{path}.{k}" if path else str(k))
+                return f"{path}.{k}" if path else str(k)
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        for i, (x, y) in enumerate(zip(a, b)):
+            if x != y:
+                return _first_difference(x, y, f"{path}[{i}]")
+    return f"{path} ({_short(b)} there, {_short(a)} now)"
+
+
+def _short(v) -> str:
+    t = json.dumps(v, default=str)
+    return t if len(t) <= 40 else t[:37] + "..."
+
+
+def _check_resumable(out: Path, shown: str, fingerprint: dict) -> None:
+    try:
+        prev = io.read_json(out / io.RUN_STATE)
+    except io.ResultsError as e:
+        raise ConfigError(f"out={shown}: holds an interrupted run whose run.json is unreadable "
+                          f"({e}); give a new directory") from None
+    if not isinstance(prev, dict) or prev.get("format") != io.FORMAT:
+        raise ConfigError(f"out={shown}: holds an interrupted run of another results format; "
+                          f"give a new directory")
+    if prev.get("fingerprint") != fingerprint:
+        where = _first_difference(fingerprint, prev.get("fingerprint") or {})
+        raise ConfigError(f"out={shown}: holds an interrupted run of a different config (it "
+                          f"differs in {where}); resume it with the same settings or give a new "
+                          f"directory")
+
+
+def _check_complete(trials: pd.DataFrame, ids: np.ndarray, shown: str) -> None:
+    got = trials[["point", "trial"]].to_numpy()
+    if got.shape != ids.shape or not np.array_equal(got, ids):
+        raise io.ResultsError(f"out={shown}: the merged trials do not match the grid "
+                              f"({len(got)} rows for {len(ids)} trials); the parts are corrupt")
 
 
 def _check_memory(cfgs: list[dict], settings: dict) -> None:
@@ -160,9 +326,11 @@ def git_commit() -> dict | None:
     return {"commit": sha, "dirty": dirty}
 
 
-def _manifest(plan: Plan, settings: dict, b: B.Batch, argv, started, wall_s: float) -> dict:
+def _manifest(plan: Plan, settings: dict, frames: dict, argv, started, wall_s: float,
+              resumed: int) -> dict:
     import numba
-    seeds = [int(s) for s in b.seeds[b.point == 0]] if len(plan.points) else []
+    seeds = [int(derive_trial_seed(settings["seed"], k)) for k in range(settings["trials"])] \
+        if len(plan.points) else []
     return {
         "format": io.FORMAT,
         "versions": _versions(),
@@ -174,7 +342,7 @@ def _manifest(plan: Plan, settings: dict, b: B.Batch, argv, started, wall_s: flo
         "grid_columns": plan.columns,
         "n_points": len(plan.points),
         "trials_per_point": settings["trials"],
-        "n_trials": int(len(b.point)),
+        "n_trials": int(len(frames["trials"])),
         "master_seed": settings["seed"],
         "out": str(Path(settings["out"]).resolve()) if settings["out"] is not None else None,
         "record": settings["record"],
@@ -183,7 +351,9 @@ def _manifest(plan: Plan, settings: dict, b: B.Batch, argv, started, wall_s: flo
                     "config": p.config} for p in plan.points],
         "started_utc": started.isoformat(timespec="seconds"),
         "wall_time_s": round(wall_s, 3),
-        "sim_steps_total": int(b.state.step.sum()),
+        # trials already finished in `out` by an interrupted run of the same config
+        "resumed_trials": resumed,
+        "sim_steps_total": int(frames["trials"]["steps"].sum()),
         "numba_threads": numba.get_num_threads(),
         "platform": f"{platform.system()} {platform.machine()}",
         "files": {name: f"{name}.parquet" for name in io.TABLES

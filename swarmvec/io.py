@@ -11,7 +11,11 @@ manifest.json is written last: its presence marks a complete run.
 
 Chunked writers (interrupt/resume) append `write_part(out, table, k)` files under
 `<table>.parts/` as trials complete and call `merge_parts` at the end; `read_table` reads
-the merged file, or the parts while no merged file exists yet.
+the merged file, or the parts while no merged file exists yet. A run in progress keeps
+`run.json` (its fingerprint: what must match to resume it) beside the parts. Chunk k of
+a run writes its trajectories/robots parts first and its trials part last, so a trial is
+finished iff it is in a trials part (`finished_trials`); parts of other tables without
+their trials part (a run killed between the two writes) are dropped on resume.
 """
 from __future__ import annotations
 
@@ -33,6 +37,7 @@ FORMAT = "swarmvec-results/1"
 TABLES = ("trials", "trajectories", "robots")
 MANIFEST = "manifest.json"
 CONFIG = "config.yaml"
+RUN_STATE = "run.json"          # a partial run (chunks written, not yet merged)
 _META_KEY = b"swarmvec"
 
 
@@ -45,6 +50,7 @@ class Target:
     """An output directory made ready for a run; `discard()` undoes what prepare made."""
     path: Path
     created: list[Path]
+    partial: bool = False       # `path` holds a partial run (run.json): resume it
 
     def discard(self) -> None:
         # only directories this run created, deepest first; an existing directory is left alone
@@ -64,8 +70,21 @@ def prepare_out(out: Path | str, unique: bool = False) -> Target:
     path = Path(out).expanduser()
     if path.exists() and not path.is_dir() and not unique:
         raise ConfigError(f"out={out}: exists and is not a directory; give a directory path")
-    if not unique and path.is_dir() and any((path / n).exists() for n in (MANIFEST, "trials.parquet")):
-        raise ConfigError(f"out={out}: already holds results; give a new directory")
+    if not unique and path.is_dir():
+        # run.json without manifest.json: interrupted (maybe while merging): resume it
+        if (path / RUN_STATE).is_file() and not (path / MANIFEST).exists():
+            return Target(path, [], partial=True)
+        if any((path / n).exists() for n in (MANIFEST, "trials.parquet")):
+            raise ConfigError(f"out={out}: already holds results; give a new directory")
+        try:
+            foreign = [n for n in os.listdir(path) if not n.startswith(".")]
+        except OSError as e:
+            raise ConfigError(f"out={out}: cannot read it ({e.strerror or e}); give a writable "
+                              f"directory") from None
+        if foreign:
+            # never write results among someone else's files (out=/etc, out=~)
+            raise ConfigError(f"out={out}: exists and holds other files; give a new or empty "
+                              f"directory (or the out of an interrupted run, to resume it)")
     for d in path.parents:
         if d.exists() and not d.is_dir():
             raise ConfigError(f"out={out}: cannot write there ({d} is a file); give a directory path")
@@ -150,18 +169,77 @@ def merge_parts(out: Path | str, table: str) -> Path:
     return path
 
 
+def part_files(out: Path | str, table: str) -> dict[int, Path]:
+    """The part files of `table` in `out`, by chunk number."""
+    d = Path(out) / f"{table}.parts"
+    found = {}
+    if d.is_dir():
+        for p in d.glob("part-*.parquet"):
+            try:
+                found[int(p.stem.split("-", 1)[1])] = p
+            except ValueError:
+                continue
+    return dict(sorted(found.items()))
+
+
+def finished_trials(out: Path | str) -> tuple[set[tuple[int, int]], int]:
+    """The (point, trial) pairs written so far and the next free chunk number. Drops
+    the temp files of interrupted writes and the parts of other tables whose chunk has
+    no trials part (written just before a kill)."""
+    out = Path(out)
+    for tmp in list(out.glob(".*.tmp-*")) + list(out.glob("*.parts/.*.tmp-*")):
+        tmp.unlink(missing_ok=True)
+    trials = part_files(out, "trials")
+    done: set[tuple[int, int]] = set()
+    for p in trials.values():
+        df = read_table(p, "trials")
+        done.update(zip(df["point"].tolist(), df["trial"].tolist()))
+    for table in TABLES:
+        if table != "trials":
+            for k, p in part_files(out, table).items():
+                if k not in trials:
+                    p.unlink(missing_ok=True)
+    ks = [k for t in TABLES for k in part_files(out, t)]
+    return done, (max(ks) + 1 if ks else 0)
+
+
+def merge_sorted(out: Path | str, table: str, keys: list[str]) -> pd.DataFrame:
+    """Like merge_parts, rows stably sorted by `keys` (each trial's rows keep their order):
+    the table as one uninterrupted run writes it, whatever order the chunks came in.
+    Returns the merged table. The parts stay (`drop_parts` once every table is merged and
+    the manifest written), so a run killed while merging still resumes."""
+    out = Path(out)
+    parts = part_files(out, table)
+    if not parts:
+        raise ResultsError(f"{out}: no {table} parts to merge")
+    df = pd.concat([read_table(p, table) for p in parts.values()], ignore_index=True)
+    df = df.sort_values(keys, kind="stable", ignore_index=True)
+    write_table(df, table_path(out, table), table)
+    return df
+
+
+def drop_parts(out: Path | str) -> None:
+    """The parts and run.json of a finished run (its merged tables and manifest are written)."""
+    out = Path(out)
+    for table in TABLES:
+        shutil.rmtree(out / f"{table}.parts", ignore_errors=True)
+    (out / RUN_STATE).unlink(missing_ok=True)
+
+
 def read_table(path: Path | str, table: str) -> pd.DataFrame:
     """A swarmvec table; ResultsError with the reason for anything else."""
     path = Path(path)
     parts = path.with_suffix(".parts")
     if not path.exists() and parts.is_dir():
-        return pd.concat([read_table(p, table) for p in sorted(parts.glob("part-*.parquet"))],
-                         ignore_index=True)
+        files = sorted(parts.glob("part-*.parquet"))
+        if not files:
+            raise ResultsError(f"{parts}: no parts written yet")
+        return pd.concat([read_table(p, table) for p in files], ignore_index=True)
     if not path.is_file():
         raise ResultsError(f"{path}: no such file")
     try:
         at = pq.read_table(path)
-    except (pa.ArrowException, OSError) as e:
+    except (pa.ArrowException, OSError, ValueError) as e:
         raise ResultsError(f"{path}: not a readable Parquet file ({_one_line(e)})") from None
     meta = (at.schema.metadata or {}).get(_META_KEY)
     try:
@@ -173,7 +251,11 @@ def read_table(path: Path | str, table: str) -> pd.DataFrame:
                            f"(no '{FORMAT}' tag in its metadata)")
     if tag.get("table") != table:
         raise ResultsError(f"{path}: holds the swarmvec '{tag.get('table')}' table, not '{table}'")
-    return at.to_pandas()
+    try:
+        return at.to_pandas()
+    except (pa.ArrowException, ValueError, TypeError) as e:
+        raise ResultsError(f"{path}: a swarmvec table that cannot be converted ({_one_line(e)})") \
+            from None
 
 
 def read_json(path: Path | str) -> dict:
@@ -191,5 +273,6 @@ def _one_line(e: BaseException) -> str:
 
 
 __all__ = ["FORMAT", "TABLES", "ResultsError", "Target", "prepare_out", "write_table",
-           "write_text", "write_json", "write_results", "write_part", "merge_parts",
+           "write_text", "write_json", "write_results", "write_part", "merge_parts", "merge_sorted",
+           "part_files", "finished_trials", "drop_parts", "RUN_STATE",
            "read_table", "read_json", "table_path"]

@@ -15,7 +15,7 @@ _FORMAT = "{desc}{percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} trials [{elapsed}
 class Progress:
     """`batch.run`'s progress callback; use as a context manager."""
 
-    def __init__(self, n_trials: int, phys, quiet: bool, file=None):
+    def __init__(self, n_trials: int, phys, quiet: bool, file=None, already: int = 0):
         self.file = file if file is not None else sys.stderr
         self.enabled = not quiet and getattr(self.file, "isatty", lambda: False)()
         self.dt = float(phys[:, P.DT].max()) if len(phys) else 0.0
@@ -24,6 +24,8 @@ class Progress:
                         bar_format=_FORMAT, dynamic_ncols=True, desc="swarmvec ")
         # the first chunk includes the kernels' compile or cache load: leave it out of the rate
         self.bar.set_postfix_str("compiling", refresh=True)
+        self.already = already       # trials finished before (a resumed run)
+        self.bar.n = already
         self._t0 = None
         self._step0 = 0
 
@@ -31,7 +33,7 @@ class Progress:
         now = time.perf_counter()
         if self._t0 is None:
             self._t0, self._step0 = now, step_limit
-        self.bar.n = int(b.state.done.sum())
+        self.bar.n = self.already + int(b.state.done.sum())
         sim = f"sim {step_limit * self.dt:.0f}/{self.cap_steps * self.dt:.0f} s"
         eta = ""
         if step_limit > self._step0 and self.bar.n < self.bar.total:

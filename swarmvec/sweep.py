@@ -8,10 +8,15 @@ Without -m the grid is expanded here (Hydra's override grammar) and every trial 
 point runs in one batch. With -m/--multirun Hydra's sweeper and launcher run one job per
 grid point, each a run of this same code writing to its job directory.
 Bad input: one line on stderr naming the key, exit code 2, nothing written.
+Interrupted (Ctrl-C, SIGTERM; exit 130/143) or killed, a run with out=DIR keeps the trials
+it finished in DIR; the same command again resumes it (see api.execute).
 """
 from __future__ import annotations
 
+import signal
 import sys
+import threading
+from contextlib import contextmanager
 from datetime import datetime
 from pathlib import Path
 
@@ -21,7 +26,8 @@ from hydra.types import RunMode
 from omegaconf import OmegaConf
 
 from . import analysis
-from .api import execute, settle
+from .api import Interrupted, execute, settle
+from .io import ResultsError
 from .config import ConfigError, compose_one, conf_dir, expand, keys_help, plan_of_job
 from .params import get
 
@@ -95,8 +101,35 @@ def fail(msg: str) -> int:
     return EXIT_USAGE
 
 
+class _Terminated(KeyboardInterrupt):
+    def __init__(self, signum):
+        super().__init__(signum)
+        self.signum = signum
+
+
+@contextmanager
+def _sigterm_interrupts():
+    """SIGTERM stops the run like Ctrl-C (between chunks), so finished trials are kept."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def handler(signum, frame):
+        raise _Terminated(signum)
+    before = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, before)
+
+
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if not all(isinstance(a, str) for a in argv):
+        return fail("arguments must be strings")
+    bad = [a for a in argv if "\x00" in a]
+    if bad:
+        return fail(f"{bad[0]!r}: contains a NUL character")
     if "-h" in argv or "--help" in argv:
         print(help_text())
         return 0
@@ -119,9 +152,20 @@ def main(argv: list[str] | None = None) -> int:
         unique = settings["out"] is None
         if unique:
             settings["out"] = str(default_out())
-        res = execute(plan, settings, argv=[PROG, *argv], unique_out=unique)
-    except ConfigError as e:
+        with _sigterm_interrupts():
+            res = execute(plan, settings, argv=[PROG, *argv], unique_out=unique)
+    except (ConfigError, ResultsError) as e:
         return fail(str(e))
+    except Interrupted as e:
+        name = "SIGTERM" if e.signum == signal.SIGTERM else "interrupted"
+        if e.out is None:
+            msg = f"{name}; nothing written"
+        else:
+            again = "the same command" if not unique else f"the same command with out={e.out}"
+            msg = (f"{name}; {e.done} of {e.total} trials are saved in {e.out}; run {again} "
+                   f"to resume")
+        print(f"{PROG.split()[-1]}: {msg}", file=sys.stderr)
+        return 128 + int(e.signum)
     except KeyboardInterrupt:
         print(f"{PROG.split()[-1]}: interrupted; nothing written", file=sys.stderr)
         return 130

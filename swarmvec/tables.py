@@ -36,8 +36,22 @@ METRIC_COLUMNS = [
     "mean_pushers",        # robots in a pushing state, averaged over the trial's steps
     "final_nest_dist_m",   # |prey - nest| when the trial ended
     "status",              # ok | nonfinite | escaped
+    "error",               # why a trial with status != ok was stopped, in words; "" if ok
 ] + OCC_COLUMNS            # fraction of robot-steps spent in each FSM state
 ID_COLUMNS = ["point", "trial", "seed"]
+
+
+def error_text(status: int, steps: int, dt: float) -> str:
+    """Why a trial stopped early, for a human reading trials.parquet ("" when it did not)."""
+    at = f"at step {steps} (t = {steps * dt:.2f} s)"
+    if status == STATUS_OK:
+        return ""
+    if status == STATUS_NONFINITE:
+        return (f"non-finite state: a robot's or the prey's position or heading became NaN or "
+                f"infinite {at}; the trial was stopped there, the other trials ran on")
+    if status == STATUS_ESCAPED:
+        return f"a body left the arena {at}; the trial was stopped there"
+    return f"stopped with engine status {status} {at}"
 
 
 def grid_frame(grids: list[dict]) -> pd.DataFrame:
@@ -86,6 +100,7 @@ def trials(b: Batch, grid: pd.DataFrame) -> pd.DataFrame:
         "mean_pushers": (st.occupancy * pusher).sum(axis=1) / steps_f,
         "final_nest_dist_m": np.hypot(st.prey_x - ph[:, P.NEST_X], st.prey_y - ph[:, P.NEST_Y]),
         "status": [STATUS_NAMES.get(int(s), str(int(s))) for s in st.status],
+        "error": [error_text(int(s), int(k), float(d)) for s, k, d in zip(st.status, steps, dt)],
     }
     for k, name in enumerate(OCC_COLUMNS):
         metrics[name] = st.occupancy[:, k] / robot_steps

@@ -1,0 +1,274 @@
+"""Interruption without loss: trials are written in chunks (atomic part files) as they
+finish; an interrupted run (Ctrl-C, SIGTERM, kill -9) resumed with the same command and
+out gives the tables of an uninterrupted run, bit for bit, no row missing or twice."""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+import swarmvec
+from swarmvec import api, io
+from swarmvec import sweep as sweep_cli
+from swarmvec.config import ConfigError, expand
+
+ROOT = Path(__file__).resolve().parent.parent
+# point 0 stops at 20 s, point 1 runs the thesis controller (transports end between ~150
+# and 300 s): trials finish in many different chunks
+OVERRIDES = ["sim.max_steps=2000,30000", "prey.x_m=9.0", "prey.y_m=4.0"]
+TRIALS, SEED = 4, 3
+TABLES = ("trials", "trajectories")
+
+
+def tables_of(out: Path) -> dict:
+    return {t: pd.read_parquet(out / f"{t}.parquet") for t in TABLES}
+
+
+def assert_same_tables(got: Path | dict, want: Path | dict):
+    got = tables_of(got) if isinstance(got, Path) else got
+    want = tables_of(want) if isinstance(want, Path) else want
+    for t in TABLES:
+        pd.testing.assert_frame_equal(got[t], want[t], check_exact=True)
+        assert not got[t].duplicated().any()
+    ids = got["trials"][["point", "trial"]]
+    assert not ids.duplicated().any()
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The uninterrupted run, written and in memory (no out)."""
+    out = tmp_path_factory.mktemp("ref") / "run"
+    swarmvec.run(OVERRIDES, trials=TRIALS, seed=SEED, out=out)
+    t, tj = swarmvec.run(OVERRIDES, trials=TRIALS, seed=SEED)
+    return out, {"trials": t, "trajectories": tj}
+
+
+class Stop(Exception):
+    pass
+
+
+def interrupt_after(n_parts: int):
+    """An on_chunk hook raising KeyboardInterrupt once `n_parts` parts have been written."""
+    seen = []
+
+    def hook(info):
+        if info.get("new"):
+            seen.append(info["chunk"])
+            if len(seen) >= n_parts:
+                raise KeyboardInterrupt
+    return hook
+
+
+def execute(out, chunk_steps=1000, on_chunk=None, overrides=OVERRIDES, trials=TRIALS, seed=SEED):
+    plan = expand(overrides)
+    settings = api.settle(plan, {"trials": trials, "seed": seed, "out": str(out), "quiet": True})
+    return api.execute(plan, settings, chunk_steps=chunk_steps, on_chunk=on_chunk)
+
+
+def test_the_reference_has_trials_ending_in_several_chunks(reference):
+    out, mem = reference
+    steps = mem["trials"]["steps"]
+    assert steps[mem["trials"]["point"] == 0].eq(2000).all()
+    assert steps[mem["trials"]["point"] == 1].nunique() >= 2
+    assert_same_tables(out, mem)         # writing in chunks == the tables built in one go
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["n_trials"] == 2 * TRIALS and m["resumed_trials"] == 0
+    assert sorted(os.listdir(out)) == ["config.yaml", "manifest.json", "trajectories.parquet",
+                                       "trials.parquet"]
+
+
+def test_interrupted_in_process_then_resumed_equals_uninterrupted(reference, tmp_path):
+    out = tmp_path / "run"
+    with pytest.raises(api.Interrupted) as e:
+        execute(out, on_chunk=interrupt_after(1))
+    assert e.value.out == out and 0 < e.value.done < 2 * TRIALS
+    assert (out / io.RUN_STATE).is_file() and not (out / io.MANIFEST).exists()
+    done, _ = io.finished_trials(out)
+    assert len(done) == e.value.done
+    # a second interruption, later, then the rest
+    with pytest.raises(api.Interrupted) as e2:
+        execute(out, on_chunk=interrupt_after(1))
+    assert e2.value.done > e.value.done
+    res = execute(out)
+    assert res.manifest["resumed_trials"] == e2.value.done
+    assert_same_tables(out, reference[0])
+    assert_same_tables({"trials": res.trials, "trajectories": res.trajectories}, reference[1])
+    assert sorted(os.listdir(out)) == ["config.yaml", "manifest.json", "trajectories.parquet",
+                                       "trials.parquet"]
+
+
+def test_a_different_chunk_size_on_resume_changes_nothing(reference, tmp_path):
+    out = tmp_path / "run"
+    with pytest.raises(api.Interrupted):
+        execute(out, chunk_steps=700, on_chunk=interrupt_after(2))
+    execute(out, chunk_steps=3100)
+    assert_same_tables(out, reference[0])
+
+
+def test_interruption_before_any_trial_finished_leaves_nothing(tmp_path):
+    out = tmp_path / "run"
+
+    def hook(info):
+        raise KeyboardInterrupt
+    with pytest.raises(api.Interrupted) as e:
+        execute(out, on_chunk=hook)
+    assert e.value.out is None and e.value.done == 0
+    assert not out.exists()
+
+
+def test_a_kill_between_the_part_writes_of_a_chunk_is_repaired(reference, tmp_path):
+    """Killed after a chunk's trajectories part, before its trials part: that chunk's
+    trials are not finished, their stray trajectories part is dropped, they run again."""
+    out = tmp_path / "run"
+    with pytest.raises(api.Interrupted):
+        execute(out, on_chunk=interrupt_after(2))
+    last = max(io.part_files(out, "trials"))
+    io.part_files(out, "trials")[last].unlink()
+    (out / "trials.parts" / ".part-000099.parquet.tmp-1").write_bytes(b"half a file")
+    execute(out)
+    assert_same_tables(out, reference[0])
+
+
+def test_a_kill_while_merging_is_resumed(reference, tmp_path):
+    out = tmp_path / "run"
+    with pytest.raises(api.Interrupted):
+        execute(out, on_chunk=interrupt_after(1))
+
+    real = io.merge_sorted
+    calls = []
+
+    def merge_then_die(o, table, keys):
+        calls.append(table)
+        df = real(o, table, keys)
+        if table == "trials":
+            raise KeyboardInterrupt          # trials.parquet written, trajectories not
+        return df
+    io.merge_sorted = merge_then_die
+    try:
+        with pytest.raises(api.Interrupted):
+            execute(out)
+    finally:
+        io.merge_sorted = real
+    assert (out / "trials.parquet").exists() and not (out / io.MANIFEST).exists()
+    execute(out)
+    assert_same_tables(out, reference[0])
+
+
+def test_a_finished_out_is_not_resumed_but_refused(reference, tmp_path):
+    out = reference[0]
+    with pytest.raises(ConfigError, match="already holds results"):
+        execute(out)
+
+
+@pytest.mark.parametrize("change,where", [
+    (dict(seed=SEED + 1), "seed"),
+    (dict(trials=TRIALS + 1), "trials"),
+    (dict(overrides=OVERRIDES + ["prey_mass=4.5"]), "prey_mass"),
+    (dict(overrides=["sim.max_steps=2000,30001", *OVERRIDES[1:]]), "max_steps"),
+])
+def test_resuming_with_another_config_is_a_one_line_error(tmp_path, change, where, capsys):
+    out = tmp_path / "run"
+    with pytest.raises(api.Interrupted):
+        execute(out, on_chunk=interrupt_after(1))
+    before = sorted(p.name for p in out.rglob("*"))
+    with pytest.raises(ConfigError, match=f"different config .*{where}"):
+        execute(out, **change)
+    assert sorted(p.name for p in out.rglob("*")) == before
+    # the command says so in one line, exit code 2
+    kw = {"trials": TRIALS, "seed": SEED, "overrides": OVERRIDES, **change}
+    rc = sweep_cli.main([*kw["overrides"], f"trials={kw['trials']}", f"seed={kw['seed']}",
+                         f"out={out}", "quiet=true"])
+    err = capsys.readouterr().err
+    assert rc == 2 and len(err.strip().splitlines()) == 1 and "different config" in err
+    assert sorted(p.name for p in out.rglob("*")) == before
+
+
+def test_quiet_may_differ_on_resume(reference, tmp_path):
+    out = tmp_path / "run"
+    with pytest.raises(api.Interrupted):
+        execute(out, on_chunk=interrupt_after(1))
+    plan = expand(OVERRIDES)
+    settings = api.settle(plan, {"trials": TRIALS, "seed": SEED, "out": str(out), "quiet": False})
+    api.execute(plan, settings)
+    assert_same_tables(out, reference[0])
+
+
+def test_a_corrupt_run_json_is_a_clear_error(tmp_path):
+    out = tmp_path / "run"
+    with pytest.raises(api.Interrupted):
+        execute(out, on_chunk=interrupt_after(1))
+    (out / io.RUN_STATE).write_text("{not json")
+    with pytest.raises(ConfigError, match="run.json is unreadable"):
+        execute(out)
+
+
+# ------------------------------------------------------------------ real processes, killed
+
+def command(*args):
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.Popen([sys.executable, "-m", "swarmvec.sweep", *args], cwd=ROOT, env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+# 30 trials per point: the second point runs for a few seconds of wall time after the first
+# point's trials are written (at 20 s of simulated time)
+KILL_OVERRIDES = ["sim.max_steps=2000,40000", "trials=30", "seed=9", "quiet=true"]
+
+
+@pytest.fixture(scope="module")
+def kill_reference(tmp_path_factory):
+    out = tmp_path_factory.mktemp("killref") / "run"
+    rc = sweep_cli.main([*KILL_OVERRIDES, f"out={out}"])
+    assert rc == 0
+    return out
+
+
+def n_parts(out: Path) -> int:
+    return len(io.part_files(out, "trials"))
+
+
+def run_until_parts(out: Path, parts: int, sig: int, timeout=120):
+    """Start the command, send `sig` once `parts` trials parts exist; return (rc, err)."""
+    p = command(*KILL_OVERRIDES, f"out={out}")
+    t0 = time.monotonic()
+    while p.poll() is None and n_parts(out) < parts and time.monotonic() - t0 < timeout:
+        time.sleep(0.01)
+    assert p.poll() is None, f"finished before the kill: {p.communicate()[1][-2000:]}"
+    p.send_signal(sig)
+    _, err = p.communicate(timeout=timeout)
+    return p.returncode, err
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGKILL])
+def test_killed_command_resumes_to_the_uninterrupted_tables(kill_reference, tmp_path, sig):
+    out = tmp_path / "run"
+    kills = 0
+    for parts in (1, 3):                    # killed twice: after the first chunk, then later
+        if n_parts(out) >= parts if out.exists() else False:
+            continue
+        rc, err = run_until_parts(out, parts, sig)
+        kills += 1
+        if sig == signal.SIGTERM:
+            assert rc == 128 + signal.SIGTERM, err
+            line = err.strip().splitlines()[-1]
+            assert "SIGTERM" in line and "trials are saved in" in line and "Traceback" not in err
+        else:
+            assert rc == -signal.SIGKILL
+        assert (out / io.RUN_STATE).is_file() and not (out / io.MANIFEST).exists()
+    assert kills == 2
+    p = command(*KILL_OVERRIDES, f"out={out}")
+    out_text, err = p.communicate(timeout=300)
+    assert p.returncode == 0, err
+    assert_same_tables(out, kill_reference)
+    m = json.loads((out / "manifest.json").read_text())
+    assert m["resumed_trials"] > 0 and m["n_trials"] == 60
+    assert not list(out.rglob(".*tmp*")) and not list(out.glob("*.parts"))
