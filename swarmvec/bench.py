@@ -1,6 +1,9 @@
 """Throughput benchmark of the batch engine on the full thesis scenario, and its CI check.
 
-    python -m swarmvec.bench [trials=256] [steps=2000] [threads=N] [reps=5] [seed=0]
+    python -m swarmvec.bench [trials=256] [steps=2000] [threads=N] [reps=5] [seed=0] [start=0]
+
+start=S first advances every trial S steps untimed (start=6000: 60 s in, most robots at
+the prey and pushing, the costlier phase: contacts, camera LEDs, IR and bumpers all busy).
                              [--out FILE] [--ci] [--baseline FILE] [--write-baseline FILE]
 
 Scenario: the composed default config (conf/) with prey_mass=3, recruit=true, n_robots=5,
@@ -81,7 +84,7 @@ def reference_ops_per_s(reps: int = 3, iters: int = REF_ITERS) -> float:
     return statistics.median(rates)
 
 
-def scenario_configs(steps: int) -> list[dict]:
+def scenario_configs(steps: int, start: int = 0) -> list[dict]:
     """The thesis scenario as one composed config (plain values, strategy as a string)."""
     try:   # the typed schema, where the checkout has one (config.py also registers it)
         from . import schema
@@ -90,7 +93,7 @@ def scenario_configs(steps: int) -> list[dict]:
         pass
     from .config import compose_one
     cfg = compose_one(["prey_mass=3", "recruit=true", f"n_robots={ROBOTS}",
-                       f"sim.max_steps={steps + 1}"])
+                       f"sim.max_steps={start + steps + 1}"])
     strat = cfg["controller"]["strategy"]
     if hasattr(strat, "value"):   # an Enum from the schema
         cfg["controller"]["strategy"] = strat.value
@@ -113,7 +116,7 @@ def _advance(b, steps: int) -> float:
 
 
 def run_bench(trials: int = 256, steps: int = 2000, threads: int | None = None,
-              reps: int = 5, seed: int = 0, verbose: bool = True) -> dict:
+              reps: int = 5, seed: int = 0, verbose: bool = True, start: int = 0) -> dict:
     """Measure; returns the result dict (see the module docstring for the definitions)."""
     from .batch import make_batch
     if trials < 1 or steps < 1 or reps < 1:
@@ -125,7 +128,7 @@ def run_bench(trials: int = 256, steps: int = 2000, threads: int | None = None,
     prev_threads = numba.get_num_threads()
     numba.set_num_threads(threads)
     try:
-        cfgs = scenario_configs(steps)
+        cfgs = scenario_configs(steps, start)
         dt = float(cfgs[0]["sim"]["dt_s"])
         cache = "warm" if _cache_has_engine() else "cold"
         tiny = make_batch(cfgs, 1, seed)
@@ -133,8 +136,10 @@ def run_bench(trials: int = 256, steps: int = 2000, threads: int | None = None,
         walls = []
         for _ in range(reps):
             b = make_batch(cfgs, trials, seed)
-            walls.append(_advance(b, steps))
-            done = b.state.step
+            if start:
+                _advance(b, start)       # untimed: robots found the prey, transport under way
+            walls.append(_advance(b, start + steps))
+            done = b.state.step - start
             if not (done == steps).all() or b.state.done.any():
                 raise RuntimeError(f"bench: trials made {sorted(set(done.tolist()))} steps "
                                    f"(done={int(b.state.done.sum())}), expected exactly {steps}")
@@ -152,7 +157,7 @@ def run_bench(trials: int = 256, steps: int = 2000, threads: int | None = None,
         "robot_steps_per_s_min": min(rs), "robot_steps_per_s_max": max(rs),
         "sim_s_per_s": statistics.median(ss),
         "trials_per_s": statistics.median(ts),
-        "trials": trials, "robots": ROBOTS, "steps": steps, "reps": reps,
+        "trials": trials, "robots": ROBOTS, "steps": steps, "start": start, "reps": reps,
         "robot_steps": robot_steps, "threads": threads, "cores": n_cores,
         "threading_layer": layer, "compile_s": compile_s, "compile": cache,
         "wall_s": statistics.median(walls), "wall_s_all": walls,
@@ -171,7 +176,7 @@ def run_bench(trials: int = 256, steps: int = 2000, threads: int | None = None,
 
 
 def _parse(argv: list[str]) -> dict:
-    opts = {"trials": None, "steps": None, "threads": None, "reps": None, "seed": 0,
+    opts = {"trials": None, "steps": None, "threads": None, "reps": None, "seed": 0, "start": 0,
             "out": None, "ci": False, "baseline": str(BASELINE), "write_baseline": None}
     it = iter(argv)
     for a in it:
@@ -185,7 +190,8 @@ def _parse(argv: list[str]) -> dict:
         elif a in ("-h", "--help"):
             print(__doc__)
             raise SystemExit(0)
-        elif "=" in a and a.split("=", 1)[0] in ("trials", "steps", "threads", "reps", "seed"):
+        elif "=" in a and a.split("=", 1)[0] in ("trials", "steps", "threads", "reps", "seed",
+                                                   "start"):
             k, v = a.split("=", 1)
             try:
                 opts[k] = int(v)
@@ -204,7 +210,8 @@ def _parse(argv: list[str]) -> dict:
 def main(argv: list[str] | None = None) -> int:
     o = _parse(sys.argv[1:] if argv is None else list(argv))
     try:
-        res = run_bench(o["trials"], o["steps"], o["threads"], o["reps"], o["seed"])
+        res = run_bench(o["trials"], o["steps"], o["threads"], o["reps"], o["seed"],
+                        start=o["start"])
     except (ValueError, RuntimeError) as e:
         print(f"bench: {e}", file=sys.stderr)
         return 2

@@ -3,12 +3,14 @@
 distance (multiplicative, eq. 2.1) and noisy bearing; an object is seen when its
 noisy distance falls in range (thesis: "after adding noise to the distance").
 
-`look` fills a feature vector (indices CF_*) that event derivation reads.
+`look` fills a feature vector (indices CF_*) that event derivation reads. Each object's
+distance and bearing noise are the two halves of one normal pair: draw k of the camera
+stream, k = 0 prey, 1 nest, 2 + j robot j.
 """
 import numpy as np
 from numba import njit
 
-from .rng import STREAM_CAM, normal
+from .rng import STREAM_CAM, normal_pair
 from .sensors import LED_FLAGGED, LED_OFF, LED_PURPLE, LED_RECRUITER, LED_WHITE, wrap
 
 (CF_PREY_SEEN, CF_PREY_D, CF_PREY_B, CF_NEST_SEEN, CF_NEST_D, CF_NEST_B,
@@ -35,21 +37,23 @@ def look(out, i, key, step, x, y, phi, led, n_robots, prey_x, prey_y, prey_r, ne
     dy = prey_y - yi
     d = (np.sqrt(dx * dx + dy * dy) - prey_r)
     if d - 4.0 * d_sigma * abs(d) <= cam_range:          # draw noise only when it can matter
-        d = d * (1.0 + d_sigma * normal(key, step, STREAM_CAM, 0))
+        nd, nb = normal_pair(key, step, STREAM_CAM, 0)
+        d = d * (1.0 + d_sigma * nd)
         if d <= cam_range:
             out[CF_PREY_SEEN] = 1.0
             out[CF_PREY_D] = max(d, 0.0)
-            out[CF_PREY_B] = wrap(np.arctan2(dy, dx) - ph + b_sigma * normal(key, step, STREAM_CAM, 1))
+            out[CF_PREY_B] = wrap(np.arctan2(dy, dx) - ph + b_sigma * nb)
     # nest
     dx = nest_x - xi
     dy = nest_y - yi
     d = (np.sqrt(dx * dx + dy * dy) - nest_r)
     if d - 4.0 * d_sigma * abs(d) <= cam_range:
-        d = d * (1.0 + d_sigma * normal(key, step, STREAM_CAM, 2))
+        nd, nb = normal_pair(key, step, STREAM_CAM, 1)
+        d = d * (1.0 + d_sigma * nd)
         if d <= cam_range:
             out[CF_NEST_SEEN] = 1.0
             out[CF_NEST_D] = max(d, 0.0)
-            out[CF_NEST_B] = wrap(np.arctan2(dy, dx) - ph + b_sigma * normal(key, step, STREAM_CAM, 3))
+            out[CF_NEST_B] = wrap(np.arctan2(dy, dx) - ph + b_sigma * nb)
     # robots with their LED on
     lead_d = np.inf
     reach = cam_range * (1.0 + 4.0 * d_sigma)
@@ -61,10 +65,11 @@ def look(out, i, key, step, x, y, phi, led, n_robots, prey_x, prey_y, prey_r, ne
         dy = y[j] - yi
         if abs(dx) > reach or abs(dy) > reach:
             continue
-        d = np.sqrt(dx * dx + dy * dy) * (1.0 + d_sigma * normal(key, step, STREAM_CAM, 4 + 2 * j))
+        nd, nb = normal_pair(key, step, STREAM_CAM, 2 + j)
+        d = np.sqrt(dx * dx + dy * dy) * (1.0 + d_sigma * nd)
         if d > cam_range:
             continue
-        b = wrap(np.arctan2(dy, dx) - ph + b_sigma * normal(key, step, STREAM_CAM, 5 + 2 * j))
+        b = wrap(np.arctan2(dy, dx) - ph + b_sigma * nb)
         if (c == LED_WHITE or c == LED_RECRUITER or c == LED_FLAGGED) and d < lead_d:
             lead_d = d
             out[CF_LEAD_SEEN] = 1.0

@@ -26,8 +26,9 @@ from .contacts import floor_friction, resolve, separate
 from .dynamics import advance_velocity
 from .motors import voltages, wheel_speeds
 from .odometry import integrate
-from .rng import STREAM_FSM, STREAM_IR, STREAM_ODO, STREAM_WALK, normal, robot_key, uniform
-from .sensors import bumpers, ir_distance, proximity
+from .rng import (STREAM_FSM, STREAM_IR, STREAM_ODO, STREAM_WALK, normal, normal_pair, robot_key,
+                  uniform)
+from .sensors import bumpers, clearance, ir_distance, proximity
 
 N_IR_RAYS = 3
 N_BUMPERS = 5
@@ -119,18 +120,24 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
         any_seen = False
         for i in range(n):
             key = keys[i]
-            d_l = ir_distance(i, p[P.IR_OFFSET], N_IR_RAYS, p[P.IR_OPEN], x, y, phi, n, rr,
-                              st.prey_x[t], st.prey_y[t], prey_r, width, height, p[P.IR_RANGE])
-            d_r = ir_distance(i, -p[P.IR_OFFSET], N_IR_RAYS, p[P.IR_OPEN], x, y, phi, n, rr,
-                              st.prey_x[t], st.prey_y[t], prey_r, width, height, p[P.IR_RANGE])
-            ir_l = proximity(d_l, p[P.IR_RANGE])
-            ir_r = proximity(d_r, p[P.IR_RANGE])
-            if ir_l > 0.0:
-                ir_l *= 1.0 + p[P.IR_SIGMA] * normal(key, s, STREAM_IR, 0)   # eq. 2.1
-            if ir_r > 0.0:
-                ir_r *= 1.0 + p[P.IR_SIGMA] * normal(key, s, STREAM_IR, 1)
-            bump = bumpers(i, N_BUMPERS, p[P.BUMP_SPAN], p[P.BUMP_SIZE], x, y, phi, n, rr,
-                           st.prey_x[t], st.prey_y[t], prey_r, width, height)
+            gap = clearance(i, x, y, n, rr, st.prey_x[t], st.prey_y[t], prey_r, width, height)
+            ir_l = 0.0
+            ir_r = 0.0
+            if gap < p[P.IR_RANGE]:     # otherwise no ray can reach anything
+                d_l = ir_distance(i, p[P.IR_OFFSET], N_IR_RAYS, p[P.IR_OPEN], x, y, phi, n, rr,
+                                  st.prey_x[t], st.prey_y[t], prey_r, width, height, p[P.IR_RANGE])
+                d_r = ir_distance(i, -p[P.IR_OFFSET], N_IR_RAYS, p[P.IR_OPEN], x, y, phi, n, rr,
+                                  st.prey_x[t], st.prey_y[t], prey_r, width, height, p[P.IR_RANGE])
+                ir_l = proximity(d_l, p[P.IR_RANGE])
+                ir_r = proximity(d_r, p[P.IR_RANGE])
+            if ir_l > 0.0 or ir_r > 0.0:
+                n_l, n_r = normal_pair(key, s, STREAM_IR, 0)
+                ir_l *= 1.0 + p[P.IR_SIGMA] * n_l   # eq. 2.1
+                ir_r *= 1.0 + p[P.IR_SIGMA] * n_r
+            bump = 0
+            if gap < 2.0 * p[P.BUMP_SIZE]:   # a bumper reaches < 1.5 sides beyond the rim
+                bump = bumpers(i, N_BUMPERS, p[P.BUMP_SPAN], p[P.BUMP_SIZE], x, y, phi, n, rr,
+                               st.prey_x[t], st.prey_y[t], prey_r, width, height)
             look(cam, i, key, s, x, y, phi, led, n, st.prey_x[t], st.prey_y[t], prey_r,
                  p[P.NEST_X], p[P.NEST_Y], p[P.NEST_R], p[P.CAM_RANGE], p[P.CAM_DSIGMA],
                  p[P.CAM_BSIGMA], p[P.PAIR_DIST], p[P.FREE_DIST], p[P.FREE_ANGLE])
@@ -220,9 +227,9 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
             phi[i] = phi[i] + yaw[i] * dt
             # 6. odometry from the wheels' rotation this step
             v_l, v_r = wheel_speeds(speed[i], yaw[i], rr)
+            n_l, n_r = normal_pair(keys[i], s, STREAM_ODO, 0)
             x_est[i], y_est[i], phi_est[i] = integrate(
-                x_est[i], y_est[i], phi_est[i], v_l, v_r, rr, dt,
-                normal(keys[i], s, STREAM_ODO, 0), normal(keys[i], s, STREAM_ODO, 1), p[P.ODO_SIGMA])
+                x_est[i], y_est[i], phi_est[i], v_l, v_r, rr, dt, n_l, n_r, p[P.ODO_SIGMA])
         st.prey_vx[t] = bvx[n]
         st.prey_vy[t] = bvy[n]
         st.prey_x[t] = min(max(bx[n], prey_r), width - prey_r)

@@ -62,6 +62,17 @@ def normal(key, step, stream, k):
     return np.sqrt(-2.0 * np.log(u1)) * np.cos(_TWO_PI * u2)
 
 
+@njit(cache=True, inline="always")
+def normal_pair(key, step, stream, k):
+    """Two independent N(0, 1): both Box-Muller outputs of one draw (half the cost of
+    two `normal` calls; used where a sensor needs two noises at once)."""
+    x = draw_u64(key, step, stream, k)
+    u1 = (float(x >> uint64(32)) + 0.5) * _INV32
+    u2 = float(x & uint64(0xFFFFFFFF)) * _INV32
+    r = np.sqrt(-2.0 * np.log(u1))
+    return r * np.cos(_TWO_PI * u2), r * np.sin(_TWO_PI * u2)
+
+
 def derive_trial_seed(master_seed: int, trial: int) -> int:
     """The seed of trial `trial` (index within its grid point) under `master_seed`.
 

@@ -122,3 +122,22 @@ def bumpers(i, n_bump, span, size, x, y, phi, n_robots, robot_r, prey_x, prey_y,
         if hit:
             mask |= 1 << k
     return mask
+
+
+@njit(cache=True)
+def clearance(i, x, y, n_robots, robot_r, prey_x, prey_y, prey_r, width, height):
+    """Smallest gap (m) between robot i's rim and a wall, the prey or another robot.
+
+    A sensor that reaches no farther than this beyond the rim cannot see anything, so
+    the engine skips its exact (and costlier) geometry: a cull, not an approximation."""
+    gap = min(min(x[i], width - x[i]), min(y[i], height - y[i])) - robot_r
+    dx = prey_x - x[i]
+    dy = prey_y - y[i]
+    gap = min(gap, np.sqrt(dx * dx + dy * dy) - prey_r - robot_r)
+    best = INF
+    for j in range(n_robots):
+        if j != i:
+            dx = x[j] - x[i]
+            dy = y[j] - y[i]
+            best = min(best, dx * dx + dy * dy)
+    return min(gap, np.sqrt(best) - 2.0 * robot_r)

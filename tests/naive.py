@@ -54,10 +54,16 @@ def uniform(key: int, step: int, stream: int, k: int) -> float:
 
 def normal(key: int, step: int, stream: int, k: int) -> float:
     """Box-Muller from the two 32-bit halves of one draw."""
+    return normal_pair(key, step, stream, k)[0]
+
+
+def normal_pair(key: int, step: int, stream: int, k: int) -> tuple:
+    """Both Box-Muller outputs of one draw."""
     x = draw_u64(key, step, stream, k)
     u1 = ((x >> 32) + 0.5) / 2.0 ** 32
     u2 = (x & 0xFFFFFFFF) / 2.0 ** 32
-    return math.sqrt(-2.0 * math.log(u1)) * math.cos(2.0 * math.pi * u2)
+    r = math.sqrt(-2.0 * math.log(u1))
+    return r * math.cos(2.0 * math.pi * u2), r * math.sin(2.0 * math.pi * u2)
 
 
 # ---------------------------------------------------------------------------- motors, body
@@ -272,12 +278,12 @@ STREAM_CAM = 3
 
 
 def look(i, key, step, x, y, phi, led, n_robots, prey_x, prey_y, prey_r, nest_x, nest_y, nest_r,
-         cam_range, d_sigma, b_sigma, pair_dist, free_dist, free_angle, draw=normal):
+         cam_range, d_sigma, b_sigma, pair_dist, free_dist, free_angle, draw=normal_pair):
     """What robot i's camera sees (thesis 2.2.3): distances (to the prey's and nest's
     rims, to robots' centres) with multiplicative noise S N(1, d_sigma) (eq. 2.1),
     bearings with additive N(0, b_sigma); an object is seen when its noisy distance is
-    within range. Noise draw k of (key, step, camera stream): 0/1 prey distance/bearing,
-    2/3 nest, 4 + 2j / 5 + 2j robot j.
+    within range. Noise: the normal pair k of (key, step, camera stream) gives an object's
+    (distance, bearing) noise; k = 0 prey, 1 nest, 2 + j robot j.
 
     Two documented short cuts of the kernel are reproduced: the prey and nest are
     skipped when even a 4-sigma draw could not bring them into range, and robots
@@ -286,17 +292,18 @@ def look(i, key, step, x, y, phi, led, n_robots, prey_x, prey_y, prey_r, nest_x,
     out = np.zeros(N_CF)
     me = np.array([x[i], y[i]])
     for obj, (cx, cy, cr), kd in (("prey", (prey_x, prey_y, prey_r), 0),
-                                  ("nest", (nest_x, nest_y, nest_r), 2)):
+                                  ("nest", (nest_x, nest_y, nest_r), 1)):
         rel = np.array([cx, cy]) - me
         d_true = float(np.linalg.norm(rel)) - cr
         if d_true - 4 * d_sigma * abs(d_true) > cam_range:
             continue
-        d = d_true * (1 + d_sigma * draw(key, step, STREAM_CAM, kd))
+        nd, nb = draw(key, step, STREAM_CAM, kd)
+        d = d_true * (1 + d_sigma * nd)
         if d <= cam_range:
             out[CF[obj + "_seen"]] = 1.0
             out[CF[obj + "_d"]] = max(d, 0.0)
             out[CF[obj + "_b"]] = wrap(math.atan2(rel[1], rel[0]) - phi[i]
-                                       + b_sigma * draw(key, step, STREAM_CAM, kd + 1))
+                                       + b_sigma * nb)
     seen = []          # (noisy distance, bearing, colour) of robots in view
     reach = cam_range * (1 + 4 * d_sigma)
     for j in range(n_robots):
@@ -305,10 +312,11 @@ def look(i, key, step, x, y, phi, led, n_robots, prey_x, prey_y, prey_r, nest_x,
         rel = np.array([x[j], y[j]]) - me
         if abs(rel[0]) > reach or abs(rel[1]) > reach:
             continue
-        d = float(np.linalg.norm(rel)) * (1 + d_sigma * draw(key, step, STREAM_CAM, 4 + 2 * j))
+        nd, nb = draw(key, step, STREAM_CAM, 2 + j)
+        d = float(np.linalg.norm(rel)) * (1 + d_sigma * nd)
         if d > cam_range:
             continue
-        b = wrap(math.atan2(rel[1], rel[0]) - phi[i] + b_sigma * draw(key, step, STREAM_CAM, 5 + 2 * j))
+        b = wrap(math.atan2(rel[1], rel[0]) - phi[i] + b_sigma * nb)
         seen.append((d, b, int(led[j])))
     leaders = [s for s in seen if s[2] in (LED_WHITE, LED_RECRUITER, LED_FLAGGED)]
     if leaders:

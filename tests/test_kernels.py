@@ -549,3 +549,23 @@ def test_events_obstacle_from_ir_or_bumpers(phys):
     assert not _events(phys, cam, ir=(0.5 * thr, 0.0)) & obstacle
     assert _events(phys, cam, ir=(0.0, min(1.0, 1.1 * thr))) & obstacle
     assert _events(phys, cam, bump=0b00100) & obstacle
+
+
+@njit
+def _fill_pairs(key, n, out):
+    for s in range(n):
+        out[s, 0], out[s, 1] = rng.normal_pair(key, s, rng.STREAM_ODO, 0)
+
+
+def test_rng_normal_pair_matches_twin_and_its_halves_are_independent_normals():
+    key = np.uint64(rng.robot_key(np.uint64(99), 1))
+    for s in range(0, 5000, 97):
+        assert rng.normal_pair(key, s, 4, 7) == pytest.approx(
+            naive.normal_pair(int(key), s, 4, 7), rel=1e-13, abs=1e-13)
+    z = np.empty((200_000 if not numba.config.DISABLE_JIT else 20_000, 2))
+    _fill_pairs(key, z.shape[0], z)
+    se = 1 / np.sqrt(z.shape[0])
+    assert np.all(abs(z.mean(axis=0)) < 5 * se)
+    assert np.all(abs(z.var(axis=0) - 1) < 5 * se * np.sqrt(2))
+    assert abs(np.corrcoef(z.T)[0, 1]) < 5 * se
+    assert abs(np.corrcoef(z.T ** 2)[0, 1]) < 5 * se * 2     # Box-Muller halves: independent
