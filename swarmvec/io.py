@@ -259,13 +259,25 @@ def read_table(path: Path | str, table: str) -> pd.DataFrame:
 
 
 def read_json(path: Path | str) -> dict:
+    """A JSON object written by swarmvec (manifest.json, run.json); ResultsError otherwise.
+    A manifest must hold its grid points' configs (what plots and replay read)."""
     path = Path(path)
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        obj = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise ResultsError(f"{path}: no such file") from None
     except (OSError, ValueError) as e:
         raise ResultsError(f"{path}: not readable JSON ({_one_line(e)})") from None
+    if not isinstance(obj, dict):
+        raise ResultsError(f"{path}: JSON, but not a swarmvec file (a {type(obj).__name__}, not an "
+                           f"object)")
+    if path.name == MANIFEST:
+        pts = obj.get("points")
+        if obj.get("format") != FORMAT or not isinstance(pts, list) or not all(
+                isinstance(q, dict) and isinstance(q.get("config"), dict) for q in pts):
+            raise ResultsError(f"{path}: not a swarmvec manifest (no '{FORMAT}' format or no "
+                               f"grid points with their configs)")
+    return obj
 
 
 def _one_line(e: BaseException) -> str:

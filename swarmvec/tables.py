@@ -54,6 +54,20 @@ def error_text(status: int, steps: int, dt: float) -> str:
     return f"stopped with engine status {status} {at}"
 
 
+_LATE_ERROR = ("non-finite velocity or path length at the end of the trial (an infinite speed is "
+               "not caught by the engine's position check, which the arena clamp keeps finite); "
+               "the trial ran to its end and its metrics are not to be trusted")
+
+
+def _nonfinite_left(st) -> np.ndarray:
+    """Trials the engine let finish with a non-finite velocity or metric (its own check
+    covers positions and headings)."""
+    active = np.arange(st.x.shape[1])[None, :] < st.n_active[:, None]
+    robots = ~(np.isfinite(st.speed) & np.isfinite(st.yaw_rate)) & active
+    return robots.any(axis=1) | ~(np.isfinite(st.prey_vx) & np.isfinite(st.prey_vy)
+                                  & np.isfinite(st.path_m))
+
+
 def grid_frame(grids: list[dict]) -> pd.DataFrame:
     """One row per grid point (index = point id), one column per grid column, with the
     dtypes pandas infers from the values (bool, float64, int64, str)."""
@@ -79,6 +93,7 @@ def trials(b: Batch, grid: pd.DataFrame) -> pd.DataFrame:
     steps_f = np.maximum(steps, 1).astype(np.float64)          # a trial has >= 1 step when done
     robot_steps = steps_f * st.n_active
     pusher = b.params.pusher[b.point]                           # (n_trials, n_states)
+    late = (st.status == STATUS_OK) & _nonfinite_left(st)
     cols = {
         "point": b.point.astype(np.int64),
         "trial": b.trial.astype(np.int64),
@@ -99,8 +114,10 @@ def trials(b: Batch, grid: pd.DataFrame) -> pd.DataFrame:
         "recruitments": st.entries[:, F.S_RECRUIT_OUT].astype(np.int64),
         "mean_pushers": (st.occupancy * pusher).sum(axis=1) / steps_f,
         "final_nest_dist_m": np.hypot(st.prey_x - ph[:, P.NEST_X], st.prey_y - ph[:, P.NEST_Y]),
-        "status": [STATUS_NAMES.get(int(s), str(int(s))) for s in st.status],
-        "error": [error_text(int(s), int(k), float(d)) for s, k, d in zip(st.status, steps, dt)],
+        "status": [STATUS_NAMES.get(int(s), str(int(s))) if not v else STATUS_NAMES[STATUS_NONFINITE]
+                   for s, v in zip(st.status, late)],
+        "error": [error_text(int(s), int(k), float(d)) if not v else _LATE_ERROR
+                  for s, k, d, v in zip(st.status, steps, dt, late)],
     }
     for k, name in enumerate(OCC_COLUMNS):
         metrics[name] = st.occupancy[:, k] / robot_steps

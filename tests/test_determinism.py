@@ -187,3 +187,55 @@ def test_fresh_processes_with_1_and_2_threads_agree(big, tmp_path, n_threads):
         want = trial_arrays(b, t)
         assert_identical({k: got[f"{t}/{k}"] for k in want}, want,
                          f"{n_threads} threads ({info['layer']}), trial {t}")
+
+
+# ------------------------------------------------------------------ end to end, on the Parquet files
+
+E2E = ["sim.max_steps=3000", "prey.x_m=9.0", "prey.y_m=4.0"]
+
+
+def _rows(out, table, mass, recruit, trials):
+    import pandas as pd
+    df = pd.read_parquet(Path(out) / f"{table}.parquet")
+    sel = df[(df["prey_mass"] == mass) & (df["recruit"] == recruit) & df["trial"].isin(trials)]
+    return sel.drop(columns="point").reset_index(drop=True)
+
+
+@pytest.fixture(scope="module")
+def grid_a(tmp_path_factory):
+    out = tmp_path_factory.mktemp("grid_a") / "run"
+    swarmvec.run(["prey_mass=3,4.5", "recruit=on,off", *E2E], trials=3, seed=MASTER_SEED, out=out)
+    return out
+
+
+@pytest.mark.parametrize("table", ["trials", "trajectories"])
+def test_a_trial_gives_the_same_rows_in_another_grid(grid_a, tmp_path, table):
+    """Other batch size (10 vs 3 trials a point), other companions and point order."""
+    import pandas as pd
+    out = tmp_path / "b"
+    swarmvec.run(["recruit=off,on", "prey_mass=4.5,2,3", *E2E], trials=10, seed=MASTER_SEED, out=out)
+    for mass, rec in [(4.5, False), (3.0, True)]:
+        want = _rows(grid_a, table, mass, rec, [0, 1, 2])
+        got = _rows(out, table, mass, rec, [0, 1, 2])
+        assert len(want) >= 3
+        pd.testing.assert_frame_equal(got[want.columns.tolist()], want, check_exact=True)
+    # and alone
+    alone = tmp_path / "alone"
+    swarmvec.run(["prey_mass=4.5", "recruit=off", *E2E], trials=3, seed=MASTER_SEED, out=alone)
+    pd.testing.assert_frame_equal(_rows(alone, table, 4.5, False, [0, 1, 2]),
+                                  _rows(grid_a, table, 4.5, False, [0, 1, 2]), check_exact=True)
+
+
+@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 Numba threads")
+def test_the_written_tables_do_not_depend_on_the_thread_count(grid_a, tmp_path):
+    import pandas as pd
+    before = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        out = tmp_path / "one"
+        swarmvec.run(["prey_mass=3,4.5", "recruit=on,off", *E2E], trials=3, seed=MASTER_SEED, out=out)
+    finally:
+        numba.set_num_threads(before)
+    for table in ("trials", "trajectories"):
+        pd.testing.assert_frame_equal(pd.read_parquet(out / f"{table}.parquet"),
+                                      pd.read_parquet(grid_a / f"{table}.parquet"), check_exact=True)
