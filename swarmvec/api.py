@@ -8,6 +8,7 @@ thin layer over `execute`.
 from __future__ import annotations
 
 import json
+import math
 import os
 import platform
 import shlex
@@ -53,11 +54,64 @@ def run(overrides: list[str] | None = None, trials: int | None = None, seed: int
     override (`trials=10`), but not both ways. Raises ConfigError (one line, naming the
     key) for a bad key, type or value, before anything runs.
     """
-    plan = expand(overrides)
+    plan = plan_of(overrides)
     settings = settle(plan, {"trials": trials, "seed": seed, "out": out, "quiet": quiet,
                              "record": record}, defaults={"quiet": True})
     res = execute(plan, settings, chunk_steps=chunk_steps)
     return res.trials, res.trajectories
+
+
+# more grid points than this is a job for -m (a sweeper/launcher), not one batch; composing
+# each point's config alone takes ~10 ms
+MAX_GRID_POINTS = 5000
+
+
+def plan_of(overrides: list[str] | None, multirun: bool = False) -> Plan:
+    """config.expand, with the grid's size checked first (range(0,10**9) would compose for
+    ever) and any exception Hydra raises for a malformed override made a one-line
+    ConfigError."""
+    overrides = list(overrides or [])
+    if not multirun:
+        n = grid_size(overrides)
+        if n > MAX_GRID_POINTS:
+            raise ConfigError(f"{' '.join(overrides)[:200]}: a grid of {n} points; one batch takes "
+                              f"at most {MAX_GRID_POINTS} (split the sweep, or use -m with a launcher)")
+    try:
+        return expand(overrides, multirun=multirun)
+    except ConfigError:
+        raise
+    except (ValueError, TypeError, KeyError, IndexError, AttributeError, OSError,
+            RecursionError) as e:
+        msg = " ".join(str(e).split()) or type(e).__name__
+        if isinstance(e, OSError) and e.strerror:
+            msg = e.strerror
+        shown = " ".join(overrides)
+        shown = shown if len(shown) <= 120 else shown[:117] + "..."
+        raise ConfigError(f"{shown}: not a valid override ({msg[:200]})") from None
+
+
+def grid_size(overrides: list[str]) -> int:
+    """The number of grid points `overrides` sweep (glob() counted as 1), without composing."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from hydra.core.override_parser.types import ChoiceSweep, RangeSweep
+    parser = OverridesParser.create()
+    sizes: dict[str, int] = {}
+    for text in overrides:
+        try:
+            ov = parser.parse_overrides([text])[0]
+            key = ov.get_key_element()
+            if not ov.is_sweep_override():
+                sizes.pop(key, None)
+                continue
+            v = ov.value()
+            if isinstance(v, RangeSweep):
+                step = v.step or 1
+                sizes[key] = max(0, math.ceil((v.stop - v.start) / step))
+            elif isinstance(v, ChoiceSweep):
+                sizes[key] = len(v.list)
+        except Exception:          # malformed: config.expand says what is wrong with it
+            continue
+    return math.prod(sizes.values()) if sizes else 1
 
 
 def settle(plan: Plan, given: dict, defaults: dict | None = None) -> dict:
@@ -179,6 +233,21 @@ def _make(cfgs, settings, ids, record_robots) -> B.Batch:
                             trial_ids=ids)
     except P.ParamError as e:
         raise ConfigError(str(e)) from None
+    except AssertionError:
+        # params.build_phys: a value that passed validation overflowed into a non-finite
+        # physical parameter (e.g. prey_mass=1e308 x the time limit per kg)
+        worst = max(((k, v) for c in cfgs for k, v in _numbers(c)), key=lambda kv: abs(kv[1]),
+                    default=("config", 0.0))
+        raise ConfigError(f"{worst[0]}={worst[1]:g}: gives a non-finite physical parameter "
+                          f"(overflow); use a realistic magnitude") from None
+
+
+def _numbers(d: dict, prefix: str = ""):
+    for k, v in d.items():
+        if isinstance(v, dict):
+            yield from _numbers(v, f"{prefix}{k}.")
+        elif isinstance(v, (int, float)) and not isinstance(v, bool):
+            yield f"{prefix}{k}", float(v)
 
 
 def _hooked(progress, on_chunk):

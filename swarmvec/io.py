@@ -63,6 +63,16 @@ def table_path(out: Path | str, table: str) -> Path:
 
 
 def prepare_out(out: Path | str, unique: bool = False) -> Target:
+    """`_prepare_out`; an OSError on the way (name too long, permissions, a loop of
+    symlinks) is a ConfigError naming `out` too."""
+    try:
+        return _prepare_out(out, unique)
+    except OSError as e:
+        raise ConfigError(f"out={out}: cannot use it ({e.strerror or e}); give a writable "
+                          f"directory path") from None
+
+
+def _prepare_out(out: Path | str, unique: bool = False) -> Target:
     """Create `out` (and missing parents), check it is writable and holds no results yet.
     With `unique`, `out` is a base name: the first of out, out-2, out-3, ... that this call
     creates itself is used (safe against concurrent runs). Raises ConfigError naming `out`

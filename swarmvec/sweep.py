@@ -26,9 +26,9 @@ from hydra.types import RunMode
 from omegaconf import OmegaConf
 
 from . import analysis
-from .api import Interrupted, execute, settle
+from .api import Interrupted, execute, plan_of, settle
+from .config import ConfigError, compose_one, conf_dir, keys_help, plan_of_job
 from .io import ResultsError
-from .config import ConfigError, compose_one, conf_dir, expand, keys_help, plan_of_job
 from .params import get
 
 PROG = "python -m swarmvec.sweep"
@@ -142,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
         return fail(f"{flags[0]}: unknown option; options are -h/--help, --cfg, -m/--multirun "
                     f"(settings are KEY=VALUE, e.g. trials=10)")
     try:
-        plan = expand(argv)
+        plan = plan_of(argv)
         if show_cfg:
             for p in plan.points:
                 print(f"# point {p.index}: {' '.join(p.overrides)}")
@@ -187,7 +187,7 @@ def _multirun(argv: list[str]) -> int:
         elif not a.startswith("-"):
             overrides.append(a)
     try:       # the same one-line errors as without -m, before Hydra starts any job
-        expand(overrides, multirun=True)
+        plan_of(overrides, multirun=True)
     except ConfigError as e:
         return fail(str(e))
     sys.argv = [sys.argv[0], *argv]
