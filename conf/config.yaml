@@ -27,3 +27,5 @@ sim:
   time_limit_s_per_kg: 100.0 # thesis 4.3.1: 300 s at 3 kg, 450 s at 4.5 kg
   contact_iterations: 5      # thesis 2.2.5: steps (2)-(3) repeated five times
   gravity_mps2: 9.81
+  grid_min_robots: 13        # from this swarm size a uniform grid finds each robot's neighbours
+                             # (speed only: results are bit-identical either way)

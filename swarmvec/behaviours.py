@@ -52,9 +52,13 @@ def command(action, cam, ir_left, ir_right, x_est, y_est, phi_est, walk_heading,
         # hold the spot facing the prey
         turn = _steer(cam[CF_PREY_B], 1.5)
     elif action == F.A_PUSH:
-        b = cam[CF_PREY_B]
-        turn = _steer(b, p[P.FACE_GAIN])
-        fwd = p[P.PUSH_SPEED] * max(np.cos(b), 0.0)
+        # face the prey and push; with slide_gain > 0 aim a little to the side of its
+        # centre, so that the robot slides round the (frictionless) rim towards alpha = 0
+        a = F.alpha(cam[CF_PREY_B], x_est, y_est, phi_est, p[P.NEST_X], p[P.NEST_Y])
+        lim = p[P.SLIDE_MAX]
+        err = cam[CF_PREY_B] + min(max(p[P.SLIDE_GAIN] * a, -lim), lim)
+        turn = _steer(err, p[P.FACE_GAIN])
+        fwd = p[P.PUSH_SPEED] * max(np.cos(err), 0.0)
     elif action == F.A_TO_NEST or action == F.A_TO_PREY:
         if action == F.A_TO_NEST:
             gx = p[P.NEST_X]

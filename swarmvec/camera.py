@@ -10,6 +10,7 @@ stream, k = 0 prey, 1 nest, 2 + j robot j.
 import numpy as np
 from numba import njit
 
+from .neighbours import others
 from .rng import STREAM_CAM, normal_pair
 from .sensors import LED_FLAGGED, LED_OFF, LED_PURPLE, LED_RECRUITER, LED_WHITE, wrap
 
@@ -21,6 +22,15 @@ from .sensors import LED_FLAGGED, LED_OFF, LED_PURPLE, LED_RECRUITER, LED_WHITE,
 @njit(cache=True)
 def look(out, i, key, step, x, y, phi, led, n_robots, prey_x, prey_y, prey_r, nest_x, nest_y,
          nest_r, cam_range, d_sigma, b_sigma, pair_dist, free_dist, free_angle):
+    """look over every other robot (see look_nb)."""
+    nb = others(i, n_robots)
+    look_nb(out, i, key, step, x, y, phi, led, nb, nb.shape[0], prey_x, prey_y, prey_r, nest_x,
+            nest_y, nest_r, cam_range, d_sigma, b_sigma, pair_dist, free_dist, free_angle)
+
+
+@njit(cache=True)
+def look_nb(out, i, key, step, x, y, phi, led, nb, n_nb, prey_x, prey_y, prey_r, nest_x, nest_y,
+            nest_r, cam_range, d_sigma, b_sigma, pair_dist, free_dist, free_angle):
     """Fill out[:N_CF] with what robot i's camera sees.
 
     Distances are to the prey's and nest's rims and to other robots' centres (their
@@ -37,39 +47,40 @@ def look(out, i, key, step, x, y, phi, led, n_robots, prey_x, prey_y, prey_r, ne
     dy = prey_y - yi
     d = (np.sqrt(dx * dx + dy * dy) - prey_r)
     if d - 4.0 * d_sigma * abs(d) <= cam_range:          # draw noise only when it can matter
-        nd, nb = normal_pair(key, step, STREAM_CAM, 0)
-        d = d * (1.0 + d_sigma * nd)
+        n_d, n_b = normal_pair(key, step, STREAM_CAM, 0)
+        d = d * (1.0 + d_sigma * n_d)
         if d <= cam_range:
             out[CF_PREY_SEEN] = 1.0
             out[CF_PREY_D] = max(d, 0.0)
-            out[CF_PREY_B] = wrap(np.arctan2(dy, dx) - ph + b_sigma * nb)
+            out[CF_PREY_B] = wrap(np.arctan2(dy, dx) - ph + b_sigma * n_b)
     # nest
     dx = nest_x - xi
     dy = nest_y - yi
     d = (np.sqrt(dx * dx + dy * dy) - nest_r)
     if d - 4.0 * d_sigma * abs(d) <= cam_range:
-        nd, nb = normal_pair(key, step, STREAM_CAM, 1)
-        d = d * (1.0 + d_sigma * nd)
+        n_d, n_b = normal_pair(key, step, STREAM_CAM, 1)
+        d = d * (1.0 + d_sigma * n_d)
         if d <= cam_range:
             out[CF_NEST_SEEN] = 1.0
             out[CF_NEST_D] = max(d, 0.0)
-            out[CF_NEST_B] = wrap(np.arctan2(dy, dx) - ph + b_sigma * nb)
+            out[CF_NEST_B] = wrap(np.arctan2(dy, dx) - ph + b_sigma * n_b)
     # robots with their LED on
     lead_d = np.inf
     reach = cam_range * (1.0 + 4.0 * d_sigma)
-    for j in range(n_robots):
+    for jj in range(n_nb):
+        j = nb[jj]
         c = led[j]
-        if j == i or c == LED_OFF:
+        if c == LED_OFF:
             continue
         dx = x[j] - xi
         dy = y[j] - yi
         if abs(dx) > reach or abs(dy) > reach:
             continue
-        nd, nb = normal_pair(key, step, STREAM_CAM, 2 + j)
-        d = np.sqrt(dx * dx + dy * dy) * (1.0 + d_sigma * nd)
+        n_d, n_b = normal_pair(key, step, STREAM_CAM, 2 + j)
+        d = np.sqrt(dx * dx + dy * dy) * (1.0 + d_sigma * n_d)
         if d > cam_range:
             continue
-        b = wrap(np.arctan2(dy, dx) - ph + b_sigma * nb)
+        b = wrap(np.arctan2(dy, dx) - ph + b_sigma * n_b)
         if (c == LED_WHITE or c == LED_RECRUITER or c == LED_FLAGGED) and d < lead_d:
             lead_d = d
             out[CF_LEAD_SEEN] = 1.0

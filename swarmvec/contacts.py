@@ -31,27 +31,59 @@ def pair_impulse(pax, pay, pbx, pby, vax, vay, vbx, vby, ra, rb, inv_a, inv_b, e
 
 @njit(cache=True)
 def resolve(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, iters, dt):
-    """Repeat detection and response `iters` times (thesis: five), in place on vx, vy.
+    """Repeat detection and response `iters` times (thesis: five), in place on vx, vy,
+    over all pairs of bodies. Returns the number of impulses applied."""
+    nb, cnt = _all_pairs(n_bodies - 1)
+    return resolve_nb(px, py, vx, vy, rad, inv_m, rest, n_bodies - 1, nb, cnt, width, height,
+                      wall_e, iters, dt)
 
-    Returns the number of impulses applied (for statistics)."""
+
+@njit(cache=True)
+def resolve_nb(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wall_e, iters,
+               dt):
+    """resolve for robots 0..n_robots-1 and the prey (index n_robots), robot pairs taken
+    from the ascending neighbour lists nb[a, :cnt[a]] (neighbours.py): the same pairs in
+    the same order as all pairs, less those too far apart to touch."""
     hits = 0
+    prey = n_robots
     for _ in range(iters):
         before = hits
-        for a in range(n_bodies):
-            for b in range(a + 1, n_bodies):
-                e = min(rest[a], rest[b])
-                j, nx, ny = pair_impulse(px[a], py[a], px[b], py[b], vx[a], vy[a], vx[b], vy[b],
-                                         rad[a], rad[b], inv_m[a], inv_m[b], e, dt)
-                if j > 0.0:
-                    vx[a] -= j * nx * inv_m[a]     # eq. 2.8b
-                    vy[a] -= j * ny * inv_m[a]
-                    vx[b] += j * nx * inv_m[b]     # eq. 2.8c
-                    vy[b] += j * ny * inv_m[b]
-                    hits += 1
+        for a in range(n_robots + 1):
+            if a < n_robots:
+                for q in range(cnt[a] + 1):
+                    if q < cnt[a]:
+                        b = nb[a, q]
+                        if b <= a:
+                            continue
+                    else:
+                        b = prey
+                    e = min(rest[a], rest[b])
+                    j, nx, ny = pair_impulse(px[a], py[a], px[b], py[b], vx[a], vy[a], vx[b], vy[b],
+                                             rad[a], rad[b], inv_m[a], inv_m[b], e, dt)
+                    if j > 0.0:
+                        vx[a] -= j * nx * inv_m[a]     # eq. 2.8b
+                        vy[a] -= j * ny * inv_m[a]
+                        vx[b] += j * nx * inv_m[b]     # eq. 2.8c
+                        vy[b] += j * ny * inv_m[b]
+                        hits += 1
             hits += wall_impulse(a, px, py, vx, vy, rad, rest, width, height, wall_e, dt)
         if hits == before:      # nothing changed: the remaining passes would find the same
             break
     return hits
+
+
+@njit(cache=True)
+def _all_pairs(n):
+    nb = np.empty((max(n, 1), max(n - 1, 1)), np.int64)
+    cnt = np.zeros(max(n, 1), np.int64)
+    for a in range(n):
+        k = 0
+        for b in range(n):
+            if b != a:
+                nb[a, k] = b
+                k += 1
+        cnt[a] = k
+    return nb, cnt
 
 
 @njit(cache=True, inline="always")
@@ -84,8 +116,16 @@ def floor_friction(vx, vy, mu, grav, dt):
 
 @njit(cache=True)
 def separate(px, py, rad, inv_m, n_bodies, slop):
+    """Position projection over all pairs of bodies (see separate_nb)."""
+    nb, cnt = _all_pairs(n_bodies - 1)
+    return separate_nb(px, py, rad, inv_m, n_bodies - 1, nb, cnt, slop)
+
+
+@njit(cache=True)
+def separate_nb(px, py, rad, inv_m, n_robots, nb, cnt, slop):
     """Position projection after the positions advance: pairs still overlapping by more
     than `slop` (m) are moved apart along their normal, in inverse proportion to mass.
+    Bodies: robots 0..n_robots-1 (pairs from the neighbour lists) and the prey.
 
     Not in the thesis: its five impulse iterations do not always converge when a robot
     is wedged between others and the prey under motor push, and the residual overlap
@@ -93,8 +133,15 @@ def separate(px, py, rad, inv_m, n_bodies, slop):
     are not touched, so no momentum or energy is added. Returns the largest overlap
     found (m) before correction."""
     worst = 0.0
-    for a in range(n_bodies):
-        for b in range(a + 1, n_bodies):
+    prey = n_robots
+    for a in range(n_robots):
+        for q in range(cnt[a] + 1):
+            if q < cnt[a]:
+                b = nb[a, q]
+                if b <= a:
+                    continue
+            else:
+                b = prey
             dx = px[b] - px[a]
             dy = py[b] - py[a]
             rr = rad[a] + rad[b]

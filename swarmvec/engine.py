@@ -21,14 +21,15 @@ from numba import njit, prange
 from . import fsm as F
 from . import params as P
 from .behaviours import command
-from .camera import CF_LEAD_SEEN, CF_PREY_B, CF_PREY_D, CF_PREY_SEEN, N_CF, look
-from .contacts import floor_friction, resolve, separate
+from .camera import CF_LEAD_SEEN, CF_PREY_B, CF_PREY_D, CF_PREY_SEEN, N_CF, look_nb
+from .contacts import floor_friction, resolve_nb, separate_nb
 from .dynamics import advance_velocity
 from .motors import voltages, wheel_speeds
+from .neighbours import full, grid
 from .odometry import integrate
 from .rng import (STREAM_FSM, STREAM_IR, STREAM_ODO, STREAM_WALK, normal, normal_pair, robot_key,
                   uniform)
-from .sensors import bumpers, clearance, ir_distance, proximity
+from .sensors import bumpers_nb, clearance_nb, ir_distance_nb, proximity
 
 N_IR_RAYS = 3
 N_BUMPERS = 5
@@ -111,23 +112,42 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
     binv[n] = 1.0 / p[P.PREY_M]
     brest[n] = p[P.PREY_E]
     walk_p = p[P.WALK_TURN_RATE] * dt          # Poisson heading changes per step
+    # neighbour lists: reach of every robot-robot interaction (the camera's box cull
+    # at its 4-sigma range, the IR rays, contacts), so culling them changes nothing
+    nb_radius = max(p[P.CAM_RANGE] * (1.0 + 4.0 * p[P.CAM_DSIGMA]) * np.sqrt(2.0),
+                    p[P.IR_RANGE] + 3.0 * rr) + 0.05
+    nb = np.zeros((n, max(n - 1, 1)), np.int64)
+    nb_cnt = np.zeros(n, np.int64)
+    use_grid = n >= p[P.GRID_MIN]
+    n_cells = int(np.ceil(width / nb_radius)) * int(np.ceil(height / nb_radius))
+    cell_start = np.zeros(n_cells + 1, np.int64)
+    cell_items = np.zeros(n, np.int64)
+    cell_of = np.zeros(n, np.int64)
+    if not use_grid:
+        full(n, nb, nb_cnt)
 
     s = st.step[t]
     if s == 0:
         _record(t, 0, st, rec, n, record_robots, pusher)
     while s < step_limit and not st.done[t]:
+        if use_grid:
+            grid(x, y, n, nb_radius, width, height, nb, nb_cnt, cell_start, cell_items, cell_of)
         # 1. sense and decide, all robots on the LEDs of the last step
         any_seen = False
         for i in range(n):
             key = keys[i]
-            gap = clearance(i, x, y, n, rr, st.prey_x[t], st.prey_y[t], prey_r, width, height)
+            nbi = nb[i]
+            nbc = nb_cnt[i]
+            gap = clearance_nb(i, x, y, nbi, nbc, rr, st.prey_x[t], st.prey_y[t], prey_r, width, height)
             ir_l = 0.0
             ir_r = 0.0
             if gap < p[P.IR_RANGE]:     # otherwise no ray can reach anything
-                d_l = ir_distance(i, p[P.IR_OFFSET], N_IR_RAYS, p[P.IR_OPEN], x, y, phi, n, rr,
-                                  st.prey_x[t], st.prey_y[t], prey_r, width, height, p[P.IR_RANGE])
-                d_r = ir_distance(i, -p[P.IR_OFFSET], N_IR_RAYS, p[P.IR_OPEN], x, y, phi, n, rr,
-                                  st.prey_x[t], st.prey_y[t], prey_r, width, height, p[P.IR_RANGE])
+                d_l = ir_distance_nb(i, p[P.IR_OFFSET], N_IR_RAYS, p[P.IR_OPEN], x, y, phi, nbi, nbc,
+                                     rr, st.prey_x[t], st.prey_y[t], prey_r, width, height,
+                                     p[P.IR_RANGE])
+                d_r = ir_distance_nb(i, -p[P.IR_OFFSET], N_IR_RAYS, p[P.IR_OPEN], x, y, phi, nbi, nbc,
+                                     rr, st.prey_x[t], st.prey_y[t], prey_r, width, height,
+                                     p[P.IR_RANGE])
                 ir_l = proximity(d_l, p[P.IR_RANGE])
                 ir_r = proximity(d_r, p[P.IR_RANGE])
             if ir_l > 0.0 or ir_r > 0.0:
@@ -136,9 +156,9 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
                 ir_r *= 1.0 + p[P.IR_SIGMA] * n_r
             bump = 0
             if gap < 2.0 * p[P.BUMP_SIZE]:   # a bumper reaches < 1.5 sides beyond the rim
-                bump = bumpers(i, N_BUMPERS, p[P.BUMP_SPAN], p[P.BUMP_SIZE], x, y, phi, n, rr,
-                               st.prey_x[t], st.prey_y[t], prey_r, width, height)
-            look(cam, i, key, s, x, y, phi, led, n, st.prey_x[t], st.prey_y[t], prey_r,
+                bump = bumpers_nb(i, N_BUMPERS, p[P.BUMP_SPAN], p[P.BUMP_SIZE], x, y, phi, nbi, nbc,
+                                  rr, st.prey_x[t], st.prey_y[t], prey_r, width, height)
+            look_nb(cam, i, key, s, x, y, phi, led, nbi, nbc, st.prey_x[t], st.prey_y[t], prey_r,
                  p[P.NEST_X], p[P.NEST_Y], p[P.NEST_R], p[P.CAM_RANGE], p[P.CAM_DSIGMA],
                  p[P.CAM_BSIGMA], p[P.PAIR_DIST], p[P.FREE_DIST], p[P.FREE_ANGLE])
             prey_seen = cam[CF_PREY_SEEN] > 0.0
@@ -208,7 +228,8 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
         bvx[n] = st.prey_vx[t]
         bvy[n] = st.prey_vy[t]
         # 3. contacts at predicted positions, eq. 2.8
-        resolve(bx, by, bvx, bvy, brad, binv, brest, n + 1, width, height, p[P.WALL_E], iters, dt)
+        resolve_nb(bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, width, height, p[P.WALL_E],
+                   iters, dt)
         # 4. prey-floor friction, eq. 2.7
         bvx[n], bvy[n] = floor_friction(bvx[n], bvy[n], p[P.PREY_MU], p[P.GRAV], dt)
         # 5. positions, eq. 2.6c-g
@@ -217,7 +238,7 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
         for i in range(n + 1):
             bx[i] += bvx[i] * dt
             by[i] += bvy[i] * dt
-        separate(bx, by, brad, binv, n + 1, SLOP_M)
+        separate_nb(bx, by, brad, binv, n, nb, nb_cnt, SLOP_M)
         for i in range(n):
             c = np.cos(phi[i])
             sn = np.sin(phi[i])
@@ -246,9 +267,12 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
             st.done[t] = True
         elif s >= max_steps:
             st.done[t] = True
-        finite = np.isfinite(st.prey_x[t]) and np.isfinite(st.prey_y[t])
+        # velocities too: the arena clamp turns an infinite position back into a finite one
+        finite = (np.isfinite(st.prey_x[t]) and np.isfinite(st.prey_y[t])
+                  and np.isfinite(st.prey_vx[t]) and np.isfinite(st.prey_vy[t]))
         for i in range(n):
-            finite = finite and np.isfinite(x[i]) and np.isfinite(y[i]) and np.isfinite(phi[i])
+            finite = (finite and np.isfinite(x[i]) and np.isfinite(y[i]) and np.isfinite(phi[i])
+                      and np.isfinite(speed[i]) and np.isfinite(yaw[i]))
         if not finite:
             st.status[t] = STATUS_NONFINITE
             st.done[t] = True

@@ -27,9 +27,9 @@ import numpy as np
  APPROACH_SPEED, APPROACH_NEAR,
  FOLLOW_SPEED, FOLLOW_MIN, FOLLOW_LOST,
  CIRCLE_SPEED, CIRCLE_GAP, CIRCLE_GAIN, ALPHA_BEHIND, FREE_DIST, FREE_ANGLE,
- PUSH_SPEED, FACE_GAIN, ALPHA_REALIGN, PREY_LOST,
+ PUSH_SPEED, FACE_GAIN, SLIDE_GAIN, SLIDE_MAX, ALPHA_REALIGN, PREY_LOST,
  WAIT_TIMEOUT, PAIR_DIST, PAIR_MIN_WAIT, RECRUIT_SPEED, RECRUIT_TIMEOUT, NEST_REACHED,
- N_PHYS) = range(76)
+ GRID_MIN, N_PHYS) = range(79)
 
 _DEG = math.pi / 180.0
 
@@ -37,7 +37,7 @@ _DEG = math.pi / 180.0
 _PHYS = [
     (DT, "sim.dt_s", 1.0), (GRAV, "sim.gravity_mps2", 1.0),
     (CONTACT_ITERS, "sim.contact_iterations", 1.0), (SUCCESS_DIST, "sim.success_dist_m", 1.0),
-    (MAX_STEPS, "sim.max_steps", 1.0),
+    (MAX_STEPS, "sim.max_steps", 1.0), (GRID_MIN, "sim.grid_min_robots", 1.0),
     (ARENA_W, "arena.width_m", 1.0), (ARENA_H, "arena.height_m", 1.0),
     (WALL_E, "arena.wall_restitution", 1.0),
     (NEST_X, "arena.nest_x_m", 1.0), (NEST_Y, "arena.nest_y_m", 1.0),
@@ -76,6 +76,8 @@ _PHYS = [
     (FREE_ANGLE, "controller.prepare.free_angle_deg", _DEG),
     (PUSH_SPEED, "controller.transport.push_speed", 1.0),
     (FACE_GAIN, "controller.transport.face_gain", 1.0),
+    (SLIDE_GAIN, "controller.transport.slide_gain", 1.0),
+    (SLIDE_MAX, "controller.transport.slide_max_deg", _DEG),
     (ALPHA_REALIGN, "controller.transport.alpha_realign_deg", _DEG),
     (PREY_LOST, "controller.transport.prey_lost_s", 1.0),
     (WAIT_TIMEOUT, "controller.recruitment.wait_timeout_s", 1.0),
@@ -87,7 +89,7 @@ _PHYS = [
 ]
 
 # (key, must be > 0) for the physical quantities a simulation cannot run without
-_POSITIVE = ["sim.dt_s", "sim.gravity_mps2", "sim.max_steps", "sim.contact_iterations",
+_POSITIVE = ["sim.grid_min_robots", "sim.dt_s", "sim.gravity_mps2", "sim.max_steps", "sim.contact_iterations",
              "arena.width_m", "arena.height_m", "arena.nest_radius_m", "prey.radius_m",
              "prey_mass", "robot.radius_m", "robot.mass_kg", "robot.inertia_kgm2",
              "robot.wheel_radius_m", "robot.motor.resistance_ohm", "robot.motor.gear_ratio",
@@ -109,12 +111,14 @@ _NONNEG += ["controller.walk.turn_rate_hz", "controller.walk.turn_sigma_deg",
             "controller.follow.min_dist_m", "controller.follow.lost_s", "controller.prepare.gap_m",
             "controller.prepare.gap_gain", "controller.prepare.free_dist_m",
             "controller.transport.face_gain", "controller.transport.prey_lost_s",
+            "controller.transport.slide_gain", "controller.recruitment.pair_min_wait_s",
             "controller.recruitment.wait_timeout_s", "controller.recruitment.pair_dist_m",
             "controller.recruitment.out_timeout_s", "controller.recruitment.nest_reached_m"]
 # angles in degrees that are magnitudes or half-openings
 _HALF_TURN = ["arena.start_heading_deg", "sensors.ir.offset_deg", "sensors.ir.opening_deg",
               "sensors.bumper.span_deg", "controller.prepare.alpha_behind_deg",
-              "controller.prepare.free_angle_deg", "controller.transport.alpha_realign_deg"]
+              "controller.prepare.free_angle_deg", "controller.transport.alpha_realign_deg",
+              "controller.transport.slide_max_deg"]
 
 
 class ParamError(ValueError):
@@ -190,10 +194,13 @@ def build_phys(cfg: dict) -> np.ndarray:
     p = np.full(N_PHYS, np.nan)
     for idx, path, scale in _PHYS:
         p[idx] = scale * _number(cfg, path)
-    p[TIME_LIMIT] = _number(cfg, "sim.time_limit_s_per_kg") * p[PREY_M]
+    p[TIME_LIMIT] = _number(cfg, "sim.time_limit_s_per_kg") * float(p[PREY_M])   # inf, not a warning, on overflow
     p[RECORD_EVERY] = max(1, int(round(_number(cfg, "record_every_s") / p[DT])))
     p[START_X0], p[START_X1] = (float(v) for v in get(cfg, "arena.start_x_m"))
     p[START_Y0], p[START_Y1] = (float(v) for v in get(cfg, "arena.start_y_m"))
+    if not np.isfinite(p[TIME_LIMIT]):
+        raise ParamError(f"prey_mass={get(cfg, 'prey_mass')}: the time limit "
+                         f"sim.time_limit_s_per_kg x prey_mass overflows; use a physical mass")
     assert np.all(np.isfinite(p)), "every phys slot is filled"
     return p
 

@@ -35,6 +35,7 @@ class Sim:
     time_limit_s_per_kg: float = MISSING
     contact_iterations: int = MISSING
     gravity_mps2: float = MISSING
+    grid_min_robots: int = MISSING
 
 
 @dataclass
@@ -157,6 +158,8 @@ class Prepare:
 class Transport:
     push_speed: float = MISSING
     face_gain: float = MISSING
+    slide_gain: float = MISSING
+    slide_max_deg: float = MISSING
     alpha_realign_deg: float = MISSING
     prey_lost_s: float = MISSING
 

@@ -6,6 +6,8 @@ the sensor models add noise as eq. 2.1, S' = S N(1, sigma).
 import numpy as np
 from numba import njit
 
+from .neighbours import others
+
 INF = np.inf
 
 # LED colours (thesis 3.3); OFF robots are invisible to cameras
@@ -62,6 +64,15 @@ def proximity(dist, range_m):
 def ir_distance(i, sensor_angle, n_rays, opening, x, y, phi, n_robots, robot_r, prey_x, prey_y,
                 prey_r, width, height, range_m):
     """Nearest hit (m) over the sensor's rays, from its mount on robot i's rim."""
+    nb = others(i, n_robots)
+    return ir_distance_nb(i, sensor_angle, n_rays, opening, x, y, phi, nb, nb.shape[0], robot_r,
+                          prey_x, prey_y, prey_r, width, height, range_m)
+
+
+@njit(cache=True)
+def ir_distance_nb(i, sensor_angle, n_rays, opening, x, y, phi, nb, n_nb, robot_r, prey_x, prey_y,
+                   prey_r, width, height, range_m):
+    """ir_distance over the robots nb[:n_nb] only (neighbours.py)."""
     a0 = phi[i] + sensor_angle
     sx = x[i] + robot_r * np.cos(a0)
     sy = y[i] + robot_r * np.sin(a0)
@@ -73,9 +84,8 @@ def ir_distance(i, sensor_angle, n_rays, opening, x, y, phi, n_robots, robot_r, 
         dy = np.sin(a)
         d = ray_box(sx, sy, dx, dy, width, height)
         d = min(d, ray_circle(sx, sy, dx, dy, prey_x, prey_y, prey_r))
-        for j in range(n_robots):
-            if j == i:
-                continue
+        for jj in range(n_nb):
+            j = nb[jj]
             ex = x[j] - sx
             ey = y[j] - sy
             if abs(ex) > reach or abs(ey) > reach:    # cheap cull before the exact test
@@ -102,6 +112,15 @@ def bumpers(i, n_bump, span, size, x, y, phi, n_robots, robot_r, prey_x, prey_y,
             width, height):
     """Bit k set when bumper k (a size x size square on the front rim at angle
     -span..span) touches a wall, the prey or another robot."""
+    nb = others(i, n_robots)
+    return bumpers_nb(i, n_bump, span, size, x, y, phi, nb, nb.shape[0], robot_r, prey_x, prey_y,
+                      prey_r, width, height)
+
+
+@njit(cache=True)
+def bumpers_nb(i, n_bump, span, size, x, y, phi, nb, n_nb, robot_r, prey_x, prey_y, prey_r,
+               width, height):
+    """bumpers over the robots nb[:n_nb] only."""
     mask = 0
     half = 0.5 * size
     for k in range(n_bump):
@@ -114,11 +133,11 @@ def bumpers(i, n_bump, span, size, x, y, phi, n_robots, robot_r, prey_x, prey_y,
         hit = sx - ext < 0.0 or sx + ext > width or sy - ext < 0.0 or sy + ext > height
         if not hit:
             hit = square_hits_circle(sx, sy, ux, uy, half, prey_x, prey_y, prey_r)
-        j = 0
-        while not hit and j < n_robots:
-            if j != i:
-                hit = square_hits_circle(sx, sy, ux, uy, half, x[j], y[j], robot_r)
-            j += 1
+        jj = 0
+        while not hit and jj < n_nb:
+            j = nb[jj]
+            hit = square_hits_circle(sx, sy, ux, uy, half, x[j], y[j], robot_r)
+            jj += 1
         if hit:
             mask |= 1 << k
     return mask
@@ -126,6 +145,13 @@ def bumpers(i, n_bump, span, size, x, y, phi, n_robots, robot_r, prey_x, prey_y,
 
 @njit(cache=True)
 def clearance(i, x, y, n_robots, robot_r, prey_x, prey_y, prey_r, width, height):
+    """Smallest gap (m) between robot i's rim and a wall, the prey or another robot."""
+    nb = others(i, n_robots)
+    return clearance_nb(i, x, y, nb, nb.shape[0], robot_r, prey_x, prey_y, prey_r, width, height)
+
+
+@njit(cache=True)
+def clearance_nb(i, x, y, nb, n_nb, robot_r, prey_x, prey_y, prey_r, width, height):
     """Smallest gap (m) between robot i's rim and a wall, the prey or another robot.
 
     A sensor that reaches no farther than this beyond the rim cannot see anything, so
@@ -135,9 +161,9 @@ def clearance(i, x, y, n_robots, robot_r, prey_x, prey_y, prey_r, width, height)
     dy = prey_y - y[i]
     gap = min(gap, np.sqrt(dx * dx + dy * dy) - prey_r - robot_r)
     best = INF
-    for j in range(n_robots):
-        if j != i:
-            dx = x[j] - x[i]
-            dy = y[j] - y[i]
-            best = min(best, dx * dx + dy * dy)
+    for jj in range(n_nb):
+        j = nb[jj]
+        dx = x[j] - x[i]
+        dy = y[j] - y[i]
+        best = min(best, dx * dx + dy * dy)
     return min(gap, np.sqrt(best) - 2.0 * robot_r)

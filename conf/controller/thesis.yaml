@@ -29,6 +29,8 @@ prepare:                   # circle the prey by wall following (thesis 3.3.2, Fi
 transport:                 # face the prey and push (thesis 3.3.4)
   push_speed: 1.0
   face_gain: 2.0           # turn command per radian of prey bearing
+  slide_gain: 0.0          # aim off the prey's centre by this x alpha to slide towards alpha = 0
+  slide_max_deg: 30.0      # at most this far off the centre
   alpha_realign_deg: 85.0  # |alpha| above this: reposition (prepare again)
   prey_lost_s: 0.5         # prey unseen this long, in any prey state: search again
 recruitment:               # thesis 3.3.3; used only when recruit is on
