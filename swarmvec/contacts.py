@@ -9,6 +9,8 @@ with infinite mass.
 import numpy as np
 from numba import njit
 
+from .neighbours import full
+
 
 @njit(cache=True, inline="always")
 def pair_impulse(pax, pay, pbx, pby, vax, vay, vbx, vby, ra, rb, inv_a, inv_b, e, dt):
@@ -51,12 +53,9 @@ def resolve_nb(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, heigh
         for a in range(n_robots + 1):
             if a < n_robots:
                 for q in range(cnt[a] + 1):
-                    if q < cnt[a]:
-                        b = nb[a, q]
-                        if b <= a:
-                            continue
-                    else:
-                        b = prey
+                    b = _partner(a, q, nb, cnt, prey)
+                    if b < 0:
+                        continue
                     e = min(rest[a], rest[b])
                     j, nx, ny = pair_impulse(px[a], py[a], px[b], py[b], vx[a], vy[a], vx[b], vy[b],
                                              rad[a], rad[b], inv_m[a], inv_m[b], e, dt)
@@ -76,14 +75,18 @@ def resolve_nb(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, heigh
 def _all_pairs(n):
     nb = np.empty((max(n, 1), max(n - 1, 1)), np.int64)
     cnt = np.zeros(max(n, 1), np.int64)
-    for a in range(n):
-        k = 0
-        for b in range(n):
-            if b != a:
-                nb[a, k] = b
-                k += 1
-        cnt[a] = k
+    full(n, nb, cnt)
     return nb, cnt
+
+
+@njit(cache=True, inline="always")
+def _partner(a, q, nb, cnt, prey):
+    """The q-th partner of robot a: its neighbours above it, ascending, then the prey;
+    -1 for a neighbour below it (that pair is robot b's)."""
+    if q == cnt[a]:
+        return prey
+    b = nb[a, q]
+    return b if b > a else -1
 
 
 @njit(cache=True, inline="always")
@@ -136,12 +139,9 @@ def separate_nb(px, py, rad, inv_m, n_robots, nb, cnt, slop):
     prey = n_robots
     for a in range(n_robots):
         for q in range(cnt[a] + 1):
-            if q < cnt[a]:
-                b = nb[a, q]
-                if b <= a:
-                    continue
-            else:
-                b = prey
+            b = _partner(a, q, nb, cnt, prey)
+            if b < 0:
+                continue
             dx = px[b] - px[a]
             dy = py[b] - py[a]
             rr = rad[a] + rad[b]
