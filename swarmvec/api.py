@@ -206,6 +206,7 @@ def execute(plan: Plan, settings: dict, argv: list[str] | None = None,
         with Progress(n_total, b.params.phys, settings["quiet"], already=len(done_before)) as progress:
             writer.progress = progress
             B.run(b, chunk_steps=chunk_steps, progress=writer)
+        b = None          # everything is in the parts now: free the batch before merging
         merged = {"trials": io.merge_sorted(out, "trials", ["point", "trial"]),
                   "trajectories": io.merge_sorted(out, "trajectories", ["point", "trial"])}
         if record_robots:

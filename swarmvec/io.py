@@ -28,6 +28,7 @@ from pathlib import Path
 
 import pandas as pd
 import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from . import __version__
@@ -134,8 +135,10 @@ def _atomic(path: Path, write) -> None:
 
 def write_table(df: pd.DataFrame, path: Path | str, table: str) -> None:
     """One DataFrame as Parquet, atomically, tagged with swarmvec metadata."""
-    path = Path(path)
-    at = pa.Table.from_pandas(df, preserve_index=False)
+    _write_arrow(pa.Table.from_pandas(df, preserve_index=False), Path(path), table)
+
+
+def _write_arrow(at: pa.Table, path: Path, table: str) -> None:
     tag = json.dumps({"format": FORMAT, "table": table, "swarmvec": __version__}).encode()
     at = at.replace_schema_metadata({**(at.schema.metadata or {}), _META_KEY: tag})
     _atomic(path, lambda tmp: pq.write_table(at, tmp))
@@ -217,15 +220,16 @@ def merge_sorted(out: Path | str, table: str, keys: list[str]) -> pd.DataFrame:
     """Like merge_parts, rows stably sorted by `keys` (each trial's rows keep their order):
     the table as one uninterrupted run writes it, whatever order the chunks came in.
     Returns the merged table. The parts stay (`drop_parts` once every table is merged and
-    the manifest written), so a run killed while merging still resumes."""
+    the manifest written), so a run killed while merging still resumes. Merged in Arrow,
+    not pandas, to hold fewer copies of a large trajectories table at once."""
     out = Path(out)
     parts = part_files(out, table)
     if not parts:
         raise ResultsError(f"{out}: no {table} parts to merge")
-    df = pd.concat([read_table(p, table) for p in parts.values()], ignore_index=True)
-    df = df.sort_values(keys, kind="stable", ignore_index=True)
-    write_table(df, table_path(out, table), table)
-    return df
+    at = pa.concat_tables([_read_arrow(p, table) for p in parts.values()])
+    at = at.take(pc.sort_indices(at, sort_keys=[(k, "ascending") for k in keys]))   # stable
+    _write_arrow(at, table_path(out, table), table)
+    return _to_pandas(at, table_path(out, table))
 
 
 def drop_parts(out: Path | str) -> None:
@@ -245,6 +249,11 @@ def read_table(path: Path | str, table: str) -> pd.DataFrame:
         if not files:
             raise ResultsError(f"{parts}: no parts written yet")
         return pd.concat([read_table(p, table) for p in files], ignore_index=True)
+    return _to_pandas(_read_arrow(path, table), path)
+
+
+def _read_arrow(path: Path, table: str) -> pa.Table:
+    """A swarmvec table as Arrow, its tag checked; ResultsError for anything else."""
     if not path.is_file():
         raise ResultsError(f"{path}: no such file")
     try:
@@ -261,6 +270,10 @@ def read_table(path: Path | str, table: str) -> pd.DataFrame:
                            f"(no '{FORMAT}' tag in its metadata)")
     if tag.get("table") != table:
         raise ResultsError(f"{path}: holds the swarmvec '{tag.get('table')}' table, not '{table}'")
+    return at
+
+
+def _to_pandas(at: pa.Table, path: Path) -> pd.DataFrame:
     try:
         return at.to_pandas()
     except (pa.ArrowException, ValueError, TypeError) as e:
