@@ -12,8 +12,6 @@ from __future__ import annotations
 import argparse
 import sys
 
-import numpy as np
-
 import swarmvec
 
 THESIS = {  # SPEC section 4: (path mean, sd, efficiency, time mean, sd, min, max)
@@ -57,8 +55,10 @@ def table(trials) -> str:
         sel = trials[(trials.prey_mass == m) & (trials.recruit == rec)]
         ok = sel[sel.success]
         t = ok.transport_time_s
-        rows.append(f"{m:>4} kg {'with' if rec else 'w/o':>4} recruit | {sel.success.sum():>2}/{len(sel)} | "
-                    f"path {ok.path_length_m.mean():6.2f} ± {ok.path_length_m.std():4.2f} (thesis {th[0]:.2f} ± {th[1]:.2f}) | "
+        rows.append(f"{m:>4} kg {'with' if rec else 'w/o':>4} recruit | "
+                    f"{sel.success.sum():>2}/{len(sel)} | "
+                    f"path {ok.path_length_m.mean():6.2f} ± {ok.path_length_m.std():4.2f} "
+                    f"(thesis {th[0]:.2f} ± {th[1]:.2f}) | "
                     f"eff {ok.path_efficiency.mean():.3f} ({th[2]:.3f}) | "
                     f"time {t.mean():5.1f} ± {t.std():4.1f} [{t.min():5.1f}, {t.max():5.1f}] "
                     f"(thesis {th[3]:.1f} ± {th[4]:.1f} [{th[5]:.1f}, {th[6]:.1f}])")

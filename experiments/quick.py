@@ -6,25 +6,10 @@ import time
 import numpy as np
 
 from swarmvec import batch, config, fsm
-try:
-    from swarmvec import schema
-    schema.register()
-except ImportError:
-    pass
-from swarmvec import params as P
 
 trials, seed, extra = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3:]
 pts = [(m, r) for m in (3.0, 4.5) for r in (True, False)]
-import enum
-
-
-def _plain(d):
-    if isinstance(d, dict):
-        return {k: _plain(v) for k, v in d.items()}
-    return d.value if isinstance(d, enum.Enum) else d
-
-
-cfgs = [_plain(config.compose_one([f"prey_mass={m}", f"recruit={r}"] + extra)) for m, r in pts]
+cfgs = [config.compose_one([f"prey_mass={m}", f"recruit={r}"] + extra) for m, r in pts]
 t0 = time.time()
 b = batch.make_batch(cfgs, trials, seed)
 batch.run(b)
@@ -40,8 +25,10 @@ for g, (m, r) in enumerate(pts):
     fs = st.first_seen_step[sel] * dt
     occ = st.occupancy[sel].sum(0) / st.occupancy[sel].sum()
     occs = " ".join(f"{fsm.STATE_NAMES[k][:5]}={occ[k]:.2f}" for k in range(fsm.N_STATES) if occ[k] > 0.005)
-    print(f"m={m} rec={r!s:5} succ={ok.sum()}/{sel.sum()} time={np.nanmean(ts[ok]):6.1f}±{np.nanstd(ts[ok]):5.1f} "
-          f"[{np.nanmin(ts[ok]) if ok.any() else np.nan:.0f},{np.nanmax(ts[ok]) if ok.any() else np.nan:.0f}] "
+    lo = np.nanmin(ts[ok]) if ok.any() else np.nan
+    hi = np.nanmax(ts[ok]) if ok.any() else np.nan
+    print(f"m={m} rec={r!s:5} succ={ok.sum()}/{sel.sum()} "
+          f"time={np.nanmean(ts[ok]):6.1f}±{np.nanstd(ts[ok]):5.1f} [{lo:.0f},{hi:.0f}] "
           f"all-reached={np.isfinite(ts).sum()} eff={np.mean(path)/11.27:.3f} first={np.mean(fs):.0f}s "
           f"recr={st.entries[sel, fsm.S_RECRUIT_OUT].mean():.2f}")
     print("    ", occs)

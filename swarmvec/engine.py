@@ -27,8 +27,7 @@ from .dynamics import advance_velocity
 from .motors import voltages, wheel_speeds
 from .neighbours import full, grid
 from .odometry import integrate
-from .rng import (STREAM_FSM, STREAM_IR, STREAM_ODO, STREAM_WALK, normal, normal_pair, robot_key,
-                  uniform)
+from .rng import STREAM_FSM, STREAM_IR, STREAM_ODO, STREAM_WALK, normal, normal_pair, robot_key, uniform
 from .sensors import bumpers_nb, clearance_nb, ir_distance_nb, proximity
 
 N_IR_RAYS = 3

@@ -10,8 +10,19 @@ import numpy as np
 from numba import njit
 
 from . import params as P
-from .camera import (CF_ASSIGNED, CF_LEAD_SEEN, CF_NEST_D, CF_NEST_SEEN, CF_OCCUPIED,
-                     CF_PREY_B, CF_PREY_D, CF_PREY_SEEN, CF_PURPLE, CF_RECRUITER, CF_WHITE_NEAR)
+from .camera import (
+    CF_ASSIGNED,
+    CF_LEAD_SEEN,
+    CF_NEST_D,
+    CF_NEST_SEEN,
+    CF_OCCUPIED,
+    CF_PREY_B,
+    CF_PREY_D,
+    CF_PREY_SEEN,
+    CF_PURPLE,
+    CF_RECRUITER,
+    CF_WHITE_NEAR,
+)
 from .sensors import wrap
 
 # states

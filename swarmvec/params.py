@@ -146,7 +146,7 @@ def _number(cfg: dict, path: str) -> float:
 
 def validate(cfg: dict) -> None:
     """Raise ParamError naming the first key whose value cannot be simulated."""
-    for path, scale in [(p, s) for _, p, s in _PHYS] + [("sim.time_limit_s_per_kg", 1.0)]:
+    for path in [p for _, p, _ in _PHYS] + ["sim.time_limit_s_per_kg"]:
         _number(cfg, path)
     for path in _POSITIVE:
         if _number(cfg, path) <= 0:
@@ -194,7 +194,8 @@ def build_phys(cfg: dict) -> np.ndarray:
     p = np.full(N_PHYS, np.nan)
     for idx, path, scale in _PHYS:
         p[idx] = scale * _number(cfg, path)
-    p[TIME_LIMIT] = _number(cfg, "sim.time_limit_s_per_kg") * float(p[PREY_M])   # inf, not a warning, on overflow
+    # a Python float product: inf, not a numpy warning, on overflow (checked below)
+    p[TIME_LIMIT] = _number(cfg, "sim.time_limit_s_per_kg") * float(p[PREY_M])
     p[RECORD_EVERY] = max(1, int(round(_number(cfg, "record_every_s") / p[DT])))
     p[START_X0], p[START_X1] = (float(v) for v in get(cfg, "arena.start_x_m"))
     p[START_Y0], p[START_Y1] = (float(v) for v in get(cfg, "arena.start_y_m"))

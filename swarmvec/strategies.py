@@ -69,7 +69,8 @@ def thesis(recruit: bool) -> Strategy:
              prey_lost=F.S_WALK, align_lost=F.S_CIRCLE, see_recruiter=F.S_PUSH_FLAGGED,
              behind_assigned=F.S_PUSH, behind_pair=F.S_RECRUIT_OUT)
     st.state(F.S_RECRUIT_OUT, F.A_TO_NEST, LED_RECRUITER, timeout=P.RECRUIT_TIMEOUT,
-             on_timeout=F.S_RECRUIT_BACK, flags=F.F_RECRUIT_DONE, follower_seen=F.S_RECRUIT_BACK, at_nest=F.S_RECRUIT_BACK)
+             on_timeout=F.S_RECRUIT_BACK, flags=F.F_RECRUIT_DONE, follower_seen=F.S_RECRUIT_BACK,
+             at_nest=F.S_RECRUIT_BACK)
     st.state(F.S_RECRUIT_BACK, F.A_TO_PREY, LED_RECRUITER, timeout=P.RECRUIT_TIMEOUT,
              on_timeout=F.S_WALK, prey_seen=F.S_APPROACH)
     # 4. transport: face and push; realign when |alpha| grows; search when the prey is lost

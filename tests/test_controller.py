@@ -2,7 +2,10 @@
 import numpy as np
 import pytest
 
-from swarmvec import batch, camera as C, config, engine, fsm as F, params as P, strategies
+from swarmvec import batch, config, engine, strategies
+from swarmvec import camera as C
+from swarmvec import fsm as F
+from swarmvec import params as P
 from swarmvec.sensors import LED_FLAGGED, LED_OFF, LED_PURPLE, LED_RECRUITER, LED_WHITE
 
 RECRUIT_STATES = {F.S_WAIT, F.S_RECRUIT_OUT, F.S_RECRUIT_BACK, F.S_PUSH_FLAGGED}
