@@ -19,7 +19,7 @@ def _steer(err, gain):
 
 @njit(cache=True)
 def command(action, cam, ir_left, ir_right, x_est, y_est, phi_est, walk_heading, turn_dir,
-            circle_dir, mem_prey_x, mem_prey_y, p):
+            circle_dir, mem_prey_x, mem_prey_y, alpha_rad, p):
     """(forward, turn) for one robot; turn > 0 turns left (counter-clockwise)."""
     fwd = 0.0
     turn = 0.0
@@ -54,9 +54,8 @@ def command(action, cam, ir_left, ir_right, x_est, y_est, phi_est, walk_heading,
     elif action == F.A_PUSH:
         # face the prey and push; with slide_gain > 0 aim a little to the side of its
         # centre, so that the robot slides round the (frictionless) rim towards alpha = 0
-        a = F.alpha(cam[CF_PREY_B], x_est, y_est, phi_est, p[P.NEST_X], p[P.NEST_Y])
         lim = p[P.SLIDE_MAX]
-        err = cam[CF_PREY_B] + min(max(p[P.SLIDE_GAIN] * a, -lim), lim)
+        err = cam[CF_PREY_B] + min(max(p[P.SLIDE_GAIN] * alpha_rad, -lim), lim)
         turn = _steer(err, p[P.FACE_GAIN])
         fwd = p[P.PUSH_SPEED] * max(np.cos(err), 0.0)
     elif action == F.A_TO_NEST or action == F.A_TO_PREY:

@@ -174,11 +174,13 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
                 lead_lost[i] = 0
             else:
                 lead_lost[i] += 1
+            al = 0.0
+            if prey_seen:
+                al = F.alpha(cam[CF_PREY_B], x_est[i], y_est[i], phi_est[i], p[P.NEST_X], p[P.NEST_Y])
             cur = fsm_state[i]
             ev = F.events(cam, ir_l, ir_r, bump, flags[i], prey_lost[i], lead_lost[i],
-                          t_in_state[i], timeout_steps[cur], x_est[i], y_est[i], phi_est[i], p)
+                          t_in_state[i], timeout_steps[cur], x_est[i], y_est[i], al, p)
             nxt = F.transition(cur, ev, table)
-            al = F.alpha(cam[CF_PREY_B], x_est[i], y_est[i], phi_est[i], p[P.NEST_X], p[P.NEST_Y])
             if nxt != cur:
                 # generic entry: reset the state clock, set the state's memory bits, and
                 # choose turning sides from what is sensed now
@@ -203,7 +205,8 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
             if act == F.A_WALK and uniform(key, s, STREAM_WALK, 0) < walk_p:
                 walk_heading[i] += p[P.WALK_TURN_SIGMA] * normal(key, s, STREAM_WALK, 1)
             fwd, turn = command(act, cam, ir_l, ir_r, x_est[i], y_est[i], phi_est[i],
-                                walk_heading[i], turn_dir[i], circle_dir[i], mem_px[i], mem_py[i], p)
+                                walk_heading[i], turn_dir[i], circle_dir[i], mem_px[i], mem_py[i],
+                                al, p)
             u_l[i], u_r[i] = voltages(fwd, turn, p[P.U_MAX])
             new_led[i] = led_of[nxt, 1 if flags[i] & F.F_FLAGGED else 0]
             occupancy[nxt] += 1

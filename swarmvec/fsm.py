@@ -59,12 +59,13 @@ def alpha(prey_bearing, x_est, y_est, phi_est, nest_x, nest_y):
 
 @njit(cache=True)
 def events(cam, ir_left, ir_right, bump, flags, prey_lost_steps, lead_lost_steps, t_in_state,
-           timeout_steps, x_est, y_est, phi_est, p):
+           timeout_steps, x_est, y_est, alpha_rad, p):
     """Bitmask of active events for one robot (bit k = event k).
 
     cam: camera features (camera.look); ir_*: noisy IR proximities; bump: bumper
     bits; flags: memory bits; *_lost_steps: consecutive steps without prey/leader;
-    p: the grid point's phys vector.
+    x_est, y_est: odometry position; alpha_rad: `alpha` of the prey in view (computed
+    once per step by the engine); p: the grid point's phys vector.
     """
     dt = p[P.DT]
     ev = 0
@@ -76,7 +77,7 @@ def events(cam, ir_left, ir_right, bump, flags, prey_lost_steps, lead_lost_steps
         ev |= 1 << EV_PREY_SEEN
         if cam[CF_PREY_D] - p[P.ROBOT_R] < p[P.APPROACH_NEAR]:   # rim to rim
             ev |= 1 << EV_PREY_NEAR
-        a = abs(alpha(cam[CF_PREY_B], x_est, y_est, phi_est, p[P.NEST_X], p[P.NEST_Y]))
+        a = abs(alpha_rad)
         if a > p[P.ALPHA_REALIGN]:
             ev |= 1 << EV_ALIGN_LOST
         if a < p[P.ALPHA_BEHIND]:

@@ -63,7 +63,9 @@ def _cam(**kw):
 
 def _events(phys, cam, ir=(0.0, 0.0), bump=0, flags=0, prey_lost=0, lead_lost=0, t_in=0,
             timeout=0, pose=(12.0, 8.0, np.pi)):
-    ev = F.events(cam, ir[0], ir[1], bump, flags, prey_lost, lead_lost, t_in, timeout, *pose, phys)
+    al = F.alpha(cam[C.CF_PREY_B], *pose, phys[P.NEST_X], phys[P.NEST_Y])
+    ev = F.events(cam, ir[0], ir[1], bump, flags, prey_lost, lead_lost, t_in, timeout, pose[0],
+                  pose[1], al, phys)
     return {F.EVENT_NAMES[k] for k in range(F.N_EVENTS) if (ev >> k) & 1}
 
 

@@ -524,7 +524,8 @@ def test_strategy_tables_have_no_dead_ends(name, recruit):
 
 
 def _events(phys, cam, ir=(0.0, 0.0), bump=0):
-    return fsm.events(cam, ir[0], ir[1], bump, 0, 0, 0, 0, 0, 5.0, 5.0, 0.0, phys)
+    al = fsm.alpha(cam[camera.CF_PREY_B], 5.0, 5.0, 0.0, phys[P.NEST_X], phys[P.NEST_Y])
+    return fsm.events(cam, ir[0], ir[1], bump, 0, 0, 0, 0, 0, 5.0, 5.0, al, phys)
 
 
 def test_events_prey_near_is_rim_to_rim(phys):
