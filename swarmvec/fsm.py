@@ -16,7 +16,6 @@ from .camera import (
     CF_NEST_D,
     CF_NEST_SEEN,
     CF_OCCUPIED,
-    CF_PREY_B,
     CF_PREY_D,
     CF_PREY_SEEN,
     CF_PURPLE,
