@@ -33,6 +33,7 @@ from .sensors import bumpers_nb, clearance_nb, ir_distance_nb, proximity
 N_IR_RAYS = 3
 N_BUMPERS = 5
 STATUS_OK, STATUS_NONFINITE, STATUS_ESCAPED = 0, 1, 2
+MAX_NEIGHBOURS = 192     # neighbour list width (a 1.75 m disc holds < 80 robots)
 SLOP_M = 0.002   # overlap tolerated before position projection (contacts.separate)
 
 
@@ -115,9 +116,12 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
     # at its 4-sigma range, the IR rays, contacts), so culling them changes nothing
     nb_radius = max(p[P.CAM_RANGE] * (1.0 + 4.0 * p[P.CAM_DSIGMA]) * np.sqrt(2.0),
                     p[P.IR_RANGE] + 3.0 * rr) + 0.05
-    nb = np.zeros((n, max(n - 1, 1)), np.int64)
-    nb_cnt = np.zeros(n, np.int64)
     use_grid = n >= p[P.GRID_MIN]
+    # with the grid, lists hold the robots within nb_radius: discs of radius r packed at
+    # most hexagonally, far fewer than MAX_NEIGHBOURS, however large the swarm
+    width_nb = min(n - 1, MAX_NEIGHBOURS) if use_grid else n - 1
+    nb = np.zeros((n, max(width_nb, 1)), np.int64)
+    nb_cnt = np.zeros(n, np.int64)
     n_cells = int(np.ceil(width / nb_radius)) * int(np.ceil(height / nb_radius))
     cell_start = np.zeros(n_cells + 1, np.int64)
     cell_items = np.zeros(n, np.int64)

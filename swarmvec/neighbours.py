@@ -57,7 +57,8 @@ def grid(x, y, n, radius, width, height, nb, cnt, cell_start, cell_items, cell_o
                 c = gy * nx + gx
                 for q in range(cell_start[c], cell_start[c + 1]):
                     j = cell_items[q]
-                    if j != i and (x[j] - x[i]) ** 2 + (y[j] - y[i]) ** 2 <= r2:
+                    if j != i and (x[j] - x[i]) ** 2 + (y[j] - y[i]) ** 2 <= r2 \
+                            and k < nb.shape[1]:    # cannot fill up: see engine.MAX_NEIGHBOURS
                         nb[i, k] = j
                         k += 1
         # insertion sort: lists are short
