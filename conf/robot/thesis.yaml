@@ -1,5 +1,5 @@
 # Body: thesis Table 4.1. Motor and drive train: not in the thesis; chosen so that a
-# robot's stall push is 22 N (below the 3 kg prey's 35 N floor friction, so one robot
+# robot's stall push is 23 N (below the 3 kg prey's 35 N floor friction, so one robot
 # alone cannot transport it; three are needed for the 4.5 kg prey's 53 N, the thesis's
 # working assumption) and its free-running speed 0.43 m/s (dynamics.steady_speed).
 # The resistance was the one motor constant calibrated against Tables 4.3/4.4.
@@ -17,5 +17,5 @@ motor:                        # eq. 2.2: a small 12 V gear motor
   resistance_ohm: 24.5        # R: calibrated (experiments/calibrate.py); stall torque 0.028 N m at the shaft
   coulomb_nm: 0.001           # c_C: brush and bearing friction
   viscous_nmspr: 1.0e-5       # c_v
-  gear_ratio: 20.0            # G: stall torque 0.56 N m at each wheel: 11 N, 22 N per robot, so
+  gear_ratio: 20.0            # G: stall torque 0.57 N m at each wheel: 11.4 N, 23 N per robot, so
                               # two robots move the 3 kg prey (35 N) but the 4.5 kg one (53 N) needs three
