@@ -13,13 +13,9 @@ import argparse
 import sys
 
 import swarmvec
+from swarmvec import analysis
 
-THESIS = {  # SPEC section 4: (path mean, sd, efficiency, time mean, sd, min, max)
-    (3.0, True): (13.068, 0.67, 1.159, 186.7, 25.6, 133.3, 232.6),
-    (3.0, False): (13.161, 1.51, 1.167, 169.6, 72.3, 110.9, 246.6),
-    (4.5, True): (13.37, 1.24, 1.186, 331.8, 84.4, 221.4, 446.0),
-    (4.5, False): (13.43, 0.87, 1.191, 320.8, 62.7, 228.2, 402.2),
-}
+THESIS = analysis.THESIS   # SPEC section 4, keyed by (prey mass, recruit)
 BANDS = {3.0: dict(success=0.90, time=(150, 210)), 4.5: dict(success=0.80, time=(280, 380))}
 
 
@@ -58,10 +54,11 @@ def table(trials) -> str:
         rows.append(f"{m:>4} kg {'with' if rec else 'w/o':>4} recruit | "
                     f"{sel.success.sum():>2}/{len(sel)} | "
                     f"path {ok.path_length_m.mean():6.2f} ± {ok.path_length_m.std():4.2f} "
-                    f"(thesis {th[0]:.2f} ± {th[1]:.2f}) | "
-                    f"eff {ok.path_efficiency.mean():.3f} ({th[2]:.3f}) | "
+                    f"(thesis {th['path_length_mean_m']:.2f} ± {th['path_length_sd_m']:.2f}) | "
+                    f"eff {ok.path_efficiency.mean():.3f} ({th['path_efficiency']:.3f}) | "
                     f"time {t.mean():5.1f} ± {t.std():4.1f} [{t.min():5.1f}, {t.max():5.1f}] "
-                    f"(thesis {th[3]:.1f} ± {th[4]:.1f} [{th[5]:.1f}, {th[6]:.1f}])")
+                    f"(thesis {th['transport_time_mean_s']:.1f} ± {th['transport_time_sd_s']:.1f} "
+                    f"[{th['transport_time_min_s']:.1f}, {th['transport_time_max_s']:.1f}])")
     return "\n".join(rows)
 
 
