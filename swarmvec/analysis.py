@@ -141,6 +141,57 @@ def summary(trials: pd.DataFrame) -> pd.DataFrame:
     return df
 
 
+def recruit_effect(trials: pd.DataFrame) -> pd.DataFrame:
+    """The effect of recruitment, paired by trial: trial k of every grid point has the
+    same seed (same start poses and noise draws, rng.derive_trial_seed), so for each
+    setting of the other grid keys where recruit takes both values, trial k with
+    recruitment is compared with trial k without. One row per such setting: pairs in
+    which both transported the prey, mean and sd of the time difference (on - off, s),
+    a normal-approximation 95 % interval of the mean, and the success counts."""
+    if "recruit" not in trials or trials["recruit"].nunique() < 2:
+        return pd.DataFrame()
+    others = [c for c in grid_columns(trials) if c != "recruit"]
+    rows = []
+    for key, g in (trials.groupby(others, sort=True) if others else [((), trials)]):
+        on = g[g["recruit"].astype(bool)].set_index("trial")
+        off = g[~g["recruit"].astype(bool)].set_index("trial")
+        both = on.index.intersection(off.index)
+        if len(both) == 0:
+            continue
+        d = (on.loc[both, "transport_time_s"] - off.loc[both, "transport_time_s"]).dropna()
+        sd = _sd(d)
+        half = 1.96 * sd / math.sqrt(len(d)) if len(d) > 1 else math.nan
+        key = key if isinstance(key, tuple) else (key,)
+        rows.append({**dict(zip(others, key)), "n_pairs": len(d),
+                     "time_diff_mean_s": d.mean() if len(d) else math.nan, "time_diff_sd_s": sd,
+                     "time_diff_ci95_lo_s": d.mean() - half if len(d) else math.nan,
+                     "time_diff_ci95_hi_s": d.mean() + half if len(d) else math.nan,
+                     "success_on": int(on.loc[both, "success"].sum()),
+                     "success_off": int(off.loc[both, "success"].sum()), "n_trials": len(both)})
+    return pd.DataFrame(rows)
+
+
+def format_recruit_effect(e: pd.DataFrame) -> str:
+    """recruit_effect as text lines ('' when there is nothing to pair)."""
+    if e.empty:
+        return ""
+    lines = ["Recruitment effect, paired by trial seed (time with - without, over trials "
+             "transported in both):"]
+    for _, r in e.iterrows():
+        where = ", ".join(f"{c}={r[c]:g}" if isinstance(r[c], float) else f"{c}={r[c]}"
+                          for c in e.columns if c not in RECRUIT_EFFECT_COLUMNS)
+        lines.append(f"  {where}: {_f(r['time_diff_mean_s'], '+.1f')} s "
+                     f"[95 % CI {_f(r['time_diff_ci95_lo_s'], '+.1f')}, "
+                     f"{_f(r['time_diff_ci95_hi_s'], '+.1f')}] over {int(r['n_pairs'])} pairs; "
+                     f"success {int(r['success_on'])}/{int(r['n_trials'])} with, "
+                     f"{int(r['success_off'])}/{int(r['n_trials'])} without")
+    return "\n".join(lines)
+
+
+RECRUIT_EFFECT_COLUMNS = ["n_pairs", "time_diff_mean_s", "time_diff_sd_s", "time_diff_ci95_lo_s",
+                          "time_diff_ci95_hi_s", "success_on", "success_off", "n_trials"]
+
+
 def _f(x, fmt: str) -> str:
     return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, fmt)
 
@@ -199,6 +250,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"swarmvec.analysis: error: {e}", file=sys.stderr)
         return 2
     print(format_summary(summary(trials)))
+    effect = format_recruit_effect(recruit_effect(trials))
+    if effect:
+        print("\n" + effect)
     return 0
 
 

@@ -170,6 +170,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{PROG.split()[-1]}: interrupted; nothing written", file=sys.stderr)
         return 130
     print(analysis.format_summary(analysis.summary(res.trials)))
+    effect = analysis.format_recruit_effect(analysis.recruit_effect(res.trials))
+    if effect:
+        print("\n" + effect)
     print(f"\n{res.manifest['n_trials']} trials in {res.manifest['wall_time_s']:.1f} s; "
           f"results in {res.out}")
     return 0

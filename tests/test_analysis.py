@@ -145,3 +145,20 @@ def test_analysis_command_prints_the_table(tmp_path, trials, capsys):
     assert analysis.main([str(tmp_path)]) == 0
     assert "with recruitment" in capsys.readouterr().out
     assert analysis.main([str(tmp_path / "nope")]) == 2
+
+
+def test_recruit_effect_pairs_trials_by_index():
+    rows = []
+    for rec, times in ((True, [110.0, 120.0, float("nan")]), (False, [100.0, 100.0, 90.0])):
+        for k, t in enumerate(times):
+            rows.append(dict(point=int(not rec), trial=k, prey_mass=3.0, recruit=rec, n_robots=5,
+                             transport_time_s=t, success=t == t))
+    e = analysis.recruit_effect(pd.DataFrame(rows))
+    assert len(e) == 1
+    r = e.iloc[0]
+    assert r["n_pairs"] == 2 and r["time_diff_mean_s"] == pytest.approx(15.0)   # (10 + 20) / 2
+    assert r["time_diff_ci95_lo_s"] < 15.0 < r["time_diff_ci95_hi_s"]
+    assert (r["success_on"], r["success_off"], r["n_trials"]) == (2, 3, 3)
+    text = analysis.format_recruit_effect(e)
+    assert "+15.0 s" in text and "over 2 pairs" in text and "success 2/3 with, 3/3 without" in text
+    assert analysis.recruit_effect(pd.DataFrame(rows[:3])).empty           # one arm only
