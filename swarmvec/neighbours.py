@@ -42,11 +42,13 @@ def grid(x, y, n, radius, width, height, nb, cnt, cell_start, cell_items, cell_o
         cell_start[c + 1] += 1
     for c in range(n_cells):
         cell_start[c + 1] += cell_start[c]
-    fill = cell_start[:n_cells].copy()
     for i in range(n):                   # counting sort: each cell's items stay ascending
         c = cell_of[i]
-        cell_items[fill[c]] = i
-        fill[c] += 1
+        cell_items[cell_start[c]] = i
+        cell_start[c] += 1               # now the start of cell c + 1 ...
+    for c in range(n_cells, 0, -1):      # ... so shift back: no scratch array per step
+        cell_start[c] = cell_start[c - 1]
+    cell_start[0] = 0
     r2 = radius * radius
     for i in range(n):
         cx = cell_of[i] % nx
