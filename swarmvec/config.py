@@ -33,6 +33,7 @@ from omegaconf.errors import (
 
 from . import params as P
 from . import schema
+from .errors import ConfigError
 from .schema import RUN_KEYS
 
 schema.register()
@@ -40,13 +41,6 @@ schema.register()
 GRAMMAR_URL = "https://hydra.cc/docs/advanced/override_grammar/basic/"
 # always grid columns, in this order, whether swept or not (SPEC section 1)
 ALWAYS_COLUMNS = ("prey_mass", "recruit", "n_robots")
-
-
-class ConfigError(ValueError):
-    """A user's mistake in the overrides or run settings; str() is one line naming the key."""
-
-    def __init__(self, msg: str):
-        super().__init__(" ".join(str(msg).split()))
 
 
 def conf_dir() -> Path:

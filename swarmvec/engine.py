@@ -22,11 +22,10 @@ from . import fsm as F
 from . import params as P
 from .behaviours import command
 from .camera import CF_LEAD_SEEN, CF_PREY_B, CF_PREY_D, CF_PREY_SEEN, N_CF, look_nb
-from .contacts import floor_friction, resolve_nb, separate_nb
-from .dynamics import advance_velocity
 from .motors import voltages, wheel_speeds
 from .neighbours import full, grid
 from .odometry import integrate
+from .physics import step as physics_step
 from .rng import STREAM_FSM, STREAM_IR, STREAM_ODO, STREAM_WALK, normal, normal_pair, robot_key, uniform
 from .sensors import bumpers_nb, clearance_nb, ir_distance_nb, proximity
 
@@ -34,7 +33,6 @@ N_IR_RAYS = 3
 N_BUMPERS = 5
 STATUS_OK, STATUS_NONFINITE, STATUS_ESCAPED = 0, 1, 2
 MAX_NEIGHBOURS = 192     # neighbour list width (a 1.75 m disc holds < 80 robots)
-SLOP_M = 0.002   # overlap tolerated before position projection (contacts.separate)
 
 
 @njit(parallel=True, cache=True)
@@ -88,7 +86,6 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
     prey_r = p[P.PREY_R]
     max_steps = int(p[P.MAX_STEPS])
     rec_every = int(p[P.RECORD_EVERY])
-    iters = int(p[P.CONTACT_ITERS])
     record_robots = rec.robot_x.shape[1] > 0
     timeout_steps = np.empty(timeout_s.shape[0], np.int64)
     for s_ in range(timeout_s.shape[0]):
@@ -105,6 +102,7 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
     by = np.empty(n + 1)
     bvx = np.empty(n + 1)
     bvy = np.empty(n + 1)
+    prey = np.empty(4)
     brad = np.full(n + 1, rr)
     binv = np.full(n + 1, 1.0 / p[P.ROBOT_M])
     brest = np.full(n + 1, p[P.ROBOT_E])
@@ -219,48 +217,25 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
         if any_seen and st.first_seen_step[t] < 0:
             st.first_seen_step[t] = s
 
-        # 2. velocities (eq. 2.2, 2.5, 2.6a-b), then the bodies' velocity vectors (eq. 2.6d-e)
-        for i in range(n):
-            speed[i], yaw[i] = advance_velocity(
-                speed[i], yaw[i], u_l[i], u_r[i], dt, p[P.ROBOT_M], p[P.ROBOT_I],
-                p[P.LIN_DAMP], p[P.ROT_DAMP], rr, p[P.WHEEL_R], p[P.C_T], p[P.C_E],
-                p[P.R_OHM], p[P.C_C], p[P.C_V], p[P.GEAR])
-            bx[i] = x[i]
-            by[i] = y[i]
-            bvx[i] = speed[i] * np.cos(phi[i])
-            bvy[i] = speed[i] * np.sin(phi[i])
-        bx[n] = st.prey_x[t]
-        by[n] = st.prey_y[t]
-        bvx[n] = st.prey_vx[t]
-        bvy[n] = st.prey_vy[t]
-        # 3. contacts at predicted positions, eq. 2.8
-        resolve_nb(bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, width, height, p[P.WALL_E],
-                   iters, dt)
-        # 4. prey-floor friction, eq. 2.7
-        bvx[n], bvy[n] = floor_friction(bvx[n], bvy[n], p[P.PREY_MU], p[P.GRAV], dt)
-        # 5. positions, eq. 2.6c-g
+        # 2-5. motors, contacts (eq. 2.8), floor friction (eq. 2.7), positions (physics.py)
         ox = st.prey_x[t]
         oy = st.prey_y[t]
-        for i in range(n + 1):
-            bx[i] += bvx[i] * dt
-            by[i] += bvy[i] * dt
-        separate_nb(bx, by, brad, binv, n, nb, nb_cnt, SLOP_M)
+        prey[0] = ox
+        prey[1] = oy
+        prey[2] = st.prey_vx[t]
+        prey[3] = st.prey_vy[t]
+        physics_step(x, y, phi, speed, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, brad, binv, brest,
+                     nb, nb_cnt, p)
+        st.prey_x[t] = prey[0]
+        st.prey_y[t] = prey[1]
+        st.prey_vx[t] = prey[2]
+        st.prey_vy[t] = prey[3]
+        # 6. odometry from the wheels' rotation this step
         for i in range(n):
-            c = np.cos(phi[i])
-            sn = np.sin(phi[i])
-            x[i] = min(max(bx[i], rr), width - rr)
-            y[i] = min(max(by[i], rr), height - rr)
-            speed[i] = bvx[i] * c + bvy[i] * sn
-            phi[i] = phi[i] + yaw[i] * dt
-            # 6. odometry from the wheels' rotation this step
             v_l, v_r = wheel_speeds(speed[i], yaw[i], rr)
             n_l, n_r = normal_pair(keys[i], s, STREAM_ODO, 0)
             x_est[i], y_est[i], phi_est[i] = integrate(
                 x_est[i], y_est[i], phi_est[i], v_l, v_r, rr, dt, n_l, n_r, p[P.ODO_SIGMA])
-        st.prey_vx[t] = bvx[n]
-        st.prey_vy[t] = bvy[n]
-        st.prey_x[t] = min(max(bx[n], prey_r), width - prey_r)
-        st.prey_y[t] = min(max(by[n], prey_r), height - prey_r)
         st.path_m[t] += np.sqrt((st.prey_x[t] - ox) ** 2 + (st.prey_y[t] - oy) ** 2)
         s += 1
 

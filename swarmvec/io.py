@@ -32,7 +32,7 @@ import pyarrow.compute as pc
 import pyarrow.parquet as pq
 
 from . import __version__
-from .config import ConfigError
+from .errors import ConfigError, ResultsError
 
 FORMAT = "swarmvec-results/1"
 TABLES = ("trials", "trajectories", "robots")
@@ -40,10 +40,6 @@ MANIFEST = "manifest.json"
 CONFIG = "config.yaml"
 RUN_STATE = "run.json"          # a partial run (chunks written, not yet merged)
 _META_KEY = b"swarmvec"
-
-
-class ResultsError(ValueError):
-    """A results directory or file that cannot be read as swarmvec results."""
 
 
 @dataclass
