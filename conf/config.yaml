@@ -25,7 +25,18 @@ sim:
   max_steps: 50000           # thesis section 2.3: at most 50,000 steps (500 s)
   success_dist_m: 0.8        # SPEC section 2: |prey - nest| < 0.8 m counts as transported
   time_limit_s_per_kg: 100.0 # thesis 4.3.1: 300 s at 3 kg, 450 s at 4.5 kg
-  contact_iterations: 5      # thesis 2.2.5: steps (2)-(3) repeated five times
+  contact_iterations: 5      # thesis 2.2.5: steps (2)-(3) repeated five times (passes of the
+                             # contact solve, swarmvec/contacts.py; they stop early when settled)
+  contact_slop_m: 0.002      # not in the thesis: overlap left alone (2 mm, 1 % of a robot radius),
+                             # so resting contacts do not chatter (Box2D: 5 mm)
+  contact_bias: 0.2          # not in the thesis: share of the overlap beyond the slop removed per
+                             # step (Baumgarte; Box2D and Chipmunk use 0.1-0.2)
+  restitution_threshold_mps: 0.2  # not in the thesis: impacts slower than this do not rebound. A
+                             # robot pushing the prey gains at most 23.5 N / 3 kg x 0.01 s = 0.08 m/s
+                             # per step; rebounding at that speed, it would be back within two
+                             # steps at ~0.14 m/s and bounce for ever, hammering the prey. Above
+                             # 2 x 0.08 it stays on the prey and pushes; robots that meet driving
+                             # (0.3-0.9 m/s) rebound with e as eq. 2.8 says
   gravity_mps2: 9.81
   grid_min_robots: 13        # from this swarm size a uniform grid finds each robot's neighbours
                              # (speed only: results are bit-identical either way)

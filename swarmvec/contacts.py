@@ -1,161 +1,266 @@
-"""Collision detection at predicted positions and impulse response (thesis 2.2.5,
-eq. 2.8), and the prey's floor friction (eq. 2.7).
+"""Contacts and the prey's floor friction, solved together (thesis 2.2.5, eq. 2.7, 2.8).
 
-Bodies are circles: robots 0..n-1 and the prey (index n) of one trial, with
-positions `px, py`, velocities `vx, vy`, radii `rad`, inverse masses `inv_m`
-and restitutions `rest` (all shape (n+1,)). Walls are the box [0, W] x [0, H]
-with infinite mass.
+Bodies are discs: robots 0..n-1 and the prey (index n) of one trial, with positions
+`px, py`, velocities `vx, vy`, radii `rad`, inverse masses `inv_m` and restitutions
+`rest` (all shape (n+1,)). Walls are the box [0, W] x [0, H], of infinite mass.
+
+The thesis's engine (2.2.5) applies eq. 2.8 at predicted positions five times and then
+eq. 2.7 once. Applied literally, a pusher that the passes stop against a free prey is
+free again once friction has stopped the prey, so it sinks in a little more every step;
+and any position correction that moves the prey by its inverse mass creeps a prey that
+friction should hold. Here the same ingredients are one sequential-impulse solve
+(Catto, "Iterative dynamics with temporal coherence", GDC 2005; the scheme of Box2D and
+Chipmunk, the engine of ARGoS's dynamics2d):
+
+* a contact is a constraint on the relative normal velocity v_n = (V_B - V_A).n with an
+  accumulated impulse that may never pull (>= 0), so a contact only pushes and only
+  while the bodies approach: the thesis's rule "only where (V_B - V_A).n < 0";
+* detection at predicted positions (thesis step 2) is a speculative contact: a pair
+  apart by `gap` may close it this step but no more, v_n' >= -gap/dt;
+* impacts come first: a pair approaching faster than `v_bounce` that would overlap this
+  step gets eq. 2.8 once, j = -(1 + e) v_n / (1/m_A + 1/m_B), e = min(e_A, e_B), pairs in
+  order, each with the velocities the earlier ones left (the thesis's pass, and
+  Guendelman et al. 2003's collision phase). Restitution as a target of the iterated
+  solve instead would add energy where three bodies meet at once. Slower approaches are
+  inelastic, so a robot resting on the prey under motor push (per-step approach
+  F dt / m < 0.08 m/s) does not bounce off it every step (as Box2D's
+  b2_velocityThreshold);
+* overlap beyond `slop` is removed by a bias velocity beta (depth - slop)/dt in the same
+  solve (Baumgarte), so the velocities that move the bodies are the velocities they
+  have afterwards, and the motors see the speed the robot really has;
+* the prey's floor friction, eq. 2.7, is a friction constraint on the prey's velocity
+  whose accumulated impulse is capped at mu m g dt per step, shared across the passes
+  (the construction Chipmunk users build from a pivot joint with max force mu m g). A
+  push below mu m g is absorbed whole and the prey does not move; alone (no contact)
+  the constraint is eq. 2.7 exactly: V <- max(1 - mu g dt / |V|, 0) V.
+
+The contact passes (thesis: five) each sweep the contacts in a fixed order, then the
+friction; they stop early once a pass changes no velocity by more than SETTLED. Without
+overlap correction (beta = 0) the passes never add kinetic energy: each is a projection
+onto constraints that zero velocity satisfies.
 """
 import numpy as np
 from numba import njit
 
 from .neighbours import full
 
+# a pass whose every velocity change is below this (m/s) has settled the contacts: further
+# passes would only trade round-off (a nanometre per second)
+SETTLED = 1e-9
+
+
+@njit(cache=True)
+def scratch(n_robots):
+    """Contact scratch arrays for a trial of n_robots robots (and its prey): body a, body
+    b (-1: a wall), normal (a to b), effective mass, target v_n, accumulated impulse,
+    restitution of an impact (0: none).
+    Every robot pair fits up to 33 robots. Beyond, room for 16 pairs per robot: the pair
+    filter keeps pairs less than 5 % of their radii (plus two steps' travel of the fastest
+    body) apart, and a disc has at most 6 such neighbours of its size unless bodies cross
+    a good part of their radius in one step."""
+    pairs = n_robots * (n_robots - 1) // 2 if n_robots <= 33 else 16 * n_robots
+    cap = pairs + 3 * n_robots + 2
+    return (np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap), np.empty(cap),
+            np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap))
+
 
 @njit(cache=True, inline="always")
-def pair_impulse(pax, pay, pbx, pby, vax, vay, vbx, vby, ra, rb, inv_a, inv_b, e, dt):
-    """Impulse j along n (A to B) for one pair, eq. 2.8a; 0 if the pair does not
-    overlap at its predicted positions or is not approaching."""
-    dx = (pbx + vbx * dt) - (pax + vax * dt)
-    dy = (pby + vby * dt) - (pay + vay * dt)
-    d2 = dx * dx + dy * dy
-    rr = ra + rb
-    if d2 >= rr * rr or d2 == 0.0:
-        return 0.0, 0.0, 0.0
-    d = np.sqrt(d2)
-    nx = dx / d
-    ny = dy / d
-    vrel = (vbx - vax) * nx + (vby - vay) * ny
-    if vrel >= 0.0:          # separating: no impulse (thesis: only where (V_B - V_A).n < 0)
-        return 0.0, nx, ny
-    return -(1.0 + e) * vrel / (inv_a + inv_b), nx, ny
+def _target(gap, dt, slop, beta):
+    """The least relative normal velocity a contact must end the step with."""
+    if gap >= 0.0:
+        return -gap / dt                               # speculative: close the gap, no more
+    return beta * max(-gap - slop, 0.0) / dt           # push out what overlaps beyond slop
+
+
+@njit(cache=True, inline="always")
+def _impact(gap, vn0, e, dt, v_bounce):
+    """Restitution of the pair's impact this step, 0 if it has none."""
+    return e if vn0 < -v_bounce and gap + vn0 * dt < 0.0 else 0.0
 
 
 @njit(cache=True)
-def resolve(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, iters, dt):
-    """Repeat detection and response `iters` times (thesis: five), in place on vx, vy,
-    over all pairs of bodies. Returns the number of impulses applied."""
-    nb, cnt = _all_pairs(n_bodies - 1)
-    return resolve_nb(px, py, vx, vy, rad, inv_m, rest, n_bodies - 1, nb, cnt, width, height,
-                      wall_e, iters, dt)
+def _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wall_e, dt,
+            slop, beta, v_bounce, cs):
+    """Fill the contact scratch `cs` for this step; returns the number of contacts.
 
-
-@njit(cache=True)
-def resolve_nb(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wall_e, iters,
-               dt):
-    """resolve for robots 0..n_robots-1 and the prey (index n_robots), robot pairs taken
-    from the ascending neighbour lists nb[a, :cnt[a]] (neighbours.py): the same pairs in
-    the same order as all pairs, less those too far apart to touch."""
-    hits = 0
+    Order (fixed, so a trial's result does not depend on how its pairs were found):
+    for each robot a, its neighbours above it ascending, then the prey, then its walls;
+    the prey's walls last. A pair is kept when it could touch this step: its gap is
+    under 5 % of r_A + r_B plus twice the fastest body's travel in a step (a wall: under
+    5 % of r plus one travel); the others cannot push each other."""
+    ca, cb, cnx, cny, ck, ct, cacc, ce = cs
+    m = 0
     prey = n_robots
-    for _ in range(iters):
-        before = hits
-        for a in range(n_robots + 1):
-            if a < n_robots:
-                for q in range(cnt[a] + 1):
-                    b = _partner(a, q, nb, cnt, prey)
-                    if b < 0:
-                        continue
-                    e = min(rest[a], rest[b])
-                    j, nx, ny = pair_impulse(px[a], py[a], px[b], py[b], vx[a], vy[a], vx[b], vy[b],
-                                             rad[a], rad[b], inv_m[a], inv_m[b], e, dt)
-                    if j > 0.0:
-                        vx[a] -= j * nx * inv_m[a]     # eq. 2.8b
-                        vy[a] -= j * ny * inv_m[a]
-                        vx[b] += j * nx * inv_m[b]     # eq. 2.8c
-                        vy[b] += j * ny * inv_m[b]
-                        hits += 1
-            hits += wall_impulse(a, px, py, vx, vy, rad, rest, width, height, wall_e, dt)
-        if hits == before:      # nothing changed: the remaining passes would find the same
-            break
-    return hits
+    v2max = 0.0
+    for a in range(n_robots + 1):
+        v2max = max(v2max, vx[a] * vx[a] + vy[a] * vy[a])
+    travel = 2.0 * np.sqrt(v2max) * dt      # the most any pair can close this step
+    for a in range(n_robots + 1):
+        if a < n_robots:
+            for q in range(cnt[a] + 1):
+                if q == cnt[a]:
+                    b = prey
+                else:
+                    b = nb[a, q]
+                    if b < a:
+                        continue           # that pair is robot b's
+                dx = px[b] - px[a]
+                dy = py[b] - py[a]
+                d2 = dx * dx + dy * dy
+                reach = 1.05 * (rad[a] + rad[b]) + travel
+                if d2 >= reach * reach or d2 == 0.0 or m >= ca.shape[0]:
+                    continue
+                d = np.sqrt(d2)
+                gap = d - rad[a] - rad[b]
+                nx = dx / d
+                ny = dy / d
+                vn0 = (vx[b] - vx[a]) * nx + (vy[b] - vy[a]) * ny
+                ca[m] = a
+                cb[m] = b
+                cnx[m] = nx
+                cny[m] = ny
+                ck[m] = 1.0 / (inv_m[a] + inv_m[b])
+                ct[m] = _target(gap, dt, slop, beta)
+                ce[m] = _impact(gap, vn0, min(rest[a], rest[b]), dt, v_bounce)
+                cacc[m] = 0.0
+                m += 1
+        # walls: the nearer wall on each axis, normal pointing out of the arena
+        r = rad[a]
+        e = min(rest[a], wall_e)
+        for axis in range(2):
+            if axis == 0:
+                pos = px[a]
+                vel = vx[a]
+                size = width
+            else:
+                pos = py[a]
+                vel = vy[a]
+                size = height
+            if pos < 0.5 * size:
+                gap = pos - r
+                sgn = -1.0
+            else:
+                gap = size - pos - r
+                sgn = 1.0
+            if gap >= 0.05 * r + 0.5 * travel or m >= ca.shape[0]:
+                continue
+            vn0 = -sgn * vel                   # (V_wall - V_a) . n, n = sgn along the axis
+            ca[m] = a
+            cb[m] = -1
+            cnx[m] = sgn if axis == 0 else 0.0
+            cny[m] = sgn if axis == 1 else 0.0
+            ck[m] = 1.0 / inv_m[a]
+            ct[m] = _target(gap, dt, slop, beta)
+            ce[m] = _impact(gap, vn0, e, dt, v_bounce)
+            cacc[m] = 0.0
+            m += 1
+    return m
 
 
 @njit(cache=True)
-def _all_pairs(n):
+def solve(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wall_e, iters,
+          dt, friction_budget, slop, beta, v_bounce, cs):
+    """Velocities of robots 0..n_robots-1 and the prey (index n_robots) after this step's
+    contacts and the prey's floor friction, in place on vx, vy (see the module doc).
+
+    nb, cnt: ascending neighbour lists (neighbours.py); friction_budget: mu m g dt (N s),
+    the most floor friction can take from the prey's momentum this step; slop (m), beta
+    (1/step) and v_bounce (m/s): position-error tolerance, its correction rate, and the
+    impact speed from which contacts rebound; cs: `scratch(n_robots)`.
+    Returns the number of contact passes made."""
+    ca, cb, cnx, cny, ck, ct, cacc, ce = cs
+    m = _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wall_e, dt,
+                slop, beta, v_bounce, cs)
+    # impacts: eq. 2.8 once per impacting pair, in order
+    for c in range(m):
+        if ce[c] > 0.0:
+            a = ca[c]
+            b = cb[c]
+            if b >= 0:
+                vn = (vx[b] - vx[a]) * cnx[c] + (vy[b] - vy[a]) * cny[c]
+            else:
+                vn = -(vx[a] * cnx[c] + vy[a] * cny[c])
+            if vn < 0.0:       # still approaching after the impacts before it
+                j = -(1.0 + ce[c]) * vn * ck[c]                # eq. 2.8a
+                vx[a] -= j * cnx[c] * inv_m[a]                 # eq. 2.8b
+                vy[a] -= j * cny[c] * inv_m[a]
+                if b >= 0:
+                    vx[b] += j * cnx[c] * inv_m[b]             # eq. 2.8c
+                    vy[b] += j * cny[c] * inv_m[b]
+    prey = n_robots
+    m_prey = 1.0 / inv_m[prey] if inv_m[prey] > 0.0 else 0.0
+    fx = 0.0               # floor friction impulse taken so far this step (N s)
+    fy = 0.0
+    passes = 0
+    for _ in range(iters):
+        passes += 1
+        changed = False
+        for c in range(m):
+            a = ca[c]
+            b = cb[c]
+            nx = cnx[c]
+            ny = cny[c]
+            if b >= 0:
+                vn = (vx[b] - vx[a]) * nx + (vy[b] - vy[a]) * ny
+            else:
+                vn = -(vx[a] * nx + vy[a] * ny)
+            acc = max(cacc[c] + (ct[c] - vn) * ck[c], 0.0)     # a contact never pulls
+            j = acc - cacc[c]
+            if j != 0.0:
+                cacc[c] = acc
+                vx[a] -= j * nx * inv_m[a]
+                vy[a] -= j * ny * inv_m[a]
+                dv = abs(j) * inv_m[a]
+                if b >= 0:
+                    vx[b] += j * nx * inv_m[b]
+                    vy[b] += j * ny * inv_m[b]
+                    dv += abs(j) * inv_m[b]
+                changed |= dv > SETTLED
+        if friction_budget > 0.0 and m_prey > 0.0:
+            # eq. 2.7 as a capped impulse: stop the prey if the budget left allows it
+            gx = fx - m_prey * vx[prey]
+            gy = fy - m_prey * vy[prey]
+            g = np.sqrt(gx * gx + gy * gy)
+            if g <= friction_budget:           # held: stopped exactly (eq. 2.7's max(., 0))
+                nvx = 0.0
+                nvy = 0.0
+            else:                              # sliding: the whole budget, against the motion
+                gx *= friction_budget / g      # (and a NaN velocity stays NaN, to be caught)
+                gy *= friction_budget / g
+                nvx = vx[prey] + (gx - fx) * inv_m[prey]
+                nvy = vy[prey] + (gy - fy) * inv_m[prey]
+            changed |= max(abs(nvx - vx[prey]), abs(nvy - vy[prey])) > SETTLED
+            vx[prey] = nvx
+            vy[prey] = nvy
+            fx = gx
+            fy = gy
+        if not changed:    # settled: the remaining passes would change nothing that matters
+            break
+    return passes
+
+
+@njit(cache=True)
+def solve_all(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, iters, dt,
+              friction_budget, slop, beta, v_bounce):
+    """`solve` over all pairs of n_bodies bodies, the last one the prey (tests, tools)."""
+    n = n_bodies - 1
     nb = np.empty((max(n, 1), max(n - 1, 1)), np.int64)
     cnt = np.zeros(max(n, 1), np.int64)
     full(n, nb, cnt)
-    return nb, cnt
-
-
-@njit(cache=True, inline="always")
-def _partner(a, q, nb, cnt, prey):
-    """The q-th partner of robot a: its neighbours above it, ascending, then the prey;
-    -1 for a neighbour below it (that pair is robot b's)."""
-    if q == cnt[a]:
-        return prey
-    b = nb[a, q]
-    return b if b > a else -1
-
-
-@njit(cache=True, inline="always")
-def wall_impulse(a, px, py, vx, vy, rad, rest, width, height, wall_e, dt):
-    """eq. 2.8 against a wall of infinite mass: v.n -> -e v.n where the predicted
-    position crosses the wall and the body moves into it."""
-    e = min(rest[a], wall_e)
-    r = rad[a]
-    hits = 0
-    qx = px[a] + vx[a] * dt
-    qy = py[a] + vy[a] * dt
-    if (qx < r and vx[a] < 0.0) or (qx > width - r and vx[a] > 0.0):
-        vx[a] = -e * vx[a]
-        hits += 1
-    if (qy < r and vy[a] < 0.0) or (qy > height - r and vy[a] > 0.0):
-        vy[a] = -e * vy[a]
-        hits += 1
-    return hits
-
-
-@njit(cache=True, inline="always")
-def floor_friction(vx, vy, mu, grav, dt):
-    """Prey-floor friction as micro-impulses, eq. 2.7: V <- max(1 - mu g dt / |V|, 0) V."""
-    speed = np.sqrt(vx * vx + vy * vy)
-    if speed == 0.0:
-        return 0.0, 0.0
-    f = max(1.0 - mu * grav * dt / speed, 0.0)
-    return f * vx, f * vy
+    return solve(px, py, vx, vy, rad, inv_m, rest, n, nb, cnt, width, height, wall_e, iters, dt,
+                 friction_budget, slop, beta, v_bounce, scratch(n))
 
 
 @njit(cache=True)
-def separate(px, py, rad, inv_m, n_bodies, slop):
-    """Position projection over all pairs of bodies (see separate_nb)."""
-    nb, cnt = _all_pairs(n_bodies - 1)
-    return separate_nb(px, py, rad, inv_m, n_bodies - 1, nb, cnt, slop)
-
-
-@njit(cache=True)
-def separate_nb(px, py, rad, inv_m, n_robots, nb, cnt, slop):
-    """Position projection after the positions advance: pairs still overlapping by more
-    than `slop` (m) are moved apart along their normal, in inverse proportion to mass.
-    Bodies: robots 0..n_robots-1 (pairs from the neighbour lists) and the prey.
-
-    Not in the thesis: its five impulse iterations do not always converge when a robot
-    is wedged between others and the prey under motor push, and the residual overlap
-    then accumulates step after step until bodies pass through each other. Velocities
-    are not touched, so no momentum or energy is added. Returns the largest overlap
-    found (m) before correction."""
+def max_overlap(px, py, rad, n_robots, nb, cnt):
+    """Deepest overlap (m) between any two bodies (robots and the prey, index n_robots)."""
     worst = 0.0
     prey = n_robots
     for a in range(n_robots):
         for q in range(cnt[a] + 1):
-            b = _partner(a, q, nb, cnt, prey)
-            if b < 0:
+            b = prey if q == cnt[a] else nb[a, q]
+            if b < a:
                 continue
-            dx = px[b] - px[a]
-            dy = py[b] - py[a]
-            rr = rad[a] + rad[b]
-            d2 = dx * dx + dy * dy
-            if d2 >= rr * rr:
-                continue
-            d = np.sqrt(d2)
-            depth = rr - d
-            worst = max(worst, depth)
-            if depth <= slop or d == 0.0:
-                continue
-            k = (depth - slop) / (inv_m[a] + inv_m[b]) / d
-            px[a] -= k * inv_m[a] * dx
-            py[a] -= k * inv_m[a] * dy
-            px[b] += k * inv_m[b] * dx
-            py[b] += k * inv_m[b] * dy
+            d = np.sqrt((px[b] - px[a]) ** 2 + (py[b] - py[a]) ** 2)
+            worst = max(worst, rad[a] + rad[b] - d)
     return worst

@@ -4,13 +4,10 @@ limit, `prange` over trials, the time loop inside, each trial stopping on its ow
 One step of a trial (thesis 2.3, Fig. 2.1, 2.2.5):
   1. every robot senses (IR, bumpers, camera, odometry) with the LEDs of the last
      step, derives events, takes its FSM transition and picks its motor voltages;
-  2. velocities advance (eq. 2.2, 2.5, 2.6a-b);
-  3. contacts are detected at predicted positions and resolved with impulses
-     (eq. 2.8), five times;
-  4. prey-floor friction (eq. 2.7);
-  5. positions advance (eq. 2.6c-g); residual overlaps are projected apart
-     (contacts.separate); the wheels' lateral grip removes the sideways velocity a
-     contact left on a robot (it keeps the component along its heading);
+  2-5. physics.step: velocities advance (eq. 2.2, 2.5, 2.6a-b); contacts at
+     predicted positions (eq. 2.8) and the prey's floor friction (eq. 2.7) are solved
+     together (contacts.py); positions advance (eq. 2.6c-g); the wheels' lateral grip
+     removes the sideways velocity a contact left on a robot;
   6. odometry integrates the wheels (2.2.3); metrics, records, termination.
 Everything a trial computes depends only on its own arrays and its seed, so a trial
 is bit-identical alone, in any batch, on any number of threads.
@@ -22,6 +19,7 @@ from . import fsm as F
 from . import params as P
 from .behaviours import command
 from .camera import CF_LEAD_SEEN, CF_PREY_B, CF_PREY_D, CF_PREY_SEEN, N_CF, look_nb
+from .contacts import scratch
 from .motors import voltages, wheel_speeds
 from .neighbours import full, grid
 from .odometry import integrate
@@ -103,6 +101,7 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
     bvx = np.empty(n + 1)
     bvy = np.empty(n + 1)
     prey = np.empty(4)
+    cs = scratch(n)
     brad = np.full(n + 1, rr)
     binv = np.full(n + 1, 1.0 / p[P.ROBOT_M])
     brest = np.full(n + 1, p[P.ROBOT_E])
@@ -127,8 +126,18 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
     if not use_grid:
         full(n, nb, nb_cnt)
 
+    line_ux = p[P.NEST_X] - p[P.PREY_X0]         # unit vector from the prey's start to the nest
+    line_uy = p[P.NEST_Y] - p[P.PREY_Y0]
+    line_len = np.sqrt(line_ux * line_ux + line_uy * line_uy)
+    if line_len > 0.0:
+        line_ux /= line_len
+        line_uy /= line_len
+
     s = st.step[t]
     if s == 0:
+        gx = min(st.prey_x[t], width - st.prey_x[t])
+        gy = min(st.prey_y[t], height - st.prey_y[t])
+        st.wall_gap_m[t] = min(gx, gy) - prey_r
         _record(t, 0, st, rec, n, record_robots, pusher)
     while s < step_limit and not st.done[t]:
         if use_grid:
@@ -225,7 +234,7 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
         prey[2] = st.prey_vx[t]
         prey[3] = st.prey_vy[t]
         physics_step(x, y, phi, speed, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, brad, binv, brest,
-                     nb, nb_cnt, p)
+                     nb, nb_cnt, cs, p)
         st.prey_x[t] = prey[0]
         st.prey_y[t] = prey[1]
         st.prey_vx[t] = prey[2]
@@ -237,6 +246,13 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
             x_est[i], y_est[i], phi_est[i] = integrate(
                 x_est[i], y_est[i], phi_est[i], v_l, v_r, rr, dt, n_l, n_r, p[P.ODO_SIGMA])
         st.path_m[t] += np.sqrt((st.prey_x[t] - ox) ** 2 + (st.prey_y[t] - oy) ** 2)
+        # straightness (thesis Fig. 4.1): closest approach of the prey to a wall and its
+        # largest distance from the straight start-nest line
+        gx = min(st.prey_x[t], width - st.prey_x[t])
+        gy = min(st.prey_y[t], height - st.prey_y[t])
+        st.wall_gap_m[t] = min(st.wall_gap_m[t], min(gx, gy) - prey_r)
+        dev = abs((st.prey_x[t] - p[P.PREY_X0]) * line_uy - (st.prey_y[t] - p[P.PREY_Y0]) * line_ux)
+        st.line_dev_m[t] = max(st.line_dev_m[t], dev)
         s += 1
 
         if s % rec_every == 0:

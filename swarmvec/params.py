@@ -29,7 +29,7 @@ import numpy as np
  CIRCLE_SPEED, CIRCLE_GAP, CIRCLE_GAIN, ALPHA_BEHIND, FREE_DIST, FREE_ANGLE,
  PUSH_SPEED, FACE_GAIN, SLIDE_GAIN, SLIDE_MAX, ALPHA_REALIGN, PREY_LOST,
  WAIT_TIMEOUT, PAIR_DIST, PAIR_MIN_WAIT, RECRUIT_SPEED, RECRUIT_TIMEOUT, NEST_REACHED,
- GRID_MIN, N_PHYS) = range(79)
+ GRID_MIN, CONTACT_SLOP, CONTACT_BIAS, BOUNCE_MIN, N_PHYS) = range(82)
 
 _DEG = math.pi / 180.0
 
@@ -38,6 +38,8 @@ _PHYS = [
     (DT, "sim.dt_s", 1.0), (GRAV, "sim.gravity_mps2", 1.0),
     (CONTACT_ITERS, "sim.contact_iterations", 1.0), (SUCCESS_DIST, "sim.success_dist_m", 1.0),
     (MAX_STEPS, "sim.max_steps", 1.0), (GRID_MIN, "sim.grid_min_robots", 1.0),
+    (CONTACT_SLOP, "sim.contact_slop_m", 1.0), (CONTACT_BIAS, "sim.contact_bias", 1.0),
+    (BOUNCE_MIN, "sim.restitution_threshold_mps", 1.0),
     (ARENA_W, "arena.width_m", 1.0), (ARENA_H, "arena.height_m", 1.0),
     (WALL_E, "arena.wall_restitution", 1.0),
     (NEST_X, "arena.nest_x_m", 1.0), (NEST_Y, "arena.nest_y_m", 1.0),
@@ -95,12 +97,13 @@ _POSITIVE = ["sim.grid_min_robots", "sim.dt_s", "sim.gravity_mps2", "sim.max_ste
              "robot.wheel_radius_m", "robot.motor.resistance_ohm", "robot.motor.gear_ratio",
              "robot.motor.voltage_max_v", "sensors.ir.range_m", "sensors.camera.range_m",
              "sensors.bumper.size_m", "record_every_s", "n_robots"]
-_NONNEG = ["sim.success_dist_m", "sim.time_limit_s_per_kg", "prey.friction_coeff",
+_NONNEG = ["sim.contact_slop_m", "sim.restitution_threshold_mps", "sim.success_dist_m",
+           "sim.time_limit_s_per_kg", "prey.friction_coeff",
            "robot.lin_damping_nspm", "robot.rot_damping_nms", "robot.motor.coulomb_nm",
            "robot.motor.viscous_nmspr", "sensors.ir.noise_sigma", "sensors.camera.dist_noise_sigma",
            "sensors.camera.bearing_noise_rad", "sensors.odometry.wheel_noise_sigma",
            "robot.motor.torque_const_nmpa", "robot.motor.emf_const_vspr"]
-_UNIT = ["arena.wall_restitution", "prey.restitution", "robot.restitution",
+_UNIT = ["sim.contact_bias", "arena.wall_restitution", "prey.restitution", "robot.restitution",
          # speeds are fractions of the full motor voltage; the IR threshold is a proximity
          "controller.walk.speed", "controller.approach.speed", "controller.follow.speed",
          "controller.prepare.circle_speed", "controller.transport.push_speed",

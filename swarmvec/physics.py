@@ -5,26 +5,27 @@ same function directly (tests/test_crosscheck.py), so what they check is what ru
 
 Bodies: robots 0..n-1 and the prey; the prey's state is passed as `prey` =
 [x, y, vx, vy] (m, m/s), in and out.
+
+Positions are clamped to the arena afterwards: a guard only, the wall contacts keep
+bodies inside to within the contact slop.
 """
 import numpy as np
 from numba import njit
 
 from . import params as P
-from .contacts import floor_friction, resolve_nb, separate_nb
+from .contacts import solve
 from .dynamics import advance_velocity
-
-SLOP_M = 0.002   # overlap tolerated before position projection (contacts.separate)
 
 
 @njit(cache=True)
 def step(x, y, phi, speed, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, brad, binv, brest, nb, nb_cnt,
-         p):
+         cs, p):
     """Advance robots 0..n-1 (pose x, y, phi; forward speed and yaw rate) under motor
     voltages u_l, u_r (V) and the prey (`prey`) by one step of p[P.DT], in place.
 
     bx, by, bvx, bvy: (n+1,) scratch; brad, binv, brest: (n+1,) radius, inverse mass and
     restitution of each body (the prey last); nb, nb_cnt: neighbour lists (neighbours.py);
-    p: the grid point's phys vector.
+    cs: contact scratch (contacts.scratch(n)); p: the grid point's phys vector.
     """
     dt = p[P.DT]
     rr = p[P.ROBOT_R]
@@ -45,17 +46,16 @@ def step(x, y, phi, speed, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, brad, binv,
     by[n] = prey[1]
     bvx[n] = prey[2]
     bvy[n] = prey[3]
-    # contacts at predicted positions, eq. 2.8
-    resolve_nb(bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, width, height, p[P.WALL_E],
-               int(p[P.CONTACT_ITERS]), dt)
-    # prey-floor friction, eq. 2.7
-    bvx[n], bvy[n] = floor_friction(bvx[n], bvy[n], p[P.PREY_MU], p[P.GRAV], dt)
-    # positions, eq. 2.6c-g; residual overlaps projected apart; the wheels' lateral grip
-    # removes the sideways velocity a contact left on a robot
+    # contacts (eq. 2.8) and the prey's floor friction (eq. 2.7), solved together
+    solve(bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, width, height, p[P.WALL_E],
+          int(p[P.CONTACT_ITERS]), dt, p[P.PREY_MU] * p[P.PREY_M] * p[P.GRAV] * dt,
+          p[P.CONTACT_SLOP], p[P.CONTACT_BIAS], p[P.BOUNCE_MIN], cs)
+    # positions with the velocities the solve left (eq. 2.6c-g); then the wheels' lateral
+    # grip removes the sideways velocity a contact left on a robot (it keeps the component
+    # along its heading, which its motors see next step)
     for i in range(n + 1):
         bx[i] += bvx[i] * dt
         by[i] += bvy[i] * dt
-    separate_nb(bx, by, brad, binv, n, nb, nb_cnt, SLOP_M)
     for i in range(n):
         c = np.cos(phi[i])
         sn = np.sin(phi[i])

@@ -34,6 +34,9 @@ class Sim:
     success_dist_m: float = MISSING
     time_limit_s_per_kg: float = MISSING
     contact_iterations: int = MISSING
+    contact_slop_m: float = MISSING
+    contact_bias: float = MISSING
+    restitution_threshold_mps: float = MISSING
     gravity_mps2: float = MISSING
     grid_min_robots: int = MISSING
 

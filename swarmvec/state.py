@@ -49,6 +49,9 @@ class State(NamedTuple):
     transport_step: np.ndarray  # int64, step at which the prey reached the nest, -1 if not
     first_seen_step: np.ndarray # int64, first step any robot saw the prey, -1 if none
     path_m: np.ndarray          # prey centroid path length, every step
+    wall_gap_m: np.ndarray      # smallest gap between the prey's rim and a wall so far
+    line_dev_m: np.ndarray      # largest distance of the prey's centre from the line
+                                # through its start and the nest, so far
     entries: np.ndarray         # (n_trials, n_states) int32, times each state was entered
     occupancy: np.ndarray       # (n_trials, n_states) int64, robot-steps in each state
     n_active: np.ndarray        # (n_trials,) int32, robots in this trial
@@ -77,7 +80,8 @@ def allocate(n_trials: int, n_robots: int) -> State:
         turn_dir=z(np.int8), circle_dir=z(np.int8), prey_lost=z(np.int32), lead_lost=z(np.int32),
         prey_x=t(), prey_y=t(), prey_vx=t(), prey_vy=t(),
         step=t(np.int64), done=t(np.bool_), status=t(np.int8), transport_step=t(np.int64, -1),
-        first_seen_step=t(np.int64, -1), path_m=t(),
+        first_seen_step=t(np.int64, -1), path_m=t(), wall_gap_m=t(fill=np.inf),
+        line_dev_m=t(),
         entries=np.zeros((n_trials, F.N_STATES), np.int32),
         occupancy=np.zeros((n_trials, F.N_STATES), np.int64),
         n_active=t(np.int32))

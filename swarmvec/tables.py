@@ -35,10 +35,15 @@ METRIC_COLUMNS = [
     "recruitments",        # entries into recruit_out
     "mean_pushers",        # robots in a pushing state, averaged over the trial's steps
     "final_nest_dist_m",   # |prey - nest| when the trial ended
+    "wall_touched",        # bool: the prey's rim came within WALL_TOUCH_M of a wall
+    "wall_gap_min_m",      # the smallest gap between the prey's rim and a wall
+    "line_dev_max_m",      # the prey's largest distance from the straight start-nest line
     "status",              # ok | nonfinite | escaped
     "error",               # why a trial with status != ok was stopped, in words; "" if ok
 ] + OCC_COLUMNS            # fraction of robot-steps spent in each FSM state
 ID_COLUMNS = ["point", "trial", "seed"]
+# the prey touches a wall when its rim comes this close (m): a centimetre, five contact slops
+WALL_TOUCH_M = 0.01
 
 
 def error_text(status: int, steps: int, dt: float) -> str:
@@ -114,6 +119,9 @@ def trials(b: Batch, grid: pd.DataFrame) -> pd.DataFrame:
         "recruitments": st.entries[:, F.S_RECRUIT_OUT].astype(np.int64),
         "mean_pushers": (st.occupancy * pusher).sum(axis=1) / steps_f,
         "final_nest_dist_m": np.hypot(st.prey_x - ph[:, P.NEST_X], st.prey_y - ph[:, P.NEST_Y]),
+        "wall_touched": st.wall_gap_m <= WALL_TOUCH_M,
+        "wall_gap_min_m": st.wall_gap_m.astype(np.float64),
+        "line_dev_max_m": st.line_dev_m.astype(np.float64),
         "status": [STATUS_NAMES.get(int(s), str(int(s))) if not v else STATUS_NAMES[STATUS_NONFINITE]
                    for s, v in zip(st.status, late)],
         "error": [error_text(int(s), int(k), float(d)) if not v else _LATE_ERROR

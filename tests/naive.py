@@ -109,53 +109,98 @@ def voltages(forward, turn, volt_max):
 # ---------------------------------------------------------------------------- contacts
 
 
-def pair_impulse(pa, pb, va, vb, ra, rb, inv_a, inv_b, e, dt):
-    """Eq. 2.8a for bodies overlapping at their predicted positions and approaching.
-
-    pa, pb, va, vb: 2-vectors. Returns (j, n) with n the unit normal from A to B
-    (None when there is no contact)."""
-    pa, pb, va, vb = (np.asarray(v, dtype=float) for v in (pa, pb, va, vb))
-    qa = pa + va * dt
-    qb = pb + vb * dt
-    gap = qb - qa
-    dist = float(np.linalg.norm(gap))
-    if dist >= ra + rb or dist == 0.0:
-        return 0.0, None
-    n = gap / dist
-    v_rel_n = float(np.dot(vb - va, n))
-    if v_rel_n >= 0.0:
-        return 0.0, n
-    return -(1.0 + e) * v_rel_n / (inv_a + inv_b), n
+def contact_target(gap, dt, slop, beta):
+    """The relative normal velocity a contact must reach: the gap closed and no more
+    (speculative), or the overlap beyond slop removed at rate beta."""
+    return -gap / dt if gap >= 0 else beta * max(-gap - slop, 0.0) / dt
 
 
-def resolve(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, iters, dt):
-    """Thesis 2.2.5 steps (2)-(3), `iters` times, body pairs in index order; each body's
-    walls right after its pairs. Returns (vx, vy, hits) as new arrays."""
+def contact_list(p, v, rad, inv_m, rest, n_bodies, width, height, wall_e, dt, slop, beta,
+                 v_bounce):
+    """Every contact of bodies 0..n-1 (the last the prey) as dicts, in the solve's order:
+    body a's pairs with higher bodies (the prey last), then a's walls; the prey's walls."""
+    out = []
+    travel = 2.0 * max(float(np.linalg.norm(u)) for u in v) * dt
+    for a in range(n_bodies):
+        for b in range(a + 1, n_bodies):
+            d = p[b] - p[a]
+            dist = float(np.linalg.norm(d))
+            gap = dist - rad[a] - rad[b]
+            if dist == 0.0 or gap >= 0.05 * (rad[a] + rad[b]) + travel:
+                continue
+            n = d / dist
+            vn0 = float((v[b] - v[a]) @ n)
+            impact = vn0 < -v_bounce and gap + vn0 * dt < 0
+            out.append(dict(a=a, b=b, n=n, k=1.0 / (inv_m[a] + inv_m[b]),
+                            want=contact_target(gap, dt, slop, beta),
+                            e=min(rest[a], rest[b]) if impact else 0.0))
+        for axis, size in ((0, width), (1, height)):
+            low = p[a][axis] < size / 2
+            gap = p[a][axis] - rad[a] if low else size - p[a][axis] - rad[a]
+            if gap >= 0.05 * rad[a] + 0.5 * travel:
+                continue
+            n = np.zeros(2)
+            n[axis] = -1.0 if low else 1.0       # out of the arena
+            vn0 = float(-v[a] @ n)
+            impact = vn0 < -v_bounce and gap + vn0 * dt < 0
+            out.append(dict(a=a, b=None, n=n, k=1.0 / inv_m[a],
+                            want=contact_target(gap, dt, slop, beta),
+                            e=min(rest[a], wall_e) if impact else 0.0))
+    return out
+
+
+def solve(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, iters, dt,
+          friction_budget, slop, beta, v_bounce):
+    """Eq. 2.8 once for each impact, in order; then projected Gauss-Seidel on the
+    contacts' normal velocities, each pass followed by the prey's floor friction as an
+    impulse capped at friction_budget in total (eq. 2.7 when nothing touches it).
+    Returns (vx, vy, passes) as new arrays."""
     p = np.stack([px, py], axis=1).astype(float)
     v = np.stack([vx, vy], axis=1).astype(float)
-    hits = 0
+    cs = contact_list(p, v, rad, inv_m, rest, n_bodies, width, height, wall_e, dt, slop, beta,
+                      v_bounce)
+    for c in cs:
+        if c["e"] > 0:
+            vb = v[c["b"]] if c["b"] is not None else np.zeros(2)
+            vn = float((vb - v[c["a"]]) @ c["n"])
+            if vn < 0:
+                j = -(1 + c["e"]) * vn * c["k"]                          # 2.8a
+                v[c["a"]] = v[c["a"]] - j * c["n"] * inv_m[c["a"]]      # 2.8b
+                if c["b"] is not None:
+                    v[c["b"]] = v[c["b"]] + j * c["n"] * inv_m[c["b"]]  # 2.8c
+    total = [0.0] * len(cs)
+    friction = np.zeros(2)
+    prey = n_bodies - 1
+    passes = 0
     for _ in range(iters):
-        for a in range(n_bodies):
-            for b in range(a + 1, n_bodies):
-                j, n = pair_impulse(p[a], p[b], v[a], v[b], rad[a], rad[b], inv_m[a], inv_m[b],
-                                    min(rest[a], rest[b]), dt)
-                if j > 0.0:
-                    v[a] = v[a] - j * n * inv_m[a]       # 2.8b
-                    v[b] = v[b] + j * n * inv_m[b]       # 2.8c
-                    hits += 1
-            hits += wall_bounce(v[a], p[a], rad[a], min(rest[a], wall_e), width, height, dt)
-    return v[:, 0].copy(), v[:, 1].copy(), hits
-
-
-def wall_bounce(v, p, r, e, width, height, dt):
-    """A wall has infinite mass: eq. 2.8 with 1/m_B = 0 gives v.n -> -e v.n. In place on v."""
-    hits = 0
-    q = p + v * dt
-    for axis, size in ((0, width), (1, height)):
-        if (q[axis] < r and v[axis] < 0.0) or (q[axis] > size - r and v[axis] > 0.0):
-            v[axis] = -e * v[axis]
-            hits += 1
-    return hits
+        passes += 1
+        changed = False
+        for i, c in enumerate(cs):
+            vb = v[c["b"]] if c["b"] is not None else np.zeros(2)
+            vn = float((vb - v[c["a"]]) @ c["n"])
+            new = max(total[i] + (c["want"] - vn) * c["k"], 0.0)
+            j = new - total[i]
+            if j != 0.0:
+                changed |= abs(j) * (inv_m[c["a"]] + (inv_m[c["b"]] if c["b"] is not None else 0)) \
+                    > 1e-9      # contacts.SETTLED: the relative velocity changed
+                total[i] = new
+                v[c["a"]] = v[c["a"]] - j * c["n"] * inv_m[c["a"]]
+                if c["b"] is not None:
+                    v[c["b"]] = v[c["b"]] + j * c["n"] * inv_m[c["b"]]
+        if friction_budget > 0 and inv_m[prey] > 0:
+            want = friction - (1.0 / inv_m[prey]) * v[prey]   # the impulse that stops the prey
+            size = math.sqrt(want[0] ** 2 + want[1] ** 2)
+            if size > friction_budget:       # sliding: the whole budget against the motion
+                want = want * (friction_budget / size)
+                new_v = v[prey] + (want - friction) * inv_m[prey]
+            else:                            # held: at rest
+                new_v = np.zeros(2)
+            changed |= float(np.max(np.abs(new_v - v[prey]))) > 1e-9
+            v[prey] = new_v
+            friction = want
+        if not changed:
+            break
+    return v[:, 0].copy(), v[:, 1].copy(), passes
 
 
 def floor_friction(vx, vy, mu, grav, dt):

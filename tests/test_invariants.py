@@ -2,8 +2,8 @@
 and long-ish runs, checked after every step of the compiled engine: no NaN/inf; robots
 and prey inside the arena; no two bodies overlapping by more than 5 % of a robot radius;
 the prey does not move without a push. Plus: a contact never creates momentum or kinetic
-energy (contacts.resolve); odometry's error on a straight run stays within its noise
-model. And a soak run: 400 short trials written in chunks with flat memory."""
+energy (contacts.solve, without its overlap correction); odometry's error on a straight
+run stays within its noise model. And a soak run: 400 short trials written in chunks with flat memory."""
 from __future__ import annotations
 
 import numpy as np
@@ -112,7 +112,10 @@ def test_a_contact_never_creates_momentum_or_energy(cs):
     p0 = np.array([(m * vx).sum(), (m * vy).sum()])
     e0 = 0.5 * (m * (vx ** 2 + vy ** 2)).sum()
     vx1, vy1 = vx.copy(), vy.copy()
-    contacts.resolve(px, py, vx1, vy1, rad, inv_m, rest, len(px), size, size, 0.5, 5, 0.01)
+    # no floor friction and no overlap correction (beta = 0): the bias that pushes overlaps
+    # apart is the one term that may add energy, by design (contacts.py)
+    contacts.solve_all(px, py, vx1, vy1, rad, inv_m, rest, len(px), size, size, 0.5, 5, 0.01,
+                       0.0, 0.002, 0.0, 0.2)
     e1 = 0.5 * (m * (vx1 ** 2 + vy1 ** 2)).sum()
     assert e1 <= e0 * (1 + 1e-12) + 1e-15
     if not walls:

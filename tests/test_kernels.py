@@ -81,28 +81,6 @@ def test_advance_velocity_symmetry(phys):
 
 # ---------------------------------------------------------------------------- contacts, eq. 2.7/2.8
 
-@pytest.mark.parametrize("seed", SEEDS)
-def test_pair_impulse_matches_eq_2_8a(seed):
-    g = np.random.default_rng(seed)
-    n_contact = 0
-    for _ in range(400):
-        ra, rb = g.uniform(0.1, 1.0, 2)
-        pa = g.uniform(2, 4, 2)
-        direction = g.normal(size=2)
-        pb = pa + direction / np.linalg.norm(direction) * (ra + rb) * g.uniform(0.5, 1.2)
-        va, vb = g.uniform(-1, 1, 2), g.uniform(-1, 1, 2)
-        inv_a, inv_b = 1 / g.uniform(0.5, 5), (0.0 if g.random() < 0.1 else 1 / g.uniform(0.5, 5))
-        e, dt = g.uniform(0, 1), g.uniform(0.001, 0.05)
-        j, nx, ny = contacts.pair_impulse(pa[0], pa[1], pb[0], pb[1], va[0], va[1], vb[0], vb[1],
-                                          ra, rb, inv_a, inv_b, e, dt)
-        j_ref, n_ref = naive.pair_impulse(pa, pb, va, vb, ra, rb, inv_a, inv_b, e, dt)
-        assert j == pytest.approx(j_ref, rel=1e-12, abs=1e-14)
-        if j_ref > 0:
-            n_contact += 1
-            assert (nx, ny) == pytest.approx(tuple(n_ref), rel=1e-12, abs=1e-14)
-    assert n_contact > 50      # the sample exercised the contact branch
-
-
 def random_bodies(g, n, width, height):
     """n circles crowded near the arena's lower-left corner (contacts with walls and each
     other likely), the last one heavy and large like the prey."""
@@ -117,31 +95,39 @@ def random_bodies(g, n, width, height):
     return px, py, vx, vy, rad, inv_m, rest
 
 
+def random_solver_settings(g):
+    return dict(wall_e=g.uniform(0, 1), iters=int(g.integers(1, 12)), dt=0.01 * g.uniform(0.5, 5),
+                friction_budget=0.0 if g.random() < 0.2 else g.uniform(0, 0.5),
+                slop=g.uniform(0, 0.01), beta=g.uniform(0, 0.5), v_bounce=g.uniform(0, 0.5))
+
+
 @pytest.mark.parametrize("seed", SEEDS)
-def test_resolve_matches_sequential_impulses(seed):
+def test_solve_matches_its_twin(seed):
     g = np.random.default_rng(seed)
-    total_hits = 0
+    passes = 0
     for _ in range(100):
-        n = int(g.integers(2, 8))
-        width, height, wall_e, dt = 3.0, 2.5, g.uniform(0, 1), 0.01 * g.uniform(0.5, 5)
-        iters = int(g.integers(1, 6))
+        n = int(g.integers(1, 8))
+        width, height = 3.0, 2.5
+        kw = random_solver_settings(g)
         px, py, vx, vy, rad, inv_m, rest = random_bodies(g, n, width, height)
         kvx, kvy = vx.copy(), vy.copy()
-        hits = contacts.resolve(px, py, kvx, kvy, rad, inv_m, rest, n, width, height, wall_e,
-                                iters, dt)
-        rvx, rvy, rhits = naive.resolve(px, py, vx, vy, rad, inv_m, rest, n, width, height, wall_e,
-                                        iters, dt)
-        assert hits == rhits
-        np.testing.assert_allclose(kvx, rvx, rtol=1e-11, atol=1e-13)
-        np.testing.assert_allclose(kvy, rvy, rtol=1e-11, atol=1e-13)
-        total_hits += hits
-    assert total_hits > 100
+        got = contacts.solve_all(px, py, kvx, kvy, rad, inv_m, rest, n, width, height, kw["wall_e"],
+                                 kw["iters"], kw["dt"], kw["friction_budget"], kw["slop"],
+                                 kw["beta"], kw["v_bounce"])
+        rvx, rvy, want = naive.solve(px, py, vx, vy, rad, inv_m, rest, n, width, height,
+                                     kw["wall_e"], kw["iters"], kw["dt"], kw["friction_budget"],
+                                     kw["slop"], kw["beta"], kw["v_bounce"])
+        assert got == want
+        np.testing.assert_allclose(kvx, rvx, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(kvy, rvy, rtol=1e-10, atol=1e-12)
+        passes += got
+    assert passes > 150      # contacts were found and solved, not a run of empty scenes
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-def test_resolve_conserves_momentum_and_never_adds_energy(seed):
-    """Away from the walls impulses exchange momentum only; with e <= 1 none adds
-    kinetic energy."""
+def test_solve_conserves_momentum_and_never_adds_energy(seed):
+    """Away from the walls and with no floor friction, contacts exchange momentum only;
+    with e <= 1 and no overlap correction (beta = 0) none adds kinetic energy."""
     g = np.random.default_rng(seed)
     for _ in range(100):
         n = int(g.integers(2, 8))
@@ -151,26 +137,62 @@ def test_resolve_conserves_momentum_and_never_adds_energy(seed):
         m = 1 / inv_m
         p0 = np.array([np.sum(m * vx), np.sum(m * vy)])
         ke0 = 0.5 * np.sum(m * (vx ** 2 + vy ** 2))
-        contacts.resolve(px, py, vx, vy, rad, inv_m, rest, n, 20.0, 20.0, 1.0, 5, 0.01)
+        contacts.solve_all(px, py, vx, vy, rad, inv_m, rest, n, 20.0, 20.0, 1.0, 5, 0.01, 0.0,
+                           0.002, 0.0, g.uniform(0, 0.3))
         np.testing.assert_allclose([np.sum(m * vx), np.sum(m * vy)], p0, atol=1e-12)
         assert 0.5 * np.sum(m * (vx ** 2 + vy ** 2)) <= ke0 * (1 + 1e-12) + 1e-15
 
 
 @pytest.mark.parametrize("seed", SEEDS)
-def test_floor_friction_matches_eq_2_7(seed):
+def test_friction_alone_is_eq_2_7(seed):
+    """A prey touching nothing: the capped friction impulse is eq. 2.7 exactly."""
     g = np.random.default_rng(seed)
     for _ in range(300):
         vx, vy = (0.0, 0.0) if g.random() < 0.05 else tuple(g.normal(0, 0.3, 2))
-        mu, grav, dt = g.uniform(0, 2), g.uniform(1, 10), g.uniform(0.001, 0.05)
-        got = contacts.floor_friction(vx, vy, mu, grav, dt)
-        assert got == pytest.approx(naive.floor_friction(vx, vy, mu, grav, dt), rel=1e-12, abs=1e-15)
+        mu, grav, dt, m = g.uniform(0, 2), g.uniform(1, 10), g.uniform(0.001, 0.05), g.uniform(1, 9)
+        v = np.array([[vx], [vy]])
+        contacts.solve_all(np.array([50.0]), np.array([50.0]), v[0], v[1], np.array([1.0]),
+                           np.array([1 / m]), np.array([0.5]), 1, 100.0, 100.0, 1.0, 5, dt,
+                           mu * m * grav * dt, 0.002, 0.2, 0.2)
+        want = naive.floor_friction(vx, vy, mu, grav, dt)
+        assert (v[0][0], v[1][0]) == pytest.approx(want, rel=1e-12, abs=1e-15)
 
 
-def test_floor_friction_stops_slow_prey_and_keeps_direction():
-    assert contacts.floor_friction(0.01, -0.01, 1.2, 9.81, 0.01) == (0.0, 0.0)
-    vx, vy = contacts.floor_friction(0.6, 0.8, 1.2, 9.81, 0.01)
+def test_friction_stops_a_slow_prey_and_keeps_direction():
+    def slide(vx, vy):
+        v = np.array([[vx], [vy]])
+        contacts.solve_all(np.array([50.0]), np.array([50.0]), v[0], v[1], np.array([1.0]),
+                           np.array([1 / 3]), np.array([0.5]), 1, 100.0, 100.0, 1.0, 5, 0.01,
+                           1.2 * 3 * 9.81 * 0.01, 0.002, 0.2, 0.2)
+        return v[0][0], v[1][0]
+    assert slide(0.01, -0.01) == (0.0, 0.0)
+    vx, vy = slide(0.6, 0.8)
     assert math.hypot(vx, vy) == pytest.approx(1.0 - 1.2 * 9.81 * 0.01)
     assert vy / vx == pytest.approx(0.8 / 0.6)
+
+
+def test_solve_room_for_a_packed_crowd():
+    """Robots packed hexagonally round one another, all touching: every contact found
+    fits the scratch arrays (a dropped contact would let bodies pass through)."""
+    r = 0.2
+    pts = [(5.0 + 2 * r * (i + 0.5 * (j % 2)), 5.0 + 2 * r * np.sqrt(3) / 2 * j)
+           for i in range(8) for j in range(8)]
+    n = len(pts)
+    px = np.array([q[0] for q in pts] + [20.0])
+    py = np.array([q[1] for q in pts] + [20.0])
+    vx = np.zeros(n + 1)
+    vy = np.zeros(n + 1)
+    rad = np.array([r] * n + [1.0])
+    nb = np.empty((n, n - 1), np.int64)
+    cnt = np.zeros(n, np.int64)
+    from swarmvec import neighbours
+    neighbours.full(n, nb, cnt)
+    cs = contacts.scratch(n)
+    m = contacts._gather(px, py, vx, vy, rad, np.full(n + 1, 1 / 3), np.full(n + 1, 0.5), n, nb,
+                         cnt, 30.0, 30.0, 1.0, 0.01, 0.002, 0.2, 0.2, cs)
+    touching = sum(1 for a in range(n) for b in range(a + 1, n)
+                   if np.hypot(px[a] - px[b], py[a] - py[b]) < 2 * r + 1e-9)
+    assert m == touching > 2 * n and m < cs[0].shape[0]
 
 
 # ---------------------------------------------------------------------------- rays and sensors

@@ -15,10 +15,19 @@ WIDTH, HEIGHT = 14.0, 10.0
 
 
 def bodies(*specs):
-    """Arrays for contacts.resolve from (x, y, vx, vy, radius, mass, restitution) tuples."""
+    """Arrays for contacts.solve_all from (x, y, vx, vy, radius, mass, restitution) tuples;
+    the last body is the prey (floor friction acts on it when the budget is > 0)."""
     cols = list(zip(*specs, strict=True))
     px, py, vx, vy, rad, m, e = (np.array(c, dtype=float) for c in cols)
     return px, py, vx, vy, rad, 1.0 / m, e
+
+
+def solve(phys, px, py, vx, vy, rad, inv_m, rest, budget=0.0, width=WIDTH, height=HEIGHT):
+    """One step's contact solve with the thesis's settings; budget: the prey's floor
+    friction impulse (0: a free body)."""
+    return contacts.solve_all(px, py, vx, vy, rad, inv_m, rest, len(px), width, height,
+                              phys[P.WALL_E], int(phys[P.CONTACT_ITERS]), phys[P.DT], budget,
+                              phys[P.CONTACT_SLOP], phys[P.CONTACT_BIAS], phys[P.BOUNCE_MIN])
 
 
 # ---------------------------------------------------------------------------- collisions, eq. 2.8
@@ -30,11 +39,9 @@ def test_head_on_collision_conserves_momentum_and_applies_restitution(phys, who,
     rb, mb, eb = (r, m, e) if who == "robot-robot" else (phys[P.PREY_R], phys[P.PREY_M], phys[P.PREY_E])
     dt = phys[P.DT]
     gap = 0.5 * (va - vb) * dt          # they would overlap after this step
-    px, py, vx, vy, rad, inv_m, rest = bodies((5.0, 5.0, va, 0.0, r, m, e),
-                                              (5.0 + r + rb + gap, 5.0, vb, 0.0, rb, mb, eb))
-    hits = contacts.resolve(px, py, vx, vy, rad, inv_m, rest, 2, WIDTH, HEIGHT,
-                            phys[P.WALL_E], int(phys[P.CONTACT_ITERS]), dt)
-    assert hits == 1          # one impulse; afterwards they separate, so no more
+    b = bodies((5.0, 5.0, va, 0.0, r, m, e), (5.0 + r + rb + gap, 5.0, vb, 0.0, rb, mb, eb))
+    vx, vy = b[2], b[3]
+    solve(phys, *b)
     assert m * vx[0] + mb * vx[1] == pytest.approx(m * va + mb * vb, rel=1e-12)
     e_pair = min(e, eb)       # eq. 2.8: the smaller restitution
     assert vx[1] - vx[0] == pytest.approx(-e_pair * (vb - va), rel=1e-12)
@@ -42,20 +49,18 @@ def test_head_on_collision_conserves_momentum_and_applies_restitution(phys, who,
 
 
 def test_oblique_collision_keeps_tangential_velocity(phys):
-    """The impulse acts along the contact normal only; the normal is the one between the
-    predicted positions (thesis 2.2.5: detection at the candidate positions)."""
-    r, m, e, dt = phys[P.ROBOT_R], phys[P.ROBOT_M], phys[P.ROBOT_E], phys[P.DT]
-    n0 = np.array([np.cos(0.6), np.sin(0.6)])
-    pa = np.array([5.0, 5.0])
-    pb = pa + n0 * (2 * r - 0.001)
-    va = 0.4 * n0 + 0.2 * np.array([-n0[1], n0[0]])
-    vb = -0.1 * n0 - 0.3 * np.array([-n0[1], n0[0]])
-    gap = (pb + vb * dt) - (pa + va * dt)
-    n = gap / np.linalg.norm(gap)
+    """The impulse acts along the contact normal only (contacts are frictionless), the
+    line of centres at the start of the step."""
+    r, m, e = phys[P.ROBOT_R], phys[P.ROBOT_M], phys[P.ROBOT_E]
+    n = np.array([np.cos(0.6), np.sin(0.6)])
     t = np.array([-n[1], n[0]])
-    px, py, vx, vy, rad, inv_m, rest = bodies((*pa, *va, r, m, e), (*pb, *vb, r, m, e))
-    contacts.resolve(px, py, vx, vy, rad, inv_m, rest, 2, WIDTH, HEIGHT, 1.0, 5, dt)
-    v_after = np.stack([vx, vy], axis=1)
+    pa = np.array([5.0, 5.0])
+    pb = pa + n * (2 * r + 0.001)
+    va = 0.4 * n + 0.2 * t
+    vb = -0.1 * n - 0.3 * t
+    b = bodies((*pa, *va, r, m, e), (*pb, *vb, r, m, e))
+    solve(phys, *b)
+    v_after = np.stack([b[2], b[3]], axis=1)
     assert v_after[0] @ t == pytest.approx(va @ t, rel=1e-12)
     assert v_after[1] @ t == pytest.approx(vb @ t, rel=1e-12)
     assert (v_after[1] - v_after[0]) @ n == pytest.approx(-e * (vb - va) @ n, rel=1e-12)
@@ -64,10 +69,23 @@ def test_oblique_collision_keeps_tangential_velocity(phys):
 
 def test_separating_bodies_get_no_impulse(phys):
     r, m, e = phys[P.ROBOT_R], phys[P.ROBOT_M], phys[P.ROBOT_E]
-    px, py, vx, vy, rad, inv_m, rest = bodies((5.0, 5.0, -0.1, 0.0, r, m, e),
-                                              (5.0 + 2 * r - 0.05, 5.0, 0.1, 0.0, r, m, e))
-    assert contacts.resolve(px, py, vx, vy, rad, inv_m, rest, 2, WIDTH, HEIGHT, 1.0, 5, 0.01) == 0
-    assert (vx[0], vx[1]) == (-0.1, 0.1)
+    overlap = phys[P.CONTACT_SLOP]        # within the slop: nothing to push out
+    b = bodies((5.0, 5.0, -0.1, 0.0, r, m, e), (5.0 + 2 * r - overlap, 5.0, 0.1, 0.0, r, m, e))
+    solve(phys, *b)
+    assert (b[2][0], b[2][1]) == (-0.1, 0.1)
+
+
+def test_slow_approach_is_inelastic_and_stops_at_contact(phys):
+    """Below the restitution threshold an approach does not rebound: the pair ends the
+    step just touching (the speculative contact closes the gap, no more)."""
+    r, m, e, dt = phys[P.ROBOT_R], phys[P.ROBOT_M], phys[P.ROBOT_E], phys[P.DT]
+    v = 0.5 * phys[P.BOUNCE_MIN]
+    gap = 0.25 * v * dt
+    b = bodies((5.0, 5.0, v, 0.0, r, m, e), (5.0 + 2 * r + gap, 5.0, 0.0, 0.0, r, m, e))
+    px, vx = b[0], b[2]
+    solve(phys, *b)
+    assert m * vx.sum() == pytest.approx(m * v, rel=1e-12)
+    assert (px[1] + vx[1] * dt) - (px[0] + vx[0] * dt) == pytest.approx(2 * r, abs=1e-12)
 
 
 @pytest.mark.parametrize("wall", ["left", "right", "bottom", "top"])
@@ -76,21 +94,20 @@ def test_robot_bounces_off_a_wall(phys, wall):
     v = 0.4
     pos, vel = {"left": ((r + 0.001, 5.0), (-v, 0.1)), "right": ((WIDTH - r - 0.001, 5.0), (v, 0.1)),
                 "bottom": ((5.0, r + 0.001), (0.1, -v)), "top": ((5.0, HEIGHT - r - 0.001), (0.1, v))}[wall]
-    px, py, vx, vy, rad, inv_m, rest = bodies((*pos, *vel, r, m, e))
-    contacts.resolve(px, py, vx, vy, rad, inv_m, rest, 1, WIDTH, HEIGHT, phys[P.WALL_E],
-                     int(phys[P.CONTACT_ITERS]), phys[P.DT])
+    b = bodies((*pos, *vel, r, m, e))
+    solve(phys, *b)
     e_wall = min(e, phys[P.WALL_E])
     normal_axis = 0 if wall in ("left", "right") else 1
-    after = (vx[0], vy[0])
+    after = (b[2][0], b[3][0])
     assert after[normal_axis] == pytest.approx(-e_wall * vel[normal_axis], rel=1e-12)   # v -> -e v
     assert after[1 - normal_axis] == vel[1 - normal_axis]                               # no friction
 
 
 def test_robot_bounces_out_of_a_corner(phys):
     r = phys[P.ROBOT_R]
-    px, py, vx, vy, rad, inv_m, rest = bodies((r + 0.001, r + 0.001, -0.3, -0.2, r, 3.0, 0.5))
-    contacts.resolve(px, py, vx, vy, rad, inv_m, rest, 1, WIDTH, HEIGHT, 1.0, 5, 0.01)
-    assert (vx[0], vy[0]) == pytest.approx((0.15, 0.1))
+    b = bodies((r + 0.001, r + 0.001, -0.3, -0.25, r, 3.0, 0.5))
+    solve(phys, *b)
+    assert (b[2][0], b[3][0]) == pytest.approx((0.15, 0.125))
 
 
 # ---------------------------------------------------------------------------- friction, eq. 2.7
@@ -99,19 +116,43 @@ def test_robot_bounces_out_of_a_corner(phys):
 def test_sliding_prey_stopping_time_and_distance(phys, v0):
     """Eq. 2.7 takes mu g dt off the speed each step: the prey stops after v0/(mu g) s,
     having slid v0^2/(2 mu g) m, up to the Euler error (one step's worth)."""
-    mu, g, dt = phys[P.PREY_MU], phys[P.GRAV], phys[P.DT]
+    mu, g, dt, m = phys[P.PREY_MU], phys[P.GRAV], phys[P.DT], phys[P.PREY_M]
     heading = np.array([0.8, -0.6])
     v = v0 * heading
-    pos = np.zeros(2)
+    pos = np.array([7.0, 5.0])
+    start = pos.copy()
     steps = 0
     while np.hypot(*v) > 0.0:
-        v = np.array(contacts.floor_friction(v[0], v[1], mu, g, dt))
+        b = bodies((*pos, *v, phys[P.PREY_R], m, phys[P.PREY_E]))
+        solve(phys, *b, budget=mu * m * g * dt)
+        v = np.array([b[2][0], b[3][0]])
         pos += v * dt           # positions advance after friction (2.2.5, step 5)
         steps += 1
         assert steps < 10_000
     assert steps * dt == pytest.approx(v0 / (mu * g), abs=dt)
-    assert np.linalg.norm(pos) == pytest.approx(v0 ** 2 / (2 * mu * g), abs=v0 * dt)
-    assert pos / np.linalg.norm(pos) == pytest.approx(heading)        # straight line
+    assert np.linalg.norm(pos - start) == pytest.approx(v0 ** 2 / (2 * mu * g), abs=v0 * dt)
+    assert (pos - start) / np.linalg.norm(pos - start) == pytest.approx(heading)   # straight line
+
+
+@pytest.mark.parametrize("passes", [5, 40])
+def test_friction_holds_a_prey_pushed_below_mu_m_g(phys, passes):
+    """A robot driving into a prey at rest, with less than mu m g dt of momentum to give,
+    leaves the prey exactly at rest and itself all but stopped against it (no rebound,
+    no creep). Each pass halves what is left of its approach (Gauss-Seidel on the contact
+    and the friction): with the thesis's five passes 1/32 is left, which the contact
+    slop absorbs; with 40 nothing."""
+    r, m, e, dt = phys[P.ROBOT_R], phys[P.ROBOT_M], phys[P.ROBOT_E], phys[P.DT]
+    mp, mu, g = phys[P.PREY_M], phys[P.PREY_MU], phys[P.GRAV]
+    v = 0.9 * mu * mp * g * dt / m          # 90 % of the budget, below the rebound speed
+    assert v < phys[P.BOUNCE_MIN]
+    b = bodies((5.0, 5.0, v, 0.0, r, m, e), (5.0 + r + phys[P.PREY_R], 5.0, 0.0, 0.0,
+                                             phys[P.PREY_R], mp, phys[P.PREY_E]))
+    p = phys.copy()
+    p[P.CONTACT_ITERS] = passes
+    solve(p, *b, budget=mu * mp * g * dt)
+    assert b[2][1] == 0.0 and b[3][1] == 0.0          # the prey did not move
+    # the robot all but stopped (the passes end once nothing changes by contacts.SETTLED)
+    assert 0.0 <= b[2][0] <= max(v * 0.5 ** passes * (1 + 1e-6), contacts.SETTLED)
 
 
 def test_sliding_prey_in_the_engine():
