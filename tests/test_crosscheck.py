@@ -1,0 +1,170 @@
+"""swarmvec's physics cross-checked against closed forms and an independent engine, pymunk
+(Chipmunk2D): collisions, walls, a sliding prey, constant pushes below and above floor
+friction, motor-driven columns and a wedge of robots behind the prey, a team pushing the
+prey into a wall (scenarios, measures and tolerances: xcheck_scenarios.py), and whole
+engine trials of teams too weak to move the prey.
+
+swarmvec runs through xcheck_harness.py (the one place that calls its internals), pymunk
+through pymunk_ref.py; `python experiments/crosscheck.py` prints every figure as a table.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import xcheck_scenarios as S
+from xcheck_world import Robot, Trajectory, World, jitter, pair_overlap, wall_penetration
+
+# What today's physics gets wrong (issue 9), as strict expected failures: a fixed solver
+# turns them into XPASS, which strict=True reports as a failure, so each mark must then go.
+CREEP = ("issue 9: the contact passes treat the prey as a free body and contacts.separate "
+         "moves it without a friction check, so a push below mu m g creeps")
+SLOW = ("issue 9: pushing above the threshold runs slow (friction applied after the contact "
+        "passes; robots keep a speed their projected bodies do not have)")
+CHATTER = "issue 9: the team's contacts chatter (impulse passes, projection and friction fight)"
+DRIFT = "issue 9: the impulse passes' order breaks the wedge's mirror symmetry: the prey veers"
+FAILS_TODAY = {
+    "closed": {
+        **{f"{f:g} mu m g on the prey via the pusher, {s} s: prey displacement": CREEP
+           for f in (0.5, 0.8, 0.95) for s in (3, 10)},
+        **{f"column of {n} vs {m} kg: prey displacement (n F(0) < mu m g)": CREEP
+           for n, m in ((1, 3), (1, 4.5), (2, 4.5))},
+        **{f"column of {n} vs {m} kg: steady prey speed": SLOW for n, m in ((2, 3), (3, 3), (3, 4.5))},
+        **{f"wedge of 3 vs {m} kg: {q}": r for m in (3, 4.5)
+           for q, r in (("jitter (RMS dv per step)", CHATTER), ("lateral drift", DRIFT))},
+        **{f"column of {n} pushing {m} kg into a wall: jitter (RMS dv per step)": CHATTER
+           for n, m in ((2, 3), (3, 4.5))},
+    },
+    "pymunk": {
+        **{f"column of {n} vs {m} kg: steady prey speed": SLOW for n, m in ((2, 3), (3, 3), (3, 4.5))},
+        **{f"wedge of 3 vs {m} kg: steady prey speed": SLOW for m in (3, 4.5)},
+    },
+    # whole trials: (n_robots, prey_mass)
+    "trial": {team: CREEP for team in ((1, 3.0), (1, 4.5), (2, 4.5))},
+}
+
+
+def _params(kind: str) -> list:
+    out = []
+    for c in S.CHECKS:
+        if (kind in ("closed", "reference") and c.closed is None) or (kind == "pymunk" and c.is_bound):
+            continue
+        reason = FAILS_TODAY.get(kind, {}).get(c.id)
+        marks = [pytest.mark.xfail(strict=True, reason=reason)] if reason else []
+        out.append(pytest.param(c, id=c.id, marks=marks))
+    return out
+
+
+def test_every_expected_failure_names_a_check():
+    ids = {c.id for c in S.CHECKS}
+    for kind in ("closed", "pymunk"):
+        assert set(FAILS_TODAY[kind]) <= ids, set(FAILS_TODAY[kind]) - ids
+    assert set(FAILS_TODAY["trial"]) <= set(S.weak_teams())
+
+
+def _say(check, got, want, tol) -> str:
+    return (f"{check.id}: {got:.6g} {check.unit}, want {want:.6g} within {tol} "
+            f"({check.why})")
+
+
+@pytest.mark.parametrize("check", _params("closed"))
+def test_swarmvec_against_closed_form(check):
+    got = S.value(check, "swarmvec")
+    assert check.meets_closed_form(got), _say(check, got, check.closed, check.tol)
+
+
+@pytest.mark.parametrize("check", _params("pymunk"))
+def test_swarmvec_against_pymunk(check):
+    got, ref = S.value(check, "swarmvec"), S.value(check, "pymunk")
+    assert check.meets_reference(got, ref), _say(check, got, ref, check.ref_tol)
+
+
+@pytest.mark.parametrize("check", _params("reference"))
+def test_pymunk_reference_against_closed_form(check):
+    """The reference itself meets every closed form and bound: it is a fair judge."""
+    got = S.value(check, "pymunk")
+    assert check.meets_closed_form(got), _say(check, got, check.closed, check.tol)
+
+
+# ---------------------------------------------------------------------------- the closed forms' inputs
+
+def test_column_speed_solves_the_force_balance():
+    """n F(v) = mu m g at the closed-form speed, F from eq. 2.2 + 2.5a; with no friction
+    the column runs at the motors' free-running speed (dynamics.steady_speed)."""
+    import xcheck_harness as H
+    cfg = S.config(("prey_mass=3",))
+    u = cfg["robot"]["motor"]["voltage_max_v"]
+    for n in (2, 3, 5):
+        v = S.column_speed(cfg, n)
+        assert 0.0 < v < H.free_speed(cfg)
+        assert n * H.drive_force(cfg, v, u) == pytest.approx(S.friction_force(cfg), rel=1e-9)
+    assert S.column_speed(cfg, 1) == 0.0            # 23.5 N < 35.3 N: stalled
+    free = S.config(("prey_mass=3", "prey.friction_coeff=0"))
+    assert S.column_speed(free, 2) == pytest.approx(H.free_speed(free), rel=1e-9)
+
+
+def test_weak_teams_come_from_the_motor_constants():
+    """For each thesis prey mass, the teams of 1, 2, ... robots whose summed stall push
+    (from conf/) is below mu m g, and no larger one."""
+    teams = S.weak_teams()
+    assert teams, "conf/ has no team too weak to move a prey: nothing to check"
+    for mass in S.THESIS_MASSES:
+        cfg = S.config((f"prey_mass={mass:g}",))
+        ns = [n for n, m in teams if m == mass]
+        assert ns == list(range(1, len(ns) + 1))
+        assert all(n * S.stall_push(cfg) < S.friction_force(cfg) for n in ns)
+        assert (len(ns) + 1) * S.stall_push(cfg) >= S.friction_force(cfg)
+
+
+def test_harness_and_reference_agree_on_a_free_cruise():
+    """A robot cruising at its steady voltage with nothing in its way: both engines hold its
+    speed and move it v t along its heading, to round-off (the time conventions line up)."""
+    import pymunk_ref
+    import xcheck_harness as H
+    cfg = S.config()
+    v, phi, steps = 0.3, 0.4, 200
+    u = H.steady_voltage(cfg, v)
+    world = World(cfg, (Robot(3.0, 3.0, phi, speed=v, volt=(u, u)),), (*S.PREY_AT, 0.0, 0.0), steps)
+    want = v * steps * world.dt * np.array([np.cos(phi), np.sin(phi)])
+    for tr in (H.run(world), pymunk_ref.run(world)):
+        assert tr.rob_speed[-1, 0] == pytest.approx(v, rel=1e-12)
+        assert tr.rob_pos[-1, 0] - tr.rob_pos[0, 0] == pytest.approx(want, rel=1e-9)
+        assert tr.rob_pos[1, 0] - tr.rob_pos[0, 0] == pytest.approx(want / steps, rel=1e-9)
+
+
+def test_measures_see_what_they_measure():
+    """The bound checks' measures on made-up trajectories: growing overlap, a prey in a
+    wall and chattering velocities are reported at their true size."""
+    cfg = S.config()
+    rr = cfg["robot"]["radius_m"]
+    world = World(cfg, (Robot(3.0, 3.0), Robot(3.0 + 2 * rr, 3.0)), (7.0, 5.0, 0.0, 0.0), 1000)
+    tr = Trajectory.empty(world)
+    t = tr.time
+    tr.rob_pos[:, 0] = [3.0, 3.0]
+    tr.rob_pos[:, 1, 0], tr.rob_pos[:, 1, 1] = 3.0 + 2 * rr - 1e-3 * t, 3.0   # 1 mm deeper a second
+    tr.prey_pos[:] = [cfg["arena"]["width_m"] - cfg["prey"]["radius_m"] + 0.002, 5.0]   # 2 mm in
+    tr.rob_vel[:, 0, 0] = 0.05 * (-1.0) ** np.arange(len(t))                        # +-5 cm/s
+    assert pair_overlap(world, tr)[-1] == pytest.approx(0.010)
+    assert S._overlap_growth(world, tr) == pytest.approx(0.008, rel=0.02)
+    assert wall_penetration(world, tr, prey_only=True) == pytest.approx(0.002)
+    assert jitter(tr) == pytest.approx(0.1)
+    assert jitter(tr, since=len(t) - 1) == 0.0
+
+
+# ---------------------------------------------------------------------------- whole trials
+
+TRIALS = 8          # seeds per team: a few seconds of engine time each
+
+
+@pytest.mark.parametrize("team", [
+    pytest.param(t, id=f"{t[0]} robot(s) vs {t[1]:g} kg",
+                 marks=[pytest.mark.xfail(strict=True, reason=FAILS_TODAY["trial"][t])]
+                 if t in FAILS_TODAY["trial"] else [])
+    for t in S.weak_teams()])
+def test_a_team_weaker_than_floor_friction_cannot_move_the_prey(team):
+    """Whole engine trials (the thesis controller, recruitment on) of a team whose summed
+    stall push n F(0) is below mu m g: the prey never gets 5 cm from where it started."""
+    n, mass = team
+    far, path = S.trial_displacements(n, mass, TRIALS, seed=0)
+    assert far.max() < 0.05, (f"{n} robot(s) vs {mass:g} kg: the prey got {far.max():.3f} m from its "
+                              f"start (mean {far.mean():.3f} m, path {path.mean():.3f} m) "
+                              f"over {TRIALS} trials")
