@@ -17,9 +17,10 @@ Chipmunk, the engine of ARGoS's dynamics2d):
   while the bodies approach: the thesis's rule "only where (V_B - V_A).n < 0";
 * detection at predicted positions (thesis step 2) is a speculative contact: a pair
   apart by `gap` may close it this step but no more, v_n' >= -gap/dt;
-* impacts come first: a pair approaching faster than `v_bounce` that would overlap this
-  step gets eq. 2.8 once, j = -(1 + e) v_n / (1/m_A + 1/m_B), e = min(e_A, e_B), pairs in
-  order, each with the velocities the earlier ones left (the thesis's pass, and
+* impacts come first: a pair that overlaps at its predicted positions and approaches
+  faster than `v_bounce` along the normal between them gets eq. 2.8 once along that
+  normal, j = -(1 + e) v_n / (1/m_A + 1/m_B), e = min(e_A, e_B), pairs in order, each
+  with the velocities the earlier ones left (the thesis's pass, and
   Guendelman et al. 2003's collision phase). Restitution as a target of the iterated
   solve instead would add energy where three bodies meet at once. Slower approaches are
   inelastic, so a robot resting on the prey under motor push (per-step approach
@@ -53,7 +54,7 @@ SETTLED = 1e-9
 def scratch(n_robots):
     """Contact scratch arrays for a trial of n_robots robots (and its prey): body a, body
     b (-1: a wall), normal (a to b), effective mass, target v_n, accumulated impulse,
-    restitution of an impact (0: none).
+    restitution of an impact (0: none) and the impact's normal.
     Every robot pair fits up to 33 robots. Beyond, room for 16 pairs per robot: the pair
     filter keeps pairs less than 5 % of their radii (plus two steps' travel of the fastest
     body) apart, and a disc has at most 6 such neighbours of its size unless bodies cross
@@ -61,7 +62,8 @@ def scratch(n_robots):
     pairs = n_robots * (n_robots - 1) // 2 if n_robots <= 33 else 16 * n_robots
     cap = pairs + 3 * n_robots + 2
     return (np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap), np.empty(cap),
-            np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap))
+            np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap),
+            np.empty(cap))
 
 
 @njit(cache=True, inline="always")
@@ -70,12 +72,6 @@ def _target(gap, dt, slop, beta):
     if gap >= 0.0:
         return -gap / dt                               # speculative: close the gap, no more
     return beta * max(-gap - slop, 0.0) / dt           # push out what overlaps beyond slop
-
-
-@njit(cache=True, inline="always")
-def _impact(gap, vn0, e, dt, v_bounce):
-    """Restitution of the pair's impact this step, 0 if it has none."""
-    return e if vn0 < -v_bounce and gap + vn0 * dt < 0.0 else 0.0
 
 
 @njit(cache=True)
@@ -88,7 +84,7 @@ def _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, 
     the prey's walls last. A pair is kept when it could touch this step: its gap is
     under 5 % of r_A + r_B plus twice the fastest body's travel in a step (a wall: under
     5 % of r plus one travel); the others cannot push each other."""
-    ca, cb, cnx, cny, ck, ct, cacc, ce = cs
+    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy = cs
     m = 0
     prey = n_robots
     v2max = 0.0
@@ -114,15 +110,25 @@ def _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, 
                 gap = d - rad[a] - rad[b]
                 nx = dx / d
                 ny = dy / d
-                vn0 = (vx[b] - vx[a]) * nx + (vy[b] - vy[a]) * ny
                 ca[m] = a
                 cb[m] = b
                 cnx[m] = nx
                 cny[m] = ny
                 ck[m] = 1.0 / (inv_m[a] + inv_m[b])
                 ct[m] = _target(gap, dt, slop, beta)
-                ce[m] = _impact(gap, vn0, min(rest[a], rest[b]), dt, v_bounce)
                 cacc[m] = 0.0
+                # an impact (thesis 2.2.5): overlapping at the predicted positions and
+                # approaching along the normal between them, faster than v_bounce
+                ce[m] = 0.0
+                qx = dx + (vx[b] - vx[a]) * dt
+                qy = dy + (vy[b] - vy[a]) * dt
+                q2 = qx * qx + qy * qy
+                if q2 < (rad[a] + rad[b]) ** 2 and q2 > 0.0:
+                    q = np.sqrt(q2)
+                    cix[m] = qx / q
+                    ciy[m] = qy / q
+                    if (vx[b] - vx[a]) * cix[m] + (vy[b] - vy[a]) * ciy[m] < -v_bounce:
+                        ce[m] = min(rest[a], rest[b])
                 m += 1
         # walls: the nearer wall on each axis, normal pointing out of the arena
         r = rad[a]
@@ -151,8 +157,11 @@ def _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, 
             cny[m] = sgn if axis == 1 else 0.0
             ck[m] = 1.0 / inv_m[a]
             ct[m] = _target(gap, dt, slop, beta)
-            ce[m] = _impact(gap, vn0, e, dt, v_bounce)
             cacc[m] = 0.0
+            # an impact: the predicted position crosses the wall, faster than v_bounce
+            ce[m] = e if vn0 < -v_bounce and gap + vn0 * dt < 0.0 else 0.0
+            cix[m] = cnx[m]
+            ciy[m] = cny[m]
             m += 1
     return m
 
@@ -168,7 +177,7 @@ def solve(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wa
     (1/step) and v_bounce (m/s): position-error tolerance, its correction rate, and the
     impact speed from which contacts rebound; cs: `scratch(n_robots)`.
     Returns the number of contact passes made."""
-    ca, cb, cnx, cny, ck, ct, cacc, ce = cs
+    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy = cs
     m = _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wall_e, dt,
                 slop, beta, v_bounce, cs)
     # impacts: eq. 2.8 once per impacting pair, in order
@@ -177,16 +186,16 @@ def solve(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wa
             a = ca[c]
             b = cb[c]
             if b >= 0:
-                vn = (vx[b] - vx[a]) * cnx[c] + (vy[b] - vy[a]) * cny[c]
+                vn = (vx[b] - vx[a]) * cix[c] + (vy[b] - vy[a]) * ciy[c]
             else:
-                vn = -(vx[a] * cnx[c] + vy[a] * cny[c])
+                vn = -(vx[a] * cix[c] + vy[a] * ciy[c])
             if vn < 0.0:       # still approaching after the impacts before it
                 j = -(1.0 + ce[c]) * vn * ck[c]                # eq. 2.8a
-                vx[a] -= j * cnx[c] * inv_m[a]                 # eq. 2.8b
-                vy[a] -= j * cny[c] * inv_m[a]
+                vx[a] -= j * cix[c] * inv_m[a]                 # eq. 2.8b
+                vy[a] -= j * ciy[c] * inv_m[a]
                 if b >= 0:
-                    vx[b] += j * cnx[c] * inv_m[b]             # eq. 2.8c
-                    vy[b] += j * cny[c] * inv_m[b]
+                    vx[b] += j * cix[c] * inv_m[b]             # eq. 2.8c
+                    vy[b] += j * ciy[c] * inv_m[b]
     prey = n_robots
     m_prey = 1.0 / inv_m[prey] if inv_m[prey] > 0.0 else 0.0
     fx = 0.0               # floor friction impulse taken so far this step (N s)

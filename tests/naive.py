@@ -129,11 +129,14 @@ def contact_list(p, v, rad, inv_m, rest, n_bodies, width, height, wall_e, dt, sl
             if dist == 0.0 or gap >= 0.05 * (rad[a] + rad[b]) + travel:
                 continue
             n = d / dist
-            vn0 = float((v[b] - v[a]) @ n)
-            impact = vn0 < -v_bounce and gap + vn0 * dt < 0
+            # an impact: overlapping at the predicted positions, approaching along their normal
+            q = (p[b] + v[b] * dt) - (p[a] + v[a] * dt)
+            qn = float(np.linalg.norm(q))
+            impact = 0 < qn < rad[a] + rad[b] and float((v[b] - v[a]) @ (q / qn)) < -v_bounce
             out.append(dict(a=a, b=b, n=n, k=1.0 / (inv_m[a] + inv_m[b]),
                             want=contact_target(gap, dt, slop, beta),
-                            e=min(rest[a], rest[b]) if impact else 0.0))
+                            e=min(rest[a], rest[b]) if impact else 0.0,
+                            n_impact=q / qn if impact else None))
         for axis, size in ((0, width), (1, height)):
             low = p[a][axis] < size / 2
             gap = p[a][axis] - rad[a] if low else size - p[a][axis] - rad[a]
@@ -145,7 +148,7 @@ def contact_list(p, v, rad, inv_m, rest, n_bodies, width, height, wall_e, dt, sl
             impact = vn0 < -v_bounce and gap + vn0 * dt < 0
             out.append(dict(a=a, b=None, n=n, k=1.0 / inv_m[a],
                             want=contact_target(gap, dt, slop, beta),
-                            e=min(rest[a], wall_e) if impact else 0.0))
+                            e=min(rest[a], wall_e) if impact else 0.0, n_impact=n))
     return out
 
 
@@ -161,13 +164,14 @@ def solve(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, ite
                       v_bounce)
     for c in cs:
         if c["e"] > 0:
+            n = c["n_impact"]
             vb = v[c["b"]] if c["b"] is not None else np.zeros(2)
-            vn = float((vb - v[c["a"]]) @ c["n"])
+            vn = float((vb - v[c["a"]]) @ n)
             if vn < 0:
-                j = -(1 + c["e"]) * vn * c["k"]                          # 2.8a
-                v[c["a"]] = v[c["a"]] - j * c["n"] * inv_m[c["a"]]      # 2.8b
+                j = -(1 + c["e"]) * vn * c["k"]                      # 2.8a
+                v[c["a"]] = v[c["a"]] - j * n * inv_m[c["a"]]       # 2.8b
                 if c["b"] is not None:
-                    v[c["b"]] = v[c["b"]] + j * c["n"] * inv_m[c["b"]]  # 2.8c
+                    v[c["b"]] = v[c["b"]] + j * n * inv_m[c["b"]]   # 2.8c
     total = [0.0] * len(cs)
     friction = np.zeros(2)
     prey = n_bodies - 1

@@ -14,33 +14,11 @@ import pytest
 import xcheck_scenarios as S
 from xcheck_world import Robot, Trajectory, World, jitter, pair_overlap, wall_penetration
 
-# What today's physics gets wrong (issue 9), as strict expected failures: a fixed solver
+# What the physics gets wrong, as strict expected failures (reason per check id): a fix
 # turns them into XPASS, which strict=True reports as a failure, so each mark must then go.
-CREEP = ("issue 9: the contact passes treat the prey as a free body and contacts.separate "
-         "moves it without a friction check, so a push below mu m g creeps")
-SLOW = ("issue 9: pushing above the threshold runs slow (friction applied after the contact "
-        "passes; robots keep a speed their projected bodies do not have)")
-CHATTER = "issue 9: the team's contacts chatter (impulse passes, projection and friction fight)"
-DRIFT = "issue 9: the impulse passes' order breaks the wedge's mirror symmetry: the prey veers"
-FAILS_TODAY = {
-    "closed": {
-        **{f"{f:g} mu m g on the prey via the pusher, {s} s: prey displacement": CREEP
-           for f in (0.5, 0.8, 0.95) for s in (3, 10)},
-        **{f"column of {n} vs {m} kg: prey displacement (n F(0) < mu m g)": CREEP
-           for n, m in ((1, 3), (1, 4.5), (2, 4.5))},
-        **{f"column of {n} vs {m} kg: steady prey speed": SLOW for n, m in ((2, 3), (3, 3), (3, 4.5))},
-        **{f"wedge of 3 vs {m} kg: {q}": r for m in (3, 4.5)
-           for q, r in (("jitter (RMS dv per step)", CHATTER), ("lateral drift", DRIFT))},
-        **{f"column of {n} pushing {m} kg into a wall: jitter (RMS dv per step)": CHATTER
-           for n, m in ((2, 3), (3, 4.5))},
-    },
-    "pymunk": {
-        **{f"column of {n} vs {m} kg: steady prey speed": SLOW for n, m in ((2, 3), (3, 3), (3, 4.5))},
-        **{f"wedge of 3 vs {m} kg: steady prey speed": SLOW for m in (3, 4.5)},
-    },
-    # whole trials: (n_robots, prey_mass)
-    "trial": {team: CREEP for team in ((1, 3.0), (1, 4.5), (2, 4.5))},
-}
+# Empty since the contact solver of issue 9; see experiments/crosscheck_before.txt for
+# what the old passes (impulses, then friction, then a position projection) got wrong.
+FAILS_TODAY: dict[str, dict] = {"closed": {}, "pymunk": {}, "trial": {}}
 
 
 def _params(kind: str) -> list:

@@ -49,15 +49,18 @@ def test_head_on_collision_conserves_momentum_and_applies_restitution(phys, who,
 
 
 def test_oblique_collision_keeps_tangential_velocity(phys):
-    """The impulse acts along the contact normal only (contacts are frictionless), the
-    line of centres at the start of the step."""
-    r, m, e = phys[P.ROBOT_R], phys[P.ROBOT_M], phys[P.ROBOT_E]
-    n = np.array([np.cos(0.6), np.sin(0.6)])
-    t = np.array([-n[1], n[0]])
+    """The impulse acts along the contact normal only (contacts are frictionless); the
+    normal is the one between the predicted positions (thesis 2.2.5: detection at the
+    candidate positions)."""
+    r, m, e, dt = phys[P.ROBOT_R], phys[P.ROBOT_M], phys[P.ROBOT_E], phys[P.DT]
+    n0 = np.array([np.cos(0.6), np.sin(0.6)])
     pa = np.array([5.0, 5.0])
-    pb = pa + n * (2 * r + 0.001)
-    va = 0.4 * n + 0.2 * t
-    vb = -0.1 * n - 0.3 * t
+    pb = pa + n0 * (2 * r + 0.001)
+    va = 0.4 * n0 + 0.2 * np.array([-n0[1], n0[0]])
+    vb = -0.1 * n0 - 0.3 * np.array([-n0[1], n0[0]])
+    gap = (pb + vb * dt) - (pa + va * dt)
+    n = gap / np.linalg.norm(gap)
+    t = np.array([-n[1], n[0]])
     b = bodies((*pa, *va, r, m, e), (*pb, *vb, r, m, e))
     solve(phys, *b)
     v_after = np.stack([b[2], b[3]], axis=1)

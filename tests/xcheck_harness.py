@@ -5,8 +5,9 @@ Every call into swarmvec's internals made by the cross-check is in this file, so
 change of the solver's internals means adapting this adapter only:
   * params.build_phys(cfg)                       the phys vector of the world's config
   * neighbours.full(n, nb, nb_cnt)               every robot's neighbour list (all robots)
+  * contacts.scratch(n)                          the contact solver's scratch arrays
   * physics.step(x, y, phi, speed, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, brad, binv,
-                 brest, nb, nb_cnt, p)           one step of every body, in place
+                 brest, nb, nb_cnt, cs, p)       one step of every body, in place
   * motors.output_torque(...)                    eq. 2.2: a robot's drive force F(v), for
                                                  the closed forms of pushing teams
   * dynamics.steady_speed(...)                   its free-running speed (checks F(v))
@@ -20,7 +21,7 @@ import numpy as np
 from xcheck_world import Trajectory, World
 
 import swarmvec
-from swarmvec import dynamics, motors, neighbours, physics
+from swarmvec import contacts, dynamics, motors, neighbours, physics
 from swarmvec import params as P
 
 
@@ -52,6 +53,7 @@ def run(world: World) -> Trajectory:
     nb = np.zeros((n, max(n - 1, 1)), np.int64)
     nb_cnt = np.zeros(n, np.int64)
     neighbours.full(n, nb, nb_cnt)
+    cs = contacts.scratch(n)
 
     tr = Trajectory.empty(world)
 
@@ -70,7 +72,7 @@ def run(world: World) -> Trajectory:
         speed += push_dv
         before = np.stack([x, y], axis=1)
         physics.step(x, y, phi, speed, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, brad, binv,
-                     brest, nb, nb_cnt, p)
+                     brest, nb, nb_cnt, cs, p)
         record(k, (np.stack([x, y], axis=1) - before) / dt)
     return tr
 

@@ -260,7 +260,7 @@ def _wall_bounces():
     w = cfg["arena"]["width_m"]
     e_w = cfg["arena"]["wall_restitution"]
     cases = [("robot off the bottom wall", 0, np.array([0.0, 1.0]), cfg["robot"]["restitution"],
-              World(cfg, (_cruising(cfg, 4.0, rr + 0.03, -0.5, 0.4),), (*PREY_AT, 0.0, 0.0), 30)),
+              World(cfg, (_cruising(cfg, 4.0, rr + 0.03, -1.2, 0.4),), (*PREY_AT, 0.0, 0.0), 30)),
              ("prey off the right wall", -1, np.array([-1.0, 0.0]), cfg["prey"]["restitution"],
               World(cfg, (), (w - pr - 0.02, 5.0, 0.5, 0.3), 30))]
     for name, body, normal, e_body, world in cases:
@@ -395,8 +395,12 @@ def _overlap_max(w, traj):
 
 
 def _overlap_growth(w, traj):
-    """Deepest overlap in the last second less that in the second second (m)."""
-    ov = pair_overlap(w, traj)
+    """Deepest overlap beyond the contact slop in the last second, less that in the second
+    second (m). Overlap within the slop is left alone by design (sim.contact_slop_m,
+    Box2D's linearSlop): a team may sink into it slowly; what must not grow is what lies
+    beyond it, which the solver is meant to push out."""
+    slop = float(w.cfg["sim"]["contact_slop_m"])
+    ov = np.maximum(pair_overlap(w, traj) - slop, 0.0)
     last = len(ov) - 1 - int(round(1.0 / traj.dt))
     return float(ov[last:].max() - ov[_second(traj, 1, 2)].max())
 
@@ -409,8 +413,9 @@ OVERLAP = Tol(abs=5e-3)
 WHY_OVERLAP = ("2.5 % of a robot's radius, about the limit of what a plot shows; a converged "
                "contact solver holds it to its slop (pymunk: 0.1 mm)")
 GROWTH = Tol(abs=5e-4)
-WHY_GROWTH = ("overlap that a solver fails to remove accumulates step after step (to > 1 cm in "
-              "8 s); 0.5 mm allows for contacts that form late as the team settles")
+WHY_GROWTH = ("overlap beyond the slop that a solver fails to remove accumulates step after "
+              "step (to > 1 cm in 8 s); 0.5 mm allows for contacts that form late as the team "
+              "settles")
 JITTER = Tol(abs=2e-3)
 WHY_JITTER = ("RMS step-to-step velocity change of the shakiest body over the last 5 s: a steady "
               "push changes velocities by < 1e-4 m/s a step (pymunk: < 3e-5), chattering "
@@ -419,7 +424,7 @@ WHY_JITTER = ("RMS step-to-step velocity change of the shakiest body over the la
 
 def _team_checks(name):
     _check(name, "deepest overlap", "m", _overlap_max, 0.0, OVERLAP, None, WHY_OVERLAP)
-    _check(name, "overlap growth (last s - 2nd s)", "m", _overlap_growth, 0.0, GROWTH, None, WHY_GROWTH)
+    _check(name, "overlap growth beyond the slop (last s - 2nd s)", "m", _overlap_growth, 0.0, GROWTH, None, WHY_GROWTH)
     _check(name, "jitter (RMS dv per step)", "m/s", _late_jitter, 0.0, JITTER, None, WHY_JITTER)
 
 
