@@ -424,7 +424,8 @@ WHY_JITTER = ("RMS step-to-step velocity change of the shakiest body over the la
 
 def _team_checks(name):
     _check(name, "deepest overlap", "m", _overlap_max, 0.0, OVERLAP, None, WHY_OVERLAP)
-    _check(name, "overlap growth beyond the slop (last s - 2nd s)", "m", _overlap_growth, 0.0, GROWTH, None, WHY_GROWTH)
+    _check(name, "overlap growth beyond the slop (last s - 2nd s)", "m", _overlap_growth, 0.0,
+           GROWTH, None, WHY_GROWTH)
     _check(name, "jitter (RMS dv per step)", "m/s", _late_jitter, 0.0, JITTER, None, WHY_JITTER)
 
 
