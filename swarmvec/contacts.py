@@ -29,6 +29,13 @@ Chipmunk, the engine of ARGoS's dynamics2d):
 * overlap beyond `slop` is removed by a bias velocity beta (depth - slop)/dt in the same
   solve (Baumgarte), so the velocities that move the bodies are the velocities they
   have afterwards, and the motors see the speed the robot really has;
+* with robot.sideways=grip (the default is the thesis's skid, physics.py), a robot's
+  wheels grip the floor sideways: a friction constraint on its velocity across its
+  heading, capped at mu_w m g dt per step. A robot pushing the prey at an angle is then
+  held in place by its wheels (and pushes along the contact normal with F / cos(angle));
+  pushed harder than its grip, it slides, and its sideways speed persists
+  (State.lat_speed) until the grip stops it. Odometry does not see a slip either way
+  (the wheels did not turn);
 * the prey's floor friction, eq. 2.7, is a friction constraint on the prey's velocity
   whose accumulated impulse is capped at mu m g dt per step, shared across the passes
   (the construction Chipmunk users build from a pivot joint with max force mu m g). A
@@ -36,7 +43,7 @@ Chipmunk, the engine of ARGoS's dynamics2d):
   the constraint is eq. 2.7 exactly: V <- max(1 - mu g dt / |V|, 0) V.
 
 The contact passes (thesis: five) each sweep the contacts in a fixed order, then the
-friction; they stop early once a pass changes no velocity by more than SETTLED. Without
+robots' grip, then the prey's friction; they stop early once a pass changes no velocity by more than SETTLED. Without
 overlap correction (beta = 0) the passes never add kinetic energy: each is a projection
 onto constraints that zero velocity satisfies.
 """
@@ -63,7 +70,7 @@ def scratch(n_robots):
     cap = pairs + 3 * n_robots + 2
     return (np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap), np.empty(cap),
             np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap),
-            np.empty(cap))
+            np.empty(cap), np.zeros(max(n_robots, 1), np.bool_), np.zeros(max(n_robots, 1)))
 
 
 @njit(cache=True, inline="always")
@@ -84,7 +91,7 @@ def _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, 
     the prey's walls last. A pair is kept when it could touch this step: its gap is
     under 5 % of r_A + r_B plus twice the fastest body's travel in a step (a wall: under
     5 % of r plus one travel); the others cannot push each other."""
-    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy = cs
+    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs
     m = 0
     prey = n_robots
     v2max = 0.0
@@ -112,6 +119,9 @@ def _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, 
                 ny = dy / d
                 ca[m] = a
                 cb[m] = b
+                grip[a] = True
+                if b < n_robots:
+                    grip[b] = True
                 cnx[m] = nx
                 cny[m] = ny
                 ck[m] = 1.0 / (inv_m[a] + inv_m[b])
@@ -153,6 +163,8 @@ def _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, 
             vn0 = -sgn * vel                   # (V_wall - V_a) . n, n = sgn along the axis
             ca[m] = a
             cb[m] = -1
+            if a < n_robots:
+                grip[a] = True
             cnx[m] = sgn if axis == 0 else 0.0
             cny[m] = sgn if axis == 1 else 0.0
             ck[m] = 1.0 / inv_m[a]
@@ -168,16 +180,22 @@ def _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, 
 
 @njit(cache=True)
 def solve(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wall_e, iters,
-          dt, friction_budget, slop, beta, v_bounce, cs):
+          dt, friction_budget, slop, beta, v_bounce, hx, hy, grip_budget, cs):
     """Velocities of robots 0..n_robots-1 and the prey (index n_robots) after this step's
-    contacts and the prey's floor friction, in place on vx, vy (see the module doc).
+    contacts, the prey's floor friction and the robots' wheel grip, in place on vx, vy
+    (see the module doc).
 
     nb, cnt: ascending neighbour lists (neighbours.py); friction_budget: mu m g dt (N s),
     the most floor friction can take from the prey's momentum this step; slop (m), beta
     (1/step) and v_bounce (m/s): position-error tolerance, its correction rate, and the
-    impact speed from which contacts rebound; cs: `scratch(n_robots)`.
+    impact speed from which contacts rebound; hx, hy: (n_robots,) the robots' headings as
+    unit vectors; grip_budget: mu_w m g dt (N s), the most sideways impulse a robot's wheels
+    take this step (0: no grip); cs: `scratch(n_robots)`.
     Returns the number of contact passes made."""
-    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy = cs
+    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs
+    for i in range(n_robots):      # robots sliding sideways are gripped, touching or not
+        grip[i] = grip_budget > 0.0 and -vx[i] * hy[i] + vy[i] * hx[i] != 0.0
+        glat[i] = 0.0
     m = _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wall_e, dt,
                 slop, beta, v_bounce, cs)
     # impacts: eq. 2.8 once per impacting pair, in order
@@ -225,6 +243,19 @@ def solve(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wa
                     vy[b] += j * ny * inv_m[b]
                     dv += abs(j) * inv_m[b]
                 changed |= dv > SETTLED
+        if grip_budget > 0.0:
+            # the wheels' sideways grip: a capped impulse across each robot's heading
+            for i in range(n_robots):
+                if grip[i]:
+                    lat = -vx[i] * hy[i] + vy[i] * hx[i]
+                    g = glat[i] - lat / inv_m[i]
+                    g = min(max(g, -grip_budget), grip_budget)
+                    j = g - glat[i]
+                    if j != 0.0:
+                        glat[i] = g
+                        vx[i] -= j * hy[i] * inv_m[i]
+                        vy[i] += j * hx[i] * inv_m[i]
+                        changed |= abs(j) * inv_m[i] > SETTLED
         if friction_budget > 0.0 and m_prey > 0.0:
             # eq. 2.7 as a capped impulse: stop the prey if the budget left allows it
             gx = fx - m_prey * vx[prey]
@@ -250,14 +281,14 @@ def solve(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wa
 
 @njit(cache=True)
 def solve_all(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, iters, dt,
-              friction_budget, slop, beta, v_bounce):
+              friction_budget, slop, beta, v_bounce, hx, hy, grip_budget):
     """`solve` over all pairs of n_bodies bodies, the last one the prey (tests, tools)."""
     n = n_bodies - 1
     nb = np.empty((max(n, 1), max(n - 1, 1)), np.int64)
     cnt = np.zeros(max(n, 1), np.int64)
     full(n, nb, cnt)
     return solve(px, py, vx, vy, rad, inv_m, rest, n, nb, cnt, width, height, wall_e, iters, dt,
-                 friction_budget, slop, beta, v_bounce, scratch(n))
+                 friction_budget, slop, beta, v_bounce, hx, hy, grip_budget, scratch(n))
 
 
 @njit(cache=True)

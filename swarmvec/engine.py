@@ -6,8 +6,8 @@ One step of a trial (thesis 2.3, Fig. 2.1, 2.2.5):
      step, derives events, takes its FSM transition and picks its motor voltages;
   2-5. physics.step: velocities advance (eq. 2.2, 2.5, 2.6a-b); contacts at
      predicted positions (eq. 2.8) and the prey's floor friction (eq. 2.7) are solved
-     together (contacts.py); positions advance (eq. 2.6c-g); the wheels' lateral grip
-     removes the sideways velocity a contact left on a robot;
+     together with the wheels' sideways grip (contacts.py); positions advance
+     (eq. 2.6c-g);
   6. odometry integrates the wheels (2.2.3); metrics, records, termination.
 Everything a trial computes depends only on its own arrays and its seed, so a trial
 is bit-identical alone, in any batch, on any number of threads.
@@ -58,6 +58,7 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
     y = st.y[t]
     phi = st.phi[t]
     speed = st.speed[t]
+    lat = st.lat_speed[t]
     yaw = st.yaw_rate[t]
     x_est = st.x_est[t]
     y_est = st.y_est[t]
@@ -101,6 +102,8 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
     bvx = np.empty(n + 1)
     bvy = np.empty(n + 1)
     prey = np.empty(4)
+    hx = np.empty(n)
+    hy = np.empty(n)
     cs = scratch(n)
     brad = np.full(n + 1, rr)
     binv = np.full(n + 1, 1.0 / p[P.ROBOT_M])
@@ -233,8 +236,8 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
         prey[1] = oy
         prey[2] = st.prey_vx[t]
         prey[3] = st.prey_vy[t]
-        physics_step(x, y, phi, speed, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, brad, binv, brest,
-                     nb, nb_cnt, cs, p)
+        physics_step(x, y, phi, speed, lat, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, hx, hy, brad,
+                     binv, brest, nb, nb_cnt, cs, p)
         st.prey_x[t] = prey[0]
         st.prey_y[t] = prey[1]
         st.prey_vx[t] = prey[2]
@@ -269,6 +272,7 @@ def _trial(t, prm, st, rec, g, seed, step_limit):
                   and np.isfinite(st.prey_vx[t]) and np.isfinite(st.prey_vy[t]))
         for i in range(n):
             finite = (finite and np.isfinite(x[i]) and np.isfinite(y[i]) and np.isfinite(phi[i])
+                      and np.isfinite(lat[i])
                       and np.isfinite(speed[i]) and np.isfinite(yaw[i]))
         if not finite:
             st.status[t] = STATUS_NONFINITE

@@ -29,7 +29,7 @@ import numpy as np
  CIRCLE_SPEED, CIRCLE_GAP, CIRCLE_GAIN, ALPHA_BEHIND, FREE_DIST, FREE_ANGLE,
  PUSH_SPEED, FACE_GAIN, SLIDE_GAIN, SLIDE_MAX, ALPHA_REALIGN, PREY_LOST,
  WAIT_TIMEOUT, PAIR_DIST, PAIR_MIN_WAIT, RECRUIT_SPEED, RECRUIT_TIMEOUT, NEST_REACHED,
- GRID_MIN, CONTACT_SLOP, CONTACT_BIAS, BOUNCE_MIN, N_PHYS) = range(82)
+ GRID_MIN, CONTACT_SLOP, CONTACT_BIAS, BOUNCE_MIN, GRIP_MU, SIDEWAYS, N_PHYS) = range(84)
 
 _DEG = math.pi / 180.0
 
@@ -49,6 +49,7 @@ _PHYS = [
     (PREY_E, "prey.restitution", 1.0),
     (ROBOT_R, "robot.radius_m", 1.0), (ROBOT_M, "robot.mass_kg", 1.0),
     (ROBOT_E, "robot.restitution", 1.0), (ROBOT_I, "robot.inertia_kgm2", 1.0),
+    (GRIP_MU, "robot.wheel_grip_coeff", 1.0),
     (LIN_DAMP, "robot.lin_damping_nspm", 1.0), (ROT_DAMP, "robot.rot_damping_nms", 1.0),
     (WHEEL_R, "robot.wheel_radius_m", 1.0),
     (U_MAX, "robot.motor.voltage_max_v", 1.0), (C_T, "robot.motor.torque_const_nmpa", 1.0),
@@ -97,7 +98,8 @@ _POSITIVE = ["sim.grid_min_robots", "sim.dt_s", "sim.gravity_mps2", "sim.max_ste
              "robot.wheel_radius_m", "robot.motor.resistance_ohm", "robot.motor.gear_ratio",
              "robot.motor.voltage_max_v", "sensors.ir.range_m", "sensors.camera.range_m",
              "sensors.bumper.size_m", "record_every_s", "n_robots"]
-_NONNEG = ["sim.contact_slop_m", "sim.restitution_threshold_mps", "sim.success_dist_m",
+_NONNEG = ["sim.contact_slop_m", "sim.restitution_threshold_mps", "robot.wheel_grip_coeff",
+           "sim.success_dist_m",
            "sim.time_limit_s_per_kg", "prey.friction_coeff",
            "robot.lin_damping_nspm", "robot.rot_damping_nms", "robot.motor.coulomb_nm",
            "robot.motor.viscous_nmspr", "sensors.ir.noise_sigma", "sensors.camera.dist_noise_sigma",
@@ -124,6 +126,11 @@ _HALF_TURN = ["arena.start_heading_deg", "sensors.ir.offset_deg", "sensors.ir.op
               "controller.transport.slide_max_deg"]
 
 
+# robot.sideways, as the integer the kernels read (physics.py)
+SIDEWAYS_MODELS = ("skid", "grip")
+SIDEWAYS_SKID, SIDEWAYS_GRIP = 0, 1
+
+
 class ParamError(ValueError):
     """A parameter value a simulation cannot run with; the message names the key."""
 
@@ -147,8 +154,17 @@ def _number(cfg: dict, path: str) -> float:
     return v
 
 
+def _choice(cfg: dict, path: str, allowed: tuple) -> str:
+    v = get(cfg, path)
+    v = getattr(v, "value", v)        # an Enum from the schema
+    if v not in allowed:
+        raise ParamError(f"{path}={v!r}: must be one of {', '.join(allowed)}")
+    return v
+
+
 def validate(cfg: dict) -> None:
     """Raise ParamError naming the first key whose value cannot be simulated."""
+    _choice(cfg, "robot.sideways", SIDEWAYS_MODELS)
     for path in [p for _, p, _ in _PHYS] + ["sim.time_limit_s_per_kg"]:
         _number(cfg, path)
     for path in _POSITIVE:
@@ -200,6 +216,7 @@ def build_phys(cfg: dict) -> np.ndarray:
     # a Python float product: inf, not a numpy warning, on overflow (checked below)
     p[TIME_LIMIT] = _number(cfg, "sim.time_limit_s_per_kg") * float(p[PREY_M])
     p[RECORD_EVERY] = max(1, int(round(_number(cfg, "record_every_s") / p[DT])))
+    p[SIDEWAYS] = SIDEWAYS_MODELS.index(_choice(cfg, "robot.sideways", SIDEWAYS_MODELS))
     p[START_X0], p[START_X1] = (float(v) for v in get(cfg, "arena.start_x_m"))
     p[START_Y0], p[START_Y1] = (float(v) for v in get(cfg, "arena.start_y_m"))
     if not np.isfinite(p[TIME_LIMIT]):

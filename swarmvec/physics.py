@@ -6,6 +6,13 @@ same function directly (tests/test_crosscheck.py), so what they check is what ru
 Bodies: robots 0..n-1 and the prey; the prey's state is passed as `prey` =
 [x, y, vx, vy] (m, m/s), in and out.
 
+Sideways motion of a robot (robot.sideways): the thesis's robots move along their
+heading (eq. 2.6d-e) and its collision response may push them any way; `skid` keeps
+that: the contacts are solved for free discs, the bodies move with the velocities the
+solve left, and a robot then keeps only the speed along its heading (its motors see it
+next step; the sideways slip ends with the step, as if its wheels damped it at once).
+`grip` gives the wheels sideways Coulomb friction in the solve instead (contacts.py).
+
 Positions are clamped to the arena afterwards: a guard only, the wall contacts keep
 bodies inside to within the contact slop.
 """
@@ -18,12 +25,12 @@ from .dynamics import advance_velocity
 
 
 @njit(cache=True)
-def step(x, y, phi, speed, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, brad, binv, brest, nb, nb_cnt,
-         cs, p):
-    """Advance robots 0..n-1 (pose x, y, phi; forward speed and yaw rate) under motor
-    voltages u_l, u_r (V) and the prey (`prey`) by one step of p[P.DT], in place.
+def step(x, y, phi, speed, lat, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, hx, hy, brad, binv,
+         brest, nb, nb_cnt, cs, p):
+    """Advance robots 0..n-1 (pose x, y, phi; forward and sideways speed, yaw rate) under
+    motor voltages u_l, u_r (V) and the prey (`prey`) by one step of p[P.DT], in place.
 
-    bx, by, bvx, bvy: (n+1,) scratch; brad, binv, brest: (n+1,) radius, inverse mass and
+    bx, by, bvx, bvy: (n+1,) and hx, hy: (n,) scratch; brad, binv, brest: (n+1,) radius, inverse mass and
     restitution of each body (the prey last); nb, nb_cnt: neighbour lists (neighbours.py);
     cs: contact scratch (contacts.scratch(n)); p: the grid point's phys vector.
     """
@@ -32,6 +39,8 @@ def step(x, y, phi, speed, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, brad, binv,
     width = p[P.ARENA_W]
     height = p[P.ARENA_H]
     prey_r = p[P.PREY_R]
+    grip = p[P.SIDEWAYS] == P.SIDEWAYS_GRIP     # else skid: the sideways slip ends with the step
+    grip_budget = p[P.GRIP_MU] * p[P.ROBOT_M] * p[P.GRAV] * dt if grip else 0.0
     # velocities (eq. 2.2, 2.5, 2.6a-b), then the bodies' velocity vectors (eq. 2.6d-e)
     for i in range(n):
         speed[i], yaw[i] = advance_velocity(
@@ -40,28 +49,30 @@ def step(x, y, phi, speed, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, brad, binv,
             p[P.R_OHM], p[P.C_C], p[P.C_V], p[P.GEAR])
         bx[i] = x[i]
         by[i] = y[i]
-        bvx[i] = speed[i] * np.cos(phi[i])
-        bvy[i] = speed[i] * np.sin(phi[i])
+        hx[i] = np.cos(phi[i])
+        hy[i] = np.sin(phi[i])
+        bvx[i] = speed[i] * hx[i] - lat[i] * hy[i]
+        bvy[i] = speed[i] * hy[i] + lat[i] * hx[i]
     bx[n] = prey[0]
     by[n] = prey[1]
     bvx[n] = prey[2]
     bvy[n] = prey[3]
-    # contacts (eq. 2.8) and the prey's floor friction (eq. 2.7), solved together
+    # contacts (eq. 2.8), the prey's floor friction (eq. 2.7) and the wheels' sideways grip,
+    # solved together
     solve(bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, width, height, p[P.WALL_E],
           int(p[P.CONTACT_ITERS]), dt, p[P.PREY_MU] * p[P.PREY_M] * p[P.GRAV] * dt,
-          p[P.CONTACT_SLOP], p[P.CONTACT_BIAS], p[P.BOUNCE_MIN], cs)
-    # positions with the velocities the solve left (eq. 2.6c-g); then the wheels' lateral
-    # grip removes the sideways velocity a contact left on a robot (it keeps the component
-    # along its heading, which its motors see next step)
+          p[P.CONTACT_SLOP], p[P.CONTACT_BIAS], p[P.BOUNCE_MIN], hx, hy,
+          grip_budget, cs)
+    # positions with the velocities the solve left (eq. 2.6c-g); a robot keeps the speed along
+    # its heading (which its motors see next step) and, with grip, its sideways slide
     for i in range(n + 1):
         bx[i] += bvx[i] * dt
         by[i] += bvy[i] * dt
     for i in range(n):
-        c = np.cos(phi[i])
-        sn = np.sin(phi[i])
         x[i] = min(max(bx[i], rr), width - rr)
         y[i] = min(max(by[i], rr), height - rr)
-        speed[i] = bvx[i] * c + bvy[i] * sn
+        speed[i] = bvx[i] * hx[i] + bvy[i] * hy[i]
+        lat[i] = -bvx[i] * hy[i] + bvy[i] * hx[i] if grip else 0.0
         phi[i] = phi[i] + yaw[i] * dt
     prey[2] = bvx[n]
     prey[3] = bvy[n]

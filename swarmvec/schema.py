@@ -23,6 +23,11 @@ class Record(Enum):
     robots = "robots"    # plus robot poses, FSM states and LEDs (robots.parquet)
 
 
+class Sideways(Enum):
+    skid = "skid"        # the thesis's eq. 2.6d-e: a contact moves a robot any way for a step
+    grip = "grip"        # the wheels' sideways Coulomb friction (robot.wheel_grip_coeff)
+
+
 # built from the engine's list so that a new strategy is accepted without touching this file
 Strategy = Enum("Strategy", {name: name for name in STRATEGIES})
 
@@ -83,6 +88,8 @@ class Robot:
     lin_damping_nspm: float = MISSING
     rot_damping_nms: float = MISSING
     wheel_radius_m: float = MISSING
+    sideways: Sideways = MISSING
+    wheel_grip_coeff: float = MISSING
     motor: Motor = field(default_factory=Motor)
 
 

@@ -21,6 +21,8 @@ class State(NamedTuple):
     y: np.ndarray               # m
     phi: np.ndarray             # rad, heading
     speed: np.ndarray           # m/s, forward (eq. 2.5a)
+    lat_speed: np.ndarray       # m/s, sideways (to the left): a slide the wheels' grip has
+                                # not stopped yet (contacts.py)
     yaw_rate: np.ndarray        # rad/s (eq. 2.5b)
     # robots: what the brain knows and remembers
     x_est: np.ndarray           # m, odometry
@@ -74,7 +76,7 @@ def allocate(n_trials: int, n_robots: int) -> State:
     z = lambda dt=np.float64: np.zeros((n_trials, n_robots), dtype=dt)  # noqa: E731
     t = lambda dt=np.float64, fill=0: np.full(n_trials, fill, dtype=dt)  # noqa: E731
     return State(
-        x=z(), y=z(), phi=z(), speed=z(), yaw_rate=z(), x_est=z(), y_est=z(), phi_est=z(),
+        x=z(), y=z(), phi=z(), speed=z(), lat_speed=z(), yaw_rate=z(), x_est=z(), y_est=z(), phi_est=z(),
         walk_heading=z(), mem_prey_x=z(), mem_prey_y=z(),
         fsm_state=z(np.int16), t_in_state=z(np.int32), flags=z(np.int8), led=z(np.int8),
         turn_dir=z(np.int8), circle_dir=z(np.int8), prey_lost=z(np.int32), lead_lost=z(np.int32),

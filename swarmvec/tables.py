@@ -68,7 +68,7 @@ def _nonfinite_left(st) -> np.ndarray:
     """Trials the engine let finish with a non-finite velocity or metric (its own check
     covers positions and headings)."""
     active = np.arange(st.x.shape[1])[None, :] < st.n_active[:, None]
-    robots = ~(np.isfinite(st.speed) & np.isfinite(st.yaw_rate)) & active
+    robots = ~(np.isfinite(st.speed) & np.isfinite(st.lat_speed) & np.isfinite(st.yaw_rate)) & active
     return robots.any(axis=1) | ~(np.isfinite(st.prey_vx) & np.isfinite(st.prey_vy)
                                   & np.isfinite(st.path_m))
 

@@ -153,10 +153,12 @@ def contact_list(p, v, rad, inv_m, rest, n_bodies, width, height, wall_e, dt, sl
 
 
 def solve(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, iters, dt,
-          friction_budget, slop, beta, v_bounce):
+          friction_budget, slop, beta, v_bounce, hx, hy, grip_budget):
     """Eq. 2.8 once for each impact, in order; then projected Gauss-Seidel on the
-    contacts' normal velocities, each pass followed by the prey's floor friction as an
-    impulse capped at friction_budget in total (eq. 2.7 when nothing touches it).
+    contacts' normal velocities, each pass followed by each robot's sideways wheel grip
+    (an impulse across its heading (hx, hy) capped at grip_budget in total, for robots
+    touching something or sliding) and by the prey's floor friction as an impulse capped
+    at friction_budget in total (eq. 2.7 when nothing touches it).
     Returns (vx, vy, passes) as new arrays."""
     p = np.stack([px, py], axis=1).astype(float)
     v = np.stack([vx, vy], axis=1).astype(float)
@@ -175,6 +177,11 @@ def solve(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, ite
     total = [0.0] * len(cs)
     friction = np.zeros(2)
     prey = n_bodies - 1
+    side = [np.array([-hy[i], hx[i]]) for i in range(prey)]        # each robot's left
+    gripped = {i for i in range(prey) if float(v[i] @ side[i]) != 0.0}
+    gripped |= {c["a"] for c in cs if c["a"] < prey}
+    gripped |= {c["b"] for c in cs if c["b"] is not None and c["b"] < prey}
+    grip = [0.0] * prey
     passes = 0
     for _ in range(iters):
         passes += 1
@@ -191,6 +198,15 @@ def solve(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, ite
                 v[c["a"]] = v[c["a"]] - j * c["n"] * inv_m[c["a"]]
                 if c["b"] is not None:
                     v[c["b"]] = v[c["b"]] + j * c["n"] * inv_m[c["b"]]
+        if grip_budget > 0:
+            for i in sorted(gripped):
+                new = min(max(grip[i] - float(v[i] @ side[i]) / inv_m[i], -grip_budget),
+                          grip_budget)
+                j = new - grip[i]
+                if j != 0.0:
+                    grip[i] = new
+                    v[i] = v[i] + j * side[i] * inv_m[i]
+                    changed |= abs(j) * inv_m[i] > 1e-9
         if friction_budget > 0 and inv_m[prey] > 0:
             want = friction - (1.0 / inv_m[prey]) * v[prey]   # the impulse that stops the prey
             size = math.sqrt(want[0] ** 2 + want[1] ** 2)

@@ -16,11 +16,16 @@ itself, not from swarmvec's phys vector):
     the floor (a disc prey is never spun by frictionless contacts; the joint is there for a
     polygon prey);
   * robots are driven by swarmvec's motor model: every step, in the body's velocity update,
-    the wheels' lateral grip keeps only the velocity along the heading (what swarmvec does
-    at the end of its step: speed = v . heading), then eq. 2.2 at each wheel and eq. 2.5
-    (tests/naive.py's twin) advance that forward speed and the yaw rate by one Euler step,
-    i.e. the drive impulse F(v) dt along the heading. Rotation is the motors' alone
-    (infinite moment of inertia: a frictionless contact cannot turn a disc);
+    eq. 2.2 at each wheel and eq. 2.5 (tests/naive.py's twin) advance the forward speed
+    (velocity . heading) and the yaw rate by one Euler step, i.e. the drive impulse F(v) dt
+    along the heading. Sideways (robot.sideways): with `skid` (the thesis's model) the
+    velocity update keeps only the velocity along the heading (what swarmvec does at the
+    end of its step: speed = v . heading); with `grip` it keeps the sideways velocity, and
+    the wheels' sideways grip is a GrooveJoint to the static body along the robot's heading
+    this step, max_bias = 0 and max_force = mu_w m g: at most mu_w m g dt of sideways
+    impulse per step, shared with the contacts in one solve (swarmvec: contacts.py).
+    Rotation is the motors' alone (infinite moment of inertia: a frictionless contact
+    cannot turn a disc);
   * the same dt; ITERATIONS solver iterations (Chipmunk's default is 10), enough for
     a converged reference (experiments/crosscheck.py reruns every scenario at
     4 x ITERATIONS and prints the largest change); collision slop SLOP_M.
@@ -96,7 +101,9 @@ def run(world: World, iterations: int = ITERATIONS) -> Trajectory:
 
     prey.velocity_func = prey_velocity
 
-    bodies = []
+    bodies, grooves = [], []
+    gripped = str(rc["sideways"]) == "grip"
+    grip = float(rc["wheel_grip_coeff"]) * m_r * grav if gripped else 0.0
     for r in world.robots:
         body = pymunk.Body(m_r, math.inf)
         body.position = (r.x, r.y)
@@ -104,9 +111,23 @@ def run(world: World, iterations: int = ITERATIONS) -> Trajectory:
         body.velocity = (r.speed * math.cos(r.phi), r.speed * math.sin(r.phi))
         shape = pymunk.Circle(body, rr)
         shape.elasticity, shape.friction = float(rc["restitution"]), 0.0
-        body.velocity_func = _drive(r, m_r, dt, motor)
+        body.velocity_func = _drive(r, m_r, dt, motor, keep_sideways=gripped)
         space.add(body, shape)
         bodies.append(body)
+        if grip > 0.0:
+            groove = pymunk.GrooveJoint(space.static_body, body, (0.0, 0.0), (1.0, 0.0), (0.0, 0.0))
+            groove.max_bias, groove.max_force = 0.0, grip
+            space.add(groove)
+            grooves.append((groove, body))
+
+    def align_grooves():
+        """Each robot's groove along the heading it will have while this step solves
+        (Chipmunk turns the body by its angular velocity first), through where it will be."""
+        for groove, body in grooves:
+            a = body.angle + body.angular_velocity * dt
+            p = np.array(body.position) + np.array(body.velocity) * dt
+            d = np.array([math.cos(a), math.sin(a)])
+            groove.groove_a, groove.groove_b = tuple(p - 100.0 * d), tuple(p + 100.0 * d)
 
     tr = Trajectory.empty(world)
     tr.prey_pos[0], tr.prey_vel[0] = world.prey[:2], world.prey[2:]
@@ -116,6 +137,7 @@ def run(world: World, iterations: int = ITERATIONS) -> Trajectory:
         tr.rob_speed[0, i], tr.rob_phi[0, i] = r.speed, r.phi
     first = [np.array(b.velocity) * dt for b in [*bodies, prey]]    # Chipmunk's extra v_0 dt
     for k in range(1, world.steps + 2):
+        align_grooves()
         space.step(dt)
         if k >= 2:      # where step k - 1's velocity moved the bodies
             tr.prey_pos[k - 1] = np.array(prey.position) - first[-1]
@@ -131,18 +153,20 @@ def run(world: World, iterations: int = ITERATIONS) -> Trajectory:
     return tr
 
 
-def _drive(robot, mass, dt, motor):
-    """The robot's velocity update: lateral grip, then eq. 2.2 + 2.5 (one Euler step)."""
+def _drive(robot, mass, dt, motor, keep_sideways: bool):
+    """The robot's velocity update: eq. 2.2 + 2.5 (one Euler step) along its heading; the
+    sideways velocity is dropped (skid) or left to the groove joint (grip)."""
     inertia, lin_damp, rot_damp, half_base, wheel_r, c_t, c_e, r_ohm, c_c, c_v, gear = motor
     u_l, u_r = robot.volt
     push_dv = robot.push / mass * dt
 
     def update(body, _gravity, _damping, _dt):
         c, s = math.cos(body.angle), math.sin(body.angle)
-        forward = body.velocity.x * c + body.velocity.y * s + push_dv    # grip: no sideways part
+        forward = body.velocity.x * c + body.velocity.y * s + push_dv
+        side = -body.velocity.x * s + body.velocity.y * c if keep_sideways else 0.0
         forward, body.angular_velocity = naive.advance_velocity(
             forward, body.angular_velocity, u_l, u_r, dt, mass, inertia, lin_damp, rot_damp,
             half_base, wheel_r, c_t, c_e, r_ohm, c_c, c_v, gear)
-        body.velocity = (forward * c, forward * s)
+        body.velocity = (forward * c - side * s, forward * s + side * c)
 
     return update

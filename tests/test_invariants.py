@@ -115,7 +115,7 @@ def test_a_contact_never_creates_momentum_or_energy(cs):
     # no floor friction and no overlap correction (beta = 0): the bias that pushes overlaps
     # apart is the one term that may add energy, by design (contacts.py)
     contacts.solve_all(px, py, vx1, vy1, rad, inv_m, rest, len(px), size, size, 0.5, 5, 0.01,
-                       0.0, 0.002, 0.0, 0.2)
+                       0.0, 0.002, 0.0, 0.2, np.ones(len(px)), np.zeros(len(px)), 0.0)
     e1 = 0.5 * (m * (vx1 ** 2 + vy1 ** 2)).sum()
     assert e1 <= e0 * (1 + 1e-12) + 1e-15
     if not walls:

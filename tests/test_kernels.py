@@ -98,7 +98,14 @@ def random_bodies(g, n, width, height):
 def random_solver_settings(g):
     return dict(wall_e=g.uniform(0, 1), iters=int(g.integers(1, 12)), dt=0.01 * g.uniform(0.5, 5),
                 friction_budget=0.0 if g.random() < 0.2 else g.uniform(0, 0.5),
-                slop=g.uniform(0, 0.01), beta=g.uniform(0, 0.5), v_bounce=g.uniform(0, 0.5))
+                slop=g.uniform(0, 0.01), beta=g.uniform(0, 0.5), v_bounce=g.uniform(0, 0.5),
+                grip_budget=0.0 if g.random() < 0.2 else g.uniform(0, 0.5))
+
+
+def headings(g, n):
+    """Unit headings of the n - 1 robots (the last body is the prey)."""
+    a = g.uniform(-np.pi, np.pi, max(n - 1, 1))
+    return np.cos(a), np.sin(a)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
@@ -111,12 +118,14 @@ def test_solve_matches_its_twin(seed):
         kw = random_solver_settings(g)
         px, py, vx, vy, rad, inv_m, rest = random_bodies(g, n, width, height)
         kvx, kvy = vx.copy(), vy.copy()
+        hx, hy = headings(g, n)
         got = contacts.solve_all(px, py, kvx, kvy, rad, inv_m, rest, n, width, height, kw["wall_e"],
                                  kw["iters"], kw["dt"], kw["friction_budget"], kw["slop"],
-                                 kw["beta"], kw["v_bounce"])
+                                 kw["beta"], kw["v_bounce"], hx, hy, kw["grip_budget"])
         rvx, rvy, want = naive.solve(px, py, vx, vy, rad, inv_m, rest, n, width, height,
                                      kw["wall_e"], kw["iters"], kw["dt"], kw["friction_budget"],
-                                     kw["slop"], kw["beta"], kw["v_bounce"])
+                                     kw["slop"], kw["beta"], kw["v_bounce"], hx, hy,
+                                     kw["grip_budget"])
         assert got == want
         np.testing.assert_allclose(kvx, rvx, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(kvy, rvy, rtol=1e-10, atol=1e-12)
@@ -137,8 +146,9 @@ def test_solve_conserves_momentum_and_never_adds_energy(seed):
         m = 1 / inv_m
         p0 = np.array([np.sum(m * vx), np.sum(m * vy)])
         ke0 = 0.5 * np.sum(m * (vx ** 2 + vy ** 2))
+        hx, hy = headings(g, n)
         contacts.solve_all(px, py, vx, vy, rad, inv_m, rest, n, 20.0, 20.0, 1.0, 5, 0.01, 0.0,
-                           0.002, 0.0, g.uniform(0, 0.3))
+                           0.002, 0.0, g.uniform(0, 0.3), hx, hy, 0.0)
         np.testing.assert_allclose([np.sum(m * vx), np.sum(m * vy)], p0, atol=1e-12)
         assert 0.5 * np.sum(m * (vx ** 2 + vy ** 2)) <= ke0 * (1 + 1e-12) + 1e-15
 
@@ -153,7 +163,7 @@ def test_friction_alone_is_eq_2_7(seed):
         v = np.array([[vx], [vy]])
         contacts.solve_all(np.array([50.0]), np.array([50.0]), v[0], v[1], np.array([1.0]),
                            np.array([1 / m]), np.array([0.5]), 1, 100.0, 100.0, 1.0, 5, dt,
-                           mu * m * grav * dt, 0.002, 0.2, 0.2)
+                           mu * m * grav * dt, 0.002, 0.2, 0.2, np.ones(1), np.zeros(1), 0.2)
         want = naive.floor_friction(vx, vy, mu, grav, dt)
         assert (v[0][0], v[1][0]) == pytest.approx(want, rel=1e-12, abs=1e-15)
 
@@ -163,7 +173,7 @@ def test_friction_stops_a_slow_prey_and_keeps_direction():
         v = np.array([[vx], [vy]])
         contacts.solve_all(np.array([50.0]), np.array([50.0]), v[0], v[1], np.array([1.0]),
                            np.array([1 / 3]), np.array([0.5]), 1, 100.0, 100.0, 1.0, 5, 0.01,
-                           1.2 * 3 * 9.81 * 0.01, 0.002, 0.2, 0.2)
+                           1.2 * 3 * 9.81 * 0.01, 0.002, 0.2, 0.2, np.ones(1), np.zeros(1), 0.2)
         return v[0][0], v[1][0]
     assert slide(0.01, -0.01) == (0.0, 0.0)
     vx, vy = slide(0.6, 0.8)

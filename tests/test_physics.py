@@ -22,12 +22,16 @@ def bodies(*specs):
     return px, py, vx, vy, rad, 1.0 / m, e
 
 
-def solve(phys, px, py, vx, vy, rad, inv_m, rest, budget=0.0, width=WIDTH, height=HEIGHT):
+def solve(phys, px, py, vx, vy, rad, inv_m, rest, budget=0.0, width=WIDTH, height=HEIGHT,
+          heading=None, grip=0.0):
     """One step's contact solve with the thesis's settings; budget: the prey's floor
-    friction impulse (0: a free body)."""
+    friction impulse (0: a free body); heading: the robots' headings (rad), grip: their
+    wheels' sideways impulse budget (0: none, a robot is a free disc)."""
+    a = np.zeros(len(px)) if heading is None else np.asarray(heading, float)
     return contacts.solve_all(px, py, vx, vy, rad, inv_m, rest, len(px), width, height,
                               phys[P.WALL_E], int(phys[P.CONTACT_ITERS]), phys[P.DT], budget,
-                              phys[P.CONTACT_SLOP], phys[P.CONTACT_BIAS], phys[P.BOUNCE_MIN])
+                              phys[P.CONTACT_SLOP], phys[P.CONTACT_BIAS], phys[P.BOUNCE_MIN],
+                              np.cos(a), np.sin(a), grip)
 
 
 # ---------------------------------------------------------------------------- collisions, eq. 2.8

@@ -6,8 +6,8 @@ change of the solver's internals means adapting this adapter only:
   * params.build_phys(cfg)                       the phys vector of the world's config
   * neighbours.full(n, nb, nb_cnt)               every robot's neighbour list (all robots)
   * contacts.scratch(n)                          the contact solver's scratch arrays
-  * physics.step(x, y, phi, speed, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, brad, binv,
-                 brest, nb, nb_cnt, cs, p)       one step of every body, in place
+  * physics.step(x, y, phi, speed, lat, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, hx, hy,
+                 brad, binv, brest, nb, nb_cnt, cs, p)   one step of every body, in place
   * motors.output_torque(...)                    eq. 2.2: a robot's drive force F(v), for
                                                  the closed forms of pushing teams
   * dynamics.steady_speed(...)                   its free-running speed (checks F(v))
@@ -38,6 +38,8 @@ def run(world: World) -> Trajectory:
     y = np.array([r.y for r in rob], float)
     phi = np.array([r.phi for r in rob], float)
     speed = np.array([r.speed for r in rob], float)
+    lat = np.zeros(n)              # sideways speed (a slide the wheels' grip has not stopped)
+    hx, hy = np.empty(n), np.empty(n)
     yaw = np.zeros(n)
     u_l = np.array([r.volt[0] for r in rob], float)
     u_r = np.array([r.volt[1] for r in rob], float)
@@ -71,8 +73,8 @@ def run(world: World) -> Trajectory:
         prey[2:] += prey_dv
         speed += push_dv
         before = np.stack([x, y], axis=1)
-        physics.step(x, y, phi, speed, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, brad, binv,
-                     brest, nb, nb_cnt, cs, p)
+        physics.step(x, y, phi, speed, lat, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, hx, hy,
+                     brad, binv, brest, nb, nb_cnt, cs, p)
         record(k, (np.stack([x, y], axis=1) - before) / dt)
     return tr
 

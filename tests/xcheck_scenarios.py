@@ -472,6 +472,40 @@ def _walls():
                "mean over the last 5 s: the prey is pressed still")
 
 
+def _grip():
+    """robot.sideways=grip: a motorless pusher disc pushes a robot at rest across its
+    heading with a constant force: below the wheels' grip mu_w m g nothing moves; above
+    it the pair accelerates at (F - mu_w m g) / (2 m) (the pusher's push is along its own
+    heading, which its grip does not resist). And the wedge of three with grip."""
+    cfg = config(("robot.sideways=grip",) + MOTORLESS)
+    rr, m_r = cfg["robot"]["radius_m"], cfg["robot"]["mass_kg"]
+    grip = cfg["robot"]["wheel_grip_coeff"] * m_r * cfg["sim"]["gravity_mps2"]
+    x0, y0 = 3.0, 3.0                         # far from the prey (at PREY_AT)
+    for frac, seconds in ((0.5, 3), (0.95, 3), (1.5, 1)):
+        pusher = Robot(x0 - 2 * rr + TOUCH, y0, 0.0, push=frac * grip)
+        target = Robot(x0, y0, math.pi / 2)
+        name = _world(f"grip: {frac:g} mu_w m g across a robot's heading, {seconds} s",
+                      World(cfg, (pusher, target), (*PREY_AT, 0.0, 0.0),
+                            int(round(seconds / cfg["sim"]["dt_s"]))))
+
+        def moved(_w, traj):
+            return float(np.linalg.norm(traj.rob_pos[-1, 1] - traj.rob_pos[0, 1]))
+
+        def accel(_w, traj):
+            k0 = int(round(0.2 / traj.dt))
+            v = traj.rob_vel[:, 1, 0]
+            return float((v[-1] - v[k0]) / ((len(v) - 1 - k0) * traj.dt))
+
+        if frac < 1:
+            _check(name, "robot displacement", "m", moved, 0.0, CREEP, None,
+                   "a sideways push below the wheels' grip moves nothing; 1 mm as for the prey")
+        else:
+            _check(name, "robot acceleration", "m/s^2", accel, (frac - 1) * grip / (2 * m_r),
+                   Tol(rel=0.01), Tol(rel=0.01),
+                   "Newton: (F - mu_w m g) / (2 m): pusher and robot move together; 1 % lets "
+                   "the contact settle")
+
+
 _collisions()
 _wall_bounces()
 _sliding()
@@ -479,6 +513,7 @@ _pushes()
 _columns()
 _wedges()
 _walls()
+_grip()
 
 
 # ---------------------------------------------------------------------------- whole trials

@@ -10,6 +10,17 @@ inertia_kgm2: 0.06            # I-bar in eq. 2.5b: a uniform disc, m r^2 / 2
 lin_damping_nspm: 2.0         # alpha in eq. 2.5a: rolling resistance, ~1 N at 0.5 m/s
 rot_damping_nms: 0.1          # beta in eq. 2.5b
 wheel_radius_m: 0.05          # A = 1/r_w and B = R/r_w in eq. 2.5
+sideways: skid                # what a contact does across a robot's heading (contacts.py):
+                              #  skid: the thesis's model (eq. 2.6d-e moves a robot along its heading;
+                              #   the collision response may move it any way for that step, then only
+                              #   the speed along the heading is kept: the sideways slip is damped
+                              #   within the step). The thesis's results rely on it: robots are
+                              #   "pushed out of their position by other robots" (4.3.5).
+                              #  grip: the wheels' sideways Coulomb friction, wheel_grip_coeff below;
+                              #   the thesis's controller does not work with it (robots that push from
+                              #   the wrong side are not pushed out of the way: 0/25 transports)
+wheel_grip_coeff: 0.8         # sideways=grip only: rubber on a hard floor; a robot slides sideways
+                              # when pushed across its heading harder than 0.8 x 3 kg x g = 23.5 N
 motor:                        # eq. 2.2: a small 12 V gear motor
   voltage_max_v: 12.0
   torque_const_nmpa: 0.06     # c_t; equal to c_e in SI units for an ideal DC motor
