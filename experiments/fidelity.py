@@ -88,7 +88,7 @@ def stop_and_go(traj: pd.DataFrame, trials: pd.DataFrame) -> pd.DataFrame:
                                   "transport_time_s"]]
     t = traj.merge(ok, on=["seed_master", "point", "trial"])
     rows = []
-    for key, g in t.groupby(["seed_master", "point", "trial"], sort=False):
+    for _, g in t.groupby(["seed_master", "point", "trial"], sort=False):
         v = g["prey_speed"].to_numpy()
         ts = g["t_s"].to_numpy()
         moving = np.flatnonzero(v > GO_MPS)
@@ -151,7 +151,8 @@ def report(tr: pd.DataFrame, tj: pd.DataFrame, seeds: list[int], trials: int,
             f"{tt.mean():7.1f} ± {tt.std(ddof=1):5.1f} [{t_interval(tt)[0]:6.1f}, {t_interval(tt)[1]:6.1f}] "
             f"{pl.mean():7.2f} ± {pl.std(ddof=1):4.2f} [{t_interval(pl)[0]:5.2f}, {t_interval(pl)[1]:5.2f}] "
             f"{ok.path_efficiency.mean():6.3f}   {th['transport_time_mean_s']:.1f} ± "
-            f"{th['transport_time_sd_s']:.1f} / {th['path_length_mean_m']:.3f} ± {th['path_length_sd_m']:.2f}")
+            f"{th['transport_time_sd_s']:.1f} / {th['path_length_mean_m']:.3f} ± "
+            f"{th['path_length_sd_m']:.2f}")
 
     lines.append("")
     lines.append(f"2. Tests against the thesis (reject at p < {ALPHA})")
@@ -214,7 +215,8 @@ def report(tr: pd.DataFrame, tj: pd.DataFrame, seeds: list[int], trials: int,
             ok = lo <= t <= hi
             eff = ok_all[(ok_all.prey_mass == m) & (ok_all.recruit == rec)].path_efficiency.mean()
             ok_e = EFFICIENCY[0] <= eff <= EFFICIENCY[1]
-            failures += ([] if ok else [f"band time {m:g} {rec}"]) + ([] if ok_e else [f"band eff {m:g} {rec}"])
+            failures += [] if ok else [f"band time {m:g} {rec}"]
+            failures += [] if ok_e else [f"band eff {m:g} {rec}"]
             lines.append(f"  {m:g} kg {'recruit' if rec else 'no recruit':<11} time {t:6.1f} in "
                          f"[{lo:g}, {hi:g}]: {'ok' if ok else 'FAILS'}; efficiency {eff:.3f} in "
                          f"[{EFFICIENCY[0]}, {EFFICIENCY[1]}]: {'ok' if ok_e else 'FAILS'}")
@@ -243,7 +245,8 @@ def report(tr: pd.DataFrame, tj: pd.DataFrame, seeds: list[int], trials: int,
     lines.append(f"  stop-and-go (thesis Fig. 4.2): per successful trial, from the prey's first move "
                  f"(> {GO_MPS} m/s) to the nest; a stop is a fall below {STOP_MPS} m/s")
     for (m, rec), g in sg.groupby(["prey_mass", "recruit"]):
-        lines.append(f"    {m:g} kg {'recruit' if rec else 'no recruit':<11} stopped {g.stopped_share.median():.2f} "
+        lines.append(f"    {m:g} kg {'recruit' if rec else 'no recruit':<11} stopped "
+                     f"{g.stopped_share.median():.2f} "
                      f"of the time (median), {g.stops_per_min.median():.1f} stops/min, speed CV "
                      f"{g.speed_cv.median():.2f}")
     light = sg[sg.prey_mass == 3.0].stops_per_min

@@ -43,7 +43,8 @@ Chipmunk, the engine of ARGoS's dynamics2d):
   the constraint is eq. 2.7 exactly: V <- max(1 - mu g dt / |V|, 0) V.
 
 The contact passes (thesis: five) each sweep the contacts in a fixed order, then the
-robots' grip, then the prey's friction; they stop early once a pass changes no velocity by more than SETTLED. Without
+robots' grip, then the prey's friction; they stop early once a pass changes no velocity
+by more than SETTLED. Without
 overlap correction (beta = 0) the passes never add kinetic energy: each is a projection
 onto constraints that zero velocity satisfies.
 """
