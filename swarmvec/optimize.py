@@ -1,0 +1,758 @@
+"""Search the config for the best controller, or calibrate the simulator to targets, with
+CMA-ES (pycma, the `cma` package: `pip install 'swarmvec[opt]'`).
+
+    python -m swarmvec.optimize prey_mass=4.5 recruit=on objective=time \\
+        search='{controller.prepare.alpha_behind_deg:[20,60],
+                 controller.recruitment.wait_timeout_s:[5,60]}' \\
+        popsize=16 trials=20 generations=30 out=results/fastest
+
+    import swarmvec
+    res = swarmvec.optimize(["prey_mass=4.5", "recruit=on"], search={...}, objective="time")
+
+The overrides are the sweep's (Hydra's grammar, the same config tree); a swept key
+(`prey_mass=3,4.5`) makes the objective average over those grid points. The search space,
+the objectives and the fit's targets are described in swarmvec.search and
+swarmvec.objectives.
+
+How a generation runs. pycma proposes `popsize` candidates; every candidate is set on a
+copy of each grid point's config (composed once, with Hydra, at the start) and checked
+with params.validate; all candidates x points x trials, plus the current distribution mean
+(evaluated for the convergence record, not told to pycma), run as ONE engine batch. Common
+random numbers: trial k has the same seed for every candidate and every point of a
+generation (batch.make_batch derives it from the generation's master seed and k), so the
+candidates are ranked on the same start poses and noise draws; each generation has a fresh
+master seed. pycma sees only ranks, so paired evaluation is what makes a generation's
+ranking precise.
+
+Seeds. All derive from the user's `seed` by rng.derive_trial_seed in separate streams:
+generation g's master seed is derive(derive(seed, 0), g), the validation's is
+derive(derive(seed, 1), 0), pycma's sampler is a NumPy PCG64 generator seeded with
+derive(derive(seed, 2), 0) (never NumPy's global generator). Disjointness of the held-out
+validation seeds from every trial seed used in the search is not left to the hash: the
+validation's trial seeds are checked against the set of all search trial seeds, and the
+next validation master seed of stream 1 is taken should one ever collide.
+
+pycma's settings. The search runs in the keys' own units with pycma's box bounds
+(`bounds`, handled by its default BoundTransform, so every candidate is feasible) and
+per-key scaling `CMA_stds = high - low`: the initial distribution has standard deviation
+sigma0 (default 0.25) times each key's range around x0 = the config's current values.
+Integer keys keep integer coordinates (pycma's `integer_variables`: a minimal standard
+deviation and integer centring) and are rounded when set. pycma's termination criteria
+on flat or stagnating f-values are switched off (a noisy objective trips them without
+meaning anything); its other criteria (e.g. a vanished step size) stop the run early,
+and the reason is recorded.
+
+Noise. The recommendation (best.yaml) is the final distribution mean, not the best
+sample: under noise the best-scored sample is the luckiest one (pycma's own advice for
+noisy functions). The mean is evaluated every generation on that generation's seeds (the
+convergence curve) and, at the end, validated against the start and against the
+best-scored sample on held-out seeds. pycma's uncertainty handling (cma.NoiseHandler,
+UH-CMA-ES of Hansen et al. 2009) is available with noise=true: the first r = int(2 +
+popsize/20) candidates are re-evaluated, in the same batch, on a second block of trial
+seeds of the generation (trial indices trials..2*trials-1); NoiseHandler's rank-change
+measure decides whether noise dominates the ranking and, when it does, multiplies sigma by
+its alpha (so the population spreads until differences exceed the noise). It is off by
+default: it costs r/popsize more trials, and with common random numbers the ranking is
+paired while the re-evaluation is not, so the measure also counts the shift between the
+two seed blocks as noise and widens the search more than needed.
+
+Outputs in out/ (each written atomically: temp file, fsync, rename):
+  generations.parquet  every candidate evaluated: generation, role (sample | mean |
+                       reeval), index, every searched key's value (rounded for ints) and
+                       its raw pycma coordinate (raw.KEY), score, per-point metrics
+                       (pJ.METRIC, J = the grid point, names in optimize.json), master_seed,
+                       trial_first, trial_count (trial k's seed is
+                       rng.derive_trial_seed(master_seed, k)), sigma (pycma's step size
+                       when the generation was proposed), noise_measure (NoiseHandler's
+                       noiseS after it, > 0: noise dominates; NaN with noise=false).
+  best.yaml            the recommended values as `key: value` lines, no comments:
+                           python -m swarmvec.sweep $(sed 's/: /=/' OUT/best.yaml) prey_mass=4.5
+                       runs them (with the other overrides of the optimisation).
+  validation.csv       start, recommended and best sample on held-out seeds, per point and
+                       over all points: success (Wilson 95 % CI), times and efficiencies (t
+                       95 % CI), the objective's score, and its difference from the start
+                       paired by seed (t 95 % CI; for objective=fit a paired bootstrap over
+                       the seeds); validation.txt the same as text, validation_trials.parquet
+                       the trials behind it.
+  convergence.png      scores per generation (samples, best, median, the mean) and the mean's
+                       path through the box.
+  optimize.json        settings, points, space, seeds, status, per-generation wall time,
+                       the result.
+Progress: one line per generation on stderr (quiet=true: none).
+
+Resume. After each generation generations.parquet and then optimize.json are replaced.
+The same command with the same out resumes an interrupted or killed run: pycma is rebuilt
+from the settings (the same seeded sampler) and the saved generations are replayed into it
+(ask, check that it proposes the saved candidates bit for bit, tell the saved scores), so
+it continues exactly as an uninterrupted run would; nothing is pickled. A different
+setting there is a one-line error; so is a pycma that does not replay identically (a
+changed cma or NumPy version).
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+import time
+import types
+from dataclasses import dataclass, field
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+from . import __version__, io
+from . import objectives as O
+from . import search as S
+from .errors import ConfigError, ResultsError
+from .rng import derive_trial_seed
+from .schema import RUN_KEYS
+
+PROG = "python -m swarmvec.optimize"
+FORMAT = "swarmvec-optimize/1"
+STATE = "optimize.json"
+GENERATIONS = "generations.parquet"
+BEST = "best.yaml"
+FIGURE = "convergence.png"
+DEFAULTS = dict(objective="time", popsize=None, trials=20, generations=20, seed=0, sigma0=0.25,
+                validation_trials=100, targets=None, noise=False)
+_STREAM_SEARCH, _STREAM_VALIDATION, _STREAM_CMA = 0, 1, 2
+_BOOTSTRAP = 2000
+
+# runner(cfgs, trial_ids, master_seed) -> trials: the engine by default (engine_runner);
+# trial_ids[:, 0] indexes cfgs, trial_ids[:, 1] is the trial index k (seed derived from
+# master_seed and k); the frame has objectives.TRIAL_COLUMNS, `point` = the cfg index
+Runner = Callable[[list, np.ndarray, int], pd.DataFrame]
+
+
+@dataclass
+class OptimizeResult:
+    best: dict                  # the recommended values (the final distribution mean)
+    best_overrides: list[str]   # the same as overrides the sweep takes
+    generations: pd.DataFrame   # generations.parquet
+    validation: pd.DataFrame    # validation.csv
+    out: Path | None
+    manifest: dict              # optimize.json
+    validation_trials: pd.DataFrame = field(repr=False, default=None)
+
+
+def optimize(overrides: list[str] | None = None, search=None, objective: str = "time", *,
+             popsize: int | None = None, trials: int = 20, generations: int = 20, seed: int = 0,
+             out: str | Path | None = None, sigma0: float = 0.25, validation_trials: int = 100,
+             targets=None, noise: bool = False, quiet: bool = True, runner: Runner | None = None,
+             unique_out: bool = False, on_generation: Callable[[int], None] | None = None,
+             argv: list[str] | None = None) -> OptimizeResult:
+    """Minimise `objective` over the `search` box with CMA-ES (module docstring).
+
+    overrides: the sweep's overrides (a swept key: the objective's grid points);
+    search: {key: [low, high]} as a dict, dict text or a YAML file's path;
+    objective: time | success | efficiency | fit (swarmvec.objectives); popsize: candidates
+    per generation (default pycma's 4 + 3 ln d); trials: per candidate and grid point;
+    generations: how many; seed: the user's seed (every seed derives from it); out: results
+    directory (None: write nothing; an out holding an interrupted run of the same settings
+    resumes it); sigma0: initial step size in units of each key's range; validation_trials:
+    held-out trials per point for the final comparison; targets: the fit's target table
+    (None: the thesis's; a list or a YAML file); noise: pycma's NoiseHandler; runner: what
+    evaluates a batch (default: the engine; tests inject a synthetic one).
+    Raises ConfigError (one line) for any bad input before anything is written."""
+    require_cma()
+    settings = _check_settings(dict(objective=objective, popsize=popsize, trials=trials,
+                                    generations=generations, seed=seed, sigma0=sigma0,
+                                    validation_trials=validation_trials, noise=noise))
+    problem = _problem(list(overrides or []), search, settings, targets)
+    run = _Run(problem, settings, runner or engine_runner, quiet, on_generation)
+    return run.execute(out, unique_out, argv)
+
+
+# ---- the problem: points, space, targets, settings --------------------------------------
+
+@dataclass
+class _Problem:
+    overrides: list[str]
+    bases: list[dict]           # each grid point's composed config
+    labels: list[str]           # "prey_mass=3 recruit=true", or "all" for one point
+    space: S.Space
+    targets: list[dict] | None  # per point (objective=fit)
+    target_table: list | None
+
+
+def _check_settings(s: dict) -> dict:
+    if s["objective"] not in O.OBJECTIVES:
+        raise ConfigError(f"objective={s['objective']}: unknown; one of {', '.join(O.OBJECTIVES)}")
+    for key, low in (("trials", 1), ("generations", 1), ("validation_trials", 2)):
+        v = s[key]
+        if isinstance(v, bool) or not isinstance(v, int) or v < low:
+            raise ConfigError(f"{key}={v}: must be a whole number >= {low}")
+    p = s["popsize"]
+    if p is not None and (isinstance(p, bool) or not isinstance(p, int) or p < 2):
+        raise ConfigError(f"popsize={p}: must be a whole number >= 2 (CMA-ES ranks candidates)")
+    sd = s["seed"]
+    if isinstance(sd, bool) or not isinstance(sd, int) or not 0 <= sd < 2 ** 63:
+        raise ConfigError(f"seed={sd}: must be a whole number in [0, 2**63)")
+    sg = s["sigma0"]
+    if isinstance(sg, bool) or not isinstance(sg, (int, float)) or not 0 < sg <= 1:
+        raise ConfigError(f"sigma0={sg}: must be a number in (0, 1] (a fraction of each key's range)")
+    s["sigma0"] = float(sg)
+    if not isinstance(s["noise"], bool):
+        raise ConfigError(f"noise={s['noise']}: must be true or false")
+    return s
+
+
+def _problem(overrides: list[str], search, settings: dict, targets) -> _Problem:
+    for o in overrides:
+        k = o.partition("=")[0].lstrip("+~")
+        if k in RUN_KEYS:
+            raise ConfigError(f"{o}: {k} is a setting of the optimiser, not a config override; "
+                              f"give it as the {k} argument" + ("" if k != "record" else
+                                                                 " (the optimiser records no samples)"))
+    from .api import plan_of
+    plan = plan_of(overrides)
+    bases = [p.config for p in plan.points]
+    labels = [" ".join(f"{k}={_text(v)}" for k, v in p.grid.items()) or "all" for p in plan.points]
+    space = S.parse(search, bases, tuple(plan.grid_keys))
+    table = per_point = None
+    if settings["objective"] == "fit":
+        table = O.load_targets(targets)
+        per_point = O.match_targets(table, bases, labels)
+    elif targets is not None:
+        raise ConfigError(f"targets: used only with objective=fit (not {settings['objective']})")
+    if settings["popsize"] is None:
+        settings["popsize"] = 4 + int(3 * math.log(space.dim))       # pycma's default
+    return _Problem(overrides, bases, labels, space, per_point, table)
+
+
+# ---- seeds ------------------------------------------------------------------------------
+
+def stream_seed(seed: int, stream: int, index: int) -> int:
+    """Master seed `index` of `stream` under the user's seed (module docstring)."""
+    return derive_trial_seed(derive_trial_seed(seed, stream), index)
+
+
+def generation_seed(seed: int, generation: int) -> int:
+    return stream_seed(seed, _STREAM_SEARCH, generation)
+
+
+def trial_seeds(master_seed: int, first: int, count: int) -> list[int]:
+    return [derive_trial_seed(master_seed, k) for k in range(first, first + count)]
+
+
+def validation_seed(seed: int, used: set[int], trials: int) -> int:
+    """The first master seed of the validation stream none of whose trial seeds is in `used`."""
+    for attempt in range(1000):
+        m = stream_seed(seed, _STREAM_VALIDATION, attempt)
+        if not used.intersection(trial_seeds(m, 0, trials)):
+            return m
+    raise RuntimeError("no validation seed disjoint from the search's (cannot happen)")
+
+
+# ---- the engine -------------------------------------------------------------------------
+
+def engine_runner(cfgs: list[dict], trial_ids: np.ndarray, master_seed: int,
+                  chunk_steps: int = 2500) -> pd.DataFrame:
+    """Run the trials `trial_ids` of `cfgs` as one engine batch: their per-trial metrics.
+    No trajectory samples are kept (record_every_s = the step cap; recording never
+    changes a trial's course)."""
+    from . import batch as B
+    from . import tables
+    light = [{**c, "record_every_s": c["sim"]["max_steps"] * c["sim"]["dt_s"]} for c in cfgs]
+    b = B.make_batch(light, 1, master_seed, trial_ids=np.asarray(trial_ids, dtype=np.int64))
+    B.run(b, chunk_steps=chunk_steps)
+    df = tables.trials(b, tables.grid_frame([{} for _ in light]))
+    return df[list(O.TRIAL_COLUMNS)]
+
+
+# ---- a run ------------------------------------------------------------------------------
+
+class _Run:
+    def __init__(self, problem: _Problem, settings: dict, runner: Runner, quiet: bool,
+                 on_generation):
+        self.p, self.s, self.runner, self.quiet = problem, settings, runner, quiet
+        self.on_generation = on_generation
+        sp = problem.space
+        self.n_reeval = min(settings["popsize"], int(2 + settings["popsize"] / 20)) \
+            if settings["noise"] else 0
+        self.fingerprint = json.loads(json.dumps({
+            "swarmvec": __version__, "overrides": problem.overrides, "space": sp.describe(),
+            **{k: settings[k] for k in ("objective", "popsize", "trials", "generations", "seed",
+                                        "sigma0", "validation_trials", "noise")},
+            "targets": problem.targets}, default=str))
+        self.rows: list[dict] = []
+        self.wall: list[float] = []
+        self.stop_reason: dict = {}
+
+    # -- pycma ---------------------------------------------------------------------------
+    def _es(self):
+        cma = require_cma()
+        sp, s = self.p.space, self.s
+        gen = np.random.Generator(np.random.PCG64(stream_seed(s["seed"], _STREAM_CMA, 0)))
+        opts = {
+            "bounds": [sp.lo.tolist(), sp.hi.tolist()], "CMA_stds": (sp.hi - sp.lo).tolist(),
+            "popsize": s["popsize"], "integer_variables": np.flatnonzero(sp.integer).tolist(),
+            "randn": lambda *shape: gen.standard_normal(shape),
+            "verbose": -9, "verb_disp": 0, "verb_log": 0, "verb_filenameprefix": os.devnull,
+            "maxiter": s["generations"], "tolfun": 0, "tolfunhist": 0, "tolfunrel": 0,
+            "tolflatfitness": 10 ** 9, "tolstagnation": 10 ** 9,
+        }
+        es = cma.CMAEvolutionStrategy(sp.x0.tolist(), s["sigma0"], opts)
+        nh = cma.NoiseHandler(sp.dim, maxevals=[1, 1, 1], reevals=self.n_reeval) \
+            if self.n_reeval else None
+        return es, nh
+
+    @staticmethod
+    def _propose(es) -> tuple[list[np.ndarray], np.ndarray, float]:
+        """The generation's samples, the distribution mean (in the box) and sigma."""
+        sigma = float(es.sigma)
+        return es.ask(), np.asarray(es.result.xfavorite, dtype=np.float64), sigma
+
+    def _learn(self, es, nh, X, fit, refit) -> dict:
+        es.tell(X, list(fit))
+        if nh is not None:
+            nh.fit, nh.fitre = list(fit), list(fit)
+            for j, f in enumerate(refit):
+                nh.fitre[j] = f
+            nh.idx = np.arange(len(refit))
+            nh.update_measure()
+            es.sigma *= nh.treat()
+        stop = {k: v for k, v in es.stop().items() if k != "maxiter"}
+        return stop
+
+    # -- one generation --------------------------------------------------------------------
+    def _evaluate(self, g: int, X, mean) -> list[dict]:
+        s, sp, P = self.s, self.p.space, len(self.p.bases)
+        T = s["trials"]
+        master = generation_seed(s["seed"], g)
+        cands = [("sample", i, x, 0) for i, x in enumerate(X)] + [("mean", -1, mean, 0)]
+        cands += [("reeval", i, X[i], T) for i in range(self.n_reeval)]
+        cfgs, ids = [], []
+        for c, (_, _, x, first) in enumerate(cands):
+            for p in range(P):
+                cfgs.append(sp.configure(self.p.bases[p], x))
+                ids.extend((c * P + p, k) for k in range(first, first + T))
+        trials = self.runner(cfgs, np.array(ids, dtype=np.int64), master)
+        groups = dict(tuple(trials.groupby("point", sort=True)))
+        rows = []
+        for c, (role, i, x, first) in enumerate(cands):
+            per_point = [groups[c * P + p] for p in range(P)]
+            row = {"generation": g, "role": role, "index": i, **sp.values(x),
+                   **{f"raw.{k}": float(v) for k, v in zip(sp.keys, x)},
+                   "score": O.score(s["objective"], per_point, self.p.targets)}
+            for p, t in enumerate(per_point):
+                row.update({f"p{p}.{m}": v for m, v in O.point_metrics(t).items()})
+            row.update({"master_seed": int(master), "trial_first": first, "trial_count": T})
+            rows.append(row)
+        return rows
+
+    def _scores(self, rows: list[dict]) -> tuple[list[float], list[float]]:
+        fit = [r["score"] for r in rows if r["role"] == "sample"]
+        refit = [r["score"] for r in rows if r["role"] == "reeval"]
+        return fit, refit
+
+    # -- the whole run -----------------------------------------------------------------------
+    def execute(self, out, unique_out: bool, argv) -> OptimizeResult:
+        self.started = datetime.now(timezone.utc)
+        self.argv = argv
+        es, nh = self._es()
+        target = None
+        done = 0
+        if out is not None:
+            out = Path(out)
+            if not unique_out and (out / STATE).is_file():
+                done = self._resume(out, es, nh)
+            else:
+                target = io.prepare_out(out, unique=unique_out)
+                out = target.path
+        self.out = out
+        try:
+            for g in range(done, self.s["generations"]):
+                if self.stop_reason:
+                    break
+                t0 = time.perf_counter()
+                X, mean, sigma = self._propose(es)
+                rows = self._evaluate(g, X, mean)
+                fit, refit = self._scores(rows)
+                self.stop_reason = self._learn(es, nh, X, fit, refit)
+                for r in rows:
+                    r["sigma"] = sigma
+                    r["noise_measure"] = float(nh.noiseS) if nh is not None else math.nan
+                self.rows.extend(rows)
+                self.wall.append(time.perf_counter() - t0)
+                if out is not None:
+                    self._save(status="running")
+                    target = None       # a generation is saved: the directory is kept
+                self._progress(g, rows, es)
+                if self.on_generation is not None:
+                    self.on_generation(g)
+            recommended = np.asarray(es.result.xfavorite, dtype=np.float64)
+            return self._finish(recommended)
+        except KeyboardInterrupt as e:
+            if target is not None:
+                target.discard()
+            from .api import Interrupted
+            saved = len({r["generation"] for r in self.rows}) if out is not None else 0
+            raise Interrupted(getattr(e, "signum", 2), saved, self.s["generations"],
+                              out if out is not None and target is None else None) from None
+        except BaseException:
+            if target is not None:
+                target.discard()
+            raise
+
+    def _resume(self, out: Path, es, nh) -> int:
+        try:
+            state = io.read_json(out / STATE)
+        except ResultsError as e:
+            raise ConfigError(f"out={out}: holds an unreadable {STATE} ({e}); give a new directory") \
+                from None
+        if state.get("format") != FORMAT:
+            raise ConfigError(f"out={out}: {STATE} is not a swarmvec optimisation; give a new directory")
+        if state.get("fingerprint") != self.fingerprint:
+            prev = state.get("fingerprint") or {}
+            diff = [k for k in self.fingerprint if prev.get(k) != self.fingerprint[k]]
+            raise ConfigError(f"out={out}: holds an optimisation with other settings (it differs in "
+                              f"{', '.join(diff) or 'its format'}); resume it with the same "
+                              f"settings or give a new directory")
+        if state.get("status") == "done":
+            raise ConfigError(f"out={out}: already holds a finished optimisation; give a new "
+                              f"directory")
+        done = int(state.get("generations_done", 0))
+        if done == 0:
+            return 0
+        try:
+            gens = io.read_table(out / GENERATIONS, "generations")
+        except ResultsError as e:
+            raise ConfigError(f"out={out}: cannot read {GENERATIONS} ({e}); give a new directory") \
+                from None
+        gens = gens[gens["generation"] < done]
+        if gens["generation"].nunique() != done:
+            raise ConfigError(f"out={out}: {GENERATIONS} holds fewer generations than {STATE} "
+                              f"says ({done}); give a new directory")
+        raw = [f"raw.{k}" for k in self.p.space.keys]
+        for g in range(done):
+            rows = gens[gens["generation"] == g]
+            X, mean, _ = self._propose(es)
+            saved = rows.loc[rows["role"] == "sample", raw].to_numpy(dtype=np.float64)
+            saved_mean = rows.loc[rows["role"] == "mean", raw].to_numpy(dtype=np.float64)
+            if not (np.array_equal(np.asarray(X), saved) and np.array_equal(mean[None], saved_mean)):
+                raise ConfigError(f"out={out}: pycma does not replay generation {g} as saved "
+                                  f"(another cma or NumPy version?); give a new directory")
+            recs = rows.to_dict("records")
+            fit, refit = self._scores(recs)
+            self.stop_reason = self._learn(es, nh, X, fit, refit)
+        self.rows = gens.to_dict("records")
+        self.wall = list(state.get("generation_wall_s", []))[:done]
+        self.started = datetime.fromisoformat(state["started_utc"])
+        return done
+
+    # -- outputs -------------------------------------------------------------------------
+    def generations_frame(self) -> pd.DataFrame:
+        df = pd.DataFrame(self.rows)
+        for k, is_int in zip(self.p.space.keys, self.p.space.integer):
+            if is_int:
+                df[k] = df[k].astype(np.int64)
+        for c in ("generation", "index", "master_seed", "trial_first", "trial_count"):
+            df[c] = df[c].astype(np.int64)
+        return df
+
+    def _state(self, status: str, extra: dict | None = None) -> dict:
+        s = self.s
+        from .api import git_commit
+        cma = require_cma()
+        return {
+            "format": FORMAT, "status": status, "fingerprint": self.fingerprint,
+            "command": self.argv, "started_utc": self.started.isoformat(timespec="seconds"),
+            "versions": {"swarmvec": __version__, "cma": cma.__version__, "numpy": np.__version__},
+            "git": git_commit(),
+            "generations_done": len({r["generation"] for r in self.rows}),
+            "stop": self.stop_reason or None,
+            "points": [{"point": j, "label": lab} for j, lab in enumerate(self.p.labels)],
+            "space": self.p.space.describe(),
+            "objective": s["objective"], "targets": self.p.targets,
+            "seeds": {"user_seed": s["seed"], "generation_master_seeds": sorted(
+                {int(r["master_seed"]) for r in self.rows}),
+                "rule": "trial k of generation g: rng.derive_trial_seed(generation_seed(seed, g), k)"},
+            "generation_wall_s": [round(w, 3) for w in self.wall],
+            **(extra or {}),
+        }
+
+    def _save(self, status: str, extra: dict | None = None) -> None:
+        df = self.generations_frame()
+        durable(self.out / GENERATIONS, lambda tmp: io.write_table(df, tmp, "generations"))
+        state = self._state(status, extra)
+        durable(self.out / STATE, lambda tmp: Path(tmp).write_text(
+            json.dumps(state, indent=1, default=str) + "\n", encoding="utf-8"))
+
+    def _progress(self, g: int, rows: list[dict], es) -> None:
+        if self.quiet:
+            return
+        samples = [r["score"] for r in rows if r["role"] == "sample"]
+        mean_row = next(r for r in rows if r["role"] == "mean")
+        vals = " ".join(f"{k.rsplit('.', 1)[-1]}={mean_row[k]:.4g}" for k in self.p.space.keys)
+        left = (self.s["generations"] - g - 1) * float(np.median(self.wall))
+        print(f"optimize: generation {g + 1}/{self.s['generations']}  best {min(samples):.4g}  "
+              f"median {float(np.median(samples)):.4g}  mean-point {mean_row['score']:.4g}  "
+              f"sigma {float(es.sigma):.3g}  [{vals}]  {self.wall[-1]:.1f} s, "
+              f"ETA {left / 60:.1f} min", file=sys.stderr, flush=True)
+
+    def _finish(self, recommended: np.ndarray) -> OptimizeResult:
+        sp, s = self.p.space, self.s
+        gens = self.generations_frame()
+        samples = gens[gens["role"] == "sample"]
+        best_row = samples.loc[samples["score"].idxmin()]
+        cands = {"start": sp.x0, "recommended": recommended,
+                 "best_sample": best_row[[f"raw.{k}" for k in sp.keys]].to_numpy(dtype=np.float64)}
+        used = set()
+        for m in gens["master_seed"].unique():
+            used.update(trial_seeds(int(m), 0, 2 * s["trials"]))
+        vseed = validation_seed(s["seed"], used, s["validation_trials"])
+        if not self.quiet:
+            print(f"optimize: validating start, recommended and best sample on "
+                  f"{s['validation_trials']} held-out trials per point", file=sys.stderr, flush=True)
+        vtrials = self._validate(cands, vseed)
+        table = O.compare(vtrials, list(cands), self.p.labels, s["objective"], self.p.targets,
+                          bootstrap=_BOOTSTRAP, rng_seed=stream_seed(s["seed"], _STREAM_VALIDATION, 999))
+        best = sp.values(recommended)
+        best_overrides = [f"{k}={_text(v)}" for k, v in best.items()]
+        extra = {"result": {"recommended": best, "best_sample": sp.values(cands["best_sample"]),
+                            "best_sample_generation": int(best_row["generation"]),
+                            "start": sp.values(sp.x0), "validation_master_seed": int(vseed),
+                            "validation_trials": s["validation_trials"]},
+                 "wall_time_s": round(sum(self.wall), 3)}
+        manifest = self._state("done", extra)
+        if self.out is not None:
+            durable(self.out / "validation_trials.parquet",
+                    lambda tmp: io.write_table(vtrials, tmp, "validation_trials"))
+            durable(self.out / "validation.csv", lambda tmp: table.to_csv(tmp, index=False))
+            text = O.format_compare(table, s["objective"])
+            durable(self.out / "validation.txt", lambda tmp: Path(tmp).write_text(text + "\n"))
+            yaml_text = "".join(f"{k}: {_text(v)}\n" for k, v in best.items())
+            durable(self.out / BEST, lambda tmp: Path(tmp).write_text(yaml_text))
+            convergence_figure(gens, sp, self.out / FIGURE, s["objective"])
+            self._save("done", extra)
+        return OptimizeResult(best, best_overrides, gens, table, self.out, manifest, vtrials)
+
+    def _validate(self, cands: dict, master: int) -> pd.DataFrame:
+        """Every candidate at every point on the same held-out trial seeds: one batch."""
+        P, V = len(self.p.bases), self.s["validation_trials"]
+        cfgs, ids = [], []
+        for c, x in enumerate(cands.values()):
+            for p in range(P):
+                cfgs.append(self.p.space.configure(self.p.bases[p], x))
+                ids.extend((c * P + p, k) for k in range(V))
+        t = self.runner(cfgs, np.array(ids, dtype=np.int64), master).copy()
+        names = list(cands)
+        t.insert(0, "candidate", [names[i // P] for i in t["point"]])
+        t.insert(1, "grid_point", (t["point"] % P).astype(np.int64))
+        return t.drop(columns="point")
+
+
+def require_cma():
+    """pycma, or an ImportError that says how to install it."""
+    try:
+        import cma
+    except ImportError:
+        raise ImportError("swarmvec.optimize needs pycma: pip install 'swarmvec[opt]' "
+                          "(or pip install cma)") from None
+    return cma
+
+
+# ---- files and figure -------------------------------------------------------------------
+
+def durable(path: Path, write: Callable[[Path], None]) -> None:
+    """Write `path` atomically and durably: `write(tmp)` in the same directory, fsync the
+    file, rename it over `path`, fsync the directory (a crash leaves the old or the new)."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        write(tmp)
+        fd = os.open(tmp, os.O_RDONLY)
+        try:
+            os.fsync(fd)
+        finally:
+            os.close(fd)
+        os.replace(tmp, path)
+        dfd = os.open(path.parent, os.O_RDONLY)
+        try:
+            os.fsync(dfd)
+        finally:
+            os.close(dfd)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def convergence_figure(gens: pd.DataFrame, space: S.Space, path: Path, objective: str) -> None:
+    """Top: every sample's score per generation, the best and median, and the mean's.
+    Bottom: the mean's value of each key, as a fraction of its range."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    fig, (a, b) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True, constrained_layout=True)
+    smp = gens[gens["role"] == "sample"]
+    a.scatter(smp["generation"] + 1, smp["score"], s=8, color="0.7", label="samples")
+    per = smp.groupby("generation")["score"]
+    a.plot(per.min().index + 1, per.min().to_numpy(), "-", color="C0", label="best sample")
+    a.plot(per.median().index + 1, per.median().to_numpy(), "--", color="C0", label="median")
+    mean = gens[gens["role"] == "mean"].sort_values("generation")
+    a.plot(mean["generation"] + 1, mean["score"], "o-", color="C3", ms=3, label="distribution mean")
+    a.set_ylabel(f"score ({objective}, lower is better)")
+    a.legend(fontsize=8)
+    a.set_title("each generation on its own seeds (common to its candidates)", fontsize=9)
+    for j, k in enumerate(space.keys):
+        frac = (mean[k].to_numpy(dtype=np.float64) - space.lo[j]) / (space.hi[j] - space.lo[j])
+        b.plot(mean["generation"] + 1, frac, "o-", ms=3, label=k)
+    b.set_ylim(-0.02, 1.02)
+    b.set_xlabel("generation")
+    b.set_ylabel("mean, fraction of [low, high]")
+    b.legend(fontsize=7)
+    durable(Path(path), lambda tmp: fig.savefig(tmp, format="png", dpi=110))
+    plt.close(fig)
+
+
+def _text(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (float, np.floating)):
+        return repr(float(v))
+    return str(v)
+
+
+# ---- the command ------------------------------------------------------------------------
+
+_INT_KEYS = ("popsize", "trials", "generations", "seed", "validation_trials")
+_OPT_KEYS = set(_INT_KEYS) | {"search", "objective", "out", "quiet", "sigma0", "targets", "noise"}
+
+
+def help_text() -> str:
+    return "\n".join([
+        f"usage: {PROG} search='{{KEY:[LOW,HIGH], ...}}' [objective=time] [OVERRIDE ...] [SETTING ...]",
+        "",
+        "CMA-ES (pycma) over numeric config keys: one engine batch per generation (every",
+        "candidate x grid point x trial, the same trial seeds for every candidate), fresh seeds",
+        "each generation, then the recommended point, the start and the best sample on held-out",
+        "seeds. Writes generations.parquet, best.yaml, validation.csv/.txt, convergence.png and",
+        "optimize.json to out/; the same command with the same out resumes an interrupted run.",
+        "",
+        "settings (KEY=default):",
+        "  search=...           {key:[low,high], ...} (Hydra dict syntax) or a YAML file of it;",
+        "                       int keys are searched on the integers; the start is the config's value",
+        "  objective=time       time: mean transport time, a failure counted as its time limit;",
+        "                       success: failure rate; efficiency: path efficiency (failure: 2.0);",
+        "                       fit: discrepancy from targets (thesis Tables 4.3/4.4 by default)",
+        "  targets=null         objective=fit: a YAML table of target means/sds/rates per point",
+        "  popsize=null         candidates per generation (null: pycma's 4 + 3 ln d)",
+        "  trials=20            trials per candidate and grid point",
+        "  generations=20       generations",
+        "  seed=0               every seed derives from it",
+        "  sigma0=0.25          initial step size, a fraction of each key's range",
+        "  validation_trials=100  held-out trials per point for the final comparison",
+        "  noise=false          pycma's NoiseHandler (re-evaluations on a second seed block)",
+        "  out=null             output directory (null: a new one under results/)",
+        "  quiet=false          no progress lines",
+        "",
+        "Every other KEY=VALUE is a config override as for the sweep; a swept key (prey_mass=3,4.5)",
+        "makes the objective average over those grid points.",
+        "",
+        "example:",
+        f"  {PROG} prey_mass=4.5 recruit=on objective=time popsize=16 trials=20 generations=30 \\",
+        "      search='{controller.prepare.alpha_behind_deg:[20,60], "
+        "controller.recruitment.wait_timeout_s:[5,60]}'",
+        "then: python -m swarmvec.sweep $(sed 's/: /=/' OUT/best.yaml) prey_mass=4.5 recruit=on",
+    ])
+
+
+def parse_args(argv: list[str]) -> tuple[list[str], dict]:
+    """(config overrides, optimiser settings) of the command line; ConfigError for mistakes."""
+    overrides, given = [], {}
+    for a in argv:
+        if a.startswith("-"):
+            raise ConfigError(f"{a}: unknown option; the only option is -h/--help (settings are "
+                              f"KEY=VALUE, e.g. popsize=16)")
+        key, eq, value = a.partition("=")
+        if key in _OPT_KEYS:
+            if not eq:
+                raise ConfigError(f"{a}: give {key}=VALUE")
+            given[key] = _setting(key, value)
+        elif key.lstrip("+~") in RUN_KEYS:
+            raise ConfigError(f"{a}: {key} is not a setting of the optimiser (its settings: "
+                              f"{', '.join(sorted(_OPT_KEYS))})")
+        else:
+            overrides.append(a)
+    return overrides, given
+
+
+def _setting(key: str, v: str):
+    w = v.strip()
+    if key in _INT_KEYS:
+        if w.lower() == "null" and key == "popsize":
+            return None
+        try:
+            return int(w)
+        except ValueError:
+            raise ConfigError(f"{key}={v}: must be a whole number") from None
+    if key == "sigma0":
+        try:
+            return float(w)
+        except ValueError:
+            raise ConfigError(f"{key}={v}: must be a number in (0, 1]") from None
+    if key in ("quiet", "noise"):
+        words = {"true": True, "on": True, "yes": True, "1": True,
+                 "false": False, "off": False, "no": False, "0": False}
+        if w.lower() not in words:
+            raise ConfigError(f"{key}={v}: must be true or false")
+        return words[w.lower()]
+    if key in ("out", "targets"):
+        return None if w.lower() in ("", "null", "none") else w
+    return w
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if "-h" in argv or "--help" in argv:
+        print(help_text())
+        return 0
+    from .sweep import _sigterm_interrupts, default_out
+    try:
+        overrides, given = parse_args(argv)
+        unique = given.get("out") is None
+        out = given.pop("out", None) or str(default_out()).replace("sweep-", "optimize-")
+        quiet = given.pop("quiet", False)
+        with _sigterm_interrupts():
+            res = optimize(overrides, quiet=quiet, out=out, unique_out=unique,
+                           argv=[PROG, *argv], **given)
+    except ConfigError as e:
+        print(f"optimize: error: {e}", file=sys.stderr)
+        return 2
+    except ImportError as e:
+        print(f"optimize: error: {e}", file=sys.stderr)
+        return 1
+    except KeyboardInterrupt as e:
+        signum = int(getattr(e, "signum", 2))
+        name = "SIGTERM" if signum == 15 else "interrupted"
+        where = getattr(e, "out", None)
+        if where is None:
+            msg = f"{name}; nothing written"
+        else:
+            again = "the same command" if not unique else f"the same command with out={where}"
+            msg = (f"{name}; {e.done} of {e.total} generations are saved in {where}; run {again} "
+                   f"to resume")
+        print(f"optimize: {msg}", file=sys.stderr)
+        return 128 + signum
+    print(O.format_compare(res.validation, res.manifest["objective"]))
+    print(f"\nrecommended: {' '.join(res.best_overrides)}\nresults in {res.out}")
+    return 0
+
+
+class _CallableModule(types.ModuleType):
+    """`swarmvec.optimize(...)` calls optimize() whether the name is bound to this module
+    (after `import swarmvec.optimize`) or looked up lazily from the package."""
+
+    def __call__(self, *args, **kwargs) -> OptimizeResult:
+        return optimize(*args, **kwargs)
+
+
+sys.modules[__name__].__class__ = _CallableModule
+
+if __name__ == "__main__":
+    sys.exit(main())

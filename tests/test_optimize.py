@@ -1,0 +1,464 @@
+"""swarmvec.optimize: search space, objectives, seeds, resume, bad input, and one small
+run of the real engine whose best.yaml the sweep takes and reproduces bit for bit.
+
+Most tests inject tests/optim_synthetic.runner (closed-form metrics of the candidate
+and the trial seed) so that the optimiser runs without the engine."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import optim_synthetic as syn
+import pandas as pd
+import pytest
+from conftest import compose
+
+import swarmvec
+import swarmvec.optimize as opt
+from swarmvec import objectives as O
+from swarmvec import search as S
+from swarmvec.errors import ConfigError
+from swarmvec.rng import derive_trial_seed
+
+ROOT = Path(__file__).resolve().parent.parent
+A, W = "controller.prepare.alpha_behind_deg", "controller.recruitment.wait_timeout_s"
+
+
+# ---- the search space -------------------------------------------------------------------
+
+def test_space_from_dict_text_yaml_and_mapping(tmp_path, cfg):
+    text = "{controller.prepare.alpha_behind_deg:[20,60], n_robots:[3,8]}"
+    f = tmp_path / "space.yaml"
+    f.write_text("controller.prepare.alpha_behind_deg: [20, 60]\nn_robots: [3, 8]\n")
+    for spec in (text, str(f), {A: [20, 60], "n_robots": [3, 8]}):
+        sp = S.parse(spec, [cfg])
+        assert sp.keys == (A, "n_robots")
+        assert sp.lo.tolist() == [20.0, 3.0] and sp.hi.tolist() == [60.0, 8.0]
+        assert sp.integer.tolist() == [False, True]         # the schema's n_robots: int
+        assert sp.x0.tolist() == [45.0, 5.0]                 # conf/'s values
+
+
+def test_space_start_is_the_overridden_value():
+    sp = S.parse({A: [20, 60]}, [compose(f"{A}=30")])
+    assert sp.x0.tolist() == [30.0]
+
+
+def test_space_values_round_ints_and_configure_validates(cfg):
+    sp = S.parse({A: [20, 60], "n_robots": [3, 8]}, [cfg])
+    assert sp.values([33.3, 4.6]) == {A: 33.3, "n_robots": 5}
+    assert sp.values([99.0, 0.0]) == {A: 60.0, "n_robots": 3}       # clipped into the box
+    c = sp.configure(cfg, [33.3, 6.4])
+    assert c["controller"]["prepare"]["alpha_behind_deg"] == 33.3
+    assert c["n_robots"] == 6 and isinstance(c["n_robots"], int)
+    assert cfg["n_robots"] == 5                                       # the base is not touched
+
+
+@pytest.mark.parametrize("spec, words", [
+    ("{controller.prepare.alpha_behnd_deg:[20,60]}", "did you mean controller.prepare.alpha_behind_deg"),
+    ("{controller.prepare.alpha_behind_deg:[60,20]}", "bounds reversed"),
+    ("{controller.prepare.alpha_behind_deg:[30,30]}", "empty interval"),
+    ("{controller.prepare.alpha_behind_deg:[20]}", "two numbers"),
+    ("{controller.prepare.alpha_behind_deg:[a,60]}", "two numbers"),
+    ("{recruit:[0,1]}", "true/false"),
+    ("{controller.strategy:[0,1]}", "a choice of names"),
+    ("{arena.start_x_m:[1,2]}", "not a single number"),
+    ("{controller.prepare:[1,2]}", "a group of keys"),
+    ("{trials:[1,5]}", "setting of the run"),
+    ("{n_robots:[2.5,8]}", "whole-number bounds"),
+    ("{controller.prepare.alpha_behind_deg:[50,60]}", "does not hold the start"),
+    ("{controller.walk.speed:[0.5,1.5]}", "must be in [0, 1]"),        # a corner the engine refuses
+    ("{}", "empty"),
+    ("{controller.prepare.alpha_behind_deg:[20,60]", "cannot parse"),
+    ("no/such/file.yaml", "neither"),
+])
+def test_space_bad_input_names_the_key(cfg, spec, words):
+    with pytest.raises(ConfigError) as e:
+        S.parse(spec, [cfg])
+    assert words in str(e.value) and "\n" not in str(e.value)
+
+
+def test_space_refuses_a_swept_key(cfg):
+    with pytest.raises(ConfigError, match="also swept"):
+        S.parse({"prey_mass": [3, 5]}, [cfg], grid_keys=("prey_mass",))
+
+
+# ---- objectives and intervals -----------------------------------------------------------
+
+def _trials(times, limit=300.0, eff=1.2):
+    t = np.asarray(times, dtype=float)
+    ok = np.isfinite(t) & (t <= limit)
+    return pd.DataFrame({"point": 0, "trial": np.arange(len(t)), "seed": np.arange(len(t)),
+                         "success": ok, "transport_time_s": t, "time_limit_s": limit,
+                         "path_length_m": 13.0, "path_efficiency": eff})
+
+
+def test_per_trial_objectives_closed_form():
+    t = _trials([100.0, 200.0, np.nan, 350.0])           # the last two failed (limit 300 s)
+    assert O.score("time", [t]) == pytest.approx((100 + 200 + 300 + 300) / 4)
+    assert O.score("success", [t]) == pytest.approx(0.5)
+    assert O.score("efficiency", [t]) == pytest.approx((1.2 + 1.2 + 2.0 + 2.0) / 4)
+    m = O.point_metrics(t)
+    assert m["n_success"] == 2 and m["transport_time_mean_s"] == pytest.approx(150.0)
+    # two points: the mean over all their trials
+    assert O.score("time", [t, _trials([50.0, 50.0, 50.0, 50.0])]) == pytest.approx((900 + 200) / 8)
+
+
+def test_fit_discrepancy_by_hand():
+    t = _trials([180.0, 200.0, 220.0, np.nan])
+    target = {"transport_time_s": {"mean": 186.7, "sd": 25.6, "n": 24}, "success": {"k": 24, "n": 25}}
+    q = 24.5 / 26
+    z_time = (200.0 - 186.7) / (25.6 / math.sqrt(24))
+    z_succ = (0.75 - 24 / 25) / math.sqrt(q * (1 - q) / 25)
+    assert O.discrepancy([t], [target]) == pytest.approx(z_time ** 2 + z_succ ** 2)
+    # no successful trial: each mean term counts z = 10
+    none = _trials([np.nan, np.nan])
+    assert O.z_scores(none, target)["transport_time_s"] == O.MISSING_Z
+
+
+def test_thesis_targets_and_matching(cfg):
+    table = O.thesis_targets()
+    assert len(table) == 4
+    row = next(r for r in table if r["match"] == {"prey_mass": 4.5, "recruit": False})
+    assert row["transport_time_s"] == {"mean": 320.8, "sd": 62.7, "n": 22}
+    assert row["success"] == {"k": 22, "n": 25}
+    got = O.match_targets(table, [compose("prey_mass=4.5", "recruit=off")], ["p"])
+    assert got[0]["path_length_m"]["mean"] == 13.43
+    with pytest.raises(ConfigError, match="no target entry"):
+        O.match_targets(table, [compose("prey_mass=4")], ["prey_mass=4"])
+
+
+def test_targets_yaml_and_its_errors(tmp_path):
+    f = tmp_path / "t.yaml"
+    f.write_text("- match: {prey_mass: 3.0}\n  transport_time_s: {mean: 200, sd: 20, n: 25}\n"
+                 "  success: {k: 20, n: 25}\n")
+    assert O.load_targets(str(f))[0]["success"] == {"k": 20, "n": 25}
+    for bad, words in ([{"match": {}}], "needs match"), \
+            ([{"match": {"prey_mass": 3}, "speed": {"mean": 1}}], "unknown target metric"), \
+            ([{"match": {"prey_mass": 3}, "success": {"k": 30, "n": 25}}], "0 <= k <= n"), \
+            ([{"match": {"prey_mass": 3}, "path_length_m": {"mean": 1, "sd": 0, "n": 3}}], "sd: number > 0"):
+        with pytest.raises(ConfigError, match=words):
+            O.load_targets(bad)
+
+
+def test_t_quantile_against_a_table():
+    # Student's t, two-sided 95 % (0.975 quantile), from a standard table
+    for df, t in ((1, 12.706205), (2, 4.302653), (5, 2.570582), (10, 2.228139), (30, 2.042272),
+                  (99, 1.984217)):
+        assert O.t_quantile(0.975, df) == pytest.approx(t, abs=2e-6)
+
+
+def test_intervals_closed_form():
+    p, lo, hi = O.wilson(9, 10)
+    assert (p, round(lo, 4), round(hi, 4)) == (0.9, 0.5958, 0.9821)     # Wilson 1927, z = 1.96
+    m, lo, hi = O.t_interval([1.0, 2.0, 3.0, 4.0, 5.0, 6.0])
+    half = O.t_quantile(0.975, 5) * np.std([1, 2, 3, 4, 5, 6], ddof=1) / math.sqrt(6)
+    assert (m, lo, hi) == pytest.approx((3.5, 3.5 - half, 3.5 + half))
+
+
+def _validation_trials(values: dict, limit=300.0):
+    rows = []
+    for c, per_point in values.items():
+        for p, times in enumerate(per_point):
+            t = _trials(times, limit).drop(columns="point")
+            t.insert(0, "candidate", c)
+            t.insert(1, "grid_point", p)
+            rows.append(t)
+    return pd.concat(rows, ignore_index=True)
+
+
+def test_compare_pairs_by_seed():
+    rng = np.random.default_rng(1)
+    base = 150 + 30 * rng.standard_normal((2, 40))                 # per point, per seed
+    vt = _validation_trials({"start": list(base), "recommended": list(base - 10 + rng.normal(0, 1, (2, 40)))})
+    tab = O.compare(vt, ["start", "recommended"], ["p0", "p1"], "time", None)
+    allrow = tab[(tab.candidate == "recommended") & (tab.point == "all")].iloc[0]
+    d = np.minimum(vt[vt.candidate == "recommended"].transport_time_s.fillna(300).to_numpy(), 300) \
+        - np.minimum(vt[vt.candidate == "start"].transport_time_s.fillna(300).to_numpy(), 300)
+    per_seed = d.reshape(2, 40).mean(axis=0)
+    m, lo, hi = O.t_interval(per_seed)
+    assert (allrow.diff_vs_start, allrow.diff_lo, allrow.diff_hi) == pytest.approx((m, lo, hi))
+    # paired: far narrower than the spread of either candidate's times
+    assert allrow.diff_hi - allrow.diff_lo < 0.2 * (allrow.score_hi - allrow.score_lo)
+    assert tab[tab.candidate == "start"].diff_vs_start.isna().all()
+
+
+def test_compare_fit_point_estimate_is_the_discrepancy():
+    rng = np.random.default_rng(2)
+    times = list(180 + 25 * rng.standard_normal((1, 30)))
+    vt = _validation_trials({"start": times, "recommended": times})
+    targets = [{"transport_time_s": {"mean": 186.7, "sd": 25.6, "n": 24}, "success": {"k": 24, "n": 25}}]
+    tab = O.compare(vt, ["start", "recommended"], ["p0"], "fit", targets, bootstrap=500)
+    one = vt[vt.candidate == "start"].drop(columns=["candidate", "grid_point"])
+    assert tab.score.iloc[0] == pytest.approx(O.discrepancy([one], targets))
+    assert tab.score_lo.iloc[0] <= tab.score.iloc[0] <= tab.score_hi.iloc[0]
+    assert tab.diff_vs_start.iloc[1] == 0 and tab.diff_lo.iloc[1] == tab.diff_hi.iloc[1] == 0
+
+
+# ---- the optimiser on the synthetic objective -------------------------------------------
+
+def _run(tmp_path=None, name="out", **kw):
+    args = dict(search=syn.SEARCH, popsize=8, trials=4, generations=25, seed=3, validation_trials=10,
+                runner=syn.runner)
+    args.update(kw)
+    out = None if tmp_path is None else tmp_path / name
+    return opt.optimize(kw.pop("overrides", ["prey_mass=3"]), out=out,
+                        **{k: v for k, v in args.items() if k != "overrides"})
+
+
+def test_finds_the_known_optimum():
+    res = _run()
+    assert res.best[A] == pytest.approx(37.0, abs=2.0)
+    assert res.best[W] == pytest.approx(12.0, abs=3.0)
+    assert res.best["n_robots"] == 6 and isinstance(res.best["n_robots"], int)
+    v = res.validation.set_index("candidate")
+    # the start (a=45, w=20, n=5) is 4 + 2.1 + 30 = 36.1 s slower; the paired interval
+    # (the common noise cancels) is tight around it
+    r = v.loc["recommended"]
+    assert r.diff_vs_start == pytest.approx(-36.1, abs=1.5) and r.diff_hi - r.diff_lo < 3
+    assert res.best_overrides[2] == "n_robots=6"
+
+
+def test_fit_recovers_the_targets(tmp_path, monkeypatch):
+    monkeypatch.setenv("FIT", "1")
+    f = tmp_path / "targets.yaml"
+    f.write_text("- match: {prey_mass: 3.0}\n  transport_time_s: {mean: 200, sd: 20, n: 25}\n"
+                 "  success: {k: 20, n: 25}\n")
+    res = opt.optimize(["prey_mass=3"], search={A: [20, 60], W: [5, 60]}, objective="fit",
+                       targets=str(f), popsize=8, trials=40, generations=30, seed=1,
+                       validation_trials=50, runner=syn.runner)
+    assert res.best[A] == pytest.approx(50.0, abs=2.0)          # 4 a = 200 s
+    assert res.best[W] == pytest.approx(48.0, abs=6.0)          # w / 60 = 20/25
+    assert (res.generations.role == "sample").sum() == 8 * 30
+
+
+def test_seeds_shared_within_and_fresh_across_generations(tmp_path):
+    calls = []
+
+    def recording(cfgs, ids, master):
+        calls.append((ids.copy(), master, [(c["n_robots"], c["controller"]["prepare"]["alpha_behind_deg"])
+                                           for c in cfgs]))
+        return syn.runner(cfgs, ids, master)
+
+    res = _run(tmp_path, generations=4, popsize=6, trials=5, noise=True, runner=recording)
+    assert len(calls) == 5                                      # one batch per generation + validation
+    search_seeds = set()
+    gens = res.generations
+    for g, (ids, master, _) in enumerate(calls[:4]):
+        assert master == opt.generation_seed(3, g)
+        rows = gens[gens.generation == g]
+        assert (rows.master_seed == master).all()
+        by_cfg = pd.DataFrame(ids, columns=["cfg", "k"]).groupby("cfg")["k"].apply(tuple)
+        # samples and the mean: trials 0..4; the re-evaluations (noise=true): trials 5..9
+        n_main = 6 + 1
+        assert all(by_cfg[c] == (0, 1, 2, 3, 4) for c in range(n_main))
+        assert all(by_cfg[c] == (5, 6, 7, 8, 9) for c in range(n_main, len(by_cfg)))
+        assert (rows[rows.role == "reeval"].trial_first == 5).all()
+        search_seeds.update(derive_trial_seed(master, k) for k in range(10))
+    assert len({m for _, m, _ in calls}) == 5                   # fresh every generation
+    ids, vmaster, _ = calls[4]
+    assert vmaster == res.manifest["result"]["validation_master_seed"]
+    assert not search_seeds & {derive_trial_seed(vmaster, int(k)) for k in ids[:, 1]}
+    # the search's seeds are the engine's: trial k's seed is derive_trial_seed(master, k)
+    vt = res.validation_trials
+    assert (vt.seed == [derive_trial_seed(vmaster, int(k)) for k in vt.trial]).all()
+    assert res.generations.noise_measure.notna().all()
+
+
+def test_validation_seed_skips_a_collision():
+    first = opt.stream_seed(0, 1, 0)
+    used = {derive_trial_seed(first, 3)}
+    assert opt.validation_seed(0, used, 10) == opt.stream_seed(0, 1, 1)
+    assert opt.validation_seed(0, set(), 10) == first
+
+
+def test_noise_handler_sees_noise_only_when_there_is_some():
+    # the synthetic objective's own noise (1 s) dwarfs its differences near the optimum
+    noisy = _run(generations=12, popsize=10, noise=True, seed=4)
+    search = {opt.generation_seed(4, g) for g in range(12)}
+
+    def same_seeds(cfgs, ids, master):
+        # the re-evaluations (trials 4..7) on the seeds of the first evaluation (0..3)
+        if master in search:
+            ids = np.c_[ids[:, 0], ids[:, 1] % 4]
+        return syn.runner(cfgs, ids, master)
+    flat = _run(generations=12, popsize=10, noise=True, seed=4, runner=same_seeds)
+    # the same seeds and the same candidates: the same scores, no rank changes
+    assert flat.generations.noise_measure.max() <= 0
+    assert noisy.generations.noise_measure.max() > 0
+
+
+def test_outputs_and_best_yaml_form(tmp_path):
+    res = _run(tmp_path, generations=3, popsize=4)
+    out = res.out
+    names = {p.name for p in out.iterdir()}
+    assert {"generations.parquet", "best.yaml", "validation.csv", "validation.txt", "convergence.png",
+            "optimize.json", "validation_trials.parquet"} <= names
+    assert not [n for n in names if n.startswith(".")]           # no temp files left
+    lines = (out / "best.yaml").read_text().splitlines()
+    assert lines == [f"{k}: {opt._text(v)}" for k, v in res.best.items()]
+    import yaml
+    assert yaml.safe_load((out / "best.yaml").read_text()) == res.best
+    g = pd.read_parquet(out / "generations.parquet")
+    assert len(g) == 3 * (4 + 1) and set(g.role) == {"sample", "mean"}
+    assert {"p0.success_rate", "p0.time_score_s", f"raw.{A}", "score", "sigma"} <= set(g.columns)
+    assert g["n_robots"].dtype == np.int64
+    state = json.loads((out / "optimize.json").read_text())
+    assert state["status"] == "done" and state["generations_done"] == 3
+    assert pd.read_csv(out / "validation.csv").shape[0] == 3
+
+
+def test_callable_module_and_progress_lines(capsys):
+    assert swarmvec.optimize is opt
+    res = swarmvec.optimize(["prey_mass=3"], search={A: [20, 60]}, popsize=3, trials=2, generations=2,
+                            validation_trials=2, runner=syn.runner, quiet=False)
+    err = capsys.readouterr().err.splitlines()
+    assert [ln.split()[2] for ln in err if "generation" in ln and "/2" in ln] == ["1/2", "2/2"]
+    assert set(res.best) == {A}
+
+
+# ---- resume -----------------------------------------------------------------------------
+
+def test_resume_after_interruption_continues_identically(tmp_path):
+    whole = _run(tmp_path, "whole", generations=6)
+
+    def stop(g):
+        if g == 2:
+            raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt) as e:
+        _run(tmp_path, "cut", generations=6, on_generation=stop)
+    assert e.value.done == 3 and e.value.out == tmp_path / "cut"
+    assert json.loads((tmp_path / "cut" / "optimize.json").read_text())["status"] == "running"
+    again = _run(tmp_path, "cut", generations=6)
+    for f in ("generations.parquet", "best.yaml", "validation.csv"):
+        assert (tmp_path / "cut" / f).read_bytes() == (tmp_path / "whole" / f).read_bytes(), f
+    assert again.best == whole.best
+
+
+def test_interrupted_in_the_first_generation_leaves_nothing(tmp_path):
+    def stop(g):
+        raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt) as e:
+        _run(tmp_path / "new", "out", generations=3, on_generation=stop)
+    # a generation was saved before the interrupt, so the directory stays (and resumes)
+    assert e.value.out is not None
+
+    def boom(cfgs, ids, master):
+        raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt) as e:
+        _run(tmp_path / "new2", "out", generations=3, runner=boom)
+    assert e.value.out is None and not (tmp_path / "new2").exists()
+
+
+def test_resume_refuses_other_settings_and_finished_runs(tmp_path):
+    _run(tmp_path, "a", generations=2)
+    with pytest.raises(ConfigError, match="already holds a finished optimisation"):
+        _run(tmp_path, "a", generations=2)
+
+    def stop(g):
+        raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt):
+        _run(tmp_path, "b", generations=4, on_generation=stop)
+    with pytest.raises(ConfigError, match="differs in popsize"):
+        _run(tmp_path, "b", generations=4, popsize=9)
+
+
+@pytest.mark.slow
+def test_resume_after_kill_9_is_bit_identical(tmp_path):
+    """A real process killed with SIGKILL mid-run, then the same command again, writes the
+    generations.parquet of an uninterrupted run, byte for byte."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    script = [sys.executable, str(ROOT / "tests" / "optim_synthetic.py")]
+    subprocess.run(script + [str(tmp_path / "whole"), "8"], env=env, check=True, timeout=300)
+    cut = tmp_path / "cut"
+    proc = subprocess.Popen(script + [str(cut), "8", "0.4"], env=env)
+    deadline = time.monotonic() + 240
+    done = 0
+    while time.monotonic() < deadline and proc.poll() is None:
+        try:
+            done = json.loads((cut / "optimize.json").read_text())["generations_done"]
+        except (OSError, ValueError, KeyError):
+            done = 0
+        if done >= 3:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before it could be killed"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait(timeout=30)
+    state = json.loads((cut / "optimize.json").read_text())
+    assert state["status"] == "running" and 3 <= state["generations_done"] < 8
+    subprocess.run(script + [str(cut), "8"], env=env, check=True, timeout=300)
+    for f in ("generations.parquet", "best.yaml", "validation.csv"):
+        assert (cut / f).read_bytes() == (tmp_path / "whole" / f).read_bytes(), f
+
+
+# ---- the command: bad input -------------------------------------------------------------
+
+GOOD = ["prey_mass=3", "search={controller.prepare.alpha_behind_deg:[20,60]}"]
+
+
+@pytest.mark.parametrize("args, words", [
+    (["search={controller.prepare.alpha_behnd_deg:[20,60]}"], "unknown key"),
+    (["search={controller.prepare.alpha_behind_deg:[60,20]}"], "bounds reversed"),
+    (["search={recruit:[0,1]}"], "only numeric keys"),
+    (GOOD + ["popsize=1"], "popsize=1: must be a whole number >= 2"),
+    (GOOD + ["popsize=abc"], "popsize=abc: must be a whole number"),
+    (GOOD + ["trials=0"], "trials=0: must be a whole number >= 1"),
+    (GOOD + ["generations=0"], "generations=0"),
+    (GOOD + ["objective=fastest"], "objective=fastest: unknown; one of time, success, efficiency, fit"),
+    (GOOD + ["sigma0=2"], "sigma0=2.0: must be a number in (0, 1]"),
+    (GOOD + ["noise=maybe"], "noise=maybe: must be true or false"),
+    (GOOD + ["record=robots"], "record"),
+    (GOOD + ["controller.prepare.nope=1"], "controller.prepare.nope: unknown key"),
+    (GOOD + ["targets=t.yaml"], "used only with objective=fit"),
+    (GOOD + ["--fast"], "unknown option"),
+    (["prey_mass=3"], "search: missing"),
+])
+def test_cli_bad_input_one_line_exit_2_nothing_written(tmp_path, capsys, args, words):
+    out = tmp_path / "out"
+    rc = opt.main(args + [f"out={out}"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err.count("\n") == 1 and err.startswith("optimize: error: ") and words in err, err
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_cli_process_help_and_usage_error(tmp_path):
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    ok = subprocess.run([sys.executable, "-m", "swarmvec.optimize", "--help"], capture_output=True,
+                        text=True, env=env, timeout=120)
+    assert ok.returncode == 0 and "search=" in ok.stdout and ok.stderr == ""
+    bad = subprocess.run([sys.executable, "-m", "swarmvec.optimize", *GOOD, "popsize=1",
+                          f"out={tmp_path / 'o'}"], capture_output=True, text=True, env=env, timeout=120)
+    assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and not (tmp_path / "o").exists()
+
+
+# ---- the real engine --------------------------------------------------------------------
+
+@pytest.mark.slow
+def test_real_engine_run_and_the_sweep_reproduces_best_yaml(tmp_path):
+    """A tiny run on the engine; then the sweep, given best.yaml as its overrides and the
+    validation's master seed, reruns the recommended candidate's validation trials: the
+    same trials, bit for bit (so best.yaml says exactly what was validated)."""
+    out = tmp_path / "opt"
+    res = opt.optimize(["prey_mass=3", "recruit=off"], search={A: [20, 60]}, popsize=2, trials=2,
+                       generations=2, validation_trials=2, seed=11, out=out)
+    g = res.generations
+    assert len(g) == 2 * 3 and np.isfinite(g.score).all() and (g["p0.n_trials"] == 2).all()
+    vseed = res.manifest["result"]["validation_master_seed"]
+    sweep_out = tmp_path / "sweep"
+    cmd = (f"{sys.executable} -m swarmvec.sweep $(sed 's/: /=/' {out / 'best.yaml'}) prey_mass=3 "
+           f"recruit=off trials=2 seed={vseed} quiet=true out={sweep_out}")
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    subprocess.run(["bash", "-c", cmd], check=True, env=env, capture_output=True, timeout=600)
+    swept = pd.read_parquet(sweep_out / "trials.parquet")
+    mine = res.validation_trials[res.validation_trials.candidate == "recommended"].reset_index(drop=True)
+    cols = ["trial", "seed", "success", "transport_time_s", "path_length_m", "path_efficiency"]
+    pd.testing.assert_frame_equal(swept[cols], mine[cols], check_exact=True)
