@@ -117,8 +117,6 @@ STATE = "optimize.json"
 GENERATIONS = "generations.parquet"
 BEST = "best.yaml"
 FIGURE = "convergence.png"
-DEFAULTS = dict(objective="time", popsize=None, trials=20, generations=20, seed=0, sigma0=0.25,
-                validation_trials=100, targets=None, noise=False)
 _STREAM_SEARCH, _STREAM_VALIDATION, _STREAM_CMA = 0, 1, 2
 _BOOTSTRAP = 2000
 
@@ -176,7 +174,6 @@ class _Problem:
     labels: list[str]           # "prey_mass=3 recruit=true", or "all" for one point
     space: S.Space
     targets: list[dict] | None  # per point (objective=fit)
-    target_table: list | None
 
 
 def _check_settings(s: dict) -> dict:
@@ -213,7 +210,7 @@ def _problem(overrides: list[str], search, settings: dict, targets) -> _Problem:
     bases = [p.config for p in plan.points]
     labels = [" ".join(f"{k}={_text(v)}" for k, v in p.grid.items()) or "all" for p in plan.points]
     space = S.parse(search, bases, tuple(plan.grid_keys))
-    table = per_point = None
+    per_point = None
     if settings["objective"] == "fit":
         table = O.load_targets(targets)
         per_point = O.match_targets(table, bases, labels)
@@ -221,7 +218,28 @@ def _problem(overrides: list[str], search, settings: dict, targets) -> _Problem:
         raise ConfigError(f"targets: used only with objective=fit (not {settings['objective']})")
     if settings["popsize"] is None:
         settings["popsize"] = 4 + int(3 * math.log(space.dim))       # pycma's default
-    return _Problem(overrides, bases, labels, space, per_point, table)
+    return _Problem(overrides, bases, labels, space, per_point)
+
+
+def load(out: str | Path) -> OptimizeResult:
+    """The result of a finished optimisation from its directory (ResultsError otherwise)."""
+    out = Path(out)
+    state = io.read_json(out / STATE)
+    if state.get("format") != FORMAT or state.get("status") != "done":
+        raise ResultsError(f"{out}: not a finished swarmvec optimisation")
+    gens = io.read_table(out / GENERATIONS, "generations")
+    vt = io.read_table(out / "validation_trials.parquet", "validation_trials")
+    best = state["result"]["recommended"]
+    return OptimizeResult(best, [f"{k}={_text(v)}" for k, v in best.items()], gens,
+                          pd.read_csv(out / "validation.csv"), out, state, vt)
+
+
+def finished(out: str | Path) -> bool:
+    """Whether `out` holds a finished optimisation."""
+    try:
+        return io.read_json(Path(out) / STATE).get("status") == "done"
+    except ResultsError:
+        return False
 
 
 # ---- seeds ------------------------------------------------------------------------------
@@ -292,7 +310,7 @@ class _Run:
             "bounds": [sp.lo.tolist(), sp.hi.tolist()], "CMA_stds": (sp.hi - sp.lo).tolist(),
             "popsize": s["popsize"], "integer_variables": np.flatnonzero(sp.integer).tolist(),
             "randn": lambda *shape: gen.standard_normal(shape),
-            "verbose": -9, "verb_disp": 0, "verb_log": 0, "verb_filenameprefix": os.devnull,
+            "verbose": -9, "verb_disp": 0, "verb_log": 0,
             "maxiter": s["generations"], "tolfun": 0, "tolfunhist": 0, "tolfunrel": 0,
             "tolflatfitness": 10 ** 9, "tolstagnation": 10 ** 9,
         }

@@ -137,7 +137,8 @@ def _mapping(spec) -> dict:
         return value
     path = Path(text).expanduser()
     if not path.is_file():
-        raise ConfigError(f"search={text}: neither {{key:[low,high], ...}} nor an existing YAML file")
+        raise ConfigError(f"search={text}: neither {{key:[low,high], ...}} nor an existing YAML "
+                          f"file (in a shell, quote it: search='{{key:[low,high], ...}}')")
     import yaml
     try:
         value = yaml.safe_load(path.read_text(encoding="utf-8"))

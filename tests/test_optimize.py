@@ -294,8 +294,12 @@ def test_noise_handler_sees_noise_only_when_there_is_some():
     assert noisy.generations.noise_measure.max() > 0
 
 
-def test_outputs_and_best_yaml_form(tmp_path):
+def test_outputs_and_best_yaml_form(tmp_path, monkeypatch):
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
     res = _run(tmp_path, generations=3, popsize=4)
+    assert list(cwd.iterdir()) == []                   # pycma writes no log files of its own
     out = res.out
     names = {p.name for p in out.iterdir()}
     assert {"generations.parquet", "best.yaml", "validation.csv", "validation.txt", "convergence.png",
@@ -462,3 +466,27 @@ def test_real_engine_run_and_the_sweep_reproduces_best_yaml(tmp_path):
     mine = res.validation_trials[res.validation_trials.candidate == "recommended"].reset_index(drop=True)
     cols = ["trial", "seed", "success", "transport_time_s", "path_length_m", "path_efficiency"]
     pd.testing.assert_frame_equal(swept[cols], mine[cols], check_exact=True)
+
+
+# ---- the studies ------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", ["study_fastest", "study_calibrate"])
+def test_studies_run_end_to_end(tmp_path, monkeypatch, name):
+    """Each study script, at its reduced size, on the synthetic runner (the engine's speed
+    is not the point here: its search box, settings and summary are)."""
+    import importlib
+    monkeypatch.syspath_prepend(str(ROOT / "experiments"))
+    monkeypatch.setattr(opt, "engine_runner", syn.runner)
+    study = importlib.import_module(name)
+    rc = study.studies.main(name, study.__doc__, study.SIZES, study.run,
+                            ["--size", "reduced", "--out", str(tmp_path / "s"), "--quiet"])
+    assert rc == 0
+    text = (tmp_path / "s" / "summary.txt").read_text()
+    assert "Held-out validation" in text and "recommended:" in text
+    outs = [tmp_path / "s" / d for d in ("recruit-on", "recruit-off")] if name == "study_fastest" \
+        else [tmp_path / "s"]
+    for d in outs:
+        assert opt.finished(d) and (d / "best.yaml").is_file()
+    # a rerun loads the finished optimisations instead of refusing their directories
+    assert study.studies.main(name, study.__doc__, study.SIZES, study.run,
+                              ["--size", "reduced", "--out", str(tmp_path / "s"), "--quiet"]) == 0

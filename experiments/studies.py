@@ -1,0 +1,25 @@
+"""The command line shared by the optimisation studies (study_fastest.py, study_calibrate.py):
+    python experiments/study_NAME.py [--size full|reduced|timing] [--seed S] [--out DIR] [--quiet]
+"""
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from swarmvec import optimize as opt
+
+
+def main(name: str, doc: str, sizes: dict, run, argv=None) -> int:
+    """Parse the study's arguments, `run(out, size, seed, quiet)` -> its summary text, print it
+    and write it to OUT/summary.txt."""
+    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap.add_argument("--size", choices=sorted(sizes), default="full")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", type=Path, default=None, help=f"default: results/{name}[-SIZE]")
+    ap.add_argument("--quiet", action="store_true")
+    a = ap.parse_args(argv)
+    out = a.out or Path("results") / (name + ("" if a.size == "full" else f"-{a.size}"))
+    text = run(out, a.size, a.seed, a.quiet)
+    opt.durable(out / "summary.txt", lambda tmp: Path(tmp).write_text(text + "\n"))
+    print(text)
+    return 0
