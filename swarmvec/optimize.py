@@ -171,7 +171,7 @@ def optimize(overrides: list[str] | None = None, search=None, objective: str = "
 class _Problem:
     overrides: list[str]
     bases: list[dict]           # each grid point's composed config
-    labels: list[str]           # "prey_mass=3 recruit=true", or "all" for one point
+    labels: list[str]           # "prey_mass=3.0 recruit=true": the swept values
     space: S.Space
     targets: list[dict] | None  # per point (objective=fit)
 
@@ -208,7 +208,10 @@ def _problem(overrides: list[str], search, settings: dict, targets) -> _Problem:
     from .api import plan_of
     plan = plan_of(overrides)
     bases = [p.config for p in plan.points]
-    labels = [" ".join(f"{k}={_text(v)}" for k, v in p.grid.items()) or "all" for p in plan.points]
+    # a point is named by its swept values, a lone point by its prey mass and strategy
+    labels = [" ".join(f"{k}={_text(v)}" for k, v in p.grid.items()) or
+              f"prey_mass={_text(p.config['prey_mass'])} recruit={_text(p.config['recruit'])}"
+              for p in plan.points]
     space = S.parse(search, bases, tuple(plan.grid_keys))
     per_point = None
     if settings["objective"] == "fit":

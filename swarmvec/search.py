@@ -4,8 +4,8 @@
     cfg = space.configure(base_cfgs[0], x)      # a candidate's config, validated
 
 The text is Hydra's dict syntax (the same grammar as the overrides), or the path of a
-YAML file holding the same mapping (`key: [low, high]`). Any key of the schema whose
-type is a number can be searched; a key the schema types `int` is searched on the
+YAML file holding the same mapping (`key: [low, high]`, dotted keys or nested mappings).
+Any key of the schema whose type is a number can be searched; a key the schema types `int` is searched on the
 integers (bounds must be whole numbers; candidates are rounded, and pycma is told via
 `integer_variables`). The start point is the config's current value of every key (the
 composed config, so `key=value` among the overrides sets it); it must lie within the
@@ -78,7 +78,7 @@ class Space:
 def parse(spec, base_cfgs: list[dict], grid_keys: tuple[str, ...] = ()) -> Space:
     """The Space of `spec` (dict text, a YAML file's path, or a mapping key -> [low, high])
     over the composed configs of the objective's grid points; ConfigError for any mistake."""
-    mapping = _mapping(spec)
+    mapping = _flat(_mapping(spec))
     if not mapping:
         raise ConfigError("search: empty; give at least one key, e.g. "
                           "search='{controller.prepare.alpha_behind_deg:[20,60]}'")
@@ -148,6 +148,17 @@ def _mapping(spec) -> dict:
     if not isinstance(value, dict):
         raise ConfigError(f"search={text}: the file must hold a mapping key: [low, high]")
     return value
+
+
+def _flat(mapping: dict, prefix: str = "") -> dict:
+    """Nested mappings ({controller: {prepare: {alpha_behind_deg: [20, 60]}}}) as dotted keys."""
+    out = {}
+    for k, v in mapping.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
 
 
 def _numeric_type(key: str) -> bool:

@@ -37,7 +37,9 @@ def test_space_from_dict_text_yaml_and_mapping(tmp_path, cfg):
     text = "{controller.prepare.alpha_behind_deg:[20,60], n_robots:[3,8]}"
     f = tmp_path / "space.yaml"
     f.write_text("controller.prepare.alpha_behind_deg: [20, 60]\nn_robots: [3, 8]\n")
-    for spec in (text, str(f), {A: [20, 60], "n_robots": [3, 8]}):
+    nested = tmp_path / "nested.yaml"
+    nested.write_text("controller:\n  prepare:\n    alpha_behind_deg: [20, 60]\nn_robots: [3, 8]\n")
+    for spec in (text, str(f), str(nested), {A: [20, 60], "n_robots": [3, 8]}):
         sp = S.parse(spec, [cfg])
         assert sp.keys == (A, "n_robots")
         assert sp.lo.tolist() == [20.0, 3.0] and sp.hi.tolist() == [60.0, 8.0]
@@ -490,3 +492,12 @@ def test_studies_run_end_to_end(tmp_path, monkeypatch, name):
     # a rerun loads the finished optimisations instead of refusing their directories
     assert study.studies.main(name, study.__doc__, study.SIZES, study.run,
                               ["--size", "reduced", "--out", str(tmp_path / "s"), "--quiet"]) == 0
+
+
+def test_a_candidate_is_the_config_hydra_composes(cfg):
+    """Setting values on a copy of the composed config gives what composing with the
+    overrides gives (best.yaml's values as overrides, an int key included)."""
+    sp = S.parse({A: [20, 60], "n_robots": [3, 8], "robot.motor.resistance_ohm": [15, 35]}, [cfg])
+    x = [40.95369753467481, 6.3, 21.000000000000004]
+    mine = sp.configure(cfg, x)
+    assert mine == compose(*[f"{k}={opt._text(v)}" for k, v in sp.values(x).items()])
