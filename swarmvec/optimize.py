@@ -84,9 +84,11 @@ Resume. After each generation generations.parquet and then optimize.json are rep
 The same command with the same out resumes an interrupted or killed run: pycma is rebuilt
 from the settings (the same seeded sampler) and the saved generations are replayed into it
 (ask, check that it proposes the saved candidates bit for bit, tell the saved scores), so
-it continues exactly as an uninterrupted run would; nothing is pickled. A different
-setting there is a one-line error; so is a pycma that does not replay identically (a
-changed cma or NumPy version).
+it continues exactly as an uninterrupted run would; nothing is pickled. A finished run is
+continued the same way with a larger `generations` (then validated anew): the result is
+that of a run given the larger number from the start. A different setting there is a
+one-line error; so is a pycma that does not replay identically (a changed cma or NumPy
+version).
 """
 from __future__ import annotations
 
@@ -297,7 +299,8 @@ class _Run:
             if settings["noise"] else 0
         self.fingerprint = json.loads(json.dumps({
             "swarmvec": __version__, "overrides": problem.overrides, "space": sp.describe(),
-            **{k: settings[k] for k in ("objective", "popsize", "trials", "generations", "seed",
+            # not the number of generations: a finished run can be continued with more
+            **{k: settings[k] for k in ("objective", "popsize", "trials", "seed",
                                         "sigma0", "validation_trials", "noise")},
             "targets": problem.targets}, default=str))
         self.rows: list[dict] = []
@@ -314,7 +317,7 @@ class _Run:
             "popsize": s["popsize"], "integer_variables": np.flatnonzero(sp.integer).tolist(),
             "randn": lambda *shape: gen.standard_normal(shape),
             "verbose": -9, "verb_disp": 0, "verb_log": 0,
-            "maxiter": s["generations"], "tolfun": 0, "tolfunhist": 0, "tolfunrel": 0,
+            "maxiter": 10 ** 9, "tolfun": 0, "tolfunhist": 0, "tolfunrel": 0,
             "tolflatfitness": 10 ** 9, "tolstagnation": 10 ** 9,
         }
         es = cma.CMAEvolutionStrategy(sp.x0.tolist(), s["sigma0"], opts)
@@ -434,10 +437,15 @@ class _Run:
             raise ConfigError(f"out={out}: holds an optimisation with other settings (it differs in "
                               f"{', '.join(diff) or 'its format'}); resume it with the same "
                               f"settings or give a new directory")
-        if state.get("status") == "done":
-            raise ConfigError(f"out={out}: already holds a finished optimisation; give a new "
-                              f"directory")
         done = int(state.get("generations_done", 0))
+        G = self.s["generations"]
+        if done > G:
+            raise ConfigError(f"out={out}: holds {done} generations already; give generations >= "
+                              f"{done} to continue it, or a new directory")
+        if state.get("status") == "done" and (done == G or state.get("stop")):
+            why = f" (pycma stopped it: {', '.join(state['stop'])})" if state.get("stop") else ""
+            raise ConfigError(f"out={out}: already holds a finished optimisation{why}; give more "
+                              f"generations to continue it, or a new directory")
         if done == 0:
             return 0
         try:
@@ -482,6 +490,7 @@ class _Run:
         cma = require_cma()
         return {
             "format": FORMAT, "status": status, "fingerprint": self.fingerprint,
+            "generations": s["generations"],
             "command": self.argv, "started_utc": self.started.isoformat(timespec="seconds"),
             "versions": {"swarmvec": __version__, "cma": cma.__version__, "numpy": np.__version__},
             "git": git_commit(),
@@ -653,7 +662,8 @@ def help_text() -> str:
         "candidate x grid point x trial, the same trial seeds for every candidate), fresh seeds",
         "each generation, then the recommended point, the start and the best sample on held-out",
         "seeds. Writes generations.parquet, best.yaml, validation.csv/.txt, convergence.png and",
-        "optimize.json to out/; the same command with the same out resumes an interrupted run.",
+        "optimize.json to out/; the same command with the same out resumes an interrupted run",
+        "(and a larger generations= continues a finished one).",
         "",
         "settings (KEY=default):",
         "  search=...           {key:[low,high], ...} (Hydra dict syntax) or a YAML file of it;",

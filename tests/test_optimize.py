@@ -347,7 +347,15 @@ def test_resume_after_interruption_continues_identically(tmp_path):
     assert again.best == whole.best
 
 
-def test_interrupted_in_the_first_generation_leaves_nothing(tmp_path):
+def test_a_finished_run_continued_equals_a_longer_run(tmp_path):
+    _run(tmp_path, "long", generations=5)
+    _run(tmp_path, "grown", generations=3)
+    _run(tmp_path, "grown", generations=5)
+    for f in ("generations.parquet", "best.yaml", "validation.csv"):
+        assert (tmp_path / "grown" / f).read_bytes() == (tmp_path / "long" / f).read_bytes(), f
+
+
+def test_interrupt_keeps_saved_generations_and_nothing_before_the_first(tmp_path):
     def stop(g):
         raise KeyboardInterrupt
     with pytest.raises(KeyboardInterrupt) as e:
@@ -366,6 +374,8 @@ def test_resume_refuses_other_settings_and_finished_runs(tmp_path):
     _run(tmp_path, "a", generations=2)
     with pytest.raises(ConfigError, match="already holds a finished optimisation"):
         _run(tmp_path, "a", generations=2)
+    with pytest.raises(ConfigError, match="holds 2 generations already"):
+        _run(tmp_path, "a", generations=1)
 
     def stop(g):
         raise KeyboardInterrupt
