@@ -437,6 +437,8 @@ class _Run:
             raise ConfigError(f"out={out}: holds an optimisation with other settings (it differs in "
                               f"{', '.join(diff) or 'its format'}); resume it with the same "
                               f"settings or give a new directory")
+        for tmp in out.glob(".*.tmp-*"):          # writes a kill cut short
+            tmp.unlink(missing_ok=True)
         done = int(state.get("generations_done", 0))
         G = self.s["generations"]
         if done > G:

@@ -409,9 +409,11 @@ def test_resume_after_kill_9_is_bit_identical(tmp_path):
     proc.wait(timeout=30)
     state = json.loads((cut / "optimize.json").read_text())
     assert state["status"] == "running" and 3 <= state["generations_done"] < 8
+    (cut / ".generations.parquet.tmp-99999").write_bytes(b"half a file")   # as a kill leaves
     subprocess.run(script + [str(cut), "8"], env=env, check=True, timeout=300)
     for f in ("generations.parquet", "best.yaml", "validation.csv"):
         assert (cut / f).read_bytes() == (tmp_path / "whole" / f).read_bytes(), f
+    assert not [p.name for p in cut.iterdir() if p.name.startswith(".")]
 
 
 # ---- the command: bad input -------------------------------------------------------------
