@@ -58,8 +58,9 @@ two seed blocks as noise and widens the search more than needed.
 
 Outputs in out/ (each written atomically: temp file, fsync, rename):
   generations.parquet  every candidate evaluated: generation, role (sample | mean |
-                       reeval), index, every searched key's value (rounded for ints) and
-                       its raw pycma coordinate (raw.KEY), score, per-point metrics
+                       reeval), index (the sample's; -1: the mean), every searched
+                       key's value (rounded for ints) and its raw pycma coordinate
+                       (raw.KEY), score, per-point metrics
                        (pJ.METRIC, J = the grid point, names in optimize.json), master_seed,
                        trial_first, trial_count (trial k's seed is
                        rng.derive_trial_seed(master_seed, k)), sigma (pycma's step size
