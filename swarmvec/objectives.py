@@ -25,8 +25,10 @@ every point):
               Only the target's standard error is used, so that a candidate cannot lower D
               by being noisier. A point with no successful trial has no means: each of
               its mean terms counts as z = 10. D is a sum of squared standardised
-              differences: about the number of terms when the simulator matches the
-              targets within their sampling error.
+              differences: if the simulator matched the truth behind the targets, each
+              term would average 1 + n_target / n_simulated (the simulator's own sampling
+              error adds to the target's), e.g. ~18 for the thesis's 12 terms at 50
+              simulated trials per point.
 
 Per point the metrics recorded for every candidate are POINT_METRICS.
 """
