@@ -4,12 +4,16 @@
     python experiments/study_calibrate.py --size reduced     # a few minutes: checks the pipeline
     python experiments/study_calibrate.py --size timing      # one full-size generation
 
-CMA-ES (swarmvec.optimize, objective=fit) searches the constants the thesis does not give
-and that conf/ marks as calibrated (the motor resistance, the walk's persistence, the alpha
-windows, the recruitment wait) over the thesis grid prey_mass=3,4.5 x recruit=on,off,
-minimising the discrepancy D from the thesis's mean and sd of transport time and path
-length and its success counts (swarmvec.objectives: a sum of squared standardised
-differences, the thesis's sd/sqrt(n) and binomial sd as the scales). The recommendation is
+CMA-ES (swarmvec.optimize, objective=fit) searches the behaviour constants the thesis does
+not give (the walk's persistence, the alpha windows of Fig. 3.3, the free-spot test, the
+slide towards alpha = 0, the recruitment wait) over the thesis grid prey_mass=3,4.5 x
+recruit=on,off, minimising the discrepancy D from the thesis's mean and sd of transport
+time and path length and its success counts (swarmvec.objectives: a sum of squared
+standardised differences, the thesis's sd/sqrt(n) and binomial sd as the scales), plus
+the straightness bounds of Fig. 4.1 (objectives.straightness_bounds: the prey touches a
+wall in at most 10 % of the trials, the median largest distance from the start-nest line
+is at most 1 m). The motor and body constants are physical choices, not fitted (conf/robot:
+one robot cannot move either prey, the 4.5 kg prey needs three). The recommendation is
 then compared with the current conf/ on held-out seeds, and both are checked against the
 acceptance bands of experiments/calibrate.py.
 
@@ -45,13 +49,21 @@ import studies  # noqa: E402
 
 GRID = ["prey_mass=3,4.5", "recruit=on,off"]
 SEARCH = {
-    "robot.motor.resistance_ohm": [15, 35],               # stall push, hence transport speed
     "controller.walk.turn_rate_hz": [0.05, 0.8],          # search persistence
     "controller.walk.turn_sigma_deg": [20, 90],
-    "controller.prepare.alpha_behind_deg": [20, 70],      # behind the prey
-    "controller.transport.alpha_realign_deg": [60, 120],  # give up pushing
-    "controller.recruitment.wait_timeout_s": [5, 60],     # a lone robot waits this long
+    "controller.prepare.alpha_behind_deg": [15, 50],      # behind the prey (Fig. 3.3a)
+    "controller.prepare.free_dist_m": [0.4, 0.9],         # a free spot (Fig. 3.3b)
+    "controller.prepare.free_angle_deg": [20, 70],
+    "controller.transport.alpha_realign_deg": [40, 90],   # give up pushing
+    "controller.transport.slide_gain": [0.0, 0.6],        # slide round the rim towards alpha = 0
+    "controller.recruitment.wait_timeout_s": [5, 40],     # a lone robot waits this long
 }
+
+
+def targets(trials: int) -> list[dict]:
+    """The thesis's tables and success counts, and the straightness bounds, per point."""
+    bounds = O.straightness_bounds(trials)
+    return [{**row, **bounds} for row in O.thesis_targets()]
 SIZES = {"full": dict(popsize=10, trials=25, generations=20, validation_trials=100),
          "reduced": dict(popsize=4, trials=3, generations=2, validation_trials=6),
          # one full-size generation, to time it
@@ -79,7 +91,7 @@ def run(out: Path, size: str, seed: int, quiet: bool) -> str:
         res = opt.load(out)
     else:
         res = opt.optimize(GRID, search=SEARCH, objective="fit", seed=seed, out=out, quiet=quiet,
-                           **SIZES[size])
+                           targets=targets(SIZES[size]["trials"]), **SIZES[size])
     wall = res.manifest["generation_wall_s"]
     lines = [f"study_calibrate: size={size} seed={seed} ({SIZES[size]})",
              f"{len(wall)} generations, median {sorted(wall)[len(wall) // 2]:.1f} s per generation, "

@@ -29,6 +29,12 @@ every point):
               term would average 1 + n_target / n_simulated (the simulator's own sampling
               error adds to the target's), e.g. ~18 for the thesis's 12 terms at 50
               simulated trials per point.
+              A bound is a one-sided term, {at_most: b, scale: s, stat: mean | median},
+              on any per-trial column over all of a point's trials (a bool column's mean is
+              a rate):  z = max(stat - b, 0) / s,  zero while the bound holds. E.g. the
+              straightness targets of `straightness_bounds`: the share of trials in which
+              the prey touches a wall and the median of their largest distance from the
+              start-nest line.
 
 Per point the metrics recorded for every candidate are POINT_METRICS.
 """
@@ -49,9 +55,11 @@ FAILED_EFFICIENCY = 2.0
 MISSING_Z = 10.0
 MEAN_METRICS = ("transport_time_s", "path_length_m", "path_efficiency")
 POINT_METRICS = ("n_trials", "n_success", "success_rate", "time_score_s", "transport_time_mean_s",
-                 "path_length_mean_m", "path_efficiency_mean")
+                 "path_length_mean_m", "path_efficiency_mean", "wall_touched_rate",
+                 "line_dev_median_m")
 TRIAL_COLUMNS = ("point", "trial", "seed", "success", "transport_time_s", "time_limit_s",
-                 "path_length_m", "path_efficiency")
+                 "path_length_m", "path_efficiency", "wall_touched", "line_dev_max_m")
+BOUND_STATS = ("mean", "median")
 
 
 def trial_values(trials: pd.DataFrame, objective: str) -> np.ndarray:
@@ -79,6 +87,11 @@ def point_metrics(trials: pd.DataFrame) -> dict:
         "transport_time_mean_s": _mean(good["transport_time_s"]),
         "path_length_mean_m": _mean(good["path_length_m"]),
         "path_efficiency_mean": _mean(good["path_efficiency"]),
+        # straightness (NaN for a runner that does not report it)
+        "wall_touched_rate": _mean(trials["wall_touched"].astype(np.float64))
+        if "wall_touched" in trials else math.nan,
+        "line_dev_median_m": float(trials["line_dev_max_m"].median())
+        if "line_dev_max_m" in trials and len(trials) else math.nan,
     }
 
 
@@ -107,6 +120,10 @@ def z_scores(trials: pd.DataFrame, target: dict) -> dict[str, float]:
             k, n = t["k"], t["n"]
             q = (k + 0.5) / (n + 1.0)
             out[name] = (float(ok.mean()) - k / n) / math.sqrt(q * (1.0 - q) / n)
+        elif "at_most" in t:
+            col = trials[name].to_numpy(dtype=np.float64)
+            stat = float(np.median(col) if t.get("stat", "mean") == "median" else col.mean())
+            out[name] = max(stat - t["at_most"], 0.0) / t["scale"]
         else:
             sim = trials.loc[ok, name].to_numpy(dtype=np.float64)
             out[name] = (float(sim.mean()) - t["mean"]) / (t["sd"] / math.sqrt(t["n"])) \
@@ -137,6 +154,15 @@ def thesis_targets() -> list[dict]:
             "success": {"k": k_half, "n": n_half},
         })
     return rows
+
+
+def straightness_bounds(trials_per_point: int) -> dict:
+    """Bounds for straight paths (thesis Fig. 4.1): the prey's rim touches a wall in at most
+    10 % of the trials (scale: the binomial sd of that share over the point's trials), and
+    the median of the trials' largest distance from the start-nest line is at most 1 m
+    (scale 0.1 m). Entries to add to a target table's points."""
+    return {"wall_touched": {"at_most": 0.10, "scale": math.sqrt(0.1 * 0.9 / trials_per_point)},
+            "line_dev_max_m": {"at_most": 1.0, "scale": 0.1, "stat": "median"}}
 
 
 def load_targets(spec) -> list[dict]:
@@ -172,7 +198,13 @@ def _check_entry(i: int, e) -> dict:
         raise ConfigError(f"{where}: no target metric; give any of "
                           f"{', '.join(MEAN_METRICS)}, success")
     for name, t in metrics.items():
-        if name == "success":
+        if isinstance(t, dict) and "at_most" in t:
+            if not (_real(t.get("at_most")) and _real(t.get("scale")) and t["scale"] > 0
+                    and t.get("stat", "mean") in BOUND_STATS and name in TRIAL_COLUMNS):
+                cols = [c for c in TRIAL_COLUMNS if c not in ("point", "trial", "seed")]
+                raise ConfigError(f"{where}.{name}: a bound must be {{at_most: number, scale: "
+                                  f"number > 0, stat: mean|median}} on one of {', '.join(cols)}")
+        elif name == "success":
             if not (isinstance(t, dict) and _whole(t.get("k")) and _whole(t.get("n"))
                     and 0 <= t["k"] <= t["n"] and t["n"] >= 1):
                 raise ConfigError(f"{where}.success: must be {{k: successes, n: trials}} with "
@@ -378,6 +410,10 @@ def _fit_point(t: pd.DataFrame, target: dict, R: np.ndarray) -> np.ndarray:
             k, n = tg["k"], tg["n"]
             q = (k + 0.5) / (n + 1.0)
             z = (ok.mean(axis=1) - k / n) / math.sqrt(q * (1.0 - q) / n)
+        elif "at_most" in tg:
+            x = t[name].to_numpy(dtype=np.float64)[R]
+            stat = np.median(x, axis=1) if tg.get("stat", "mean") == "median" else x.mean(axis=1)
+            z = np.maximum(stat - tg["at_most"], 0.0) / tg["scale"]
         else:
             x = np.nan_to_num(t[name].to_numpy(dtype=np.float64))[R]
             cnt = ok.sum(axis=1)

@@ -55,7 +55,11 @@ def runner(cfgs, trial_ids, master_seed, sleep_s: float = 0.0):
         rows.append({"point": c, "trial": k, "seed": seed, "success": bool(ok),
                      "transport_time_s": t if ok else np.nan, "time_limit_s": limit,
                      "path_length_m": 11.27 * (1 + 0.001 * abs(a - 37)),
-                     "path_efficiency": 1 + 0.001 * abs(a - 37)})
+                     "path_efficiency": 1 + 0.001 * abs(a - 37),
+                     # straightness: the wall is touched (and the path strays) more the
+                     # further alpha is from 30
+                     "wall_touched": bool(common.uniform() < min(abs(a - 30) / 40, 1.0)),
+                     "line_dev_max_m": 0.5 + 0.05 * abs(a - 30) + 0.1 * common.uniform()})
     if sleep_s:
         time.sleep(sleep_s)
     return pd.DataFrame(rows)

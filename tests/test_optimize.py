@@ -124,6 +124,27 @@ def test_fit_discrepancy_by_hand():
     assert O.z_scores(none, target)["transport_time_s"] == O.MISSING_Z
 
 
+def test_bounds_are_one_sided_and_agree_with_the_bootstrap_form():
+    t = _trials([180.0, 200.0, 220.0, np.nan])
+    t["wall_touched"] = [True, False, False, False]            # a share of 0.25
+    t["line_dev_max_m"] = [0.5, 0.9, 1.4, 3.0]                 # median 1.15
+    bounds = O.straightness_bounds(4)
+    z = O.z_scores(t, bounds)
+    assert z["wall_touched"] == pytest.approx((0.25 - 0.10) / math.sqrt(0.09 / 4))
+    assert z["line_dev_max_m"] == pytest.approx((1.15 - 1.0) / 0.1)
+    # within the bounds: no cost at all
+    t["wall_touched"] = False
+    t["line_dev_max_m"] = [0.2, 0.4, 0.6, 3.0]
+    assert O.z_scores(t, bounds) == {"wall_touched": 0.0, "line_dev_max_m": 0.0}
+    # the resampled form (validation's bootstrap) gives the same at the identity resample
+    t["line_dev_max_m"] = [0.5, 0.9, 1.4, 3.0]
+    target = {**bounds, "transport_time_s": {"mean": 186.7, "sd": 25.6, "n": 24}}
+    got = O._fit_point(t, target, np.arange(4)[None, :])[0]
+    assert got == pytest.approx(O.discrepancy([t], [target]))
+    with pytest.raises(ConfigError, match="a bound must be"):
+        O.load_targets([{"match": {"prey_mass": 3.0}, "wall_touched": {"at_most": 0.1}}])
+
+
 def test_thesis_targets_and_matching(cfg):
     table = O.thesis_targets()
     assert len(table) == 4
