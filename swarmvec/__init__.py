@@ -1,6 +1,13 @@
 """swarmvec: a vectorised batch-experiment engine for swarm-robot collective transport."""
 __version__ = "0.1.0"
 
-from .api import run  # noqa: E402  (after __version__, which api's imports read)
-
 __all__ = ["run", "__version__"]
+
+
+def __getattr__(name: str):
+    # swarmvec.run is imported on first use, so that reading results (swarmvec.analysis,
+    # plots, view) does not import the engine, Numba or Hydra
+    if name == "run":
+        from .api import run
+        return run
+    raise AttributeError(f"module 'swarmvec' has no attribute {name!r}")

@@ -1,13 +1,27 @@
-"""Reading a results directory and summarising it in the layout of the thesis's
-Tables 4.3 (path) and 4.4 (transport time), with the thesis's numbers beside ours.
+"""Reading a results directory and the statistics a reviewer asks of it:
+
+- `summary(trials)`: one row per grid point in the layout of the thesis's Tables 4.3 (path)
+  and 4.4 (transport time), with 95 % intervals (Wilson for success rates, Student t for
+  means) and the thesis's numbers beside ours where the set-up matches;
+- `paired_effect(trials, key)`: what changing one swept key does, paired by trial seed
+  (trial k of every grid point starts alike), with a t interval and the Vargha-Delaney A;
+  `recruit_effect` is that for recruitment;
+- `by_key(trials, key)`: the summary along one swept key (what `--by KEY` prints and plots);
+- `adequacy(trials)`: have I run enough trials? Interval half-widths over nested subsets
+  of the trials, the comparisons at half and all of the trials, and the trials a target
+  width needs.
 
     trials, traj = load("results/my-run")
     print(format_summary(summary(trials)))
 
-`python -m swarmvec.analysis OUT` prints the same table.
+    python -m swarmvec.analysis OUT [--by KEY] [--adequacy] [--format png|pdf|svg] [--dpi N]
+
+Light by design: pandas, NumPy and pyarrow only (no Numba, no Hydra), so a notebook or a
+machine without the engine's compiler reads results quickly.
 """
 from __future__ import annotations
 
+import argparse
 import math
 import sys
 from pathlib import Path
@@ -15,11 +29,13 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import io
-from .io import ResultsError
-from .tables import ID_COLUMNS, METRIC_COLUMNS, OCC_COLUMNS
+from . import io, stats
+from .columns import ID_COLUMNS, OCC_PREFIX, TRIAL_METRICS
+from .errors import ResultsError
 
-# SPEC section 4 (thesis Tables 4.3, 4.4, section 4.3.1), keyed by (prey mass kg, recruit)
+PROG = "python -m swarmvec.analysis"
+
+# the thesis's Tables 4.3 and 4.4 (and its section 4.3.1), keyed by (prey mass kg, recruit)
 THESIS = {
     (3.0, True): dict(path_length_mean_m=13.068, path_length_sd_m=0.67, path_efficiency=1.159,
                       transport_time_mean_s=186.7, transport_time_sd_s=25.6,
@@ -43,6 +59,10 @@ REQUIRED_TRAJ = ["point", "trial", "t_s", "prey_x", "prey_y", "prey_speed"]
 STAT_COLUMNS = ["n_trials", "n_success", "success_rate", "path_length_mean_m", "path_length_sd_m",
                 "path_efficiency", "transport_time_mean_s", "transport_time_sd_s",
                 "transport_time_min_s", "transport_time_max_s"]
+# 95 % intervals (stats.CONFIDENCE): Wilson for the rate, Student t for the means
+CI_COLUMNS = ["success_ci_lo", "success_ci_hi", "path_length_ci_lo_m", "path_length_ci_hi_m",
+              "path_efficiency_ci_lo", "path_efficiency_ci_hi", "transport_time_ci_lo_s",
+              "transport_time_ci_hi_s"]
 
 
 # ---- loading ----------------------------------------------------------------------------
@@ -85,12 +105,18 @@ def load_manifest(out: str | Path) -> dict:
     return io.read_json(Path(out) / io.MANIFEST)
 
 
+
 # ---- the summary ------------------------------------------------------------------------
 
 def grid_columns(trials: pd.DataFrame) -> list[str]:
     """The grid columns of a trials table: everything that is not an id or a metric."""
-    known = set(ID_COLUMNS) | set(METRIC_COLUMNS) | set(OCC_COLUMNS)
-    return [c for c in trials.columns if c not in known]
+    known = set(ID_COLUMNS) | set(TRIAL_METRICS)
+    return [c for c in trials.columns if c not in known and not c.startswith(OCC_PREFIX)]
+
+
+def varying_columns(trials: pd.DataFrame) -> list[str]:
+    """The grid columns that take more than one value in `trials` (the swept keys)."""
+    return [c for c in grid_columns(trials) if trials[c].nunique(dropna=False) > 1]
 
 
 def _sd(x: pd.Series) -> float:
@@ -108,31 +134,45 @@ def _thesis_row(row: dict) -> dict | None:
             return None
     k, n = THESIS_SUCCESS[mass]
     ref = dict(THESIS[(mass, bool(row["recruit"]))])
-    return {"success": f"{k}/{n}", "success_rate": k / n, **ref}
+    lo, hi = stats.wilson(k, n)
+    return {"success": f"{k}/{n}", "success_rate": k / n, "success_ci_lo": lo,
+            "success_ci_hi": hi, **ref}
 
 
-def summary(trials: pd.DataFrame) -> pd.DataFrame:
-    """One row per grid point: success count/total and rate; over the successful trials,
-    path length mean and sd, path efficiency (mean), transport time mean, sd, min and max
-    (thesis Tables 4.3, 4.4); `thesis_*` columns hold the thesis's numbers where the point
-    matches its set-up (3 or 4.5 kg, recruitment on or off, 5 robots), else NaN."""
+def _point_stats(g: pd.DataFrame, confidence: float) -> dict:
+    """The statistics of one grid point's trials (see `summary`)."""
+    ok = g[g["success"].astype(bool)]
+    k, n = len(ok), len(g)
+    lo, hi = stats.wilson(k, n, confidence) if n else (math.nan, math.nan)
+    row = {"n_trials": n, "n_success": k, "success_rate": k / n if n else math.nan,
+           "success_ci_lo": lo, "success_ci_hi": hi,
+           "path_length_sd_m": _sd(ok["path_length_m"]),
+           "transport_time_sd_s": _sd(ok["transport_time_s"]),
+           "transport_time_min_s": ok["transport_time_s"].min(),
+           "transport_time_max_s": ok["transport_time_s"].max()}
+    for col, name, unit in (("path_length_m", "path_length", "_m"),
+                            ("path_efficiency", "path_efficiency", ""),
+                            ("transport_time_s", "transport_time", "_s")):
+        _, mean, lo, hi = stats.mean_ci(ok[col], confidence)
+        key = "path_efficiency" if name == "path_efficiency" else f"{name}_mean{unit}"
+        row.update({key: mean, f"{name}_ci_lo{unit}": lo, f"{name}_ci_hi{unit}": hi})
+    return row
+
+
+def summary(trials: pd.DataFrame, confidence: float = stats.CONFIDENCE) -> pd.DataFrame:
+    """One row per grid point: success count/total and rate with its Wilson interval; over
+    the successful trials, path length mean and sd, path efficiency (mean), transport time
+    mean, sd, min and max (thesis Tables 4.3, 4.4), each mean with its Student t interval
+    (`*_ci_lo*`, `*_ci_hi*`, at `confidence`); `thesis_*` columns hold the thesis's numbers
+    where the point matches its set-up (3 or 4.5 kg, recruitment on or off, 5 robots),
+    else NaN (`thesis_success`: "48/50" or missing)."""
     grid = grid_columns(trials)
     rows = []
     for point, g in trials.groupby("point", sort=True):
-        ok = g[g["success"].astype(bool)]
-        row = {"point": int(point), **{c: g[c].iloc[0] for c in grid}}
-        row.update({
-            "n_trials": len(g), "n_success": int(len(ok)), "success_rate": len(ok) / len(g),
-            "path_length_mean_m": ok["path_length_m"].mean(), "path_length_sd_m": _sd(ok["path_length_m"]),
-            "path_efficiency": ok["path_efficiency"].mean(),
-            "transport_time_mean_s": ok["transport_time_s"].mean(),
-            "transport_time_sd_s": _sd(ok["transport_time_s"]),
-            "transport_time_min_s": ok["transport_time_s"].min(),
-            "transport_time_max_s": ok["transport_time_s"].max(),
-        })
+        row = {"point": int(point), **{c: g[c].iloc[0] for c in grid}, **_point_stats(g, confidence)}
         ref = _thesis_row(row)
         row["thesis_success"] = ref["success"] if ref else None
-        for c in STAT_COLUMNS[2:]:
+        for c in STAT_COLUMNS[2:] + ["success_ci_lo", "success_ci_hi"]:
             row[f"thesis_{c}"] = ref[c] if ref and c in ref else math.nan
         rows.append(row)
     df = pd.DataFrame(rows)
@@ -141,34 +181,98 @@ def summary(trials: pd.DataFrame) -> pd.DataFrame:
     return df
 
 
-def recruit_effect(trials: pd.DataFrame) -> pd.DataFrame:
-    """The effect of recruitment, paired by trial: trial k of every grid point has the
-    same seed (same start poses and noise draws, rng.derive_trial_seed), so for each
-    setting of the other grid keys where recruit takes both values, trial k with
-    recruitment is compared with trial k without. One row per such setting: pairs in
-    which both transported the prey, mean and sd of the time difference (on - off, s),
-    a normal-approximation 95 % interval of the mean, and the success counts."""
-    if "recruit" not in trials or trials["recruit"].nunique() < 2:
+# ---- effects of a swept key, paired by trial seed ----------------------------------------
+
+def _longest(t: pd.Series) -> np.ndarray:
+    """Transport times with never-transported trials as +inf (slower than any that was)."""
+    return np.where(np.isnan(t.to_numpy(np.float64)), np.inf, t.to_numpy(np.float64))
+
+
+def paired_effect(trials: pd.DataFrame, key: str, metric: str = "transport_time_s",
+                  confidence: float = stats.CONFIDENCE) -> pd.DataFrame:
+    """What changing `key` from one value to the next (in sorted order) does, for every
+    setting of the other grid keys. Trial k of every grid point has the same seed (same
+    start poses and noise draws, rng.derive_trial_seed), so trial k at one value is paired
+    with trial k at the next: one row per (setting, neighbouring values) with
+
+      n_trials, n_pairs        trials at both values; pairs where both have a finite `metric`
+      diff_mean, diff_sd       of metric(to) - metric(from) over those pairs
+      diff_ci_lo, diff_ci_hi   Student t interval of the mean difference (n_pairs - 1 df)
+      success_from, success_to successes (within the time limit) among the n_trials
+      a_slower                 Vargha-Delaney A = P(a trial at `to` takes longer than one
+                               at `from`), never-transported trials counted as slowest
+      a_magnitude              negligible | small | medium | large (Vargha and Delaney)
+
+    Empty when `key` takes fewer than two values."""
+    if key not in trials or trials[key].nunique() < 2:
         return pd.DataFrame()
-    others = [c for c in grid_columns(trials) if c != "recruit"]
+    others = [c for c in grid_columns(trials) if c != key]
     rows = []
-    for key, g in (trials.groupby(others, sort=True) if others else [((), trials)]):
-        on = g[g["recruit"].astype(bool)].set_index("trial")
-        off = g[~g["recruit"].astype(bool)].set_index("trial")
-        both = on.index.intersection(off.index)
-        if len(both) == 0:
-            continue
-        d = (on.loc[both, "transport_time_s"] - off.loc[both, "transport_time_s"]).dropna()
-        sd = _sd(d)
-        half = 1.96 * sd / math.sqrt(len(d)) if len(d) > 1 else math.nan
-        key = key if isinstance(key, tuple) else (key,)
-        rows.append({**dict(zip(others, key)), "n_pairs": len(d),
-                     "time_diff_mean_s": d.mean() if len(d) else math.nan, "time_diff_sd_s": sd,
-                     "time_diff_ci95_lo_s": d.mean() - half if len(d) else math.nan,
-                     "time_diff_ci95_hi_s": d.mean() + half if len(d) else math.nan,
-                     "success_on": int(on.loc[both, "success"].sum()),
-                     "success_off": int(off.loc[both, "success"].sum()), "n_trials": len(both)})
+    groups = trials.groupby(others, sort=True, dropna=False) if others else [((), trials)]
+    for setting, g in groups:
+        setting = setting if isinstance(setting, tuple) else (setting,)
+        values = sorted(g[key].unique())
+        for a, b in zip(values, values[1:]):
+            ga = g[g[key] == a].set_index("trial")
+            gb = g[g[key] == b].set_index("trial")
+            both = ga.index.intersection(gb.index)
+            if len(both) == 0:
+                continue
+            d = (gb.loc[both, metric] - ga.loc[both, metric]).dropna()
+            n, mean, lo, hi = stats.mean_ci(d, confidence)
+            A = stats.vargha_delaney(_longest(gb.loc[both, metric]), _longest(ga.loc[both, metric]))
+            rows.append({**dict(zip(others, setting)), "key": key, "from": a, "to": b,
+                         "n_trials": len(both), "n_pairs": n, "diff_mean": mean, "diff_sd": _sd(d),
+                         "diff_ci_lo": lo, "diff_ci_hi": hi,
+                         "success_from": int(ga.loc[both, "success"].sum()),
+                         "success_to": int(gb.loc[both, "success"].sum()),
+                         "a_slower": A, "a_magnitude": stats.a_magnitude(A)})
     return pd.DataFrame(rows)
+
+
+PAIRED_COLUMNS = ["key", "from", "to", "n_trials", "n_pairs", "diff_mean", "diff_sd", "diff_ci_lo",
+                  "diff_ci_hi", "success_from", "success_to", "a_slower", "a_magnitude"]
+
+
+def recruit_effect(trials: pd.DataFrame, confidence: float = stats.CONFIDENCE) -> pd.DataFrame:
+    """The effect of recruitment on the transport time: `paired_effect` of `recruit` (time
+    with - without), one row per setting of the other grid keys, in the columns
+    n_pairs, time_diff_mean_s, time_diff_sd_s, time_diff_ci95_lo_s, time_diff_ci95_hi_s
+    (Student t), success_on, success_off, n_trials, a_slower, a_magnitude."""
+    e = paired_effect(trials, "recruit", confidence=confidence)
+    if e.empty:
+        return e
+    e = e.rename(columns={"diff_mean": "time_diff_mean_s", "diff_sd": "time_diff_sd_s",
+                          "diff_ci_lo": "time_diff_ci95_lo_s", "diff_ci_hi": "time_diff_ci95_hi_s",
+                          "success_from": "success_off", "success_to": "success_on"})
+    return e.drop(columns=["key", "from", "to"])
+
+
+RECRUIT_EFFECT_COLUMNS = ["n_pairs", "time_diff_mean_s", "time_diff_sd_s", "time_diff_ci95_lo_s",
+                          "time_diff_ci95_hi_s", "success_on", "success_off", "n_trials",
+                          "a_slower", "a_magnitude"]
+
+
+def point_label(row, cols: list[str]) -> str:
+    """A grid point in words for figures and lists: '3 kg, with recruitment, n_robots=8'."""
+    parts = []
+    for c in cols:
+        v = row[c]
+        if c == "prey_mass":
+            parts.append(f"{v:g} kg")
+        elif c == "recruit":
+            parts.append("with recruitment" if v else "without recruitment")
+        else:
+            parts.append(_kv(c, v))
+    return ", ".join(parts)
+
+
+def _where(r: pd.Series, cols) -> str:
+    return ", ".join(_kv(c, r[c]) for c in cols)
+
+
+def _kv(c: str, v) -> str:
+    return f"{c}={v:g}" if isinstance(v, float) else f"{c}={v}"
 
 
 def format_recruit_effect(e: pd.DataFrame) -> str:
@@ -176,76 +280,280 @@ def format_recruit_effect(e: pd.DataFrame) -> str:
     if e.empty:
         return ""
     lines = ["Recruitment effect, paired by trial seed (time with - without, over trials "
-             "transported in both):"]
+             "transported in both; 95 % t interval; A = P(slower with recruitment)):"]
     for _, r in e.iterrows():
-        where = ", ".join(f"{c}={r[c]:g}" if isinstance(r[c], float) else f"{c}={r[c]}"
-                          for c in e.columns if c not in RECRUIT_EFFECT_COLUMNS)
+        where = _where(r, [c for c in e.columns if c not in RECRUIT_EFFECT_COLUMNS])
         lines.append(f"  {where}: {_f(r['time_diff_mean_s'], '+.1f')} s "
                      f"[95 % CI {_f(r['time_diff_ci95_lo_s'], '+.1f')}, "
                      f"{_f(r['time_diff_ci95_hi_s'], '+.1f')}] over {int(r['n_pairs'])} pairs; "
+                     f"A = {_f(r['a_slower'], '.2f')} ({r['a_magnitude']}); "
                      f"success {int(r['success_on'])}/{int(r['n_trials'])} with, "
                      f"{int(r['success_off'])}/{int(r['n_trials'])} without")
     return "\n".join(lines)
 
 
-RECRUIT_EFFECT_COLUMNS = ["n_pairs", "time_diff_mean_s", "time_diff_sd_s", "time_diff_ci95_lo_s",
-                          "time_diff_ci95_hi_s", "success_on", "success_off", "n_trials"]
+# ---- text helpers ------------------------------------------------------------------------
+
+def _missing(x) -> bool:
+    return x is None or (isinstance(x, float) and math.isnan(x))
 
 
 def _f(x, fmt: str) -> str:
-    return "-" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, fmt)
+    return "-" if _missing(x) else format(x, fmt)
 
 
 def _pm(mean, sd, fmt: str) -> str:
-    if mean is None or (isinstance(mean, float) and math.isnan(mean)):
+    if _missing(mean):
         return "-"
     return f"{mean:{fmt}} ± {_f(sd, fmt)}"
 
 
+def _ci(lo, hi, fmt: str, scale: float = 1.0, unit: str = "") -> str:
+    if _missing(lo) or _missing(hi):
+        return "-"
+    if unit:
+        return f"{lo * scale:{fmt}}–{hi * scale:{fmt}}{unit}"
+    return f"[{lo * scale:{fmt}}, {hi * scale:{fmt}}]"
+
+
+def _table(rows: list[list[str]], heads: int = 2) -> list[str]:
+    """Left-aligned columns; a rule under the `heads` header rows."""
+    widths = [max(len(row[i]) for row in rows) for i in range(len(rows[0]))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in rows]
+    lines.insert(heads, "-" * len(max(lines, key=len)))
+    return lines
+
+
+def _strategy(recruit) -> str:
+    return "with recruitment" if bool(recruit) else "without recruitment"
+
+
+def summary_grid_columns(s: pd.DataFrame) -> list[str]:
+    """The grid columns of a summary (or by_key) table."""
+    known = set(STAT_COLUMNS) | set(CI_COLUMNS) | {"point"}
+    return [c for c in s.columns if c not in known and not c.startswith("thesis_")]
+
+
 def format_summary(s: pd.DataFrame) -> str:
-    """The summary as text: Tables 4.3 and 4.4 side by side, one line per grid point and,
-    where the point matches the thesis's set-up, a 'thesis' line under it."""
-    extra = [c for c in s.columns if c not in ("point", "prey_mass", "recruit") and
-             not c.startswith("thesis_") and c not in STAT_COLUMNS and s[c].nunique() > 1]
-    head1 = ["Prey mass", "Strategy", *extra, "Success", "Path length (m)", "Path", "Transport time (s)",
-             "", ""]
-    head2 = ["", "", *[""] * len(extra), "", "mean ± sd", "efficiency", "mean ± sd", "min", "max"]
+    """The summary as text: Tables 4.3 and 4.4 side by side with 95 % intervals, one line
+    per grid point and, where the point matches the thesis's set-up, a 'thesis' line under it."""
+    extra = [c for c in summary_grid_columns(s) if c not in ("prey_mass", "recruit")
+             and s[c].nunique() > 1]
+    head1 = ["Prey mass", "Strategy", *extra, "Success", "95 % CI", "Path length (m)", "Path",
+             "Transport time (s)", "", "", ""]
+    head2 = ["", "", *[""] * len(extra), "", "", "mean ± sd", "efficiency", "mean ± sd",
+             "95 % CI of mean", "min", "max"]
     body = []
     for _, r in s.iterrows():
-        strat = "with recruitment" if bool(r["recruit"]) else "without recruitment"
-        body.append([f"m = {r['prey_mass']:g} kg", strat, *[f"{c}={r[c]}" for c in extra],
+        body.append([f"m = {r['prey_mass']:g} kg", _strategy(r["recruit"]),
+                     *[_kv(c, r[c]) for c in extra],
                      f"{r['n_success']}/{r['n_trials']} ({100 * r['success_rate']:.0f}%)",
+                     _ci(r["success_ci_lo"], r["success_ci_hi"], ".0f", 100, "%"),
                      _pm(r["path_length_mean_m"], r["path_length_sd_m"], ".2f"),
                      _f(r["path_efficiency"], ".3f"),
                      _pm(r["transport_time_mean_s"], r["transport_time_sd_s"], ".1f"),
+                     _ci(r["transport_time_ci_lo_s"], r["transport_time_ci_hi_s"], ".1f"),
                      _f(r["transport_time_min_s"], ".1f"), _f(r["transport_time_max_s"], ".1f")])
-        if r.get("thesis_success"):
+        # pd.notna: pandas 3 stores a missing string as NaN, which is truthy
+        if pd.notna(r.get("thesis_success")):
             body.append(["", "  thesis", *[""] * len(extra),
                          f"{r['thesis_success']}* ({100 * r['thesis_success_rate']:.0f}%)",
+                         _ci(r["thesis_success_ci_lo"], r["thesis_success_ci_hi"], ".0f", 100, "%"),
                          _pm(r["thesis_path_length_mean_m"], r["thesis_path_length_sd_m"], ".3f"),
                          _f(r["thesis_path_efficiency"], ".3f"),
                          _pm(r["thesis_transport_time_mean_s"], r["thesis_transport_time_sd_s"], ".1f"),
-                         _f(r["thesis_transport_time_min_s"], ".1f"),
+                         "-", _f(r["thesis_transport_time_min_s"], ".1f"),
                          _f(r["thesis_transport_time_max_s"], ".1f")])
-    table = [head1, head2, *body]
-    widths = [max(len(row[i]) for row in table) for i in range(len(head1))]
-    lines = ["  ".join(c.ljust(w) for c, w in zip(row, widths)).rstrip() for row in table]
-    lines.insert(2, "-" * len(max(lines, key=len)))
     notes = ["Path length, efficiency and transport time over the successful trials "
-             "(transported within sim.time_limit_s_per_kg x prey mass)."]
+             "(transported within sim.time_limit_s_per_kg x prey mass).",
+             "95 % CI: Wilson score interval of the success rate; Student t interval of the "
+             "mean transport time."]
     if s["thesis_success"].notna().any():
         notes.append("* thesis: successes of 50 trials per prey mass, both strategies together "
                      "(thesis 4.3.1).")
-    return "\n".join(lines + [""] + notes)
+    return "\n".join(_table([head1, head2, *body]) + [""] + notes)
 
+
+# ---- one swept key -------------------------------------------------------------------------
+
+def check_key(trials: pd.DataFrame, key: str) -> None:
+    """ResultsError unless `key` is a grid column of `trials`, naming the ones it has."""
+    grid = grid_columns(trials)
+    if key not in grid:
+        swept = varying_columns(trials)
+        raise ResultsError(f"--by {key}: not a grid column of this run; its grid columns are "
+                           f"{', '.join(grid)}" + (f" (swept: {', '.join(swept)})" if swept else ""))
+
+
+def by_key(trials: pd.DataFrame, key: str, confidence: float = stats.CONFIDENCE) -> pd.DataFrame:
+    """The summary ordered along `key`: the other swept keys first (one series each), then
+    `key`; ResultsError when `key` is not a grid column."""
+    check_key(trials, key)
+    series = [c for c in varying_columns(trials) if c != key]
+    return summary(trials, confidence).sort_values([*series, key], kind="stable").reset_index(drop=True)
+
+
+def format_by_key(s: pd.DataFrame, key: str) -> str:
+    """by_key's table as text: success with its Wilson interval, mean transport time and
+    path efficiency with their t intervals, per value of `key`."""
+    series = [c for c in summary_grid_columns(s) if c != key and s[c].nunique() > 1]
+    rows = [[*series, key, "Success", "95 % CI", "Transport time (s)", "95 % CI",
+             "Path efficiency", "95 % CI"],
+            [*[""] * (len(series) + 1), "", "", "mean", "of mean", "mean", "of mean"]]
+    for _, r in s.iterrows():
+        rows.append([*[str(r[c]) for c in series], f"{r[key]}",
+                     f"{r['n_success']}/{r['n_trials']} ({100 * r['success_rate']:.0f}%)",
+                     _ci(r["success_ci_lo"], r["success_ci_hi"], ".0f", 100, "%"),
+                     _f(r["transport_time_mean_s"], ".1f"),
+                     _ci(r["transport_time_ci_lo_s"], r["transport_time_ci_hi_s"], ".1f"),
+                     _f(r["path_efficiency"], ".3f"),
+                     _ci(r["path_efficiency_ci_lo"], r["path_efficiency_ci_hi"], ".3f")])
+    return "\n".join([f"Along {key} (95 % CI: Wilson for success, Student t for the means over "
+                      f"successful trials):", *_table(rows)])
+
+
+# ---- have I run enough trials? ---------------------------------------------------------
+
+SUCCESS_TARGET = 0.05       # a success-rate interval of +-5 percentage points
+TIME_TARGET = 0.05          # a mean-time interval of +-5 % of the mean
+
+
+def _label(row, cols) -> str:
+    return ", ".join(_kv(c, row[c]) for c in cols) or "all trials"
+
+
+def adequacy(trials: pd.DataFrame, confidence: float = stats.CONFIDENCE) -> dict:
+    """Whether more trials would change the answer. Trial k's seed depends only on the
+    master seed and k, so a run's first n trials of each point are exactly the run with
+    trials=n: the estimates on nested subsets n = 5, 10, 20, ... show how the intervals
+    narrow as trials grow. Returns
+
+      growth       per point and n: success rate with its Wilson interval, mean transport
+                   time with its t interval (over the successful ones of the n trials)
+      needed       per point: trials for a +-5 pp success interval and for a mean-time
+                   interval of +-5 % (from the rates and spreads seen so far)
+      comparisons  paired_effect of every swept key with all trials and with the first
+                   half: `resolved` (the interval excludes 0), `settled` (half the trials
+                   gave the same sign and the same resolved-or-not), `pairs_to_resolve`
+      swept        the swept grid columns (the labels of the points)
+    """
+    grid = grid_columns(trials)
+    swept = varying_columns(trials)
+    growth, needed = [], []
+    for point, g in trials.groupby("point", sort=True):
+        g = g.sort_values("trial")
+        base = {"point": int(point), **{c: g[c].iloc[0] for c in grid}}
+        for n in stats.nested_sizes(len(g)):
+            st = _point_stats(g.iloc[:n], confidence)
+            growth.append({**base, "n": n, **{k: st[k] for k in (
+                "n_success", "success_rate", "success_ci_lo", "success_ci_hi",
+                "transport_time_mean_s", "transport_time_ci_lo_s", "transport_time_ci_hi_s")}})
+        st = _point_stats(g, confidence)
+        n, k = st["n_trials"], st["n_success"]
+        n_success = stats.n_for_wilson_halfwidth(st["success_rate"], SUCCESS_TARGET, confidence)
+        # successful trials for the mean-time target, then trials at this success rate
+        n_ok = stats.n_for_halfwidth(st["transport_time_sd_s"], TIME_TARGET * st["transport_time_mean_s"],
+                                     confidence) if k > 1 else math.nan
+        n_time = math.ceil(n_ok / st["success_rate"]) if math.isfinite(n_ok) else math.nan
+        needed.append({**base, "n_trials": n, "success_halfwidth": (st["success_ci_hi"]
+                                                                    - st["success_ci_lo"]) / 2,
+                       "time_halfwidth_s": (st["transport_time_ci_hi_s"]
+                                            - st["transport_time_ci_lo_s"]) / 2,
+                       "trials_for_success_target": n_success, "trials_for_time_target": n_time})
+    comps = []
+    half = trials[trials["trial"] < trials.groupby("point")["trial"].transform("count") // 2]
+    for key in varying_columns(trials):
+        full = paired_effect(trials, key, confidence=confidence)
+        if full.empty:
+            continue
+        part = paired_effect(half, key, confidence=confidence) if len(half) else pd.DataFrame()
+        where = [c for c in full.columns if c not in PAIRED_COLUMNS]
+        halves = {tuple(h[c] for c in [*where, "from", "to"]): h for _, h in part.iterrows()}
+        for _, r in full.iterrows():
+            row = r.to_dict()
+            h = halves.get(tuple(r[c] for c in [*where, "from", "to"]))
+            for c in ("n_pairs", "diff_mean", "diff_ci_lo", "diff_ci_hi", "a_slower", "a_magnitude"):
+                row[f"half_{c}"] = h[c] if h is not None else math.nan
+            row["where"] = _label(r, [c for c in where if c in swept])
+            row["resolved"] = bool(r["diff_ci_lo"] > 0 or r["diff_ci_hi"] < 0)
+            # settled: half the trials gave the same answer (the sign, resolved or not)
+            row["settled"] = bool(h is not None and np.sign(h["diff_mean"]) == np.sign(r["diff_mean"])
+                                  and bool(h["diff_ci_lo"] > 0 or h["diff_ci_hi"] < 0) == row["resolved"])
+            # pairs whose interval would exclude 0 for a true difference of this mean and sd
+            row["pairs_to_resolve"] = (stats.n_for_halfwidth(r["diff_sd"], abs(r["diff_mean"]), confidence)
+                                       if r["n_pairs"] > 1 else math.nan)
+            comps.append(row)
+    return {"swept": swept, "growth": pd.DataFrame(growth), "needed": pd.DataFrame(needed),
+            "comparisons": pd.DataFrame(comps)}
+
+
+def format_adequacy(rep: dict) -> str:
+    """adequacy's report as text."""
+    growth, needed, comps, swept = rep["growth"], rep["needed"], rep["comparisons"], rep["swept"]
+    lines = ["Have I run enough trials? Estimates on the first n trials of each point (the run "
+             "with trials=n: a trial's seed depends only on the master seed and its index); "
+             "95 % intervals.", ""]
+    rows = [["point", "", "n", "success", "95 % CI", "mean time (s)", "95 % CI"]]
+    for _, r in growth.iterrows():
+        rows.append([str(r["point"]), _label(r, swept), str(r["n"]),
+                     f"{100 * r['success_rate']:.0f}%",
+                     _ci(r["success_ci_lo"], r["success_ci_hi"], ".0f", 100, "%"),
+                     _f(r["transport_time_mean_s"], ".1f"),
+                     _ci(r["transport_time_ci_lo_s"], r["transport_time_ci_hi_s"], ".1f")])
+    lines += _table(rows, heads=1)
+    lines += ["", f"Trials per point for a success interval of ±{100 * SUCCESS_TARGET:.0f} pp and "
+              f"a mean-time interval of ±{100 * TIME_TARGET:.0f} % (from what this run saw):"]
+    for _, r in needed.iterrows():
+        lines.append(f"  point {r['point']} ({_label(r, swept)}): now ±{100 * r['success_halfwidth']:.0f} pp "
+                     f"and ±{_f(r['time_halfwidth_s'], '.1f')} s with {r['n_trials']}; "
+                     f"~{r['trials_for_success_target']} for ±{100 * SUCCESS_TARGET:.0f} pp, "
+                     f"~{_f(r['trials_for_time_target'], '.0f')} for ±{100 * TIME_TARGET:.0f} %")
+    if len(comps):
+        lines += ["", "Neighbouring grid points, paired by trial seed (time at the second value "
+                  "- at the first, over pairs transported in both; A = P(slower at the second "
+                  "value), never transported = slowest):"]
+        for _, r in comps.iterrows():
+            if not r["resolved"]:
+                verdict = (f"not resolved: ~{_f(r['pairs_to_resolve'], '.0f')} pairs would resolve "
+                           f"a true difference of this size")
+            elif r["settled"]:
+                verdict = "resolved, as with half the trials: more trials are unlikely to change it"
+            else:
+                verdict = "resolved, but not with half the trials: more trials may change it"
+            at = f" at {r['where']}" if r["where"] != "all trials" else ""
+            lines.append(f"  {r['key']} {r['from']} -> {r['to']}{at}: "
+                         f"{_f(r['diff_mean'], '+.1f')} s {_ci(r['diff_ci_lo'], r['diff_ci_hi'], '+.1f')}"
+                         f" over {r['n_pairs']} pairs, A = {_f(r['a_slower'], '.2f')} ({r['a_magnitude']});"
+                         f" half: {_f(r['half_diff_mean'], '+.1f')} s, A = {_f(r['half_a_slower'], '.2f')}"
+                         f" ({r['half_a_magnitude']}) -> {verdict}")
+    return "\n".join(lines)
+
+
+# ---- the command -----------------------------------------------------------------------
 
 def main(argv: list[str] | None = None) -> int:
-    argv = sys.argv[1:] if argv is None else argv
-    if len(argv) != 1 or argv[0].startswith("-"):
-        print("usage: python -m swarmvec.analysis OUT", file=sys.stderr)
-        return 2
+    ap = argparse.ArgumentParser(
+        prog=PROG, description="The thesis-style summary of a results directory with 95 % "
+        "intervals; optionally along one swept key (table and plots) and a trial-count report.")
+    ap.add_argument("out", help="results directory of a sweep")
+    ap.add_argument("--by", metavar="KEY", help="a grid column (e.g. n_robots, prey_mass, "
+                    "robot.motor.gear_ratio): print the table along it and plot the metrics "
+                    "against it with 95 %% bands (OUT/figures/by-KEY.FORMAT)")
+    ap.add_argument("--adequacy", action="store_true", help="report whether more trials would "
+                    "change the answer, and plot the interval widths against the trials")
+    ap.add_argument("--dest", help="where to write figures (default OUT/figures)")
+    ap.add_argument("--format", default="png", choices=("png", "pdf", "svg"))
+    ap.add_argument("--dpi", type=int, default=200, help="raster resolution (default 200)")
     try:
-        trials, _ = load(argv[0])
+        args = ap.parse_args(argv)
+    except SystemExit as e:
+        return int(e.code or 0)
+    try:
+        trials, _ = load(args.out)
+        if args.by is not None:
+            check_key(trials, args.by)
+        if args.dpi <= 0:
+            raise ResultsError(f"--dpi {args.dpi}: must be a positive number of dots per inch")
     except ResultsError as e:
         print(f"swarmvec.analysis: error: {e}", file=sys.stderr)
         return 2
@@ -253,6 +561,24 @@ def main(argv: list[str] | None = None) -> int:
     effect = format_recruit_effect(recruit_effect(trials))
     if effect:
         print("\n" + effect)
+    if args.by is None and not args.adequacy:
+        return 0
+    from . import plots  # matplotlib only when a figure is asked for
+    dest = Path(args.dest) if args.dest else Path(args.out) / "figures"
+    try:
+        if args.by is not None:
+            s = by_key(trials, args.by)
+            print("\n" + format_by_key(s, args.by))
+            print(plots.save(plots.fig_by_key(s, args.by), dest, f"by-{args.by}", args.format,
+                             args.dpi))
+        if args.adequacy:
+            rep = adequacy(trials)
+            print("\n" + format_adequacy(rep))
+            print(plots.save(plots.fig_adequacy(rep), dest, "adequacy", args.format, args.dpi))
+    except OSError as e:
+        print(f"swarmvec.analysis: error: {dest}: cannot write the figure ({e.strerror or e})",
+              file=sys.stderr)
+        return 2
     return 0
 
 

@@ -31,7 +31,7 @@ from .sensors import bumpers_nb, clearance_nb, ir_distance_nb, proximity
 
 N_IR_RAYS = 3
 N_BUMPERS = 5
-STATUS_OK, STATUS_NONFINITE, STATUS_ESCAPED = 0, 1, 2
+STATUS_OK, STATUS_NONFINITE = 0, 1
 MAX_NEIGHBOURS = 192     # neighbour list width (a 1.75 m disc holds < 80 robots)
 
 

@@ -1,47 +1,100 @@
-"""Figures in the thesis's form, from a results directory (matplotlib's Agg canvas):
+"""Figures in the thesis's form, from a results directory (matplotlib's Agg canvas: no
+display needed), each with a legend that says what every colour and line means:
 
-  paths.png     prey paths per grid point on the arena with the nest (thesis Fig. 4.1)
-  speed.png     prey speed (and pushers) over time for sample trials (Fig. 4.2)
-  snapshot.png  the arena with robots, IR rays, bumpers, camera range, LEDs (Fig. 2.4)
+  paths     prey paths per grid point on the arena, coloured by transport time (Fig. 4.1)
+  speed     prey speed and pushing robots over time, one sample trial per point (Fig. 4.2)
+  snapshot  one moment of a trial: the robots in their LED colours and, close up, their
+            IR rays, bumpers and camera range (Fig. 2.4)
+  by-KEY    success, transport time and path efficiency against a swept key with 95 %
+            bands (`python -m swarmvec.analysis OUT --by KEY`)
+  adequacy  interval half-widths against the number of trials (`analysis --adequacy`)
 
-    python -m swarmvec.plots OUT        # writes OUT/figures/*.png
+    python -m swarmvec.plots OUT [--format png|pdf|svg] [--dpi 200] [--dest DIR]
+                                 [--point P --trial K]      # the snapshot's trial
 
 The snapshot draws a recorded frame of robots.parquet when the run had record=robots;
-otherwise it re-simulates trial 0 of grid point 0 alone (bit-identical to the sweep's).
+otherwise it re-simulates that one trial (bit-identical to the sweep's; this needs the
+engine, so it is the one figure that imports Numba).
 """
 from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
-from matplotlib.patches import Circle, Polygon, Rectangle
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Patch, Polygon, Rectangle
+from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
-from . import sensors
-from .analysis import grid_columns, load, load_manifest, load_robots
-from .io import ResultsError
-from .params import ParamError
+from . import style
+from .analysis import grid_columns, load, load_manifest, load_robots, point_label, summary_grid_columns
+from .errors import ResultsError
 
-LED_COLOURS = {"off": "0.35", "white": "white", "purple": "purple", "recruiter": "tab:orange",
-               "flagged": "tab:cyan"}
-PREY_STATES = ("circle", "wait", "push", "push_flagged")
+FORMATS = ("png", "pdf", "svg")
+DPI = 200
+TIME_CMAP = "viridis"
+
+
+# ---- figures and files ------------------------------------------------------------------
+
+def figure(**kw) -> Figure:
+    """A Figure on the Agg canvas, outside pyplot: no global state, nothing to close, and
+    it still shows inline in a notebook. Constrained layout unless told otherwise."""
+    kw.setdefault("layout", "constrained")
+    fig = Figure(**kw)
+    FigureCanvasAgg(fig)
+    return fig
+
+
+def save(fig: Figure, dest: str | Path, name: str, fmt: str = "png", dpi: int = DPI) -> Path:
+    """Write `fig` as dest/name.fmt (png, pdf or svg; `dpi` for rasters) atomically."""
+    if fmt not in FORMATS:
+        raise ValueError(f"format {fmt!r}: one of {', '.join(FORMATS)}")
+    dest = Path(dest)
+    dest.mkdir(parents=True, exist_ok=True)
+    path = dest / f"{name}.{fmt}"
+    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
+    try:
+        fig.savefig(tmp, format=fmt, dpi=dpi)
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return path
+
+
+def _panels(n: int, size=(5.2, 4.0), ncol: int = 2, **kw):
+    ncol = min(n, ncol)
+    nrow = math.ceil(n / ncol)
+    fig = figure(figsize=(size[0] * ncol, size[1] * nrow + 0.8))
+    axes = fig.subplots(nrow, ncol, squeeze=False, **kw)
+    for ax in axes.flat[n:]:
+        ax.set_visible(False)
+    return fig, list(axes.flat[:n])
 
 
 # ---- drawing primitives (shared with replay.py) -----------------------------------------
 
 def draw_arena(ax, cfg: dict, prey_start: bool = True) -> None:
-    """Walls, nest (red) and the prey's start (dashed yellow) of a config, in metres."""
+    """Floor and walls, the nest (red disc), the success ring (dashed red: the prey's
+    centre inside it counts as transported) and the prey's start (dashed), in metres."""
     a, pr = cfg["arena"], cfg["prey"]
-    ax.add_patch(Rectangle((0, 0), a["width_m"], a["height_m"], fill=False, lw=2, color="k"))
-    ax.add_patch(Circle((a["nest_x_m"], a["nest_y_m"]), a["nest_radius_m"], color="red", zorder=3))
+    ax.add_patch(Rectangle((0, 0), a["width_m"], a["height_m"], fc=style.FLOOR, ec=style.WALL,
+                           lw=2, zorder=0))
+    ax.add_patch(Circle((a["nest_x_m"], a["nest_y_m"]), a["nest_radius_m"], color=style.NEST,
+                        zorder=3))
+    ax.add_patch(Circle((a["nest_x_m"], a["nest_y_m"]), cfg["sim"]["success_dist_m"], fill=False,
+                        ls="--", lw=1.2, color=style.SUCCESS_RING, zorder=3))
     if prey_start:
         ax.add_patch(Circle((pr["x_m"], pr["y_m"]), pr["radius_m"], fill=False, ls="--",
-                            color="goldenrod", lw=1))
+                            color=style.PREY_EDGE, lw=1, zorder=1))
     ax.set_xlim(-0.2, a["width_m"] + 0.2)
     ax.set_ylim(-0.2, a["height_m"] + 0.2)
     ax.set_aspect("equal")
@@ -49,49 +102,91 @@ def draw_arena(ax, cfg: dict, prey_start: bool = True) -> None:
     ax.set_ylabel("y (m)")
 
 
+def arena_handles(cfg: dict, prey_start: bool = True, prey: bool = False) -> list:
+    """Legend entries for draw_arena's (and draw_prey's) shapes."""
+    h = [Line2D([], [], marker="o", ls="", color=style.NEST, ms=8, label="nest"),
+         Line2D([], [], ls="--", color=style.SUCCESS_RING,
+                label=f"success ring (prey centre within {cfg['sim']['success_dist_m']:g} m)")]
+    if prey:
+        h.append(Patch(fc=style.PREY, ec=style.PREY_EDGE, label="prey"))
+    if prey_start:
+        h.append(Line2D([], [], ls="--", color=style.PREY_EDGE, label="prey start"))
+    return h
+
+
 def draw_prey(ax, cfg: dict, x: float, y: float):
-    return ax.add_patch(Circle((x, y), cfg["prey"]["radius_m"], color="gold", ec="goldenrod",
-                               zorder=2))
+    return ax.add_patch(Circle((x, y), cfg["prey"]["radius_m"], fc=style.PREY, ec=style.PREY_EDGE,
+                               lw=1, zorder=2))
 
 
-def draw_robots(ax, cfg: dict, frame: pd.DataFrame, detail: bool = False) -> list:
-    """Robots of one frame (columns x_m, y_m, phi_rad, led) as discs in their LED colour
-    with a heading tick; with `detail`, also IR sensors and rays, bumpers and camera range."""
+def draw_robots(ax, cfg: dict, frame: pd.DataFrame, detail: bool = False,
+                labels: bool = False) -> list:
+    """Robots of one frame (columns x_m, y_m, phi_rad, led[, state]) as discs in their LED
+    colour, outlined in black (visible on any background), with a heading tick; with
+    `detail`, also IR sensors and rays, bumpers and camera range; with `labels`, each
+    robot's FSM state beside it."""
     r = cfg["robot"]["radius_m"]
     artists = []
     for row in frame.itertuples():
         c, s = math.cos(row.phi_rad), math.sin(row.phi_rad)
-        artists.append(ax.add_patch(Circle((row.x_m, row.y_m), r, fc=LED_COLOURS.get(row.led, "0.35"),
-                                           ec="k", lw=1, zorder=4)))
-        artists += ax.plot([row.x_m, row.x_m + r * c], [row.y_m, row.y_m + r * s], color="k",
-                           lw=1.2, zorder=5)
+        artists.append(ax.add_patch(Circle((row.x_m, row.y_m), r, zorder=4, lw=1.2,
+                                           fc=style.LED_COLOURS.get(row.led, "#4d4d4d"),
+                                           ec=style.ROBOT_EDGE)))
+        artists += ax.plot([row.x_m, row.x_m + r * c], [row.y_m, row.y_m + r * s],
+                           color=style.ROBOT_EDGE, lw=1.4, zorder=5, solid_capstyle="butt")
+        if labels:
+            artists.append(ax.annotate(row.state, (row.x_m, row.y_m), xytext=(0, -14),
+                                       textcoords="offset points", ha="center", va="top",
+                                       fontsize=7, zorder=7,
+                                       bbox=dict(boxstyle="round,pad=0.15", fc="white", ec="none",
+                                                 alpha=0.8)))
     if detail:
-        _draw_sensors(ax, cfg, frame)
+        artists += _draw_sensors(ax, cfg, frame)
     return artists
 
 
-def _draw_sensors(ax, cfg: dict, frame: pd.DataFrame) -> None:
+def led_handles() -> list:
+    """Legend entries for the LED colours, with what each means."""
+    return [Patch(fc=style.LED_COLOURS[k], ec=style.ROBOT_EDGE, label=style.LED_MEANINGS[k])
+            for k in style.LED_COLOURS]
+
+
+def sensor_handles(cfg: dict) -> list:
+    sc = cfg["sensors"]
+    return [Line2D([], [], marker="o", ls="", color=style.IR_SENSOR, ms=4, label="IR sensor"),
+            Line2D([], [], color=style.IR_RAY, lw=0.8,
+                   label=f"IR ray (to what it hits, at most {sc['ir']['range_m']:g} m)"),
+            Line2D([], [], marker="s", ls="", color=style.BUMPER, ms=4, label="bumper"),
+            Line2D([], [], ls=":", color=style.CAMERA,
+                   label=f"camera range ({sc['camera']['range_m']:g} m)")]
+
+
+def _draw_sensors(ax, cfg: dict, frame: pd.DataFrame) -> list:
+    # the engine's own ray geometry (sensors.py), so the picture is what the robots sense;
+    # imported here so that the other figures do not need Numba
+    from . import sensors
     sc, r = cfg["sensors"], cfg["robot"]["radius_m"]
     ir, bump = sc["ir"], sc["bumper"]
     w, h = cfg["arena"]["width_m"], cfg["arena"]["height_m"]
     xs, ys = frame["x_m"].to_numpy(), frame["y_m"].to_numpy()
     prey_x, prey_y, prey_r = frame.attrs["prey_x"], frame.attrs["prey_y"], cfg["prey"]["radius_m"]
+    out = []
     for i, row in enumerate(frame.itertuples()):
-        ax.add_patch(Circle((row.x_m, row.y_m), sc["camera"]["range_m"], fill=False, color="red",
-                            lw=0.6, alpha=0.6, zorder=1))
+        out.append(ax.add_patch(Circle((row.x_m, row.y_m), sc["camera"]["range_m"], fill=False,
+                                       ls=":", color=style.CAMERA, lw=0.8, zorder=1)))
         for side in (1.0, -1.0):             # two IR sensors at +-offset, 3 rays each (Table 4.2)
             a0 = row.phi_rad + side * math.radians(ir["offset_deg"])
             sx, sy = row.x_m + r * math.cos(a0), row.y_m + r * math.sin(a0)
-            ax.add_patch(Circle((sx, sy), 0.03, color="red", zorder=6))
             for k in range(3):
                 a = a0 + math.radians(ir["opening_deg"]) * (k / 2 - 0.5)
                 dx, dy = math.cos(a), math.sin(a)
-                # the engine's own ray geometry (sensors.py), so the picture is what it senses
                 d = min(sensors.ray_box(sx, sy, dx, dy, w, h),
                         sensors.ray_circle(sx, sy, dx, dy, prey_x, prey_y, prey_r),
                         *[sensors.ray_circle(sx, sy, dx, dy, xs[j], ys[j], r)
                           for j in range(len(xs)) if j != i], ir["range_m"])
-                ax.plot([sx, sx + d * dx], [sy, sy + d * dy], color="k", lw=0.5, zorder=6)
+                out += ax.plot([sx, sx + d * dx], [sy, sy + d * dy], color=style.IR_RAY, lw=0.8,
+                               zorder=6)
+            out.append(ax.add_patch(Circle((sx, sy), 0.025, color=style.IR_SENSOR, zorder=7)))
         half = bump["size_m"] / 2
         span = math.radians(bump["span_deg"])
         for k in range(5):                   # five bumpers over [-span, span] (Table 4.2)
@@ -100,20 +195,8 @@ def _draw_sensors(ax, cfg: dict, frame: pd.DataFrame) -> None:
             cx, cy = row.x_m + (r + half) * ux, row.y_m + (r + half) * uy
             corners = [(cx + half * (p * ux - q * uy), cy + half * (p * uy + q * ux))
                        for p, q in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
-            ax.add_patch(Polygon(corners, color="k", zorder=6))
-
-
-def _label(row: pd.Series, cols: list[str]) -> str:
-    parts = []
-    for c in cols:
-        v = row[c]
-        if c == "prey_mass":
-            parts.append(f"{v:g} kg")
-        elif c == "recruit":
-            parts.append("with recruitment" if v else "without recruitment")
-        else:
-            parts.append(f"{c}={v}")
-    return ", ".join(parts)
+            out.append(ax.add_patch(Polygon(corners, color=style.BUMPER, zorder=6)))
+    return out
 
 
 def _points(trials: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
@@ -123,45 +206,53 @@ def _points(trials: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
     return trials.groupby("point").first().reset_index(), cols
 
 
-def figure(**kw) -> Figure:
-    """A Figure on the Agg canvas, outside pyplot: no global state, nothing to close, and
-    it still shows inline in a notebook."""
-    fig = Figure(**kw)
-    FigureCanvasAgg(fig)
-    return fig
+def _bottom_legend(fig: Figure, handles: list, ncol: int | None = None) -> None:
+    fig.legend(handles=handles, loc="outside lower center", ncol=ncol or min(len(handles), 4),
+               fontsize=8, frameon=False)
 
 
-def _panels(n: int, size=(5.2, 4.0)):
-    ncol = min(n, 2)
-    nrow = math.ceil(n / ncol)
-    fig = figure(figsize=(size[0] * ncol, size[1] * nrow))
-    axes = fig.subplots(nrow, ncol, squeeze=False)
-    for ax in axes.flat[n:]:
-        ax.set_visible(False)
-    return fig, list(axes.flat[:n])
-
-
-# ---- figures ----------------------------------------------------------------------------
+# ---- Fig. 4.1: paths ----------------------------------------------------------------------
 
 def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_paths: int = 25):
-    """Thesis Fig. 4.1: prey centroid paths of up to `max_paths` trials per grid point;
-    successful trials solid, the rest dotted."""
+    """Thesis Fig. 4.1: the prey's centroid path of up to `max_paths` trials per grid
+    point, panels on shared axes. Colour: transport time (one colour scale for every
+    panel); solid: transported within the time limit, dashed: later, dotted grey: never."""
     pts, cols = _points(trials)
-    fig, axes = _panels(len(pts))
+    fig, axes = _panels(len(pts), sharex=True, sharey=True)
+    shown = trials.groupby("point").head(max_paths)
+    times = shown.loc[shown["transported"].astype(bool), "transport_time_s"]
+    norm = Normalize(float(times.min()) if len(times) else 0.0,
+                     float(times.max()) if len(times) else 1.0)
+    cmap = ScalarMappable(norm=norm, cmap=TIME_CMAP)
+    cfg0 = manifest["points"][0]["config"]
     for k, (ax, (_, pt)) in enumerate(zip(axes, pts.iterrows())):
         g = int(pt["point"])
         draw_arena(ax, manifest["points"][g]["config"])
-        tr = trials[trials["point"] == g].head(max_paths)
+        tr = shown[shown["point"] == g]
+        by_trial = {t: p for t, p in traj[traj["point"] == g].groupby("trial")}
         for t in tr.itertuples():
-            p = traj[(traj["point"] == g) & (traj["trial"] == t.trial)]
-            ax.plot(p["prey_x"], p["prey_y"], lw=1, ls="-" if t.success else ":", alpha=0.8)
+            p = by_trial.get(t.trial)
+            if p is None:
+                continue
+            if t.transported:
+                ax.plot(p["prey_x"], p["prey_y"], lw=1.1, color=cmap.to_rgba(t.transport_time_s),
+                        ls="-" if t.success else "--", zorder=2)
+            else:
+                ax.plot(p["prey_x"], p["prey_y"], lw=1.0, color="0.45", ls=":", zorder=2)
         n_ok = int(tr["success"].sum())
-        ax.set_title(f"({chr(ord('a') + k)}) {_label(pt, cols)}\n{n_ok}/{len(tr)} shown transported in time",
-                     fontsize=9)
+        ax.set_title(f"({chr(ord('a') + k)}) {point_label(pt, cols)}\n"
+                     f"{n_ok}/{len(tr)} shown transported in time", fontsize=9)
+        ax.label_outer()
+    fig.colorbar(cmap, ax=axes, label="transport time (s)", shrink=0.8)
+    lines = [Line2D([], [], color="0.2", label="transported within the time limit (colour: time)"),
+             Line2D([], [], color="0.2", ls="--", label="transported later (colour: time)"),
+             Line2D([], [], color="0.45", ls=":", label="not transported")]
+    _bottom_legend(fig, lines + arena_handles(cfg0), ncol=3)
     fig.suptitle("Prey paths (thesis Fig. 4.1)")
-    fig.tight_layout()
     return fig
 
+
+# ---- Fig. 4.2: speed ----------------------------------------------------------------------
 
 def sample_trial(trials: pd.DataFrame, point: int) -> int:
     """A trial to show for a grid point: its first successful one, else its first."""
@@ -171,122 +262,280 @@ def sample_trial(trials: pd.DataFrame, point: int) -> int:
 
 
 def fig_speed(trials: pd.DataFrame, traj: pd.DataFrame):
-    """Thesis Fig. 4.2: prey speed over time of one sample trial per grid point, with the
-    number of pushing robots behind it."""
+    """Thesis Fig. 4.2: the prey's speed over time in one sample trial per grid point (its
+    first transported in time), the number of robots pushing behind it, and the moment it
+    reached the nest; every panel on the same axes."""
     pts, cols = _points(trials)
-    fig, axes = _panels(len(pts), size=(6.0, 3.2))
+    fig, axes = _panels(len(pts), size=(6.0, 3.2), sharex=True, sharey=True)
+    n_max = max(1, int(trials["n_robots"].max()))
+    twins = []
     for ax, (_, pt) in zip(axes, pts.iterrows()):
         g = int(pt["point"])
         k = sample_trial(trials, g)
         p = traj[(traj["point"] == g) & (traj["trial"] == k)]
+        row = trials[(trials["point"] == g) & (trials["trial"] == k)].iloc[0]
         ax2 = ax.twinx()
-        ax2.fill_between(p["t_s"], p["pushers"], step="post", color="0.85", lw=0)
-        ax2.set_ylabel("pushers", color="0.5")
-        ax2.set_ylim(0, max(1, int(trials["n_robots"].max())) + 0.5)
+        twins.append(ax2)
+        ax2.fill_between(p["t_s"], p["pushers"], step="post", color=style.PUSHERS, lw=0, alpha=0.6)
+        ax2.set_ylim(0, n_max + 0.5)
         ax.set_zorder(ax2.get_zorder() + 1)
         ax.patch.set_visible(False)
-        ax.plot(p["t_s"], p["prey_speed"], lw=0.8, color="tab:blue")
+        ax.plot(p["t_s"], p["prey_speed"], lw=0.8, color=style.SPEED)
+        if row["transported"]:
+            ax.axvline(row["transport_time_s"], color=style.NEST, ls="--", lw=1)
+        ax.set_title(f"{point_label(pt, cols)}, trial {k}", fontsize=9)
+    for i, (ax, ax2) in enumerate(zip(axes, twins)):
         ax.set_xlabel("t (s)")
         ax.set_ylabel("prey speed (m/s)")
-        ax.set_title(f"{_label(pt, cols)}, trial {k}", fontsize=9)
+        ax.label_outer()
+        if i % 2 == 1 or len(axes) == 1:
+            ax2.set_ylabel("robots pushing", color="0.4")
+        else:
+            ax2.tick_params(labelright=False)
+    for ax in twins[1:]:
+        ax.sharey(twins[0])
+    _bottom_legend(fig, [Line2D([], [], color=style.SPEED, label="prey speed (left axis)"),
+                         Patch(color=style.PUSHERS, alpha=0.6, label="robots pushing (right axis)"),
+                         Line2D([], [], color=style.NEST, ls="--", label="prey reaches the nest")])
     fig.suptitle("Prey speed during transport (thesis Fig. 4.2)")
-    fig.tight_layout()
     return fig
 
 
+# ---- Fig. 2.4: snapshot -----------------------------------------------------------------
+
 def pick_frame(robots: pd.DataFrame) -> float:
     """A telling moment: the first sample with the most robots at the prey."""
-    at = robots.assign(at=robots["state"].isin(PREY_STATES)).groupby("t_s")["at"].sum()
+    at = robots.assign(at=robots["state"].isin(style.PREY_STATES)).groupby("t_s")["at"].sum()
     return float(at.idxmax()) if at.max() > 0 else float(at.index[len(at) // 2])
 
 
-def snapshot_data(out: Path, manifest: dict, point: int = 0, trial: int = 0):
-    """(robots frame, prey x, prey y, t) for the snapshot: from robots.parquet, or by
-    re-running that one trial with robot records."""
-    path = out / "robots.parquet"
-    if path.exists():
+def check_trial(manifest: dict, point: int, trial: int) -> None:
+    """ResultsError unless the run has grid point `point` and trial `trial`."""
+    n_points = len(manifest["points"])
+    if not 0 <= point < n_points:
+        raise ResultsError(f"--point {point}: the run has grid points 0..{n_points - 1}")
+    if not 0 <= trial < manifest["trials_per_point"]:
+        raise ResultsError(f"--trial {trial}: the run has trials 0..{manifest['trials_per_point'] - 1}")
+
+
+def snapshot_data(out: Path, manifest: dict, point: int = 0, trial: int = 0,
+                  quiet: bool = True) -> pd.DataFrame:
+    """The robots of one frame of (point, trial), with prey_x, prey_y, t_s, point and
+    trial in `.attrs`: from robots.parquet, or by re-running that one trial with robot
+    records (with progress on stderr unless `quiet`)."""
+    out = Path(out)
+    check_trial(manifest, point, trial)
+    if (out / "robots.parquet").exists():
         rob = load_robots(out)
         rob = rob[(rob["point"] == point) & (rob["trial"] == trial)]
         _, traj = load(out)
     else:
-        from . import batch, tables
-        cfg = manifest["points"][point]["config"]
-        # only the wanted trial; its seed derives from its index, so it is the sweep's trial
-        try:
-            b = batch.make_batch([cfg], 1, manifest["master_seed"], record_robots=True,
-                                 trial_ids=np.array([[0, trial]]))
-        except ParamError as e:
-            raise ResultsError(f"{out}: cannot re-simulate trial {trial} for the snapshot ({e}); "
-                               f"the engine changed since this run: re-run it with record=robots") \
-                from None
-        batch.run(b)
-        fr = tables.frames(b, [{"prey_mass": cfg["prey_mass"], "recruit": cfg["recruit"],
-                                "n_robots": cfg["n_robots"]}])
-        rob, traj = fr["robots"], fr["trajectories"]
-        traj = traj.assign(point=point)
+        rob, traj = _resimulate(out, manifest, point, trial, quiet)
     t = pick_frame(rob)
     frame = rob[rob["t_s"] == t].reset_index(drop=True)
     prey = traj[(traj["point"] == point) & (traj["trial"] == trial) & (traj["t_s"] == t)].iloc[0]
-    frame.attrs.update(prey_x=float(prey["prey_x"]), prey_y=float(prey["prey_y"]), t_s=t)
+    frame.attrs.update(prey_x=float(prey["prey_x"]), prey_y=float(prey["prey_y"]), t_s=t,
+                       point=point, trial=trial)
     return frame
 
 
+def _resimulate(out: Path, manifest: dict, point: int, trial: int, quiet: bool):
+    """Robots and trajectory of one trial, re-run with robot records."""
+    from . import batch, tables
+    from .params import ParamError
+    from .progress import Progress
+    cfg = manifest["points"][point]["config"]
+    # only the wanted trial; its seed derives from its index, so it is the sweep's trial
+    try:
+        b = batch.make_batch([cfg], 1, manifest["master_seed"], record_robots=True,
+                             trial_ids=np.array([[0, trial]]))
+    except ParamError as e:
+        raise ResultsError(f"{out}: cannot re-simulate trial {trial} for the snapshot ({e}); "
+                           f"the engine changed since this run: re-run it with record=robots") \
+            from None
+    with Progress(1, b.params.phys, quiet=quiet, what="re-simulating the snapshot's trial") as pr:
+        batch.run(b, progress=pr)
+    fr = tables.frames(b, [{"prey_mass": cfg["prey_mass"], "recruit": cfg["recruit"],
+                            "n_robots": cfg["n_robots"]}])
+    return fr["robots"].assign(point=point), fr["trajectories"].assign(point=point)
+
+
 def fig_snapshot(cfg: dict, frame: pd.DataFrame, zoom: bool = True):
-    """Thesis Fig. 2.4: the arena, the prey, the nest and the robots with their IR sensors
-    (red dots) and rays (black), bumpers (black squares), camera range (red circle) and
-    LED colours. With `zoom`, a second panel closes in on the robots."""
-    fig = figure(figsize=(13 if zoom else 7, 5))
-    axes = fig.subplots(1, 2 if zoom else 1, squeeze=False)
-    for k, ax in enumerate(axes.flat):
+    """Thesis Fig. 2.4: the arena with the prey, the nest, its success ring and the robots
+    in their LED colours; with `zoom`, a second panel closes in on the prey and shows each
+    robot's FSM state, IR sensors (red dots) and rays (black, to what they hit), bumpers
+    (black squares) and camera range (dotted blue)."""
+    fig = figure(figsize=(13 if zoom else 7, 6.2))
+    axes = list(fig.subplots(1, 2 if zoom else 1, squeeze=False).flat)
+    px, py = frame.attrs["prey_x"], frame.attrs["prey_y"]
+    for ax in axes:
         draw_arena(ax, cfg)
-        draw_prey(ax, cfg, frame.attrs["prey_x"], frame.attrs["prey_y"])
-        draw_robots(ax, cfg, frame, detail=True)
-        if k == 1:          # close in on the prey and the robots near it
-            px, py = frame.attrs["prey_x"], frame.attrs["prey_y"]
-            near = np.hypot(frame["x_m"] - px, frame["y_m"] - py) < cfg["prey"]["radius_m"] + 1.5
-            xs = np.r_[frame["x_m"][near], px]
-            ys = np.r_[frame["y_m"][near], py]
-            pad = cfg["prey"]["radius_m"] + 0.5
-            ax.set_xlim(xs.min() - pad, xs.max() + pad)
-            ax.set_ylim(ys.min() - pad, ys.max() + pad)
-            ax.set_title("near the prey", fontsize=9)
-    handles = [Circle((0, 0), 1, fc=c, ec="k", label=f"LED {n}") for n, c in LED_COLOURS.items()]
-    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8, frameon=False)
-    states = ", ".join(f"{s}: {n}" for s, n in frame["state"].value_counts().items())
-    fig.suptitle(f"Snapshot at t = {frame.attrs['t_s']:.1f} s ({states}); thesis Fig. 2.4",
+        draw_prey(ax, cfg, px, py)
+    draw_robots(axes[0], cfg, frame)
+    if zoom:
+        ax = axes[1]
+        draw_robots(ax, cfg, frame, detail=True, labels=True)
+        near = np.hypot(frame["x_m"] - px, frame["y_m"] - py) < cfg["prey"]["radius_m"] + 1.5
+        xs = np.r_[frame["x_m"][near], px]
+        ys = np.r_[frame["y_m"][near], py]
+        pad = cfg["prey"]["radius_m"] + 0.6
+        x0, x1, y0, y1 = xs.min() - pad, xs.max() + pad, ys.min() - pad, ys.max() + pad
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(y0, y1)
+        ax.set_title("close up: FSM states and sensors", fontsize=9)
+        axes[0].add_patch(Rectangle((x0, y0), x1 - x0, y1 - y0, fill=False, ls="--", lw=0.8,
+                                    color="0.3", zorder=8))
+        axes[0].set_title("the arena (dashed box: the close up)", fontsize=9)
+    _bottom_legend(fig, led_handles() + arena_handles(cfg, prey=True)
+                   + (sensor_handles(cfg) if zoom else []), ncol=4)
+    states = ", ".join(f"{n} {s}" for s, n in frame["state"].value_counts().items())
+    where = f"point {frame.attrs.get('point', 0)}, trial {frame.attrs.get('trial', 0)}"
+    fig.suptitle(f"Snapshot at t = {frame.attrs['t_s']:.1f} s, {where} ({states}); thesis Fig. 2.4",
                  fontsize=10)
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
     return fig
 
 
-def write_all(out: str | Path, dest: str | Path | None = None) -> list[Path]:
-    """All figures of a results directory as PNGs in `dest` (default OUT/figures)."""
+# ---- metric against a swept key; trials adequacy -------------------------------------------
+
+def _x_positions(values: pd.Series):
+    """Numeric axis for numeric keys; evenly spaced categories otherwise."""
+    if pd.api.types.is_numeric_dtype(values) and not pd.api.types.is_bool_dtype(values):
+        return values.astype(float).to_numpy(), None
+    cats = list(dict.fromkeys(sorted(values.unique(), key=str)))
+    return np.array([cats.index(v) for v in values], dtype=float), cats
+
+
+def fig_by_key(s: pd.DataFrame, key: str):
+    """analysis.by_key's table as three panels against `key` on a shared x axis: success
+    rate with its Wilson band, mean transport time and mean path efficiency (over the
+    successful trials) with their Student t bands; one line per setting of the other
+    swept keys; the thesis's numbers as black crosses where the set-up matches."""
+    series = [c for c in summary_grid_columns(s) if c != key and s[c].nunique() > 1]
+    fig = figure(figsize=(13, 4.4))
+    axes = fig.subplots(1, 3, sharex=True)
+    panels = [("success_rate", "success_ci_lo", "success_ci_hi", 100.0, "success (%)",
+               "thesis_success_rate"),
+              ("transport_time_mean_s", "transport_time_ci_lo_s", "transport_time_ci_hi_s", 1.0,
+               "mean transport time (s)", "thesis_transport_time_mean_s"),
+              ("path_efficiency", "path_efficiency_ci_lo", "path_efficiency_ci_hi", 1.0,
+               "mean path efficiency", "thesis_path_efficiency")]
+    x_all, cats = _x_positions(s[key])
+    s = s.assign(_x=x_all)
+    groups = s.groupby(series, sort=True) if series else [((), s)]
+    thesis_shown = False
+    for i, (setting, g) in enumerate(groups):
+        setting = setting if isinstance(setting, tuple) else (setting,)
+        label = point_label(pd.Series(dict(zip(series, setting))), series) or "all trials"
+        g = g.sort_values("_x")
+        colour = f"C{i % 10}"
+        for ax, (mean, lo, hi, scale, _, ref) in zip(axes, panels):
+            ax.fill_between(g["_x"], g[lo] * scale, g[hi] * scale, color=colour, alpha=0.2, lw=0)
+            ax.plot(g["_x"], g[mean] * scale, "o-", color=colour, label=label, ms=4)
+            if ref in g and g[ref].notna().any():
+                ax.plot(g["_x"], g[ref] * scale, "x", color="k", ms=7, mew=1.5, zorder=5)
+                thesis_shown = True
+    for ax, (_, _, _, _, ylabel, _) in zip(axes, panels):
+        ax.set_xlabel(key)
+        ax.set_ylabel(ylabel)
+        ax.grid(alpha=0.3)
+        if cats is not None:
+            ax.set_xticks(range(len(cats)), [str(c) for c in cats])
+    axes[0].set_ylim(-2, 102)
+    handles = [Line2D([], [], color=f"C{i % 10}", marker="o", ms=4, label=lab)
+               for i, lab in enumerate(h.get_label() for h in axes[0].get_lines()
+                                       if not h.get_label().startswith("_") and h.get_marker() == "o")]
+    handles.append(Patch(color="0.5", alpha=0.3, label="95 % interval (Wilson for success; "
+                         "Student t for the means)"))
+    if thesis_shown:
+        handles.append(Line2D([], [], marker="x", ls="", color="k", mew=1.5, label="thesis"))
+    _bottom_legend(fig, handles, ncol=min(len(handles), 3))
+    fig.suptitle(f"Against {key}: means over the successful trials, with 95 % intervals")
+    return fig
+
+
+def fig_adequacy(rep: dict):
+    """analysis.adequacy's growth table: the half-widths of the success-rate and mean-time
+    intervals against the number of trials (log-log), one line per grid point, with the
+    1/sqrt(n) slope that more trials would follow."""
+    growth, swept = rep["growth"], rep["swept"]
+    fig = figure(figsize=(11, 4.4))
+    axes = fig.subplots(1, 2, sharex=True)
+    for i, (point, g) in enumerate(growth.groupby("point", sort=True)):
+        label = f"point {point}" + (f": {point_label(g.iloc[0], swept)}" if swept else "")
+        hs = 100 * (g["success_ci_hi"] - g["success_ci_lo"]) / 2
+        ht = (g["transport_time_ci_hi_s"] - g["transport_time_ci_lo_s"]) / 2
+        for ax, h in zip(axes, (hs, ht)):
+            ax.plot(g["n"], h.where(h > 0), "o-", color=f"C{i % 10}", ms=4, label=label)
+    n = np.array(sorted(growth["n"].unique()), dtype=float)
+    for ax in axes:
+        ends = [ln.get_ydata()[-1] for ln in ax.get_lines()]
+        ends = [y for y in ends if np.isfinite(y)]
+        ax.set_xscale("log")
+        ax.set_xticks(n, [f"{v:g}" for v in n])
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel("trials per grid point (the first n)")
+        ax.grid(alpha=0.3, which="both")
+        if not ends:               # e.g. no point with two successful trials: no mean interval
+            ax.text(0.5, 0.5, "no interval yet\n(fewer than two successful trials)",
+                    transform=ax.transAxes, ha="center", va="center", color="0.4")
+            continue
+        if len(n) > 1:
+            y_end = float(np.median(ends))
+            ax.plot(n, y_end * np.sqrt(n[-1] / n), "--", color="0.4", lw=1)
+        ax.set_yscale("log")
+        ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
+        ax.yaxis.set_major_formatter(ScalarFormatter())
+        ax.yaxis.set_minor_formatter(NullFormatter())
+    axes[0].set_ylabel("success interval half-width (pp)")
+    axes[1].set_ylabel("mean-time interval half-width (s)")
+    handles = [Line2D([], [], color=h.get_color(), marker="o", ms=4, label=h.get_label())
+               for h in axes[0].get_lines() if h.get_marker() == "o"]
+    handles.append(Line2D([], [], ls="--", color="0.4", label="∝ 1/√n (what more trials give)"))
+    _bottom_legend(fig, handles, ncol=min(len(handles), 3))
+    fig.suptitle("Have I run enough trials? 95 % interval half-widths on nested subsets of the trials")
+    return fig
+
+
+# ---- the command -------------------------------------------------------------------------
+
+def write_all(out: str | Path, dest: str | Path | None = None, fmt: str = "png", dpi: int = DPI,
+              point: int = 0, trial: int = 0, log=None, quiet: bool = True) -> list[Path]:
+    """The paths, speed and snapshot figures of a results directory as dest/NAME.fmt
+    (default dest: OUT/figures); `log(path)` after each is written."""
     out = Path(out)
     trials, traj = load(out)
     manifest = load_manifest(out)
+    check_trial(manifest, point, trial)          # before any figure is written
     dest = Path(dest) if dest is not None else out / "figures"
-    dest.mkdir(parents=True, exist_ok=True)
     written = []
     for name, make in (("paths", lambda: fig_paths(trials, traj, manifest)),
                        ("speed", lambda: fig_speed(trials, traj)),
-                       ("snapshot", lambda: fig_snapshot(manifest["points"][0]["config"],
-                                                         snapshot_data(out, manifest)))):
-        fig = make()
-        path = dest / f"{name}.png"
-        fig.savefig(path, dpi=110)
+                       ("snapshot", lambda: fig_snapshot(
+                           manifest["points"][point]["config"],
+                           snapshot_data(out, manifest, point, trial, quiet=quiet)))):
+        path = save(make(), dest, name, fmt, dpi)
         written.append(path)
+        if log is not None:
+            log(path)
     return written
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m swarmvec.plots",
-                                 description="Write the thesis-style figures of a sweep as PNGs.")
+                                 description="Write the thesis-style figures of a sweep.")
     ap.add_argument("out", help="results directory of a sweep")
-    ap.add_argument("--dest", help="where to write the PNGs (default OUT/figures)")
+    ap.add_argument("--dest", help="where to write the figures (default OUT/figures)")
+    ap.add_argument("--format", default="png", choices=FORMATS)
+    ap.add_argument("--dpi", type=int, default=DPI, help=f"raster resolution (default {DPI})")
+    ap.add_argument("--point", type=int, default=0, help="grid point of the snapshot (default 0)")
+    ap.add_argument("--trial", type=int, default=0, help="trial of the snapshot (default 0)")
     args = ap.parse_args(argv)
+    if args.dpi <= 0:
+        print(f"swarmvec.plots: error: --dpi {args.dpi}: must be positive", file=sys.stderr)
+        return 2
     try:
-        for path in write_all(args.out, args.dest):
-            print(path)
+        write_all(args.out, args.dest, args.format, args.dpi, args.point, args.trial,
+                  log=lambda p: print(p, flush=True), quiet=False)
     except (ResultsError, OSError) as e:
         print(f"swarmvec.plots: error: {e}", file=sys.stderr)
         return 2

@@ -3,7 +3,7 @@ record=robots) one per robot per sample. Arrow-friendly dtypes throughout: bool,
 float64, int64 and strings; units in the names of the columns this module chooses.
 
 Per-trial metrics come from the engine's per-step counters (State), not from the
-decimated samples (SPEC section 5).
+decimated samples.
 """
 from __future__ import annotations
 
@@ -14,31 +14,15 @@ from . import fsm as F
 from . import params as P
 from . import sensors
 from .batch import Batch
-from .engine import STATUS_ESCAPED, STATUS_NONFINITE, STATUS_OK
+from .columns import OCC_PREFIX, TRIAL_METRICS
+from .engine import STATUS_NONFINITE, STATUS_OK
 
-STATUS_NAMES = {STATUS_OK: "ok", STATUS_NONFINITE: "nonfinite", STATUS_ESCAPED: "escaped"}
+STATUS_NAMES = {STATUS_OK: "ok", STATUS_NONFINITE: "nonfinite"}
 LED_NAMES = {sensors.LED_OFF: "off", sensors.LED_WHITE: "white", sensors.LED_PURPLE: "purple",
              sensors.LED_RECRUITER: "recruiter", sensors.LED_FLAGGED: "flagged"}
-OCC_COLUMNS = [f"occ_{name}" for name in F.STATE_NAMES]
+OCC_COLUMNS = [f"{OCC_PREFIX}{name}" for name in F.STATE_NAMES]   # time fractions
 
-# trials.parquet after point, trial, seed and the grid columns
-METRIC_COLUMNS = [
-    "success",             # bool: transported within time_limit_s
-    "transported",         # bool: reached the nest at all before the step cap
-    "transport_time_s",    # NaN if never transported
-    "time_limit_s",        # sim.time_limit_s_per_kg * prey_mass
-    "path_length_m",       # prey centroid path, summed every step
-    "path_efficiency",     # path_length_m / (|prey0 - nest| - sim.success_dist_m)
-    "steps",
-    "sim_time_s",          # steps * dt
-    "first_discovery_s",   # first time any robot saw the prey; NaN if never
-    "recruitments",        # entries into recruit_out
-    "mean_pushers",        # robots in a pushing state, averaged over the trial's steps
-    "final_nest_dist_m",   # |prey - nest| when the trial ended
-    "status",              # ok | nonfinite | escaped
-    "error",               # why a trial with status != ok was stopped, in words; "" if ok
-] + OCC_COLUMNS            # fraction of robot-steps spent in each FSM state
-ID_COLUMNS = ["point", "trial", "seed"]
+METRIC_COLUMNS = TRIAL_METRICS + OCC_COLUMNS
 
 
 def error_text(status: int, steps: int, dt: float) -> str:
@@ -49,8 +33,6 @@ def error_text(status: int, steps: int, dt: float) -> str:
     if status == STATUS_NONFINITE:
         return (f"non-finite state: a robot's or the prey's position or heading became NaN or "
                 f"infinite {at}; the trial was stopped there, the other trials ran on")
-    if status == STATUS_ESCAPED:
-        return f"a body left the arena {at}; the trial was stopped there"
     return f"stopped with engine status {status} {at}"
 
 

@@ -108,6 +108,7 @@ def test_format_summary_shows_swept_keys_beyond_mass_and_strategy():
 # ------------------------------------------------------------------ loading
 
 def write_dir(out, trials, traj=None):
+    out.mkdir(parents=True, exist_ok=True)
     traj = traj if traj is not None else pd.DataFrame(
         {"point": [0], "trial": [0], "t_s": [0.0], "prey_x": [1.0], "prey_y": [2.0],
          "prey_speed": [0.0]})
@@ -162,3 +163,167 @@ def test_recruit_effect_pairs_trials_by_index():
     text = analysis.format_recruit_effect(e)
     assert "+15.0 s" in text and "over 2 pairs" in text and "success 2/3 with, 3/3 without" in text
     assert analysis.recruit_effect(pd.DataFrame(rows[:3])).empty           # one arm only
+
+
+# ------------------------------------------------------------------ pandas 3 and missing strings
+
+def test_no_nan_thesis_rows_for_points_beside_thesis_ones():
+    """pandas 3 (what a fresh install resolves) stores a missing string as NaN, which is
+    truthy: a custom point beside a thesis point printed 'thesis nan* (nan%)'."""
+    grid = [{"prey_mass": 3.0, "recruit": True, "n_robots": n} for n in (3, 5, 8)]
+    s = analysis.summary(make_trials(grid, [[10.0], [20.0], [30.0]]))
+    assert s["thesis_success"].isna().tolist() == [True, False, True]
+    # both ways a missing string is stored: NaN in pandas' str dtype (pandas 3) and None in
+    # an object column (pandas 2), whichever pandas this is
+    for col in (s["thesis_success"].astype("str"), s["thesis_success"].astype(object)):
+        text = analysis.format_summary(s.assign(thesis_success=col.where(col.notna(), None)
+                                                if col.dtype == object else col))
+        assert "nan" not in text.lower()
+        assert [ln.split()[0] for ln in text.splitlines() if "thesis" in ln.split()[:1]] == ["thesis"]
+        assert text.count("48/50*") == 1
+
+
+# ------------------------------------------------------------------ intervals
+
+def test_summary_intervals_are_wilson_and_student_t(trials):
+    from scipy import stats as sps
+    s = analysis.summary(trials).set_index("point")
+    ci = sps.binomtest(2, 4).proportion_ci(method="wilson")
+    assert (s.at[0, "success_ci_lo"], s.at[0, "success_ci_hi"]) == pytest.approx((ci.low, ci.high))
+    ok = np.array([100.0, 200.0])
+    lo, hi = sps.t.interval(0.95, 1, loc=ok.mean(), scale=sps.sem(ok))
+    assert (s.at[0, "transport_time_ci_lo_s"], s.at[0, "transport_time_ci_hi_s"]) == pytest.approx((lo, hi))
+    assert s.at[3, "success_ci_lo"] == 0.0 and s.at[1, "success_ci_hi"] == 1.0
+    assert math.isnan(s.at[3, "transport_time_ci_lo_s"])
+    text = analysis.format_summary(analysis.summary(trials))
+    assert f"{100 * ci.low:.0f}–{100 * ci.high:.0f}%" in text and f"[{lo:.1f}, {hi:.1f}]" in text
+    assert "Wilson" in text and "Student t" in text
+
+
+def paired_rows(on_times, off_times, **grid):
+    rows = []
+    for rec, times in ((True, on_times), (False, off_times)):
+        for k, t in enumerate(times):
+            rows.append(dict(point=int(not rec), trial=k, prey_mass=3.0, recruit=rec, n_robots=5,
+                             transport_time_s=t, success=t == t, **grid))
+    return pd.DataFrame(rows)
+
+
+def test_recruit_effect_interval_is_student_t_at_small_n():
+    from scipy import stats as sps
+    on, off = [110.0, 125.0, 101.0, float("nan")], [100.0, 100.0, 98.0, 90.0]
+    e = analysis.recruit_effect(paired_rows(on, off)).iloc[0]
+    d = np.array([10.0, 25.0, 3.0])
+    lo, hi = sps.t.interval(0.95, 2, loc=d.mean(), scale=sps.sem(d))     # t(2) = 4.30, not 1.96
+    assert (e["time_diff_ci95_lo_s"], e["time_diff_ci95_hi_s"]) == pytest.approx((lo, hi))
+    # A over all four pairs, the never-transported one counted as the slowest
+    u = sps.mannwhitneyu([110.0, 125.0, 101.0, np.inf], off).statistic
+    assert e["a_slower"] == pytest.approx(u / 16) and e["a_magnitude"] == "large"
+
+
+def test_paired_effect_of_a_numeric_key_pairs_neighbouring_values():
+    rows = []
+    times = {3: [300.0, 280.0, 310.0], 5: [200.0, 190.0, 215.0], 8: [150.0, 150.0, float("nan")]}
+    for g, (n, ts) in enumerate(times.items()):
+        for k, t in enumerate(ts):
+            rows.append(dict(point=g, trial=k, prey_mass=3.0, recruit=True, n_robots=n,
+                             transport_time_s=t, success=t == t))
+    e = analysis.paired_effect(pd.DataFrame(rows), "n_robots")
+    assert e[["from", "to", "n_trials", "n_pairs"]].values.tolist() == [[3, 5, 3, 3], [5, 8, 3, 2]]
+    assert e["diff_mean"].tolist() == pytest.approx([(-100 - 90 - 95) / 3, (-50 - 40) / 2])
+    assert e["a_slower"].iloc[0] == 0.0 and e["success_to"].tolist() == [3, 2]
+    assert analysis.paired_effect(pd.DataFrame(rows), "prey_mass").empty     # one value only
+
+
+# ------------------------------------------------------------------ --by KEY and adequacy
+
+N_GRID = [{"prey_mass": 3.0, "recruit": r, "n_robots": n} for r in (True, False) for n in (4, 6, 8)]
+
+
+@pytest.fixture
+def swept() -> pd.DataFrame:
+    rng = np.random.default_rng(11)
+    times = [list(np.where(rng.random(20) < 0.1, np.nan, rng.normal(400 / g["n_robots"] * 10, 30, 20)))
+             for g in N_GRID]
+    return make_trials(N_GRID, times, limit_per_kg=1000.0)
+
+
+def test_by_key_orders_the_summary_along_the_key(swept):
+    s = analysis.by_key(swept, "n_robots")
+    assert s[["recruit", "n_robots"]].values.tolist() == [[False, 4], [False, 6], [False, 8],
+                                                           [True, 4], [True, 6], [True, 8]]
+    pd.testing.assert_frame_equal(s.sort_values("point").reset_index(drop=True),
+                                  analysis.summary(swept))
+    text = analysis.format_by_key(s, "n_robots")
+    assert text.splitlines()[1].split()[:3] == ["recruit", "n_robots", "Success"]
+    with pytest.raises(io.ResultsError, match="--by gear: not a grid column.*swept: recruit, n_robots"):
+        analysis.by_key(swept, "gear")
+
+
+def test_adequacy_on_nested_subsets_is_the_summary_of_the_first_n_trials(swept):
+    rep = analysis.adequacy(swept)
+    g = rep["growth"]
+    assert sorted(set(g["n"])) == [5, 10, 20] and len(g) == 6 * 3
+    for n in (5, 10, 20):
+        first = analysis.summary(swept[swept["trial"] < n]).set_index("point")
+        got = g[g["n"] == n].set_index("point")
+        for c in ("success_rate", "success_ci_lo", "transport_time_mean_s", "transport_time_ci_hi_s"):
+            np.testing.assert_allclose(got[c], first[c])
+    need = rep["needed"].set_index("point")
+    full = analysis.summary(swept).set_index("point")
+    np.testing.assert_allclose(need["success_halfwidth"], (full["success_ci_hi"] - full["success_ci_lo"]) / 2)
+    assert (need["trials_for_success_target"] > 20).all()          # +-5 pp takes more than 20
+    c = rep["comparisons"]
+    assert set(c["key"]) == {"recruit", "n_robots"} and len(c) == 3 + 4
+    big = c[(c["key"] == "n_robots") & (c["from"] == 4)]
+    assert big["resolved"].all() and (big["diff_mean"] < -100).all() and big["settled"].all()
+    assert (big["a_magnitude"] == "large").all()
+    text = analysis.format_adequacy(rep)
+    assert "n_robots 4 -> 6 at recruit=False" in text and "more trials are unlikely to change it" in text
+
+
+def test_the_analysis_command_by_key_and_adequacy_writes_the_figures(tmp_path, swept, capsys):
+    write_dir(tmp_path / "r", swept)
+    rc = analysis.main([str(tmp_path / "r"), "--by", "n_robots", "--adequacy", "--format", "pdf",
+                        "--dest", str(tmp_path / "figs")])
+    out = capsys.readouterr().out
+    assert rc == 0 and "Along n_robots" in out and "Have I run enough trials?" in out
+    for name in ("by-n_robots.pdf", "adequacy.pdf"):
+        assert str(tmp_path / "figs" / name) in out
+        assert (tmp_path / "figs" / name).read_bytes()[:5] == b"%PDF-"
+
+
+@pytest.mark.parametrize("args,fragment", [(["--by", "nope"], "--by nope: not a grid column"),
+                                           (["--dpi", "0"], "--dpi 0: must be a positive")])
+def test_the_analysis_command_rejects_bad_options_in_one_line(tmp_path, swept, capsys, args, fragment):
+    write_dir(tmp_path / "r", swept)
+    assert analysis.main([str(tmp_path / "r"), *args]) == 2
+    cap = capsys.readouterr()
+    assert cap.out == "" and len(cap.err.strip().splitlines()) == 1 and fragment in cap.err
+
+
+# ------------------------------------------------------------------ reading stays light
+
+LIGHT = """
+import sys
+import swarmvec.analysis as a, swarmvec.plots as p
+t, tr = a.load(sys.argv[1])
+s = a.summary(t); a.format_summary(s); a.format_recruit_effect(a.recruit_effect(t))
+a.format_by_key(a.by_key(t, "n_robots"), "n_robots"); a.format_adequacy(a.adequacy(t))
+p.fig_by_key(a.by_key(t, "n_robots"), "n_robots"); p.fig_adequacy(a.adequacy(t))
+heavy = sorted(m for m in sys.modules if m.split(".")[0] in ("numba", "hydra", "omegaconf", "llvmlite")
+               or m in ("swarmvec.engine", "swarmvec.api", "swarmvec.config", "swarmvec.tables"))
+print(heavy)
+"""
+
+
+def test_reading_results_imports_neither_numba_nor_hydra(tmp_path, swept):
+    import subprocess
+    import sys
+    from pathlib import Path
+    write_dir(tmp_path / "r", swept)
+    root = Path(__file__).resolve().parent.parent
+    p = subprocess.run([sys.executable, "-c", LIGHT, str(tmp_path / "r")], capture_output=True,
+                       text=True, timeout=300, env={**__import__("os").environ, "PYTHONPATH": str(root)})
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.strip() == "[]"

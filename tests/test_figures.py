@@ -1,17 +1,21 @@
-"""Figures (thesis Figs. 4.1, 4.2, 2.4), the animated replay and the analysis notebook,
-from a small sweep recorded with record=robots."""
+"""Figures (thesis Figs. 4.1, 4.2, 2.4), the video replay and the analysis notebook, from a
+small sweep recorded with record=robots: what each draws (read back from the matplotlib
+artists or from the pixels), formats and resolutions, legends, and errors."""
 from __future__ import annotations
 
 import os
 import shutil
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
+from matplotlib.colors import to_rgba
+from matplotlib.patches import Circle
 from PIL import Image
 
 import swarmvec
-from swarmvec import analysis, plots, replay
+from swarmvec import analysis, plots, replay, style
 
 ROOT = Path(__file__).resolve().parent.parent
 OVERRIDES = ["prey_mass=3,4.5", "recruit=on,off", "sim.max_steps=3000"]
@@ -24,34 +28,148 @@ def out(tmp_path_factory) -> Path:
     return out
 
 
-def test_plots_writes_the_three_figures(out, capsys):
+@pytest.fixture(scope="module")
+def loaded(out):
+    trials, traj = analysis.load(out)
+    return trials, traj, analysis.load_manifest(out)
+
+
+def legend_texts(fig) -> list[str]:
+    return [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+
+
+def test_plots_writes_the_three_figures_in_each_format_and_resolution(out, tmp_path, capsys):
     assert plots.main([str(out)]) == 0
     written = capsys.readouterr().out.split()
     assert [Path(p).name for p in written] == ["paths.png", "speed.png", "snapshot.png"]
+    sizes = {}
     for p in written:
         with Image.open(p) as im:
-            assert im.format == "PNG" and im.size[0] > 500 and im.size[1] > 300
+            assert im.format == "PNG"
+            sizes[Path(p).stem] = im.size
+    assert plots.main([str(out), "--dpi", "100", "--dest", str(tmp_path / "lo")]) == 0
+    for name, (w, h) in sizes.items():             # default 200 dpi: twice the pixels of 100
+        with Image.open(tmp_path / "lo" / f"{name}.png") as im:
+            assert abs(w - 2 * im.size[0]) <= 2 and abs(h - 2 * im.size[1]) <= 2
+    assert plots.main([str(out), "--format", "pdf", "--dest", str(tmp_path / "pdf")]) == 0
+    assert plots.main([str(out), "--format", "svg", "--dest", str(tmp_path / "svg")]) == 0
+    for name in sizes:
+        assert (tmp_path / "pdf" / f"{name}.pdf").read_bytes()[:5] == b"%PDF-"
+        assert b"<svg" in (tmp_path / "svg" / f"{name}.svg").read_bytes()[:1000]
+    capsys.readouterr()
+    assert plots.main([str(out), "--dpi", "0"]) == 2
 
 
-def test_paths_figure_has_a_panel_per_grid_point(out):
-    trials, traj = analysis.load(out)
-    fig = plots.fig_paths(trials, traj, analysis.load_manifest(out))
-    titles = [ax.get_title() for ax in fig.axes if ax.get_visible()]
-    assert len(titles) == 4
-    assert titles[0].startswith("(a) 3 kg, with recruitment")
-    assert titles[3].startswith("(d) 4.5 kg, without recruitment")
+def _panels(fig):
+    return [ax for ax in fig.axes if ax.get_visible() and ax.get_title()]
+
+
+def test_paths_panels_share_axes_and_colour_means_transport_time(loaded):
+    trials, traj, manifest = loaded
+    fig = plots.fig_paths(trials, traj, manifest)
+    axes = _panels(fig)
+    assert [ax.get_title().split("\n")[0] for ax in axes] == [
+        "(a) 3 kg, with recruitment", "(b) 3 kg, without recruitment",
+        "(c) 4.5 kg, with recruitment", "(d) 4.5 kg, without recruitment"]
+    assert all(axes[0].get_shared_x_axes().joined(axes[0], ax) for ax in axes)
+    assert all(axes[0].get_shared_y_axes().joined(axes[0], ax) for ax in axes)
+    cbar = [ax for ax in fig.axes if ax.get_ylabel() == "transport time (s)"]
+    assert len(cbar) == 1
+    texts = legend_texts(fig)
+    assert any(t.startswith("transported within the time limit") for t in texts)
+    assert "not transported" in texts and "nest" in texts and "prey start" in texts
+    assert "success ring (prey centre within 0.8 m)" in texts
+    # every drawn path is a trial's, in the colour of its transport time (grey dotted: never)
+    times = trials.loc[trials["transported"], "transport_time_s"]
+    norm = plots.Normalize(times.min(), times.max()) if len(times) else None
+    for k, ax in enumerate(axes):
+        tr = trials[trials["point"] == k]
+        paths = [ln for ln in ax.get_lines()]
+        assert len(paths) == len(tr)
+        for ln, t in zip(paths, tr.itertuples()):
+            p = traj[(traj["point"] == k) & (traj["trial"] == t.trial)]
+            np.testing.assert_array_equal(ln.get_xdata(), p["prey_x"])
+            if t.transported:
+                want = plots.ScalarMappable(norm=norm, cmap=plots.TIME_CMAP).to_rgba(t.transport_time_s)
+                assert ln.get_color() == pytest.approx(want)
+                assert ln.get_linestyle() == ("-" if t.success else "--")
+            else:
+                assert ln.get_linestyle() == ":"
+
+
+def test_every_arena_draws_the_nest_and_its_success_ring(loaded):
+    trials, traj, manifest = loaded
+    cfg = manifest["points"][0]["config"]
+    for fig in (plots.fig_paths(trials, traj, manifest),
+                plots.fig_snapshot(cfg, plots.snapshot_data(Path(manifest["out"]), manifest))):
+        for ax in _panels(fig):
+            rings = [p for p in ax.patches if isinstance(p, Circle) and p.get_linestyle() == "--"
+                     and p.center == (1.2, 1.2)]
+            assert [r.radius for r in rings] == [cfg["sim"]["success_dist_m"]]
+            assert any(isinstance(p, Circle) and p.center == (1.2, 1.2) and p.radius == 0.2
+                       and p.get_fill() for p in ax.patches)
+
+
+def test_speed_panels_share_axes_and_mark_the_arrival(loaded):
+    trials, traj, _ = loaded
+    fig = plots.fig_speed(trials, traj)
+    axes = [ax for ax in _panels(fig) if ax.get_ylabel() == "prey speed (m/s)" or ax.get_lines()]
+    axes = [ax for ax in axes if ax.get_title()]
+    assert len(axes) == 4
+    assert all(axes[0].get_shared_x_axes().joined(axes[0], ax) for ax in axes)
+    assert all(axes[0].get_shared_y_axes().joined(axes[0], ax) for ax in axes)
+    assert set(legend_texts(fig)) == {"prey speed (left axis)", "robots pushing (right axis)",
+                                      "prey reaches the nest"}
+    for g, ax in enumerate(axes):
+        k = plots.sample_trial(trials, g)
+        row = trials[(trials["point"] == g) & (trials["trial"] == k)].iloc[0]
+        arrivals = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+        if row["transported"]:
+            assert arrivals[0].get_xdata()[0] == pytest.approx(row["transport_time_s"])
+        else:
+            assert not arrivals
+
+
+def test_snapshot_legend_gives_every_colour_a_meaning_and_sensors_are_drawn(out, loaded):
+    _, _, manifest = loaded
+    frame = plots.snapshot_data(out, manifest)
+    fig = plots.fig_snapshot(manifest["points"][0]["config"], frame)
+    texts = legend_texts(fig)
+    for led in style.LED_COLOURS:
+        assert style.LED_MEANINGS[led] in texts
+    assert {"nest", "prey", "IR sensor", "bumper"} <= set(texts)
+    overview, zoom = _panels(fig)
+    n = len(frame)
+    # the close up: 2 sensors x 3 rays per robot, 5 bumpers, a camera ring and a state label
+    rays = [ln for ln in zoom.get_lines() if ln.get_linewidth() == 0.8]
+    assert len(rays) == 6 * n
+    assert len(zoom.texts) == n and sorted(t.get_text() for t in zoom.texts) == sorted(frame["state"])
+    assert not overview.texts
+    # robots: LED fill with a black rim on a floor that is not white
+    discs = [p for p in overview.patches if isinstance(p, Circle) and p.radius == 0.2 and p.zorder == 4]
+    assert len(discs) == n
+    for d, led in zip(discs, frame["led"]):
+        assert d.get_facecolor() == pytest.approx(to_rgba(style.LED_COLOURS[led]))
+        assert d.get_edgecolor() == pytest.approx(to_rgba("black"))
+    assert to_rgba(style.FLOOR) != to_rgba("white")
 
 
 def test_snapshot_resimulated_without_robot_records_is_the_recorded_frame(out, tmp_path):
     """A trial is determined by (config, seed): re-running it alone gives the sweep's frame."""
     manifest = analysis.load_manifest(out)
-    recorded = plots.snapshot_data(out, manifest)
+    recorded = plots.snapshot_data(out, manifest, point=1, trial=1)
     bare = tmp_path / "bare"
     shutil.copytree(out, bare)
     (bare / "robots.parquet").unlink()
-    again = plots.snapshot_data(bare, manifest)
+    again = plots.snapshot_data(bare, manifest, point=1, trial=1)
     assert len(recorded) == 5 and recorded.attrs == again.attrs
     pd.testing.assert_frame_equal(recorded.drop(columns="point"), again.drop(columns="point"))
+
+
+def test_snapshot_of_a_trial_that_is_not_there(out, tmp_path, capsys):
+    assert plots.main([str(out), "--point", "9", "--dest", str(tmp_path / "f")]) == 2
+    assert "--point 9: the run has grid points 0..3" in capsys.readouterr().err
+    assert not (tmp_path / "f").exists()
 
 
 def test_replay_writes_an_animated_gif(out, capsys):

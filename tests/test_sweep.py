@@ -68,7 +68,7 @@ def test_trials_parquet_schema_and_dtypes(sweep):
               "final_nest_dist_m": "float64"}
     expect.update({f"occ_{s}": "float64" for s in fsm.STATE_NAMES})
     assert {c: str(t[c].dtype) for c in expect} == expect
-    assert pd.api.types.is_string_dtype(t["status"]) and set(t["status"]) <= {"ok", "nonfinite", "escaped"}
+    assert pd.api.types.is_string_dtype(t["status"]) and set(t["status"]) <= {"ok", "nonfinite"}
 
 
 def test_trial_metrics_agree_with_their_definitions(sweep):
