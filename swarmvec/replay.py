@@ -1,99 +1,276 @@
-"""An animated replay of one trial from robots.parquet (a sweep run with record=robots).
+"""A video of one recorded trial (a sweep run with record=robots), rendered headless:
 
-    python -m swarmvec.replay OUT --trial K [--point P] [--fps 20] [--max-frames 300] [--gif PATH]
+    python -m swarmvec.replay OUT --trial K [--point P] [--format mp4|gif] [--fps N]
+                              [--speedup X | --max-frames N] [--size 1280x720] [--out PATH]
 
-writes OUT/replay-point{P}-trial{K}.gif (matplotlib's PillowWriter).
+writes OUT/replay-point{P}-trial{K}.mp4 (or .gif). Each frame shows the arena with the
+robots in their LED colours, the prey and the path it has come so far; beside it a legend
+of every colour, a clock, the prey's speed, the robots in each FSM state, the speed-up
+(simulated seconds per second of video) and the prey's speed over the whole trial with a
+cursor at the frame's time. A progress bar (or plain lines when stderr is not a terminal)
+runs on stderr while it renders.
+
+MP4 (H.264, yuv420p: plays in browsers and presentation software) needs the `video` extra,
+imageio-ffmpeg, which ships its own ffmpeg. A GIF needs nothing more; it holds every frame
+in memory, so it defaults to 800x450 and at most 300 frames.
 """
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
 from pathlib import Path
 
 import numpy as np
-from matplotlib.animation import FuncAnimation, PillowWriter
+import pandas as pd
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle
 
+from . import style
 from .analysis import load, load_manifest, load_robots
-from .io import ResultsError, table_path
-from .plots import draw_arena, draw_prey, draw_robots, figure
+from .errors import ResultsError
+from .io import table_path
+from .plots import arena_handles, draw_arena, draw_prey, figure, led_handles
+from .progress import Frames
 
 PROG = "python -m swarmvec.replay"
+FORMATS = ("mp4", "gif")
+DEFAULTS = {"mp4": {"size": (1280, 720), "max_frames": 900, "fps": 30},
+            "gif": {"size": (800, 450), "max_frames": 300, "fps": 20}}
 
 
-def replay(out: str | Path, trial: int, point: int = 0, fps: int = 20, max_frames: int = 300,
-           gif: str | Path | None = None) -> Path:
-    """Write the GIF of trial `trial` of grid point `point`; returns its path."""
-    out = Path(out)
+def gif_fps(fps: float) -> float:
+    """The frame rate a GIF really plays at: its delays are whole centiseconds (and
+    browsers slow delays under 2 cs down to 10 cs), so 30 fps would play at 33.3."""
+    return 100.0 / max(2, round(100.0 / fps))
+
+
+class VideoError(ValueError):
+    """A replay that cannot be written as asked (a missing extra, a bad size)."""
+
+
+def _trial_data(out: Path, point: int, trial: int):
     if not table_path(out, "robots").exists():
         manifest = load_manifest(out) if (out / "manifest.json").exists() else {}
         hint = manifest.get("rerun", "python -m swarmvec.sweep ...")
         raise ResultsError(f"{out}: no robots.parquet (the run did not record robots); re-run it "
                            f"with record=robots, e.g.: {hint} record=robots")
-    rob = load_robots(out)
-    _, traj = load(out)
     manifest = load_manifest(out)
     n_points = len(manifest["points"])
     if not 0 <= point < n_points:
         raise ResultsError(f"--point {point}: the run has grid points 0..{n_points - 1}")
+    rob = load_robots(out)
     rob = rob[(rob["point"] == point) & (rob["trial"] == trial)]
     if rob.empty:
         raise ResultsError(f"--trial {trial}: no such trial at point {point}; the run has "
                            f"trials 0..{manifest['trials_per_point'] - 1}")
-    prey = traj[(traj["point"] == point) & (traj["trial"] == trial)].set_index("t_s")
-    cfg = manifest["points"][point]["config"]
-    times = np.sort(rob["t_s"].unique())
-    stride = max(1, int(np.ceil(len(times) / max_frames)))
-    frames = times[::stride]
-    if frames[-1] != times[-1]:
-        frames = np.r_[frames, times[-1]]     # always show how it ended
-    by_t = {t: g for t, g in rob.groupby("t_s")}
+    trials, traj = load(out)
+    prey = traj[(traj["point"] == point) & (traj["trial"] == trial)].sort_values("t_s")
+    row = trials[(trials["point"] == point) & (trials["trial"] == trial)].iloc[0]
+    return manifest, rob, prey, row
 
-    fig = figure(figsize=(7, 5.2))
-    ax = fig.subplots()
-    draw_arena(ax, cfg)
-    trail, = ax.plot([], [], color="goldenrod", lw=1)
-    title = ax.set_title("")
-    dynamic: list = []
 
-    def draw(t):
-        for a in dynamic:
-            a.remove()
-        dynamic.clear()
-        px, py = prey.at[t, "prey_x"], prey.at[t, "prey_y"]
-        seen = prey.loc[:t]
-        trail.set_data(seen["prey_x"], seen["prey_y"])
-        dynamic.append(draw_prey(ax, cfg, px, py))
-        dynamic.extend(draw_robots(ax, cfg, by_t[t]))
-        counts = by_t[t]["state"].value_counts()
-        title.set_text(f"point {point}, trial {trial}: t = {t:6.1f} s   " +
-                       " ".join(f"{s}:{n}" for s, n in counts.items()))
-        return [trail, title, *dynamic]
+def frame_times(times: np.ndarray, fps: int, max_frames: int, speedup: float | None):
+    """(the sample times to show, the speed-up): every `stride`-th recorded sample, the
+    last one always; stride from `speedup` (simulated s per video s) or else the smallest
+    that fits `max_frames`."""
+    dt = float(np.median(np.diff(times))) if len(times) > 1 else 1.0 / fps
+    if speedup is not None:
+        stride = max(1, round(speedup / (fps * dt)))
+    else:
+        stride = max(1, math.ceil(len(times) / max_frames))
+    shown = times[::stride]
+    if shown[-1] != times[-1]:
+        shown = np.r_[shown, times[-1]]     # always show how it ended
+    return shown, stride * dt * fps
 
-    dest = Path(gif) if gif is not None else out / f"replay-point{point}-trial{trial}.gif"
-    tmp = dest.with_name(f".{dest.name}.tmp.gif")
-    anim = FuncAnimation(fig, draw, frames=frames, blit=False)
+
+class _Scene:
+    """The figure of one trial, its artists updated in place frame by frame."""
+
+    def __init__(self, cfg: dict, rob: pd.DataFrame, prey: pd.DataFrame, row, point: int,
+                 trial: int, size: tuple[int, int], speedup: float):
+        # laid out for 12.8 in wide and scaled by the dpi: the same picture at any size
+        w, h = size
+        self.fig = figure(figsize=(12.8, 12.8 * h / w), dpi=w / 12.8, layout=None)
+        self.cfg, self.point, self.trial, self.speedup = cfg, point, trial, speedup
+        self.by_t = {t: g for t, g in rob.groupby("t_s")}
+        self.prey = prey.set_index("t_s")
+        self.row = row
+        ax = self.fig.add_axes((0.05, 0.08, 0.60, 0.86))
+        draw_arena(ax, cfg)
+        self.ax = ax
+        self.trail, = ax.plot([], [], color=style.PREY_PATH, lw=1.5, zorder=2)
+        p0 = self.prey.iloc[0]
+        self.prey_disc = draw_prey(ax, cfg, p0["prey_x"], p0["prey_y"])
+        r = cfg["robot"]["radius_m"]
+        n = int(rob["robot"].max()) + 1
+        self.discs = [ax.add_patch(Circle((0, 0), r, lw=1.2, ec=style.ROBOT_EDGE, zorder=4))
+                      for _ in range(n)]
+        self.ticks = [ax.plot([], [], color=style.ROBOT_EDGE, lw=1.4, zorder=5)[0] for _ in range(n)]
+        ax.set_title(f"point {point}, trial {trial}: {self._where()}", fontsize=11)
+        # beside the arena: the legend, the clock and the numbers, the speed over the trial
+        leg = self.fig.add_axes((0.68, 0.50, 0.31, 0.46))
+        leg.axis("off")
+        handles = led_handles() + arena_handles(cfg, prey=True) + [
+            Line2D([], [], color=style.PREY_PATH, lw=1.5, label="prey path so far")]
+        leg.legend(handles=handles, loc="upper left", fontsize=9, frameon=False)
+        self.clock = self.fig.text(0.69, 0.47, "", ha="left", va="top", fontsize=18,
+                                   family="monospace", weight="bold")
+        self.info = self.fig.text(0.69, 0.40, "", ha="left", va="top", fontsize=9.5,
+                                  family="monospace", linespacing=1.4)
+        sp = self.fig.add_axes((0.73, 0.08, 0.25, 0.14))
+        sp.plot(prey["t_s"], prey["prey_speed"], lw=0.6, color=style.SPEED)
+        sp.set_xlabel("t (s)", fontsize=8)
+        sp.set_ylabel("prey speed\n(m/s)", fontsize=8)
+        sp.tick_params(labelsize=7)
+        self.cursor = sp.axvline(0, color=style.NEST, lw=1)
+        # blitting: draw the static parts once, then only what moves (~10x faster)
+        self.dynamic = [self.trail, self.prey_disc, *self.discs, *self.ticks, self.clock,
+                        self.info, self.cursor]
+        for a in self.dynamic:
+            a.set_animated(True)
+        self.fig.canvas.draw()
+        self.background = self.fig.canvas.copy_from_bbox(self.fig.bbox)
+
+    def _where(self) -> str:
+        c = self.cfg
+        s = f"{c['prey_mass']:g} kg prey, {'with' if c['recruit'] else 'without'} recruitment, " \
+            f"{c['n_robots']} robots"
+        if self.row["transported"]:
+            s += f"; at the nest after {self.row['transport_time_s']:.1f} s"
+        return s
+
+    def draw(self, t: float) -> np.ndarray:
+        """Render the frame at sample time t; its RGB pixels, (h, w, 3) uint8."""
+        seen = self.prey.loc[:t]
+        self.trail.set_data(seen["prey_x"].to_numpy(), seen["prey_y"].to_numpy())
+        px, py = self.prey.at[t, "prey_x"], self.prey.at[t, "prey_y"]
+        self.prey_disc.set_center((px, py))
+        fr = self.by_t[t]
+        r = self.cfg["robot"]["radius_m"]
+        for disc, tick in zip(self.discs, self.ticks):
+            disc.set_visible(False)
+            tick.set_visible(False)
+        for k, x, y, phi, led in zip(fr["robot"], fr["x_m"], fr["y_m"], fr["phi_rad"], fr["led"]):
+            self.discs[k].set_center((x, y))
+            self.discs[k].set_facecolor(style.LED_COLOURS.get(led, "#4d4d4d"))
+            self.ticks[k].set_data([x, x + r * math.cos(phi)], [y, y + r * math.sin(phi)])
+            self.discs[k].set_visible(True)
+            self.ticks[k].set_visible(True)
+        self.clock.set_text(f"t = {t:6.1f} s")
+        states = [f"{n} {s}" for s, n in fr["state"].value_counts().items()]
+        self.info.set_text("\n".join(
+            [f"speed-up x{self.speedup:.0f}: 1 s of video = {self.speedup:.0f} s simulated",
+             f"prey speed {self.prey.at[t, 'prey_speed']:.3f} m/s, "
+             f"{int(self.prey.at[t, 'pushers'])} robots pushing",
+             "FSM states: " + ", ".join(states[:3])]
+            + (["            " + ", ".join(states[3:])] if len(states) > 3 else [])))
+        self.cursor.set_xdata([t, t])
+        canvas = self.fig.canvas
+        canvas.restore_region(self.background)
+        for a in self.dynamic:
+            if a.get_visible():
+                (a.axes or self.fig).draw_artist(a)
+        return np.asarray(canvas.buffer_rgba())[:, :, :3]
+
+
+def _parse_size(text: str) -> tuple[int, int]:
     try:
-        anim.save(tmp, writer=PillowWriter(fps=fps), dpi=80)
-        tmp.replace(dest)
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError:
+        raise VideoError(f"--size {text}: give WIDTHxHEIGHT in pixels, e.g. 1280x720") from None
+    if not (64 <= w <= 7680 and 64 <= h <= 4320) or w % 2 or h % 2:
+        raise VideoError(f"--size {text}: width and height must be even, 64..7680 x 64..4320")
+    return w, h
+
+
+def _mp4_writer(path: Path, size: tuple[int, int], fps: int):
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        raise VideoError("MP4 needs imageio-ffmpeg (it ships its own ffmpeg): "
+                         "pip install 'swarmvec[video]', or use --format gif") from None
+    w = imageio_ffmpeg.write_frames(str(path), size, fps=fps, codec="libx264",
+                                    pix_fmt_out="yuv420p", quality=8, macro_block_size=2,
+                                    output_params=["-movflags", "+faststart"])
+    w.send(None)                                 # start the generator
+    return w
+
+
+def replay(out: str | Path, trial: int, point: int = 0, fmt: str = "mp4", fps: float | None = None,
+           max_frames: int | None = None, speedup: float | None = None,
+           size: tuple[int, int] | None = None, dest: str | Path | None = None,
+           quiet: bool = True) -> Path:
+    """Write the video of trial `trial` of grid point `point`; returns its path."""
+    out = Path(out)
+    if fmt not in FORMATS:
+        raise VideoError(f"--format {fmt}: one of {', '.join(FORMATS)}")
+    fps = fps or DEFAULTS[fmt]["fps"]
+    if fps < 1 or (max_frames is not None and max_frames < 1) or (speedup is not None and speedup <= 0):
+        raise VideoError("--fps and --max-frames must be >= 1 and --speedup > 0")
+    if fmt == "gif":
+        fps = gif_fps(fps)
+    size = size or DEFAULTS[fmt]["size"]
+    max_frames = max_frames or DEFAULTS[fmt]["max_frames"]
+    manifest, rob, prey, row = _trial_data(out, point, trial)
+    cfg = manifest["points"][point]["config"]
+    times, speed = frame_times(np.sort(rob["t_s"].unique()), fps, max_frames, speedup)
+    dest = Path(dest) if dest is not None else out / f"replay-point{point}-trial{trial}.{fmt}"
+    tmp = dest.with_name(f".{dest.stem}.tmp-{os.getpid()}{dest.suffix}")
+    scene = _Scene(cfg, rob, prey, row, point, trial, size, speed)
+    writer = _mp4_writer(tmp, size, round(fps)) if fmt == "mp4" else None
+    gif: list = []
+    try:
+        with Frames(len(times), f"rendering {dest.name}", quiet=quiet) as bar:
+            for k, t in enumerate(times):
+                rgb = scene.draw(t)
+                if writer is not None:
+                    writer.send(np.ascontiguousarray(rgb))
+                else:
+                    from PIL import Image
+                    gif.append(Image.fromarray(rgb).quantize(colors=128, dither=0))
+                bar.update(k + 1)
+        if writer is not None:
+            writer.close()
+            writer = None
+        else:
+            gif[0].save(tmp, format="GIF", save_all=True, append_images=gif[1:],
+                        duration=round(1000 / fps), loop=0)
+        os.replace(tmp, dest)
     finally:
+        if writer is not None:
+            writer.close()
         tmp.unlink(missing_ok=True)
     return dest
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog=PROG, description="Animated GIF of one trial "
+    ap = argparse.ArgumentParser(prog=PROG, description="A video (MP4 or GIF) of one trial "
                                  "(needs a sweep run with record=robots).")
     ap.add_argument("out", help="results directory of a sweep")
     ap.add_argument("--trial", type=int, required=True, help="trial index within its grid point")
     ap.add_argument("--point", type=int, default=0, help="grid point (default 0)")
-    ap.add_argument("--fps", type=int, default=20)
-    ap.add_argument("--max-frames", type=int, default=300,
-                    help="subsample the recorded samples to at most this many frames")
-    ap.add_argument("--gif", help="output file (default OUT/replay-point{P}-trial{K}.gif)")
+    ap.add_argument("--format", default="mp4", choices=FORMATS,
+                    help="mp4 (needs the video extra) or gif (default mp4)")
+    ap.add_argument("--fps", type=int, help="video frames per second (default 30 for mp4, 20 "
+                    "for gif, whose delays are whole centiseconds)")
+    ap.add_argument("--speedup", type=float, help="simulated seconds per second of video "
+                    "(default: the smallest that fits --max-frames)")
+    ap.add_argument("--max-frames", type=int, help="at most this many frames (default 900 for "
+                    "mp4, 300 for gif)")
+    ap.add_argument("--size", help="WIDTHxHEIGHT in pixels (default 1280x720 for mp4, 800x450 "
+                    "for gif)")
+    ap.add_argument("--out", dest="dest", help="output file (default "
+                    "OUT/replay-point{P}-trial{K}.{mp4,gif})")
+    ap.add_argument("--quiet", action="store_true", help="no progress on stderr")
     args = ap.parse_args(argv)
     try:
-        path = replay(args.out, args.trial, args.point, args.fps, args.max_frames, args.gif)
-    except (ResultsError, OSError) as e:
+        size = _parse_size(args.size) if args.size else None
+        path = replay(args.out, args.trial, args.point, args.format, args.fps, args.max_frames,
+                      args.speedup, size, args.dest, quiet=args.quiet)
+    except (ResultsError, VideoError, OSError) as e:
         print(f"swarmvec.replay: error: {e}", file=sys.stderr)
         return 2
     print(path)

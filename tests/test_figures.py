@@ -3,6 +3,7 @@ small sweep recorded with record=robots: what each draws (read back from the mat
 artists or from the pixels), formats and resolutions, legends, and errors."""
 from __future__ import annotations
 
+import math
 import os
 import shutil
 from pathlib import Path
@@ -172,12 +173,60 @@ def test_snapshot_of_a_trial_that_is_not_there(out, tmp_path, capsys):
     assert not (tmp_path / "f").exists()
 
 
-def test_replay_writes_an_animated_gif(out, capsys):
-    assert replay.main([str(out), "--trial", "1", "--point", "2", "--max-frames", "20"]) == 0
+# ------------------------------------------------------------------ the video
+
+def test_replay_writes_a_slide_sized_mp4(out, capsys):
+    import imageio_ffmpeg
+    assert replay.main([str(out), "--trial", "1", "--point", "2", "--max-frames", "24"]) == 0
+    cap = capsys.readouterr()
+    mp4 = Path(cap.out.strip())
+    assert mp4 == out / "replay-point2-trial1.mp4"
+    # progress on stderr (not a terminal here: plain lines), the last at 100 %
+    assert cap.err.strip().splitlines()[-1].startswith(
+        "swarmvec: rendering replay-point2-trial1.mp4: ") and "(100%)" in cap.err
+    reader = imageio_ffmpeg.read_frames(str(mp4))
+    meta = next(reader)
+    frames = list(reader)
+    assert meta["size"] == (1280, 720) and meta["fps"] == 30 and meta["codec"].startswith("h264")
+    assert 24 <= len(frames) <= 25
+
+
+def test_replay_gif_and_the_frame_shows_robots_clock_and_speedup(out, loaded, capsys):
+    assert replay.main([str(out), "--trial", "0", "--point", "1", "--format", "gif", "--max-frames",
+                        "12", "--quiet"]) == 0
     gif = Path(capsys.readouterr().out.strip())
-    assert gif == out / "replay-point2-trial1.gif"
     with Image.open(gif) as im:
-        assert im.format == "GIF" and 20 <= im.n_frames <= 21
+        assert gif.suffix == ".gif" and im.size == (800, 450) and 12 <= im.n_frames <= 13
+        assert im.info["duration"] == 50                   # 20 fps: 5 cs exactly
+    # one frame rendered directly: the robots are where robots.parquet has them, in their LED
+    # colours; the clock and the speed-up are written on it
+    manifest, rob, prey, row = replay._trial_data(out, 1, 0)
+    times, speedup = replay.frame_times(np.sort(rob["t_s"].unique()), 20, 12, None)
+    assert speedup == pytest.approx(20 * 0.1 * math.ceil(len(rob["t_s"].unique()) / 12))
+    scene = replay._Scene(manifest["points"][1]["config"], rob, prey, row, 1, 0, (1280, 720), speedup)
+    t = times[len(times) // 2]
+    rgb = scene.draw(t)
+    assert rgb.shape == (720, 1280, 3)
+    assert scene.clock.get_text() == f"t = {t:6.1f} s"
+    assert scene.info.get_text().startswith(f"speed-up x{speedup:.0f}: 1 s of video = {speedup:.0f} s")
+    fr = rob[rob["t_s"] == t]
+    for x, y, phi, led in zip(fr["x_m"], fr["y_m"], fr["phi_rad"], fr["led"]):
+        # half a radius behind the centre (clear of the heading tick)
+        bx, by = scene.ax.transData.transform((x - 0.1 * math.cos(phi), y - 0.1 * math.sin(phi)))
+        pix = rgb[int(round(720 - by)), int(round(bx))]
+        want = np.array(to_rgba(style.LED_COLOURS[led])[:3]) * 255
+        assert np.abs(pix - want).max() <= 12, (led, pix)
+
+
+def test_gif_frame_rates_are_whole_centiseconds():
+    assert [replay.gif_fps(f) for f in (20, 25, 30, 50, 60, 100)] == [20, 25, 100 / 3, 50, 50, 50]
+
+
+def test_replay_speedup_sets_the_stride():
+    times = np.arange(0, 100.0, 0.1)
+    shown, speed = replay.frame_times(times, 20, 10_000, speedup=10.0)
+    assert speed == pytest.approx(10.0) and shown[1] - shown[0] == pytest.approx(0.5)
+    assert shown[-1] == times[-1]
 
 
 def test_replay_without_robot_records_says_to_record_them(tmp_path, capsys):
@@ -188,10 +237,33 @@ def test_replay_without_robot_records_says_to_record_them(tmp_path, capsys):
     assert len(err.splitlines()) == 1 and "record=robots" in err and "no robots.parquet" in err
 
 
-def test_replay_of_a_trial_that_is_not_there(out, capsys):
-    assert replay.main([str(out), "--trial", "7"]) == 2
-    assert "--trial 7: no such trial" in capsys.readouterr().err
+@pytest.mark.parametrize("args,fragment", [
+    (["--trial", "7"], "--trial 7: no such trial"),
+    (["--trial", "0", "--size", "1281x720"], "must be even"),
+    (["--trial", "0", "--size", "big"], "give WIDTHxHEIGHT"),
+])
+def test_replay_rejects_bad_arguments_in_one_line(out, capsys, args, fragment):
+    assert replay.main([str(out), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and fragment in err
 
+
+def test_mp4_without_the_video_extra_says_how_to_get_it(out, capsys, monkeypatch):
+    import builtins
+    real = builtins.__import__
+
+    def no_ffmpeg(name, *a, **kw):
+        if name == "imageio_ffmpeg":
+            raise ImportError(name)
+        return real(name, *a, **kw)
+    monkeypatch.setattr(builtins, "__import__", no_ffmpeg)
+    assert replay.main([str(out), "--trial", "0", "--max-frames", "2"]) == 2
+    err = capsys.readouterr().err
+    assert "pip install 'swarmvec[video]'" in err and "--format gif" in err
+    assert not list(out.glob(".replay*"))            # nothing half-written
+
+
+# ------------------------------------------------------------------ the notebook
 
 def test_the_notebook_runs_on_a_sweep(out, monkeypatch):
     nbformat = pytest.importorskip("nbformat")
