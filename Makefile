@@ -11,11 +11,12 @@ PYTEST_ARGS ?=
 SWEEP_ARGS ?=
 
 .DEFAULT_GOAL := help
-.PHONY: help venv test test-fast test-nojit sweep bench lint clean-cache check-install
+.PHONY: help venv browser test test-fast test-nojit sweep bench lint clean-cache check-install
 
 help:
 	@echo "make venv         create $(VENV) and install swarmvec editable with the dev extras"
 	@echo "make test         run the whole test suite (slow tests included), then test-nojit"
+	@echo "make browser      install Debian's chromium + chromium-driver if missing (the viewer's tests)"
 	@echo "make test-fast    run the tests not marked slow"
 	@echo "make test-nojit   the kernel and physics tests as plain Python (NUMBA_DISABLE_JIT=1)"
 	@echo "make sweep        python -m swarmvec.sweep prey_mass=3,4.5 recruit=on,off (SWEEP_ARGS=... to add)"
@@ -40,11 +41,16 @@ define run_pytest
 	exit $$rc
 endef
 
-test: venv
+# the trial viewer's tests drive Debian's Chromium headless; install it when missing (as root,
+# with apt), else say so: those tests then fail with the same message, never skip
+browser:
+	@bash .ci/browser
+
+test: venv browser
 	$(call run_pytest,-q)
 	$(MAKE) --no-print-directory test-nojit
 
-test-fast: venv
+test-fast: venv browser
 	$(call run_pytest,-q -m "not slow")
 
 # the kernels' Python source, run uncompiled: coverage tools see it, and a kernel that only

@@ -306,7 +306,7 @@ def test_the_analysis_command_rejects_bad_options_in_one_line(tmp_path, swept, c
 
 LIGHT = """
 import sys
-import swarmvec.analysis as a, swarmvec.plots as p
+import swarmvec.analysis as a, swarmvec.plots as p, swarmvec.view as v
 t, tr = a.load(sys.argv[1])
 s = a.summary(t); a.format_summary(s); a.format_recruit_effect(a.recruit_effect(t))
 a.format_by_key(a.by_key(t, "n_robots"), "n_robots"); a.format_adequacy(a.adequacy(t))

@@ -1,0 +1,329 @@
+"""The trial viewer (swarmvec.view): the data it embeds, and the page itself in a real
+browser, Debian's Chromium driven headless by selenium through chromedriver. `make test`
+installs Chromium when it is missing (.ci/browser); when it is not there these tests fail
+with a message saying so (they never skip).
+
+The screenshot test asserts structural properties of the screenshot (the LED colour under
+every robot where the page says it drew it, the nest, the prey and the floor in their
+colours, a change where robots moved) rather than comparing with a committed reference
+image: fonts and anti-aliasing differ between Chromium builds, and a reference image
+would fail on every browser update without the page being wrong."""
+from __future__ import annotations
+
+import io as _io
+import json
+import math
+import re
+import shutil
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import swarmvec
+from swarmvec import analysis, sensors, style, view
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMEDRIVER = "/usr/bin/chromedriver"
+FLAGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+         "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic",
+         "--disable-dev-shm-usage", "--window-size=1500,950", "--force-device-scale-factor=1"]
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("view") / "run"
+    swarmvec.run(["prey_mass=3,4.5", "recruit=on", "sim.max_steps=6000"], trials=2, seed=4,
+                 out=out, record="robots")
+    return out
+
+
+@pytest.fixture(scope="module")
+def page(run) -> Path:
+    return view.write(run, point=0, trial=1)
+
+
+# ---------------------------------------------------------------- the file, without a browser
+
+def embedded(path: Path) -> dict:
+    text = path.read_text(encoding="utf-8")
+    m = re.search(r'<script type="application/json" id="swarmvec-data">(.*?)</script>', text, re.S)
+    return json.loads(m.group(1))
+
+
+def test_the_page_is_one_self_contained_file(page):
+    text = page.read_text(encoding="utf-8")
+    assert page.name == "view-point0.html" and text.startswith("<!doctype html>")
+    # nothing fetched: no external script, style, image or font, no URL at all
+    assert not re.search(r"\b(src|href)\s*=", text) and "http://" not in text and "https://" not in text
+    assert "import " not in text.split("<script>")[1]
+
+
+def test_the_embedded_trials_are_the_recorded_ones(run, page):
+    data = embedded(page)
+    rob = analysis.load_robots(run)
+    trials, traj = analysis.load(run)
+    assert [(t["point"], t["trial"]) for t in data["trials"]] == [(0, 0), (0, 1)]
+    assert data["initial"] == 1
+    for t in data["trials"]:
+        r = rob[(rob["point"] == t["point"]) & (rob["trial"] == t["trial"])].sort_values(["t_s", "robot"])
+        n = t["n_robots"]
+        assert n == 5 and len(t["x"]) == len(t["t"]) * n == len(r)        # every frame kept
+        np.testing.assert_allclose(np.array(t["x"]) / 1000, r["x_m"], atol=5e-4)
+        np.testing.assert_allclose(np.array(t["phi"]) / 1000, r["phi_rad"], atol=5e-4)
+        assert [data["states"][k] for k in t["state"]] == r["state"].tolist()
+        assert [data["leds"][k] for k in t["led"]] == r["led"].tolist()
+        p = traj[(traj["point"] == t["point"]) & (traj["trial"] == t["trial"])]
+        np.testing.assert_allclose(np.array(t["prey_y"]) / 1000, p["prey_y"], atol=5e-4)
+        row = trials[(trials["point"] == t["point"]) & (trials["trial"] == t["trial"])].iloc[0]
+        assert t["success"] == bool(row["success"])
+
+
+def test_max_frames_keeps_every_kth_sample_and_the_last(run, tmp_path):
+    data = embedded(view.write(run, point=1, max_frames=100, dest=tmp_path / "v.html"))
+    rob = analysis.load_robots(run)
+    for t in data["trials"]:
+        times = np.sort(rob[(rob["point"] == 1) & (rob["trial"] == t["trial"])]["t_s"].unique())
+        k = math.ceil(len(times) / 100)
+        want = np.r_[times[::k], times[-1]] if (len(times) - 1) % k else times[::k]
+        np.testing.assert_allclose(t["t"], want, atol=1e-3)
+        assert len(t["t"]) <= 101 and len(t["x"]) == len(t["t"]) * t["n_robots"]
+
+
+def test_all_points_includes_every_trial(run, tmp_path, capsys):
+    assert view.main([str(run), "--all-points", "--out", str(tmp_path / "all.html")]) == 0
+    assert capsys.readouterr().out.strip() == str(tmp_path / "all.html")
+    data = embedded(tmp_path / "all.html")
+    assert [(t["point"], t["trial"]) for t in data["trials"]] == [(0, 0), (0, 1), (1, 0), (1, 1)]
+    assert [p["label"] for p in data["points"]] == ["3 kg", "4.5 kg"]
+    assert embedded(run / "view-point0.html")["points"][1]["label"] == "4.5 kg"
+
+
+@pytest.mark.parametrize("args,fragment", [
+    (["--point", "5"], "--point 5: the run has grid points 0..1"),
+    (["--trial", "9"], "--trial 9: no recorded trial 9 at point 0"),
+    (["--max-frames", "1"], "--max-frames 1: must be at least 2"),
+])
+def test_bad_arguments_are_one_line_exit_2(run, args, fragment, capsys):
+    assert view.main([str(run), *args]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and fragment in err
+
+
+def test_a_run_without_robot_records_says_how_to_record_them(run, tmp_path, capsys):
+    bare = tmp_path / "bare"
+    shutil.copytree(run, bare)
+    (bare / "robots.parquet").unlink()
+    assert view.main([str(bare)]) == 2
+    err = capsys.readouterr().err
+    assert "no robots.parquet" in err and "record=robots" in err
+
+
+# ---------------------------------------------------------------- the page, in Chromium
+
+@pytest.fixture(scope="module")
+def browser(tmp_path_factory):
+    missing = [p for p in (CHROMIUM, CHROMEDRIVER) if not Path(p).exists()]
+    if missing:
+        pytest.fail(f"{', '.join(missing)} not found: the viewer's browser tests need Debian's "
+                    f"chromium and chromium-driver. `make test` installs them with apt when run as "
+                    f"root (bash .ci/browser); otherwise: apt-get install chromium chromium-driver",
+                    pytrace=False)
+    try:
+        from selenium import webdriver
+        from selenium.webdriver.chrome.service import Service
+    except ImportError:
+        pytest.fail("selenium is not installed: pip install -e '.[dev]'", pytrace=False)
+    opts = webdriver.ChromeOptions()
+    opts.binary_location = CHROMIUM
+    for flag in FLAGS + [f"--user-data-dir={tmp_path_factory.mktemp('chromium')}"]:
+        opts.add_argument(flag)
+    opts.set_capability("goog:loggingPrefs", {"browser": "ALL"})
+    driver = webdriver.Chrome(service=Service(CHROMEDRIVER), options=opts)
+    yield driver
+    driver.quit()
+
+
+@pytest.fixture
+def opened(browser, page):
+    browser.get(page.as_uri())
+    browser.get_log("browser")            # start each test with an empty console
+    return browser
+
+
+def js(driver, code, *args):
+    return driver.execute_script(code, *args)
+
+
+def seek(driver, frame: int):
+    """Move the slider as a user does: set its value and fire its input event."""
+    js(driver, "const s = document.getElementById('slider'); s.value = arguments[0];"
+               "s.dispatchEvent(new Event('input', {bubbles: true}));", frame)
+
+
+def test_the_page_loads_without_console_errors(browser, page):
+    browser.get(page.as_uri())
+    logs = browser.get_log("browser")
+    assert not [e for e in logs if e["level"] in ("SEVERE", "ERROR")], logs
+    assert js(browser, "return window.swarmview.errors") == []
+    drawn = js(browser, "return window.swarmview.drawn")
+    assert (drawn["point"], drawn["trial"], drawn["frame"]) == (0, 1, 0)     # --trial 1
+    assert browser.find_element("id", "clock").text == "t = 0.0 s"
+    legend = browser.find_element("id", "legend").text
+    assert all(style.LED_MEANINGS[k] in legend for k in style.LED_COLOURS)
+    assert "success ring" in legend and "nest" in legend
+
+
+def test_the_slider_puts_the_robots_where_they_were_at_that_time(opened, run):
+    rob = analysis.load_robots(run)
+    rob = rob[(rob["point"] == 0) & (rob["trial"] == 1)]
+    times = js(opened, "return window.swarmview.data.trials[1].t")
+    for frame in (len(times) // 3, len(times) - 1, 7):
+        seek(opened, frame)
+        drawn = js(opened, "return window.swarmview.drawn")
+        t = times[frame]
+        assert drawn["frame"] == frame and drawn["t"] == pytest.approx(t)
+        assert opened.find_element("id", "clock").text == f"t = {t:.1f} s"
+        want = rob[np.isclose(rob["t_s"], t)].sort_values("robot")
+        assert len(want) == len(drawn["robots"]) == 5
+        for r, (_, w) in zip(drawn["robots"], want.iterrows()):
+            assert r["x"] == pytest.approx(w["x_m"], abs=6e-4) and r["y"] == pytest.approx(w["y_m"], abs=6e-4)
+            assert r["phi"] == pytest.approx(w["phi_rad"], abs=6e-4)
+            assert (r["state"], r["led"]) == (w["state"], w["led"])
+        # and that is where the canvas shows them: their LED colour beside the centre
+        # (away from the heading tick), read back from the canvas's pixels
+        for r in drawn["robots"]:
+            sx = r["px"] - 0.5 * r["r_px"] * math.cos(r["phi"])
+            sy = r["py"] + 0.5 * r["r_px"] * math.sin(r["phi"])
+            rgba = js(opened, "const c = document.getElementById('arena');"
+                              "const d = window.devicePixelRatio || 1;"
+                              "return Array.from(c.getContext('2d').getImageData("
+                              "Math.round(arguments[0] * d), Math.round(arguments[1] * d), 1, 1).data);",
+                      sx, sy)
+            assert _close(rgba[:3], r["colour"]), (r, rgba)
+
+
+def _rgb(hexcode: str) -> tuple[int, int, int]:
+    return tuple(int(hexcode[k:k + 2], 16) for k in (1, 3, 5))
+
+
+def _close(rgb, hexcode, tol=10) -> bool:
+    return all(abs(int(a) - b) <= tol for a, b in zip(rgb, _rgb(hexcode)))
+
+
+def test_hovering_a_robot_names_its_fsm_state(opened):
+    from selenium.webdriver.common.action_chains import ActionChains
+    seek(opened, 400)
+    canvas = opened.find_element("id", "arena")
+    w, h = canvas.size["width"], canvas.size["height"]
+    for r in js(opened, "return window.swarmview.drawn.robots")[:3]:
+        ActionChains(opened).move_to_element_with_offset(
+            canvas, round(r["px"] - w / 2), round(r["py"] - h / 2)).perform()
+        tip = opened.find_element("id", "tip")
+        assert tip.is_displayed()
+        assert tip.text == f"robot {r['robot']}: {r['state']} ({style.LED_MEANINGS[r['led']]})"
+    ActionChains(opened).move_to_element_with_offset(canvas, -w // 2 + 3, -h // 2 + 3).perform()
+    assert not opened.find_element("id", "tip").is_displayed()
+
+
+def test_the_rays_the_page_draws_are_the_engines(opened):
+    """The page's ray casts against walls, prey and robots equal sensors.ray_* on the
+    same (decoded) positions."""
+    seek(opened, 500)
+    opened.find_element("id", "rays").click()
+    tr = js(opened, "const t = window.swarmview; const d = t.data.trials[t.trial];"
+                    "return {x: d.x, y: d.y, phi: d.phi, px: d.prey_x, py: d.prey_y, n: d.n_robots};")
+    rays = js(opened, "return window.swarmview.rays(500)")
+    geo = embedded_geometry(opened)
+    n, f = tr["n"], 500
+    x = np.array(tr["x"][f * n:(f + 1) * n]) / 1000
+    y = np.array(tr["y"][f * n:(f + 1) * n]) / 1000
+    phi = np.array(tr["phi"][f * n:(f + 1) * n]) / 1000
+    prey = (tr["px"][f] / 1000, tr["py"][f] / 1000)
+    assert len(rays) == n * 2 * 3
+    k = 0
+    for i in range(n):
+        for side in (1.0, -1.0):
+            a0 = phi[i] + side * geo["ir_offset_rad"]
+            sx, sy = x[i] + geo["robot_radius_m"] * math.cos(a0), y[i] + geo["robot_radius_m"] * math.sin(a0)
+            for j in range(3):
+                a = a0 + geo["ir_opening_rad"] * (j / 2 - 0.5)
+                dx, dy = math.cos(a), math.sin(a)
+                d = min(sensors.ray_box(sx, sy, dx, dy, geo["width_m"], geo["height_m"]),
+                        sensors.ray_circle(sx, sy, dx, dy, *prey, geo["prey_radius_m"]),
+                        *[sensors.ray_circle(sx, sy, dx, dy, x[m], y[m], geo["robot_radius_m"])
+                          for m in range(n) if m != i], geo["ir_range_m"])
+                assert rays[k][0] == i and rays[k][5] == pytest.approx(d, abs=1e-9)
+                k += 1
+    assert js(opened, "return window.swarmview.errors") == []
+
+
+def embedded_geometry(driver) -> dict:
+    return js(driver, "const t = window.swarmview; const p = t.data.trials[t.trial].point;"
+                      "return t.data.points.find((q) => q.point === p).geometry;")
+
+
+def test_picking_another_trial_from_the_list(opened):
+    from selenium.webdriver.support.ui import Select
+    seek(opened, 300)
+    Select(opened.find_element("id", "trials")).select_by_value("0")
+    drawn = js(opened, "return window.swarmview.drawn")
+    assert (drawn["trial"], drawn["frame"]) == (0, 0)
+    first = js(opened, "return window.swarmview.data.trials[0]")
+    assert drawn["robots"][2]["x"] == pytest.approx(first["x"][2] / 1000)
+    options = [o.text for o in Select(opened.find_element("id", "trials")).options]
+    assert len(options) == 2 and "trial 0" in options[0] and "trial 1" in options[1]
+
+
+def test_play_advances_and_pause_stops(opened):
+    from selenium.webdriver.support.ui import Select
+    Select(opened.find_element("id", "speed")).select_by_value("20")
+    opened.find_element("id", "play").click()
+    time.sleep(1.0)
+    opened.find_element("id", "play").click()            # pause (the trial lasts 60 s)
+    t1 = js(opened, "return window.swarmview.drawn.t")
+    time.sleep(0.5)
+    t2 = js(opened, "return window.swarmview.drawn.t")
+    assert 5.0 < t1 < 60.0 and t2 == t1, (t1, t2)        # ~20x real time, then still
+    assert "Play" in opened.find_element("id", "play").text
+    assert opened.find_element("id", "slider").get_attribute("value") == str(
+        js(opened, "return window.swarmview.drawn.frame"))
+
+
+def _pixel(pix, border, x, y):
+    """The screenshot's pixel at the page's CSS pixel (x, y) inside the canvas's border."""
+    return pix[int(round(x + border[0])), int(round(y + border[1]))]
+
+
+def test_screenshot_shows_what_the_page_says_it_drew(opened, tmp_path):
+    from PIL import Image
+    canvas = opened.find_element("id", "arena")
+    border = js(opened, "const c = document.getElementById('arena'); return [c.clientLeft, c.clientTop];")
+    shots = []
+    for frame in (300, 900):
+        seek(opened, frame)
+        drawn = js(opened, "return window.swarmview.drawn")
+        img = Image.open(_io.BytesIO(canvas.screenshot_as_png)).convert("RGB")
+        img.save(tmp_path / f"view-{frame}.png")
+        assert img.size == (round(canvas.size["width"]), round(canvas.size["height"]))
+        pix = img.load()
+        for part, colour in (("nest", style.NEST), ("floor", style.FLOOR), ("prey", style.PREY)):
+            assert _close(_pixel(pix, border, drawn[part]["px"], drawn[part]["py"]), colour), part
+        for r in drawn["robots"]:
+            sx = r["px"] - 0.5 * r["r_px"] * math.cos(r["phi"])
+            sy = r["py"] + 0.5 * r["r_px"] * math.sin(r["phi"])
+            assert _close(_pixel(pix, border, sx, sy), r["colour"]), (frame, r)
+            # outlined: a dark rim even on the light floor (a white robot must show)
+            a = r["phi"] + 2.0
+            rim = min(sum(_pixel(pix, border, r["px"] + (r["r_px"] + e) * math.cos(a),
+                                 r["py"] - (r["r_px"] + e) * math.sin(a))) for e in (-1, 0, 1))
+            assert rim < 3 * 120, (frame, r, rim)
+        shots.append((np.asarray(img, dtype=np.int16), drawn))
+    (a, da), (b, db) = shots
+    moved = [ra for ra, rb in zip(da["robots"], db["robots"])
+             if math.hypot(ra["px"] - rb["px"], ra["py"] - rb["py"]) > 3 * ra["r_px"]]
+    assert moved, "no robot moved between the frames"
+    for r in moved:          # the old place no longer shows that robot
+        y0, x0 = int(r["py"] + border[1]), int(r["px"] + border[0])
+        assert np.abs(a[y0 - 2:y0 + 3, x0 - 2:x0 + 3] - b[y0 - 2:y0 + 3, x0 - 2:x0 + 3]).max() > 30
