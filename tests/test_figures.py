@@ -266,8 +266,8 @@ def test_mp4_without_the_video_extra_says_how_to_get_it(out, capsys, monkeypatch
 # ------------------------------------------------------------------ the notebook
 
 def test_the_notebook_runs_on_a_sweep(out, monkeypatch):
-    nbformat = pytest.importorskip("nbformat")
-    nbclient = pytest.importorskip("nbclient")
+    import nbclient
+    import nbformat
     monkeypatch.setenv("SWARMVEC_OUT", str(out))
     monkeypatch.setenv("PYTHONPATH", str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     nb = nbformat.read(ROOT / "notebooks" / "analysis.ipynb", as_version=4)
@@ -275,6 +275,10 @@ def test_the_notebook_runs_on_a_sweep(out, monkeypatch):
                             resources={"metadata": {"path": str(ROOT / "notebooks")}}).execute()
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
     assert not [o for o in outputs if o.output_type == "error"]
-    text = "".join(o.get("text", "") for o in outputs)
+    text = "".join(o.get("text", "") for o in outputs) + "".join(
+        o.get("data", {}).get("text/plain", "") for o in outputs)
     assert str(out) in text and "with recruitment" in text
-    assert sum("image/png" in o.get("data", {}) for o in outputs) >= 2
+    assert "95 % CI" in text and "Wilson" in text           # the intervals
+    assert "Along prey_mass" in text                        # the table along a swept key
+    assert "Have I run enough trials?" in text
+    assert sum("image/png" in o.get("data", {}) for o in outputs) >= 4   # incl. metric vs key
