@@ -144,13 +144,6 @@ def bumpers_nb(i, n_bump, span, size, x, y, phi, nb, n_nb, robot_r, prey_x, prey
 
 
 @njit(cache=True)
-def clearance(i, x, y, n_robots, robot_r, prey_x, prey_y, prey_r, width, height):
-    """Smallest gap (m) between robot i's rim and a wall, the prey or another robot."""
-    nb = others(i, n_robots)
-    return clearance_nb(i, x, y, nb, nb.shape[0], robot_r, prey_x, prey_y, prey_r, width, height)
-
-
-@njit(cache=True)
 def clearance_nb(i, x, y, nb, n_nb, robot_r, prey_x, prey_y, prey_r, width, height):
     """Smallest gap (m) between robot i's rim and a wall, the prey or another robot.
 

@@ -45,7 +45,7 @@ class State(NamedTuple):
     # trial bookkeeping
     step: np.ndarray            # int64, steps done
     done: np.ndarray            # bool
-    status: np.ndarray          # int8: 0 ok, 1 non-finite state, 2 left the arena
+    status: np.ndarray          # int8: 0 ok, 1 non-finite state (engine.STATUS_*)
     transport_step: np.ndarray  # int64, step at which the prey reached the nest, -1 if not
     first_seen_step: np.ndarray # int64, first step any robot saw the prey, -1 if none
     path_m: np.ndarray          # prey centroid path length, every step

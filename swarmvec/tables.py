@@ -14,15 +14,14 @@ from . import fsm as F
 from . import params as P
 from . import sensors
 from .batch import Batch
-from .columns import OCC_PREFIX, TRIAL_METRICS
+from .columns import OCC_PREFIX
 from .engine import STATUS_NONFINITE, STATUS_OK
 
 STATUS_NAMES = {STATUS_OK: "ok", STATUS_NONFINITE: "nonfinite"}
 LED_NAMES = {sensors.LED_OFF: "off", sensors.LED_WHITE: "white", sensors.LED_PURPLE: "purple",
              sensors.LED_RECRUITER: "recruiter", sensors.LED_FLAGGED: "flagged"}
-OCC_COLUMNS = [f"{OCC_PREFIX}{name}" for name in F.STATE_NAMES]   # time fractions
-
-METRIC_COLUMNS = TRIAL_METRICS + OCC_COLUMNS
+# trials.parquet: point, trial, seed, the grid columns, TRIAL_METRICS, then these time fractions
+OCC_COLUMNS = [f"{OCC_PREFIX}{name}" for name in F.STATE_NAMES]
 
 
 def error_text(status: int, steps: int, dt: float) -> str:

@@ -327,3 +327,14 @@ def test_reading_results_imports_neither_numba_nor_hydra(tmp_path, swept):
                        text=True, timeout=300, env={**__import__("os").environ, "PYTHONPATH": str(root)})
     assert p.returncode == 0, p.stderr
     assert p.stdout.strip() == "[]"
+
+
+def test_the_light_column_names_are_the_ones_the_engine_writes():
+    """columns.py (read without the engine) must list what tables.py writes."""
+    import swarmvec
+    from swarmvec import columns
+    t, _ = swarmvec.run(["sim.max_steps=50"], trials=1)
+    assert list(t.columns) == [*columns.ID_COLUMNS, "prey_mass", "recruit", "n_robots",
+                               *columns.TRIAL_METRICS, *tables.OCC_COLUMNS]
+    assert all(c.startswith(columns.OCC_PREFIX) for c in tables.OCC_COLUMNS)
+    assert analysis.grid_columns(t) == ["prey_mass", "recruit", "n_robots"]

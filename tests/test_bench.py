@@ -1,5 +1,8 @@
-"""swarmvec.bench end to end, tiny: the JSON line's keys and the robot-step count."""
+"""swarmvec.bench end to end, tiny: the JSON line's keys, and the guard that every timed
+trial made exactly the steps asked for."""
 import json
+
+import pytest
 
 from swarmvec import bench
 
@@ -13,12 +16,19 @@ def test_bench_main_json(capsys, tmp_path):
     res = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert KEYS <= set(res)
     assert (res["trials"], res["robots"], res["steps"]) == (4, 5, 50)
-    assert res["robot_steps"] == res["trials"] * res["robots"] * res["steps"] == 1000
     assert res["robot_steps_per_s"] > 0 and res["wall_s"] > 0
     assert json.loads(out.read_text()) == res
 
 
 def test_bench_every_trial_makes_all_steps():
-    """run_bench raises unless b.state.step == steps for every trial (none finished)."""
+    """run_bench raises unless b.state.step == steps for every trial (none finished): it
+    passes on the real engine and fails when a timed advance falls one step short."""
     res = bench.run_bench(trials=2, steps=30, threads=1, reps=1, verbose=False)
-    assert res["robot_steps"] == 2 * 5 * 30 and res["threads"] == 1
+    assert res["threads"] == 1
+
+
+def test_bench_refuses_a_run_that_made_fewer_steps(monkeypatch):
+    real = bench._advance
+    monkeypatch.setattr(bench, "_advance", lambda b, steps: real(b, steps - 1))
+    with pytest.raises(RuntimeError, match="expected exactly 30"):
+        bench.run_bench(trials=2, steps=30, threads=1, reps=1, verbose=False)

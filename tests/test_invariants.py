@@ -33,11 +33,10 @@ def scenarios(draw):
 
 
 def _start(ov, seed, kick):
-    try:
-        cfg = compose(*ov)
-        b = batch.make_batch([cfg], 0, seed, trial_ids=np.array([[0, 0]]))
-    except Exception as e:         # prey over the start box with many robots: no room
-        pytest.skip(f"no start state: {e}")
+    # every scenario the strategy draws has a start state (<= 9 robots always fit beside the
+    # prey in the start box): a failure here is a failure, not a case to skip
+    cfg = compose(*ov)
+    b = batch.make_batch([cfg], 0, seed, trial_ids=np.array([[0, 0]]))
     r = np.random.default_rng(seed)
     n = int(b.state.n_active[0])
     b.state.speed[0, :n] = r.uniform(-kick, kick, n)

@@ -188,15 +188,10 @@ def test_start_poses_never_overlap_the_prey():
 
 @pytest.mark.parametrize("value,recruit", [("on", True), ("off", False), ("true", True),
                                            ("false", False)])
-def test_recruit_switch_selects_the_strategy_table(value, recruit, request):
-    """SPEC section 1: recruit accepts on/off/true/false."""
+def test_recruit_switch_selects_the_strategy_table(value, recruit):
+    """recruit accepts on/off/true/false, and the config holds it as a bool."""
     cfg = compose(f"recruit={value}")
-    if isinstance(cfg["recruit"], str) and value == "off":
-        # known bug while the config layer hands the word through: batch.build_params
-        # takes bool(c["recruit"]), and bool("off") is True
-        request.applymarker(pytest.mark.xfail(strict=True, reason=(
-            "config.compose_one returns recruit='off' as a string and batch.build_params "
-            "uses bool('off') == True: recruit=off runs WITH recruitment")))
+    assert cfg["recruit"] is recruit
     prm = batch.build_params([cfg])
     want = strategies.thesis(recruit).table
     assert np.array_equal(prm.table[0], want), f"recruit={value} built the wrong table"
