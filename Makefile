@@ -11,7 +11,7 @@ PYTEST_ARGS ?=
 SWEEP_ARGS ?=
 
 .DEFAULT_GOAL := help
-.PHONY: help venv browser test test-fast test-nojit sweep bench lint clean-cache check-install
+.PHONY: help venv browser test test-fast test-nojit sweep bench lint format clean-cache check-install
 
 help:
 	@echo "make venv         create $(VENV) and install swarmvec editable with the dev extras"
@@ -22,6 +22,7 @@ help:
 	@echo "make sweep        python -m swarmvec.sweep prey_mass=3,4.5 recruit=on,off (SWEEP_ARGS=... to add)"
 	@echo "make bench        python -m swarmvec.bench"
 	@echo "make lint         ruff check"
+	@echo "make format       ruff format (the configuration is in pyproject.toml)"
 	@echo "make clean-cache  remove Numba's on-disk caches (*.nbi, *.nbc)"
 	@echo "make check-install  pip install . (not editable) into a throwaway venv; compose a config from /"
 
@@ -66,6 +67,9 @@ bench: venv
 
 lint: venv
 	$(PY) -m ruff check swarmvec tests
+
+format: venv
+	$(PY) -m ruff format swarmvec tests
 
 clean-cache:
 	find . -path ./$(VENV) -prune -o -type f \( -name '*.nbi' -o -name '*.nbc' \) -print -exec rm -f {} +

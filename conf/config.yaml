@@ -18,12 +18,13 @@ seed: 0               # master seed; each trial's seed is derived from it and th
 out: null             # output directory; null = a new one under results/
 quiet: false          # no progress bar
 record: prey          # prey | robots (robots adds poses and FSM states for replays)
-record_every_s: 0.1   # trajectory decimation (SPEC section 1)
+record_every_s: 0.1   # s between recorded samples (trajectories.parquet, robots.parquet)
 
 sim:
   dt_s: 0.01                 # thesis section 2.3: steps of 0.01 s
   max_steps: 50000           # thesis section 2.3: at most 50,000 steps (500 s)
-  success_dist_m: 0.8        # SPEC section 2: |prey - nest| < 0.8 m counts as transported
+  success_dist_m: 0.8        # |prey - nest| < 0.8 m counts as transported: the thesis's 11.27 m
+                             # path is the 12.07 m from start to nest minus this
   time_limit_s_per_kg: 100.0 # thesis 4.3.1: 300 s at 3 kg, 450 s at 4.5 kg
   contact_iterations: 5      # thesis 2.2.5: steps (2)-(3) repeated five times
   gravity_mps2: 9.81

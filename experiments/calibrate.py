@@ -1,6 +1,6 @@
 """Calibration check: the thesis grid (prey_mass 3, 4.5 x recruit on, off), 50 trials
 per point, for several master seeds, set beside the thesis's Tables 4.3/4.4 and
-checked against SPEC section 4's acceptance bands.
+checked against the acceptance bands of docs/validation.md.
 
     python experiments/calibrate.py [--seeds 0 1 2] [--trials 50] [override ...]
 
@@ -15,7 +15,7 @@ import sys
 import swarmvec
 from swarmvec import analysis
 
-THESIS = analysis.THESIS   # SPEC section 4, keyed by (prey mass, recruit)
+THESIS = analysis.THESIS   # thesis Tables 4.3, 4.4, keyed by (prey mass, recruit)
 BANDS = {3.0: dict(success=0.90, time=(150, 210)), 4.5: dict(success=0.80, time=(280, 380))}
 
 

@@ -39,7 +39,7 @@ from .schema import RUN_KEYS
 schema.register()
 
 GRAMMAR_URL = "https://hydra.cc/docs/advanced/override_grammar/basic/"
-# always grid columns, in this order, whether swept or not (SPEC section 1)
+# always grid columns, in this order, whether swept or not (docs/outputs.md)
 ALWAYS_COLUMNS = ("prey_mass", "recruit", "n_robots")
 
 

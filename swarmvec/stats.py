@@ -10,6 +10,7 @@ standard library (no SciPy at run time; tests check every function against SciPy
 - `vargha_delaney(x, y)`: the A measure of stochastic superiority, P(X > Y) + P(X = Y) / 2
   (Vargha and Delaney 2000), with its conventional magnitude labels.
 """
+
 from __future__ import annotations
 
 import math
@@ -150,30 +151,32 @@ def a_magnitude(a: float) -> str:
     """Vargha and Delaney's label for an A value: negligible, small, medium or large."""
     if math.isnan(a):
         return "-"
-    d = round(abs(a - 0.5), 12)        # 0.71 - 0.5 is 0.2099999... in floats
+    d = round(abs(a - 0.5), 12)  # 0.71 - 0.5 is 0.2099999... in floats
     return next((name for edge, name in _A_BANDS if d < edge), "large")
 
 
-def n_for_halfwidth(sd: float, halfwidth: float, confidence: float = CONFIDENCE,
-                    n_max: int = 10**7) -> float:
+def n_for_halfwidth(sd: float, halfwidth: float, confidence: float = CONFIDENCE, n_max: int = 10**7) -> float:
     """The smallest n whose Student t interval of a mean, t(n-1) sd / sqrt(n), is at most
     `halfwidth` wide on either side (NaN when it cannot be said: sd or width not positive
     and finite; n_max + 1 when more than n_max)."""
     if not (math.isfinite(sd) and math.isfinite(halfwidth) and sd > 0 and halfwidth > 0):
         return math.nan
 
-    return _smallest(lambda n: t_quantile(0.5 + confidence / 2, n - 1) * sd / math.sqrt(n),
-                     halfwidth, 2, n_max)
+    return _smallest(
+        lambda n: t_quantile(0.5 + confidence / 2, n - 1) * sd / math.sqrt(n), halfwidth, 2, n_max
+    )
 
 
-def n_for_wilson_halfwidth(rate: float, halfwidth: float, confidence: float = CONFIDENCE,
-                           n_max: int = 10**7) -> float:
+def n_for_wilson_halfwidth(
+    rate: float, halfwidth: float, confidence: float = CONFIDENCE, n_max: int = 10**7
+) -> float:
     """The smallest n whose Wilson interval at the success rate `rate` (k = rate n) is at
     most `halfwidth` wide on either side: (hi - lo) / 2 <= halfwidth."""
     if not (0.0 <= rate <= 1.0 and halfwidth > 0):
         return math.nan
-    return _smallest(lambda n: float(np.subtract(*wilson(rate * n, n, confidence)[::-1])) / 2,
-                     halfwidth, 1, n_max)
+    return _smallest(
+        lambda n: float(np.subtract(*wilson(rate * n, n, confidence)[::-1])) / 2, halfwidth, 1, n_max
+    )
 
 
 def _smallest(half, target: float, lo: int, n_max: int) -> int:
@@ -185,7 +188,7 @@ def _smallest(half, target: float, lo: int, n_max: int) -> int:
         if hi > n_max:
             return n_max + 1
         lo, hi = hi, 2 * hi
-    while hi - lo > 1:                # half(lo) > target >= half(hi)
+    while hi - lo > 1:  # half(lo) > target >= half(hi)
         mid = (lo + hi) // 2
         lo, hi = (mid, hi) if half(mid) > target else (lo, mid)
     return hi

@@ -16,6 +16,7 @@ Positions are stored in millimetres and headings in milliradians (integers keep 
 small: ~0.1 MB per 5-robot trial of 200 s); `--max-frames` caps the frames per trial by
 keeping every k-th recorded sample (the last always).
 """
+
 from __future__ import annotations
 
 import argparse
@@ -39,21 +40,31 @@ MAX_FRAMES = 3000
 
 def _geometry(cfg: dict) -> dict:
     a, s = cfg["arena"], cfg["sensors"]
-    return {"width_m": a["width_m"], "height_m": a["height_m"], "nest_x_m": a["nest_x_m"],
-            "nest_y_m": a["nest_y_m"], "nest_radius_m": a["nest_radius_m"],
-            "success_dist_m": cfg["sim"]["success_dist_m"], "robot_radius_m": cfg["robot"]["radius_m"],
-            "prey_radius_m": cfg["prey"]["radius_m"], "prey_start": [cfg["prey"]["x_m"], cfg["prey"]["y_m"]],
-            "ir_offset_rad": math.radians(s["ir"]["offset_deg"]),
-            "ir_opening_rad": math.radians(s["ir"]["opening_deg"]), "ir_rays": 3,
-            "ir_range_m": s["ir"]["range_m"], "camera_range_m": s["camera"]["range_m"]}
+    return {
+        "width_m": a["width_m"],
+        "height_m": a["height_m"],
+        "nest_x_m": a["nest_x_m"],
+        "nest_y_m": a["nest_y_m"],
+        "nest_radius_m": a["nest_radius_m"],
+        "success_dist_m": cfg["sim"]["success_dist_m"],
+        "robot_radius_m": cfg["robot"]["radius_m"],
+        "prey_radius_m": cfg["prey"]["radius_m"],
+        "prey_start": [cfg["prey"]["x_m"], cfg["prey"]["y_m"]],
+        "ir_offset_rad": math.radians(s["ir"]["offset_deg"]),
+        "ir_opening_rad": math.radians(s["ir"]["opening_deg"]),
+        "ir_rays": 3,
+        "ir_range_m": s["ir"]["range_m"],
+        "camera_range_m": s["camera"]["range_m"],
+    }
 
 
 def _mm(a) -> list[int]:
     return np.rint(np.asarray(a, dtype=np.float64) * 1000.0).astype(np.int64).tolist()
 
 
-def trial_data(rob: pd.DataFrame, prey: pd.DataFrame, row: pd.Series, states: list[str],
-               leds: list[str], max_frames: int) -> dict:
+def trial_data(
+    rob: pd.DataFrame, prey: pd.DataFrame, row: pd.Series, states: list[str], leds: list[str], max_frames: int
+) -> dict:
     """One trial as the page reads it: frame times (s), prey x/y (mm), speed (mm/s) and
     pushers per frame; robot x/y (mm), heading (mrad), state and LED indices per frame
     and robot, flattened frame-major ([frame * n_robots + robot])."""
@@ -66,20 +77,30 @@ def trial_data(rob: pd.DataFrame, prey: pd.DataFrame, row: pd.Series, states: li
     rob = rob[rob["t_s"].isin(keep)]
     n = int(rob.groupby("t_s").size().max())
     if not (rob.groupby("t_s").size() == n).all():
-        raise ResultsError(f"point {row['point']}, trial {row['trial']}: robots.parquet has a "
-                           f"varying number of robots per sample; not a swarmvec table")
+        raise ResultsError(
+            f"point {row['point']}, trial {row['trial']}: robots.parquet has a "
+            f"varying number of robots per sample; not a swarmvec table"
+        )
     p = prey.set_index("t_s").loc[keep]
     s_idx = {s: k for k, s in enumerate(states)}
     l_idx = {s: k for k, s in enumerate(leds)}
     return {
-        "point": int(row["point"]), "trial": int(row["trial"]), "n_robots": n,
-        "success": bool(row["success"]), "transported": bool(row["transported"]),
+        "point": int(row["point"]),
+        "trial": int(row["trial"]),
+        "n_robots": n,
+        "success": bool(row["success"]),
+        "transported": bool(row["transported"]),
         "transport_time_s": None if pd.isna(row["transport_time_s"]) else float(row["transport_time_s"]),
         "t": np.round(keep, 3).tolist(),
-        "prey_x": _mm(p["prey_x"]), "prey_y": _mm(p["prey_y"]), "prey_speed": _mm(p["prey_speed"]),
+        "prey_x": _mm(p["prey_x"]),
+        "prey_y": _mm(p["prey_y"]),
+        "prey_speed": _mm(p["prey_speed"]),
         "pushers": p["pushers"].astype(np.int64).tolist() if "pushers" in p else [],
-        "x": _mm(rob["x_m"]), "y": _mm(rob["y_m"]), "phi": _mm(rob["phi_rad"]),
-        "state": [s_idx[s] for s in rob["state"]], "led": [l_idx[s] for s in rob["led"]],
+        "x": _mm(rob["x_m"]),
+        "y": _mm(rob["y_m"]),
+        "phi": _mm(rob["phi_rad"]),
+        "state": [s_idx[s] for s in rob["state"]],
+        "led": [l_idx[s] for s in rob["led"]],
     }
 
 
@@ -89,8 +110,10 @@ def page_data(out: Path, point: int | None, max_frames: int = MAX_FRAMES) -> dic
     if not io.table_path(out, "robots").exists():
         manifest = load_manifest(out) if (out / io.MANIFEST).exists() else {}
         hint = manifest.get("rerun", "python -m swarmvec.sweep ...")
-        raise ResultsError(f"{out}: no robots.parquet (the run did not record robots); re-run it "
-                           f"with record=robots, e.g.: {hint} record=robots")
+        raise ResultsError(
+            f"{out}: no robots.parquet (the run did not record robots); re-run it "
+            f"with record=robots, e.g.: {hint} record=robots"
+        )
     manifest = load_manifest(out)
     n_points = len(manifest["points"])
     if point is not None and not 0 <= point < n_points:
@@ -113,30 +136,62 @@ def page_data(out: Path, point: int | None, max_frames: int = MAX_FRAMES) -> dic
     points = []
     for p in manifest["points"]:
         g = all_trials[all_trials["point"] == p["point"]]
-        points.append({"point": p["point"], "label": point_label(g.iloc[0], cols) if len(g) else "",
-                       "geometry": _geometry(p["config"])})
-    return {"format": FORMAT, "out": str(out), "rerun": manifest.get("rerun", ""),
-            "record_every_s": manifest["points"][0]["config"].get("record_every_s"),
-            "states": states, "leds": leds,
-            "led_colours": {k: style.LED_COLOURS.get(k, "#4d4d4d") for k in leds},
-            "led_meanings": {k: style.LED_MEANINGS.get(k, k) for k in leds},
-            "colours": {k: getattr(style, k) for k in ("FLOOR", "WALL", "NEST", "SUCCESS_RING", "PREY",
-                                                        "PREY_EDGE", "PREY_PATH", "IR_RAY", "CAMERA",
-                                                        "ROBOT_EDGE")},
-            "points": points, "trials": out_trials}
+        points.append(
+            {
+                "point": p["point"],
+                "label": point_label(g.iloc[0], cols) if len(g) else "",
+                "geometry": _geometry(p["config"]),
+            }
+        )
+    return {
+        "format": FORMAT,
+        "out": str(out),
+        "rerun": manifest.get("rerun", ""),
+        "record_every_s": manifest["points"][0]["config"].get("record_every_s"),
+        "states": states,
+        "leds": leds,
+        "led_colours": {k: style.LED_COLOURS.get(k, "#4d4d4d") for k in leds},
+        "led_meanings": {k: style.LED_MEANINGS.get(k, k) for k in leds},
+        "colours": {
+            k: getattr(style, k)
+            for k in (
+                "FLOOR",
+                "WALL",
+                "NEST",
+                "SUCCESS_RING",
+                "PREY",
+                "PREY_EDGE",
+                "PREY_PATH",
+                "IR_RAY",
+                "CAMERA",
+                "ROBOT_EDGE",
+            )
+        },
+        "points": points,
+        "trials": out_trials,
+    }
 
 
 def render(data: dict, initial: int = 0) -> str:
     """The HTML page of `data` (page_data), opening on data['trials'][initial]."""
     blob = json.dumps({**data, "initial": initial}, separators=(",", ":"), allow_nan=False)
-    blob = blob.replace("</", "<\\/")          # never closes the script element early
+    blob = blob.replace("</", "<\\/")  # never closes the script element early
     title = html.escape(f"swarmvec viewer: {data['out']}")
-    return (_PAGE.replace("__TITLE__", title).replace("__STYLE__", _CSS)
-            .replace("__DATA__", blob).replace("__SCRIPT__", _JS))
+    return (
+        _PAGE.replace("__TITLE__", title)
+        .replace("__STYLE__", _CSS)
+        .replace("__DATA__", blob)
+        .replace("__SCRIPT__", _JS)
+    )
 
 
-def write(out: str | Path, point: int | None = 0, trial: int | None = None,
-          max_frames: int = MAX_FRAMES, dest: str | Path | None = None) -> Path:
+def write(
+    out: str | Path,
+    point: int | None = 0,
+    trial: int | None = None,
+    max_frames: int = MAX_FRAMES,
+    dest: str | Path | None = None,
+) -> Path:
     """Write the viewer of `point`'s trials (every point's when None), opening on `trial`
     (default: the point's first); returns the file's path."""
     out = Path(out)
@@ -151,8 +206,10 @@ def write(out: str | Path, point: int | None = 0, trial: int | None = None,
     if trial is not None:
         if (first, trial) not in keys:
             have = sorted(k for p, k in keys if p == first)
-            raise ResultsError(f"--trial {trial}: no recorded trial {trial} at point {first}; it has "
-                               f"trials {have[0]}..{have[-1]}")
+            raise ResultsError(
+                f"--trial {trial}: no recorded trial {trial} at point {first}; it has "
+                f"trials {have[0]}..{have[-1]}"
+            )
         initial = keys.index((first, trial))
     name = "view.html" if point is None else f"view-point{point}.html"
     dest = Path(dest) if dest is not None else out / name
@@ -161,21 +218,29 @@ def write(out: str | Path, point: int | None = 0, trial: int | None = None,
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog=PROG, description="Write a self-contained HTML page that "
-                                 "plays the recorded trials of a sweep run with record=robots.")
+    ap = argparse.ArgumentParser(
+        prog=PROG,
+        description="Write a self-contained HTML page that "
+        "plays the recorded trials of a sweep run with record=robots.",
+    )
     ap.add_argument("out", help="results directory of a sweep")
-    ap.add_argument("--point", type=int, default=0, help="grid point whose trials to include "
-                    "(default 0)")
+    ap.add_argument("--point", type=int, default=0, help="grid point whose trials to include (default 0)")
     ap.add_argument("--trial", type=int, help="the trial to open on (default: the first)")
-    ap.add_argument("--all-points", action="store_true", help="include the trials of every grid "
-                    "point (a larger file)")
-    ap.add_argument("--max-frames", type=int, default=MAX_FRAMES,
-                    help=f"at most this many frames per trial (default {MAX_FRAMES})")
+    ap.add_argument(
+        "--all-points", action="store_true", help="include the trials of every grid point (a larger file)"
+    )
+    ap.add_argument(
+        "--max-frames",
+        type=int,
+        default=MAX_FRAMES,
+        help=f"at most this many frames per trial (default {MAX_FRAMES})",
+    )
     ap.add_argument("--out", dest="dest", help="output file (default OUT/view-point{P}.html)")
     args = ap.parse_args(argv)
     try:
-        path = write(args.out, None if args.all_points else args.point, args.trial,
-                     args.max_frames, args.dest)
+        path = write(
+            args.out, None if args.all_points else args.point, args.trial, args.max_frames, args.dest
+        )
     except (ResultsError, OSError) as e:
         print(f"swarmvec.view: error: {e}", file=sys.stderr)
         return 2

@@ -156,8 +156,8 @@ def test_constant_voltage_reaches_steady_speed(phys, volt, gear):
 
 
 def test_thesis_motor_constants_are_physical(phys):
-    """SPEC section 2: top speed of the order of 0.5 m/s, stall push of the order of 30 N,
-    and one robot alone cannot move the light prey (mu m g = 35 N)."""
+    """The motor's design targets (docs/physics.md): top speed of the order of 0.5 m/s,
+    stall push of the order of 30 N, and one robot alone cannot move the light prey (mu m g = 35 N)."""
     motor = (phys[P.C_T], phys[P.C_E], phys[P.R_OHM], phys[P.C_C], phys[P.C_V], phys[P.GEAR])
     top = dynamics.steady_speed(phys[P.U_MAX], phys[P.ROBOT_M], phys[P.LIN_DAMP], phys[P.WHEEL_R],
                                 *motor)

@@ -1,6 +1,7 @@
 """Progress is never silent unless quiet: a ticking bar on a terminal (also while the engine
 compiles), plain lines at a bounded rate otherwise, a one-time line when the engine is
 about to be compiled; and the sweep, plots and replay commands show it."""
+
 from __future__ import annotations
 
 import os
@@ -36,6 +37,7 @@ class FakeFile:
 
 def fake_batch(done):
     from types import SimpleNamespace
+
     return SimpleNamespace(state=SimpleNamespace(done=np.array(done)))
 
 
@@ -63,7 +65,7 @@ def test_the_bar_keeps_ticking_while_no_chunk_has_finished(warm):
     """Before the first callback (the compile), the heartbeat refreshes the elapsed time."""
     tty = FakeFile(True)
     with Progress(2, phys(), quiet=False, file=tty):
-        time.sleep(2.5)              # the GIL is free, as during Numba's compile
+        time.sleep(2.5)  # the GIL is free, as during Numba's compile
     frames = [f for f in tty.text.replace("\r", "\n").splitlines() if "trials" in f]
     assert any("00:02" in f for f in frames), frames
 
@@ -79,7 +81,7 @@ def test_not_a_terminal_gives_plain_lines_at_a_bounded_rate(warm):
     f = FakeFile(False)
     with Progress(40, phys(), quiet=False, file=f, every_s=0.3) as prog:
         t0 = time.perf_counter()
-        for k in range(40):                        # 40 chunks within ~1.2 s
+        for k in range(40):  # 40 chunks within ~1.2 s
             prog(fake_batch([True] * k + [False] * (40 - k)), 100 * (k + 1))
             time.sleep(0.03)
         wall = time.perf_counter() - t0
@@ -98,7 +100,7 @@ def test_not_a_terminal_keeps_reporting_while_nothing_finishes(warm):
     with Progress(3, phys(), quiet=False, file=f, every_s=0.5):
         time.sleep(2.2)
     lines = f.text.splitlines()
-    assert len(lines) >= 4, lines          # start, heartbeats at ~1 s and ~2 s, where it stopped
+    assert len(lines) >= 4, lines  # start, heartbeats at ~1 s and ~2 s, where it stopped
     assert all("0/3 trials" in ln for ln in lines)
 
 
@@ -141,22 +143,31 @@ def test_engine_needs_compiling_reads_numbas_cache(tmp_path):
     False after it (in that process, and in a new one that finds the cache)."""
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), PYTHONPATH=str(ROOT))
     check = "from swarmvec import progress; print(progress.engine_needs_compiling())"
-    run = ("from swarmvec import batch, config, progress;"
-           "b = batch.make_batch([config.compose_one(['sim.max_steps=2'])], 1, 0);"
-           "print(progress.engine_needs_compiling()); batch.run(b);"
-           "print(progress.engine_needs_compiling())")
-    outs = [subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
-                           timeout=900) for code in (check, run, check)]
-    assert [o.stdout.split() for o in outs] == [["True"], ["True", "False"], ["False"]], \
-        [o.stderr[-500:] for o in outs]
+    run = (
+        "from swarmvec import batch, config, progress;"
+        "b = batch.make_batch([config.compose_one(['sim.max_steps=2'])], 1, 0);"
+        "print(progress.engine_needs_compiling()); batch.run(b);"
+        "print(progress.engine_needs_compiling())"
+    )
+    outs = [
+        subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=900)
+        for code in (check, run, check)
+    ]
+    assert [o.stdout.split() for o in outs] == [["True"], ["True", "False"], ["False"]], [
+        o.stderr[-500:] for o in outs
+    ]
 
 
 def test_the_sweep_reports_progress_into_a_pipe(tmp_path):
     """stderr not a terminal (tee, nohup, CI): plain lines, the last at 100 %."""
     env = dict(os.environ, PYTHONPATH=str(ROOT))
-    p = subprocess.run([sys.executable, "-m", "swarmvec.sweep", "sim.max_steps=300", "trials=2",
-                        f"out={tmp_path / 'o'}"], env=env, capture_output=True, text=True,
-                       timeout=900)
+    p = subprocess.run(
+        [sys.executable, "-m", "swarmvec.sweep", "sim.max_steps=300", "trials=2", f"out={tmp_path / 'o'}"],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=900,
+    )
     assert p.returncode == 0, p.stderr
     lines = p.stderr.splitlines()
     assert "\r" not in p.stderr and lines and all(ln.startswith("swarmvec: ") for ln in lines)

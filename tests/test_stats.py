@@ -1,5 +1,6 @@
 """swarmvec.stats against SciPy (a test-only dependency: swarmvec itself does not import it)
 and against textbook values."""
+
 from __future__ import annotations
 
 import math
@@ -17,8 +18,9 @@ def test_t_quantile_is_scipys(df, p):
     assert stats.t_quantile(p, df) == pytest.approx(sps.t.ppf(p, df), rel=1e-9, abs=1e-10)
 
 
-@pytest.mark.parametrize("df,want", [(1, 12.706), (2, 4.303), (5, 2.571), (7, 2.365), (10, 2.228),
-                                     (30, 2.042), (120, 1.980)])
+@pytest.mark.parametrize(
+    "df,want", [(1, 12.706), (2, 4.303), (5, 2.571), (7, 2.365), (10, 2.228), (30, 2.042), (120, 1.980)]
+)
 def test_t_quantile_textbook_two_sided_95(df, want):
     """The 97.5 % points of Student's t in any statistics table."""
     assert round(stats.t_quantile(0.975, df), 3) == want
@@ -32,6 +34,7 @@ def test_t_cdf_is_scipys():
 
 def test_betainc_is_scipys():
     from scipy.special import betainc
+
     for a, b in ((0.5, 0.5), (0.5, 12.0), (3.0, 0.5), (7.5, 2.5), (40.0, 40.0)):
         for x in (1e-6, 0.01, 0.3, 0.5, 0.77, 0.999):
             assert stats.betainc(a, b, x) == pytest.approx(betainc(a, b, x), rel=1e-10, abs=1e-15)
@@ -62,7 +65,7 @@ def test_mean_ci_is_scipys_t_interval():
     rng = np.random.default_rng(3)
     for n in (2, 3, 8, 50):
         x = rng.normal(10, 3, n)
-        got = stats.mean_ci(np.r_[x, np.nan])           # NaN dropped
+        got = stats.mean_ci(np.r_[x, np.nan])  # NaN dropped
         lo, hi = sps.t.interval(0.95, n - 1, loc=x.mean(), scale=sps.sem(x))
         assert got[0] == n and got[1] == pytest.approx(x.mean())
         assert got[2:] == pytest.approx((lo, hi), rel=1e-10)
@@ -73,9 +76,9 @@ def test_mean_ci_is_scipys_t_interval():
 def test_vargha_delaney_is_the_mann_whitney_u_over_mn():
     rng = np.random.default_rng(5)
     for _ in range(20):
-        x = np.round(rng.normal(0, 1, rng.integers(1, 30)), 1)        # with ties
+        x = np.round(rng.normal(0, 1, rng.integers(1, 30)), 1)  # with ties
         y = np.round(rng.normal(0.3, 1, rng.integers(1, 30)), 1)
-        x[: len(x) // 4] = np.inf                                      # never finished
+        x[: len(x) // 4] = np.inf  # never finished
         u = sps.mannwhitneyu(x, y).statistic
         assert stats.vargha_delaney(x, y) == pytest.approx(u / (len(x) * len(y)), abs=1e-12)
     assert stats.vargha_delaney([1, 2, 3], [1, 2, 3]) == 0.5
@@ -83,9 +86,19 @@ def test_vargha_delaney_is_the_mann_whitney_u_over_mn():
     assert math.isnan(stats.vargha_delaney([np.nan], [1.0]))
 
 
-@pytest.mark.parametrize("a,label", [(0.5, "negligible"), (0.559, "negligible"), (0.44, "small"),
-                                     (0.64, "medium"), (0.70, "medium"), (0.71, "large"),
-                                     (0.0, "large"), (math.nan, "-")])
+@pytest.mark.parametrize(
+    "a,label",
+    [
+        (0.5, "negligible"),
+        (0.559, "negligible"),
+        (0.44, "small"),
+        (0.64, "medium"),
+        (0.70, "medium"),
+        (0.71, "large"),
+        (0.0, "large"),
+        (math.nan, "-"),
+    ],
+)
 def test_a_magnitude_uses_vargha_and_delaneys_thresholds(a, label):
     assert stats.a_magnitude(a) == label
 
@@ -103,10 +116,11 @@ def test_n_for_wilson_halfwidth_is_the_smallest_n():
     def half(rate, m):
         lo, hi = stats.wilson(rate * m, m)
         return (hi - lo) / 2
+
     for rate in (0.0, 0.3, 0.5, 0.94, 1.0):
         n = stats.n_for_wilson_halfwidth(rate, 0.05)
         assert half(rate, n) <= 0.05 < half(rate, n - 1), rate
-    assert stats.n_for_wilson_halfwidth(0.5, 0.05) == 381       # the textbook ~385 (normal)
+    assert stats.n_for_wilson_halfwidth(0.5, 0.05) == 381  # the textbook ~385 (normal)
 
 
 def test_nested_sizes():

@@ -8,6 +8,7 @@ every robot where the page says it drew it, the nest, the prey and the floor in 
 colours, a change where robots moved) rather than comparing with a committed reference
 image: fonts and anti-aliasing differ between Chromium builds, and a reference image
 would fail on every browser update without the page being wrong."""
+
 from __future__ import annotations
 
 import io as _io
@@ -26,16 +27,27 @@ from swarmvec import analysis, sensors, style, view
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMEDRIVER = "/usr/bin/chromedriver"
-FLAGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-         "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-quic",
-         "--disable-dev-shm-usage", "--window-size=1500,950", "--force-device-scale-factor=1"]
+FLAGS = [
+    "--headless=new",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+    "--disable-quic",
+    "--disable-dev-shm-usage",
+    "--window-size=1500,950",
+    "--force-device-scale-factor=1",
+]
 
 
 @pytest.fixture(scope="module")
 def run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("view") / "run"
-    swarmvec.run(["prey_mass=3,4.5", "recruit=on", "sim.max_steps=6000"], trials=2, seed=4,
-                 out=out, record="robots")
+    swarmvec.run(
+        ["prey_mass=3,4.5", "recruit=on", "sim.max_steps=6000"], trials=2, seed=4, out=out, record="robots"
+    )
     return out
 
 
@@ -45,6 +57,7 @@ def page(run) -> Path:
 
 
 # ---------------------------------------------------------------- the file, without a browser
+
 
 def embedded(path: Path) -> dict:
     text = path.read_text(encoding="utf-8")
@@ -69,7 +82,7 @@ def test_the_embedded_trials_are_the_recorded_ones(run, page):
     for t in data["trials"]:
         r = rob[(rob["point"] == t["point"]) & (rob["trial"] == t["trial"])].sort_values(["t_s", "robot"])
         n = t["n_robots"]
-        assert n == 5 and len(t["x"]) == len(t["t"]) * n == len(r)        # every frame kept
+        assert n == 5 and len(t["x"]) == len(t["t"]) * n == len(r)  # every frame kept
         np.testing.assert_allclose(np.array(t["x"]) / 1000, r["x_m"], atol=5e-4)
         np.testing.assert_allclose(np.array(t["phi"]) / 1000, r["phi_rad"], atol=5e-4)
         assert [data["states"][k] for k in t["state"]] == r["state"].tolist()
@@ -100,11 +113,14 @@ def test_all_points_includes_every_trial(run, tmp_path, capsys):
     assert embedded(run / "view-point0.html")["points"][1]["label"] == "4.5 kg"
 
 
-@pytest.mark.parametrize("args,fragment", [
-    (["--point", "5"], "--point 5: the run has grid points 0..1"),
-    (["--trial", "9"], "--trial 9: no recorded trial 9 at point 0"),
-    (["--max-frames", "1"], "--max-frames 1: must be at least 2"),
-])
+@pytest.mark.parametrize(
+    "args,fragment",
+    [
+        (["--point", "5"], "--point 5: the run has grid points 0..1"),
+        (["--trial", "9"], "--trial 9: no recorded trial 9 at point 0"),
+        (["--max-frames", "1"], "--max-frames 1: must be at least 2"),
+    ],
+)
 def test_bad_arguments_are_one_line_exit_2(run, args, fragment, capsys):
     assert view.main([str(run), *args]) == 2
     err = capsys.readouterr().err.strip()
@@ -122,14 +138,17 @@ def test_a_run_without_robot_records_says_how_to_record_them(run, tmp_path, caps
 
 # ---------------------------------------------------------------- the page, in Chromium
 
+
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
     missing = [p for p in (CHROMIUM, CHROMEDRIVER) if not Path(p).exists()]
     if missing:
-        pytest.fail(f"{', '.join(missing)} not found: the viewer's browser tests need Debian's "
-                    f"chromium and chromium-driver. `make test` installs them with apt when run as "
-                    f"root (bash .ci/browser); otherwise: apt-get install chromium chromium-driver",
-                    pytrace=False)
+        pytest.fail(
+            f"{', '.join(missing)} not found: the viewer's browser tests need Debian's "
+            f"chromium and chromium-driver. `make test` installs them with apt when run as "
+            f"root (bash .ci/browser); otherwise: apt-get install chromium chromium-driver",
+            pytrace=False,
+        )
     try:
         from selenium import webdriver
         from selenium.webdriver.chrome.service import Service
@@ -148,7 +167,7 @@ def browser(tmp_path_factory):
 @pytest.fixture
 def opened(browser, page):
     browser.get(page.as_uri())
-    browser.get_log("browser")            # start each test with an empty console
+    browser.get_log("browser")  # start each test with an empty console
     return browser
 
 
@@ -158,8 +177,12 @@ def js(driver, code, *args):
 
 def seek(driver, frame: int):
     """Move the slider as a user does: set its value and fire its input event."""
-    js(driver, "const s = document.getElementById('slider'); s.value = arguments[0];"
-               "s.dispatchEvent(new Event('input', {bubbles: true}));", frame)
+    js(
+        driver,
+        "const s = document.getElementById('slider'); s.value = arguments[0];"
+        "s.dispatchEvent(new Event('input', {bubbles: true}));",
+        frame,
+    )
 
 
 def test_the_page_loads_without_console_errors(browser, page):
@@ -168,7 +191,7 @@ def test_the_page_loads_without_console_errors(browser, page):
     assert not [e for e in logs if e["level"] in ("SEVERE", "ERROR")], logs
     assert js(browser, "return window.swarmview.errors") == []
     drawn = js(browser, "return window.swarmview.drawn")
-    assert (drawn["point"], drawn["trial"], drawn["frame"]) == (0, 1, 0)     # --trial 1
+    assert (drawn["point"], drawn["trial"], drawn["frame"]) == (0, 1, 0)  # --trial 1
     assert browser.find_element("id", "clock").text == "t = 0.0 s"
     legend = browser.find_element("id", "legend").text
     assert all(style.LED_MEANINGS[k] in legend for k in style.LED_COLOURS)
@@ -196,16 +219,20 @@ def test_the_slider_puts_the_robots_where_they_were_at_that_time(opened, run):
         for r in drawn["robots"]:
             sx = r["px"] - 0.5 * r["r_px"] * math.cos(r["phi"])
             sy = r["py"] + 0.5 * r["r_px"] * math.sin(r["phi"])
-            rgba = js(opened, "const c = document.getElementById('arena');"
-                              "const d = window.devicePixelRatio || 1;"
-                              "return Array.from(c.getContext('2d').getImageData("
-                              "Math.round(arguments[0] * d), Math.round(arguments[1] * d), 1, 1).data);",
-                      sx, sy)
+            rgba = js(
+                opened,
+                "const c = document.getElementById('arena');"
+                "const d = window.devicePixelRatio || 1;"
+                "return Array.from(c.getContext('2d').getImageData("
+                "Math.round(arguments[0] * d), Math.round(arguments[1] * d), 1, 1).data);",
+                sx,
+                sy,
+            )
             assert _close(rgba[:3], r["colour"]), (r, rgba)
 
 
 def _rgb(hexcode: str) -> tuple[int, int, int]:
-    return tuple(int(hexcode[k:k + 2], 16) for k in (1, 3, 5))
+    return tuple(int(hexcode[k : k + 2], 16) for k in (1, 3, 5))
 
 
 def _close(rgb, hexcode, tol=10) -> bool:
@@ -214,12 +241,14 @@ def _close(rgb, hexcode, tol=10) -> bool:
 
 def test_hovering_a_robot_names_its_fsm_state(opened):
     from selenium.webdriver.common.action_chains import ActionChains
+
     seek(opened, 400)
     canvas = opened.find_element("id", "arena")
     w, h = canvas.size["width"], canvas.size["height"]
     for r in js(opened, "return window.swarmview.drawn.robots")[:3]:
         ActionChains(opened).move_to_element_with_offset(
-            canvas, round(r["px"] - w / 2), round(r["py"] - h / 2)).perform()
+            canvas, round(r["px"] - w / 2), round(r["py"] - h / 2)
+        ).perform()
         tip = opened.find_element("id", "tip")
         assert tip.is_displayed()
         assert tip.text == f"robot {r['robot']}: {r['state']} ({style.LED_MEANINGS[r['led']]})"
@@ -232,14 +261,17 @@ def test_the_rays_the_page_draws_are_the_engines(opened):
     same (decoded) positions."""
     seek(opened, 500)
     opened.find_element("id", "rays").click()
-    tr = js(opened, "const t = window.swarmview; const d = t.data.trials[t.trial];"
-                    "return {x: d.x, y: d.y, phi: d.phi, px: d.prey_x, py: d.prey_y, n: d.n_robots};")
+    tr = js(
+        opened,
+        "const t = window.swarmview; const d = t.data.trials[t.trial];"
+        "return {x: d.x, y: d.y, phi: d.phi, px: d.prey_x, py: d.prey_y, n: d.n_robots};",
+    )
     rays = js(opened, "return window.swarmview.rays(500)")
     geo = embedded_geometry(opened)
     n, f = tr["n"], 500
-    x = np.array(tr["x"][f * n:(f + 1) * n]) / 1000
-    y = np.array(tr["y"][f * n:(f + 1) * n]) / 1000
-    phi = np.array(tr["phi"][f * n:(f + 1) * n]) / 1000
+    x = np.array(tr["x"][f * n : (f + 1) * n]) / 1000
+    y = np.array(tr["y"][f * n : (f + 1) * n]) / 1000
+    phi = np.array(tr["phi"][f * n : (f + 1) * n]) / 1000
     prey = (tr["px"][f] / 1000, tr["py"][f] / 1000)
     assert len(rays) == n * 2 * 3
     k = 0
@@ -250,22 +282,32 @@ def test_the_rays_the_page_draws_are_the_engines(opened):
             for j in range(3):
                 a = a0 + geo["ir_opening_rad"] * (j / 2 - 0.5)
                 dx, dy = math.cos(a), math.sin(a)
-                d = min(sensors.ray_box(sx, sy, dx, dy, geo["width_m"], geo["height_m"]),
-                        sensors.ray_circle(sx, sy, dx, dy, *prey, geo["prey_radius_m"]),
-                        *[sensors.ray_circle(sx, sy, dx, dy, x[m], y[m], geo["robot_radius_m"])
-                          for m in range(n) if m != i], geo["ir_range_m"])
+                d = min(
+                    sensors.ray_box(sx, sy, dx, dy, geo["width_m"], geo["height_m"]),
+                    sensors.ray_circle(sx, sy, dx, dy, *prey, geo["prey_radius_m"]),
+                    *[
+                        sensors.ray_circle(sx, sy, dx, dy, x[m], y[m], geo["robot_radius_m"])
+                        for m in range(n)
+                        if m != i
+                    ],
+                    geo["ir_range_m"],
+                )
                 assert rays[k][0] == i and rays[k][5] == pytest.approx(d, abs=1e-9)
                 k += 1
     assert js(opened, "return window.swarmview.errors") == []
 
 
 def embedded_geometry(driver) -> dict:
-    return js(driver, "const t = window.swarmview; const p = t.data.trials[t.trial].point;"
-                      "return t.data.points.find((q) => q.point === p).geometry;")
+    return js(
+        driver,
+        "const t = window.swarmview; const p = t.data.trials[t.trial].point;"
+        "return t.data.points.find((q) => q.point === p).geometry;",
+    )
 
 
 def test_picking_another_trial_from_the_list(opened):
     from selenium.webdriver.support.ui import Select
+
     seek(opened, 300)
     Select(opened.find_element("id", "trials")).select_by_value("0")
     drawn = js(opened, "return window.swarmview.drawn")
@@ -278,17 +320,19 @@ def test_picking_another_trial_from_the_list(opened):
 
 def test_play_advances_and_pause_stops(opened):
     from selenium.webdriver.support.ui import Select
+
     Select(opened.find_element("id", "speed")).select_by_value("20")
     opened.find_element("id", "play").click()
     time.sleep(1.0)
-    opened.find_element("id", "play").click()            # pause (the trial lasts 60 s)
+    opened.find_element("id", "play").click()  # pause (the trial lasts 60 s)
     t1 = js(opened, "return window.swarmview.drawn.t")
     time.sleep(0.5)
     t2 = js(opened, "return window.swarmview.drawn.t")
-    assert 5.0 < t1 < 60.0 and t2 == t1, (t1, t2)        # ~20x real time, then still
+    assert 5.0 < t1 < 60.0 and t2 == t1, (t1, t2)  # ~20x real time, then still
     assert "Play" in opened.find_element("id", "play").text
     assert opened.find_element("id", "slider").get_attribute("value") == str(
-        js(opened, "return window.swarmview.drawn.frame"))
+        js(opened, "return window.swarmview.drawn.frame")
+    )
 
 
 def _pixel(pix, border, x, y):
@@ -298,6 +342,7 @@ def _pixel(pix, border, x, y):
 
 def test_screenshot_shows_what_the_page_says_it_drew(opened, tmp_path):
     from PIL import Image
+
     canvas = opened.find_element("id", "arena")
     border = js(opened, "const c = document.getElementById('arena'); return [c.clientLeft, c.clientTop];")
     shots = []
@@ -316,14 +361,26 @@ def test_screenshot_shows_what_the_page_says_it_drew(opened, tmp_path):
             assert _close(_pixel(pix, border, sx, sy), r["colour"]), (frame, r)
             # outlined: a dark rim even on the light floor (a white robot must show)
             a = r["phi"] + 2.0
-            rim = min(sum(_pixel(pix, border, r["px"] + (r["r_px"] + e) * math.cos(a),
-                                 r["py"] - (r["r_px"] + e) * math.sin(a))) for e in (-1, 0, 1))
+            rim = min(
+                sum(
+                    _pixel(
+                        pix,
+                        border,
+                        r["px"] + (r["r_px"] + e) * math.cos(a),
+                        r["py"] - (r["r_px"] + e) * math.sin(a),
+                    )
+                )
+                for e in (-1, 0, 1)
+            )
             assert rim < 3 * 120, (frame, r, rim)
         shots.append((np.asarray(img, dtype=np.int16), drawn))
     (a, da), (b, db) = shots
-    moved = [ra for ra, rb in zip(da["robots"], db["robots"])
-             if math.hypot(ra["px"] - rb["px"], ra["py"] - rb["py"]) > 3 * ra["r_px"]]
+    moved = [
+        ra
+        for ra, rb in zip(da["robots"], db["robots"])
+        if math.hypot(ra["px"] - rb["px"], ra["py"] - rb["py"]) > 3 * ra["r_px"]
+    ]
     assert moved, "no robot moved between the frames"
-    for r in moved:          # the old place no longer shows that robot
+    for r in moved:  # the old place no longer shows that robot
         y0, x0 = int(r["py"] + border[1]), int(r["px"] + border[0])
-        assert np.abs(a[y0 - 2:y0 + 3, x0 - 2:x0 + 3] - b[y0 - 2:y0 + 3, x0 - 2:x0 + 3]).max() > 30
+        assert np.abs(a[y0 - 2 : y0 + 3, x0 - 2 : x0 + 3] - b[y0 - 2 : y0 + 3, x0 - 2 : x0 + 3]).max() > 30
