@@ -409,7 +409,8 @@ def fig_by_key(s: pd.DataFrame, key: str):
     """analysis.by_key's table as three panels against `key` on a shared x axis: success
     rate with its Wilson band, mean transport time and mean path efficiency (over the
     successful trials) with their Student t bands; one line per setting of the other
-    swept keys; the thesis's numbers as black crosses where the set-up matches."""
+    swept keys; the thesis's numbers as crosses in the colour of their series where the
+    set-up matches."""
     series = [c for c in summary_grid_columns(s) if c != key and s[c].nunique() > 1]
     fig = figure(figsize=(13, 4.4))
     axes = fig.subplots(1, 3, sharex=True)
@@ -432,7 +433,8 @@ def fig_by_key(s: pd.DataFrame, key: str):
             ax.fill_between(g["_x"], g[lo] * scale, g[hi] * scale, color=colour, alpha=0.2, lw=0)
             ax.plot(g["_x"], g[mean] * scale, "o-", color=colour, label=label, ms=4)
             if ref in g and g[ref].notna().any():
-                ax.plot(g["_x"], g[ref] * scale, "x", color="k", ms=7, mew=1.5, zorder=5)
+                ax.plot(g["_x"], g[ref] * scale, "X", color=colour, mec="k", mew=0.8, ms=8, ls="",
+                        zorder=5)
                 thesis_shown = True
     for ax, (_, _, _, _, ylabel, _) in zip(axes, panels):
         ax.set_xlabel(key)
@@ -447,7 +449,8 @@ def fig_by_key(s: pd.DataFrame, key: str):
     handles.append(Patch(color="0.5", alpha=0.3, label="95 % interval (Wilson for success; "
                          "Student t for the means)"))
     if thesis_shown:
-        handles.append(Line2D([], [], marker="x", ls="", color="k", mew=1.5, label="thesis"))
+        handles.append(Line2D([], [], marker="X", ls="", color="0.6", mec="k", mew=0.8, ms=8,
+                              label="thesis (in the colour of its series)"))
     _bottom_legend(fig, handles, ncol=min(len(handles), 3))
     fig.suptitle(f"Against {key}: means over the successful trials, with 95 % intervals")
     return fig
