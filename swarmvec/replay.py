@@ -164,7 +164,7 @@ class _Scene:
         self.info.set_text("\n".join(
             [f"speed-up x{self.speedup:.0f}: 1 s of video = {self.speedup:.0f} s simulated",
              f"prey speed {self.prey.at[t, 'prey_speed']:.3f} m/s, "
-             f"{int(self.prey.at[t, 'pushers'])} robots pushing",
+             f"{_robots(int(self.prey.at[t, 'pushers']))} pushing",
              "FSM states: " + ", ".join(states[:3])]
             + (["            " + ", ".join(states[3:])] if len(states) > 3 else [])))
         self.cursor.set_xdata([t, t])
@@ -174,6 +174,10 @@ class _Scene:
             if a.get_visible():
                 (a.axes or self.fig).draw_artist(a)
         return np.asarray(canvas.buffer_rgba())[:, :, :3]
+
+
+def _robots(k: int) -> str:
+    return f"{k} robot" if k == 1 else f"{k} robots"
 
 
 def _parse_size(text: str) -> tuple[int, int]:

@@ -451,7 +451,8 @@ function draw() {
   const end = tr.transported ? "reached the nest at " + tr.transport_time_s.toFixed(1) + " s" +
       (tr.success ? "" : " (after the time limit)") : "not transported";
   $("readout").textContent = "prey speed " + tr.prey_speed[f].toFixed(3) + " m/s" +
-      (tr.pushers.length ? ", " + tr.pushers[f] + " robots pushing" : "") + "\nFSM states: " + states +
+      (tr.pushers.length ? ", " + tr.pushers[f] + (tr.pushers[f] === 1 ? " robot" : " robots") +
+                           " pushing" : "") + "\nFSM states: " + states +
       "\npoint " + tr.point + " (" + DATA.points[tr.point].label + "), trial " + tr.trial + ": " + end;
   $("slider").value = String(f);
 }
