@@ -137,25 +137,21 @@ def test_frames_progress(warm):
     assert "5/5 frames (100%)" in lines[-1]
 
 
-@pytest.mark.slow
 def test_engine_needs_compiling_reads_numbas_cache(tmp_path):
-    """In fresh processes with their own cache directory: True before the first compile,
-    False after it (in that process, and in a new one that finds the cache)."""
-    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path), PYTHONPATH=str(ROOT))
+    """In fresh processes: True with an empty cache directory; False once the engine has
+    run (in that process) and in a new process that finds Numba's cache. The default cache
+    is used for the run, so this costs no compile the rest of the suite does not need."""
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
     check = "from swarmvec import progress; print(progress.engine_needs_compiling())"
-    run = (
-        "from swarmvec import batch, config, progress;"
-        "b = batch.make_batch([config.compose_one(['sim.max_steps=2'])], 1, 0);"
-        "print(progress.engine_needs_compiling()); batch.run(b);"
-        "print(progress.engine_needs_compiling())"
-    )
-    outs = [
-        subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, timeout=900)
-        for code in (check, run, check)
-    ]
-    assert [o.stdout.split() for o in outs] == [["True"], ["True", "False"], ["False"]], [
-        o.stderr[-500:] for o in outs
-    ]
+    run = ("from swarmvec import batch, config, progress;"
+           "b = batch.make_batch([config.compose_one(['sim.max_steps=2'])], 1, 0);"
+           "batch.run(b); print(progress.engine_needs_compiling())")
+    cold = subprocess.run([sys.executable, "-c", check], capture_output=True, text=True, timeout=300,
+                          env={**env, "NUMBA_CACHE_DIR": str(tmp_path)})
+    outs = [subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                           timeout=900) for code in (run, check)]
+    assert [o.stdout.split() for o in [cold, *outs]] == [["True"], ["False"], ["False"]], \
+        [o.stderr[-500:] for o in [cold, *outs]]
 
 
 def test_the_sweep_reports_progress_into_a_pipe(tmp_path):
