@@ -94,10 +94,17 @@ def load(out: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
 
 
 def load_robots(out: str | Path) -> pd.DataFrame:
+    """robots.parquet of a run with record=robots; ResultsError with the command that
+    records them when the run did not."""
     out = Path(out)
     p = io.table_path(out, "robots")
     if not p.exists():
-        raise ResultsError(f"{out}: no robots.parquet; re-run the sweep with record=robots")
+        try:
+            hint = io.read_json(out / io.MANIFEST).get("rerun", "python -m swarmvec.sweep ...")
+        except ResultsError:
+            hint = "python -m swarmvec.sweep ..."
+        raise ResultsError(f"{out}: no robots.parquet (the run did not record robots); re-run it "
+                           f"with record=robots, e.g.: {hint} record=robots")
     return io.read_table(p, "robots")
 
 

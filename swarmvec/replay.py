@@ -30,7 +30,6 @@ from matplotlib.patches import Circle
 from . import style
 from .analysis import load, load_manifest, load_robots
 from .errors import ResultsError
-from .io import table_path
 from .plots import arena_handles, draw_arena, draw_prey, figure, led_handles
 from .progress import Frames
 
@@ -51,16 +50,11 @@ class VideoError(ValueError):
 
 
 def _trial_data(out: Path, point: int, trial: int):
-    if not table_path(out, "robots").exists():
-        manifest = load_manifest(out) if (out / "manifest.json").exists() else {}
-        hint = manifest.get("rerun", "python -m swarmvec.sweep ...")
-        raise ResultsError(f"{out}: no robots.parquet (the run did not record robots); re-run it "
-                           f"with record=robots, e.g.: {hint} record=robots")
+    rob = load_robots(out)
     manifest = load_manifest(out)
     n_points = len(manifest["points"])
     if not 0 <= point < n_points:
         raise ResultsError(f"--point {point}: the run has grid points 0..{n_points - 1}")
-    rob = load_robots(out)
     rob = rob[(rob["point"] == point) & (rob["trial"] == trial)]
     if rob.empty:
         raise ResultsError(f"--trial {trial}: no such trial at point {point}; the run has "

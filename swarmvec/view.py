@@ -107,19 +107,12 @@ def trial_data(
 def page_data(out: Path, point: int | None, max_frames: int = MAX_FRAMES) -> dict:
     """Everything the page shows: the run, its points' geometry and labels, every trial of
     `point` (of every point when None)."""
-    if not io.table_path(out, "robots").exists():
-        manifest = load_manifest(out) if (out / io.MANIFEST).exists() else {}
-        hint = manifest.get("rerun", "python -m swarmvec.sweep ...")
-        raise ResultsError(
-            f"{out}: no robots.parquet (the run did not record robots); re-run it "
-            f"with record=robots, e.g.: {hint} record=robots"
-        )
+    rob = load_robots(out)
     manifest = load_manifest(out)
     n_points = len(manifest["points"])
     if point is not None and not 0 <= point < n_points:
         raise ResultsError(f"--point {point}: the run has grid points 0..{n_points - 1}")
     all_trials, traj = load(out)
-    rob = load_robots(out)
     trials = all_trials
     if point is not None:
         trials, traj, rob = (d[d["point"] == point] for d in (all_trials, traj, rob))
