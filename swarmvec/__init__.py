@@ -1,14 +1,17 @@
 """swarmvec: a vectorised batch-experiment engine for swarm-robot collective transport."""
 __version__ = "0.1.0"
 
-from .api import run  # noqa: E402  (after __version__, which api's imports read)
-
 __all__ = ["run", "optimize", "__version__"]
 
 
-def __getattr__(name):
-    # swarmvec.optimize (a callable module: swarmvec.optimize(...) runs the optimiser) is
-    # imported on first use, so that `import swarmvec` does not need pycma
+def __getattr__(name: str):
+    # swarmvec.run is imported on first use, so that reading results (swarmvec.analysis,
+    # plots, view) does not import the engine, Numba or Hydra; swarmvec.optimize (a callable
+    # module: swarmvec.optimize(...) runs the optimiser) likewise, so that `import swarmvec`
+    # does not need pycma
+    if name == "run":
+        from .api import run
+        return run
     if name == "optimize":
         import importlib
         return importlib.import_module(".optimize", __name__)
