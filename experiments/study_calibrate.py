@@ -8,7 +8,7 @@ CMA-ES (swarmvec.optimize, objective=fit) searches the behaviour constants the t
 not give (the walk's persistence, the alpha windows of Fig. 3.3, the free-spot test, the
 slide towards alpha = 0, the recruitment wait) over the thesis grid prey_mass=3,4.5 x
 recruit=on,off, minimising the discrepancy D from the thesis's mean and sd of transport
-time and path length and its success counts (swarmvec.objectives: a sum of squared
+time and its success counts (swarmvec.objectives: a sum of squared
 standardised differences, the thesis's sd/sqrt(n) and binomial sd as the scales), plus
 the straightness bounds of Fig. 4.1 (objectives.straightness_bounds: the prey touches a
 wall in at most 10 % of the trials, the median largest distance from the start-nest line
@@ -61,10 +61,16 @@ SEARCH = {
 
 
 def targets(trials: int) -> list[dict]:
-    """The thesis's tables and success counts, and the straightness bounds, per point."""
+    """The thesis's transport times and success counts, and the straightness bounds, per
+    point. Not its path lengths: the thesis's 13.1-13.4 m (efficiency 1.16-1.19) for paths it
+    calls almost straight need 1.5 m of meander that a push without chatter does not make
+    (this physics gives 11.5-11.9 m for every candidate of a first search that included
+    them, z of -9 to -13 per point: that term alone was ~300 of its D ~ 310, and drove the
+    search). experiments/fidelity.py reports the path-length test all the same."""
     bounds = O.straightness_bounds(trials)
-    return [{**row, **bounds} for row in O.thesis_targets()]
-SIZES = {"full": dict(popsize=10, trials=25, generations=20, validation_trials=100),
+    return [{**{k: v for k, v in row.items() if k != "path_length_m"}, **bounds}
+            for row in O.thesis_targets()]
+SIZES = {"full": dict(popsize=10, trials=25, generations=16, validation_trials=100),
          "reduced": dict(popsize=4, trials=3, generations=2, validation_trials=6),
          # one full-size generation, to time it
          "timing": dict(popsize=10, trials=25, generations=1, validation_trials=2)}

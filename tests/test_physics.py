@@ -183,6 +183,31 @@ def test_sliding_prey_in_the_engine():
     assert np.all(np.diff(speed[1:stop + 1]) < 0) and np.all(speed[stop:] == 0.0)
 
 
+def test_straightness_metrics_in_the_engine():
+    """The trials table's straightness columns: a prey sliding along -x strays from the
+    start-nest line by the slide times the sine of the angle between them; one launched
+    hard enough at the top wall touches it (its rim reaches the wall), a slower one does
+    not, and its closest gap is what the arena says."""
+    from swarmvec.columns import WALL_TOUCH_M
+    cfg = compose("controller.strategy=random_walk", "n_robots=1", "sim.max_steps=150")
+    x0, y0 = cfg["prey"]["x_m"], cfg["prey"]["y_m"]
+    r, h = cfg["prey"]["radius_m"], cfg["arena"]["height_m"]
+    nest = np.array([cfg["arena"]["nest_x_m"], cfg["arena"]["nest_y_m"]])
+    u = (nest - [x0, y0]) / np.linalg.norm(nest - [x0, y0])
+    b = batch.make_batch([cfg], 3, 0)
+    b.state.prey_vx[0] = -2.0                # along -x
+    b.state.prey_vy[1] = 2.0                 # at the top wall, too slow to reach it
+    b.state.prey_vy[2] = 5.96                # at the top wall, arriving at 0.45 m/s
+    batch.run(b)
+    slid = x0 - b.state.prey_x[0]
+    assert b.state.line_dev_m[0] == pytest.approx(slid * abs(u[1]), rel=1e-9)
+    assert b.state.wall_gap_m[0] == pytest.approx(min(h - y0 - r, 14.0 - x0 - r))
+    mu, g = cfg["prey"]["friction_coeff"], cfg["sim"]["gravity_mps2"]
+    assert b.state.wall_gap_m[1] == pytest.approx(h - y0 - r - 4.0 / (2 * mu * g), abs=0.03)
+    assert b.state.wall_gap_m[1] > WALL_TOUCH_M
+    assert b.state.wall_gap_m[2] <= WALL_TOUCH_M
+
+
 # ---------------------------------------------------------------------------- motor steady state
 
 @pytest.mark.parametrize("volt", [3.0, 6.0, 12.0, -8.0])
