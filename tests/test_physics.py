@@ -194,10 +194,9 @@ def test_straightness_metrics_in_the_engine():
     r, h = cfg["prey"]["radius_m"], cfg["arena"]["height_m"]
     nest = np.array([cfg["arena"]["nest_x_m"], cfg["arena"]["nest_y_m"]])
     u = (nest - [x0, y0]) / np.linalg.norm(nest - [x0, y0])
-    b = batch.make_batch([cfg], 3, 0)
+    b = batch.make_batch([cfg], 2, 0)
     b.state.prey_vx[0] = -2.0                # along -x
     b.state.prey_vy[1] = 2.0                 # at the top wall, too slow to reach it
-    b.state.prey_vy[2] = 5.96                # at the top wall, arriving at 0.45 m/s
     batch.run(b)
     slid = x0 - b.state.prey_x[0]
     assert b.state.line_dev_m[0] == pytest.approx(slid * abs(u[1]), rel=1e-9)
@@ -205,7 +204,14 @@ def test_straightness_metrics_in_the_engine():
     mu, g = cfg["prey"]["friction_coeff"], cfg["sim"]["gravity_mps2"]
     assert b.state.wall_gap_m[1] == pytest.approx(h - y0 - r - 4.0 / (2 * mu * g), abs=0.03)
     assert b.state.wall_gap_m[1] > WALL_TOUCH_M
-    assert b.state.wall_gap_m[2] <= WALL_TOUCH_M
+    # on a frictionless floor, slower than the restitution threshold: it reaches the wall
+    free = compose("controller.strategy=random_walk", "n_robots=1", "sim.max_steps=2000",
+                   "prey.friction_coeff=0")
+    b = batch.make_batch([free], 1, 0)
+    b.state.prey_vy[0] = 0.5 * free["sim"]["restitution_threshold_mps"]
+    batch.run(b)
+    assert 0.0 <= -b.state.wall_gap_m[0] <= free["sim"]["contact_slop_m"] or \
+        0.0 <= b.state.wall_gap_m[0] <= WALL_TOUCH_M
 
 
 # ---------------------------------------------------------------------------- motor steady state
