@@ -62,10 +62,14 @@ def _require(df: pd.DataFrame, cols: list[str], path: Path) -> pd.DataFrame:
     return df
 
 
-def load(out: str | Path) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """(trials, trajectories) of a results directory; ResultsError says what is wrong."""
+def load(out: str | Path, partial: bool = False) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """(trials, trajectories) of a results directory; ResultsError says what is wrong.
+    An interrupted run's directory (no manifest yet) is refused, naming how many trials
+    are done: its finished trials are a biased sample (the short ones finish first).
+    partial=True reads them anyway, with a warning."""
     out = Path(out)
     _check_dir(out)
+    io.check_complete(out, partial)
     p = io.table_path(out, "trials")
     trials = _require(io.read_table(p, "trials"), REQUIRED_TRIALS, p)
     p = io.table_path(out, "trajectories")

@@ -4,72 +4,157 @@ thin layer over `execute`.
 
     import swarmvec
     trials, traj = swarmvec.run(["prey_mass=3,4.5", "recruit=on,off"], trials=50, seed=0)
+    res = swarmvec.run([...], out="results/x", record="robots")   # res.robots, res.manifest, res.out
+
+Threads: `run` may be called from several threads at once (Hydra's composition is
+serialised, the engine is thread-safe; each call's results are those of a call alone).
+Processes: use `multiprocessing.get_context("spawn")` (or "forkserver"); a process forked
+after the engine has run here cannot run it again with GNU OpenMP, Numba's threading
+layer on Linux, so `run` refuses in such a child with a ConfigError that says so. Each
+worker runs the engine on all cores: give each `NUMBA_NUM_THREADS=1` (or
+numba.set_num_threads(1)) when there are as many workers as cores.
 """
 from __future__ import annotations
 
-import json
+import errno
 import math
 import os
-import platform
-import shlex
-import subprocess
+import sys
 import time
-from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
 from typing import Callable
 
 import numpy as np
 import pandas as pd
-from omegaconf import OmegaConf
 
-from . import __version__, io, tables
+from . import __version__, checkpoint, io, limits, outdir, tables
 from . import batch as B
+from . import fingerprint as F
+from . import manifest as M
 from . import params as P
 from .config import ConfigError, Plan, check_run, expand
+from .errors import OutputError, ResultsError
+from .errors import shown as short
 from .progress import Progress
-from .rng import derive_trial_seed
 from .schema import RUN_KEYS
 
 
-@dataclass
-class Result:
-    trials: pd.DataFrame
-    trajectories: pd.DataFrame
-    robots: pd.DataFrame | None
-    out: Path | None
-    manifest: dict
-    plan: Plan
+class Result(tuple):
+    """Everything a run made. Unpacks as `(trials, trajectories)`, the form
+    `trials, traj = swarmvec.run(...)`; also has `.trials`, `.trajectories`, `.robots`
+    (None without record=robots), `.manifest` (what manifest.json holds), `.out` (the
+    results directory, None without out) and `.plan` (the grid: configs and overrides)."""
+
+    def __new__(cls, trials: pd.DataFrame, trajectories: pd.DataFrame,
+                robots: pd.DataFrame | None = None, manifest: dict | None = None,
+                out: Path | None = None, plan: Plan | None = None):
+        self = super().__new__(cls, (trials, trajectories))
+        self.robots, self.manifest, self.out, self.plan = robots, manifest or {}, out, plan
+        return self
+
+    @property
+    def trials(self) -> pd.DataFrame:
+        return self[0]
+
+    @property
+    def trajectories(self) -> pd.DataFrame:
+        return self[1]
+
+    def __reduce__(self):          # pickles whole (multiprocessing returns it)
+        return (Result, (self[0], self[1], self.robots, self.manifest, self.out, self.plan))
+
+    def __repr__(self) -> str:
+        rob = "None" if self.robots is None else f"{len(self.robots)} rows"
+        return (f"swarmvec.Result({len(self[0])} trials, {len(self[1])} trajectory rows, "
+                f"robots={rob}, out={self.out})")
 
 
 def run(overrides: list[str] | None = None, trials: int | None = None, seed: int | None = None,
-        out: str | Path | None = None, quiet: bool | None = None, record: str | None = None,
-        chunk_steps: int = 1000) -> tuple[pd.DataFrame, pd.DataFrame]:
+        out: str | os.PathLike | None = None, quiet: bool | None = None, record: str | None = None,
+        chunk_steps: int = 1000) -> Result:
     """Run the grid of `overrides` (Hydra override grammar: `prey_mass=3,4.5` sweeps) and
-    return `(trials, trajectories)` DataFrames; write them to `out` when given.
+    return a Result: it unpacks as `(trials, trajectories)` DataFrames and holds the robots
+    table, the manifest and the out directory too; write them to `out` when given.
 
-    trials: per grid point (default 50); seed: master seed (default 0); out: results
-    directory (default: write nothing); quiet: no progress bar (default True); record:
-    "prey" or "robots" (adds robots.parquet; default "prey"). Each may also be given as an
+    overrides: a list of strings; trials: per grid point (default 50); seed: master seed
+    (default 0); out: results directory (default: write nothing); quiet: no progress bar
+    (default True); record: "prey" or "robots" (adds robots.parquet; default "prey");
+    chunk_steps: steps between checkpoints (>= 1). Each run setting may also be given as an
     override (`trials=10`), but not both ways. Raises ConfigError (one line, naming the
-    key) for a bad key, type or value, before anything runs.
+    argument or key) for a bad argument, key, type or value, before anything runs; OutInUse
+    when another run holds `out`; OutputError (an OSError) when writing `out` fails.
     """
+    overrides = _check_overrides(overrides)
+    given = {"trials": _whole("trials", trials), "seed": _whole("seed", seed),
+             "out": _arg("out", out), "quiet": _arg("quiet", quiet),
+             "record": _arg("record", record)}
+    chunk_steps = _whole("chunk_steps", chunk_steps)
     plan = plan_of(overrides)
-    settings = settle(plan, {"trials": trials, "seed": seed, "out": out, "quiet": quiet,
-                             "record": record}, defaults={"quiet": True})
-    res = execute(plan, settings, chunk_steps=chunk_steps)
-    return res.trials, res.trajectories
+    settings = settle(plan, given, defaults={"quiet": True})
+    return execute(plan, settings, chunk_steps=chunk_steps)
+
+
+# ---- argument checks: the same one-line ConfigErrors as the command's ---------------------
+
+def _check_overrides(overrides) -> list[str]:
+    if overrides is None:
+        return []
+    if isinstance(overrides, (str, bytes)):
+        shown = overrides if len(overrides) <= 60 else overrides[:57] + "..."
+        raise ConfigError(f"overrides={shown!r}: must be a list of strings, e.g. "
+                          f"['prey_mass=3,4.5', 'recruit=on,off'], not one string")
+    try:
+        items = list(overrides)
+    except TypeError:
+        raise ConfigError(f"overrides={overrides!r}: must be a list of strings like "
+                          f"'key=value'") from None
+    for i, o in enumerate(items):
+        if not isinstance(o, str):
+            raise ConfigError(f"overrides[{i}]={o!r}: must be a string like 'key=value' "
+                              f"(e.g. 'prey_mass=3'), not a {type(o).__name__}")
+    return items
+
+
+def _whole(name: str, v):
+    """An int (numpy integers too) or None; ConfigError for anything else."""
+    if v is None:
+        return None
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)):
+        raise ConfigError(f"{name}={v!r}: must be a whole number, not a {type(v).__name__}")
+    v = int(v)
+    if name == "chunk_steps" and v < 1:
+        raise ConfigError(f"chunk_steps={v}: must be a whole number >= 1 (steps between "
+                          f"checkpoints)")
+    return v
+
+
+# name -> (accepted types, what the error says, conversion): run()'s other arguments
+_ARGS = {"quiet": ((bool, np.bool_), "True or False", bool),
+         "out": ((str, os.PathLike), "a directory path (str or pathlib.Path)", os.fspath),
+         "record": ((str,), "a string", str)}
+
+
+def _arg(name: str, v):
+    """run()'s argument `name` (None = not given), checked as _ARGS says."""
+    if v is None:
+        return None
+    kinds, words, convert = _ARGS[name]
+    if not isinstance(v, kinds):
+        raise ConfigError(f"{name}={v!r}: must be {words}")
+    return convert(v)
 
 
 # more grid points than this is a job for -m (a sweeper/launcher), not one batch; composing
-# each point's config alone takes ~10 ms
+# a point costs ~10 ms (config.expand)
 MAX_GRID_POINTS = 5000
 
 
-def plan_of(overrides: list[str] | None, multirun: bool = False) -> Plan:
+def plan_of(overrides: list[str] | None, multirun: bool = False,
+            progress: Callable[[int, int], None] | None = None) -> Plan:
     """config.expand, with the grid's size checked first (range(0,10**9) would compose for
     ever) and any exception Hydra raises for a malformed override made a one-line
-    ConfigError."""
+    ConfigError. `progress(i, n)` after each composed point."""
     overrides = list(overrides or [])
     if not multirun:
         n = grid_size(overrides)
@@ -77,7 +162,7 @@ def plan_of(overrides: list[str] | None, multirun: bool = False) -> Plan:
             raise ConfigError(f"{' '.join(overrides)[:200]}: a grid of {n} points; one batch takes "
                               f"at most {MAX_GRID_POINTS} (split the sweep, or use -m with a launcher)")
     try:
-        return expand(overrides, multirun=multirun)
+        return expand(overrides, multirun=multirun, progress=progress)
     except ConfigError:
         raise
     except (ValueError, TypeError, KeyError, IndexError, AttributeError, OSError,
@@ -136,96 +221,207 @@ def settle(plan: Plan, given: dict, defaults: dict | None = None) -> dict:
 
 class Interrupted(KeyboardInterrupt):
     """The run was stopped (Ctrl-C, SIGTERM) after `done` of `total` trials were saved in
-    `out` (None: nothing was kept); the same command with the same out resumes it."""
+    `out` (None: nothing was kept); the same command with the same out resumes it.
+    `complete`: it was stopped after its results were all written (nothing to resume)."""
 
-    def __init__(self, signum: int, done: int = 0, total: int = 0, out: Path | None = None):
+    def __init__(self, signum: int, done: int = 0, total: int = 0, out: Path | None = None,
+                 complete: bool = False):
         super().__init__(signum)
         self.signum, self.done, self.total, self.out = signum, done, total, out
+        self.complete = complete
 
+
+# ---- processes: the engine after fork --------------------------------------------------
+
+_ENGINE_PID: int | None = None      # the process that first ran the engine here
+
+
+def _engine_used() -> None:
+    global _ENGINE_PID
+    if _ENGINE_PID is None:
+        _ENGINE_PID = os.getpid()
+
+
+def _refuse_fork_after_engine() -> None:
+    """GNU OpenMP's thread pool does not survive fork(): a child forked after the engine
+    ran hangs or dies in its first parallel region (and multiprocessing's Pool.map with it)."""
+    if _ENGINE_PID is None or _ENGINE_PID == os.getpid():
+        return
+    try:
+        import numba
+        layer = numba.threading_layer()
+    except (ImportError, ValueError):
+        return
+    if layer != "omp":
+        return              # tbb and workqueue survive fork
+    try:
+        from numba.np.ufunc import omppool
+        if getattr(omppool, "openmp_vendor", "GNU") != "GNU":
+            return
+    except ImportError:
+        pass
+    raise ConfigError(
+        "swarmvec.run: this process was forked (multiprocessing's default 'fork' start method) "
+        f"from process {_ENGINE_PID} after that had run the engine, and Numba's GNU OpenMP threads "
+        "cannot run in such a child (it would hang); use multiprocessing.get_context('spawn') or "
+        "'forkserver', or start the workers before the first run")
+
+
+# ---- a run ----------------------------------------------------------------------------------
 
 def execute(plan: Plan, settings: dict, argv: list[str] | None = None,
             chunk_steps: int = 1000, unique_out: bool = False,
             on_chunk: Callable[[dict], None] | None = None) -> Result:
     """Run every trial of every grid point of `plan` in one batch; write `settings["out"]`
-    (with `unique_out`, a base name made unique, see io.prepare_out).
+    (with `unique_out`, a base name made unique, see outdir.claim).
 
-    With an out, the trials finished in each chunk of `chunk_steps` steps are written at
-    once as part files (atomically), and an out that holds an interrupted run of the same
-    config is resumed: its finished trials are skipped, the rest run, and the merged tables
-    equal those of an uninterrupted run. A different config there is a ConfigError.
-    `on_chunk(info)` is called after each chunk (tests: interruption, memory)."""
+    With an out, the run holds an exclusive lock on it throughout (outdir), the trials
+    finished in each chunk of `chunk_steps` steps are written at once as part files
+    (atomically, durably), and an out that holds an interrupted run of the same config and
+    code is resumed: its finished and intact chunks are kept, the rest run, and the merged
+    tables equal those of an uninterrupted run. A different config or code there is a
+    ConfigError. `on_chunk(info)` is called after each chunk (tests: interruption)."""
+    chunk_steps = _whole("chunk_steps", chunk_steps)
+    _refuse_fork_after_engine()
     started = datetime.now(timezone.utc)
     t0 = time.perf_counter()
     cfgs = [p.config for p in plan.points]
-    _check_memory(cfgs, settings)
+    limits.check(cfgs, settings["trials"], settings["record"], len(plan.columns))
     for p in plan.points:          # the configs say what actually ran
         p.config.update({k: settings[k] for k in RUN_KEYS})
     n_total = settings["trials"] * len(cfgs)
     ids = np.stack([np.repeat(np.arange(len(cfgs)), settings["trials"]),
                     np.tile(np.arange(settings["trials"]), len(cfgs))], axis=1).astype(np.int64)
     record_robots = settings["record"] == "robots"
+    names = ["trials", "trajectories"] + (["robots"] if record_robots else [])
     grids = [{c: (p.grid[c] if c in p.grid else p.config[c]) for c in plan.columns}
              for p in plan.points]
-    fingerprint = _fingerprint(plan, settings)
+    fp = fingerprint(plan, settings)
 
     if settings["out"] is None:
         b = _make(cfgs, settings, ids, record_robots)
+        _engine_used()
         with Progress(len(b.point), b.params.phys, settings["quiet"]) as progress:
             B.run(b, chunk_steps=chunk_steps, progress=_hooked(progress, on_chunk))
         frames = tables.frames(b, grids)
-        manifest = _manifest(plan, settings, frames, argv, started, time.perf_counter() - t0, 0)
-        return Result(frames["trials"], frames["trajectories"], frames.get("robots"), None,
-                      manifest, plan)
+        man = M.manifest(plan, settings, frames, argv, started, time.perf_counter() - t0, 0, fp)
+        return Result(frames["trials"], frames["trajectories"], frames.get("robots"), man, None,
+                      plan)
 
-    # the out directory is made only once everything before has been checked
-    target = io.prepare_out(settings["out"], unique=unique_out)
+    target = _claim(settings["out"], unique_out, n_total)
+    shown = short(settings["out"])
     out = target.path
     settings = {**settings, "out": str(out)}
     for p in plan.points:
         p.config["out"] = settings["out"]
     done_before: set = set()
-    k_next = 0
-    if target.partial:
-        _check_resumable(out, settings["out"], fingerprint)
-        try:
-            done_before, k_next = io.finished_trials(out)
-        except io.ResultsError as e:
-            raise ConfigError(f"out={settings['out']}: holds an interrupted run whose parts cannot "
-                              f"be read ({e}); give a new directory") from None
-        todo = np.array([r for r in ids.tolist() if tuple(r) not in done_before],
-                        dtype=np.int64).reshape(-1, 2)
-    else:
-        todo = ids
+    rejected: list[str] = []
     writer = None
+    complete = False
     try:
+        if target.partial:
+            run_tag, scan = checkpoint.resume(target, fp, shown, names, ids)
+            done_before, k_next, rejected = scan.done, scan.next_k, scan.rejected
+            finished = np.array([(int(g), int(k)) in done_before for g, k in ids], dtype=bool)
+            todo = ids[~finished]
+        else:
+            run_tag, k_next, todo = checkpoint.start(target, fp, n_total, started), 0, ids
         b = _make(cfgs, settings, todo, record_robots)
-        if not target.partial:
-            io.write_json({"format": io.FORMAT, "fingerprint": fingerprint,
-                           "started_utc": started.isoformat(timespec="seconds")}, out / io.RUN_STATE)
-        writer = _ChunkWriter(out, b, grids, k_next, len(done_before), n_total, on_chunk)
+        writer = checkpoint.ChunkWriter(target, b, grids, k_next, len(done_before), n_total,
+                                        run_tag, names, on_chunk)
+        _engine_used()
         with Progress(n_total, b.params.phys, settings["quiet"], already=len(done_before)) as progress:
             writer.progress = progress
             B.run(b, chunk_steps=chunk_steps, progress=writer)
         b = None          # everything is in the parts now: free the batch before merging
-        merged = {"trials": io.merge_sorted(out, "trials", ["point", "trial"]),
-                  "trajectories": io.merge_sorted(out, "trajectories", ["point", "trial"])}
-        if record_robots:
-            merged["robots"] = io.merge_sorted(out, "robots", ["point", "trial"])
-        _check_complete(merged["trials"], ids, settings["out"])
-        manifest = _manifest(plan, settings, merged, argv, started, time.perf_counter() - t0,
-                             len(done_before))
-        io.write_text(_config_yaml(plan, settings), out / io.CONFIG)
-        io.write_json(manifest, out / io.MANIFEST)
+        merged = {t: io.merge_sorted(out, t, ["point", "trial"], run_tag) for t in names}
+        _check_complete(merged["trials"], ids, shown)
+        man = M.manifest(plan, settings, merged, argv, started, time.perf_counter() - t0,
+                         len(done_before), fp, rejected)
+        io.write_text(M.config_yaml(plan, settings), out / io.CONFIG)
+        io.write_json(man, out / io.MANIFEST)
+        complete = True
         io.drop_parts(out)
+        target.release()
     except BaseException as e:
-        saved = len(done_before) + (writer.written if writer is not None else 0)
-        kept = target.partial or saved > 0
-        if not kept:
-            target.discard()
-        if isinstance(e, KeyboardInterrupt):
-            raise Interrupted(getattr(e, "signum", 2), saved, n_total, out if kept else None) from None
-        raise
-    return Result(merged["trials"], merged["trajectories"], merged.get("robots"), out, manifest, plan)
+        # the manifest on disk marks a finished run, whatever was cut short after it; its
+        # leftover parts are tidied by the next run that claims this out
+        complete = complete or outdir.exists(out / io.MANIFEST)
+        try:
+            if not complete:
+                raise _failure(e, target, shown, writer, len(done_before), n_total) from None
+            if isinstance(e, KeyboardInterrupt):
+                raise Interrupted(getattr(e, "signum", 2), n_total, n_total, out, complete=True) \
+                    from None
+            if not isinstance(e, OSError):
+                raise
+        finally:
+            target.release()
+    return Result(merged["trials"], merged["trajectories"], merged.get("robots"), man, out, plan)
+
+
+def _claim(out: str, unique: bool, total: int) -> outdir.Target:
+    try:
+        return outdir.claim(out, unique=unique)
+    except KeyboardInterrupt as e:      # claim has undone what it made
+        raise Interrupted(getattr(e, "signum", 2), 0, total, None) from None
+    except OSError as e:          # disk full, or an interrupted run's out that cannot be written
+        prog = io.run_progress(Path(out).expanduser())
+        saved, total = prog or (0, 0)
+        raise _io_error(e, short(out), saved, total, kept=prog is not None) from None
+
+
+def _failure(e: BaseException, target: outdir.Target, shown: str, writer, before: int,
+             total: int) -> BaseException:
+    """What to raise for a run stopped by `e`: the saved trials are counted on disk (what a
+    resume finds); a run that saved nothing removes what it wrote."""
+    fallback = before + (writer.written if writer is not None else 0)
+    saved = checkpoint.saved(target.path, fallback) if target.path.is_dir() else 0
+    kept = target.partial or saved > 0
+    if not kept:
+        target.discard()
+    if isinstance(e, KeyboardInterrupt):
+        return Interrupted(getattr(e, "signum", 2), saved, total, target.path if kept else None)
+    if isinstance(e, OSError) and not isinstance(e, OutputError):
+        return _io_error(e, shown, saved, total, kept)
+    if isinstance(e, ResultsError):
+        # a part that was sound when the run started cannot be read while merging
+        return OutputError(f"out={shown}: {e}; {saved} of {total} trials are saved - run the same "
+                           f"command again: it checks every part and computes the unreadable "
+                           f"chunks again", errno.EIO, target.path, saved, total)
+    return e
+
+
+_REMEDY = {errno.ENOSPC: "free space", errno.EDQUOT: "free space (disk quota)",
+           errno.EROFS: "make it writable", errno.EACCES: "make it writable",
+           errno.EPERM: "make it writable"}
+
+
+def _io_error(e: OSError, shown: str, saved: int, total: int, kept: bool) -> OutputError:
+    # pyarrow's OSErrors carry the errno with a longer text ("error writing bytes to file.
+    # detail: [errno 28] ..."): the errno's own words are the clearer line
+    what = (os.strerror(e.errno) if e.errno else e.strerror or str(e) or type(e).__name__).lower()
+    fix = _REMEDY.get(e.errno, "fix the cause")
+    if kept:
+        count = f"{saved} of {total} trials are saved" if total else f"{saved} trials are saved"
+        msg = f"out={shown}: {what}; {count} - {fix} and run the same command"
+    else:
+        msg = f"out={shown}: {what}; nothing was saved - {fix} and run the command again"
+    return OutputError(msg, e.errno, Path(shown), saved, total)
+
+
+def fingerprint(plan: Plan, settings: dict) -> dict:
+    """What must match for an out's interrupted run to be resumed by this one: every
+    point's config and grid values, the trials, seed and record, the swarmvec version, and
+    the code that makes the numbers (fingerprint.code: engine source, numeric versions)."""
+    import json
+    fp = {"swarmvec": __version__, "trials": settings["trials"], "seed": settings["seed"],
+          "record": settings["record"], "grid_columns": plan.columns,
+          "points": [{"grid": p.grid, "config": {k: v for k, v in p.config.items()
+                                                  if k not in ("out", "quiet")}}
+                     for p in plan.points],
+          "code": F.code()}
+    return json.loads(json.dumps(fp, default=str))
 
 
 def _make(cfgs, settings, ids, record_robots) -> B.Batch:
@@ -261,88 +457,6 @@ def _hooked(progress, on_chunk):
     return call
 
 
-def subset(b: B.Batch, idx: np.ndarray) -> B.Batch:
-    """The trials `idx` of a batch as a batch of their own (for their tables)."""
-    from . import state as S
-    return B.Batch(b.params, b.point[idx], b.trial[idx], b.seeds[idx],
-                   S.State(*(a[idx] for a in b.state)), S.Records(*(a[idx] for a in b.rec)))
-
-
-class _ChunkWriter:
-    """batch.run's progress callback with an out: after each chunk, the trials finished in
-    it as part k of every table (trials last: a trial is saved once its trials row is)."""
-
-    def __init__(self, out: Path, b: B.Batch, grids, k: int, already: int, total: int, on_chunk):
-        self.out, self.grids, self.k, self.on_chunk = out, grids, k, on_chunk
-        self.already, self.total = already, total
-        self.saved = np.zeros(len(b.point), dtype=bool)
-        self.written = 0
-        self.progress = None
-
-    def __call__(self, b: B.Batch, limit: int) -> None:
-        new = np.flatnonzero(b.state.done & ~self.saved)
-        if len(new):
-            frames = tables.frames(subset(b, new), self.grids)
-            for name in ("robots", "trajectories", "trials"):
-                if name in frames:
-                    io.write_part(self.out, name, self.k, frames[name])
-            self.saved[new] = True
-            self.written += len(new)
-            self.k += 1
-        if self.progress is not None:
-            self.progress(b, limit)
-        if self.on_chunk is not None:
-            self.on_chunk({"step_limit": limit, "chunk": self.k - 1 if len(new) else None,
-                           "new": len(new), "done": self.already + self.written,
-                           "total": self.total})
-
-
-def _fingerprint(plan: Plan, settings: dict) -> dict:
-    """What must match for an out's interrupted run to be resumed by this one: every
-    point's config and grid values, the trials, seed and record, the swarmvec version."""
-    fp = {"swarmvec": __version__, "trials": settings["trials"], "seed": settings["seed"],
-          "record": settings["record"], "grid_columns": plan.columns,
-          "points": [{"grid": p.grid, "config": {k: v for k, v in p.config.items()
-                                                  if k not in ("out", "quiet")}}
-                     for p in plan.points]}
-    return json.loads(json.dumps(fp, default=str))
-
-
-def _first_difference(a, b, path: str = "") -> str:
-    if isinstance(a, dict) and isinstance(b, dict):
-        for k in list(a) + [k for k in b if k not in a]:
-            if k not in a or k not in b or a[k] != b[k]:
-                if k in a and k in b:
-                    return _first_difference(a[k], b[k], f"{path}.{k}" if path else str(k))
-                return f"{path}.{k}" if path else str(k)
-    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
-        for i, (x, y) in enumerate(zip(a, b)):
-            if x != y:
-                return _first_difference(x, y, f"{path}[{i}]")
-    return f"{path} ({_short(b)} there, {_short(a)} now)"
-
-
-def _short(v) -> str:
-    t = json.dumps(v, default=str)
-    return t if len(t) <= 40 else t[:37] + "..."
-
-
-def _check_resumable(out: Path, shown: str, fingerprint: dict) -> None:
-    try:
-        prev = io.read_json(out / io.RUN_STATE)
-    except io.ResultsError as e:
-        raise ConfigError(f"out={shown}: holds an interrupted run whose run.json is unreadable "
-                          f"({e}); give a new directory") from None
-    if not isinstance(prev, dict) or prev.get("format") != io.FORMAT:
-        raise ConfigError(f"out={shown}: holds an interrupted run of another results format; "
-                          f"give a new directory")
-    if prev.get("fingerprint") != fingerprint:
-        where = _first_difference(fingerprint, prev.get("fingerprint") or {})
-        raise ConfigError(f"out={shown}: holds an interrupted run of a different config (it "
-                          f"differs in {where}); resume it with the same settings or give a new "
-                          f"directory")
-
-
 def _check_complete(trials: pd.DataFrame, ids: np.ndarray, shown: str) -> None:
     got = trials[["point", "trial"]].to_numpy()
     if got.shape != ids.shape or not np.array_equal(got, ids):
@@ -350,101 +464,31 @@ def _check_complete(trials: pd.DataFrame, ids: np.ndarray, shown: str) -> None:
                               f"({len(got)} rows for {len(ids)} trials); the parts are corrupt")
 
 
-def _check_memory(cfgs: list[dict], settings: dict) -> None:
-    """Refuse a batch whose records and tables cannot fit in memory, before allocating them."""
-    n_rec = max(int(c["sim"]["max_steps"] / max(1, round(c["record_every_s"] / c["sim"]["dt_s"])))
-                for c in cfgs) + 1
-    n_trials = settings["trials"] * len(cfgs)
-    # bytes per sample: the engine's records, then their rows in the long tables
-    per_sample = (3 * 8 + 2) + 10 * 8
-    if settings["record"] == "robots":
-        per_sample += max(c["n_robots"] for c in cfgs) * ((3 * 4 + 2) + 9 * 8)
-    need = n_trials * n_rec * per_sample
-    try:
-        have = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
-    except (ValueError, OSError, AttributeError):
-        return
-    if need > 0.7 * have:
-        raise ConfigError(f"trials={settings['trials']}: {n_trials} trials x {n_rec} samples need "
-                          f"~{need / 2**30:.1f} GB for records and tables, more than this machine has "
-                          f"({have / 2**30:.1f} GB); lower trials or raise record_every_s")
+class ComposeProgress:
+    """Progress of composing a big grid's configs, on stderr: a bar on a terminal, else a
+    plain line every few seconds; nothing for small grids or when quiet."""
 
+    MIN_POINTS = 100
 
-def _versions() -> dict:
-    import hydra
-    import numba
-    import omegaconf
-    import pyarrow
-    return {"swarmvec": __version__, "python": platform.python_version(), "numpy": np.__version__,
-            "numba": numba.__version__, "pandas": pd.__version__, "pyarrow": pyarrow.__version__,
-            "hydra-core": hydra.__version__, "omegaconf": omegaconf.__version__}
+    def __init__(self, n: int, quiet: bool, file=None):
+        self.file = file if file is not None else sys.stderr
+        self.n = n
+        self.on = not quiet and n >= self.MIN_POINTS
+        self.tty = self.on and getattr(self.file, "isatty", lambda: False)()
+        self.bar = None
+        self._last = time.monotonic()
+        if self.tty:
+            from tqdm import tqdm
+            self.bar = tqdm(total=n, file=self.file, desc="composing configs",
+                            unit=" points", dynamic_ncols=True)
 
+    def __call__(self, i: int, n: int) -> None:
+        if self.bar is not None:
+            self.bar.update(i - self.bar.n)
+        elif self.on and (time.monotonic() - self._last >= 5.0 or i == n):
+            self._last = time.monotonic()
+            print(f"swarmvec: composing configs: {i}/{n} grid points", file=self.file, flush=True)
 
-def git_commit() -> dict | None:
-    """The commit of the swarmvec source tree, if it is a git checkout."""
-    root = Path(__file__).resolve().parent.parent
-    if not (root / ".git").exists():
-        return None
-    try:
-        sha = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
-                             text=True, timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain",
-                                "--untracked-files=no"], capture_output=True, text=True,
-                               timeout=10, check=True).stdout.strip() != ""
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return {"commit": sha, "dirty": dirty}
-
-
-def _manifest(plan: Plan, settings: dict, frames: dict, argv, started, wall_s: float,
-              resumed: int) -> dict:
-    import numba
-    seeds = [int(derive_trial_seed(settings["seed"], k)) for k in range(settings["trials"])] \
-        if len(plan.points) else []
-    return {
-        "format": io.FORMAT,
-        "versions": _versions(),
-        "git": git_commit(),
-        "command": argv,
-        "overrides": plan.overrides,
-        "rerun": rerun_command(plan, settings),
-        "grid_keys": plan.grid_keys,
-        "grid_columns": plan.columns,
-        "n_points": len(plan.points),
-        "trials_per_point": settings["trials"],
-        "n_trials": int(len(frames["trials"])),
-        "master_seed": settings["seed"],
-        "out": str(Path(settings["out"]).resolve()) if settings["out"] is not None else None,
-        "record": settings["record"],
-        # trial k has the same seed at every grid point (common random numbers, rng.py)
-        "points": [{"point": p.index, "overrides": p.overrides, "grid": p.grid, "seeds": seeds,
-                    "config": p.config} for p in plan.points],
-        "started_utc": started.isoformat(timespec="seconds"),
-        "wall_time_s": round(wall_s, 3),
-        # trials already finished in `out` by an interrupted run of the same config
-        "resumed_trials": resumed,
-        "sim_steps_total": int(frames["trials"]["steps"].sum()),
-        "numba_threads": numba.get_num_threads(),
-        "platform": f"{platform.system()} {platform.machine()}",
-        "files": {name: f"{name}.parquet" for name in io.TABLES
-                  if name != "robots" or settings["record"] == "robots"},
-    }
-
-
-def _config_yaml(plan: Plan, settings: dict) -> str:
-    head = [f"# swarmvec {__version__}: the resolved config of this run"]
-    if plan.grid_keys:
-        head += [f"# grid: {len(plan.points)} points over {', '.join(plan.grid_keys)}; the keys of "
-                 f"the grid hold point 0's values here,",
-                 "# every point's full config is in manifest.json"]
-    head.append("# re-run: " + rerun_command(plan, settings))
-    return "\n".join(head) + "\n" + OmegaConf.to_yaml(OmegaConf.create(plan.points[0].config))
-
-
-def rerun_command(plan: Plan, settings: dict) -> str:
-    """A command line that repeats this run (into a new directory)."""
-    items = [o for o in plan.overrides if o.partition("=")[0].lstrip("+~") not in RUN_KEYS]
-    items += [f"trials={settings['trials']}", f"seed={settings['seed']}"]
-    if settings["record"] != "prey":
-        items.append(f"record={settings['record']}")
-    return "python -m swarmvec.sweep " + " ".join(shlex.quote(o) for o in items)
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()

@@ -8,19 +8,40 @@ This is the one place that builds configs:
                           config per grid point, in the order Hydra's basic sweeper
                           would run them.
 Every user mistake surfaces as a one-line ConfigError naming the key.
+
+A grid is composed the way Hydra's own compose() works, in two steps, with the first step
+shared: Hydra builds the config from the defaults list (conf/ and the config-group
+choices), then applies the value overrides (`key=value`, `+key`, `~key`) to it in order.
+`expand` composes that first config once per distinct set of group choices (usually once
+for the whole grid) and applies each point's value overrides to a copy with Hydra's own
+override code (ConfigLoaderImpl._apply_overrides_to_config), so a point costs a copy and
+its overrides (~10 ms) instead of a full composition (~100 ms). A point whose fast path
+raises is composed the full way, so its error is the one Hydra's compose gives.
+
+Hydra's compose API keeps its state in a process-wide singleton (GlobalHydra): every use
+here goes through `_hydra()`, which serialises it across threads and sets aside (then
+restores) a GlobalHydra the calling application initialised for itself.
 """
 from __future__ import annotations
 
+import copy
 import difflib
+import functools
 import itertools
+import math
+import threading
 import typing
+from contextlib import contextmanager
 from dataclasses import dataclass, field, fields, is_dataclass
 from enum import Enum
 from pathlib import Path
 
 from hydra import compose, initialize_config_dir
+from hydra import version as hydra_version
+from hydra._internal.config_loader_impl import ConfigLoaderImpl
 from hydra.core.global_hydra import GlobalHydra
 from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.core.singleton import Singleton
 from hydra.errors import HydraException, MissingConfigException, OverrideParseException
 from omegaconf import OmegaConf
 from omegaconf.errors import (
@@ -39,7 +60,7 @@ from .schema import RUN_KEYS
 schema.register()
 
 GRAMMAR_URL = "https://hydra.cc/docs/advanced/override_grammar/basic/"
-# always grid columns, in this order, whether swept or not (SPEC section 1)
+# always grid columns, in this order, whether swept or not (the tables always say them)
 ALWAYS_COLUMNS = ("prey_mass", "recruit", "n_robots")
 
 
@@ -74,13 +95,44 @@ class Plan:
         return list(ALWAYS_COLUMNS) + [k for k in self.grid_keys if k not in ALWAYS_COLUMNS]
 
 
+_HYDRA_LOCK = threading.RLock()
+_inside = threading.local()
+
+
+@contextmanager
+def _hydra():
+    """Hydra's compose API initialised on conf/, for this thread alone (see the module
+    docstring). Re-entrant."""
+    with _HYDRA_LOCK:
+        if getattr(_inside, "depth", 0):
+            _inside.depth += 1
+            try:
+                yield
+            finally:
+                _inside.depth -= 1
+            return
+        theirs = Singleton._instances.pop(GlobalHydra, None)
+        base = hydra_version.VersionBase.instance().version_base
+        _inside.depth = 1
+        try:
+            with initialize_config_dir(config_dir=str(conf_dir()), version_base=None):
+                yield
+        finally:
+            _inside.depth = 0
+            Singleton._instances.pop(GlobalHydra, None)
+            if theirs is not None:
+                Singleton._instances[GlobalHydra] = theirs
+            hydra_version.VersionBase.instance().version_base = base
+
+
 def compose_one(overrides: list[str] | None = None) -> dict:
     """One composed, schema-checked config as a plain dict (raises ConfigError)."""
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base=None):
+    with _hydra():
         return _compose(list(overrides or []))
 
 
-def expand(overrides: list[str] | None = None, multirun: bool = False) -> Plan:
+def expand(overrides: list[str] | None = None, multirun: bool = False,
+           progress=None) -> Plan:
     """The grid of `overrides`: every grid point's overrides and composed config.
 
     A comma list, `range()`, `choice()` or `glob()` sweeps its key; single values apply to
@@ -90,52 +142,98 @@ def expand(overrides: list[str] | None = None, multirun: bool = False) -> Plan:
     run settings may be swept, and a continuous sweep (interval()) is left to the sweeper.
     """
     overrides = list(overrides or [])
-    with initialize_config_dir(config_dir=str(conf_dir()), version_base=None):
+    with _hydra():
         loader = GlobalHydra.instance().hydra.config_loader
         parser = OverridesParser.create(config_loader=loader)
-        axes: dict[str, list[str]] = {}        # key -> ["key=value", ...], Hydra's BasicSweeper
-        grid_keys: list[str] = []
-        for text in overrides:
-            ov = _parse(parser, text)
-            key = ov.get_key_element()
-            name = ov.key_or_group
-            if ov.is_hydra_override() or name.startswith("hydra/"):
-                if multirun:        # Hydra's own settings (launcher, sweep dir): Hydra checks them
-                    continue
-                raise ConfigError(f"{text}: Hydra settings apply only with -m/--multirun")
-            if multirun and ov.is_sweep_override() and not ov.is_discrete_sweep():
-                continue
-            if ov.is_sweep_override():
-                if name in RUN_KEYS and not multirun:
-                    raise ConfigError(f"{text}: {name} is a setting of the whole run and takes one "
-                                      f"value (sweepable are the simulation's keys)")
-                if not ov.is_discrete_sweep():
-                    kind = ov.value_type.name.lower().replace("_sweep", "")
-                    raise ConfigError(f"{text}: {kind} sweeps need a sweeper plugin with -m; "
-                                      f"here use a list a,b,c or range()")
-                try:
-                    values = list(ov.sweep_string_iterator())
-                except (HydraException, OmegaConfBaseException) as e:
-                    raise ConfigError(f"{text}: {_first_line(e)}") from None
-                if not values:
-                    raise ConfigError(f"{text}: the sweep of {name} is empty; give at least one value")
-                axes[key] = [f"{key}={v}" for v in values]
-                if name not in grid_keys:
-                    grid_keys.append(name)
-            else:
-                axes[key] = [f"{key}={ov.get_value_element_as_str()}"]
-                if name in grid_keys:      # a later single value replaces an earlier sweep
-                    grid_keys.remove(name)
+        axes, grid_keys = _axes(parser, overrides, multirun)
+        n = math.prod(len(v) for v in axes.values())
+        composer = _GridComposer(loader, parser)
         points = []
         for i, combo in enumerate(itertools.product(*axes.values())):
-            cfg = _compose(list(combo))
+            cfg = composer(list(combo))
             grid = {k: _grid_value(cfg, k, combo) for k in grid_keys}
             points.append(Point(i, list(combo), grid, cfg))
+            if progress is not None:
+                progress(i + 1, n)
     run = {k: points[0].config[k] for k in RUN_KEYS}
     given = {_parse_key(t) for t in overrides} & set(RUN_KEYS)
     for p in points:
         check_run({k: p.config[k] for k in RUN_KEYS})
     return Plan(points, grid_keys, run, given, overrides)
+
+
+def _axes(parser, overrides: list[str], multirun: bool) -> tuple[dict[str, list[str]], list[str]]:
+    """The grid's axes (key -> ["key=value", ...], in the order of Hydra's BasicSweeper)
+    and the swept keys in the user's order."""
+    axes: dict[str, list[str]] = {}
+    grid_keys: list[str] = []
+    for text in overrides:
+        ov = _parse(parser, text)
+        key = ov.get_key_element()
+        name = ov.key_or_group
+        if ov.is_hydra_override() or name.startswith("hydra/"):
+            if multirun:        # Hydra's own settings (launcher, sweep dir): Hydra checks them
+                continue
+            raise ConfigError(f"{text}: Hydra settings apply only with -m/--multirun")
+        if multirun and ov.is_sweep_override() and not ov.is_discrete_sweep():
+            continue
+        if ov.is_sweep_override():
+            if name in RUN_KEYS and not multirun:
+                raise ConfigError(f"{text}: {name} is a setting of the whole run and takes one "
+                                  f"value (sweepable are the simulation's keys)")
+            if not ov.is_discrete_sweep():
+                kind = ov.value_type.name.lower().replace("_sweep", "")
+                raise ConfigError(f"{text}: {kind} sweeps need a sweeper plugin with -m; "
+                                  f"here use a list a,b,c or range()")
+            try:
+                values = list(ov.sweep_string_iterator())
+            except (HydraException, OmegaConfBaseException) as e:
+                raise ConfigError(f"{text}: {_first_line(e)}") from None
+            if not values:
+                raise ConfigError(f"{text}: the sweep of {name} is empty; give at least one value")
+            axes[key] = [f"{key}={v}" for v in values]
+            if name not in grid_keys:
+                grid_keys.append(name)
+        else:
+            axes[key] = [f"{key}={ov.get_value_element_as_str()}"]
+            if name in grid_keys:      # a later single value replaces an earlier sweep
+                grid_keys.remove(name)
+    return axes, grid_keys
+
+
+class _GridComposer:
+    """Hydra's compose() for the many override lists of a grid, sharing the defaults-list
+    step (see the module docstring). Call inside `_hydra()`."""
+
+    def __init__(self, loader, parser):
+        self.repo = loader.repository
+        self.parser = parser
+        self.bases: dict[tuple[str, ...], object] = {}
+        self.parsed: dict[str, object] = {}
+
+    def _override(self, text: str):
+        ov = self.parsed.get(text)
+        if ov is None:
+            ov = self.parsed[text] = self.parser.parse_overrides([text])[0]
+        return ov
+
+    def _is_group(self, ov) -> bool:
+        # as hydra._internal.defaults_list.Overrides decides what the defaults list takes
+        return self.repo.group_exists(ov.key_or_group) and not isinstance(ov.value(), dict)
+
+    def __call__(self, combo: list[str]) -> dict:
+        try:
+            ovs = [self._override(t) for t in combo]
+            groups = tuple(o.input_line for o in ovs if self._is_group(o))
+            base = self.bases.get(groups)
+            if base is None:
+                base = self.bases[groups] = compose(config_name="config", overrides=list(groups))
+            cfg = copy.deepcopy(base)
+            ConfigLoaderImpl._apply_overrides_to_config([o for o in ovs if not self._is_group(o)], cfg)
+            return _checked(cfg, combo)
+        except Exception:
+            # any error: the full composition of this point, whose error is Hydra's own
+            return _compose(combo)
 
 
 def plan_of_job(cfg, overrides: list[str]) -> Plan:
@@ -174,7 +272,7 @@ def keys_help() -> list[tuple[str, str]]:
     out = []
 
     def walk(cls, prefix):
-        hints = typing.get_type_hints(cls)
+        hints = _hints(cls)
         for f in fields(cls):
             tp = hints[f.name]
             if is_dataclass(tp):
@@ -186,6 +284,13 @@ def keys_help() -> list[tuple[str, str]]:
 
 
 # ---- internals --------------------------------------------------------------------------
+
+@functools.lru_cache(maxsize=None)
+def _hints(cls) -> dict:
+    """typing.get_type_hints of a schema dataclass (cached: it re-evaluates annotations
+    every call, ~40 us each, and the checks of every grid point ask for them)."""
+    return typing.get_type_hints(cls)
+
 
 def _compose(overrides: list[str]) -> dict:
     """Compose inside an initialized Hydra context; schema, types and ranges checked."""
@@ -247,7 +352,7 @@ def _schema_node(path: str):
     cls = schema.Config
     parts = path.split(".")
     for i, part in enumerate(parts):
-        hints = typing.get_type_hints(cls) if is_dataclass(cls) else {}
+        hints = _hints(cls) if is_dataclass(cls) else {}
         if part not in hints:
             return None, cls, ".".join(parts[:i])
         cls = hints[part]
@@ -342,7 +447,7 @@ def _check_bools(overrides: list[str]) -> None:
 
 def _extra_keys(d: dict, cls, prefix: str) -> list[str]:
     """Keys of the composed dict that the schema does not declare (e.g. from +key=value)."""
-    hints = typing.get_type_hints(cls)
+    hints = _hints(cls)
     out = []
     for k, v in d.items():
         path = prefix + str(k)

@@ -1,14 +1,48 @@
 """The errors a user sees, in a module that imports nothing heavy, so that reading results
-(io, analysis) does not pull in Hydra or Numba."""
+(io, analysis) does not pull in Hydra or Numba. Each one's str() is one line that says what
+to do; the command maps them to its exit codes (sweep.py: 2, 74, 75)."""
 from __future__ import annotations
+
+import errno as _errno
+
+
+def _one_line(msg) -> str:
+    return " ".join(str(msg).split())
+
+
+def shown(path, limit: int = 160) -> str:
+    """A path as a message shows it: whole unless very long (a 4,000-character out)."""
+    text = str(path)
+    return text if len(text) <= limit else f"{text[:100]}...{text[-40:]} ({len(text)} characters)"
 
 
 class ConfigError(ValueError):
     """A user's mistake in the overrides or run settings; str() is one line naming the key."""
 
     def __init__(self, msg: str):
-        super().__init__(" ".join(str(msg).split()))
+        super().__init__(_one_line(msg))
 
 
 class ResultsError(ValueError):
     """A results directory or file that cannot be read as swarmvec results."""
+
+
+class OutputError(OSError):
+    """Writing the results directory failed (disk full, read-only, I/O error) while the
+    command itself was right: fix the cause and run the same command (it resumes).
+    `saved` of `total` trials were safe in `out` when it happened."""
+
+    def __init__(self, msg: str, err: int | None = None, out=None, saved: int = 0, total: int = 0):
+        super().__init__(err if err is not None else _errno.EIO, _one_line(msg))
+        self.msg, self.out, self.saved, self.total = _one_line(msg), out, saved, total
+
+    def __str__(self) -> str:
+        return self.msg
+
+
+class OutInUse(RuntimeError):
+    """Another swarmvec run holds the lock on `out`; str() names it and what to do."""
+
+    def __init__(self, msg: str, out=None):
+        super().__init__(_one_line(msg))
+        self.out = out

@@ -1,31 +1,35 @@
 """The one place that writes results, and reads them back.
 
-Every file is written atomically: to a hidden temp name in its final directory, then
-`os.replace`, so a reader (or an interrupted run) never sees half a file. Each Parquet
-file carries a `swarmvec` key in its schema metadata, so `read_table` can tell a results
-table from a foreign or corrupt file.
+Every file is written atomically and durably: to a hidden temp name in its final
+directory, fsync'd, renamed over its final name (`os.replace`), and the directory fsync'd,
+so a reader, an interrupted run or a power cut never leaves half a file or a rename that
+is lost. Parquet files are written with page checksums (CRC32 per data page, verified on
+every read) and carry a `swarmvec` key in their schema metadata, so `read_table` can tell
+a results table from a foreign, corrupt or flipped-bit file.
 
 Layout of a results directory:
     trials.parquet, trajectories.parquet, [robots.parquet], config.yaml, manifest.json
 manifest.json is written last: its presence marks a complete run.
 
-Chunked writers (interrupt/resume) append `write_part(out, table, k)` files under
-`<table>.parts/` as trials complete and call `merge_parts` at the end; `read_table` reads
-the merged file, or the parts while no merged file exists yet. A run in progress keeps
-`run.json` (its fingerprint: what must match to resume it) beside the parts. Chunk k of
-a run writes its trajectories/robots parts first and its trials part last, so a trial is
-finished iff it is in a trials part (`finished_trials`); parts of other tables without
-their trials part (a run killed between the two writes) are dropped on resume.
+A run in progress keeps `run.json` (its fingerprint, run id and size) and writes the trials
+finished in chunk k as `write_part(out, table, k, ...)` files under `<table>.parts/`, one
+per table (robots, trajectories, then trials). Each part's metadata holds the run id, the
+fingerprint's digest, its chunk number, its table, its row count and a digest of its
+content. On resume `scan_parts` accepts chunk k only when every table's part k is present,
+readable (checksums), tagged with this run's id and fingerprint and its own number, holds
+exactly what its content digest says, and covers the same (point, trial) set as the trials
+part; anything else costs only that chunk, whose parts are deleted and whose trials run
+again. `merge_sorted` then builds each table from the parts and `drop_parts` deletes them.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import os
-import shutil
-import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
@@ -40,112 +44,103 @@ MANIFEST = "manifest.json"
 CONFIG = "config.yaml"
 RUN_STATE = "run.json"          # a partial run (chunks written, not yet merged)
 _META_KEY = b"swarmvec"
-
-
-@dataclass
-class Target:
-    """An output directory made ready for a run; `discard()` undoes what prepare made."""
-    path: Path
-    created: list[Path]
-    partial: bool = False       # `path` holds a partial run (run.json): resume it
-
-    def discard(self) -> None:
-        # only directories this run created, deepest first; an existing directory is left alone
-        for d in reversed(self.created):
-            shutil.rmtree(d, ignore_errors=True)
+_TMP_GLOB = ".*.tmp-*"
 
 
 def table_path(out: Path | str, table: str) -> Path:
     return Path(out) / f"{table}.parquet"
 
 
-def prepare_out(out: Path | str, unique: bool = False) -> Target:
-    """`_prepare_out`; an OSError on the way (name too long, permissions, a loop of
-    symlinks) is a ConfigError naming `out` too."""
-    try:
-        return _prepare_out(out, unique)
-    except OSError as e:
-        raise ConfigError(f"out={out}: cannot use it ({e.strerror or e}); give a writable "
-                          f"directory path") from None
+def parts_dir(out: Path | str, table: str) -> Path:
+    return Path(out) / f"{table}.parts"
 
 
-def _prepare_out(out: Path | str, unique: bool = False) -> Target:
-    """Create `out` (and missing parents), check it is writable and holds no results yet.
-    With `unique`, `out` is a base name: the first of out, out-2, out-3, ... that this call
-    creates itself is used (safe against concurrent runs). Raises ConfigError naming `out`
-    otherwise, leaving nothing behind."""
-    path = Path(out).expanduser()
-    if path.exists() and not path.is_dir() and not unique:
-        raise ConfigError(f"out={out}: exists and is not a directory; give a directory path")
-    if not unique and path.is_dir():
-        # run.json without manifest.json: interrupted (maybe while merging): resume it
-        if (path / RUN_STATE).is_file() and not (path / MANIFEST).exists():
-            return Target(path, [], partial=True)
-        if any((path / n).exists() for n in (MANIFEST, "trials.parquet")):
-            raise ConfigError(f"out={out}: already holds results; give a new directory")
-        try:
-            foreign = [n for n in os.listdir(path) if not n.startswith(".")]
-        except OSError as e:
-            raise ConfigError(f"out={out}: cannot read it ({e.strerror or e}); give a writable "
-                              f"directory") from None
-        if foreign:
-            # never write results among someone else's files (out=/etc, out=~)
-            raise ConfigError(f"out={out}: exists and holds other files; give a new or empty "
-                              f"directory (or the out of an interrupted run, to resume it)")
-    for d in path.parents:
-        if d.exists() and not d.is_dir():
-            raise ConfigError(f"out={out}: cannot write there ({d} is a file); give a directory path")
-    created = [d for d in reversed(path.parents) if not d.exists()]
-    target = Target(path, created)
+# ---- durable writes ------------------------------------------------------------------------
+
+def fsync_dir(d: Path | str) -> None:
+    """Make a directory's entries (a rename, a new or deleted file) durable."""
+    fd = os.open(d, os.O_RDONLY | os.O_DIRECTORY)
     try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        k = 1
-        while True:
-            try:
-                path.mkdir()
-                created.append(path)
-                break
-            except FileExistsError:
-                if not unique:
-                    break           # an existing directory without results: use it
-                k += 1
-                path = target.path = path.with_name(f"{Path(out).name}-{k}")
-        with tempfile.TemporaryFile(dir=path):
-            pass
-    except OSError as e:
-        target.discard()
-        raise ConfigError(f"out={out}: cannot write there ({e.strerror or e}); give a writable "
-                          f"directory") from None
-    return target
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def _fsync_file(path: Path) -> None:
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
 
 
 def _atomic(path: Path, write) -> None:
+    """write(tmp), fsync tmp, rename it to `path`, fsync the directory."""
     tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
     try:
         write(tmp)
+        _fsync_file(tmp)
         os.replace(tmp, path)
     except BaseException:
-        tmp.unlink(missing_ok=True)
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
         raise
+    fsync_dir(path.parent)
 
 
-def write_table(df: pd.DataFrame, path: Path | str, table: str) -> None:
-    """One DataFrame as Parquet, atomically, tagged with swarmvec metadata."""
-    _write_arrow(pa.Table.from_pandas(df, preserve_index=False), Path(path), table)
+def unlink(path: Path | str) -> None:
+    """Delete a file if it is there."""
+    try:
+        os.unlink(path)
+    except FileNotFoundError:
+        pass
 
 
-def _write_arrow(at: pa.Table, path: Path, table: str) -> None:
-    tag = json.dumps({"format": FORMAT, "table": table, "swarmvec": __version__}).encode()
-    at = at.replace_schema_metadata({**(at.schema.metadata or {}), _META_KEY: tag})
-    _atomic(path, lambda tmp: pq.write_table(at, tmp))
+def mkdir(d: Path | str) -> bool:
+    """Create a directory durably; False if it existed already."""
+    d = Path(d)
+    try:
+        os.mkdir(d)
+    except FileExistsError:
+        if not d.is_dir():
+            raise
+        return False
+    fsync_dir(d.parent)
+    return True
+
+
+def _write_bytes(path: Path, data: bytes) -> None:
+    fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC | os.O_CLOEXEC, 0o644)
+    try:
+        view = memoryview(data)
+        while view:
+            view = view[os.write(fd, view):]
+    finally:
+        os.close(fd)
 
 
 def write_text(text: str, path: Path | str) -> None:
-    _atomic(Path(path), lambda tmp: Path(tmp).write_text(text, encoding="utf-8"))
+    _atomic(Path(path), lambda tmp: _write_bytes(tmp, text.encode("utf-8")))
 
 
 def write_json(obj, path: Path | str) -> None:
     write_text(json.dumps(obj, indent=1, default=str) + "\n", path)
+
+
+# ---- tables --------------------------------------------------------------------------------
+
+def write_table(df: pd.DataFrame, path: Path | str, table: str, tag: dict | None = None) -> None:
+    """One DataFrame as Parquet, atomically and durably, tagged with swarmvec metadata
+    (plus `tag`)."""
+    _write_arrow(pa.Table.from_pandas(df, preserve_index=False), Path(path), table, tag)
+
+
+def _write_arrow(at: pa.Table, path: Path, table: str, tag: dict | None = None) -> None:
+    meta = json.dumps({"format": FORMAT, "table": table, "swarmvec": __version__, **(tag or {})})
+    at = at.replace_schema_metadata({**(at.schema.metadata or {}), _META_KEY: meta.encode()})
+    _atomic(path, lambda tmp: pq.write_table(at, tmp, write_page_checksum=True))
 
 
 def write_results(out: Path | str, frames: dict[str, pd.DataFrame], manifest: dict,
@@ -158,29 +153,62 @@ def write_results(out: Path | str, frames: dict[str, pd.DataFrame], manifest: di
     write_json(manifest, out / MANIFEST)
 
 
-def write_part(out: Path | str, table: str, k: int, df: pd.DataFrame) -> Path:
-    """Part k of a table written in chunks (e.g. as trials complete)."""
-    d = Path(out) / f"{table}.parts"
-    d.mkdir(exist_ok=True)
-    path = d / f"part-{k:06d}.parquet"
-    write_table(df, path, table)
-    return path
+_STRINGS = (pa.types.is_string, pa.types.is_large_string, pa.types.is_binary,
+            pa.types.is_large_binary)
 
 
-def merge_parts(out: Path | str, table: str) -> Path:
-    """Concatenate the parts of a table, in order, into `<table>.parquet`; drop the parts."""
-    d = Path(out) / f"{table}.parts"
-    parts = sorted(d.glob("part-*.parquet"))
-    df = pd.concat([read_table(p, table) for p in parts], ignore_index=True)
-    path = table_path(out, table)
-    write_table(df, path, table)
-    shutil.rmtree(d)
+def _column_digest(col: pa.ChunkedArray) -> bytes:
+    """A hash of a column's values that does not depend on how it is chunked."""
+    nulls, lens, vals = hashlib.sha256(), hashlib.sha256(), hashlib.sha256()
+    base = 0
+    for arr in col.chunks:
+        if pa.types.is_dictionary(arr.type):
+            arr = arr.dictionary_decode()
+        n, t = len(arr), arr.type
+        is_str = any(f(t) for f in _STRINGS)
+        if arr.null_count:
+            nulls.update((np.flatnonzero(arr.is_null().to_numpy(zero_copy_only=False)) + base)
+                         .astype(np.int64).tobytes())
+            arr = arr.fill_null("" if is_str else pa.scalar(False if pa.types.is_boolean(t) else 0, t))
+        if arr.offset:
+            arr = pa.concat_arrays([arr])
+        if pa.types.is_boolean(t):                   # bit-packed: unpack
+            vals.update(arr.to_numpy(zero_copy_only=False).tobytes())
+        elif not (is_str or pa.types.is_primitive(t)):   # nested: none in our tables today
+            vals.update(repr(arr.to_pylist()).encode())
+        elif is_str:
+            wide = pa.types.is_large_string(t) or pa.types.is_large_binary(t)
+            offs = np.frombuffer(arr.buffers()[1], dtype=np.int64 if wide else np.int32)[: n + 1]
+            lens.update(np.diff(offs).astype(np.int64).tobytes())
+            if arr.buffers()[2] is not None and n:
+                vals.update(memoryview(arr.buffers()[2])[int(offs[0]):int(offs[-1])])
+        else:
+            vals.update(memoryview(arr.buffers()[1])[: n * (t.bit_width // 8)])
+        base += n
+    return nulls.digest() + lens.digest() + vals.digest()
+
+
+def content_digest(at: pa.Table) -> str:
+    """A hash of a table's column names, types and values (not of its file's bytes)."""
+    h = hashlib.sha256()
+    for name, col in zip(at.column_names, at.columns):
+        h.update(name.encode() + b"\0" + str(col.type).encode() + b"\0" + _column_digest(col))
+    return h.hexdigest()[:32]
+
+
+def write_part(out: Path | str, table: str, k: int, df: pd.DataFrame, run: dict) -> Path:
+    """Part k of a table written in chunks; `run` = {"run_id", "fingerprint"} of the run.
+    The parts directory must exist (`mkdir(parts_dir(out, table))`)."""
+    at = pa.Table.from_pandas(df, preserve_index=False)
+    path = parts_dir(out, table) / f"part-{k:06d}.parquet"
+    _write_arrow(at, path, table, {**run, "chunk": k, "rows": at.num_rows,
+                                   "digest": content_digest(at)})
     return path
 
 
 def part_files(out: Path | str, table: str) -> dict[int, Path]:
     """The part files of `table` in `out`, by chunk number."""
-    d = Path(out) / f"{table}.parts"
+    d = parts_dir(out, table)
     found = {}
     if d.is_dir():
         for p in d.glob("part-*.parquet"):
@@ -191,50 +219,153 @@ def part_files(out: Path | str, table: str) -> dict[int, Path]:
     return dict(sorted(found.items()))
 
 
-def finished_trials(out: Path | str) -> tuple[set[tuple[int, int]], int]:
-    """The (point, trial) pairs written so far and the next free chunk number. Drops
-    the temp files of interrupted writes and the parts of other tables whose chunk has
-    no trials part (written just before a kill)."""
+def _tag(at: pa.Table) -> dict:
+    meta = (at.schema.metadata or {}).get(_META_KEY)
+    try:
+        tag = json.loads(meta) if meta else None
+    except ValueError:
+        tag = None
+    return tag if isinstance(tag, dict) else {}
+
+
+def _ids(at: pa.Table) -> set[tuple[int, int]]:
+    if "point" not in at.column_names or "trial" not in at.column_names:
+        return set()
+    return set(zip(at.column("point").to_numpy().tolist(), at.column("trial").to_numpy().tolist()))
+
+
+@dataclass
+class Scan:
+    """What a partial run's parts hold: the finished (point, trial) pairs, the next free
+    chunk number, and why chunks were rejected (each a short phrase)."""
+    done: set = field(default_factory=set)
+    next_k: int = 0
+    rejected: list[str] = field(default_factory=list)
+    rejected_trials: int = 0
+
+
+def scan_parts(out: Path | str, tables: list[str], run: dict, valid: set) -> Scan:
+    """Check every chunk of a partial run (see the module docstring); delete the parts of
+    chunks that fail and the leftovers of interrupted writes. `valid` holds the (point,
+    trial) pairs this run has."""
     out = Path(out)
-    for tmp in list(out.glob(".*.tmp-*")) + list(out.glob("*.parts/.*.tmp-*")):
-        tmp.unlink(missing_ok=True)
-    trials = part_files(out, "trials")
-    done: set[tuple[int, int]] = set()
-    for p in trials.values():
-        df = read_table(p, "trials")
-        done.update(zip(df["point"].tolist(), df["trial"].tolist()))
-    for table in TABLES:
-        if table != "trials":
-            for k, p in part_files(out, table).items():
-                if k not in trials:
-                    p.unlink(missing_ok=True)
-    ks = [k for t in TABLES for k in part_files(out, t)]
-    return done, (max(ks) + 1 if ks else 0)
+    for d in [out] + [parts_dir(out, t) for t in TABLES]:
+        if d.is_dir():
+            for tmp in d.glob(_TMP_GLOB):
+                unlink(tmp)
+    files = {t: part_files(out, t) for t in TABLES}
+    ks = sorted({k for t in TABLES for k in files[t]})
+    scan = Scan(next_k=(ks[-1] + 1) if ks else 0)
+    for k in ks:
+        if k not in files["trials"]:
+            # a run stopped between writing a chunk's other parts and its trials part: not
+            # finished, not a fault
+            _drop_chunk(files, k)
+            continue
+        why, n = _check_chunk(files, k, tables, run, valid, scan.done)
+        if why is None:
+            continue
+        scan.rejected.append(f"chunk {k}: {why}")
+        scan.rejected_trials += n
+        _drop_chunk(files, k)
+    for t in TABLES:
+        if parts_dir(out, t).is_dir():
+            fsync_dir(parts_dir(out, t))
+    return scan
 
 
-def merge_sorted(out: Path | str, table: str, keys: list[str]) -> pd.DataFrame:
-    """Like merge_parts, rows stably sorted by `keys` (each trial's rows keep their order):
-    the table as one uninterrupted run writes it, whatever order the chunks came in.
-    Returns the merged table. The parts stay (`drop_parts` once every table is merged and
-    the manifest written), so a run killed while merging still resumes. Merged in Arrow,
-    not pandas, to hold fewer copies of a large trajectories table at once."""
+def _drop_chunk(files: dict, k: int) -> None:
+    for t in TABLES:
+        p = files[t].pop(k, None)
+        if p is not None:
+            unlink(p)
+
+
+def _check_chunk(files, k, tables, run, valid, done) -> tuple[str | None, int]:
+    """None if chunk k is finished and consistent (its trials then join `done`), else the
+    reason and how many trials its trials part claimed."""
+    ids = None
+    n_claimed = 0
+    for t in ["trials"] + [t for t in tables if t != "trials"]:
+        p = files[t].get(k)
+        if p is None:
+            return f"no {t} part", n_claimed
+        try:
+            at = _read_arrow(p, t)
+        except ResultsError as e:
+            return f"{t} part unreadable ({str(e).split(': ', 1)[-1][:80]})", n_claimed
+        tag = _tag(at)
+        if tag.get("run_id") != run["run_id"]:
+            return f"{t} part from another run", n_claimed
+        if tag.get("fingerprint") != run["fingerprint"]:
+            return f"{t} part made with another config or code", n_claimed
+        if tag.get("chunk") != k:
+            return f"{t} part is chunk {tag.get('chunk')}'s, under another name", n_claimed
+        if tag.get("rows") != at.num_rows or tag.get("digest") != content_digest(at):
+            return f"{t} part changed since it was written", n_claimed
+        got = _ids(at)
+        if t == "trials":
+            n_claimed = at.num_rows
+            if len(got) != at.num_rows or not got <= valid:
+                return "trials part holds trials this run does not have", n_claimed
+            if got & done:
+                return "trials part repeats trials of another chunk", n_claimed
+            ids = got
+        elif got != ids:
+            return f"{t} part covers other trials than the trials part", n_claimed
+    done.update(ids)
+    return None, n_claimed
+
+
+def count_saved(out: Path | str) -> int:
+    """Rows in the trials parts (metadata only: cheap); 0 if none can be read."""
+    n = 0
+    for p in part_files(out, "trials").values():
+        try:
+            n += pq.ParquetFile(p).metadata.num_rows
+        except (pa.ArrowException, OSError, ValueError):
+            continue
+    return n
+
+
+def merge_sorted(out: Path | str, table: str, keys: list[str], tag: dict | None = None) -> pd.DataFrame:
+    """The parts of a table as `<table>.parquet`, rows stably sorted by `keys` (each trial's
+    rows keep their order): the table as one uninterrupted run writes it, whatever order
+    the chunks came in. Returns the merged table. The parts stay (`drop_parts` once every
+    table is merged and the manifest written), so a run killed while merging still
+    resumes. Merged in Arrow, not pandas, to hold fewer copies of a large table at once."""
     out = Path(out)
     parts = part_files(out, table)
     if not parts:
         raise ResultsError(f"{out}: no {table} parts to merge")
-    at = pa.concat_tables([_read_arrow(p, table) for p in parts.values()])
+    tables = [_read_arrow(p, table) for p in parts.values()]
+    at = pa.concat_tables([t.replace_schema_metadata(None) for t in tables])
     at = at.take(pc.sort_indices(at, sort_keys=[(k, "ascending") for k in keys]))   # stable
-    _write_arrow(at, table_path(out, table), table)
+    at = at.replace_schema_metadata(tables[0].schema.metadata)
+    _write_arrow(at, table_path(out, table), table, tag)
     return _to_pandas(at, table_path(out, table))
 
 
 def drop_parts(out: Path | str) -> None:
-    """The parts and run.json of a finished run (its merged tables and manifest are written)."""
+    """The parts and run.json of a finished run (its merged tables and manifest are
+    written). Only swarmvec's files are deleted: a parts directory holding anything else
+    is left."""
     out = Path(out)
     for table in TABLES:
-        shutil.rmtree(out / f"{table}.parts", ignore_errors=True)
-    (out / RUN_STATE).unlink(missing_ok=True)
+        d = parts_dir(out, table)
+        if not d.is_dir():
+            continue
+        for p in list(part_files(out, table).values()) + list(d.glob(_TMP_GLOB)):
+            unlink(p)
+        try:
+            os.rmdir(d)
+        except OSError:
+            pass
+    unlink(out / RUN_STATE)
+    fsync_dir(out)
 
+
+# ---- reading -------------------------------------------------------------------------------
 
 def read_table(path: Path | str, table: str) -> pd.DataFrame:
     """A swarmvec table; ResultsError with the reason for anything else."""
@@ -249,19 +380,15 @@ def read_table(path: Path | str, table: str) -> pd.DataFrame:
 
 
 def _read_arrow(path: Path, table: str) -> pa.Table:
-    """A swarmvec table as Arrow, its tag checked; ResultsError for anything else."""
+    """A swarmvec table as Arrow, its checksums and tag checked; ResultsError otherwise."""
     if not path.is_file():
         raise ResultsError(f"{path}: no such file")
     try:
-        at = pq.read_table(path)
+        at = pq.read_table(path, page_checksum_verification=True)
     except (pa.ArrowException, OSError, ValueError) as e:
         raise ResultsError(f"{path}: not a readable Parquet file ({_one_line(e)})") from None
-    meta = (at.schema.metadata or {}).get(_META_KEY)
-    try:
-        tag = json.loads(meta) if meta else None
-    except ValueError:
-        tag = None
-    if not tag or tag.get("format") != FORMAT:
+    tag = _tag(at)
+    if tag.get("format") != FORMAT:
         raise ResultsError(f"{path}: a Parquet file, but not one written by swarmvec "
                            f"(no '{FORMAT}' tag in its metadata)")
     if tag.get("table") != table:
@@ -299,11 +426,44 @@ def read_json(path: Path | str) -> dict:
     return obj
 
 
+def run_progress(out: Path | str) -> tuple[int, int] | None:
+    """(trials saved, trials in all) of an interrupted run in `out` (run.json and no
+    manifest), or None if `out` holds no interrupted run."""
+    out = Path(out)
+    if (out / MANIFEST).exists() or not (out / RUN_STATE).is_file():
+        return None
+    try:
+        total = int(read_json(out / RUN_STATE).get("n_trials", 0))
+    except (ResultsError, TypeError, ValueError):
+        total = 0
+    return count_saved(out), total
+
+
+def check_complete(out: Path | str, partial: bool = False) -> None:
+    """ResultsError if `out` holds an interrupted run (run.json, no manifest), naming how
+    many trials are done; with `partial`, a warning instead."""
+    prog = run_progress(out)
+    if prog is None:
+        return
+    done, total = prog
+    of = f"{done} of {total}" if total else f"{done}"
+    if not partial:
+        raise ResultsError(f"{out}: an incomplete run ({of} trials done, no manifest.json); its "
+                           f"finished trials are a biased sample (short trials finish first): run "
+                           f"the same sweep command again to finish it, or read it with "
+                           f"load(out, partial=True)")
+    import warnings
+    warnings.warn(f"{out}: an incomplete run: {of} trials done; the statistics of its finished "
+                  f"trials are biased towards short trials", stacklevel=3)
+
+
 def _one_line(e: BaseException) -> str:
     return " ".join(str(e).split()) or type(e).__name__
 
 
-__all__ = ["FORMAT", "TABLES", "ResultsError", "Target", "prepare_out", "write_table",
-           "write_text", "write_json", "write_results", "write_part", "merge_parts", "merge_sorted",
-           "part_files", "finished_trials", "drop_parts", "RUN_STATE",
-           "read_table", "read_json", "table_path"]
+__all__ = ["FORMAT", "TABLES", "ResultsError", "ConfigError", "write_table", "write_text",
+           "write_json", "write_results", "write_part", "merge_sorted", "part_files", "parts_dir",
+           "scan_parts", "Scan", "count_saved", "drop_parts", "RUN_STATE", "MANIFEST", "CONFIG",
+           "read_table", "read_json", "run_progress", "check_complete", "table_path", "fsync_dir", "mkdir",
+           "unlink",
+           "content_digest"]

@@ -6,13 +6,22 @@
 
 Without -m the grid is expanded here (Hydra's override grammar) and every trial of every
 point runs in one batch. With -m/--multirun Hydra's sweeper and launcher run one job per
-grid point, each a run of this same code writing to its job directory.
-Bad input: one line on stderr naming the key, exit code 2, nothing written.
-Interrupted (Ctrl-C, SIGTERM; exit 130/143) or killed, a run with out=DIR keeps the trials
-it finished in DIR; the same command again resumes it (see api.execute).
+grid point, each a run of this same code writing to its job directory (with out=DIR: to
+DIR/0, DIR/1, ..., Hydra's own records under DIR/.hydra).
+
+Exit codes (also in --help): 0 done; 2 bad input (one line naming the key, nothing
+written); 74 the results directory could not be written (disk full, read-only, I/O error:
+fix that and run the same command, it resumes); 75 another run is writing to the same out;
+70 out of memory or an unexpected error (a bug); 130/143 interrupted (Ctrl-C / SIGTERM; the
+same command resumes); 141 stdout closed early (`| head`). Every failure is one line on
+stderr, never a traceback.
+
+The heavy imports (Hydra, Numba, pandas) happen inside main(), so that a Ctrl-C while they
+load is an ordinary interruption.
 """
 from __future__ import annotations
 
+import os
 import signal
 import sys
 import threading
@@ -20,19 +29,13 @@ from contextlib import contextmanager
 from datetime import datetime
 from pathlib import Path
 
-import hydra
-from hydra.core.hydra_config import HydraConfig
-from hydra.types import RunMode
-from omegaconf import OmegaConf
-
-from . import analysis
-from .api import Interrupted, execute, plan_of, settle
-from .config import ConfigError, compose_one, conf_dir, keys_help, plan_of_job
-from .io import ResultsError
-from .params import get
-
 PROG = "python -m swarmvec.sweep"
+NAME = "swarmvec.sweep"
 EXIT_USAGE = 2
+EXIT_IO = 74          # sysexits.h EX_IOERR
+EXIT_BUSY = 75        # sysexits.h EX_TEMPFAIL: try again later
+EXIT_PIPE = 141       # 128 + SIGPIPE, as a tool killed by the broken pipe would
+EXIT_BUG = 70         # sysexits.h EX_SOFTWARE: an error swarmvec did not expect (a bug)
 # Hydra's flags that take a value (so it is not taken for an override when checking a -m grid)
 _HYDRA_VALUE_FLAGS = {"-cp", "--config-path", "-cn", "--config-name", "-cd", "--config-dir",
                       "--experimental-rerun", "-c", "--cfg", "-p", "--package", "-i", "--info"}
@@ -54,6 +57,10 @@ _MAIN_KEYS = [
 
 
 def help_text() -> str:
+    from omegaconf import OmegaConf
+
+    from .config import compose_one, keys_help
+    from .params import get
     cfg = compose_one([])
     types = dict(keys_help())
     lines = [
@@ -80,6 +87,21 @@ def help_text() -> str:
         "  --cfg             print the composed config of each grid point and exit",
         "  -m, --multirun    hand the grid to Hydra's sweeper/launcher: one job (one batch)",
         "                    per grid point, each writing to its Hydra job directory",
+        "                    (with out=DIR: DIR/0, DIR/1, ...)",
+        "",
+        "out=DIR: finished trials are saved as they complete; if the run stops (Ctrl-C, kill,",
+        "power cut, full disk), the same command resumes it. One run at a time per DIR.",
+        "",
+        "exit codes:",
+        "  0    done",
+        f"  {EXIT_USAGE}    bad input: one line naming the key; nothing written",
+        f"  {EXIT_IO}   out could not be written (disk full, read-only, I/O error); the trials",
+        "       finished so far are kept: fix it and run the same command to resume",
+        f"  {EXIT_BUSY}   another run is writing to the same out; wait, or give another out",
+        f"  {EXIT_BUG}   out of memory, or an error swarmvec did not expect (a bug; the line says",
+        "       so; SWARMVEC_DEBUG=1 shows the traceback)",
+        "  130  interrupted (Ctrl-C), 143 terminated (SIGTERM): the same command resumes",
+        f"  {EXIT_PIPE}  stdout was closed early (e.g. | head); the results are written",
         "",
         "examples:",
         f"  {PROG} prey_mass=3,4.5 recruit=on,off",
@@ -91,14 +113,21 @@ def help_text() -> str:
 
 
 def default_out(root: Path | str = "results") -> Path:
-    """The base name of a new directory under `root`; io.prepare_out(unique=True) makes it
+    """The base name of a new directory under `root`; outdir.claim(unique=True) makes it
     unique when the run starts (so a failed run leaves nothing)."""
     return Path(root) / datetime.now().strftime("sweep-%Y%m%d-%H%M%S")
 
 
-def fail(msg: str) -> int:
-    print(f"{PROG.split()[-1]}: error: {' '.join(str(msg).split())}", file=sys.stderr)
-    return EXIT_USAGE
+def _say(msg: str) -> None:
+    try:
+        print(f"{NAME}: {' '.join(str(msg).split())}", file=sys.stderr, flush=True)
+    except (OSError, ValueError):
+        pass
+
+
+def fail(msg: str, code: int = EXIT_USAGE) -> int:
+    _say(f"error: {msg}")
+    return code
 
 
 class _Terminated(KeyboardInterrupt):
@@ -108,31 +137,59 @@ class _Terminated(KeyboardInterrupt):
 
 
 @contextmanager
-def _sigterm_interrupts():
-    """SIGTERM stops the run like Ctrl-C (between chunks), so finished trials are kept."""
+def _signals(restore: bool = True):
+    """SIGTERM stops the run like Ctrl-C (between chunks), so finished trials are kept;
+    after the first SIGINT/SIGTERM further ones are ignored, so the run's cleanup and its
+    one-line message are not cut short. With restore=False (the command's process) signals
+    stay ignored after main returns: one that arrives while the interpreter exits does not
+    turn a finished run's exit code into a kill."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    fired = []
 
     def handler(signum, frame):
+        if fired:
+            return
+        fired.append(signum)
+        if signum == signal.SIGINT:
+            raise KeyboardInterrupt
         raise _Terminated(signum)
-    before = signal.signal(signal.SIGTERM, handler)
+    before = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
         yield
     finally:
-        signal.signal(signal.SIGTERM, before)
+        fired.append(None)
+        for s, h in before.items():
+            # SIG_IGN, not a Python handler: the interpreter resets those to the default
+            # while it shuts down, and SIG_IGN it keeps
+            signal.signal(s, h if restore else signal.SIG_IGN)
 
 
-def main(argv: list[str] | None = None) -> int:
-    argv = list(sys.argv[1:] if argv is None else argv)
+def main(argv: list[str] | None = None, _restore_signals: bool = True) -> int:
+    """The command; returns its exit code (see the module docstring)."""
+    state: dict = {}
+    try:
+        with _signals(_restore_signals):
+            return _main(list(sys.argv[1:] if argv is None else argv), state)
+    except KeyboardInterrupt as e:
+        # outside a run (the imports, the composition, the printing of the table)
+        signum = getattr(e, "signum", signal.SIGINT)
+        name = "SIGTERM" if signum == signal.SIGTERM else "interrupted"
+        res = state.get("result")
+        _say(f"{name}; nothing written" if res is None else
+             f"{name}; the run had finished: all results are in {res.out}")
+        return 128 + int(signum)
+
+
+def _main(argv: list[str], state: dict) -> int:
     if not all(isinstance(a, str) for a in argv):
         return fail("arguments must be strings")
     bad = [a for a in argv if "\x00" in a]
     if bad:
         return fail(f"{bad[0]!r}: contains a NUL character")
     if "-h" in argv or "--help" in argv:
-        print(help_text())
-        return 0
+        return _print(help_text)
     if "-m" in argv or "--multirun" in argv:
         return _multirun(argv)
     show_cfg = "--cfg" in argv
@@ -141,80 +198,169 @@ def main(argv: list[str] | None = None) -> int:
     if flags:
         return fail(f"{flags[0]}: unknown option; options are -h/--help, --cfg, -m/--multirun "
                     f"(settings are KEY=VALUE, e.g. trials=10)")
+    from .api import ComposeProgress, Interrupted, execute, grid_size, plan_of, settle
+    from .errors import ConfigError, OutInUse, OutputError, ResultsError
     try:
-        plan = plan_of(argv)
+        quiet = any(a.replace(" ", "").lower() in ("quiet=true", "quiet=on", "quiet=yes")
+                    for a in argv)
+        bar = ComposeProgress(grid_size(argv), quiet or show_cfg)
+        try:
+            plan = plan_of(argv, progress=bar)
+        finally:
+            bar.close()
         if show_cfg:
-            for p in plan.points:
-                print(f"# point {p.index}: {' '.join(p.overrides)}")
-                print(OmegaConf.to_yaml(OmegaConf.create(p.config)))
-            return 0
+            from omegaconf import OmegaConf
+            return _print(lambda: "\n".join(f"# point {p.index}: {' '.join(p.overrides)}\n"
+                                            + OmegaConf.to_yaml(OmegaConf.create(p.config))
+                                            for p in plan.points))
         settings = settle(plan, {})
         unique = settings["out"] is None
         if unique:
             settings["out"] = str(default_out())
-        with _sigterm_interrupts():
-            res = execute(plan, settings, argv=[PROG, *argv], unique_out=unique)
+        res = execute(plan, settings, argv=[PROG, *argv], unique_out=unique)
     except (ConfigError, ResultsError) as e:
         return fail(str(e))
+    except OutputError as e:
+        return fail(str(e), EXIT_IO)
+    except OutInUse as e:
+        return fail(str(e), EXIT_BUSY)
     except Interrupted as e:
         name = "SIGTERM" if e.signum == signal.SIGTERM else "interrupted"
-        if e.out is None:
+        if e.complete:
+            msg = f"{name} after the run had finished: all {e.total} trials are in {e.out}"
+        elif e.out is None:
             msg = f"{name}; nothing written"
         else:
             again = "the same command" if not unique else f"the same command with out={e.out}"
             msg = (f"{name}; {e.done} of {e.total} trials are saved in {e.out}; run {again} "
                    f"to resume")
-        print(f"{PROG.split()[-1]}: {msg}", file=sys.stderr)
+        _say(msg)
         return 128 + int(e.signum)
-    except KeyboardInterrupt:
-        print(f"{PROG.split()[-1]}: interrupted; nothing written", file=sys.stderr)
-        return 130
-    print(analysis.format_summary(analysis.summary(res.trials)))
+    except MemoryError:
+        return fail("out of memory while running; the trials finished so far are saved in out "
+                    "(the same command resumes); lower trials or raise record_every_s", EXIT_BUG)
+    except Exception as e:      # noqa: BLE001  (never a traceback; SWARMVEC_DEBUG=1 shows it)
+        if os.environ.get("SWARMVEC_DEBUG"):
+            raise
+        return fail(f"unexpected {type(e).__name__}: {e} (a bug in swarmvec: please report this "
+                    f"line; SWARMVEC_DEBUG=1 shows the traceback)", EXIT_BUG)
+    state["result"] = res
+    return _print(lambda: _report(res))
+
+
+def _report(res) -> str:
+    from . import analysis
+    lines = [analysis.format_summary(analysis.summary(res.trials))]
     effect = analysis.format_recruit_effect(analysis.recruit_effect(res.trials))
     if effect:
-        print("\n" + effect)
-    print(f"\n{res.manifest['n_trials']} trials in {res.manifest['wall_time_s']:.1f} s; "
-          f"results in {res.out}")
+        lines.append("\n" + effect)
+    lines.append("\n" + final_line(res.manifest, res.out))
+    return "\n".join(lines)
+
+
+def final_line(m: dict, out) -> str:
+    """The last line: what this run computed, what it found already done, the wall time."""
+    n, resumed = m["n_trials"], m.get("resumed_trials", 0)
+    trials = lambda k: f"{k} trial{'s' if k != 1 else ''}"      # noqa: E731
+    wall = f"{m['wall_time_s']:.1f} s"
+    if resumed:
+        rejected = len(m.get("rejected_parts") or [])
+        redo = (f"; {rejected} saved chunk{'s' if rejected != 1 else ''} unusable, computed again"
+                if rejected else "")
+        head = (f"{trials(n - resumed)} computed in {wall}, {resumed} found already done in out "
+                f"(resumed){redo}; {n} in all")
+    else:
+        head = f"{trials(n)} in {wall}"
+    return f"{head}; results in {out}"
+
+
+def _print(make) -> int:
+    """Print make()'s text on stdout; a reader that went away (`| head`) ends it quietly."""
+    try:
+        print(make(), flush=True)
+    except BrokenPipeError:
+        # the interpreter flushes stdout again at exit: point it at /dev/null first
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_PIPE
     return 0
 
 
 # ---- -m / --multirun: Hydra's sweeper and launcher, one job per grid point ----------------
 
 def _multirun(argv: list[str]) -> int:
-    overrides, skip = [], False
+    from .api import plan_of
+    from .errors import ConfigError
+    flags, overrides, skip = [], [], False
     for a in argv:
         if skip:
+            flags.append(a)
             skip = False
         elif a in _HYDRA_VALUE_FLAGS:
+            flags.append(a)
             skip = True
-        elif not a.startswith("-"):
+        elif a.startswith("-"):
+            flags.append(a)
+        else:
             overrides.append(a)
     try:       # the same one-line errors as without -m, before Hydra starts any job
-        plan_of(overrides, multirun=True)
+        plan = plan_of(overrides, multirun=True)
     except ConfigError as e:
         return fail(str(e))
-    sys.argv = [sys.argv[0], *argv]
-    hydra_main()
+    out = plan.run.get("out")
+    if out is not None and not any(o.startswith(("hydra.sweep.dir=", "hydra.sweep.subdir="))
+                                   for o in overrides):
+        # Hydra's own records go under out/.hydra, not into ./multirun of the working directory
+        where = os.path.abspath(os.path.join(os.path.expanduser(str(out)), ".hydra"))
+        overrides += [f"hydra.sweep.dir={_quoted(where)}", "hydra.sweep.subdir=${hydra.job.num}"]
+    # flags first: Hydra's argparse takes the overrides as one positional list, which it
+    # cannot split around a flag (`a=1 -m b=2` is an argparse error)
+    sys.argv = [sys.argv[0], *flags, *overrides]
+    _hydra_main()()
     return 0
 
 
-@hydra.main(config_path=str(conf_dir()), config_name="config", version_base="1.3")
-def hydra_main(cfg) -> None:
-    """One Hydra job: its overrides are one grid point, run as a batch of `trials` trials."""
-    hc = HydraConfig.get()
-    task = [o for o in hc.overrides.task if o.partition("=")[0].lstrip("+~") != "out"]
-    out = Path(hc.runtime.output_dir)
-    if cfg.out is not None:      # a shared out= would make every job write the same files
-        out = Path(cfg.out) / str(hc.job.num) if hc.mode == RunMode.MULTIRUN else Path(cfg.out)
-    try:
-        plan = plan_of_job(cfg, task)
-        settings = settle(plan, {"out": str(out)})
-        res = execute(plan, settings, argv=[PROG, *sys.argv[1:]])
-    except ConfigError as e:
-        sys.exit(fail(str(e)))
-    print(analysis.format_summary(analysis.summary(res.trials)))
-    print(f"results in {res.out}")
+def _quoted(path: str) -> str:
+    """A path as a value in Hydra's override grammar."""
+    if all(c.isalnum() or c in "/._-" for c in path):
+        return path
+    return "'" + path.replace("\\", "\\\\").replace("'", "\\'") + "'"
+
+
+def _hydra_main():
+    import hydra
+
+    from .config import conf_dir
+
+    @hydra.main(config_path=str(conf_dir()), config_name="config", version_base="1.3")
+    def job(cfg) -> None:
+        """One Hydra job: its overrides are one grid point, run as a batch of `trials` trials."""
+        from hydra.core.hydra_config import HydraConfig
+        from hydra.types import RunMode
+
+        from . import analysis
+        from .api import execute, settle
+        from .config import plan_of_job
+        from .errors import ConfigError, OutInUse, OutputError
+        hc = HydraConfig.get()
+        task = [o for o in hc.overrides.task if o.partition("=")[0].lstrip("+~") != "out"]
+        out = Path(hc.runtime.output_dir)
+        if cfg.out is not None:      # a shared out= would make every job write the same files
+            out = Path(cfg.out) / str(hc.job.num) if hc.mode == RunMode.MULTIRUN else Path(cfg.out)
+        try:
+            plan = plan_of_job(cfg, task)
+            settings = settle(plan, {"out": str(out)})
+            res = execute(plan, settings, argv=[PROG, *sys.argv[1:]])
+        except ConfigError as e:
+            sys.exit(fail(str(e)))
+        except OutputError as e:
+            sys.exit(fail(str(e), EXIT_IO))
+        except OutInUse as e:
+            sys.exit(fail(str(e), EXIT_BUSY))
+        print(analysis.format_summary(analysis.summary(res.trials)))
+        print(f"results in {res.out}")
+    return job
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    sys.exit(main(_restore_signals=False))

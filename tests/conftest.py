@@ -41,3 +41,14 @@ def phys(cfg) -> np.ndarray:
 @pytest.fixture
 def rng() -> np.random.Generator:
     return np.random.default_rng(20240611)
+
+
+@pytest.fixture(scope="session")
+def reference(tmp_path_factory):
+    """The uninterrupted run of tests/runs.py's scenario, written: the tables every
+    interrupted, damaged or raced run of it must end with (modules with a scenario of
+    their own override it)."""
+    import runs
+    out = tmp_path_factory.mktemp("scenario") / "run"
+    runs.execute(out)
+    return out

@@ -8,7 +8,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from swarmvec import io
+from swarmvec import io, outdir
 from swarmvec.config import ConfigError
 
 
@@ -33,7 +33,7 @@ def test_failed_write_keeps_the_old_file_and_no_temp(tmp_path, monkeypatch):
     path = tmp_path / "trials.parquet"
     io.write_table(frame(3), path, "trials")
 
-    def boom(at, where):
+    def boom(at, where, **kw):
         open(where, "wb").write(b"half a file")
         raise OSError("disk full")
     monkeypatch.setattr(io.pq, "write_table", boom)
@@ -61,27 +61,34 @@ def test_a_table_read_under_the_wrong_name_is_rejected(tmp_path):
         io.read_table(tmp_path / "x.parquet", "trials")
 
 
+RUN = {"run_id": "r1", "fingerprint": "f1"}
+
+
 def test_parts_are_read_in_order_then_merged_into_one_file(tmp_path):
-    for k in range(3):
-        io.write_part(tmp_path, "trials", k, frame(2, start=2 * k))
+    io.mkdir(io.parts_dir(tmp_path, "trials"))
+    for k in (2, 0, 1):
+        f = frame(2, start=2 * k).assign(point=0)
+        io.write_part(tmp_path, "trials", k, f, RUN)
     parts = io.read_table(tmp_path / "trials.parquet", "trials")     # no merged file yet
     assert parts["trial"].tolist() == list(range(6))
-    io.merge_parts(tmp_path, "trials")
+    merged = io.merge_sorted(tmp_path, "trials", ["point", "trial"])
+    assert merged["trial"].tolist() == list(range(6))
+    io.drop_parts(tmp_path)
     assert sorted(os.listdir(tmp_path)) == ["trials.parquet"]
     assert io.read_table(tmp_path / "trials.parquet", "trials")["trial"].tolist() == list(range(6))
 
 
-def test_prepare_out_creates_missing_parents_and_discard_removes_only_those(tmp_path):
-    t = io.prepare_out(tmp_path / "a" / "b")
+def test_claim_creates_missing_parents_and_discard_removes_only_those(tmp_path):
+    t = outdir.claim(tmp_path / "a" / "b")
     assert (tmp_path / "a" / "b").is_dir()
     t.discard()
     assert not (tmp_path / "a").exists() and tmp_path.is_dir()
 
 
-def test_prepare_out_accepts_an_existing_empty_directory_and_leaves_it(tmp_path):
-    t = io.prepare_out(tmp_path)
+def test_claim_accepts_an_existing_empty_directory_and_leaves_it(tmp_path):
+    t = outdir.claim(tmp_path)
     t.discard()
-    assert tmp_path.is_dir()
+    assert tmp_path.is_dir() and os.listdir(tmp_path) == []
 
 
 @pytest.mark.parametrize("make,fragment", [
@@ -89,10 +96,10 @@ def test_prepare_out_accepts_an_existing_empty_directory_and_leaves_it(tmp_path)
     (lambda p: (p / "f").write_text("x") and p / "f" / "sub", "cannot write there"),
     (lambda p: (p / "manifest.json").write_text("{}") and p, "already holds results"),
 ])
-def test_prepare_out_rejects_unusable_directories(tmp_path, make, fragment):
+def test_claim_rejects_unusable_directories(tmp_path, make, fragment):
     out = make(tmp_path)
     before = sorted(os.listdir(tmp_path))
     with pytest.raises(ConfigError, match=fragment) as e:
-        io.prepare_out(out)
+        outdir.claim(out)
     assert str(e.value).startswith(f"out={out}")
     assert sorted(os.listdir(tmp_path)) == before

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from runs import interrupt_after
 
 import swarmvec
 from swarmvec import api, io
@@ -54,18 +55,6 @@ class Stop(Exception):
     pass
 
 
-def interrupt_after(n_parts: int):
-    """An on_chunk hook raising KeyboardInterrupt once `n_parts` parts have been written."""
-    seen = []
-
-    def hook(info):
-        if info.get("new"):
-            seen.append(info["chunk"])
-            if len(seen) >= n_parts:
-                raise KeyboardInterrupt
-    return hook
-
-
 def execute(out, chunk_steps=1000, on_chunk=None, overrides=OVERRIDES, trials=TRIALS, seed=SEED):
     plan = expand(overrides)
     settings = api.settle(plan, {"trials": trials, "seed": seed, "out": str(out), "quiet": True})
@@ -90,8 +79,7 @@ def test_interrupted_in_process_then_resumed_equals_uninterrupted(reference, tmp
         execute(out, on_chunk=interrupt_after(1))
     assert e.value.out == out and 0 < e.value.done < 2 * TRIALS
     assert (out / io.RUN_STATE).is_file() and not (out / io.MANIFEST).exists()
-    done, _ = io.finished_trials(out)
-    assert len(done) == e.value.done
+    assert io.count_saved(out) == e.value.done
     # a second interruption, later, then the rest
     with pytest.raises(api.Interrupted) as e2:
         execute(out, on_chunk=interrupt_after(1))
@@ -144,9 +132,9 @@ def test_a_kill_while_merging_is_resumed(reference, tmp_path):
     real = io.merge_sorted
     calls = []
 
-    def merge_then_die(o, table, keys):
+    def merge_then_die(o, table, keys, tag=None):
         calls.append(table)
-        df = real(o, table, keys)
+        df = real(o, table, keys, tag)
         if table == "trials":
             raise KeyboardInterrupt          # trials.parquet written, trajectories not
         return df

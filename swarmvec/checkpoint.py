@@ -1,0 +1,141 @@
+"""A run with an `out` saves its trials as they finish and can be resumed.
+
+  start(target, fp)          run.json: the fingerprint, a new run id, the run's size;
+  resume(target, fp, ids)    run.json checked against this run (a different config or other
+                             code is refused), then every saved chunk checked (io.scan_parts);
+  ChunkWriter                batch.run's progress callback: the trials finished in each chunk
+                             as parts of every table, trials last (its write is the commit).
+"""
+from __future__ import annotations
+
+import json
+import uuid
+from datetime import datetime
+from pathlib import Path
+
+import numpy as np
+
+from . import batch as B
+from . import fingerprint as F
+from . import io, tables
+from .errors import ConfigError
+from .outdir import Target
+
+
+def start(target: Target, fp: dict, n_trials: int, started: datetime) -> dict:
+    """Write run.json for a new run; return the tag its parts carry."""
+    run = {"run_id": uuid.uuid4().hex, "fingerprint": F.digest(fp)}
+    path = target.path / io.RUN_STATE
+    target.wrote(path)
+    io.write_json({"format": io.FORMAT, **run, "n_trials": n_trials, "fingerprint_full": fp,
+                   "started_utc": started.isoformat(timespec="seconds")}, path)
+    return run
+
+
+def resume(target: Target, fp: dict, shown: str, tables_: list[str], ids: np.ndarray
+           ) -> tuple[dict, io.Scan]:
+    """The tag of the interrupted run in `target` and what its parts hold; ConfigError if
+    it is not this run (another config, other code, an unreadable run.json)."""
+    out = target.path
+    try:
+        prev = io.read_json(out / io.RUN_STATE)
+    except io.ResultsError as e:
+        raise ConfigError(f"out={shown}: holds an interrupted run whose run.json is unreadable "
+                          f"({e}); give a new directory") from None
+    if prev.get("format") != io.FORMAT:
+        raise ConfigError(f"out={shown}: holds an interrupted run of another results format; "
+                          f"give a new directory")
+    theirs = prev.get("fingerprint_full") or prev.get("fingerprint") or {}
+    if not isinstance(theirs, dict):
+        theirs = {}
+    mine = {k: v for k, v in fp.items() if k != "code"}
+    other = {k: v for k, v in theirs.items() if k != "code"}
+    if mine != other:
+        where = first_difference(mine, other)
+        raise ConfigError(f"out={shown}: holds an interrupted run of a different config (it "
+                          f"differs in {where}); resume it with the same settings or give a new "
+                          f"directory")
+    if fp.get("code") != theirs.get("code"):
+        where = first_difference(fp.get("code") or {}, theirs.get("code") or {})
+        raise ConfigError(f"out={shown}: holds an interrupted run made by other code (it differs in "
+                          f"{where}); the trials of two versions are never mixed: give a new "
+                          f"directory, or finish that run with the code that started it")
+    run = {"run_id": prev.get("run_id"), "fingerprint": F.digest(fp)}
+    if not isinstance(run["run_id"], str):
+        raise ConfigError(f"out={shown}: holds an interrupted run without a run id (an older "
+                          f"swarmvec's); give a new directory")
+    valid = set(zip(ids[:, 0].tolist(), ids[:, 1].tolist()))
+    return run, io.scan_parts(out, tables_, run, valid)
+
+
+def first_difference(a, b, path: str = "") -> str:
+    """Where two JSON-like values first differ, with both values (b there, a now)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        for k in list(a) + [k for k in b if k not in a]:
+            if k not in a or k not in b or a[k] != b[k]:
+                if k in a and k in b:
+                    return first_difference(a[k], b[k], f"{path}.{k}" if path else str(k))
+                return f"{path}.{k}" if path else str(k)
+    if isinstance(a, list) and isinstance(b, list) and len(a) == len(b):
+        for i, (x, y) in enumerate(zip(a, b)):
+            if x != y:
+                return first_difference(x, y, f"{path}[{i}]")
+    return f"{path} ({_short(b)} there, {_short(a)} now)"
+
+
+def _short(v) -> str:
+    t = json.dumps(v, default=str)
+    return t if len(t) <= 40 else t[:37] + "..."
+
+
+def subset(b: B.Batch, idx: np.ndarray) -> B.Batch:
+    """The trials `idx` of a batch as a batch of their own (for their tables)."""
+    from . import state as S
+    return B.Batch(b.params, b.point[idx], b.trial[idx], b.seeds[idx],
+                   S.State(*(a[idx] for a in b.state)), S.Records(*(a[idx] for a in b.rec)))
+
+
+class ChunkWriter:
+    """batch.run's progress callback with an out: after each chunk, the trials finished in
+    it as part k of every table (trials last: a trial is saved once its trials part is)."""
+
+    def __init__(self, target: Target, b: B.Batch, grids, k: int, already: int, total: int,
+                 run: dict, tables_: list[str], on_chunk=None):
+        self.target, self.out, self.grids, self.k = target, target.path, grids, k
+        self.already, self.total, self.run, self.on_chunk = already, total, run, on_chunk
+        self.order = [t for t in ("robots", "trajectories", "trials") if t in tables_]
+        self.saved = np.zeros(len(b.point), dtype=bool)
+        self.written = 0
+        self.progress = None
+
+    def _dir(self, table: str) -> None:
+        d = io.parts_dir(self.out, table)
+        if not d.is_dir():
+            self.target.wrote(d)
+            io.mkdir(d)
+
+    def __call__(self, b: B.Batch, limit: int) -> None:
+        new = np.flatnonzero(b.state.done & ~self.saved)
+        if len(new):
+            frames = tables.frames(subset(b, new), self.grids)
+            for name in self.order:
+                self._dir(name)
+                self.target.wrote(io.parts_dir(self.out, name) / f"part-{self.k:06d}.parquet")
+                io.write_part(self.out, name, self.k, frames[name], self.run)
+            self.saved[new] = True
+            self.written += len(new)
+            self.k += 1
+        if self.progress is not None:
+            self.progress(b, limit)
+        if self.on_chunk is not None:
+            self.on_chunk({"step_limit": limit, "chunk": self.k - 1 if len(new) else None,
+                           "new": len(new), "done": self.already + self.written,
+                           "total": self.total})
+
+
+def saved(out: Path, fallback: int) -> int:
+    """Trials saved in `out`'s parts (what a resume would find), or `fallback`."""
+    try:
+        return io.count_saved(out)
+    except OSError:
+        return fallback

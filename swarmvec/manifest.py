@@ -1,0 +1,164 @@
+"""What a finished run says about itself: manifest.json (every grid point's overrides,
+config and seeds; the versions, git commit, fingerprint and wall time; how many trials this
+run computed and how many it found already done) and config.yaml (the resolved config and
+a command line that repeats the run)."""
+from __future__ import annotations
+
+import math
+import platform
+import re
+import shlex
+import subprocess
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from omegaconf import OmegaConf
+
+from . import __version__, io
+from .config import Plan
+from .params import get
+from .rng import derive_trial_seed
+from .schema import RUN_KEYS
+
+
+def versions() -> dict:
+    import hydra
+    import numba
+    import omegaconf
+    import pyarrow
+    return {"swarmvec": __version__, "python": platform.python_version(), "numpy": np.__version__,
+            "numba": numba.__version__, "pandas": pd.__version__, "pyarrow": pyarrow.__version__,
+            "hydra-core": hydra.__version__, "omegaconf": omegaconf.__version__}
+
+
+def git_commit() -> dict | None:
+    """The commit of the swarmvec source tree, if it is a git checkout."""
+    root = Path(__file__).resolve().parent.parent
+    if not (root / ".git").exists():
+        return None
+    try:
+        sha = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True,
+                             text=True, timeout=10, check=True).stdout.strip()
+        dirty = subprocess.run(["git", "-C", str(root), "status", "--porcelain",
+                                "--untracked-files=no"], capture_output=True, text=True,
+                               timeout=10, check=True).stdout.strip() != ""
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return {"commit": sha, "dirty": dirty}
+
+
+def manifest(plan: Plan, settings: dict, frames: dict, argv, started, wall_s: float,
+             resumed: int, fingerprint: dict | None = None, rejected: list[str] | None = None) -> dict:
+    import numba
+
+    from . import fingerprint as F
+    seeds = [int(derive_trial_seed(settings["seed"], k)) for k in range(settings["trials"])] \
+        if len(plan.points) else []
+    n = int(len(frames["trials"]))
+    return {
+        "format": io.FORMAT,
+        "versions": versions(),
+        "git": git_commit(),
+        "command": argv,
+        "overrides": plan.overrides,
+        "rerun": rerun_command(plan, settings),
+        "grid_keys": plan.grid_keys,
+        "grid_columns": plan.columns,
+        "n_points": len(plan.points),
+        "trials_per_point": settings["trials"],
+        "n_trials": n,
+        "master_seed": settings["seed"],
+        "out": str(Path(settings["out"]).resolve()) if settings["out"] is not None else None,
+        "record": settings["record"],
+        # trial k has the same seed at every grid point (common random numbers, rng.py)
+        "points": [{"point": p.index, "overrides": p.overrides, "grid": p.grid, "seeds": seeds,
+                    "config": p.config} for p in plan.points],
+        "started_utc": started.isoformat(timespec="seconds"),
+        "wall_time_s": round(wall_s, 3),
+        # this process's share, and the trials an interrupted run of the same config had
+        # already finished in `out`
+        "computed_trials": n - resumed,
+        "resumed_trials": resumed,
+        # chunks of that run whose parts were unusable (and were computed again), and why
+        "rejected_parts": list(rejected or []),
+        "fingerprint": F.digest(fingerprint) if fingerprint is not None else None,
+        "engine_source": (fingerprint or {}).get("code", {}).get("engine_source"),
+        "sim_steps_total": int(frames["trials"]["steps"].sum()),
+        "numba_threads": numba.get_num_threads(),
+        "platform": f"{platform.system()} {platform.machine()}",
+        "files": {name: f"{name}.parquet" for name in io.TABLES
+                  if name != "robots" or settings["record"] == "robots"},
+    }
+
+
+def config_yaml(plan: Plan, settings: dict) -> str:
+    head = [f"# swarmvec {__version__}: the resolved config of this run"]
+    if plan.grid_keys:
+        head += [f"# grid: {len(plan.points)} points over {', '.join(plan.grid_keys)}; the keys of "
+                 f"the grid hold point 0's values here,",
+                 "# every point's full config is in manifest.json"]
+    head.append("# re-run: " + rerun_command(plan, settings))
+    return "\n".join(head) + "\n" + OmegaConf.to_yaml(OmegaConf.create(plan.points[0].config))
+
+
+def rerun_command(plan: Plan, settings: dict) -> str:
+    """A command line that repeats this run (into a new directory). An override holding an
+    interpolation (`${oc.env:MASS}`, `${sim.dt_s}`) is written with the values it resolved
+    to, so the line repeats this run, not whatever the environment says next time."""
+    items = []
+    for o in plan.overrides:
+        key = o.partition("=")[0].lstrip("+~")
+        if key in RUN_KEYS:
+            continue
+        items.append(_resolved(plan, o) if "${" in o else o)
+    items += [f"trials={settings['trials']}", f"seed={settings['seed']}"]
+    if settings["record"] != "prey":
+        items.append(f"record={settings['record']}")
+    return "python -m swarmvec.sweep " + " ".join(shlex.quote(o) for o in items)
+
+
+def _resolved(plan: Plan, override: str) -> str:
+    head, _, _ = override.partition("=")
+    key = head.lstrip("+~").split("@")[0]
+    if head.startswith("~") or not plan.points:
+        return override
+    points = plan.points if key in plan.grid_keys else plan.points[:1]
+    try:
+        values = [get(p.config, key) for p in points]
+    except (KeyError, TypeError):
+        return override
+    # a config group's choice: its option's name, not the config it selected
+    values = [p.grid.get(key, v) if isinstance(v, dict) else v for p, v in zip(points, values)]
+    if key not in plan.grid_keys and any(get(p.config, key) != values[0] for p in plan.points):
+        # an interpolation of a swept key (`${prey_mass}`): it repeats as written
+        return override
+    seen = []
+    for v in values:
+        if v not in seen:
+            seen.append(v)
+    return f"{head}=" + ",".join(_literal(v) for v in seen)
+
+
+_PLAIN = re.compile(r"[A-Za-z0-9_.\-/]+")
+
+
+def _literal(v) -> str:
+    """`v` in Hydra's override grammar."""
+    if v is None:
+        return "null"
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else ("inf" if v == math.inf else "-inf" if v == -math.inf
+                                            else repr(v))
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, (list, tuple)):
+        return "[" + ",".join(_literal(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ",".join(f"{k}:{_literal(x)}" for k, x in v.items()) + "}"
+    s = str(v)
+    if _PLAIN.fullmatch(s) and s.lower() not in ("null", "true", "false", "nan", "inf", "-inf"):
+        return s
+    return "'" + s.replace("\\", "\\\\").replace("'", "\\'") + "'"

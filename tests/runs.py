@@ -1,0 +1,91 @@
+"""Small runs for the reliability tests (ownership of out, parts, faults, failures).
+
+The scenario's three grid points stop at 10, 20 and 30 s of simulated time, so with the
+default chunk of 1000 steps its trials finish in three different chunks: every table gets
+three parts, and every kind of write happens more than once."""
+from __future__ import annotations
+
+import copy
+import functools
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+from swarmvec import api
+from swarmvec.config import expand
+
+ROOT = Path(__file__).resolve().parent.parent
+OVERRIDES = ["sim.max_steps=1000,2000,3000", "prey.x_m=9.0", "prey.y_m=4.0"]
+TRIALS, SEED = 2, 4
+N_TRIALS = 3 * TRIALS
+ARGS = [*OVERRIDES, f"trials={TRIALS}", f"seed={SEED}", "quiet=true"]
+TABLES = ("trials", "trajectories")
+
+
+@functools.lru_cache(maxsize=16)
+def _plan(overrides: tuple):
+    return expand(list(overrides))
+
+
+def execute(out, overrides=OVERRIDES, trials=TRIALS, seed=SEED, record=None, **kw):
+    """api.execute of the scenario (what the command runs), into `out`. The grid is
+    composed once per process (execute writes into its plan: a copy each time)."""
+    plan = copy.deepcopy(_plan(tuple(overrides)))
+    given = {"trials": trials, "seed": seed, "out": None if out is None else str(out),
+             "quiet": True, "record": record}
+    return api.execute(plan, api.settle(plan, given), **kw)
+
+
+def tables_of(out: Path, names=TABLES) -> dict:
+    return {t: pd.read_parquet(Path(out) / f"{t}.parquet") for t in names}
+
+
+def assert_same_tables(got: Path, want: Path, names=TABLES) -> None:
+    """Bit for bit, every row once."""
+    g, w = tables_of(got, names), tables_of(want, names)
+    for t in names:
+        pd.testing.assert_frame_equal(g[t], w[t], check_exact=True)
+    assert not g["trials"][["point", "trial"]].duplicated().any()
+
+
+def finished_files(names=TABLES) -> list[str]:
+    return sorted(["config.yaml", "manifest.json", *[f"{t}.parquet" for t in names]])
+
+
+def files(out: Path) -> list[str]:
+    """Every file and directory under `out`, relative, sorted."""
+    out = Path(out)
+    return sorted(str(p.relative_to(out)) for p in out.rglob("*"))
+
+
+def interrupt_after(n_parts: int):
+    """An on_chunk hook raising KeyboardInterrupt once `n_parts` chunks wrote parts."""
+    seen = []
+
+    def hook(info):
+        if info.get("new"):
+            seen.append(info["chunk"])
+            if len(seen) >= n_parts:
+                raise KeyboardInterrupt
+    return hook
+
+
+def env() -> dict:
+    return dict(os.environ, PYTHONPATH=str(ROOT), PYTHONUNBUFFERED="1")
+
+
+def command(*args, cwd=None, **kw) -> subprocess.Popen:
+    """`python -m swarmvec.sweep ARGS` as a real process."""
+    return subprocess.Popen([sys.executable, "-m", "swarmvec.sweep", *args], cwd=cwd or ROOT,
+                            env=env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            **kw)
+
+
+def one_line(err: str) -> str:
+    """The single stderr line of a failed command (asserting there is exactly one)."""
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "Traceback" not in err, err[-3000:]
+    return lines[0]
