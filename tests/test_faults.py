@@ -236,8 +236,8 @@ def test_signals_at_random_moments(tmp_path):
         assert "Traceback" not in err, (sig, delay, err[-2000:])
         assert len([ln for ln in err.splitlines() if ln.strip()]) <= 1, err
         assert p.returncode in (0, 130, 143, -9), (sig, delay, p.returncode, err)
-        if p.returncode == 0:               # finished before the signal: go on in a new out
-            outs.append(tmp_path / f"run{len(outs)}")
+        if (out / io.MANIFEST).exists():    # finished (before the signal, or it came after
+            outs.append(tmp_path / f"run{len(outs)}")       # the manifest): go on in a new out
     # and each signal once trials are saved: sent a random moment after the first trials
     # part appears (the slices above may all fall before it on a busy machine)
     out = outs[-1]
@@ -258,7 +258,7 @@ def test_signals_at_random_moments(tmp_path):
         seen.append((sig.name, "after a part", p.returncode, io.count_saved(out)))
         assert p.returncode in (rc, 0), (sig, p.returncode, err)
         assert "Traceback" not in err and len(err.strip().splitlines()) <= 1, err
-        if p.returncode == 0:
+        if (out / io.MANIFEST).exists():
             outs.append(tmp_path / f"run{len(outs)}")
             out = outs[-1]
         elif rc != -9:
