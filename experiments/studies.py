@@ -6,7 +6,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from swarmvec import optimize as opt
+from swarmvec import io
 
 
 def main(name: str, doc: str, sizes: dict, run, argv=None) -> int:
@@ -20,6 +20,6 @@ def main(name: str, doc: str, sizes: dict, run, argv=None) -> int:
     a = ap.parse_args(argv)
     out = a.out or Path("results") / (name + ("" if a.size == "full" else f"-{a.size}"))
     text = run(out, a.size, a.seed, a.quiet)
-    opt.durable(out / "summary.txt", lambda tmp: Path(tmp).write_text(text + "\n"))
+    io.write_text(text + "\n", out / "summary.txt")
     print(text)
     return 0

@@ -90,6 +90,12 @@ def _atomic(path: Path, write) -> None:
     fsync_dir(path.parent)
 
 
+def atomic(path: Path | str, write) -> None:
+    """Write `path` through `write(tmp)` atomically and durably (for files other than the
+    tables and JSON this module writes itself: figures, CSV, text)."""
+    _atomic(Path(path), write)
+
+
 def unlink(path: Path | str) -> None:
     """Delete a file if it is there."""
     try:

@@ -95,7 +95,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 import time
 import types
@@ -107,7 +106,7 @@ from typing import Callable
 import numpy as np
 import pandas as pd
 
-from . import __version__, io
+from . import __version__, io, outdir
 from . import objectives as O
 from . import search as S
 from .errors import ConfigError, ResultsError
@@ -380,14 +379,19 @@ class _Run:
         self.started = datetime.now(timezone.utc)
         self.argv = argv
         es, nh = self._es()
-        target = None
+        target = lock = None
         done = 0
         if out is not None:
             out = Path(out)
             if not unique_out and (out / STATE).is_file():
-                done = self._resume(out, es, nh)
+                lock = outdir.hold(out)         # one run per out, for the whole run
+                try:
+                    done = self._resume(out, es, nh)
+                except BaseException:
+                    lock.release()
+                    raise
             else:
-                target = io.prepare_out(out, unique=unique_out)
+                target = lock = outdir.claim(out, unique=unique_out)
                 out = target.path
         self.out = out
         try:
@@ -423,6 +427,9 @@ class _Run:
             if target is not None:
                 target.discard()
             raise
+        finally:
+            if lock is not None:
+                lock.release()
 
     def _resume(self, out: Path, es, nh) -> int:
         try:
@@ -489,7 +496,7 @@ class _Run:
 
     def _state(self, status: str, extra: dict | None = None) -> dict:
         s = self.s
-        from .api import git_commit
+        from .manifest import git_commit
         cma = require_cma()
         return {
             "format": FORMAT, "status": status, "fingerprint": self.fingerprint,
@@ -511,10 +518,8 @@ class _Run:
 
     def _save(self, status: str, extra: dict | None = None) -> None:
         df = self.generations_frame()
-        durable(self.out / GENERATIONS, lambda tmp: io.write_table(df, tmp, "generations"))
-        state = self._state(status, extra)
-        durable(self.out / STATE, lambda tmp: Path(tmp).write_text(
-            json.dumps(state, indent=1, default=str) + "\n", encoding="utf-8"))
+        io.write_table(df, self.out / GENERATIONS, "generations")
+        io.write_json(self._state(status, extra), self.out / STATE)
 
     def _progress(self, g: int, rows: list[dict], es) -> None:
         if self.quiet:
@@ -554,13 +559,10 @@ class _Run:
                  "wall_time_s": round(sum(self.wall), 3)}
         manifest = self._state("done", extra)
         if self.out is not None:
-            durable(self.out / "validation_trials.parquet",
-                    lambda tmp: io.write_table(vtrials, tmp, "validation_trials"))
-            durable(self.out / "validation.csv", lambda tmp: table.to_csv(tmp, index=False))
-            text = O.format_compare(table, s["objective"])
-            durable(self.out / "validation.txt", lambda tmp: Path(tmp).write_text(text + "\n"))
-            yaml_text = "".join(f"{k}: {_text(v)}\n" for k, v in best.items())
-            durable(self.out / BEST, lambda tmp: Path(tmp).write_text(yaml_text))
+            io.write_table(vtrials, self.out / "validation_trials.parquet", "validation_trials")
+            io.atomic(self.out / "validation.csv", lambda tmp: table.to_csv(tmp, index=False))
+            io.write_text(O.format_compare(table, s["objective"]) + "\n", self.out / "validation.txt")
+            io.write_text("".join(f"{k}: {_text(v)}\n" for k, v in best.items()), self.out / BEST)
             convergence_figure(gens, sp, self.out / FIGURE, s["objective"])
             self._save("done", extra)
         return OptimizeResult(best, best_overrides, gens, table, self.out, manifest, vtrials)
@@ -592,29 +594,6 @@ def require_cma():
 
 # ---- files and figure -------------------------------------------------------------------
 
-def durable(path: Path, write: Callable[[Path], None]) -> None:
-    """Write `path` atomically and durably: `write(tmp)` in the same directory, fsync the
-    file, rename it over `path`, fsync the directory (a crash leaves the old or the new)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        write(tmp)
-        fd = os.open(tmp, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
-        os.replace(tmp, path)
-        dfd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
-
-
 def convergence_figure(gens: pd.DataFrame, space: S.Space, path: Path, objective: str) -> None:
     """Top: every sample's score per generation, the best and median, and the mean's.
     Bottom: the mean's value of each key, as a fraction of its range."""
@@ -639,7 +618,7 @@ def convergence_figure(gens: pd.DataFrame, space: S.Space, path: Path, objective
     b.set_xlabel("generation")
     b.set_ylabel("mean, fraction of [low, high]")
     b.legend(fontsize=7)
-    durable(Path(path), lambda tmp: fig.savefig(tmp, format="png", dpi=110))
+    io.atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110))
     plt.close(fig)
 
 
@@ -746,13 +725,13 @@ def main(argv: list[str] | None = None) -> int:
     if "-h" in argv or "--help" in argv:
         print(help_text())
         return 0
-    from .sweep import _sigterm_interrupts, default_out
+    from .sweep import _signals, default_out
     try:
         overrides, given = parse_args(argv)
         unique = given.get("out") is None
         out = given.pop("out", None) or str(default_out()).replace("sweep-", "optimize-")
         quiet = given.pop("quiet", False)
-        with _sigterm_interrupts():
+        with _signals():
             res = optimize(overrides, quiet=quiet, out=out, unique_out=unique,
                            argv=[PROG, *argv], **given)
     except ConfigError as e:

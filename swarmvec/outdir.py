@@ -128,6 +128,15 @@ def claim(out: Path | str, unique: bool = False) -> Target:
                           f"directory") from None
 
 
+def hold(out: Path | str) -> Target:
+    """Lock an existing directory that a tool of swarmvec's own (the optimiser) resumes in:
+    the same exclusive lock as `claim`, without claim's look at what it holds. OutInUse
+    when another run holds it."""
+    target = Target(Path(out).expanduser(), "partial")
+    _lock(target, shown(out))
+    return target
+
+
 def exists(p: Path) -> bool:
     """Path.exists that says False where it would raise (a name too long, a loop)."""
     try:

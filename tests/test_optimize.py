@@ -406,6 +406,33 @@ def test_resume_refuses_other_settings_and_finished_runs(tmp_path):
         _run(tmp_path, "b", generations=4, popsize=9)
 
 
+def test_one_optimisation_per_out(tmp_path):
+    """Another run holding out (the sweep's lock, outdir.hold) refuses a new optimisation
+    there and a resumed one alike, with one line naming the holder; nothing is written."""
+    from swarmvec import outdir
+    from swarmvec.errors import OutInUse
+    out = tmp_path / "a"
+    out.mkdir()
+    other = outdir.hold(out)
+    try:
+        with pytest.raises(OutInUse, match="another swarmvec run .*pid"):
+            _run(tmp_path, "a", generations=2)
+        assert sorted(p.name for p in out.iterdir()) == [outdir.LOCK]
+    finally:
+        other.release()
+    def stop(g):
+        raise KeyboardInterrupt
+    with pytest.raises(KeyboardInterrupt):
+        _run(tmp_path, "b", generations=3, on_generation=stop)     # one generation saved
+    other = outdir.hold(tmp_path / "b")
+    try:
+        with pytest.raises(OutInUse):
+            _run(tmp_path, "b", generations=3)
+    finally:
+        other.release()
+    assert len(_run(tmp_path, "b", generations=3).generations["generation"].unique()) == 3
+
+
 @pytest.mark.slow
 def test_resume_after_kill_9_is_bit_identical(tmp_path):
     """A real process killed with SIGKILL mid-run, then the same command again, writes the
