@@ -9,6 +9,8 @@ defaults:
   - sensors: thesis
   - controller: thesis
   - _self_
+  - scenario: thesis    # after _self_: a scenario may set any key above (n_robots, prey_mass,
+                        # arena, prey); the command line still overrides it
 
 prey_mass: 3.0        # kg; thesis Table 4.1: {3, 4.5}
 recruit: true         # thesis section 3.3; accepts on/off/true/false

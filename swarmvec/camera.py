@@ -1,7 +1,10 @@
 """The omni-directional camera (thesis 2.2.3, Table 4.2): at the robot's centre, range
 1 m; it sees the prey, the nest and robots whose LED is on, with colour, noisy
 distance (multiplicative, eq. 2.1) and noisy bearing; an object is seen when its
-noisy distance falls in range (thesis: "after adding noise to the distance").
+noisy distance falls in range (thesis: "after adding noise to the distance") and no
+static obstacle (geometry.py) cuts the line of sight to it: to the nearest point of the
+prey's or the nest's rim (on the line to its centre), to a robot's LED (its centre). Not
+in the thesis (its arena has no obstacles); robots and the prey occlude nothing, as there.
 
 `look` fills a feature vector (indices CF_*) that event derivation reads. Each object's
 distance and bearing noise are the two halves of one normal pair: draw k of the camera
@@ -12,7 +15,7 @@ from numba import njit
 
 from .neighbours import others
 from .rng import STREAM_CAM, normal_pair
-from .world import wrap
+from .world import sight_blocked, wrap
 
 # LED colours (thesis 3.3); OFF robots are invisible to cameras
 LED_OFF, LED_WHITE, LED_PURPLE, LED_RECRUITER, LED_FLAGGED = 0, 1, 2, 3, 4
@@ -64,8 +67,9 @@ def look_nb(out, i, key, step, x, y, phi, led, nb, n_nb, w, nest_x, nest_y, nest
     d = (np.sqrt(dx * dx + dy * dy) - w.prey_r)
     if d - N_SIGMA_CULL * d_sigma * abs(d) <= cam_range:     # draw noise only when it can matter
         n_d, n_b = normal_pair(key, step, STREAM_CAM, 0)
+        d0 = d
         d = d * (1.0 + d_sigma * n_d)
-        if d <= cam_range:
+        if d <= cam_range and not sight_blocked(w, xi, yi, w.prey_x, w.prey_y, d0):
             out[CF_PREY_SEEN] = 1.0
             out[CF_PREY_D] = max(d, 0.0)
             out[CF_PREY_B] = wrap(np.arctan2(dy, dx) - ph + b_sigma * n_b)
@@ -75,8 +79,9 @@ def look_nb(out, i, key, step, x, y, phi, led, nb, n_nb, w, nest_x, nest_y, nest
     d = (np.sqrt(dx * dx + dy * dy) - nest_r)
     if d - N_SIGMA_CULL * d_sigma * abs(d) <= cam_range:
         n_d, n_b = normal_pair(key, step, STREAM_CAM, 1)
+        d0 = d
         d = d * (1.0 + d_sigma * n_d)
-        if d <= cam_range:
+        if d <= cam_range and not sight_blocked(w, xi, yi, nest_x, nest_y, d0):
             out[CF_NEST_SEEN] = 1.0
             out[CF_NEST_D] = max(d, 0.0)
             out[CF_NEST_B] = wrap(np.arctan2(dy, dx) - ph + b_sigma * n_b)
@@ -93,8 +98,9 @@ def look_nb(out, i, key, step, x, y, phi, led, nb, n_nb, w, nest_x, nest_y, nest
         if abs(dx) > reach or abs(dy) > reach:
             continue
         n_d, n_b = normal_pair(key, step, STREAM_CAM, 2 + j)
-        d = np.sqrt(dx * dx + dy * dy) * (1.0 + d_sigma * n_d)
-        if d > cam_range:
+        d0 = np.sqrt(dx * dx + dy * dy)
+        d = d0 * (1.0 + d_sigma * n_d)
+        if d > cam_range or sight_blocked(w, xi, yi, x[j], y[j], d0):
             continue
         lead = (c == LED_WHITE or c == LED_RECRUITER or c == LED_FLAGGED) and d < lead_d
         spot = out[CF_PREY_SEEN] > 0.0 and d < free_dist

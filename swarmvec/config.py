@@ -60,6 +60,9 @@ from .schema import RUN_KEYS
 schema.register()
 
 GRAMMAR_URL = "https://hydra.cc/docs/advanced/override_grammar/basic/"
+# Hydra's list of extra config directories (a user's own scenarios, docs/scenarios.md);
+# `--config-dir DIR` on the command line is turned into it (sweep.py)
+SEARCHPATH = "hydra.searchpath"
 # always grid columns, in this order, whether swept or not (docs/outputs.md)
 ALWAYS_COLUMNS = ("prey_mass", "recruit", "n_robots")
 
@@ -171,6 +174,11 @@ def _axes(parser, overrides: list[str], multirun: bool) -> tuple[dict[str, list[
         ov = _parse(parser, text)
         key = ov.get_key_element()
         name = ov.key_or_group
+        if name == SEARCHPATH:       # user config directories: every point composes with them
+            if ov.is_sweep_override():
+                raise ConfigError(f"{text}: {SEARCHPATH} takes one list of directories")
+            axes[key] = [text]
+            continue
         if ov.is_hydra_override() or name.startswith("hydra/"):
             if multirun:        # Hydra's own settings (launcher, sweep dir): Hydra checks them
                 continue
@@ -218,7 +226,10 @@ class _GridComposer:
         return ov
 
     def _is_group(self, ov) -> bool:
-        # as hydra._internal.defaults_list.Overrides decides what the defaults list takes
+        # as hydra._internal.defaults_list.Overrides decides what the defaults list takes;
+        # the search path too belongs to the defaults-list step (it says where groups are)
+        if ov.key_or_group == SEARCHPATH:
+            return True
         return self.repo.group_exists(ov.key_or_group) and not isinstance(ov.value(), dict)
 
     def __call__(self, combo: list[str]) -> dict:
@@ -365,6 +376,8 @@ def _type_words(tp) -> str:
     if origin is typing.Union and len(args) == 1:
         return _type_words(args[0]) + " or null"
     if origin in (list, typing.List):
+        if args and args[0] is typing.Any:       # scenario rows (schema.Scenario)
+            return "a list of rows of numbers like [[5.0, 8.0, 0.4]]"
         return "a list of numbers like [1.0, 7.0]"
     if isinstance(tp, type) and issubclass(tp, Enum):
         return "one of " + ", ".join(m.name for m in tp)

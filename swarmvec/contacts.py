@@ -2,7 +2,11 @@
 
 Bodies are discs: robots 0..n-1 and the prey (index n) of one trial, with positions
 `px, py`, velocities `vx, vy`, radii `rad`, inverse masses `inv_m` and restitutions
-`rest` (all shape (n+1,)). Walls are the box [0, W] x [0, H], of infinite mass.
+`rest` (all shape (n+1,)). Walls are the box [0, W] x [0, H], of infinite mass; the
+scenario's obstacles (segments seg[:n_seg], discs disc[:n_disc], geometry.py) are static
+bodies too, each contact with one treated exactly as a wall contact (the same
+speculative target, impact rule, restitution min(e_body, e_wall) and solver passes),
+along the normal from the body's centre to the obstacle's nearest point.
 
 The thesis's engine (2.2.5) applies eq. 2.8 at predicted positions five times and then
 eq. 2.7 once. Applied literally, a pusher that the passes stop against a free prey is
@@ -51,6 +55,7 @@ onto constraints that zero velocity satisfies.
 import numpy as np
 from numba import njit
 
+from .geometry import closest_on_segment
 from .neighbours import full
 
 # a pass whose every velocity change is below this (m/s) has settled the contacts: further
@@ -58,9 +63,15 @@ from .neighbours import full
 SETTLED = 1e-9
 
 
+# contacts a body can have with obstacles at once (a box's corner and two pillars; a
+# contact beyond is dropped, as any beyond the scratch's capacity)
+MAX_OBSTACLE_CONTACTS = 6
+
+
 @njit(cache=True)
-def scratch(n_robots):
-    """Contact scratch arrays for a trial of n_robots robots (and its prey): body a, body
+def scratch(n_robots, n_obstacles=0):
+    """Contact scratch arrays for a trial of n_robots robots (and its prey) among
+    n_obstacles obstacles (segments and discs): body a, body
     b (-1: a wall), normal (a to b), effective mass, target v_n, accumulated impulse,
     restitution of an impact (0: none) and the impact's normal.
     Every robot pair fits up to 33 robots. Beyond, room for 16 pairs per robot: the pair
@@ -68,7 +79,7 @@ def scratch(n_robots):
     body) apart, and a disc has at most 6 such neighbours of its size unless bodies cross
     a good part of their radius in one step."""
     pairs = n_robots * (n_robots - 1) // 2 if n_robots <= 33 else 16 * n_robots
-    cap = pairs + 3 * n_robots + 2
+    cap = pairs + 3 * n_robots + 2 + (n_robots + 1) * min(n_obstacles, MAX_OBSTACLE_CONTACTS)
     return (np.empty(cap, np.int64), np.empty(cap, np.int64), np.empty(cap), np.empty(cap),
             np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap), np.empty(cap),
             np.empty(cap), np.zeros(max(n_robots, 1), np.bool_), np.zeros(max(n_robots, 1)))
@@ -84,14 +95,15 @@ def _target(gap, dt, slop, beta):
 
 @njit(cache=True)
 def _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wall_e, dt,
-            slop, beta, v_bounce, cs):
+            slop, beta, v_bounce, cs, seg, n_seg, disc, n_disc):
     """Fill the contact scratch `cs` for this step; returns the number of contacts.
 
     Order (fixed, so a trial's result does not depend on how its pairs were found):
-    for each robot a, its neighbours above it ascending, then the prey, then its walls;
-    the prey's walls last. A pair is kept when it could touch this step: its gap is
-    under 5 % of r_A + r_B plus twice the fastest body's travel in a step (a wall: under
-    5 % of r plus one travel); the others cannot push each other."""
+    for each robot a, its neighbours above it ascending, then the prey, then its walls,
+    then its obstacles (segments, then discs); the prey's walls and obstacles last. A pair
+    is kept when it could touch this step: its gap is under 5 % of r_A + r_B plus twice the
+    fastest body's travel in a step (a wall or an obstacle: under 5 % of r plus one travel);
+    the others cannot push each other."""
     ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs
     m = 0
     prey = n_robots
@@ -176,12 +188,66 @@ def _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, 
             cix[m] = cnx[m]
             ciy[m] = cny[m]
             m += 1
+        # obstacles: the normal from the centre to the nearest point; an impact, as between
+        # two bodies, along the normal at the predicted position (thesis 2.2.5)
+        for k in range(n_seg + n_disc):
+            cx = px[a] + vx[a] * dt                   # the predicted centre
+            cy = py[a] + vy[a] * dt
+            if k < n_seg:
+                x0, y0, x1, y1 = seg[k, 0], seg[k, 1], seg[k, 2], seg[k, 3]
+                qx, qy = closest_on_segment(px[a], py[a], x0, y0, x1, y1)
+                fx, fy = closest_on_segment(cx, cy, x0, y0, x1, y1)
+                ro = 0.0
+            else:
+                qx = fx = disc[k - n_seg, 0]
+                qy = fy = disc[k - n_seg, 1]
+                ro = disc[k - n_seg, 2]
+            dx = qx - px[a]
+            dy = qy - py[a]
+            d2 = dx * dx + dy * dy
+            reach = 1.05 * r + ro + 0.5 * travel
+            if d2 >= reach * reach or d2 == 0.0 or m >= ca.shape[0]:
+                continue
+            d = np.sqrt(d2)
+            fx -= cx
+            fy -= cy
+            m = _static(m, a, n_robots, dx / d, dy / d, d - r - ro, fx, fy, r + ro, vx[a], vy[a],
+                        inv_m[a], e, dt, slop, beta, v_bounce, cs)
     return m
+
+
+@njit(cache=True, inline="always")
+def _static(m, a, n_robots, nx, ny, gap, fx, fy, reach, vxa, vya, inv_ma, e, dt, slop, beta,
+            v_bounce, cs):
+    """Write contact m of body a with a static obstacle: normal n from a to it, gap (m), and
+    (fx, fy) from a's predicted centre to the obstacle's nearest point, an impact when
+    shorter than `reach` (r, plus a disc's radius). Returns m + 1."""
+    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs
+    ca[m] = a
+    cb[m] = -1
+    if a < n_robots:
+        grip[a] = True
+    cnx[m] = nx
+    cny[m] = ny
+    ck[m] = 1.0 / inv_ma
+    ct[m] = _target(gap, dt, slop, beta)
+    cacc[m] = 0.0
+    # an impact: overlapping at the predicted position, approaching faster than v_bounce
+    ce[m] = 0.0
+    f2 = fx * fx + fy * fy
+    if f2 < reach * reach and f2 > 0.0:
+        f = np.sqrt(f2)
+        cix[m] = fx / f
+        ciy[m] = fy / f
+        if -(vxa * cix[m] + vya * ciy[m]) < -v_bounce:
+            ce[m] = e
+    return m + 1
 
 
 @njit(cache=True)
 def solve(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wall_e, iters,
-          dt, friction_budget, slop, beta, v_bounce, hx, hy, grip_budget, cs):
+          dt, friction_budget, slop, beta, v_bounce, hx, hy, grip_budget, cs, seg, n_seg, disc,
+          n_disc):
     """Velocities of robots 0..n_robots-1 and the prey (index n_robots) after this step's
     contacts, the prey's floor friction and the robots' wheel grip, in place on vx, vy
     (see the module doc).
@@ -191,14 +257,15 @@ def solve(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wa
     (1/step) and v_bounce (m/s): position-error tolerance, its correction rate, and the
     impact speed from which contacts rebound; hx, hy: (n_robots,) the robots' headings as
     unit vectors; grip_budget: mu_w m g dt (N s), the most sideways impulse a robot's wheels
-    take this step (0: no grip); cs: `scratch(n_robots)`.
+    take this step (0: no grip); cs: `scratch(n_robots, n_seg + n_disc)`; seg[:n_seg],
+    disc[:n_disc]: the obstacles (geometry.py).
     Returns the number of contact passes made."""
     ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs
     for i in range(n_robots):      # robots sliding sideways are gripped, touching or not
         grip[i] = grip_budget > 0.0 and -vx[i] * hy[i] + vy[i] * hx[i] != 0.0
         glat[i] = 0.0
     m = _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wall_e, dt,
-                slop, beta, v_bounce, cs)
+                slop, beta, v_bounce, cs, seg, n_seg, disc, n_disc)
     # impacts: eq. 2.8 once per impacting pair, in order
     for c in range(m):
         if ce[c] > 0.0:
@@ -282,14 +349,18 @@ def solve(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wa
 
 @njit(cache=True)
 def solve_all(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, iters, dt,
-              friction_budget, slop, beta, v_bounce, hx, hy, grip_budget):
-    """`solve` over all pairs of n_bodies bodies, the last one the prey (tests, tools)."""
+              friction_budget, slop, beta, v_bounce, hx, hy, grip_budget, seg=None, disc=None):
+    """`solve` over all pairs of n_bodies bodies, the last one the prey (tests, tools),
+    among the obstacles seg (k, 4) and disc (l, 3) (None: none)."""
     n = n_bodies - 1
     nb = np.empty((max(n, 1), max(n - 1, 1)), np.int64)
     cnt = np.zeros(max(n, 1), np.int64)
     full(n, nb, cnt)
+    sg = np.zeros((0, 4)) if seg is None else seg
+    dc = np.zeros((0, 3)) if disc is None else disc
     return solve(px, py, vx, vy, rad, inv_m, rest, n, nb, cnt, width, height, wall_e, iters, dt,
-                 friction_budget, slop, beta, v_bounce, hx, hy, grip_budget, scratch(n))
+                 friction_budget, slop, beta, v_bounce, hx, hy, grip_budget,
+                 scratch(n, sg.shape[0] + dc.shape[0]), sg, sg.shape[0], dc, dc.shape[0])
 
 
 @njit(cache=True)

@@ -90,6 +90,7 @@ def scratch(prm, n_robots: int) -> Scratch:
     params.Params `prm`."""
     pts = prm.point
     use_grid = bool((pts["sim"]["grid_min_robots"] <= n_robots).any())
+    n_obst = int((pts["scenario"]["n_seg"] + pts["scenario"]["n_disc"]).max())
     n_cells = max(neighbours.cells(float(p["arena"]["width_m"]), float(p["arena"]["height_m"]),
                                    interaction_radius(p)) for p in pts)
     n = max(n_robots, 1)
@@ -99,7 +100,7 @@ def scratch(prm, n_robots: int) -> Scratch:
                    nb=i(n, neighbours.width(n, use_grid)), nb_cnt=i(n), cell_start=i(n_cells + 1),
                    cell_items=i(n), cell_of=i(n), u_l=f(n), u_r=f(n), bx=f(n + 1), by=f(n + 1),
                    bvx=f(n + 1), bvy=f(n + 1), brad=f(n + 1), binv=f(n + 1), brest=f(n + 1),
-                   prey=f(4), hx=f(n), hy=f(n), contacts=contacts.scratch(n),
+                   prey=f(4), hx=f(n), hy=f(n), contacts=contacts.scratch(n, n_obst),
                    keys=np.zeros(n, np.uint64))
 
 
@@ -243,6 +244,8 @@ def _trial(t, prm, st, rec, point, seeds, step_limit, sc, prof):
     gap = st.wall_gap_m[t]
     dev = st.line_dev_m[t]
     line = metrics.start_line(p)
+    seg = p.scenario.seg          # the obstacles (geometry.py)
+    disc = p.scenario.disc
     first_seen = st.first_seen_step[t]
     end = metrics.RUNNING
 
@@ -255,8 +258,9 @@ def _trial(t, prm, st, rec, point, seeds, step_limit, sc, prof):
         c = _start(prof, t, ph)
         neighbours.update(nl, x, y, n, p)
         c = _tick(prof, t, ph, 0, c)
-        sensors.sense(s, n, keys, x, y, phi, led, World(p.arena.width_m, p.arena.height_m, prey[0], prey[1],
-                                                       p.prey.radius_m), nb, nb_cnt, p, rd)
+        w = World(p.arena.width_m, p.arena.height_m, prey[0], prey[1], p.prey.radius_m, seg,
+                  p.scenario.n_seg, disc, p.scenario.n_disc)
+        sensors.sense(s, n, keys, x, y, phi, led, w, nb, nb_cnt, p, rd)
         c = _tick(prof, t, ph, 1, c)
         if fsm.decide(s, n, keys, rb, rd, tb, p, occupancy, entries) and first_seen < 0:
             first_seen = s

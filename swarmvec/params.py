@@ -21,6 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from . import geometry as G
 from . import schema
 
 _DEG = math.pi / 180.0
@@ -65,7 +66,9 @@ def _generate(cls, prefix: str, fields: list[Field]) -> list[tuple]:
         tp = hints[f.name]
         path = prefix + f.name
         if dataclasses.is_dataclass(tp):
-            out.append((f.name, _generate(tp, path + ".", fields)))
+            sub = _generate(tp, path + ".", fields)
+            if sub:                            # (scenario: its record is geometry.DTYPE)
+                out.append((f.name, sub))
             continue
         kind = _leaf_type(tp)
         if kind is None or not prefix:         # top-level keys reach records through DERIVED
@@ -92,7 +95,8 @@ def _generate(cls, prefix: str, fields: list[Field]) -> list[tuple]:
 
 
 FIELDS: list[Field] = []
-POINT = np.dtype(_generate(schema.Config, "", FIELDS))
+# the scenario's obstacles as fixed-size padded arrays (geometry.py), not one field per key
+POINT = np.dtype(_generate(schema.Config, "", FIELDS) + [("scenario", G.DTYPE)])
 # config paths of every number validate() checks, with their schema metadata
 _NUMBERS = []
 
@@ -194,6 +198,10 @@ def validate(cfg: dict) -> None:
     rec = _number(cfg, "record_every_s") / _number(cfg, "sim.dt_s")
     if rec < 1 - 1e-9:
         raise ParamError(f"record_every_s={get(cfg, 'record_every_s')}: must be >= sim.dt_s")
+    try:
+        G.check(cfg)
+    except G.GeometryError as e:
+        raise ParamError(str(e)) from None
 
 
 def _interval(cfg: dict, path: str) -> tuple[float, float]:
@@ -226,6 +234,7 @@ def build_point(cfg: dict) -> np.record:
     _put(rec, "sim.record_every", max(1, int(round(every))))
     _put(rec, "prey.mass_kg", prey_mass)
     _put(rec, "robot.sideways", SIDEWAYS_MODELS.index(_choice(cfg, "robot.sideways", SIDEWAYS_MODELS)))
+    G.pack(cfg, rec["scenario"])
     for f in FIELDS:
         v = column(rec, f.record)
         assert np.isfinite(v), f"{f.record} is filled with a finite value"

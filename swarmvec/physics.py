@@ -14,7 +14,7 @@ next step; the sideways slip ends with the step, as if its wheels damped it at o
 `grip` gives the wheels sideways Coulomb friction in the solve instead (contacts.py).
 
 Positions are clamped to the arena afterwards: a guard only, the wall contacts keep
-bodies inside to within the contact slop.
+bodies inside to within the contact slop (and the obstacle contacts out of obstacles).
 """
 import numpy as np
 from numba import njit
@@ -32,7 +32,8 @@ def step(x, y, phi, speed, lat, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, hx, hy
 
     bx, by, bvx, bvy: (n+1,) and hx, hy: (n,) scratch; brad, binv, brest: (n+1,) radius, inverse mass and
     restitution of each body (the prey last); nb, nb_cnt: neighbour lists (neighbours.py);
-    cs: contact scratch (contacts.scratch(n)); p: the grid point's params.POINT record.
+    cs: contact scratch (contacts.scratch(n, number of obstacles)); p: the grid point's
+    params.POINT record (its `scenario` holds the obstacles, geometry.py).
     """
     dt = p.sim.dt_s
     rr = p.robot.radius_m
@@ -64,7 +65,7 @@ def step(x, y, phi, speed, lat, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, hx, hy
     solve(bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, width, height, p.arena.wall_restitution,
           p.sim.contact_iterations, dt, p.prey.friction_coeff * p.prey.mass_kg * p.sim.gravity_mps2 * dt,
           p.sim.contact_slop_m, p.sim.contact_bias, p.sim.restitution_threshold_mps, hx, hy,
-          grip_budget, cs)
+          grip_budget, cs, p.scenario.seg, p.scenario.n_seg, p.scenario.disc, p.scenario.n_disc)
     # positions with the velocities the solve left (eq. 2.6c-g); a robot keeps the speed along
     # its heading (which its motors see next step) and, with grip, its sideways slide
     for i in range(n + 1):

@@ -240,6 +240,22 @@ class Controller:
     recruitment: Recruitment = field(default_factory=Recruitment)
 
 
+# scenario: the world's static obstacles (geometry.py), set by a conf/scenario/ option
+
+# The rows are typed List[Any] (OmegaConf rejects the int 5 in a List[List[float]]);
+# geometry.shapes checks each row's length, numbers and ranges, naming the row.
+
+@dataclass
+class Scenario:
+    name: str = MISSING                          # the option's name, as in the results' columns
+    # each [x0, y0, x1, y1] (m): a wall segment
+    segments: List[Any] = field(default_factory=list)
+    # each [x_lo, y_lo, x_hi, y_hi] (m): an axis-aligned box (four segments)
+    boxes: List[Any] = field(default_factory=list)
+    # each [x, y, radius] (m): a pillar
+    discs: List[Any] = field(default_factory=list)
+
+
 @dataclass
 class Config:
     prey_mass: float = num("kg", **POSITIVE)
@@ -257,6 +273,7 @@ class Config:
     prey: Prey = field(default_factory=Prey)
     sensors: Sensors = field(default_factory=Sensors)
     controller: Controller = field(default_factory=Controller)
+    scenario: Scenario = field(default_factory=Scenario)
 
 
 # settings of a whole run, not of a grid point: never swept, not grid columns

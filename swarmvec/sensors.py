@@ -126,7 +126,7 @@ def ir_distance_nb(i, sensor_angle, n_rays, opening, x, y, phi, nb, n_nb, robot_
     a0 = phi[i] + sensor_angle
     sx = x[i] + robot_r * np.cos(a0)
     sy = y[i] + robot_r * np.sin(a0)
-    walls, prey = W.near(w, sx, sy, range_m)
+    walls, prey, obst = W.near(w, sx, sy, range_m)
     lim2 = (range_m + robot_r + W.NEAR_EPS_M) ** 2
     robots = False
     for jj in range(n_nb):
@@ -134,14 +134,14 @@ def ir_distance_nb(i, sensor_angle, n_rays, opening, x, y, phi, nb, n_nb, robot_
         if (x[j] - sx) ** 2 + (y[j] - sy) ** 2 < lim2:
             robots = True
             break
-    if not (walls or prey or robots):
+    if not (walls or prey or obst or robots):
         return INF
     best = INF
     for k in range(n_rays):
         a = a0 + opening * (k / (n_rays - 1) - 0.5) if n_rays > 1 else a0
         dx = np.cos(a)
         dy = np.sin(a)
-        d = W.ray_among(w, walls, prey, sx, sy, dx, dy)
+        d = W.ray_among(w, walls, prey, obst, sx, sy, dx, dy)
         if robots:
             for jj in range(n_nb):
                 j = nb[jj]
@@ -156,7 +156,7 @@ def ir_distance_nb(i, sensor_angle, n_rays, opening, x, y, phi, nb, n_nb, robot_
 @njit(cache=True)
 def bumpers(i, n_bump, span, size, x, y, phi, n_robots, robot_r, w):
     """Bit k set when bumper k (a size x size square on the front rim at angle
-    -span..span) touches a wall, the prey or another robot."""
+    -span..span) touches a wall, the prey, an obstacle or another robot."""
     nb = others(i, n_robots)
     return bumpers_nb(i, n_bump, span, size, x, y, phi, nb, nb.shape[0], robot_r, w)
 
@@ -166,7 +166,7 @@ def bumpers_nb(i, n_bump, span, size, x, y, phi, nb, n_nb, robot_r, w):
     """bumpers over the robots nb[:n_nb] only. The squares lie within robot_r + 1.5 size of
     the centre: shapes farther than that are left out (a cull, not an approximation)."""
     reach = robot_r + 1.5 * size
-    walls, prey = W.near(w, x[i], y[i], reach)
+    walls, prey, obst = W.near(w, x[i], y[i], reach)
     lim2 = (reach + robot_r + W.NEAR_EPS_M) ** 2
     robots = False
     for jj in range(n_nb):
@@ -174,7 +174,7 @@ def bumpers_nb(i, n_bump, span, size, x, y, phi, nb, n_nb, robot_r, w):
         if (x[j] - x[i]) ** 2 + (y[j] - y[i]) ** 2 < lim2:
             robots = True
             break
-    if not (walls or prey or robots):
+    if not (walls or prey or obst or robots):
         return 0
     mask = 0
     half = 0.5 * size
@@ -184,7 +184,7 @@ def bumpers_nb(i, n_bump, span, size, x, y, phi, nb, n_nb, robot_r, w):
         uy = np.sin(a)
         sx = x[i] + (robot_r + half) * ux
         sy = y[i] + (robot_r + half) * uy
-        hit = W.square_hits_among(w, walls, prey, sx, sy, ux, uy, half)
+        hit = W.square_hits_among(w, walls, prey, obst, sx, sy, ux, uy, half)
         jj = 0
         while robots and not hit and jj < n_nb:
             j = nb[jj]
@@ -198,7 +198,8 @@ def bumpers_nb(i, n_bump, span, size, x, y, phi, nb, n_nb, robot_r, w):
 
 @njit(cache=True)
 def clearance_nb(i, x, y, nb, n_nb, robot_r, w):
-    """Smallest gap (m) between robot i's rim and a wall, the prey or another robot.
+    """Smallest gap (m) between robot i's rim and a wall, the prey, an obstacle or another
+    robot.
 
     A sensor that reaches no farther than this beyond the rim cannot see anything, so
     the sense stage skips its exact (and costlier) geometry: a cull, not an approximation."""

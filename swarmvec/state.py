@@ -11,6 +11,7 @@ import numpy as np
 from numba import njit
 
 from . import fsm as F
+from . import geometry as G
 from . import params as P
 from .rng import STREAM_INIT, robot_key, uniform
 from .views import INTERNAL
@@ -139,10 +140,12 @@ def allocate_records(n_trials: int, n_rec: int, n_robots: int, robots: bool) -> 
 @njit(cache=True)
 def _place(t, seed, n, p, x, y, phi):
     """Start poses of trial t (point record p): uniform in the start box without overlap
-    with each other or the prey (rejection), heading uniform in [-h, h] (thesis Table 4.1).
+    with each other, the prey or an obstacle (rejection), heading uniform in [-h, h]
+    (thesis Table 4.1).
     Returns False if they do not fit."""
     r = p.robot.radius_m
     a = p.arena
+    o = p.scenario
     for i in range(n):
         key = robot_key(seed, i)
         placed = False
@@ -151,6 +154,7 @@ def _place(t, seed, n, p, x, y, phi):
             cy = a.start_y_lo_m + (a.start_y_hi_m - a.start_y_lo_m) * uniform(key, attempt, STREAM_INIT, 1)
             # clear of the prey too (a prey moved over the start box)
             ok = (cx - p.prey.x_m) ** 2 + (cy - p.prey.y_m) ** 2 >= (p.prey.radius_m + r) ** 2
+            ok = ok and G.gap(o.seg, o.n_seg, o.disc, o.n_disc, cx, cy, r) >= 0.0  # and obstacles
             for j in range(i):
                 if (cx - x[t, j]) ** 2 + (cy - y[t, j]) ** 2 < (2.0 * r) ** 2:
                     ok = False
@@ -177,8 +181,8 @@ def initial(points: np.ndarray, point: np.ndarray, seeds: np.ndarray, n_active: 
         n = int(n_active[t])
         if not _place(t, np.uint64(seeds[t]), n, p, st.x, st.y, st.phi):
             raise P.ParamError(f"n_robots={n}: that many robots of radius {p['robot']['radius_m']} m do "
-                               f"not fit without overlap (with each other and the prey) in the "
-                               f"start box arena.start_x_m x arena.start_y_m")
+                               f"not fit without overlap (with each other, the prey and the "
+                               f"obstacles) in the start box arena.start_x_m x arena.start_y_m")
         st.prey_x[t] = p["prey"]["x_m"]
         st.prey_y[t] = p["prey"]["y_m"]
     st.x_est[:] = st.x

@@ -64,7 +64,7 @@ def help_text() -> str:
     cfg = compose_one([])
     types = dict(keys_help())
     lines = [
-        f"usage: {PROG} [KEY=VALUE | KEY=A,B,... ...] [-m] [--cfg] [-h]",
+        f"usage: {PROG} [KEY=VALUE | KEY=A,B,... ...] [--config-dir DIR] [-m] [--cfg] [-h]",
         "",
         "Runs every trial of every grid point in one engine batch, writes trials.parquet,",
         "trajectories.parquet, manifest.json and config.yaml to out/, and prints the",
@@ -78,13 +78,15 @@ def help_text() -> str:
         lines.append(f"  {key + '=' + default:<30} {what} [{types[key]}]")
     lines += [
         "",
-        "config groups: arena, robot, prey, sensors, controller (option: thesis). Every other",
-        "parameter is set by its path, e.g. robot.motor.gear_ratio=25 or",
+        "config groups: arena, robot, prey, sensors, controller (option: thesis); scenario",
+        "(thesis, obstacles, large; your own with --config-dir DIR holding scenario/NAME.yaml).",
+        "Every other parameter is set by its path, e.g. robot.motor.gear_ratio=25 or",
         f"sensors.ir.noise_sigma=0,0.05,0.1; list them all with: {PROG} --cfg",
         "",
         "options:",
         "  -h, --help        this text",
         "  --cfg             print the composed config of each grid point and exit",
+        "  --config-dir DIR  also look for config groups (e.g. DIR/scenario/*.yaml) in DIR",
         "  -m, --multirun    hand the grid to Hydra's sweeper/launcher: one job (one batch)",
         "                    per grid point, each writing to its Hydra job directory",
         "                    (with out=DIR: DIR/0, DIR/1, ...)",
@@ -107,6 +109,7 @@ def help_text() -> str:
         f"  {PROG} prey_mass=3,4.5 recruit=on,off",
         f"  {PROG} prey_mass=3 recruit=off trials=200 seed=7 out=results/my-run",
         f"  {PROG} n_robots=range(3,8) trials=20 quiet=true",
+        f"  {PROG} scenario=thesis,obstacles prey_mass=3",
         "then: python -m swarmvec.plots OUT; python -m swarmvec.replay OUT --trial 0 (record=robots)",
     ]
     return "\n".join(lines)
@@ -194,6 +197,9 @@ def _main(argv: list[str], state: dict) -> int:
         return _multirun(argv)
     show_cfg = "--cfg" in argv
     argv = [a for a in argv if a != "--cfg"]
+    argv, err = config_dirs(argv)
+    if err:
+        return fail(err)
     flags = [a for a in argv if a.startswith("-")]
     if flags:
         return fail(f"{flags[0]}: unknown option; options are -h/--help, --cfg, -m/--multirun "
@@ -246,6 +252,35 @@ def _main(argv: list[str], state: dict) -> int:
                     f"line; SWARMVEC_DEBUG=1 shows the traceback)", EXIT_BUG)
     state["result"] = res
     return _print(lambda: _report(res))
+
+
+def config_dirs(argv: list[str]) -> tuple[list[str], str | None]:
+    """argv with `--config-dir DIR` / `-cd DIR` / `--config-dir=DIR` turned into the
+    override hydra.searchpath=[file://DIR] (a user's own config groups and options, e.g.
+    scenarios; Hydra's own flag, which -m hands to Hydra as it is). Returns (argv, error)."""
+    out, dirs, i = [], [], 0
+    while i < len(argv):
+        a = argv[i]
+        if a in ("--config-dir", "-cd"):
+            if i + 1 >= len(argv):
+                return argv, f"{a}: needs a directory"
+            dirs.append(argv[i + 1])
+            i += 2
+            continue
+        if a.startswith("--config-dir="):
+            dirs.append(a.partition("=")[2])
+        else:
+            out.append(a)
+        i += 1
+    if not dirs:
+        return out, None
+    if any(o.startswith("hydra.searchpath=") for o in out):
+        return argv, "--config-dir and hydra.searchpath=: give the directories one way"
+    for d in dirs:
+        if not os.path.isdir(os.path.expanduser(d)):
+            return argv, f"--config-dir {d}: no such directory"
+    paths = ",".join(_quoted("file://" + os.path.abspath(os.path.expanduser(d))) for d in dirs)
+    return out + [f"hydra.searchpath=[{paths}]"], None
 
 
 def _report(res) -> str:
@@ -303,8 +338,12 @@ def _multirun(argv: list[str]) -> int:
             flags.append(a)
         else:
             overrides.append(a)
+    search, err = config_dirs([f for f in flags if f not in ("-m", "--multirun")])
+    if err:
+        return fail(err)
+    search = [a for a in search if a.startswith("hydra.searchpath=")]
     try:       # the same one-line errors as without -m, before Hydra starts any job
-        plan = plan_of(overrides, multirun=True)
+        plan = plan_of(overrides + search, multirun=True)
     except ConfigError as e:
         return fail(str(e))
     out = plan.run.get("out")

@@ -7,7 +7,8 @@ itself, not from swarmvec's phys vector):
     are frictionless (shape friction 0), as swarmvec's are, with restitution
     min(e_a, e_b) (eq. 2.8; Chipmunk's own rule would be the product) set per contact;
   * the arena's walls are static segments (extended past the corners so that a disc in a
-    corner meets two flat walls, not a segment's end cap);
+    corner meets two flat walls, not a segment's end cap); a scenario's obstacles are static
+    segments (a box: its four sides) and static circles, with the walls' restitution;
   * the prey's Coulomb floor friction is the standard top-down construction: a PivotJoint
     to the static body with max_bias = 0 (a pure velocity constraint: it never pulls the
     prey back) and max_force = mu m g, so the solver applies at most mu m g dt of friction
@@ -84,6 +85,8 @@ def run(world: World, iterations: int = ITERATIONS) -> Trajectory:
         seg.elasticity, seg.friction = e_wall, 0.0
         space.add(seg)
 
+    _obstacles(space, cfg, e_wall)
+
     prey = pymunk.Body(m_p, 0.5 * m_p * pr * pr)
     prey.position = world.prey[:2]
     prey.velocity = world.prey[2:]
@@ -151,6 +154,21 @@ def run(world: World, iterations: int = ITERATIONS) -> Trajectory:
                 tr.rob_speed[k, i] = b.velocity.x * math.cos(b.angle) + b.velocity.y * math.sin(b.angle)
                 tr.rob_phi[k, i] = b.angle + b.angular_velocity * dt
     return tr
+
+
+def _obstacles(space, cfg: dict, e_wall: float) -> None:
+    """The scenario's static obstacles (cfg["scenario"]): segments and the four sides of each
+    box as static Segments of radius 0, pillars as static Circles; frictionless, with the
+    walls' restitution (contacts take min(e, e_body), as swarmvec's)."""
+    sc = cfg.get("scenario") or {}
+    segs = [tuple(s) for s in sc.get("segments") or []]
+    for x0, y0, x1, y1 in sc.get("boxes") or []:
+        segs += [(x0, y0, x1, y0), (x1, y0, x1, y1), (x1, y1, x0, y1), (x0, y1, x0, y0)]
+    shapes = [pymunk.Segment(space.static_body, (x0, y0), (x1, y1), 0.0) for x0, y0, x1, y1 in segs]
+    shapes += [pymunk.Circle(space.static_body, r, offset=(x, y)) for x, y, r in sc.get("discs") or []]
+    for sh in shapes:
+        sh.elasticity, sh.friction = e_wall, 0.0
+        space.add(sh)
 
 
 def _drive(robot, mass, dt, motor, keep_sideways: bool):

@@ -1,0 +1,192 @@
+"""Scenarios as a config group (conf/scenario/): the thesis scenario's results pinned bit
+for bit, the shipped scenarios composed and run, a scenario swept like any key, a user's
+own scenario from a directory of theirs, and bad scenarios rejected in one line."""
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import swarmvec
+from swarmvec import config, geometry
+from swarmvec import params as P
+from swarmvec import sweep as sweep_cli
+from swarmvec.errors import ConfigError
+
+# SHA-256 of the trials and trajectories tables of PIN_RUN, computed at bd77477 (the engine
+# before obstacles existed) and unchanged since: the thesis scenario's physics, sensors and
+# controller give the same bits with the geometry layer in place. A deliberate change of
+# the thesis physics must update these (and say so in its commit).
+PIN_RUN = ["prey_mass=3,4.5", "recruit=on,off", "sim.max_steps=6000", "n_robots=5,8"]
+PIN = {"trials": "a638e9d13af8c570aee6f505195aba3d682e17be8d02711a03602ea0e7cb0013",
+       "trajectories": "c913d9b4cd05045df5c996b28b17ba1de5ce87598ad9bca6659c6afd85249f47"}
+
+
+def _digest_module():
+    """experiments/digest.py (the digest the engine's changes are checked with)."""
+    path = Path(__file__).resolve().parents[1] / "experiments" / "digest.py"
+    spec = importlib.util.spec_from_file_location("swarmvec_digest", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+frame_digest = _digest_module().frame_digest
+
+
+@pytest.mark.parametrize("extra", [[], ["scenario=thesis"]], ids=["default", "scenario=thesis"])
+def test_the_thesis_scenario_is_unchanged_bit_for_bit(extra):
+    trials, traj = swarmvec.run(PIN_RUN + extra, trials=2, seed=3)
+    assert {"trials": frame_digest(trials), "trajectories": frame_digest(traj)} == PIN
+
+
+@pytest.mark.parametrize("name", ["thesis", "obstacles", "large"])
+def test_shipped_scenarios_compose_and_pack(name):
+    cfg = config.compose_one([f"scenario={name}"])
+    assert cfg["scenario"]["name"] == name
+    p = P.build_point(cfg)
+    segs, discs = geometry.shapes(cfg)
+    assert p.scenario.n_seg == len(segs) and p.scenario.n_disc == len(discs)
+    assert np.array_equal(p.scenario.seg[:len(segs)], np.array(segs).reshape(-1, 4))
+    assert not p.scenario.seg[len(segs):].any() and not p.scenario.disc[len(discs):].any()
+    if name == "obstacles":
+        assert len(segs) >= 5 and len(discs) >= 2
+
+
+def _cuts(seg, a, b) -> bool:
+    """Does the segment seg cross the line segment a-b?"""
+    p, q = np.array(seg[:2]), np.array(seg[2:])
+    cross = lambda o, u, v: (u[0] - o[0]) * (v[1] - o[1]) - (u[1] - o[1]) * (v[0] - o[0])  # noqa: E731
+    return cross(p, q, a) * cross(p, q, b) < 0 and cross(a, b, p) * cross(a, b, q) < 0
+
+
+def test_the_obstacles_stand_between_prey_and_nest():
+    cfg = config.compose_one(["scenario=obstacles"])
+    prey = np.array([cfg["prey"]["x_m"], cfg["prey"]["y_m"]])
+    nest = np.array([cfg["arena"]["nest_x_m"], cfg["arena"]["nest_y_m"]])
+    segs, _ = geometry.shapes(cfg)
+    assert sum(_cuts(s, prey, nest) for s in segs) >= 2     # the wall and the crate
+
+
+def test_the_large_scenario_needs_more_pushers():
+    """Stall pushes (conf/robot: 23.5 N a robot) against mu m g: the large scenario's prey
+    needs at least twice as many pushers as the thesis's 3 kg prey."""
+    import xcheck_scenarios as S
+    need = {}
+    for name, mass in (("thesis", "prey_mass=3"), ("large", None)):
+        cfg = config.compose_one([f"scenario={name}"] + ([mass] if mass else []))
+        need[name] = math.floor(S.friction_force(cfg) / S.stall_push(cfg)) + 1
+    assert need["thesis"] == 2 and need["large"] >= 2 * need["thesis"]
+    cfg = config.compose_one(["scenario=large"])
+    assert cfg["arena"]["width_m"] == 40.0 and cfg["arena"]["height_m"] == 30.0
+    assert 50 <= cfg["n_robots"] <= 200
+
+
+def test_a_scenario_is_swept_like_any_key():
+    plan = config.expand(["scenario=thesis,obstacles", "prey_mass=3"])
+    assert plan.grid_keys == ["scenario"]
+    assert [p.grid["scenario"] for p in plan.points] == ["thesis", "obstacles"]
+    assert [p.config["scenario"]["name"] for p in plan.points] == ["thesis", "obstacles"]
+    # a command-line value still wins over the scenario's
+    plan = config.expand(["scenario=large", "n_robots=50"])
+    assert plan.points[0].config["n_robots"] == 50
+
+
+def test_obstacle_trials_keep_bodies_out_of_obstacles():
+    """Whole trials in scenario=obstacles: no robot or prey sample lies inside an obstacle
+    by more than the contact slop (plus the float32 of the robots' records)."""
+    res = swarmvec.run(["scenario=obstacles", "sim.max_steps=6000", "n_robots=8"], trials=2,
+                       seed=1, record="robots")
+    cfg = config.compose_one(["scenario=obstacles"])
+    segs, discs = geometry.shapes(cfg)
+    rr, pr = cfg["robot"]["radius_m"], cfg["prey"]["radius_m"]
+    slop = cfg["sim"]["contact_slop_m"] + 1e-5
+    rob = res.robots
+    pts = [(rob["x_m"].to_numpy(float), rob["y_m"].to_numpy(float), rr),
+           (res.trajectories["prey_x"].to_numpy(float), res.trajectories["prey_y"].to_numpy(float), pr)]
+    for x, y, r in pts:
+        for s in segs:
+            d = np.array([_seg_dist(px, py, s) for px, py in zip(x[::7], y[::7])])
+            assert d.min() > r - slop
+        for cx, cy, R in discs:
+            assert np.hypot(x - cx, y - cy).min() > r + R - slop
+
+
+def _seg_dist(px, py, s) -> float:
+    p, q, c = np.array(s[:2]), np.array(s[2:]), np.array([px, py])
+    t = np.clip((c - p) @ (q - p) / ((q - p) @ (q - p)), 0.0, 1.0)
+    return float(np.linalg.norm(c - (p + t * (q - p))))
+
+
+# ---------------------------------------------------------------------------- users' scenarios
+
+USER = """# @package _global_
+scenario:
+  name: mine
+  discs: [[5, 8, 0.4]]              # whole numbers are numbers too
+  segments: [[9.0, 2.0, 9.0, 5.0]]
+n_robots: 6
+"""
+
+
+@pytest.fixture
+def user_dir(tmp_path):
+    d = tmp_path / "myconf"
+    (d / "scenario").mkdir(parents=True)
+    (d / "scenario" / "mine.yaml").write_text(USER)
+    return d
+
+
+def test_a_users_scenario_from_hydra_searchpath(user_dir):
+    plan = config.expand([f"hydra.searchpath=[file://{user_dir}]", "scenario=thesis,mine"])
+    assert [p.grid["scenario"] for p in plan.points] == ["thesis", "mine"]
+    mine = plan.points[1].config
+    assert mine["n_robots"] == 6 and mine["scenario"]["discs"] == [[5.0, 8.0, 0.4]]
+    assert P.build_point(mine).scenario.n_seg == 1
+    with pytest.raises(ConfigError, match="scenario=mine: no such option"):
+        config.expand(["scenario=mine"])
+
+
+def test_a_users_scenario_from_config_dir_runs(user_dir, tmp_path, capsys):
+    out = tmp_path / "run"
+    rc = sweep_cli.main(["--config-dir", str(user_dir), "scenario=mine", "trials=1",
+                         "sim.max_steps=300", "quiet=true", f"out={out}"])
+    assert rc == 0, capsys.readouterr().err
+    import pandas as pd
+    t = pd.read_parquet(out / "trials.parquet")
+    assert len(t) == 1 and t["n_robots"].tolist() == [6]
+
+
+# ---------------------------------------------------------------------------- bad scenarios
+
+BAD = {
+    "unknown scenario": (["scenario=moon"], "scenario=moon: no such option; available: "),
+    "outside the arena": (["scenario.discs=[[13.9,5.0,0.3]]"],
+                          "scenario.discs[0]=[13.9, 5.0, 0.3]: leaves"),
+    "segment outside": (["scenario.segments=[[1.0,1.0,15.0,1.0]]"],
+                        "scenario.segments[0]: leaves"),
+    "malformed disc": (["scenario.discs=[[1.0,2.0]]"],
+                       "scenario.discs[0]=[1.0, 2.0]: must be [x, y, radius]"),
+    "empty box": (["scenario.boxes=[[3.0,3.0,2.0,4.0]]"],
+                  "scenario.boxes[0]=[3.0, 3.0, 2.0, 4.0]: must have"),
+    "zero segment": (["scenario.segments=[[2.0,2.0,2.0,2.0]]"], "scenario.segments[0]: its end points"),
+    "over the prey": (["scenario.discs=[[11.0,7.0,0.3]]"], "scenario.discs[0]: overlaps the prey"),
+    "not a list": (["scenario.discs=3"], "scenario.discs"),
+    "too many": (["scenario.discs=[" + ",".join(["[3.0,8.0,0.1]"] * 17) + "]"], "at most 16"),
+    "no such dir": (["--config-dir", "/nonexistent/dir"], "--config-dir /nonexistent/dir: no such"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD))
+def test_a_bad_scenario_is_one_line_exit_2(case, tmp_path, capsys):
+    args, fragment = BAD[case]
+    out = tmp_path / "o"
+    rc = sweep_cli.main([*args, "trials=1", "quiet=true", f"out={out}"])
+    cap = capsys.readouterr()
+    lines = cap.err.strip().splitlines()
+    assert rc == 2 and len(lines) == 1, cap.err
+    assert lines[0].startswith("swarmvec.sweep: error: ") and fragment in lines[0], lines[0]
+    assert cap.out == "" and not out.exists()
