@@ -3,7 +3,7 @@
 Bodies are discs: robots 0..n-1 and the prey (index n) of one trial, with positions
 `px, py`, velocities `vx, vy`, radii `rad`, inverse masses `inv_m` and restitutions
 `rest` (all shape (n+1,)). Walls are the box [0, W] x [0, H], of infinite mass; the
-scenario's obstacles (segments seg[:n_seg], discs disc[:n_disc], geometry.py) are static
+scenario's obstacles (segments seg[:n_seg], discs disc[:n_disc], obstacles.py) are static
 bodies too, each contact with one treated exactly as a wall contact (the same
 speculative target, impact rule, restitution min(e_body, e_wall) and solver passes),
 along the normal from the body's centre to the obstacle's nearest point.
@@ -258,7 +258,7 @@ def solve(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wa
     impact speed from which contacts rebound; hx, hy: (n_robots,) the robots' headings as
     unit vectors; grip_budget: mu_w m g dt (N s), the most sideways impulse a robot's wheels
     take this step (0: no grip); cs: `scratch(n_robots, n_seg + n_disc)`; seg[:n_seg],
-    disc[:n_disc]: the obstacles (geometry.py).
+    disc[:n_disc]: the obstacles (obstacles.py).
     Returns the number of contact passes made."""
     ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs
     for i in range(n_robots):      # robots sliding sideways are gripped, touching or not

@@ -244,7 +244,7 @@ def _trial(t, prm, st, rec, point, seeds, step_limit, sc, prof):
     gap = st.wall_gap_m[t]
     dev = st.line_dev_m[t]
     line = metrics.start_line(p)
-    seg = p.scenario.seg          # the obstacles (geometry.py)
+    seg = p.scenario.seg          # the obstacles (obstacles.py)
     disc = p.scenario.disc
     first_seen = st.first_seen_step[t]
     end = metrics.RUNNING

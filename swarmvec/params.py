@@ -21,7 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from . import geometry as G
+from . import obstacles as G
 from . import schema
 
 _DEG = math.pi / 180.0
@@ -67,7 +67,7 @@ def _generate(cls, prefix: str, fields: list[Field]) -> list[tuple]:
         path = prefix + f.name
         if dataclasses.is_dataclass(tp):
             sub = _generate(tp, path + ".", fields)
-            if sub:                            # (scenario: its record is geometry.DTYPE)
+            if sub:                            # (scenario: its record is obstacles.DTYPE)
                 out.append((f.name, sub))
             continue
         kind = _leaf_type(tp)
@@ -95,7 +95,7 @@ def _generate(cls, prefix: str, fields: list[Field]) -> list[tuple]:
 
 
 FIELDS: list[Field] = []
-# the scenario's obstacles as fixed-size padded arrays (geometry.py), not one field per key
+# the scenario's obstacles as fixed-size padded arrays (obstacles.py), not one field per key
 POINT = np.dtype(_generate(schema.Config, "", FIELDS) + [("scenario", G.DTYPE)])
 # config paths of every number validate() checks, with their schema metadata
 _NUMBERS = []

@@ -33,7 +33,7 @@ def step(x, y, phi, speed, lat, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, hx, hy
     bx, by, bvx, bvy: (n+1,) and hx, hy: (n,) scratch; brad, binv, brest: (n+1,) radius, inverse mass and
     restitution of each body (the prey last); nb, nb_cnt: neighbour lists (neighbours.py);
     cs: contact scratch (contacts.scratch(n, number of obstacles)); p: the grid point's
-    params.POINT record (its `scenario` holds the obstacles, geometry.py).
+    params.POINT record (its `scenario` holds the obstacles, obstacles.py).
     """
     dt = p.sim.dt_s
     rr = p.robot.radius_m

@@ -34,7 +34,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
 from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
-from . import style
+from . import obstacles, style
 from .analysis import grid_columns, load, load_manifest, load_robots, point_label, summary_grid_columns
 from .errors import ResultsError
 
@@ -82,6 +82,16 @@ def _panels(n: int, size=(5.2, 4.0), ncol: int = 2, **kw):
 
 # ---- drawing primitives (shared with replay.py) -----------------------------------------
 
+def draw_obstacles(ax, cfg: dict) -> None:
+    """The scenario's static obstacles (obstacles.py): wall segments and box sides as thick
+    wall-coloured lines, pillars as wall-coloured discs."""
+    segs, discs = obstacles.shapes(cfg)
+    for x0, y0, x1, y1 in segs:
+        ax.plot([x0, x1], [y0, y1], color=style.WALL, lw=2.5, solid_capstyle="round", zorder=2)
+    for x, y, r in discs:
+        ax.add_patch(Circle((x, y), r, color=style.WALL, zorder=2))
+
+
 def draw_arena(ax, cfg: dict, prey_start: bool = True) -> None:
     """Floor and walls, the nest (red disc), the success ring (dashed red: the prey's
     centre inside it counts as transported) and the prey's start (dashed), in metres."""
@@ -95,6 +105,7 @@ def draw_arena(ax, cfg: dict, prey_start: bool = True) -> None:
     if prey_start:
         ax.add_patch(Circle((pr["x_m"], pr["y_m"]), pr["radius_m"], fill=False, ls="--",
                             color=style.PREY_EDGE, lw=1, zorder=1))
+    draw_obstacles(ax, cfg)
     ax.set_xlim(-0.2, a["width_m"] + 0.2)
     ax.set_ylim(-0.2, a["height_m"] + 0.2)
     ax.set_aspect("equal")
@@ -170,6 +181,8 @@ def _draw_sensors(ax, cfg: dict, frame: pd.DataFrame) -> list:
     w, h = cfg["arena"]["width_m"], cfg["arena"]["height_m"]
     xs, ys = frame["x_m"].to_numpy(), frame["y_m"].to_numpy()
     prey_x, prey_y, prey_r = frame.attrs["prey_x"], frame.attrs["prey_y"], cfg["prey"]["radius_m"]
+    seg, disc = obstacles.arrays(cfg)
+    the_world = world.World(w, h, prey_x, prey_y, prey_r, seg, len(seg), disc, len(disc))
     out = []
     for i, row in enumerate(frame.itertuples()):
         out.append(ax.add_patch(Circle((row.x_m, row.y_m), sc["camera"]["range_m"], fill=False,
@@ -180,8 +193,7 @@ def _draw_sensors(ax, cfg: dict, frame: pd.DataFrame) -> list:
             for k in range(3):
                 a = a0 + math.radians(ir["opening_deg"]) * (k / 2 - 0.5)
                 dx, dy = math.cos(a), math.sin(a)
-                d = min(world.ray_box(sx, sy, dx, dy, w, h),
-                        world.ray_circle(sx, sy, dx, dy, prey_x, prey_y, prey_r),
+                d = min(world.ray(the_world, sx, sy, dx, dy),
                         *[world.ray_circle(sx, sy, dx, dy, xs[j], ys[j], r)
                           for j in range(len(xs)) if j != i], ir["range_m"])
                 out += ax.plot([sx, sx + d * dx], [sy, sy + d * dy], color=style.IR_RAY, lw=0.8,

@@ -240,10 +240,10 @@ class Controller:
     recruitment: Recruitment = field(default_factory=Recruitment)
 
 
-# scenario: the world's static obstacles (geometry.py), set by a conf/scenario/ option
+# scenario: the world's static obstacles (obstacles.py), set by a conf/scenario/ option
 
 # The rows are typed List[Any] (OmegaConf rejects the int 5 in a List[List[float]]);
-# geometry.shapes checks each row's length, numbers and ranges, naming the row.
+# obstacles.shapes checks each row's length, numbers and ranges, naming the row.
 
 @dataclass
 class Scenario:

@@ -27,7 +27,7 @@ import xcheck_harness as H
 from xcheck_scenarios import FREE_PREY, PREY_AT, config
 from xcheck_world import Robot, World
 
-from swarmvec import geometry
+from swarmvec import geometry, obstacles
 
 POS_TOL_M = 1e-3
 VEL_TOL_MPS = 5e-4
@@ -84,8 +84,7 @@ def runs():
 
 def _closest(world, tr) -> float:
     """The smallest gap (m) between any body and any obstacle over the run."""
-    segs, discs = geometry.shapes(world.cfg)
-    seg, disc = np.array(segs, float).reshape(-1, 4), np.array(discs, float).reshape(-1, 3)
+    seg, disc = obstacles.arrays(world.cfg)
     bodies = [(tr.rob_pos[:, i], world.cfg["robot"]["radius_m"]) for i in range(world.n)]
     bodies.append((tr.prey_pos, world.cfg["prey"]["radius_m"]))
     return min(geometry.gap(seg, len(seg), disc, len(disc), x, y, r) for pos, r in bodies for x, y in pos)

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import swarmvec
-from swarmvec import config, geometry
+from swarmvec import config, obstacles
 from swarmvec import params as P
 from swarmvec import sweep as sweep_cli
 from swarmvec.errors import ConfigError
@@ -48,7 +48,7 @@ def test_shipped_scenarios_compose_and_pack(name):
     cfg = config.compose_one([f"scenario={name}"])
     assert cfg["scenario"]["name"] == name
     p = P.build_point(cfg)
-    segs, discs = geometry.shapes(cfg)
+    segs, discs = obstacles.shapes(cfg)
     assert p.scenario.n_seg == len(segs) and p.scenario.n_disc == len(discs)
     assert np.array_equal(p.scenario.seg[:len(segs)], np.array(segs).reshape(-1, 4))
     assert not p.scenario.seg[len(segs):].any() and not p.scenario.disc[len(discs):].any()
@@ -67,7 +67,7 @@ def test_the_obstacles_stand_between_prey_and_nest():
     cfg = config.compose_one(["scenario=obstacles"])
     prey = np.array([cfg["prey"]["x_m"], cfg["prey"]["y_m"]])
     nest = np.array([cfg["arena"]["nest_x_m"], cfg["arena"]["nest_y_m"]])
-    segs, _ = geometry.shapes(cfg)
+    segs, _ = obstacles.shapes(cfg)
     assert sum(_cuts(s, prey, nest) for s in segs) >= 2     # the wall and the crate
 
 
@@ -101,7 +101,7 @@ def test_obstacle_trials_keep_bodies_out_of_obstacles():
     res = swarmvec.run(["scenario=obstacles", "sim.max_steps=6000", "n_robots=8"], trials=2,
                        seed=1, record="robots")
     cfg = config.compose_one(["scenario=obstacles"])
-    segs, discs = geometry.shapes(cfg)
+    segs, discs = obstacles.shapes(cfg)
     rr, pr = cfg["robot"]["radius_m"], cfg["prey"]["radius_m"]
     slop = cfg["sim"]["contact_slop_m"] + 1e-5
     rob = res.robots
