@@ -57,6 +57,7 @@ from numba import njit
 
 from .geometry import closest_on_segment
 from .neighbours import full
+from .obstacles import record
 
 # a pass whose every velocity change is below this (m/s) has settled the contacts: further
 # passes would only trade round-off (a nanometre per second)
@@ -95,7 +96,7 @@ def _target(gap, dt, slop, beta):
 
 @njit(cache=True)
 def _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wall_e, dt,
-            slop, beta, v_bounce, cs, seg, n_seg, disc, n_disc):
+            slop, beta, v_bounce, cs, obst):
     """Fill the contact scratch `cs` for this step; returns the number of contacts.
 
     Order (fixed, so a trial's result does not depend on how its pairs were found):
@@ -190,6 +191,12 @@ def _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, 
             m += 1
         # obstacles: the normal from the centre to the nearest point; an impact, as between
         # two bodies, along the normal at the predicted position (thesis 2.2.5)
+        n_seg = obst.n_seg
+        n_disc = obst.n_disc
+        if n_seg + n_disc == 0:
+            continue
+        seg = obst.seg
+        disc = obst.disc
         for k in range(n_seg + n_disc):
             cx = px[a] + vx[a] * dt                   # the predicted centre
             cy = py[a] + vy[a] * dt
@@ -246,8 +253,7 @@ def _static(m, a, n_robots, nx, ny, gap, fx, fy, reach, vxa, vya, inv_ma, e, dt,
 
 @njit(cache=True)
 def solve(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wall_e, iters,
-          dt, friction_budget, slop, beta, v_bounce, hx, hy, grip_budget, cs, seg, n_seg, disc,
-          n_disc):
+          dt, friction_budget, slop, beta, v_bounce, hx, hy, grip_budget, cs, obst):
     """Velocities of robots 0..n_robots-1 and the prey (index n_robots) after this step's
     contacts, the prey's floor friction and the robots' wheel grip, in place on vx, vy
     (see the module doc).
@@ -257,15 +263,15 @@ def solve(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wa
     (1/step) and v_bounce (m/s): position-error tolerance, its correction rate, and the
     impact speed from which contacts rebound; hx, hy: (n_robots,) the robots' headings as
     unit vectors; grip_budget: mu_w m g dt (N s), the most sideways impulse a robot's wheels
-    take this step (0: no grip); cs: `scratch(n_robots, n_seg + n_disc)`; seg[:n_seg],
-    disc[:n_disc]: the obstacles (obstacles.py).
+    take this step (0: no grip); cs: `scratch(n_robots, number of obstacles)`; obst: the
+    obstacles, an obstacles.DTYPE record (one pointer to pass, however many there are).
     Returns the number of contact passes made."""
     ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs
     for i in range(n_robots):      # robots sliding sideways are gripped, touching or not
         grip[i] = grip_budget > 0.0 and -vx[i] * hy[i] + vy[i] * hx[i] != 0.0
         glat[i] = 0.0
     m = _gather(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wall_e, dt,
-                slop, beta, v_bounce, cs, seg, n_seg, disc, n_disc)
+                slop, beta, v_bounce, cs, obst)
     # impacts: eq. 2.8 once per impacting pair, in order
     for c in range(m):
         if ce[c] > 0.0:
@@ -347,20 +353,18 @@ def solve(px, py, vx, vy, rad, inv_m, rest, n_robots, nb, cnt, width, height, wa
     return passes
 
 
-@njit(cache=True)
 def solve_all(px, py, vx, vy, rad, inv_m, rest, n_bodies, width, height, wall_e, iters, dt,
-              friction_budget, slop, beta, v_bounce, hx, hy, grip_budget, seg=None, disc=None):
+              friction_budget, slop, beta, v_bounce, hx, hy, grip_budget, obst=None):
     """`solve` over all pairs of n_bodies bodies, the last one the prey (tests, tools),
-    among the obstacles seg (k, 4) and disc (l, 3) (None: none)."""
+    among the obstacles `obst` (an obstacles.record; None: none)."""
     n = n_bodies - 1
     nb = np.empty((max(n, 1), max(n - 1, 1)), np.int64)
     cnt = np.zeros(max(n, 1), np.int64)
     full(n, nb, cnt)
-    sg = np.zeros((0, 4)) if seg is None else seg
-    dc = np.zeros((0, 3)) if disc is None else disc
+    o = record() if obst is None else obst
     return solve(px, py, vx, vy, rad, inv_m, rest, n, nb, cnt, width, height, wall_e, iters, dt,
                  friction_budget, slop, beta, v_bounce, hx, hy, grip_budget,
-                 scratch(n, sg.shape[0] + dc.shape[0]), sg, sg.shape[0], dc, dc.shape[0])
+                 scratch(n, int(o.n_seg + o.n_disc)), o)
 
 
 @njit(cache=True)

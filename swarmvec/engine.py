@@ -244,8 +244,6 @@ def _trial(t, prm, st, rec, point, seeds, step_limit, sc, prof):
     gap = st.wall_gap_m[t]
     dev = st.line_dev_m[t]
     line = metrics.start_line(p)
-    seg = p.scenario.seg          # the obstacles (obstacles.py)
-    disc = p.scenario.disc
     first_seen = st.first_seen_step[t]
     end = metrics.RUNNING
 
@@ -258,8 +256,7 @@ def _trial(t, prm, st, rec, point, seeds, step_limit, sc, prof):
         c = _start(prof, t, ph)
         neighbours.update(nl, x, y, n, p)
         c = _tick(prof, t, ph, 0, c)
-        w = World(p.arena.width_m, p.arena.height_m, prey[0], prey[1], p.prey.radius_m, seg,
-                  p.scenario.n_seg, disc, p.scenario.n_disc)
+        w = World(p.arena.width_m, p.arena.height_m, prey[0], prey[1], p.prey.radius_m, p.scenario)
         sensors.sense(s, n, keys, x, y, phi, led, w, nb, nb_cnt, p, rd)
         c = _tick(prof, t, ph, 1, c)
         if fsm.decide(s, n, keys, rb, rd, tb, p, occupancy, entries) and first_seen < 0:

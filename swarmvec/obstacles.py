@@ -115,9 +115,20 @@ def arrays(cfg: dict) -> tuple[np.ndarray, np.ndarray]:
     return np.array(segs, float).reshape(-1, 4), np.array(discs, float).reshape(-1, 3)
 
 
+def record(segs=(), discs=()) -> np.record:
+    """A DTYPE record of the given rows (segments [x0, y0, x1, y1], discs [x, y, r]), as
+    world.World carries it (tests, tools; the engine reads each point's own)."""
+    rec = np.zeros((), DTYPE)
+    _fill(rec, [tuple(r) for r in segs], [tuple(r) for r in discs])
+    return np.rec.array(rec.reshape(1))[0]
+
+
 def pack(cfg: dict, rec: np.ndarray) -> None:
     """Fill a DTYPE record `rec` (in place) with the config's obstacles."""
-    segs, discs = shapes(cfg)
+    _fill(rec, *shapes(cfg))
+
+
+def _fill(rec, segs, discs) -> None:
     rec["n_seg"] = len(segs)
     rec["n_disc"] = len(discs)
     rec["seg"] = 0.0

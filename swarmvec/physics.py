@@ -65,7 +65,7 @@ def step(x, y, phi, speed, lat, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, hx, hy
     solve(bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, width, height, p.arena.wall_restitution,
           p.sim.contact_iterations, dt, p.prey.friction_coeff * p.prey.mass_kg * p.sim.gravity_mps2 * dt,
           p.sim.contact_slop_m, p.sim.contact_bias, p.sim.restitution_threshold_mps, hx, hy,
-          grip_budget, cs, p.scenario.seg, p.scenario.n_seg, p.scenario.disc, p.scenario.n_disc)
+          grip_budget, cs, p.scenario)
     # positions with the velocities the solve left (eq. 2.6c-g); a robot keeps the speed along
     # its heading (which its motors see next step) and, with grip, its sideways slide
     for i in range(n + 1):

@@ -182,7 +182,7 @@ def _draw_sensors(ax, cfg: dict, frame: pd.DataFrame) -> list:
     xs, ys = frame["x_m"].to_numpy(), frame["y_m"].to_numpy()
     prey_x, prey_y, prey_r = frame.attrs["prey_x"], frame.attrs["prey_y"], cfg["prey"]["radius_m"]
     seg, disc = obstacles.arrays(cfg)
-    the_world = world.World(w, h, prey_x, prey_y, prey_r, seg, len(seg), disc, len(disc))
+    the_world = world.World(w, h, prey_x, prey_y, prey_r, obstacles.record(seg, disc))
     out = []
     for i, row in enumerate(frame.itertuples()):
         out.append(ax.add_patch(Circle((row.x_m, row.y_m), sc["camera"]["range_m"], fill=False,

@@ -9,7 +9,8 @@ needs a sweep run with record=robots; writes OUT/view-point{P}.html (OUT/view.ht
 nest and its success ring, the robots in their LED colours with their headings, the prey
 and the path it has come so far, the time, the prey's speed, the robots pushing and the
 robots in each FSM state; hovering over a robot names its state and LED; a switch draws
-the IR rays (cast in the page against walls, prey and robots, as the engine does) and the
+the IR rays (cast in the page against walls, obstacles, prey and robots, as the engine
+does) and the
 camera ranges; a list picks another trial of the grid point (or of every point).
 
 Positions are stored in millimetres and headings in milliradians (integers keep the file
@@ -29,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import io, style
+from . import io, obstacles, style
 from .analysis import grid_columns, load, load_manifest, load_robots, point_label
 from .errors import ResultsError
 
@@ -55,6 +56,9 @@ def _geometry(cfg: dict) -> dict:
         "ir_rays": 3,
         "ir_range_m": s["ir"]["range_m"],
         "camera_range_m": s["camera"]["range_m"],
+        # the scenario's static obstacles (obstacles.py): [x0, y0, x1, y1] and [x, y, r] rows
+        "segments": obstacles.arrays(cfg)[0].tolist(),
+        "discs": obstacles.arrays(cfg)[1].tolist(),
     }
 
 
@@ -359,6 +363,18 @@ function rayCircle(ox, oy, dx, dy, cx, cy, r) {
   if (disc < 0 || b > 0) return Infinity;
   return -b - Math.sqrt(disc);
 }
+function raySegment(ox, oy, dx, dy, x0, y0, x1, y1) {
+  const ex = x1 - x0, ey = y1 - y0, den = dx * ey - dy * ex;
+  if (den === 0) return Infinity;
+  const wx = x0 - ox, wy = y0 - oy, t = (wx * ey - wy * ex) / den, u = (wx * dy - wy * dx) / den;
+  return t < 0 || u < 0 || u > 1 ? Infinity : t;
+}
+function rayObstacles(ox, oy, dx, dy) {
+  let d = Infinity;
+  for (const s of geo.segments) d = Math.min(d, raySegment(ox, oy, dx, dy, s[0], s[1], s[2], s[3]));
+  for (const c of geo.discs) d = Math.min(d, rayCircle(ox, oy, dx, dy, c[0], c[1], c[2]));
+  return d;
+}
 function rayBox(ox, oy, dx, dy, w, h) {
   let tx = Infinity, ty = Infinity;
   if (dx > 0) tx = (w - ox) / dx; else if (dx < 0) tx = -ox / dx;
@@ -378,7 +394,7 @@ function rays(f) {
         const dx = Math.cos(a), dy = Math.sin(a);
         let d = Math.min(rayBox(sx, sy, dx, dy, g.width_m, g.height_m),
                          rayCircle(sx, sy, dx, dy, tr.prey_x[f], tr.prey_y[f], g.prey_radius_m),
-                         g.ir_range_m);
+                         rayObstacles(sx, sy, dx, dy), g.ir_range_m);
         for (let j = 0; j < n; j++) {
           if (j !== i) d = Math.min(d, rayCircle(sx, sy, dx, dy, tr.x[f * n + j], tr.y[f * n + j],
                                                  g.robot_radius_m));
@@ -402,6 +418,13 @@ function draw() {
   circle(g.nest_x_m, g.nest_y_m, g.nest_radius_m, C.NEST);
   circle(g.nest_x_m, g.nest_y_m, g.success_dist_m, null, C.SUCCESS_RING, 1.5, [6, 4]);
   circle(g.prey_start[0], g.prey_start[1], g.prey_radius_m, null, C.PREY_EDGE, 1, [4, 4]);
+  // the scenario's obstacles, in the walls' colour
+  ctx.lineWidth = 3; ctx.lineCap = "round"; ctx.strokeStyle = C.WALL;
+  for (const s of g.segments) {
+    ctx.beginPath(); ctx.moveTo(px(s[0]), py(s[1])); ctx.lineTo(px(s[2]), py(s[3])); ctx.stroke();
+  }
+  ctx.lineCap = "butt";
+  for (const c of g.discs) circle(c[0], c[1], c[2], C.WALL);
   // the prey's path so far
   ctx.beginPath();
   for (let k = 0; k <= f; k++) {

@@ -15,25 +15,24 @@ from numba import njit
 
 from . import geometry as G
 from .geometry import ray_circle, square_hits_circle  # noqa: F401  (the world's primitives)
+from .obstacles import record
 
 INF = np.inf
-NO_SEGMENTS = np.zeros((0, 4))
-NO_DISCS = np.zeros((0, 3))
+NO_OBSTACLES = record()
 
 
 class World(NamedTuple):
     """One trial's world at one step (m): the arena box [0, width] x [0, height], the
-    prey's disc and the obstacles: segments seg[:n_seg] (rows x0, y0, x1, y1) and discs
-    disc[:n_disc] (rows x, y, r), geometry.py."""
+    prey's disc and the obstacles, an obstacles.DTYPE record (segments seg[:n_seg], rows
+    x0, y0, x1, y1; discs disc[:n_disc], rows x, y, r). A record, not its arrays: it is
+    passed as one pointer, so carrying it costs the sensors' calls nothing (arrays in the
+    tuple cost each call a few percent of a robot-step, with no obstacle at all)."""
     width_m: float
     height_m: float
     prey_x: float
     prey_y: float
     prey_r: float
-    seg: np.ndarray = NO_SEGMENTS
-    n_seg: int = 0
-    disc: np.ndarray = NO_DISCS
-    n_disc: int = 0
+    obst: np.record = NO_OBSTACLES
 
 
 @njit(cache=True, inline="always")
@@ -71,7 +70,8 @@ def near(w, x, y, reach):
     walls = min(min(x, w.width_m - x), min(y, w.height_m - y)) < r
     dx = w.prey_x - x
     dy = w.prey_y - y
-    obst = (w.n_seg > 0 or w.n_disc > 0) and G.gap(w.seg, w.n_seg, w.disc, w.n_disc, x, y, 0.0) < r
+    o = w.obst
+    obst = (o.n_seg > 0 or o.n_disc > 0) and G.gap(o.seg, o.n_seg, o.disc, o.n_disc, x, y, 0.0) < r
     return walls, dx * dx + dy * dy < (r + w.prey_r) ** 2, obst
 
 
@@ -89,7 +89,8 @@ def ray_among(w, walls, prey, obst, ox, oy, dx, dy):
     if prey:
         d = min(d, ray_circle(ox, oy, dx, dy, w.prey_x, w.prey_y, w.prey_r))
     if obst:
-        d = min(d, G.ray(w.seg, w.n_seg, w.disc, w.n_disc, ox, oy, dx, dy))
+        o = w.obst
+        d = min(d, G.ray(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, dx, dy))
     return d
 
 
@@ -109,7 +110,10 @@ def square_hits_among(w, walls, prey, obst, sx, sy, ux, uy, half):
             return True
     if prey and square_hits_circle(sx, sy, ux, uy, half, w.prey_x, w.prey_y, w.prey_r):
         return True
-    return obst and G.square_hits(w.seg, w.n_seg, w.disc, w.n_disc, sx, sy, ux, uy, half)
+    if not obst:
+        return False
+    o = w.obst
+    return G.square_hits(o.seg, o.n_seg, o.disc, o.n_disc, sx, sy, ux, uy, half)
 
 
 @njit(cache=True, inline="always")
@@ -119,8 +123,9 @@ def clearance(w, x, y, r):
     dx = w.prey_x - x
     dy = w.prey_y - y
     gap = min(gap, np.sqrt(dx * dx + dy * dy) - w.prey_r - r)
-    if w.n_seg > 0 or w.n_disc > 0:
-        gap = min(gap, G.gap(w.seg, w.n_seg, w.disc, w.n_disc, x, y, r))
+    o = w.obst
+    if o.n_seg > 0 or o.n_disc > 0:
+        gap = min(gap, G.gap(o.seg, o.n_seg, o.disc, o.n_disc, x, y, r))
     return gap
 
 
@@ -128,4 +133,7 @@ def clearance(w, x, y, r):
 def sight_blocked(w, ox, oy, tx, ty, dist):
     """Does an obstacle cut the line of sight from (ox, oy) towards (tx, ty) within `dist`
     (m)? (Robots and the prey do not occlude: the thesis's camera sees through them.)"""
-    return G.blocked(w.seg, w.n_seg, w.disc, w.n_disc, ox, oy, tx, ty, dist)
+    o = w.obst
+    if o.n_seg == 0 and o.n_disc == 0:
+        return False
+    return G.blocked(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, tx, ty, dist)

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from conftest import compose
 
-from swarmvec import camera, contacts, geometry, sensors, state
+from swarmvec import camera, contacts, geometry, obstacles, sensors, state
 from swarmvec import params as P
 from swarmvec.world import World, clearance
 
@@ -19,9 +19,7 @@ FAR_PREY = (13.0, 9.0, 0.5)      # a prey out of the way: (x, y, r)
 
 
 def world(segs=(), discs=(), prey=FAR_PREY) -> World:
-    seg = np.array(segs, float).reshape(-1, 4)
-    disc = np.array(discs, float).reshape(-1, 3)
-    return World(W, H, *prey, seg, len(seg), disc, len(disc))
+    return World(W, H, *prey, obstacles.record(segs, discs))
 
 
 # ---------------------------------------------------------------------------- primitives
@@ -160,8 +158,7 @@ def _solve_one(phys, x, y, vx, vy, r, m, e, segs=(), discs=()):
     contacts.solve_all(px, py, v[0], v[1], np.array([r]), np.array([1.0 / m]), np.array([e]), 1, W, H,
                        phys.arena.wall_restitution, int(sim.contact_iterations), sim.dt_s, 0.0,
                        sim.contact_slop_m, sim.contact_bias, sim.restitution_threshold_mps,
-                       np.zeros(0), np.zeros(0), 0.0, np.array(segs, float).reshape(-1, 4),
-                       np.array(discs, float).reshape(-1, 3))
+                       np.zeros(0), np.zeros(0), 0.0, obstacles.record(segs, discs))
     return v[0][0], v[1][0]
 
 
@@ -217,7 +214,7 @@ def test_a_slow_body_slides_along_a_wall_segment(phys):
         contacts.solve_all(px, py, vx, vy, np.array([r]), np.array([1.0 / m]), np.array([e]), 1, W, H,
                            phys.arena.wall_restitution, int(sim.contact_iterations), dt, 0.0,
                            sim.contact_slop_m, sim.contact_bias, sim.restitution_threshold_mps,
-                           np.zeros(0), np.zeros(0), 0.0, np.array([seg]), np.zeros((0, 3)))
+                           np.zeros(0), np.zeros(0), 0.0, obstacles.record([seg]))
         px += vx * dt
         py += vy * dt
         gap = (a - np.array([px[0], py[0]])) @ n - r

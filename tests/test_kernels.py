@@ -10,6 +10,7 @@ import pytest
 from numba import njit
 
 from swarmvec import camera, contacts, dynamics, fsm, motors, odometry, rng, sensors, strategies, world
+from swarmvec.obstacles import record
 
 SEEDS = [0, 1, 2]
 
@@ -201,8 +202,7 @@ def test_solve_room_for_a_packed_crowd():
     neighbours.full(n, nb, cnt)
     cs = contacts.scratch(n)
     m = contacts._gather(px, py, vx, vy, rad, np.full(n + 1, 1 / 3), np.full(n + 1, 0.5), n, nb,
-                         cnt, 30.0, 30.0, 1.0, 0.01, 0.002, 0.2, 0.2, cs, np.zeros((0, 4)), 0,
-                         np.zeros((0, 3)), 0)
+                         cnt, 30.0, 30.0, 1.0, 0.01, 0.002, 0.2, 0.2, cs, record())
     touching = sum(1 for a in range(n) for b in range(a + 1, n)
                    if np.hypot(px[a] - px[b], py[a] - py[b]) < 2 * r + 1e-9)
     assert m == touching > 2 * n and m < cs[0].shape[0]

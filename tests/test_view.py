@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 import swarmvec
-from swarmvec import analysis, style, view, world
+from swarmvec import analysis, obstacles, style, view, world
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMEDRIVER = "/usr/bin/chromedriver"
@@ -46,7 +46,10 @@ FLAGS = [
 def run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("view") / "run"
     swarmvec.run(
-        ["prey_mass=3,4.5", "recruit=on", "sim.max_steps=6000"], trials=2, seed=4, out=out, record="robots"
+        ["prey_mass=3,4.5", "recruit=on", "sim.max_steps=6000",
+         # obstacles among the robots, so the page draws them and casts rays at them
+         "scenario.discs=[[4.0,3.0,0.3]]", "scenario.segments=[[2.0,5.6,6.0,5.6]]"],
+        trials=2, seed=4, out=out, record="robots"
     )
     return out
 
@@ -257,8 +260,8 @@ def test_hovering_a_robot_names_its_fsm_state(opened):
 
 
 def test_the_rays_the_page_draws_are_the_engines(opened):
-    """The page's ray casts against walls, prey and robots equal world.ray_* on the
-    same (decoded) positions."""
+    """The page's ray casts against walls, obstacles, prey and robots equal world.ray_* on
+    the same (decoded) positions."""
     seek(opened, 500)
     opened.find_element("id", "rays").click()
     tr = js(
@@ -273,6 +276,8 @@ def test_the_rays_the_page_draws_are_the_engines(opened):
     y = np.array(tr["y"][f * n : (f + 1) * n]) / 1000
     phi = np.array(tr["phi"][f * n : (f + 1) * n]) / 1000
     prey = (tr["px"][f] / 1000, tr["py"][f] / 1000)
+    w = world.World(geo["width_m"], geo["height_m"], *prey, geo["prey_radius_m"],
+                    obstacles.record(geo["segments"], geo["discs"]))
     assert len(rays) == n * 2 * 3
     k = 0
     for i in range(n):
@@ -283,8 +288,7 @@ def test_the_rays_the_page_draws_are_the_engines(opened):
                 a = a0 + geo["ir_opening_rad"] * (j / 2 - 0.5)
                 dx, dy = math.cos(a), math.sin(a)
                 d = min(
-                    world.ray_box(sx, sy, dx, dy, geo["width_m"], geo["height_m"]),
-                    world.ray_circle(sx, sy, dx, dy, *prey, geo["prey_radius_m"]),
+                    world.ray(w, sx, sy, dx, dy),
                     *[
                         world.ray_circle(sx, sy, dx, dy, x[m], y[m], geo["robot_radius_m"])
                         for m in range(n)
