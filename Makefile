@@ -64,7 +64,7 @@ test-fast: venv browser
 # the kernels' Python source, run uncompiled: coverage tools see it, and a kernel that only
 # works by accident of Numba's typing shows up
 test-nojit: venv
-	$(call run_pytest,-q tests/test_kernels.py tests/test_physics.py,NUMBA_DISABLE_JIT=1)
+	$(call run_pytest,-q tests/test_kernels.py tests/test_physics.py tests/test_geometry.py,NUMBA_DISABLE_JIT=1)
 
 sweep: venv
 	$(PY) -m swarmvec.sweep prey_mass=3,4.5 recruit=on,off $(SWEEP_ARGS)

@@ -56,6 +56,20 @@ def test_shipped_scenarios_compose_and_pack(name):
         assert len(segs) >= 5 and len(discs) >= 2
 
 
+def test_every_shipped_scenario_runs():
+    """A few hundred steps of each (the large one with its 100 robots on the neighbour
+    grid): finite, its own swarm size and arena, robots inside the arena."""
+    res = swarmvec.run(["scenario=thesis,obstacles,large", "sim.max_steps=300"], trials=1, seed=2,
+                       record="robots")
+    t = res.trials
+    assert t["scenario"].tolist() == ["thesis", "obstacles", "large"]
+    assert t["n_robots"].tolist() == [5, 5, 100]
+    rob = res.robots
+    big = rob[rob["point"] == 2]
+    assert big["robot"].nunique() == 100 and np.isfinite(big[["x_m", "y_m"]].to_numpy()).all()
+    assert big["x_m"].max() < 40.0 and big["y_m"].max() < 30.0
+
+
 def _cuts(seg, a, b) -> bool:
     """Does the segment seg cross the line segment a-b?"""
     p, q = np.array(seg[:2]), np.array(seg[2:])
