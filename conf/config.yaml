@@ -10,6 +10,8 @@ defaults:
   - controller: thesis
   - strategy: thesis    # the controller's states and transitions (conf/strategy/, docs/strategies.md)
   - _self_
+  - scenario: thesis    # after _self_: a scenario may set any key above (n_robots, prey_mass,
+                        # arena, prey); the command line still overrides it
 
 prey_mass: 3.0        # kg; thesis Table 4.1: {3, 4.5}
 recruit: true         # thesis section 3.3; accepts on/off/true/false

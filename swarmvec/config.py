@@ -62,6 +62,9 @@ schema.register()
 # config keys a strategy's state may name as its timeout: every number in seconds
 TIMEOUT_KEYS = frozenset(f.config for f in P.FIELDS if f.unit == "s" and f.config)
 GRAMMAR_URL = "https://hydra.cc/docs/advanced/override_grammar/basic/"
+# Hydra's list of extra config directories (a user's own scenarios, docs/scenarios.md);
+# `--config-dir DIR` on the command line is turned into it (sweep.py)
+SEARCHPATH = "hydra.searchpath"
 # always grid columns, in this order, whether swept or not (docs/outputs.md)
 ALWAYS_COLUMNS = ("prey_mass", "recruit", "n_robots")
 
@@ -109,7 +112,7 @@ def config_dirs(dirs):
     dirs = [Path(d).expanduser().resolve() for d in dirs]
     for d in dirs:
         if not d.is_dir():
-            raise ConfigError(f"--config-dir {d}: not a directory")
+            raise ConfigError(f"--config-dir {d}: no such directory")
     with _HYDRA_LOCK:
         saved = list(_config_dirs)
         _config_dirs[:] = dirs + saved
@@ -216,6 +219,11 @@ def _axes(parser, overrides: list[str], multirun: bool) -> tuple[dict[str, list[
         ov = _parse(parser, text)
         key = ov.get_key_element()
         name = ov.key_or_group
+        if name == SEARCHPATH:       # user config directories: every point composes with them
+            if ov.is_sweep_override():
+                raise ConfigError(f"{text}: {SEARCHPATH} takes one list of directories")
+            axes[key] = [text]
+            continue
         if ov.is_hydra_override() or name.startswith("hydra/"):
             if multirun:        # Hydra's own settings (launcher, sweep dir): Hydra checks them
                 continue
@@ -263,7 +271,10 @@ class _GridComposer:
         return ov
 
     def _is_group(self, ov) -> bool:
-        # as hydra._internal.defaults_list.Overrides decides what the defaults list takes
+        # as hydra._internal.defaults_list.Overrides decides what the defaults list takes;
+        # the search path too belongs to the defaults-list step (it says where groups are)
+        if ov.key_or_group == SEARCHPATH:
+            return True
         return self.repo.group_exists(ov.key_or_group) and not isinstance(ov.value(), dict)
 
     def __call__(self, combo: list[str]) -> dict:
@@ -443,6 +454,8 @@ def _type_words(tp) -> str:
     if origin is typing.Union and len(args) == 1:
         return _type_words(args[0]) + " or null"
     if origin in (list, typing.List):
+        if args and args[0] is typing.Any:       # scenario rows (schema.Scenario)
+            return "a list of rows of numbers like [[5.0, 8.0, 0.4]]"
         return "a list of numbers like [1.0, 7.0]"
     if isinstance(tp, type) and issubclass(tp, Enum):
         return "one of " + ", ".join(m.name for m in tp)

@@ -249,6 +249,22 @@ class Controller:
     occlusion: Occlusion = field(default_factory=Occlusion)
 
 
+# scenario: the world's static obstacles (obstacles.py), set by a conf/scenario/ option
+
+# The rows are typed List[Any] (OmegaConf rejects the int 5 in a List[List[float]]);
+# obstacles.shapes checks each row's length, numbers and ranges, naming the row.
+
+@dataclass
+class Scenario:
+    name: str = MISSING                          # the option's name, as in the results' columns
+    # each [x0, y0, x1, y1] (m): a wall segment
+    segments: List[Any] = field(default_factory=list)
+    # each [x_lo, y_lo, x_hi, y_hi] (m): an axis-aligned box (four segments)
+    boxes: List[Any] = field(default_factory=list)
+    # each [x, y, radius] (m): a pillar
+    discs: List[Any] = field(default_factory=list)
+
+
 @dataclass
 class Config:
     prey_mass: float = num("kg", **POSITIVE)
@@ -271,6 +287,7 @@ class Config:
     controller: Controller = field(default_factory=Controller)
     # the strategy file (conf/strategy/, the `strategy` group), checked by strategies.check
     strategy: Any = MISSING
+    scenario: Scenario = field(default_factory=Scenario)
 
 
 # settings of a whole run (never swept, not grid columns) and those of them that only place it

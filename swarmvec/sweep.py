@@ -83,9 +83,10 @@ def help_text() -> str:
     lines += [
         "",
         *textwrap.wrap(
-            "config groups: arena, robot, prey, sensors, controller (option: thesis), and "
+            "config groups: arena, robot, prey, sensors, controller (option: thesis); "
+            "scenario, the world (thesis, obstacles, large; docs/scenarios.md); and "
             f"strategy, the controller's states and transitions (options: {', '.join(_strategies())}; "
-            "strategy=a,b sweeps; docs/strategies.md). Every other parameter is set by its path, "
+            "strategy=a,b and scenario=a,b sweep). Every other parameter is set by its path, "
             "e.g. robot.motor.gear_ratio=25 or sensors.ir.noise_sigma=0,0.05,0.1; list them all "
             f"with: {PROG} --cfg", 88),
         "",
@@ -93,7 +94,8 @@ def help_text() -> str:
         "  -h, --help        this text",
         "  --cfg             print the composed config of each grid point and exit",
         "  --config-dir DIR  also look for config options in DIR, e.g. DIR/strategy/mine.yaml",
-        "                    for strategy=mine (repeatable; docs/strategies.md)",
+        "                    or DIR/scenario/mine.yaml (repeatable; docs/strategies.md,",
+        "                    docs/scenarios.md)",
         "  -m, --multirun    hand the grid to Hydra's sweeper/launcher: one job (one batch)",
         "                    per grid point, each writing to its Hydra job directory",
         "                    (with out=DIR: DIR/0, DIR/1, ...)",
@@ -124,6 +126,7 @@ def help_text() -> str:
         f"  {PROG} prey_mass=3,4.5 recruit=on,off",
         f"  {PROG} prey_mass=3 recruit=off trials=200 seed=7 out=results/my-run",
         f"  {PROG} n_robots=range(3,8) trials=20 quiet=true",
+        f"  {PROG} scenario=thesis,obstacles prey_mass=3",
         "then: python -m swarmvec.plots OUT; python -m swarmvec.replay OUT --trial 0 (record=robots)",
     ]
     return "\n".join(lines)
@@ -246,6 +249,8 @@ def _config_dir_flags(argv: list[str]):
             dirs.append(a.split("=", 1)[1])
         else:
             rest.append(a)
+    if dirs and any(a.startswith("hydra.searchpath=") for a in rest):
+        return "--config-dir and hydra.searchpath=: give the directories one way", []
     return rest, dirs
 
 

@@ -213,7 +213,7 @@ def test_a_bad_user_strategy_exits_2_with_one_line(user_dir, tmp_path):
 
 
 def test_a_missing_config_dir_is_a_usage_error(tmp_path):
-    with pytest.raises(ConfigError, match="--config-dir .*nowhere: not a directory"):
+    with pytest.raises(ConfigError, match="--config-dir .*nowhere: no such directory"):
         with config.config_dirs([tmp_path / "nowhere"]):
             pass
 
