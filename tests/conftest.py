@@ -52,3 +52,12 @@ def reference(tmp_path_factory):
     out = tmp_path_factory.mktemp("scenario") / "run"
     runs.execute(out)
     return out
+
+
+# the behaviour constants of conf/controller at bd77477, where the tests' pinned digests were
+# measured (they have been re-fitted since: experiments/studies/calibrate)
+BD77477_CONSTANTS = ["controller.walk.turn_rate_hz=0.2", "controller.walk.turn_sigma_deg=50",
+                     "controller.prepare.alpha_behind_deg=45", "controller.prepare.free_dist_m=0.55",
+                     "controller.prepare.free_angle_deg=50", "controller.transport.slide_gain=0",
+                     "controller.transport.alpha_realign_deg=85",
+                     "controller.recruitment.wait_timeout_s=20"]

@@ -231,7 +231,7 @@ def test_the_start_placement_keeps_robots_off_obstacles():
     cfg = compose("scenario.discs=[[4.0,3.0,1.6]]", "n_robots=12")
     p = np.rec.array(np.array([P.build_point(cfg)], P.POINT))
     st = state.initial(p, np.zeros(8, np.int64), np.arange(8, dtype=np.uint64) + 11,
-                       np.full(8, 12, np.int32))
+                       np.full(8, 12, np.int32), 10)
     r = cfg["robot"]["radius_m"]
     d = np.hypot(st.x - 4.0, st.y - 3.0)
     assert (d >= 1.6 + r).all()

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import BD77477_CONSTANTS
 
 import swarmvec
 from swarmvec import config, obstacles
@@ -39,7 +40,7 @@ frame_digest = _digest_module().frame_digest
 
 @pytest.mark.parametrize("extra", [[], ["scenario=thesis"]], ids=["default", "scenario=thesis"])
 def test_the_thesis_scenario_is_unchanged_bit_for_bit(extra):
-    trials, traj = swarmvec.run(PIN_RUN + extra, trials=2, seed=3)
+    trials, traj = swarmvec.run(PIN_RUN + BD77477_CONSTANTS + extra, trials=2, seed=3)
     assert {"trials": frame_digest(trials), "trajectories": frame_digest(traj)} == PIN
 
 

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-from conftest import compose
+from conftest import BD77477_CONSTANTS, compose
 
 import swarmvec
 from swarmvec import batch, config, engine, strategies
@@ -236,15 +236,6 @@ PINNED = {
     "trials": "06df327fa23013265f460526be9c2584d7ece4e327964f4a9ba77b93b569fc07",
     "trajectories": "a46e9ab6e757f4a2f80f9141369d301e54bcc98ca3bef916b9d626bb85e01d6b",
 }
-
-
-# the behaviour constants of conf/controller at bd77477, where PINNED was measured (they have
-# been re-fitted since: experiments/studies/calibrate)
-BD77477_CONSTANTS = ["controller.walk.turn_rate_hz=0.2", "controller.walk.turn_sigma_deg=50",
-                     "controller.prepare.alpha_behind_deg=45", "controller.prepare.free_dist_m=0.55",
-                     "controller.prepare.free_angle_deg=50", "controller.transport.slide_gain=0",
-                     "controller.transport.alpha_realign_deg=85",
-                     "controller.recruitment.wait_timeout_s=20"]
 
 
 @pytest.mark.slow
