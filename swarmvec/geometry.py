@@ -6,6 +6,7 @@ use them exactly as they use the arena's walls and the prey.
 Obstacles are passed as seg (k, 4) rows x0, y0, x1, y1 and disc (l, 3) rows x, y, r (m),
 of which the first n_seg and n_disc are used.
 """
+
 import numpy as np
 from numba import njit
 
@@ -13,6 +14,7 @@ INF = np.inf
 
 
 # ---- the exact primitives (kernels) -----------------------------------------------------
+
 
 @njit(cache=True, inline="always")
 def ray_circle(ox, oy, dx, dy, cx, cy, r):
@@ -56,12 +58,12 @@ def ray_segment(ox, oy, dx, dy, x0, y0, x1, y1):
     """Distance along the unit ray (o, d) to the segment; inf if missed (or parallel)."""
     ex = x1 - x0
     ey = y1 - y0
-    den = dx * ey - dy * ex            # d x e
+    den = dx * ey - dy * ex  # d x e
     if den == 0.0:
         return INF
     wx = x0 - ox
     wy = y0 - oy
-    t = (wx * ey - wy * ex) / den      # o + t d = p0 + u e
+    t = (wx * ey - wy * ex) / den  # o + t d = p0 + u e
     u = (wx * dy - wy * dx) / den
     if t < 0.0 or u < 0.0 or u > 1.0:
         return INF
@@ -72,7 +74,7 @@ def ray_segment(ox, oy, dx, dy, x0, y0, x1, y1):
 def square_hits_segment(sx, sy, ux, uy, half, x0, y0, x1, y1):
     """Does the square (centre s, axis u, half side) overlap the segment? (Separating
     axes: the square's two axes and the segment's normal.)"""
-    ax = (x0 - sx) * ux + (y0 - sy) * uy        # end points in the square's frame
+    ax = (x0 - sx) * ux + (y0 - sy) * uy  # end points in the square's frame
     ay = -(x0 - sx) * uy + (y0 - sy) * ux
     bx = (x1 - sx) * ux + (y1 - sy) * uy
     by = -(x1 - sx) * uy + (y1 - sy) * ux

@@ -11,17 +11,24 @@ padding, so that every point of a batch has the same record type.
 malformed, leaves the arena, or covers the prey or the nest (one line naming the row),
 `pack(cfg, rec)` fills a DTYPE record. Light (NumPy only): plots draw obstacles with it.
 """
+
 from __future__ import annotations
 
 import math
 
 import numpy as np
 
-MAX_SEGMENTS = 64      # a box is four segments
+MAX_SEGMENTS = 64  # a box is four segments
 MAX_DISCS = 16
 # params.POINT's `scenario` record
-DTYPE = np.dtype([("n_seg", np.int64), ("seg", np.float64, (MAX_SEGMENTS, 4)),
-                  ("n_disc", np.int64), ("disc", np.float64, (MAX_DISCS, 3))])
+DTYPE = np.dtype(
+    [
+        ("n_seg", np.int64),
+        ("seg", np.float64, (MAX_SEGMENTS, 4)),
+        ("n_disc", np.int64),
+        ("disc", np.float64, (MAX_DISCS, 3)),
+    ]
+)
 
 
 class GeometryError(ValueError):
@@ -34,8 +41,11 @@ def _rows(cfg: dict, key: str, width: int, what: str) -> list[tuple[float, ...]]
     rows = sc.get(key) or []
     out = []
     for k, row in enumerate(rows):
-        ok = isinstance(row, (list, tuple)) and len(row) == width and all(
-            isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in row)
+        ok = (
+            isinstance(row, (list, tuple))
+            and len(row) == width
+            and all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v) for v in row)
+        )
         if not ok:
             raise GeometryError(f"scenario.{key}[{k}]={row!r}: must be {what}")
         out.append(tuple(float(v) for v in row))
@@ -48,20 +58,19 @@ def shapes(cfg: dict) -> tuple[list[tuple[float, ...]], list[tuple[float, ...]]]
     segs = _rows(cfg, "segments", 4, "[x0, y0, x1, y1] in m, two distinct end points")
     for k, (x0, y0, x1, y1) in enumerate(segs):
         if x0 == x1 and y0 == y1:
-            raise GeometryError(f"scenario.segments[{k}]: its end points coincide; a segment "
-                                f"needs length")
+            raise GeometryError(f"scenario.segments[{k}]: its end points coincide; a segment needs length")
     for k, (x0, y0, x1, y1) in enumerate(_rows(cfg, "boxes", 4, "[x_lo, y_lo, x_hi, y_hi] in m")):
         if not (x0 < x1 and y0 < y1):
-            raise GeometryError(f"scenario.boxes[{k}]=[{x0}, {y0}, {x1}, {y1}]: must have "
-                                f"x_lo < x_hi and y_lo < y_hi")
+            raise GeometryError(
+                f"scenario.boxes[{k}]=[{x0}, {y0}, {x1}, {y1}]: must have x_lo < x_hi and y_lo < y_hi"
+            )
         segs += [(x0, y0, x1, y0), (x1, y0, x1, y1), (x1, y1, x0, y1), (x0, y1, x0, y0)]
     discs = _rows(cfg, "discs", 3, "[x, y, radius] in m")
     for k, (_, _, r) in enumerate(discs):
         if r <= 0.0:
             raise GeometryError(f"scenario.discs[{k}]: radius {r} must be > 0")
     if len(segs) > MAX_SEGMENTS:
-        raise GeometryError(f"scenario: {len(segs)} segments (a box counts 4); at most "
-                            f"{MAX_SEGMENTS}")
+        raise GeometryError(f"scenario: {len(segs)} segments (a box counts 4); at most {MAX_SEGMENTS}")
     if len(discs) > MAX_DISCS:
         raise GeometryError(f"scenario.discs: {len(discs)} discs; at most {MAX_DISCS}")
     return segs, discs
@@ -86,8 +95,7 @@ def check(cfg: dict) -> None:
         if not all(0.0 <= v <= w for v in (x0, x1)) or not all(0.0 <= v <= h for v in (y0, y1)):
             raise GeometryError(f"{key}: leaves the {w} x {h} m arena")
         if _dist_segment(px, py, x0, y0, x1, y1) < pr:
-            raise GeometryError(f"{key}: crosses the prey's start disc (prey.x_m, prey.y_m, "
-                                f"prey.radius_m)")
+            raise GeometryError(f"{key}: crosses the prey's start disc (prey.x_m, prey.y_m, prey.radius_m)")
         if _dist_segment(nx, ny, x0, y0, x1, y1) < nr:
             raise GeometryError(f"{key}: crosses the nest (arena.nest_*)")
     for k, (cx, cy, r) in enumerate(discs):
@@ -134,6 +142,6 @@ def _fill(rec, segs, discs) -> None:
     rec["seg"] = 0.0
     rec["disc"] = 0.0
     if segs:
-        rec["seg"][:len(segs)] = segs
+        rec["seg"][: len(segs)] = segs
     if discs:
-        rec["disc"][:len(discs)] = discs
+        rec["disc"][: len(discs)] = discs

@@ -8,6 +8,7 @@ are not part of the world; each sensor loops over its neighbours itself (they ca
 LEDs, and the neighbour lists bound the loop). Obstacles are shapes behind these same
 queries, so the sensors did not change when they came.
 """
+
 from typing import NamedTuple
 
 import numpy as np
@@ -27,6 +28,7 @@ class World(NamedTuple):
     x0, y0, x1, y1; discs disc[:n_disc], rows x, y, r). A record, not its arrays: it is
     passed as one pointer, so carrying it costs the sensors' calls nothing (arrays in the
     tuple cost each call a few percent of a robot-step, with no obstacle at all)."""
+
     width_m: float
     height_m: float
     prey_x: float

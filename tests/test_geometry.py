@@ -2,6 +2,7 @@
 bumper squares, clearance, the camera's line of sight, contacts (a bounce off a pillar
 and off a wall segment, a slide along a segment) and the start placement. The pymunk
 cross-check of the same contacts is tests/test_geometry_xcheck.py."""
+
 from __future__ import annotations
 
 import math
@@ -15,7 +16,7 @@ from swarmvec import params as P
 from swarmvec.world import World, clearance
 
 W, H = 14.0, 10.0
-FAR_PREY = (13.0, 9.0, 0.5)      # a prey out of the way: (x, y, r)
+FAR_PREY = (13.0, 9.0, 0.5)  # a prey out of the way: (x, y, r)
 
 
 def world(segs=(), discs=(), prey=FAR_PREY) -> World:
@@ -23,6 +24,7 @@ def world(segs=(), discs=(), prey=FAR_PREY) -> World:
 
 
 # ---------------------------------------------------------------------------- primitives
+
 
 def test_ray_segment_matches_a_linear_solve(rng):
     """o + t d = p0 + u (p1 - p0) solved by numpy.linalg: a hit iff t >= 0 and 0 <= u <= 1."""
@@ -33,7 +35,7 @@ def test_ray_segment_matches_a_linear_solve(rng):
         d = np.array([math.cos(a), math.sin(a)])
         t, u = np.linalg.solve(np.column_stack([d, p0 - p1]), p0 - o)
         want = t if t >= 0.0 and 0.0 <= u <= 1.0 else math.inf
-        if 1e-9 < abs(u) and abs(u - 1.0) > 1e-9:       # not grazing an end point
+        if 1e-9 < abs(u) and abs(u - 1.0) > 1e-9:  # not grazing an end point
             got = geometry.ray_segment(*o, *d, *p0, *p1)
             assert got == pytest.approx(want, rel=1e-9, abs=1e-12)
             hits += math.isfinite(want)
@@ -87,6 +89,7 @@ def test_bumper_square_against_segment_matches_clipping(rng):
 
 # ---------------------------------------------------------------------------- sensors
 
+
 def test_ir_ranges_a_wall_segment_and_a_pillar(phys):
     """Robot at (5, 5) heading +x, one ray straight ahead from its rim: the distance to a wall
     segment at x = 5.6 is 0.6 - r; to a pillar of radius R centred at x = 5.7, 0.7 - R - r."""
@@ -95,8 +98,9 @@ def test_ir_ranges_a_wall_segment_and_a_pillar(phys):
     wall = world(segs=[(5.6, 3.0, 5.6, 7.0)])
     pillar = world(discs=[(5.7, 5.0, 0.15)])
     assert sensors.ir_distance(0, 0.0, 1, 0.0, x, y, phi, 1, r, wall, rng_m) == pytest.approx(0.6 - r)
-    assert sensors.ir_distance(0, 0.0, 1, 0.0, x, y, phi, 1, r, pillar, rng_m) == \
-        pytest.approx(0.7 - 0.15 - r)
+    assert sensors.ir_distance(0, 0.0, 1, 0.0, x, y, phi, 1, r, pillar, rng_m) == pytest.approx(
+        0.7 - 0.15 - r
+    )
     # facing away, nothing in range
     back = np.array([math.pi])
     assert sensors.ir_distance(0, 0.0, 1, 0.0, x, y, back, 1, r, wall, rng_m) == math.inf
@@ -124,9 +128,25 @@ def _look(w, xs, ys, leds, phys, nest=(1.2, 1.2, 0.2)):
     out = np.zeros(camera.N_CF)
     x, y = np.array(xs, float), np.array(ys, float)
     cam, ctl = phys.sensors.camera, phys.controller
-    camera.look(out, 0, np.uint64(7), 0, x, y, np.zeros(len(x)), np.array(leds, np.int64),
-                len(x), w, *nest, cam.range_m, 0.0, 0.0, ctl.recruitment.pair_dist_m,
-                ctl.prepare.free_dist_m, ctl.prepare.free_angle_rad)
+    camera.look(
+        out,
+        0,
+        np.uint64(7),
+        0,
+        x,
+        y,
+        np.zeros(len(x)),
+        np.array(leds, np.int64),
+        len(x),
+        w,
+        *nest,
+        cam.range_m,
+        0.0,
+        0.0,
+        ctl.recruitment.pair_dist_m,
+        ctl.prepare.free_dist_m,
+        ctl.prepare.free_angle_rad,
+    )
     return out
 
 
@@ -136,8 +156,9 @@ def test_camera_does_not_see_through_an_obstacle(phys, target):
     a wall across the line of sight hides it, the same wall moved aside does not."""
     prey = (5.0 + 0.6 + 0.5, 5.0, 0.5) if target == "prey" else FAR_PREY
     nest = (5.0 + 0.6 + 0.2, 5.0, 0.2) if target == "nest" else (1.2, 1.2, 0.2)
-    xs, ys, leds = ([5.0, 5.6], [5.0, 5.0], [0, camera.LED_WHITE]) if target == "robot" else \
-        ([5.0], [5.0], [0])
+    xs, ys, leds = (
+        ([5.0, 5.6], [5.0, 5.0], [0, camera.LED_WHITE]) if target == "robot" else ([5.0], [5.0], [0])
+    )
     seen = {"prey": camera.CF_PREY_SEEN, "nest": camera.CF_NEST_SEEN, "robot": camera.CF_LEAD_SEEN}
     k = seen[target]
     across = [(5.3, 4.5, 5.3, 5.5)]
@@ -150,15 +171,35 @@ def test_camera_does_not_see_through_an_obstacle(phys, target):
 
 # ---------------------------------------------------------------------------- contacts
 
+
 def _solve_one(phys, x, y, vx, vy, r, m, e, segs=(), discs=()):
     """One contact solve of a free body (the 'prey' slot, no floor friction) among obstacles."""
     px, py = np.array([x]), np.array([y])
     v = np.array([vx]), np.array([vy])
     sim = phys.sim
-    contacts.solve_all(px, py, v[0], v[1], np.array([r]), np.array([1.0 / m]), np.array([e]), 1, W, H,
-                       phys.arena.wall_restitution, int(sim.contact_iterations), sim.dt_s, 0.0,
-                       sim.contact_slop_m, sim.contact_bias, sim.restitution_threshold_mps,
-                       np.zeros(0), np.zeros(0), 0.0, obstacles.record(segs, discs))
+    contacts.solve_all(
+        px,
+        py,
+        v[0],
+        v[1],
+        np.array([r]),
+        np.array([1.0 / m]),
+        np.array([e]),
+        1,
+        W,
+        H,
+        phys.arena.wall_restitution,
+        int(sim.contact_iterations),
+        sim.dt_s,
+        0.0,
+        sim.contact_slop_m,
+        sim.contact_bias,
+        sim.restitution_threshold_mps,
+        np.zeros(0),
+        np.zeros(0),
+        0.0,
+        obstacles.record(segs, discs),
+    )
     return v[0][0], v[1][0]
 
 
@@ -184,10 +225,10 @@ def test_a_body_bounces_off_a_slanted_wall_segment(phys):
     """Off a wall segment along the diagonal: the normal part reverses with e, the part
     along the wall stays."""
     r, m, e = phys.robot.radius_m, phys.robot.mass_kg, phys.robot.restitution
-    t = np.array([1.0, 1.0]) / math.sqrt(2.0)          # the wall's direction
-    n = np.array([1.0, -1.0]) / math.sqrt(2.0)         # from the body towards the wall
+    t = np.array([1.0, 1.0]) / math.sqrt(2.0)  # the wall's direction
+    n = np.array([1.0, -1.0]) / math.sqrt(2.0)  # from the body towards the wall
     c = np.array([6.0, 5.0])
-    foot = c + (r + 0.003) * n                           # the wall passes 3 mm from the rim
+    foot = c + (r + 0.003) * n  # the wall passes 3 mm from the rim
     a, b = foot - 2.0 * t, foot + 2.0 * t
     v = 0.6 * n + 0.2 * t
     got = _solve_one(phys, *c, *v, r, m, e, segs=[(*a, *b)])
@@ -204,23 +245,42 @@ def test_a_slow_body_slides_along_a_wall_segment(phys):
     n = np.array([t[1], -t[0]])
     a = np.array([3.0, 6.0])
     seg = (*(a - 4.0 * t), *(a + 4.0 * t))
-    p = a - (r + 0.05) * n                              # 5 cm off the wall
-    v0 = 0.1 * n + 0.3 * t                              # 0.1 m/s into it: below the threshold
+    p = a - (r + 0.05) * n  # 5 cm off the wall
+    v0 = 0.1 * n + 0.3 * t  # 0.1 m/s into it: below the threshold
     assert 0.1 < phys.sim.restitution_threshold_mps
     px, py, vx, vy = np.array([p[0]]), np.array([p[1]]), np.array([v0[0]]), np.array([v0[1]])
     sim = phys.sim
     touched = 0
     for _ in range(200):
-        contacts.solve_all(px, py, vx, vy, np.array([r]), np.array([1.0 / m]), np.array([e]), 1, W, H,
-                           phys.arena.wall_restitution, int(sim.contact_iterations), dt, 0.0,
-                           sim.contact_slop_m, sim.contact_bias, sim.restitution_threshold_mps,
-                           np.zeros(0), np.zeros(0), 0.0, obstacles.record([seg]))
+        contacts.solve_all(
+            px,
+            py,
+            vx,
+            vy,
+            np.array([r]),
+            np.array([1.0 / m]),
+            np.array([e]),
+            1,
+            W,
+            H,
+            phys.arena.wall_restitution,
+            int(sim.contact_iterations),
+            dt,
+            0.0,
+            sim.contact_slop_m,
+            sim.contact_bias,
+            sim.restitution_threshold_mps,
+            np.zeros(0),
+            np.zeros(0),
+            0.0,
+            obstacles.record([seg]),
+        )
         px += vx * dt
         py += vy * dt
         gap = (a - np.array([px[0], py[0]])) @ n - r
-        assert gap > -1e-12                              # never into the wall
+        assert gap > -1e-12  # never into the wall
         if gap < 1e-9:
-            if touched:              # the step that closed the gap moved it the gap's width
+            if touched:  # the step that closed the gap moved it the gap's width
                 assert (vx[0], vy[0]) == pytest.approx(tuple(0.3 * t), abs=1e-12)
             touched += 1
     assert touched > 150
@@ -230,8 +290,9 @@ def test_the_start_placement_keeps_robots_off_obstacles():
     """A pillar over most of the start box: every robot starts clear of it."""
     cfg = compose("scenario.discs=[[4.0,3.0,1.6]]", "n_robots=12")
     p = np.rec.array(np.array([P.build_point(cfg)], P.POINT))
-    st = state.initial(p, np.zeros(8, np.int64), np.arange(8, dtype=np.uint64) + 11,
-                       np.full(8, 12, np.int32), 10)
+    st = state.initial(
+        p, np.zeros(8, np.int64), np.arange(8, dtype=np.uint64) + 11, np.full(8, 12, np.int32), 10
+    )
     r = cfg["robot"]["radius_m"]
     d = np.hypot(st.x - 4.0, st.y - 3.0)
     assert (d >= 1.6 + r).all()

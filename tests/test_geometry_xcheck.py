@@ -16,6 +16,7 @@ plus POS_TOL_M: the harness reports Chipmunk's positions less the first step's v
 (pymunk_ref.py), exact in free flight, but a contact that stops a body absorbs that
 offset, so after one the two positions may differ by up to |v0| dt.
 """
+
 from __future__ import annotations
 
 import math
@@ -72,9 +73,16 @@ def _case(name):
     raise KeyError(name)
 
 
-CASES = ["robot off a pillar", "robot off a slanted wall", "robot sliding along a wall",
-         "robot into a box corner", "free prey into a wall segment", "prey sliding into a wall segment",
-         "free prey off a pillar", "free prey off a box"]
+CASES = [
+    "robot off a pillar",
+    "robot off a slanted wall",
+    "robot sliding along a wall",
+    "robot into a box corner",
+    "free prey into a wall segment",
+    "prey sliding into a wall segment",
+    "free prey off a pillar",
+    "free prey off a box",
+]
 
 
 @pytest.fixture(scope="module")
@@ -98,12 +106,14 @@ def _moved(tr):
 def test_obstacle_contacts_match_pymunk(runs, case):
     world, sv, pm = runs[case]
     v0 = np.linalg.norm(_moved(sv)[0].reshape(-1, 2), axis=1).max()
-    for tr in (sv, pm):          # the run does reach the obstacle, in both engines
+    for tr in (sv, pm):  # the run does reach the obstacle, in both engines
         assert _closest(world, tr) < v0 * world.dt + POS_TOL_M, f"{case}: no contact in the run"
     v_sv, v_pm = _moved(sv)[-1], _moved(pm)[-1]
     assert np.abs(v_sv - v_pm).max() < VEL_TOL_MPS, (v_sv, v_pm)
-    d = max(np.abs(sv.rob_pos[-1] - pm.rob_pos[-1]).max(initial=0.0),
-            np.abs(sv.prey_pos[-1] - pm.prey_pos[-1]).max())
+    d = max(
+        np.abs(sv.rob_pos[-1] - pm.rob_pos[-1]).max(initial=0.0),
+        np.abs(sv.prey_pos[-1] - pm.prey_pos[-1]).max(),
+    )
     assert d < v0 * world.dt + POS_TOL_M, d
 
 
@@ -119,7 +129,7 @@ def test_a_robot_bounces_off_the_pillar_by_eq_2_8(runs):
     c = sv.rob_pos[k - 1, 0]
     n = np.array([cx, cy]) - (c + v * dt)
     n /= np.linalg.norm(n)
-    assert np.linalg.norm(np.array([cx, cy]) - (c + v * dt)) < rr + R     # it would overlap
+    assert np.linalg.norm(np.array([cx, cy]) - (c + v * dt)) < rr + R  # it would overlap
     want = v - (1.0 + min(e, cfg["arena"]["wall_restitution"])) * (v @ n) * n
     assert sv.rob_vel[k, 0] == pytest.approx(want, abs=1e-9)
     assert math.isclose(np.linalg.norm(sv.rob_vel[k, 0] - want), 0.0, abs_tol=1e-9)

@@ -1,6 +1,7 @@
 """Scenarios as a config group (conf/scenario/): the thesis scenario's results pinned bit
 for bit, the shipped scenarios composed and run, a scenario swept like any key, a user's
 own scenario from a directory of theirs, and bad scenarios rejected in one line."""
+
 from __future__ import annotations
 
 import importlib.util
@@ -22,8 +23,10 @@ from swarmvec.errors import ConfigError
 # controller give the same bits with the geometry layer in place. A deliberate change of
 # the thesis physics must update these (and say so in its commit).
 PIN_RUN = ["prey_mass=3,4.5", "recruit=on,off", "sim.max_steps=6000", "n_robots=5,8"]
-PIN = {"trials": "a638e9d13af8c570aee6f505195aba3d682e17be8d02711a03602ea0e7cb0013",
-       "trajectories": "c913d9b4cd05045df5c996b28b17ba1de5ce87598ad9bca6659c6afd85249f47"}
+PIN = {
+    "trials": "a638e9d13af8c570aee6f505195aba3d682e17be8d02711a03602ea0e7cb0013",
+    "trajectories": "c913d9b4cd05045df5c996b28b17ba1de5ce87598ad9bca6659c6afd85249f47",
+}
 
 
 def _digest_module():
@@ -51,8 +54,8 @@ def test_shipped_scenarios_compose_and_pack(name):
     p = P.build_point(cfg)
     segs, discs = obstacles.shapes(cfg)
     assert p.scenario.n_seg == len(segs) and p.scenario.n_disc == len(discs)
-    assert np.array_equal(p.scenario.seg[:len(segs)], np.array(segs).reshape(-1, 4))
-    assert not p.scenario.seg[len(segs):].any() and not p.scenario.disc[len(discs):].any()
+    assert np.array_equal(p.scenario.seg[: len(segs)], np.array(segs).reshape(-1, 4))
+    assert not p.scenario.seg[len(segs) :].any() and not p.scenario.disc[len(discs) :].any()
     if name == "obstacles":
         assert len(segs) >= 5 and len(discs) >= 2
 
@@ -60,8 +63,9 @@ def test_shipped_scenarios_compose_and_pack(name):
 def test_every_shipped_scenario_runs():
     """A few hundred steps of each (the large one with its 100 robots on the neighbour
     grid): finite, its own swarm size and arena, robots inside the arena."""
-    res = swarmvec.run(["scenario=thesis,obstacles,large", "sim.max_steps=300"], trials=1, seed=2,
-                       record="robots")
+    res = swarmvec.run(
+        ["scenario=thesis,obstacles,large", "sim.max_steps=300"], trials=1, seed=2, record="robots"
+    )
     t = res.trials
     assert t["scenario"].tolist() == ["thesis", "obstacles", "large"]
     assert t["n_robots"].tolist() == [5, 5, 100]
@@ -83,13 +87,14 @@ def test_the_obstacles_stand_between_prey_and_nest():
     prey = np.array([cfg["prey"]["x_m"], cfg["prey"]["y_m"]])
     nest = np.array([cfg["arena"]["nest_x_m"], cfg["arena"]["nest_y_m"]])
     segs, _ = obstacles.shapes(cfg)
-    assert sum(_cuts(s, prey, nest) for s in segs) >= 2     # the wall and the crate
+    assert sum(_cuts(s, prey, nest) for s in segs) >= 2  # the wall and the crate
 
 
 def test_the_large_scenario_needs_more_pushers():
     """Stall pushes (conf/robot: 23.5 N a robot) against mu m g: the large scenario's prey
     needs at least twice as many pushers as the thesis's 3 kg prey."""
     import xcheck_scenarios as S
+
     need = {}
     for name, mass in (("thesis", "prey_mass=3"), ("large", None)):
         cfg = config.compose_one([f"scenario={name}"] + ([mass] if mass else []))
@@ -113,15 +118,18 @@ def test_a_scenario_is_swept_like_any_key():
 def test_obstacle_trials_keep_bodies_out_of_obstacles():
     """Whole trials in scenario=obstacles: no robot or prey sample lies inside an obstacle
     by more than the contact slop (plus the float32 of the robots' records)."""
-    res = swarmvec.run(["scenario=obstacles", "sim.max_steps=6000", "n_robots=8"], trials=2,
-                       seed=1, record="robots")
+    res = swarmvec.run(
+        ["scenario=obstacles", "sim.max_steps=6000", "n_robots=8"], trials=2, seed=1, record="robots"
+    )
     cfg = config.compose_one(["scenario=obstacles"])
     segs, discs = obstacles.shapes(cfg)
     rr, pr = cfg["robot"]["radius_m"], cfg["prey"]["radius_m"]
     slop = cfg["sim"]["contact_slop_m"] + 1e-5
     rob = res.robots
-    pts = [(rob["x_m"].to_numpy(float), rob["y_m"].to_numpy(float), rr),
-           (res.trajectories["prey_x"].to_numpy(float), res.trajectories["prey_y"].to_numpy(float), pr)]
+    pts = [
+        (rob["x_m"].to_numpy(float), rob["y_m"].to_numpy(float), rr),
+        (res.trajectories["prey_x"].to_numpy(float), res.trajectories["prey_y"].to_numpy(float), pr),
+    ]
     for x, y, r in pts:
         for s in segs:
             d = np.array([_seg_dist(px, py, s) for px, py in zip(x[::7], y[::7])])
@@ -167,10 +175,20 @@ def test_a_users_scenario_from_hydra_searchpath(user_dir):
 
 def test_a_users_scenario_from_config_dir_runs(user_dir, tmp_path, capsys):
     out = tmp_path / "run"
-    rc = sweep_cli.main(["--config-dir", str(user_dir), "scenario=mine", "trials=1",
-                         "sim.max_steps=300", "quiet=true", f"out={out}"])
+    rc = sweep_cli.main(
+        [
+            "--config-dir",
+            str(user_dir),
+            "scenario=mine",
+            "trials=1",
+            "sim.max_steps=300",
+            "quiet=true",
+            f"out={out}",
+        ]
+    )
     assert rc == 0, capsys.readouterr().err
     import pandas as pd
+
     t = pd.read_parquet(out / "trials.parquet")
     assert len(t) == 1 and t["n_robots"].tolist() == [6]
 
@@ -179,14 +197,16 @@ def test_a_users_scenario_from_config_dir_runs(user_dir, tmp_path, capsys):
 
 BAD = {
     "unknown scenario": (["scenario=moon"], "scenario=moon: no such option; available: "),
-    "outside the arena": (["scenario.discs=[[13.9,5.0,0.3]]"],
-                          "scenario.discs[0]=[13.9, 5.0, 0.3]: leaves"),
-    "segment outside": (["scenario.segments=[[1.0,1.0,15.0,1.0]]"],
-                        "scenario.segments[0]: leaves"),
-    "malformed disc": (["scenario.discs=[[1.0,2.0]]"],
-                       "scenario.discs[0]=[1.0, 2.0]: must be [x, y, radius]"),
-    "empty box": (["scenario.boxes=[[3.0,3.0,2.0,4.0]]"],
-                  "scenario.boxes[0]=[3.0, 3.0, 2.0, 4.0]: must have"),
+    "outside the arena": (["scenario.discs=[[13.9,5.0,0.3]]"], "scenario.discs[0]=[13.9, 5.0, 0.3]: leaves"),
+    "segment outside": (["scenario.segments=[[1.0,1.0,15.0,1.0]]"], "scenario.segments[0]: leaves"),
+    "malformed disc": (
+        ["scenario.discs=[[1.0,2.0]]"],
+        "scenario.discs[0]=[1.0, 2.0]: must be [x, y, radius]",
+    ),
+    "empty box": (
+        ["scenario.boxes=[[3.0,3.0,2.0,4.0]]"],
+        "scenario.boxes[0]=[3.0, 3.0, 2.0, 4.0]: must have",
+    ),
     "zero segment": (["scenario.segments=[[2.0,2.0,2.0,2.0]]"], "scenario.segments[0]: its end points"),
     "over the prey": (["scenario.discs=[[11.0,7.0,0.3]]"], "scenario.discs[0]: overlaps the prey"),
     "not a list": (["scenario.discs=3"], "scenario.discs"),

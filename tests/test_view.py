@@ -46,10 +46,18 @@ FLAGS = [
 def run(tmp_path_factory) -> Path:
     out = tmp_path_factory.mktemp("view") / "run"
     swarmvec.run(
-        ["prey_mass=3,4.5", "recruit=on", "sim.max_steps=6000",
-         # obstacles among the robots, so the page draws them and casts rays at them
-         "scenario.discs=[[4.0,3.0,0.3]]", "scenario.segments=[[2.0,5.6,6.0,5.6]]"],
-        trials=2, seed=4, out=out, record="robots"
+        [
+            "prey_mass=3,4.5",
+            "recruit=on",
+            "sim.max_steps=6000",
+            # obstacles among the robots, so the page draws them and casts rays at them
+            "scenario.discs=[[4.0,3.0,0.3]]",
+            "scenario.segments=[[2.0,5.6,6.0,5.6]]",
+        ],
+        trials=2,
+        seed=4,
+        out=out,
+        record="robots",
     )
     return out
 
@@ -276,8 +284,13 @@ def test_the_rays_the_page_draws_are_the_engines(opened):
     y = np.array(tr["y"][f * n : (f + 1) * n]) / 1000
     phi = np.array(tr["phi"][f * n : (f + 1) * n]) / 1000
     prey = (tr["px"][f] / 1000, tr["py"][f] / 1000)
-    w = world.World(geo["width_m"], geo["height_m"], *prey, geo["prey_radius_m"],
-                    obstacles.record(geo["segments"], geo["discs"]))
+    w = world.World(
+        geo["width_m"],
+        geo["height_m"],
+        *prey,
+        geo["prey_radius_m"],
+        obstacles.record(geo["segments"], geo["discs"]),
+    )
     assert len(rays) == n * 2 * 3
     k = 0
     for i in range(n):
