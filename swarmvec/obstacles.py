@@ -18,6 +18,8 @@ import math
 
 import numpy as np
 
+from . import shapes as prey_shape
+
 MAX_SEGMENTS = 64  # a box is four segments
 MAX_DISCS = 16
 # params.POINT's `scenario` record
@@ -89,6 +91,8 @@ def check(cfg: dict) -> None:
     a = cfg["arena"]
     w, h = float(a["width_m"]), float(a["height_m"])
     pr, px, py = (float(cfg["prey"][k]) for k in ("radius_m", "x_m", "y_m"))
+    if prey_shape.kind(cfg) == "polygon":  # its circumscribed disc (params.validate checked it)
+        pr = float(np.hypot(*prey_shape.vertices(cfg).T).max())
     nx, ny, nr = (float(a[k]) for k in ("nest_x_m", "nest_y_m", "nest_radius_m"))
     labels = _labels(cfg)
     for (x0, y0, x1, y1), key in zip(segs, labels):

@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numpy as np
 
 from . import obstacles as G
-from . import schema
+from . import schema, shapes
 
 _DEG = math.pi / 180.0
 
@@ -99,8 +99,9 @@ def _generate(cls, prefix: str, fields: list[Field]) -> list[tuple]:
 
 
 FIELDS: list[Field] = []
-# the scenario's obstacles as fixed-size padded arrays (obstacles.py), not one field per key
-POINT = np.dtype(_generate(schema.Config, "", FIELDS) + [("scenario", G.DTYPE)])
+# the scenario's obstacles as fixed-size padded arrays (obstacles.py), not one field per key;
+# the prey's shape and its closed forms likewise (shapes.py)
+POINT = np.dtype(_generate(schema.Config, "", FIELDS) + [("scenario", G.DTYPE), ("prey_shape", shapes.DTYPE)])
 # config paths of every number validate() checks, with their schema metadata
 _NUMBERS = []
 
@@ -194,6 +195,16 @@ def validate(cfg: dict) -> None:
     px, py = _number(cfg, "prey.x_m"), _number(cfg, "prey.y_m")
     if not (pr <= px <= w - pr and pr <= py <= h - pr):
         raise ParamError(f"prey.x_m, prey.y_m=({px}, {py}): the prey must lie inside the {w} x {h} m arena")
+    try:
+        polygon = shapes.kind(cfg) == "polygon"
+        out = shapes.outline(cfg, px, py, 0.0) if polygon else None
+    except shapes.ShapeError as e:
+        raise ParamError(str(e)) from None
+    if polygon and not ((out >= 0.0).all() and (out[:, 0] <= w).all() and (out[:, 1] <= h).all()):
+        raise ParamError(
+            f"prey.vertices_m at prey.x_m, prey.y_m=({px}, {py}): "
+            f"the polygon must lie inside the {w} x {h} m arena"
+        )
     for axis, size in (("x", w), ("y", h)):
         lo, hi = _interval(cfg, f"arena.start_{axis}_m")
         rr = _number(cfg, "robot.radius_m")
@@ -247,6 +258,7 @@ def build_point(cfg: dict) -> np.record:
     _put(rec, "prey.mass_kg", prey_mass)
     _put(rec, "robot.sideways", SIDEWAYS_MODELS.index(_choice(cfg, "robot.sideways", SIDEWAYS_MODELS)))
     G.pack(cfg, rec["scenario"])
+    shapes.pack(cfg, rec["prey_shape"])
     for f in FIELDS:
         v = column(rec, f.record)
         assert np.isfinite(v), f"{f.record} is filled with a finite value"

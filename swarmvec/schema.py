@@ -55,6 +55,11 @@ class Record(Enum):
     robots = "robots"  # plus robot poses, FSM states and LEDs (robots.parquet)
 
 
+class PreyShape(Enum):
+    disc = "disc"  # the thesis's (Table 4.1): prey.radius_m
+    polygon = "polygon"  # a convex polygon, prey.vertices_m (shapes.py)
+
+
 class Sideways(Enum):
     skid = "skid"  # the thesis's eq. 2.6d-e: a contact moves a robot any way for a step
     grip = "grip"  # the wheels' sideways Coulomb friction (robot.wheel_grip_coeff)
@@ -94,6 +99,9 @@ class Prey:
     radius_m: float = num("m", **POSITIVE)
     friction_coeff: float = num("1", **NONNEG)
     restitution: float = num("1", **UNIT)
+    shape: PreyShape = MISSING  # params: POINT's prey_shape record (shapes.py)
+    # each [x, y] (m), body frame: a polygon's vertices (checked by shapes.vertices)
+    vertices_m: List[Any] = field(default_factory=list)
 
 
 @dataclass
