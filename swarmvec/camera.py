@@ -6,6 +6,11 @@ static obstacle (geometry.py) cuts the line of sight to it: to the nearest point
 prey's or the nest's rim (on the line to its centre), to a robot's LED (its centre). Not
 in the thesis (its arena has no obstacles); robots and the prey occlude nothing, as there.
 
+A polygon prey is seen the same way: the distance to the nearest point of its outline
+(for a disc that point is on the line to the centre), the bearing of its centroid, and
+CF_PREY_R, the centroid's distance less the rim's (a disc's radius), which the controller
+adds to the rim distance to place the prey's centre (fsm.decide).
+
 `look` fills a feature vector (indices CF_*) that event derivation reads. Each object's
 distance and bearing noise are the two halves of one normal pair: draw k of the camera
 stream, k = 0 prey, 1 nest, 2 + j robot j.
@@ -16,7 +21,7 @@ from numba import njit
 
 from .neighbours import others
 from .rng import STREAM_CAM, normal_pair
-from .world import sight_blocked, wrap
+from .world import prey_distance, sight_blocked, wrap
 
 # LED colours (thesis 3.3); OFF robots are invisible to cameras
 LED_OFF, LED_WHITE, LED_PURPLE, LED_RECRUITER, LED_FLAGGED = 0, 1, 2, 3, 4
@@ -37,8 +42,9 @@ N_LED = 5
     CF_RECRUITER,
     CF_PURPLE,
     CF_OCCUPIED,
+    CF_PREY_R,
     N_CF,
-) = range(15)
+) = range(16)
 
 # noise is drawn only for robots within this many sigmas of the range (box cull): the
 # camera model truncates the distance noise there
@@ -138,15 +144,23 @@ def look_nb(
     # prey
     dx = w.prey_x - xi
     dy = w.prey_y - yi
-    d = np.sqrt(dx * dx + dy * dy) - w.prey_r
+    if w.poly.n > 0:  # its outline's nearest point: the rim's distance and the sight line
+        d, tx, ty = prey_distance(w, xi, yi)
+        rho = np.sqrt(dx * dx + dy * dy) - d
+    else:
+        d = np.sqrt(dx * dx + dy * dy) - w.prey_r
+        tx = w.prey_x
+        ty = w.prey_y
+        rho = w.prey_r
     if d - N_SIGMA_CULL * d_sigma * abs(d) <= cam_range:  # draw noise only when it can matter
         n_d, n_b = normal_pair(key, step, STREAM_CAM, 0)
         d0 = d
         d = d * (1.0 + d_sigma * n_d)
-        if d <= cam_range and not sight_blocked(w, xi, yi, w.prey_x, w.prey_y, d0):
+        if d <= cam_range and not sight_blocked(w, xi, yi, tx, ty, d0):
             out[CF_PREY_SEEN] = 1.0
             out[CF_PREY_D] = max(d, 0.0)
             out[CF_PREY_B] = wrap(np.arctan2(dy, dx) - ph + b_sigma * n_b)
+            out[CF_PREY_R] = rho
     # nest
     dx = nest_x - xi
     dy = nest_y - yi

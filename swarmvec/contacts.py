@@ -56,7 +56,7 @@ onto constraints that zero velocity satisfies.
 import numpy as np
 from numba import njit
 
-from .geometry import closest_on_segment
+from .geometry import POLY, closest_on_segment, place, point_polygon
 from .neighbours import full
 from .obstacles import record
 
@@ -71,17 +71,22 @@ MAX_OBSTACLE_CONTACTS = 6
 
 
 @njit(cache=True)
-def scratch(n_robots, n_obstacles=0):
-    """Contact scratch arrays for a trial of n_robots robots (and its prey) among
-    n_obstacles obstacles (segments and discs): body a, body
-    b (-1: a wall), normal (a to b), effective mass, target v_n, accumulated impulse,
-    restitution of an impact (0: none) and the impact's normal.
+def scratch(n_robots, n_obstacles=0, n_vertices=0):
+    """Contact scratch arrays for a trial of n_robots robots (and its prey, a polygon of
+    n_vertices vertices or, with 0, a disc) among n_obstacles obstacles (segments and
+    discs): body a, body b (-1: a wall), normal (a to b), effective mass, target v_n,
+    accumulated impulse, restitution of an impact (0: none) and the impact's normal; the
+    robots' grip flags and impulses; for a polygon prey, each contact's angular term
+    (solve_polygon), the impact's and its effective mass, and the prey's outline now and
+    at its predicted pose (geometry.POLY).
     Every robot pair fits up to 33 robots. Beyond, room for 16 pairs per robot: the pair
     filter keeps pairs less than 5 % of their radii (plus two steps' travel of the fastest
     body) apart, and a disc has at most 6 such neighbours of its size unless bodies cross
     a good part of their radius in one step."""
     pairs = n_robots * (n_robots - 1) // 2 if n_robots <= 33 else 16 * n_robots
     cap = pairs + 3 * n_robots + 2 + (n_robots + 1) * min(n_obstacles, MAX_OBSTACLE_CONTACTS)
+    if n_vertices > 0:  # a vertex on each axis's wall; a segment's vertices and its two ends
+        cap += 2 * n_vertices + (n_vertices + 2) * min(n_obstacles, MAX_OBSTACLE_CONTACTS)
     return (
         np.empty(cap, np.int64),
         np.empty(cap, np.int64),
@@ -95,6 +100,10 @@ def scratch(n_robots, n_obstacles=0):
         np.empty(cap),
         np.zeros(max(n_robots, 1), np.bool_),
         np.zeros(max(n_robots, 1)),
+        np.zeros(cap),
+        np.zeros(cap),
+        np.zeros(cap),
+        np.zeros(2, POLY),
     )
 
 
@@ -127,8 +136,10 @@ def _gather(
     v_bounce,
     cs,
     obst,
+    with_prey=1,
 ):
     """Fill the contact scratch `cs` for this step; returns the number of contacts.
+    with_prey = 0 leaves out every contact of the prey (a polygon's are solve_polygon's).
 
     Order (fixed, so a trial's result does not depend on how its pairs were found):
     for each robot a, its neighbours above it ascending, then the prey, then its walls,
@@ -136,16 +147,16 @@ def _gather(
     is kept when it could touch this step: its gap is under 5 % of r_A + r_B plus twice the
     fastest body's travel in a step (a wall or an obstacle: under 5 % of r plus one travel);
     the others cannot push each other."""
-    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs
+    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs[:12]
     m = 0
     prey = n_robots
     v2max = 0.0
     for a in range(n_robots + 1):
         v2max = max(v2max, vx[a] * vx[a] + vy[a] * vy[a])
     travel = 2.0 * np.sqrt(v2max) * dt  # the most any pair can close this step
-    for a in range(n_robots + 1):
+    for a in range(n_robots + with_prey):
         if a < n_robots:
-            for q in range(cnt[a] + 1):
+            for q in range(cnt[a] + with_prey):
                 if q == cnt[a]:
                     b = prey
                 else:
@@ -277,7 +288,7 @@ def _static(m, a, n_robots, nx, ny, gap, fx, fy, reach, vxa, vya, inv_ma, e, dt,
     """Write contact m of body a with a static obstacle: normal n from a to it, gap (m), and
     (fx, fy) from a's predicted centre to the obstacle's nearest point, an impact when
     shorter than `reach` (r, plus a disc's radius). Returns m + 1."""
-    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs
+    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs[:12]
     ca[m] = a
     cb[m] = -1
     if a < n_robots:
@@ -338,7 +349,7 @@ def solve(
     take this step (0: no grip); cs: `scratch(n_robots, number of obstacles)`; obst: the
     obstacles, an obstacles.DTYPE record (one pointer to pass, however many there are).
     Returns the number of contact passes made."""
-    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs
+    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs[:12]
     for i in range(n_robots):  # robots sliding sideways are gripped, touching or not
         grip[i] = grip_budget > 0.0 and -vx[i] * hy[i] + vy[i] * hx[i] != 0.0
         glat[i] = 0.0
@@ -515,3 +526,395 @@ def max_overlap(px, py, rad, n_robots, nb, cnt):
             d = np.sqrt((px[b] - px[a]) ** 2 + (py[b] - py[a]) ** 2)
             worst = max(worst, rad[a] + rad[b] - d)
     return worst
+
+
+# ---- a polygon prey (shapes.py): contacts with a rotational term --------------------------
+#
+# The prey is a convex polygon turning at om (rad/s) with inverse moment of inertia inv_i.
+# A contact's relative normal velocity gains the prey's rotation at its contact point,
+# (om x r).n = om (r x n), r from the centroid: v_n = (V_B - V_A).n + cw om, with
+# cw = r x n when the prey is body b and -(r x n) when it is body a (its walls and
+# obstacles); an impulse j changes om by j cw inv_i, and the effective mass becomes
+# 1 / (1/m_A + 1/m_B + cw^2 inv_i): eq. 2.8 with the angular term,
+# j = -(1 + e) v_n / (1/m_A + 1/m_B + (r x n)^2 / I). Robots stay frictionless discs: a
+# contact pushes them through their centres and does not turn them.
+#
+# Contacts: a robot (a disc) with the polygon along the normal from the polygon's nearest
+# boundary point (inside it, the edge it is least deep behind); the polygon's vertices with
+# the arena's walls and with a segment's interior (the segment's side the centroid is on);
+# a segment's two ends and a pillar with the polygon as a robot is. Impacts as for discs:
+# overlapping at the predicted poses (x + v dt, th + om dt), approaching faster than
+# v_bounce along the normal there.
+
+
+@njit(cache=True, inline="always")
+def _put(m, a, b, nx, ny, cw, k, gap, dt, slop, beta, cs):
+    """Write contact m (bodies a, b; normal n; angular term cw; effective mass k), with no
+    impact yet (its impact normal and angular term default to the contact's)."""
+    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat, cw_, cwi, cki, polys = cs
+    ca[m] = a
+    cb[m] = b
+    cnx[m] = nx
+    cny[m] = ny
+    cw_[m] = cw
+    ck[m] = k
+    ct[m] = _target(gap, dt, slop, beta)
+    cacc[m] = 0.0
+    ce[m] = 0.0
+    cix[m] = nx
+    ciy[m] = ny
+    cwi[m] = cw
+    cki[m] = k
+
+
+@njit(cache=True, inline="always")
+def _cross(rx, ry, nx, ny):
+    return rx * ny - ry * nx
+
+
+@njit(cache=True)
+def _gather_polygon(
+    m,
+    px,
+    py,
+    vx,
+    vy,
+    rad,
+    inv_m,
+    rest,
+    n_robots,
+    width,
+    height,
+    wall_e,
+    dt,
+    slop,
+    beta,
+    v_bounce,
+    om,
+    inv_i,
+    cs,
+    obst,
+):
+    """Append the polygon prey's contacts to `cs` (after the robots' own, contacts m on);
+    the outlines polys[0] (now) and polys[1] (predicted) must be placed. Returns the new
+    number of contacts. Kept, as for discs, when the gap is under 5 % of the sizes plus
+    what the bodies can close this step (the prey's fastest rim point: |V| + |om| R)."""
+    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat, cw, cwi, cki, polys = cs
+    q = polys[0]
+    f = polys[1]
+    prey = n_robots
+    cap = ca.shape[0]
+    ip = inv_m[prey]
+    bound = 0.0
+    for k in range(q.n):
+        bound = max(bound, (q.v[k, 0] - q.x) ** 2 + (q.v[k, 1] - q.y) ** 2)
+    bound = np.sqrt(bound)
+    v2max = 0.0
+    for a in range(n_robots):
+        v2max = max(v2max, vx[a] * vx[a] + vy[a] * vy[a])
+    own = (np.sqrt(vx[prey] ** 2 + vy[prey] ** 2) + abs(om) * bound) * dt  # the rim's travel
+    travel = np.sqrt(v2max) * dt + own
+    e_wall = min(rest[prey], wall_e)
+    # robots
+    for a in range(n_robots):
+        d, ox, oy, qx, qy = point_polygon(px[a], py[a], q)
+        gap = d - rad[a]
+        if gap >= 0.05 * (rad[a] + bound) + travel or m >= cap:
+            continue
+        nx = -ox  # from the robot into the prey
+        ny = -oy
+        c = _cross(qx - q.x, qy - q.y, nx, ny)
+        _put(m, a, prey, nx, ny, c, 1.0 / (inv_m[a] + ip + c * c * inv_i), gap, dt, slop, beta, cs)
+        grip[a] = True
+        fd, fx, fy, gx, gy = point_polygon(px[a] + vx[a] * dt, py[a] + vy[a] * dt, f)
+        if fd < rad[a]:  # overlapping at the predicted poses: an impact if fast enough
+            c = _cross(gx - f.x, gy - f.y, -fx, -fy)
+            vn = -(vx[prey] - vx[a]) * fx - (vy[prey] - vy[a]) * fy + om * c
+            if vn < -v_bounce:
+                ce[m] = min(rest[a], rest[prey])
+                cix[m] = -fx
+                ciy[m] = -fy
+                cwi[m] = c
+                cki[m] = 1.0 / (inv_m[a] + ip + c * c * inv_i)
+        m += 1
+    # the arena's walls: each vertex against the nearer wall on each axis (the centroid's)
+    for axis in range(2):
+        if axis == 0:
+            near_lo = q.x < 0.5 * width
+            size = width
+        else:
+            near_lo = q.y < 0.5 * height
+            size = height
+        sgn = -1.0 if near_lo else 1.0
+        nx = sgn if axis == 0 else 0.0
+        ny = sgn if axis == 1 else 0.0
+        for k in range(q.n):
+            pos = q.v[k, axis]
+            gap = pos if near_lo else size - pos
+            if gap >= 0.05 * bound + own or m >= cap:
+                continue
+            c = -_cross(q.v[k, 0] - q.x, q.v[k, 1] - q.y, nx, ny)
+            _put(m, prey, -1, nx, ny, c, 1.0 / (ip + c * c * inv_i), gap, dt, slop, beta, cs)
+            vn0 = -(vx[prey] * nx + vy[prey] * ny) + om * c
+            if vn0 < -v_bounce and gap + vn0 * dt < 0.0:  # the vertex would cross the wall
+                ce[m] = e_wall
+            m += 1
+    # obstacles
+    n_seg = obst.n_seg
+    for j in range(n_seg + obst.n_disc):
+        if j < n_seg:
+            x0, y0, x1, y1 = obst.seg[j, 0], obst.seg[j, 1], obst.seg[j, 2], obst.seg[j, 3]
+            ex = x1 - x0
+            ey = y1 - y0
+            L = np.sqrt(ex * ex + ey * ey)
+            ux = ex / L
+            uy = ey / L
+            side = 1.0 if (q.x - x0) * -uy + (q.y - y0) * ux >= 0.0 else -1.0
+            nx = side * uy  # from the prey towards the segment: against its side's normal
+            ny = -side * ux
+            for k in range(q.n):  # the polygon's vertices against the segment's interior
+                wx = q.v[k, 0] - x0
+                wy = q.v[k, 1] - y0
+                t = wx * ux + wy * uy
+                if t < 0.0 or t > L:
+                    continue
+                gap = -(wx * nx + wy * ny)
+                if gap >= 0.05 * bound + own or m >= cap:
+                    continue
+                c = -_cross(q.v[k, 0] - q.x, q.v[k, 1] - q.y, nx, ny)
+                _put(m, prey, -1, nx, ny, c, 1.0 / (ip + c * c * inv_i), gap, dt, slop, beta, cs)
+                fx = f.v[k, 0] - x0
+                fy = f.v[k, 1] - y0
+                ft = fx * ux + fy * uy
+                if ft >= 0.0 and ft <= L and fx * nx + fy * ny > 0.0:  # crossed it, predicted
+                    ci = -_cross(f.v[k, 0] - f.x, f.v[k, 1] - f.y, nx, ny)
+                    vn = -(vx[prey] * nx + vy[prey] * ny) + om * ci
+                    if vn < -v_bounce:
+                        ce[m] = e_wall
+                        cwi[m] = ci
+                        cki[m] = 1.0 / (ip + ci * ci * inv_i)
+                m += 1
+            n_pts = 2
+        else:
+            n_pts = 1
+        for e in range(n_pts):  # a segment's ends and a pillar against the polygon
+            if j < n_seg:
+                cx = obst.seg[j, 2 * e]
+                cy = obst.seg[j, 2 * e + 1]
+                ro = 0.0
+            else:
+                cx = obst.disc[j - n_seg, 0]
+                cy = obst.disc[j - n_seg, 1]
+                ro = obst.disc[j - n_seg, 2]
+            d, ox, oy, qx, qy = point_polygon(cx, cy, q)
+            gap = d - ro
+            if gap >= 0.05 * (bound + ro) + own or m >= cap:
+                continue
+            c = -_cross(qx - q.x, qy - q.y, ox, oy)
+            _put(m, prey, -1, ox, oy, c, 1.0 / (ip + c * c * inv_i), gap, dt, slop, beta, cs)
+            fd, fx, fy, gx, gy = point_polygon(cx, cy, f)
+            if fd < ro:
+                ci = -_cross(gx - f.x, gy - f.y, fx, fy)
+                vn = -(vx[prey] * fx + vy[prey] * fy) + om * ci
+                if vn < -v_bounce:
+                    ce[m] = e_wall
+                    cix[m] = fx
+                    ciy[m] = fy
+                    cwi[m] = ci
+                    cki[m] = 1.0 / (ip + ci * ci * inv_i)
+            m += 1
+    return m
+
+
+@njit(cache=True)
+def solve_polygon(
+    px,
+    py,
+    vx,
+    vy,
+    rad,
+    inv_m,
+    rest,
+    n_robots,
+    nb,
+    cnt,
+    width,
+    height,
+    wall_e,
+    iters,
+    dt,
+    friction_budget,
+    slop,
+    beta,
+    v_bounce,
+    hx,
+    hy,
+    grip_budget,
+    cs,
+    obst,
+    th,
+    om,
+    body,
+    spin_budget,
+):
+    """`solve` with the prey (index n_robots) a convex polygon (shapes.DTYPE record `body`)
+    at angle th turning at om: returns (the number of passes, its angular velocity after
+    the solve); vx, vy in place as in `solve`; rad[n_robots] is not read.
+
+    The floor's friction on the prey is two capped impulses, decoupled: the translational
+    one of `solve` (mu m g dt, eq. 2.7) and a rotational one on om capped at spin_budget =
+    mu m g r_eff dt (N m s), r_eff the footprint's mean distance from the centroid
+    (shapes.py): what uniform pressure gives for a pure translation and a pure rotation
+    about the centroid, shared across the passes likewise (in Chipmunk: a pivot joint with
+    max force mu m g and a gear joint with max torque mu m g r_eff)."""
+    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat, cw, cwi, cki, polys = cs
+    for i in range(n_robots):
+        grip[i] = grip_budget > 0.0 and -vx[i] * hy[i] + vy[i] * hx[i] != 0.0
+        glat[i] = 0.0
+    m = _gather(
+        px,
+        py,
+        vx,
+        vy,
+        rad,
+        inv_m,
+        rest,
+        n_robots,
+        nb,
+        cnt,
+        width,
+        height,
+        wall_e,
+        dt,
+        slop,
+        beta,
+        v_bounce,
+        cs,
+        obst,
+        0,
+    )
+    for c in range(m):  # the robots' own contacts do not turn the prey
+        cw[c] = 0.0
+        cwi[c] = 0.0
+        cki[c] = ck[c]
+    prey = n_robots
+    inv_i = 1.0 / body.inertia_kgm2
+    place(polys[0], body, px[prey], py[prey], th)
+    place(polys[1], body, px[prey] + vx[prey] * dt, py[prey] + vy[prey] * dt, th + om * dt)
+    m = _gather_polygon(
+        m,
+        px,
+        py,
+        vx,
+        vy,
+        rad,
+        inv_m,
+        rest,
+        n_robots,
+        width,
+        height,
+        wall_e,
+        dt,
+        slop,
+        beta,
+        v_bounce,
+        om,
+        inv_i,
+        cs,
+        obst,
+    )
+    # impacts: eq. 2.8 with the angular term, once per impacting pair, in order
+    for c in range(m):
+        if ce[c] > 0.0:
+            a = ca[c]
+            b = cb[c]
+            if b >= 0:
+                vn = (vx[b] - vx[a]) * cix[c] + (vy[b] - vy[a]) * ciy[c]
+            else:
+                vn = -(vx[a] * cix[c] + vy[a] * ciy[c])
+            vn += cwi[c] * om
+            if vn < 0.0:
+                j = -(1.0 + ce[c]) * vn * cki[c]  # eq. 2.8a
+                vx[a] -= j * cix[c] * inv_m[a]  # eq. 2.8b
+                vy[a] -= j * ciy[c] * inv_m[a]
+                if b >= 0:
+                    vx[b] += j * cix[c] * inv_m[b]  # eq. 2.8c
+                    vy[b] += j * ciy[c] * inv_m[b]
+                om += j * cwi[c] * inv_i
+    m_prey = 1.0 / inv_m[prey]
+    i_prey = body.inertia_kgm2
+    fx = 0.0  # floor friction impulse taken so far this step (N s), and its torque (N m s)
+    fy = 0.0
+    fr = 0.0
+    passes = 0
+    for _ in range(iters):
+        passes += 1
+        changed = False
+        for c in range(m):
+            a = ca[c]
+            b = cb[c]
+            nx = cnx[c]
+            ny = cny[c]
+            if b >= 0:
+                vn = (vx[b] - vx[a]) * nx + (vy[b] - vy[a]) * ny
+            else:
+                vn = -(vx[a] * nx + vy[a] * ny)
+            vn += cw[c] * om
+            acc = max(cacc[c] + (ct[c] - vn) * ck[c], 0.0)  # a contact never pulls
+            j = acc - cacc[c]
+            if j != 0.0:
+                cacc[c] = acc
+                vx[a] -= j * nx * inv_m[a]
+                vy[a] -= j * ny * inv_m[a]
+                dv = abs(j) * inv_m[a]
+                if b >= 0:
+                    vx[b] += j * nx * inv_m[b]
+                    vy[b] += j * ny * inv_m[b]
+                    dv += abs(j) * inv_m[b]
+                dw = j * cw[c] * inv_i
+                om += dw
+                changed |= dv + abs(dw) * body.bound_m > SETTLED  # (the rim's change)
+        if grip_budget > 0.0:
+            for i in range(n_robots):
+                if grip[i]:
+                    lat = -vx[i] * hy[i] + vy[i] * hx[i]
+                    g = glat[i] - lat / inv_m[i]
+                    g = min(max(g, -grip_budget), grip_budget)
+                    j = g - glat[i]
+                    if j != 0.0:
+                        glat[i] = g
+                        vx[i] -= j * hy[i] * inv_m[i]
+                        vy[i] += j * hx[i] * inv_m[i]
+                        changed |= abs(j) * inv_m[i] > SETTLED
+        if friction_budget > 0.0:
+            # eq. 2.7 as a capped impulse (as in `solve`)
+            gx = fx - m_prey * vx[prey]
+            gy = fy - m_prey * vy[prey]
+            g = np.sqrt(gx * gx + gy * gy)
+            if g <= friction_budget:
+                nvx = 0.0
+                nvy = 0.0
+            else:
+                gx *= friction_budget / g
+                gy *= friction_budget / g
+                nvx = vx[prey] + (gx - fx) * inv_m[prey]
+                nvy = vy[prey] + (gy - fy) * inv_m[prey]
+            changed |= max(abs(nvx - vx[prey]), abs(nvy - vy[prey])) > SETTLED
+            vx[prey] = nvx
+            vy[prey] = nvy
+            fx = gx
+            fy = gy
+        if spin_budget > 0.0:
+            # the floor's torque, capped likewise: stop the spin if the budget left allows
+            g = fr - i_prey * om
+            if abs(g) <= spin_budget:
+                nom = 0.0
+            else:
+                g = spin_budget if g > 0.0 else -spin_budget
+                nom = om + (g - fr) * inv_i
+            changed |= abs(nom - om) * body.bound_m > SETTLED
+            om = nom
+            fr = g
+        if not changed:
+            break
+    return passes, om

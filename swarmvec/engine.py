@@ -41,10 +41,12 @@ from numba.core import cgutils, types
 from numba.extending import intrinsic
 
 from . import behaviours, camera, contacts, fsm, metrics, neighbours, odometry, sensors
+from . import geometry as G
 from . import state as S
 from .metrics import STATUS_NONFINITE, STATUS_OK  # noqa: F401  (the engine's statuses)
 from .physics import step as physics_step
 from .rng import robot_key
+from .shapes import POLYGON
 from .views import INTERNAL, borrow, borrowed
 from .world import World
 
@@ -80,11 +82,12 @@ class Scratch(NamedTuple):
     brad: np.ndarray  # m
     binv: np.ndarray  # 1/kg
     brest: np.ndarray
-    prey: np.ndarray  # (4,): x, y, vx, vy
+    prey: np.ndarray  # (6,): x, y, vx, vy, angle, angular velocity
     hx: np.ndarray  # (n_robots,)
     hy: np.ndarray
     contacts: tuple  # contacts.scratch(n_robots)
     keys: np.ndarray  # (n_robots,) uint64
+    poly: np.ndarray  # (1,) geometry.POLY: a polygon prey's outline this step (n = 0: a disc)
 
 
 def scratch(prm, n_robots: int) -> Scratch:
@@ -93,6 +96,7 @@ def scratch(prm, n_robots: int) -> Scratch:
     pts = prm.point
     use_grid = bool((pts["sim"]["grid_min_robots"] <= n_robots).any())
     n_obst = int((pts["scenario"]["n_seg"] + pts["scenario"]["n_disc"]).max())
+    n_vert = int(pts["prey_shape"]["n"].max())
     n_cells = max(
         neighbours.cells(float(p["arena"]["width_m"]), float(p["arena"]["height_m"]), interaction_radius(p))
         for p in pts
@@ -119,11 +123,12 @@ def scratch(prm, n_robots: int) -> Scratch:
         brad=f(n + 1),
         binv=f(n + 1),
         brest=f(n + 1),
-        prey=f(4),
+        prey=f(6),
         hx=f(n),
         hy=f(n),
-        contacts=contacts.scratch(n, n_obst),
+        contacts=contacts.scratch(n, n_obst, n_vert),
         keys=np.zeros(n, np.uint64),
+        poly=np.zeros(1, G.POLY),
     )
 
 
@@ -260,6 +265,13 @@ def _trial(t, prm, st, rec, point, seeds, step_limit, sc, prof):
     prey[1] = st.prey_y[t]
     prey[2] = st.prey_vx[t]
     prey[3] = st.prey_vy[t]
+    prey[4] = st.prey_th[t]
+    prey[5] = st.prey_om[t]
+    # a polygon prey's outline, placed every step before the robots sense it
+    polygon = p.prey_shape.kind == POLYGON
+    poly = borrow(sc.poly)[0]
+    poly.n = 0
+    prey_bound = p.prey_shape.bound_m if polygon else p.prey.radius_m
     x = rb.x
     y = rb.y
     phi = rb.phi
@@ -288,7 +300,9 @@ def _trial(t, prm, st, rec, point, seeds, step_limit, sc, prof):
         c = _start(prof, t, ph)
         neighbours.update(nl, x, y, n, p)
         c = _tick(prof, t, ph, 0, c)
-        w = World(p.arena.width_m, p.arena.height_m, prey[0], prey[1], p.prey.radius_m, p.scenario)
+        if polygon:
+            G.place(poly, p.prey_shape, prey[0], prey[1], prey[4])
+        w = World(p.arena.width_m, p.arena.height_m, prey[0], prey[1], prey_bound, p.scenario, poly)
         sensors.sense(s, n, keys, x, y, phi, led, w, nb, nb_cnt, p, rd)
         c = _tick(prof, t, ph, 1, c)
         if fsm.decide(s, n, keys, rb, rd, tb, p, occupancy, entries) and first_seen < 0:
@@ -338,6 +352,8 @@ def _trial(t, prm, st, rec, point, seeds, step_limit, sc, prof):
     st.prey_y[t] = prey[1]
     st.prey_vx[t] = prey[2]
     st.prey_vy[t] = prey[3]
+    st.prey_th[t] = prey[4]
+    st.prey_om[t] = prey[5]
     st.path_m[t] = path
     st.wall_gap_m[t] = gap
     st.line_dev_m[t] = dev
@@ -394,7 +410,7 @@ def _phase(prof, prey, rb, n, tb, p, first_seen):
     if prof is None:
         return 0
     a = p.arena
-    r = p.prey.radius_m + 0.8
+    r = p.prey_shape.bound_m + 0.8
     if prey[0] < r or prey[1] < r or prey[0] > a.width_m - r or prey[1] > a.height_m - r:
         return 3
     pusher = tb.pusher

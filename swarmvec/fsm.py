@@ -23,12 +23,14 @@ from .camera import (
     CF_OCCUPIED,
     CF_PREY_B,
     CF_PREY_D,
+    CF_PREY_R,
     CF_PREY_SEEN,
     CF_PURPLE,
     CF_RECRUITER,
     CF_WHITE_NEAR,
 )
 from .rng import STREAM_FSM, STREAM_GOAL, normal_pair, uniform
+from .shapes import POLYGON
 from .views import INTERNAL
 from .vocabulary import (
     ALPHA_BEACON,
@@ -222,6 +224,8 @@ def decide(s, n, keys, rb, rd, tb, p, occupancy, entries):
     prey.
     """
     prey_r = p.prey.radius_m
+    # a polygon's centre lies CF_PREY_R beyond the rim seen (a disc's: its radius)
+    polygon = p.prey_shape.kind == POLYGON
     nest_x = p.arena.nest_x_m
     nest_y = p.arena.nest_y_m
     realign = p.controller.transport.alpha_realign_rad
@@ -246,11 +250,12 @@ def decide(s, n, keys, rb, rd, tb, p, occupancy, entries):
         ir_l = ir[i, 0]
         ir_r = ir[i, 1]
         prey_seen = cam[CF_PREY_SEEN] > 0.0
+        rho = cam[CF_PREY_R] if polygon else prey_r
         if prey_seen:
             any_seen = True
             prey_lost[i] = 0
             a = phi_est[i] + cam[CF_PREY_B]
-            reach = cam[CF_PREY_D] + prey_r  # camera to rim, plus the radius
+            reach = cam[CF_PREY_D] + rho  # camera to rim, plus the radius
             mem_px[i] = x_est[i] + reach * np.cos(a)
             mem_py[i] = y_est[i] + reach * np.sin(a)
         else:
@@ -267,7 +272,7 @@ def decide(s, n, keys, rb, rd, tb, p, occupancy, entries):
                     cam[CF_PREY_B] - goal_bearing(keys[i], s, x[i], y[i], phi[i], nest_x, nest_y, b_sigma)
                 )
                 # the prey's angular half-width seen from the camera, less the margin
-                occl_half = max(np.arcsin(min(prey_r / (cam[CF_PREY_D] + prey_r), 1.0)) - margin, 0.0)
+                occl_half = max(np.arcsin(min(rho / (cam[CF_PREY_D] + rho), 1.0)) - margin, 0.0)
             else:
                 al = alpha(cam[CF_PREY_B], x_est[i], y_est[i], phi_est[i], nest_x, nest_y)
         alphas[i] = al

@@ -1,16 +1,154 @@
-"""The exact geometry of static obstacles (segments and discs, obstacles.py) for the
-kernels: ray casts, the nearest point, a bumper square's overlap, the line of sight, the
-gap around a disc. The IR sensors, bumpers, camera (world.py) and contacts (contacts.py)
-use them exactly as they use the arena's walls and the prey.
+"""The exact geometry of static obstacles (segments and discs, obstacles.py) and of a
+polygon prey (shapes.py) for the kernels: ray casts, the nearest point, a bumper square's
+overlap, the line of sight, the gap around a disc. The IR sensors, bumpers, camera
+(world.py) and contacts (contacts.py) use them exactly as they use the arena's walls and
+the prey.
 
 Obstacles are passed as seg (k, 4) rows x0, y0, x1, y1 and disc (l, 3) rows x, y, r (m),
-of which the first n_seg and n_disc are used.
+of which the first n_seg and n_disc are used. A polygon prey is a POLY record: its convex
+outline placed in the world (`place`), vertices counter-clockwise with each edge's outward
+unit normal; the one representation its sensing and its contacts read.
 """
 
 import numpy as np
 from numba import njit
 
+from .shapes import MAX_VERTICES
+
 INF = np.inf
+
+# a convex polygon in the world: n vertices v (counter-clockwise), edge k from v[k] to
+# v[k + 1] with outward unit normal nrm[k], its centroid (x, y) and orientation (c, s)
+POLY = np.dtype(
+    [
+        ("n", np.int64),
+        ("x", np.float64),
+        ("y", np.float64),
+        ("c", np.float64),
+        ("s", np.float64),
+        ("v", np.float64, (MAX_VERTICES, 2)),
+        ("nrm", np.float64, (MAX_VERTICES, 2)),
+    ]
+)
+
+
+@njit(cache=True)
+def place(q, body, x, y, th):
+    """Write into the POLY record q the polygon of the shapes.DTYPE record `body` at pose
+    (x, y, th): centroid (x, y), turned by th (rad)."""
+    c = np.cos(th)
+    s = np.sin(th)
+    n = body.n
+    q.n = n
+    q.x = x
+    q.y = y
+    q.c = c
+    q.s = s
+    bv = body.v
+    v = q.v
+    for k in range(n):
+        v[k, 0] = x + c * bv[k, 0] - s * bv[k, 1]
+        v[k, 1] = y + s * bv[k, 0] + c * bv[k, 1]
+    nrm = q.nrm
+    for k in range(n):
+        k1 = k + 1 if k + 1 < n else 0
+        ex = v[k1, 0] - v[k, 0]
+        ey = v[k1, 1] - v[k, 1]
+        L = np.sqrt(ex * ex + ey * ey)
+        nrm[k, 0] = ey / L  # the right-hand normal of a counter-clockwise edge points out
+        nrm[k, 1] = -ex / L
+
+
+@njit(cache=True, inline="always")
+def ray_polygon(ox, oy, dx, dy, q):
+    """Distance along the unit ray (o, d) to the convex polygon q (POLY); 0 from inside;
+    inf if missed (Cyrus-Beck: the ray clipped by each edge's half-plane)."""
+    t_in = 0.0
+    t_out = INF
+    v = q.v
+    nrm = q.nrm
+    for k in range(q.n):
+        nx = nrm[k, 0]
+        ny = nrm[k, 1]
+        num = (v[k, 0] - ox) * nx + (v[k, 1] - oy) * ny  # > 0: o inside this half-plane
+        den = dx * nx + dy * ny
+        if den == 0.0:
+            if num < 0.0:
+                return INF
+        elif den < 0.0:
+            t_in = max(t_in, num / den)
+        else:
+            t_out = min(t_out, num / den)
+    if t_in > t_out:
+        return INF
+    return t_in
+
+
+@njit(cache=True, inline="always")
+def point_polygon(px, py, q):
+    """(d, nx, ny, cx, cy): the signed distance (m) from the point p to the convex polygon
+    q's boundary (< 0 inside), the outward unit normal there (from q towards p), and q's
+    boundary point c nearest to p. Inside, the nearest edge is the one p is least deep
+    behind, and c is p's projection on it."""
+    v = q.v
+    nrm = q.nrm
+    n = q.n
+    best = -INF
+    kb = 0
+    for k in range(n):
+        sep = (px - v[k, 0]) * nrm[k, 0] + (py - v[k, 1]) * nrm[k, 1]
+        if sep > best:
+            best = sep
+            kb = k
+    if best <= 0.0:  # inside (or on the boundary)
+        nx = nrm[kb, 0]
+        ny = nrm[kb, 1]
+        return best, nx, ny, px - best * nx, py - best * ny
+    d2 = INF
+    cx = 0.0
+    cy = 0.0
+    for k in range(n):
+        k1 = k + 1 if k + 1 < n else 0
+        ax, ay = closest_on_segment(px, py, v[k, 0], v[k, 1], v[k1, 0], v[k1, 1])
+        e2 = (px - ax) ** 2 + (py - ay) ** 2
+        if e2 < d2:
+            d2 = e2
+            cx = ax
+            cy = ay
+    d = np.sqrt(d2)
+    if d == 0.0:
+        return 0.0, nrm[kb, 0], nrm[kb, 1], cx, cy
+    return d, (px - cx) / d, (py - cy) / d, cx, cy
+
+
+@njit(cache=True, inline="always")
+def square_hits_polygon(sx, sy, ux, uy, half, q):
+    """Does the square (centre s, axis u, half side) overlap the convex polygon q?
+    (Separating axes: the square's two axes and the polygon's edge normals.)"""
+    v = q.v
+    lo_a = INF
+    hi_a = -INF
+    lo_b = INF
+    hi_b = -INF
+    for k in range(q.n):
+        wx = v[k, 0] - sx
+        wy = v[k, 1] - sy
+        a = wx * ux + wy * uy
+        b = -wx * uy + wy * ux
+        lo_a = min(lo_a, a)
+        hi_a = max(hi_a, a)
+        lo_b = min(lo_b, b)
+        hi_b = max(hi_b, b)
+    if hi_a <= -half or lo_a >= half or hi_b <= -half or lo_b >= half:
+        return False
+    nrm = q.nrm
+    for k in range(q.n):
+        nx = nrm[k, 0]
+        ny = nrm[k, 1]
+        ext = half * (abs(ux * nx + uy * ny) + abs(-uy * nx + ux * ny))
+        if (sx - v[k, 0]) * nx + (sy - v[k, 1]) * ny >= ext:
+            return False
+    return True
 
 
 # ---- the exact primitives (kernels) -----------------------------------------------------

@@ -5,6 +5,7 @@ these per-step counters, not from the decimated samples (tables.py)."""
 import numpy as np
 from numba import njit
 
+from .shapes import POLYGON
 from .views import INTERNAL
 
 STATUS_OK, STATUS_NONFINITE = 0, 1
@@ -14,10 +15,26 @@ RUNNING, TRANSPORTED, OUT_OF_STEPS, NONFINITE = 0, 1, 2, 4
 
 @njit(cache=True, inline="always", **INTERNAL)
 def wall_gap(prey, p):
-    """Gap (m) between the prey's rim (`prey` = [x, y, vx, vy]) and the nearest wall."""
+    """Gap (m) between the prey's rim (`prey` = [x, y, vx, vy, angle, ...]) and the nearest
+    wall (a polygon's: its nearest vertex's)."""
+    if p.prey_shape.kind == POLYGON:
+        return _polygon_wall_gap(prey, p)
     gx = min(prey[0], p.arena.width_m - prey[0])
     gy = min(prey[1], p.arena.height_m - prey[1])
     return min(gx, gy) - p.prey.radius_m
+
+
+@njit(cache=True)
+def _polygon_wall_gap(prey, p):
+    body = p.prey_shape
+    c = np.cos(prey[4])
+    s = np.sin(prey[4])
+    gap = np.inf
+    for k in range(body.n):
+        x = prey[0] + c * body.v[k, 0] - s * body.v[k, 1]
+        y = prey[1] + s * body.v[k, 0] + c * body.v[k, 1]
+        gap = min(gap, min(min(x, p.arena.width_m - x), min(y, p.arena.height_m - y)))
+    return gap
 
 
 @njit(cache=True, inline="always", **INTERNAL)
@@ -34,7 +51,8 @@ def start_line(p):
 
 @njit(cache=True, inline="always", **INTERNAL)
 def step(s, prey, ox, oy, rb, n, p, line):
-    """After a trial's step s - 1 -> s, in which the prey (`prey` = [x, y, vx, vy]) moved
+    """After a trial's step s - 1 -> s, in which the prey (`prey` = [x, y, vx, vy, angle,
+    angular velocity]) moved
     from (ox, oy): (the distance it travelled, m; its rim's gap to the nearest wall, m; its
     centre's distance from the start-nest `line` (start_line), m; how the step ended:
     RUNNING or the bits TRANSPORTED, OUT_OF_STEPS, NONFINITE). rb: the trial's state.Robots."""
@@ -51,6 +69,8 @@ def step(s, prey, ox, oy, rb, n, p, line):
         end = OUT_OF_STEPS
     # velocities too: the arena clamp turns an infinite position back into a finite one
     finite = np.isfinite(prey[0]) and np.isfinite(prey[1]) and np.isfinite(prey[2]) and np.isfinite(prey[3])
+    if p.prey_shape.kind == POLYGON:
+        finite = finite and np.isfinite(prey[4]) and np.isfinite(prey[5])
     x = rb.x
     y = rb.y
     phi = rb.phi

@@ -4,7 +4,10 @@ once per time step after the robots have chosen their motor voltages; tests driv
 same function directly (tests/test_crosscheck.py), so what they check is what runs.
 
 Bodies: robots 0..n-1 and the prey; the prey's state is passed as `prey` =
-[x, y, vx, vy] (m, m/s), in and out.
+[x, y, vx, vy, angle, angular velocity] (m, m/s, rad, rad/s), in and out. A disc prey
+(the thesis's) is solved by contacts.solve and never turns (its frictionless contacts push
+through its centre; its last two entries are not read); a polygon prey (shapes.py) by
+contacts.solve_polygon, with its rotation and the floor's friction torque.
 
 Sideways motion of a robot (robot.sideways): the thesis's robots move along their
 heading (eq. 2.6d-e) and its collision response may push them any way; `skid` keeps
@@ -20,9 +23,10 @@ bodies inside to within the contact slop (and the obstacle contacts out of obsta
 import numpy as np
 from numba import njit
 
-from .contacts import solve
+from .contacts import solve, solve_polygon
 from .dynamics import advance_velocity
 from .params import SIDEWAYS_GRIP
+from .shapes import POLYGON
 
 
 @njit(cache=True)
@@ -56,7 +60,7 @@ def step(
 
     bx, by, bvx, bvy: (n+1,) and hx, hy: (n,) scratch; brad, binv, brest: (n+1,) radius, inverse mass and
     restitution of each body (the prey last); nb, nb_cnt: neighbour lists (neighbours.py);
-    cs: contact scratch (contacts.scratch(n, number of obstacles)); p: the grid point's
+    cs: contact scratch (contacts.scratch(n, number of obstacles, a polygon's vertices)); p: the grid point's
     params.POINT record (its `scenario` holds the obstacles, obstacles.py).
     """
     dt = p.sim.dt_s
@@ -99,6 +103,13 @@ def step(
     by[n] = prey[1]
     bvx[n] = prey[2]
     bvy[n] = prey[3]
+    friction = p.prey.friction_coeff * p.prey.mass_kg * p.sim.gravity_mps2 * dt
+    if p.prey_shape.kind == POLYGON:
+        _polygon(
+            bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, hx, hy, grip_budget, cs, p, prey, friction
+        )
+        _move(x, y, phi, speed, lat, yaw, n, bx, by, bvx, bvy, hx, hy, grip, p)
+        return
     # contacts (eq. 2.8), the prey's floor friction (eq. 2.7) and the wheels' sideways grip,
     # solved together
     solve(
@@ -117,7 +128,7 @@ def step(
         p.arena.wall_restitution,
         p.sim.contact_iterations,
         dt,
-        p.prey.friction_coeff * p.prey.mass_kg * p.sim.gravity_mps2 * dt,
+        friction,
         p.sim.contact_slop_m,
         p.sim.contact_bias,
         p.sim.restitution_threshold_mps,
@@ -142,3 +153,79 @@ def step(
     prey[3] = bvy[n]
     prey[0] = min(max(bx[n], prey_r), width - prey_r)
     prey[1] = min(max(by[n], prey_r), height - prey_r)
+
+
+@njit(cache=True, inline="always")
+def _move(x, y, phi, speed, lat, yaw, n, bx, by, bvx, bvy, hx, hy, grip, p):
+    """The robots' positions after the solve (as in `step`)."""
+    dt = p.sim.dt_s
+    rr = p.robot.radius_m
+    width = p.arena.width_m
+    height = p.arena.height_m
+    for i in range(n):
+        bx[i] += bvx[i] * dt
+        by[i] += bvy[i] * dt
+        x[i] = min(max(bx[i], rr), width - rr)
+        y[i] = min(max(by[i], rr), height - rr)
+        speed[i] = bvx[i] * hx[i] + bvy[i] * hy[i]
+        lat[i] = -bvx[i] * hy[i] + bvy[i] * hx[i] if grip else 0.0
+        phi[i] = phi[i] + yaw[i] * dt
+
+
+@njit(cache=True)
+def _polygon(bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, hx, hy, grip_budget, cs, p, prey, friction):
+    """The polygon prey's step: the solve with its rotation, then its pose (eq. 2.6c-g and
+    the angle, th += om dt), clamped so that its outline stays in the arena."""
+    dt = p.sim.dt_s
+    body = p.prey_shape
+    spin = friction * body.r_eff_m  # the floor's torque budget, mu m g r_eff dt
+    _, om = solve_polygon(
+        bx,
+        by,
+        bvx,
+        bvy,
+        brad,
+        binv,
+        brest,
+        n,
+        nb,
+        nb_cnt,
+        p.arena.width_m,
+        p.arena.height_m,
+        p.arena.wall_restitution,
+        p.sim.contact_iterations,
+        dt,
+        friction,
+        p.sim.contact_slop_m,
+        p.sim.contact_bias,
+        p.sim.restitution_threshold_mps,
+        hx,
+        hy,
+        grip_budget,
+        cs,
+        p.scenario,
+        prey[4],
+        prey[5],
+        body,
+        spin,
+    )
+    th = prey[4] + om * dt
+    c = np.cos(th)
+    s = np.sin(th)
+    lo_x = 0.0  # the outline's extent about the centroid
+    hi_x = 0.0
+    lo_y = 0.0
+    hi_y = 0.0
+    for k in range(body.n):
+        vx = c * body.v[k, 0] - s * body.v[k, 1]
+        vy = s * body.v[k, 0] + c * body.v[k, 1]
+        lo_x = min(lo_x, vx)
+        hi_x = max(hi_x, vx)
+        lo_y = min(lo_y, vy)
+        hi_y = max(hi_y, vy)
+    prey[0] = min(max(bx[n] + bvx[n] * dt, -lo_x), p.arena.width_m - hi_x)
+    prey[1] = min(max(by[n] + bvy[n] * dt, -lo_y), p.arena.height_m - hi_y)
+    prey[2] = bvx[n]
+    prey[3] = bvy[n]
+    prey[4] = th
+    prey[5] = om

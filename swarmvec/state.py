@@ -14,6 +14,7 @@ from numba import njit
 from . import geometry as G
 from . import params as P
 from .rng import STREAM_INIT, robot_key, uniform
+from .shapes import POLYGON
 from .views import INTERNAL
 
 
@@ -49,6 +50,8 @@ class State(NamedTuple):
     prey_y: np.ndarray
     prey_vx: np.ndarray  # m/s
     prey_vy: np.ndarray
+    prey_th: np.ndarray  # rad, a polygon prey's orientation (a disc's stays 0)
+    prey_om: np.ndarray  # rad/s, its angular velocity
     # trial bookkeeping
     step: np.ndarray  # int64, steps done
     done: np.ndarray  # bool
@@ -168,6 +171,8 @@ def allocate(n_trials: int, n_robots: int, n_states: int) -> State:
         prey_y=t(),
         prey_vx=t(),
         prey_vy=t(),
+        prey_th=t(),
+        prey_om=t(),
         step=t(np.int64),
         done=t(np.bool_),
         status=t(np.int8),
@@ -208,6 +213,10 @@ def _place(t, seed, n, p, x, y, phi):
     r = p.robot.radius_m
     a = p.arena
     o = p.scenario
+    polygon = p.prey_shape.kind == POLYGON
+    q = np.zeros(1, G.POLY)[0]
+    if polygon:  # at its start pose (its vertices give the orientation)
+        G.place(q, p.prey_shape, p.prey.x_m, p.prey.y_m, 0.0)
     for i in range(n):
         key = robot_key(seed, i)
         placed = False
@@ -215,7 +224,10 @@ def _place(t, seed, n, p, x, y, phi):
             cx = a.start_x_lo_m + (a.start_x_hi_m - a.start_x_lo_m) * uniform(key, attempt, STREAM_INIT, 0)
             cy = a.start_y_lo_m + (a.start_y_hi_m - a.start_y_lo_m) * uniform(key, attempt, STREAM_INIT, 1)
             # clear of the prey too (a prey moved over the start box)
-            ok = (cx - p.prey.x_m) ** 2 + (cy - p.prey.y_m) ** 2 >= (p.prey.radius_m + r) ** 2
+            if polygon:
+                ok = G.point_polygon(cx, cy, q)[0] >= r
+            else:
+                ok = (cx - p.prey.x_m) ** 2 + (cy - p.prey.y_m) ** 2 >= (p.prey.radius_m + r) ** 2
             ok = ok and G.gap(o.seg, o.n_seg, o.disc, o.n_disc, cx, cy, r) >= 0.0  # and obstacles
             for j in range(i):
                 if (cx - x[t, j]) ** 2 + (cy - y[t, j]) ** 2 < (2.0 * r) ** 2:

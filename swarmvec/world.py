@@ -1,6 +1,7 @@
-"""The world the robots sense, as geometry queries: the arena's four walls, the prey's
-disc (thesis Table 4.1) and the scenario's static obstacles (segments and discs,
-geometry.py), plus the exact primitives the queries are built from.
+"""The world the robots sense, as geometry queries: the arena's four walls, the prey (its
+disc, thesis Table 4.1, or its convex polygon, geometry.POLY) and the scenario's static
+obstacles (segments and discs, geometry.py), plus the exact primitives the queries are
+built from.
 
 Sensors ask the world, not its shapes: `ray` (nearest hit along a ray), `square_hits`
 (does a bumper's square touch anything) and `clearance` (the gap around a disc). Robots
@@ -20,14 +21,19 @@ from .obstacles import record
 
 INF = np.inf
 NO_OBSTACLES = record()
+NO_POLYGON = np.rec.array(np.zeros(1, G.POLY))[0]  # n = 0: the prey is its disc
 
 
 class World(NamedTuple):
     """One trial's world at one step (m): the arena box [0, width] x [0, height], the
-    prey's disc and the obstacles, an obstacles.DTYPE record (segments seg[:n_seg], rows
+    prey and the obstacles, an obstacles.DTYPE record (segments seg[:n_seg], rows
     x0, y0, x1, y1; discs disc[:n_disc], rows x, y, r). A record, not its arrays: it is
     passed as one pointer, so carrying it costs the sensors' calls nothing (arrays in the
-    tuple cost each call a few percent of a robot-step, with no obstacle at all)."""
+    tuple cost each call a few percent of a robot-step, with no obstacle at all).
+
+    The prey is the disc (prey_x, prey_y, prey_r) unless `poly` (a geometry.POLY record)
+    has vertices: then it is that polygon, and prey_r its circumscribed radius (the culls'
+    bound)."""
 
     width_m: float
     height_m: float
@@ -35,6 +41,7 @@ class World(NamedTuple):
     prey_y: float
     prey_r: float
     obst: np.record = NO_OBSTACLES
+    poly: np.record = NO_POLYGON
 
 
 @njit(cache=True, inline="always")
@@ -89,7 +96,10 @@ def ray_among(w, walls, prey, obst, ox, oy, dx, dy):
     """`ray` among the shapes flagged (see `near`); inf when none is."""
     d = ray_box(ox, oy, dx, dy, w.width_m, w.height_m) if walls else INF
     if prey:
-        d = min(d, ray_circle(ox, oy, dx, dy, w.prey_x, w.prey_y, w.prey_r))
+        if w.poly.n > 0:
+            d = min(d, G.ray_polygon(ox, oy, dx, dy, w.poly))
+        else:
+            d = min(d, ray_circle(ox, oy, dx, dy, w.prey_x, w.prey_y, w.prey_r))
     if obst:
         o = w.obst
         d = min(d, G.ray(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, dx, dy))
@@ -110,8 +120,12 @@ def square_hits_among(w, walls, prey, obst, sx, sy, ux, uy, half):
         ext = half * (abs(ux) + abs(uy))
         if sx - ext < 0.0 or sx + ext > w.width_m or sy - ext < 0.0 or sy + ext > w.height_m:
             return True
-    if prey and square_hits_circle(sx, sy, ux, uy, half, w.prey_x, w.prey_y, w.prey_r):
-        return True
+    if prey:
+        if w.poly.n > 0:
+            if G.square_hits_polygon(sx, sy, ux, uy, half, w.poly):
+                return True
+        elif square_hits_circle(sx, sy, ux, uy, half, w.prey_x, w.prey_y, w.prey_r):
+            return True
     if not obst:
         return False
     o = w.obst
@@ -122,13 +136,30 @@ def square_hits_among(w, walls, prey, obst, sx, sy, ux, uy, half):
 def clearance(w, x, y, r):
     """Smallest gap (m) between the disc (x, y, r) and a wall, the prey or an obstacle."""
     gap = min(min(x, w.width_m - x), min(y, w.height_m - y)) - r
-    dx = w.prey_x - x
-    dy = w.prey_y - y
-    gap = min(gap, np.sqrt(dx * dx + dy * dy) - w.prey_r - r)
+    if w.poly.n > 0:
+        gap = min(gap, prey_distance(w, x, y)[0] - r)
+    else:
+        dx = w.prey_x - x
+        dy = w.prey_y - y
+        gap = min(gap, np.sqrt(dx * dx + dy * dy) - w.prey_r - r)
     o = w.obst
     if o.n_seg > 0 or o.n_disc > 0:
         gap = min(gap, G.gap(o.seg, o.n_seg, o.disc, o.n_disc, x, y, r))
     return gap
+
+
+@njit(cache=True, inline="always")
+def prey_distance(w, x, y):
+    """(d, qx, qy): the distance (m) from (x, y) to the prey's rim and the rim's point
+    nearest to (x, y) (for a disc, on the line to its centre)."""
+    if w.poly.n > 0:
+        d, _, _, qx, qy = G.point_polygon(x, y, w.poly)
+        return d, qx, qy
+    dx = w.prey_x - x
+    dy = w.prey_y - y
+    c = np.sqrt(dx * dx + dy * dy)
+    f = w.prey_r / c if c > 0.0 else 0.0
+    return c - w.prey_r, w.prey_x - f * dx, w.prey_y - f * dy
 
 
 @njit(cache=True, inline="always")

@@ -418,8 +418,9 @@ CF = dict(
     recruiter=11,
     purple=12,
     occupied=13,
+    prey_r=14,
 )
-N_CF = 14
+N_CF = 15
 LED_OFF, LED_WHITE, LED_PURPLE, LED_RECRUITER, LED_FLAGGED = 0, 1, 2, 3, 4
 STREAM_CAM = 3
 
@@ -473,6 +474,8 @@ def look(
             out[CF[obj + "_seen"]] = 1.0
             out[CF[obj + "_d"]] = max(d, 0.0)
             out[CF[obj + "_b"]] = wrap(math.atan2(rel[1], rel[0]) - phi[i] + b_sigma * nb)
+            if obj == "prey":  # the centre's distance less the rim's: the radius
+                out[CF["prey_r"]] = cr
     seen = []  # (noisy distance, bearing, colour) of robots in view
     reach = cam_range * (1 + 4 * d_sigma)
     for j in range(n_robots):
