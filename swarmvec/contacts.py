@@ -139,7 +139,8 @@ def _gather(
     with_prey=1,
 ):
     """Fill the contact scratch `cs` for this step; returns the number of contacts.
-    with_prey = 0 leaves out every contact of the prey (a polygon's are solve_polygon's).
+    with_prey = 0 leaves out every contact of the prey (a polygon's are solve_polygon's);
+    `solve` omits it, so Numba compiles its call with the constant 1 (the disc's code).
 
     Order (fixed, so a trial's result does not depend on how its pairs were found):
     for each robot a, its neighbours above it ascending, then the prey, then its walls,

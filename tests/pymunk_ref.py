@@ -14,8 +14,10 @@ itself, not from swarmvec's phys vector):
     prey back) and max_force = mu m g, so the solver applies at most mu m g dt of friction
     impulse per step, shared with the contacts in one solve; rotation likewise through a
     GearJoint with max_bias = 0 and the torque (2/3) mu m g R of a disc pressing evenly on
-    the floor (a disc prey is never spun by frictionless contacts; the joint is there for a
-    polygon prey);
+    the floor (a disc prey is never spun by frictionless contacts); a polygon prey
+    (prey.shape=polygon) is a Poly of pymunk's own moment of inertia (moment_for_poly) and
+    its gear's max torque mu m g r_eff (shapes.mean_radius: its footprint's mean distance
+    from the centroid);
   * robots are driven by swarmvec's motor model: every step, in the body's velocity update,
     eq. 2.2 at each wheel and eq. 2.5 (tests/naive.py's twin) advance the forward speed
     (velocity . heading) and the yaw rate by one Euler step, i.e. the drive impulse F(v) dt
@@ -48,6 +50,8 @@ import naive
 import numpy as np
 import pymunk
 from xcheck_world import Trajectory, World
+
+from swarmvec import shapes
 
 ITERATIONS = 100
 SLOP_M = 1e-4  # penetration Chipmunk leaves uncorrected (its default 0.1 is for pixels)
@@ -101,19 +105,31 @@ def run(world: World, iterations: int = ITERATIONS) -> Trajectory:
 
     _obstacles(space, cfg, e_wall)
 
-    prey = pymunk.Body(m_p, 0.5 * m_p * pr * pr)
+    if shapes.kind(cfg) == "polygon":
+        verts = [tuple(map(float, v)) for v in shapes.vertices(cfg)]
+        prey = pymunk.Body(m_p, pymunk.moment_for_poly(m_p, verts))
+        prey_shape = pymunk.Poly(prey, verts)
+        r_eff = shapes.mean_radius(np.array(verts))
+    else:
+        prey = pymunk.Body(m_p, 0.5 * m_p * pr * pr)
+        prey_shape = pymunk.Circle(prey, pr)
+        r_eff = 2.0 / 3.0 * pr
     prey.position = world.prey[:2]
     prey.velocity = world.prey[2:]
-    prey_shape = pymunk.Circle(prey, pr)
+    prey.angle, prey.angular_velocity = world.prey_spin
     prey_shape.elasticity, prey_shape.friction = float(pc["restitution"]), 0.0
     slide = pymunk.PivotJoint(space.static_body, prey, (0.0, 0.0), (0.0, 0.0))
     spin = pymunk.GearJoint(space.static_body, prey, 0.0, 1.0)
     slide.max_bias, slide.max_force = 0.0, mu * m_p * grav
-    spin.max_bias, spin.max_force = 0.0, 2.0 / 3.0 * mu * m_p * grav * pr
+    spin.max_bias, spin.max_force = 0.0, mu * m_p * grav * r_eff
     space.add(prey, prey_shape, slide, spin)
     prey_dv = np.array(world.prey_force, float) / m_p * dt
+    turn0 = world.prey_spin[1] * dt  # Chipmunk's extra first turn (see below)
 
     def prey_velocity(body, _gravity, _damping, _dt):
+        # the external torque at swarmvec's orientation of this step
+        tau = world.torque_at(body.angle - turn0)
+        body.angular_velocity = body.angular_velocity + tau / body.moment * dt
         body.velocity = (body.velocity.x + prey_dv[0], body.velocity.y + prey_dv[1])
 
     prey.velocity_func = prey_velocity
@@ -148,6 +164,7 @@ def run(world: World, iterations: int = ITERATIONS) -> Trajectory:
 
     tr = Trajectory.empty(world)
     tr.prey_pos[0], tr.prey_vel[0] = world.prey[:2], world.prey[2:]
+    tr.prey_angle[0], tr.prey_omega[0] = world.prey_spin
     for i, r in enumerate(world.robots):
         tr.rob_pos[0, i] = r.x, r.y
         tr.rob_vel[0, i] = bodies[i].velocity
@@ -158,10 +175,12 @@ def run(world: World, iterations: int = ITERATIONS) -> Trajectory:
         space.step(dt)
         if k >= 2:  # where step k - 1's velocity moved the bodies
             tr.prey_pos[k - 1] = np.array(prey.position) - first[-1]
+            tr.prey_angle[k - 1] = prey.angle - turn0
             for i, b in enumerate(bodies):
                 tr.rob_pos[k - 1, i] = np.array(b.position) - first[i]
         if k <= world.steps:
             tr.prey_vel[k] = prey.velocity
+            tr.prey_omega[k] = prey.angular_velocity
             for i, b in enumerate(bodies):
                 tr.rob_vel[k, i] = b.velocity
                 # b.angle is the heading this step drove along; swarmvec turns after moving

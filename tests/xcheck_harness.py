@@ -13,7 +13,8 @@ change of the solver's internals means adapting this adapter only:
   * dynamics.steady_speed(...)                   its free-running speed (checks F(v))
   * swarmvec.run(overrides, trials, seed)        whole trials through the engine
 External forces are applied as impulses F dt on the velocities before each step (the
-prey's (vx, vy), a robot's forward speed), as a force acts in the engine's motor update.
+prey's (vx, vy) and, for a polygon, its angular velocity; a robot's forward speed), as a
+force acts in the engine's motor update.
 """
 
 from __future__ import annotations
@@ -45,8 +46,9 @@ def run(world: World) -> Trajectory:
     u_l = np.array([r.volt[0] for r in rob], float)
     u_r = np.array([r.volt[1] for r in rob], float)
     push_dv = np.array([r.push for r in rob], float) / p.robot.mass_kg * dt
-    prey = np.array(world.prey, float)
+    prey = np.array([*world.prey, *world.prey_spin], float)  # x, y, vx, vy, angle, omega
     prey_dv = np.array(world.prey_force, float) / p.prey.mass_kg * dt
+    inertia = p.prey_shape.inertia_kgm2
     bx, by, bvx, bvy = (np.empty(n + 1) for _ in range(4))
     # body tables as the engine builds them (engine._trial): robots, then the prey
     brad = np.full(n + 1, p.robot.radius_m)
@@ -56,13 +58,14 @@ def run(world: World) -> Trajectory:
     nb = np.zeros((n, max(n - 1, 1)), np.int64)
     nb_cnt = np.zeros(n, np.int64)
     neighbours.full(n, nb, nb_cnt)
-    cs = contacts.scratch(n)
+    cs = contacts.scratch(n, int(p.scenario.n_seg + p.scenario.n_disc), int(p.prey_shape.n))
 
     tr = Trajectory.empty(world)
 
     def record(k, vel):
         tr.prey_pos[k] = prey[:2]
-        tr.prey_vel[k] = prey[2:]
+        tr.prey_vel[k] = prey[2:4]
+        tr.prey_angle[k], tr.prey_omega[k] = prey[4], prey[5]
         tr.rob_pos[k, :, 0] = x
         tr.rob_pos[k, :, 1] = y
         tr.rob_vel[k] = vel
@@ -71,7 +74,8 @@ def run(world: World) -> Trajectory:
 
     record(0, speed[:, None] * np.stack([np.cos(phi), np.sin(phi)], axis=1))
     for k in range(1, world.steps + 1):
-        prey[2:] += prey_dv
+        prey[5] += world.torque_at(prey[4]) / inertia * dt  # (before the force moves it)
+        prey[2:4] += prey_dv
         speed += push_dv
         before = np.stack([x, y], axis=1)
         physics.step(

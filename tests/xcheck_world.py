@@ -35,13 +35,30 @@ class Robot:
 @dataclass(frozen=True)
 class World:
     """cfg: a composed config (swarmvec.config.compose_one); robots; the prey's initial
-    (x, y, vx, vy); a constant external force on the prey (N); the number of steps."""
+    (x, y, vx, vy); a constant external force on the prey (N); the number of steps.
+
+    A polygon prey (cfg's prey.shape) also has an initial (angle, angular velocity)
+    `prey_spin` (rad, rad/s), a constant external torque (N m), and `force_at`: the point
+    of the prey, in its body frame, that prey_force acts on (a world-fixed direction; its
+    torque follows the point as the prey turns); None: the centroid."""
 
     cfg: dict = field(repr=False)
     robots: tuple[Robot, ...]
     prey: tuple[float, float, float, float]
     steps: int
     prey_force: tuple[float, float] = (0.0, 0.0)
+    prey_spin: tuple[float, float] = (0.0, 0.0)
+    prey_torque: float = 0.0
+    force_at: tuple[float, float] | None = None
+
+    def torque_at(self, angle: float) -> float:
+        """The external torque (N m) on the prey at orientation `angle`."""
+        if self.force_at is None:
+            return self.prey_torque
+        c, s = np.cos(angle), np.sin(angle)
+        bx, by = self.force_at
+        rx, ry = c * bx - s * by, s * bx + c * by
+        return self.prey_torque + rx * self.prey_force[1] - ry * self.prey_force[0]
 
     @property
     def dt(self) -> float:
@@ -56,7 +73,8 @@ class World:
 class Trajectory:
     """T = steps + 1 samples, n robots.
 
-    prey_pos, prey_vel: (T, 2) m, m/s; rob_pos, rob_vel: (T, n, 2); rob_speed, rob_phi: (T, n)."""
+    prey_pos, prey_vel: (T, 2) m, m/s; rob_pos, rob_vel: (T, n, 2); rob_speed, rob_phi: (T, n);
+    prey_angle, prey_omega: (T,) rad, rad/s (a disc's stay 0)."""
 
     dt: float
     prey_pos: np.ndarray
@@ -65,6 +83,8 @@ class Trajectory:
     rob_vel: np.ndarray
     rob_speed: np.ndarray
     rob_phi: np.ndarray
+    prey_angle: np.ndarray = None
+    prey_omega: np.ndarray = None
 
     @classmethod
     def empty(cls, world: World) -> Trajectory:
@@ -77,6 +97,8 @@ class Trajectory:
             np.zeros((t, n, 2)),
             np.zeros((t, n)),
             np.zeros((t, n)),
+            np.zeros(t),
+            np.zeros(t),
         )
 
     @property
