@@ -13,7 +13,7 @@ import pytest
 from conftest import BD77477_CONSTANTS
 
 import swarmvec
-from swarmvec import config, obstacles
+from swarmvec import config, obstacles, shapes
 from swarmvec import params as P
 from swarmvec import sweep as sweep_cli
 from swarmvec.errors import ConfigError
@@ -47,7 +47,7 @@ def test_the_thesis_scenario_is_unchanged_bit_for_bit(extra):
     assert {"trials": frame_digest(trials), "trajectories": frame_digest(traj)} == PIN
 
 
-@pytest.mark.parametrize("name", ["thesis", "obstacles", "large"])
+@pytest.mark.parametrize("name", ["thesis", "obstacles", "large", "polygon"])
 def test_shipped_scenarios_compose_and_pack(name):
     cfg = config.compose_one([f"scenario={name}"])
     assert cfg["scenario"]["name"] == name
@@ -58,17 +58,20 @@ def test_shipped_scenarios_compose_and_pack(name):
     assert not p.scenario.seg[len(segs) :].any() and not p.scenario.disc[len(discs) :].any()
     if name == "obstacles":
         assert len(segs) >= 5 and len(discs) >= 2
+    assert p.prey_shape.kind == (shapes.POLYGON if name == "polygon" else shapes.DISC)
 
 
 def test_every_shipped_scenario_runs():
     """A few hundred steps of each (the large one with its 100 robots on the neighbour
-    grid): finite, its own swarm size and arena, robots inside the arena."""
+    grid, the polygon one with its rectangular prey): finite, its own swarm size and arena,
+    robots inside the arena."""
     res = swarmvec.run(
-        ["scenario=thesis,obstacles,large", "sim.max_steps=300"], trials=1, seed=2, record="robots"
+        ["scenario=thesis,obstacles,large,polygon", "sim.max_steps=300"], trials=1, seed=2, record="robots"
     )
     t = res.trials
-    assert t["scenario"].tolist() == ["thesis", "obstacles", "large"]
-    assert t["n_robots"].tolist() == [5, 5, 100]
+    assert t["scenario"].tolist() == ["thesis", "obstacles", "large", "polygon"]
+    assert t["n_robots"].tolist() == [5, 5, 100, 5]
+    assert (t["status"] == "ok").all()
     rob = res.robots
     big = rob[rob["point"] == 2]
     assert big["robot"].nunique() == 100 and np.isfinite(big[["x_m", "y_m"]].to_numpy()).all()
