@@ -656,9 +656,14 @@ def _gather_polygon(
                 continue
             c = -_cross(q.v[k, 0] - q.x, q.v[k, 1] - q.y, nx, ny)
             _put(m, prey, -1, nx, ny, c, 1.0 / (ip + c * c * inv_i), gap, dt, slop, beta, cs)
-            vn0 = -(vx[prey] * nx + vy[prey] * ny) + om * c
-            if vn0 < -v_bounce and gap + vn0 * dt < 0.0:  # the vertex would cross the wall
-                ce[m] = e_wall
+            # an impact: the vertex crosses the wall at the predicted pose, approaching there
+            fpos = f.v[k, axis]
+            if (fpos if near_lo else size - fpos) < 0.0:
+                ci = -_cross(f.v[k, 0] - f.x, f.v[k, 1] - f.y, nx, ny)
+                if -(vx[prey] * nx + vy[prey] * ny) + om * ci < -v_bounce:
+                    ce[m] = e_wall
+                    cwi[m] = ci
+                    cki[m] = 1.0 / (ip + ci * ci * inv_i)
             m += 1
     # obstacles
     n_seg = obst.n_seg

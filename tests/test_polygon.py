@@ -454,7 +454,8 @@ def _pymunk_case(name):
         # at a corner, in a world-fixed direction: it turns and swings like a pendulum
         return World(cfg, (), (*PREY_AT, 0.0, 0.0), 150, prey_force=(0.0, 1.1 * fric), force_at=(0.9, -0.7))
     if name == "spinning and sliding, stopped by friction":
-        return World(cfg, (), (*PREY_AT, 0.5, -0.2), 150, prey_spin=(0.2, 1.5))
+        # compared while it still slides and spins (it stops in 0.18 s and 0.26 s)
+        return World(cfg, (), (*PREY_AT, 2.0, -0.8), 15, prey_spin=(0.2, 4.0))
     if name == "two robots pushing off centre":
         rr = cfg["robot"]["radius_m"]
         u = cfg["robot"]["motor"]["voltage_max_v"]
@@ -465,12 +466,12 @@ def _pymunk_case(name):
         return World(cfg, robots, (*PREY_AT, 0.0, 0.0), 300)
     free = _free("prey_mass=3")
     if name == "free polygon turning into a wall":
-        return World(free, (), (12.0, 5.0, 0.6, 0.1), 100, prey_spin=(0.4, 0.8))
+        return World(free, (), (12.6, 5.0, 0.6, 0.1), 100, prey_spin=(0.4, 0.8))
     if name == "free polygon into a pillar":
         return World(_free("prey_mass=3", "scenario.discs=[[9.0,5.4,0.3]]"), (), (7.0, 5.0, 0.8, 0.0), 100)
     if name == "free polygon into a slanted segment":
         seg = "scenario.segments=[[9.0,3.0,9.6,7.0]]"
-        return World(_free("prey_mass=3", seg), (), (7.0, 5.0, 0.7, 0.1), 100, prey_spin=(0.1, 0.0))
+        return World(_free("prey_mass=3", seg), (), (7.6, 5.0, 0.7, 0.1), 100, prey_spin=(0.1, 0.0))
     raise KeyError(name)
 
 
@@ -490,8 +491,12 @@ PYMUNK = [
 def test_polygon_against_pymunk(case):
     world_ = _pymunk_case(case)
     sv, pm = H.run(world_), pymunk_ref.run(world_)
-    moved = np.abs(sv.prey_omega).max() > 0.05 or np.abs(sv.prey_vel).max() > 0.05
-    assert moved, f"{case}: the prey did not move"
+    # something acted on the prey in the run (a contact, friction or the force), in both
+    for tr in (sv, pm):
+        acted = (
+            np.abs(np.diff(tr.prey_vel, axis=0)).max() > 1e-3 or np.abs(np.diff(tr.prey_omega)).max() > 1e-3
+        )
+        assert acted, f"{case}: nothing acted on the prey"
     _compare(world_, sv, pm)
 
 
