@@ -59,7 +59,7 @@ def place(q, body, x, y, th):
         nrm[k, 1] = -ex / L
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)  # a call, not inlined: the disc's hot loops stay as they were
 def ray_polygon(ox, oy, dx, dy, q):
     """Distance along the unit ray (o, d) to the convex polygon q (POLY); 0 from inside;
     inf if missed (Cyrus-Beck: the ray clipped by each edge's half-plane)."""
@@ -84,7 +84,7 @@ def ray_polygon(ox, oy, dx, dy, q):
     return t_in
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)  # a call, not inlined: the disc's hot loops stay as they were
 def point_polygon(px, py, q):
     """(d, nx, ny, cx, cy): the signed distance (m) from the point p to the convex polygon
     q's boundary (< 0 inside), the outward unit normal there (from q towards p), and q's
@@ -121,7 +121,7 @@ def point_polygon(px, py, q):
     return d, (px - cx) / d, (py - cy) / d, cx, cy
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)  # a call, not inlined: the disc's hot loops stay as they were
 def square_hits_polygon(sx, sy, ux, uy, half, q):
     """Does the square (centre s, axis u, half side) overlap the convex polygon q?
     (Separating axes: the square's two axes and the polygon's edge normals.)"""

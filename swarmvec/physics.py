@@ -135,7 +135,7 @@ def step(
         hx,
         hy,
         grip_budget,
-        cs,
+        cs[:12],  # the disc's scratch (the rest is solve_polygon's)
         p.scenario,
     )
     # positions with the velocities the solve left (eq. 2.6c-g); a robot keeps the speed along
