@@ -7,7 +7,10 @@ the prey.
 Obstacles are passed as seg (k, 4) rows x0, y0, x1, y1 and disc (l, 3) rows x, y, r (m),
 of which the first n_seg and n_disc are used. A polygon prey is a POLY record: its convex
 outline placed in the world (`place`), vertices counter-clockwise with each edge's outward
-unit normal; the one representation its sensing and its contacts read.
+unit normal; the one representation its sensing and its contacts read. Its kernels are
+calls, not inlined, and cannot raise (their divisions guarded): the disc prey's sensor
+loops never run them, and inlined they made those loops slower (sidebyside 0.95 against
+0.98 not inlined, in the search phase).
 """
 
 import numpy as np
@@ -55,11 +58,12 @@ def place(q, body, x, y, th):
         ex = v[k1, 0] - v[k, 0]
         ey = v[k1, 1] - v[k, 1]
         L = np.sqrt(ex * ex + ey * ey)
-        nrm[k, 0] = ey / L  # the right-hand normal of a counter-clockwise edge points out
-        nrm[k, 1] = -ex / L
+        L = 1.0 / L if L > 0.0 else 0.0  # (edges have length: shapes.vertices)
+        nrm[k, 0] = ey * L  # the right-hand normal of a counter-clockwise edge points out
+        nrm[k, 1] = -ex * L
 
 
-@njit(cache=True)  # a call, not inlined: the disc's hot loops stay as they were
+@njit(cache=True)
 def ray_polygon(ox, oy, dx, dy, q):
     """Distance along the unit ray (o, d) to the convex polygon q (POLY); 0 from inside;
     inf if missed (Cyrus-Beck: the ray clipped by each edge's half-plane)."""
@@ -72,19 +76,18 @@ def ray_polygon(ox, oy, dx, dy, q):
         ny = nrm[k, 1]
         num = (v[k, 0] - ox) * nx + (v[k, 1] - oy) * ny  # > 0: o inside this half-plane
         den = dx * nx + dy * ny
-        if den == 0.0:
-            if num < 0.0:
-                return INF
-        elif den < 0.0:
+        if den < 0.0:
             t_in = max(t_in, num / den)
-        else:
+        elif den > 0.0:
             t_out = min(t_out, num / den)
+        elif num < 0.0:  # parallel to the edge, outside its half-plane
+            return INF
     if t_in > t_out:
         return INF
     return t_in
 
 
-@njit(cache=True)  # a call, not inlined: the disc's hot loops stay as they were
+@njit(cache=True)
 def point_polygon(px, py, q):
     """(d, nx, ny, cx, cy): the signed distance (m) from the point p to the convex polygon
     q's boundary (< 0 inside), the outward unit normal there (from q towards p), and q's
@@ -116,12 +119,12 @@ def point_polygon(px, py, q):
             cx = ax
             cy = ay
     d = np.sqrt(d2)
-    if d == 0.0:
-        return 0.0, nrm[kb, 0], nrm[kb, 1], cx, cy
-    return d, (px - cx) / d, (py - cy) / d, cx, cy
+    if d > 0.0:
+        return d, (px - cx) / d, (py - cy) / d, cx, cy
+    return 0.0, nrm[kb, 0], nrm[kb, 1], cx, cy
 
 
-@njit(cache=True)  # a call, not inlined: the disc's hot loops stay as they were
+@njit(cache=True)
 def square_hits_polygon(sx, sy, ux, uy, half, q):
     """Does the square (centre s, axis u, half side) overlap the convex polygon q?
     (Separating axes: the square's two axes and the polygon's edge normals.)"""
