@@ -5,6 +5,11 @@ use them exactly as they use the arena's walls and the prey.
 
 Obstacles are passed as seg (k, 4) rows x0, y0, x1, y1 and disc (l, 3) rows x, y, r (m),
 of which the first n_seg and n_disc are used.
+
+Every kernel here is inline="always" and cannot raise: a call to a jitted function (its
+error status checked after it) in a sensor kernel keeps Numba from pruning the reference
+counts of that kernel's arrays, an atomic increment and decrement per array per call,
+with obstacles or without.
 """
 
 import numpy as np
@@ -48,7 +53,9 @@ def closest_on_segment(px, py, x0, y0, x1, y1):
     """The point of the segment (x0, y0)-(x1, y1) nearest to (px, py)."""
     ex = x1 - x0
     ey = y1 - y0
-    t = ((px - x0) * ex + (py - y0) * ey) / (ex * ex + ey * ey)
+    l2 = ex * ex + ey * ey
+    # segments have length (obstacles.check): the guard only spares the callers a raise path
+    t = ((px - x0) * ex + (py - y0) * ey) / l2 if l2 > 0.0 else 0.0
     t = min(max(t, 0.0), 1.0)
     return x0 + t * ex, y0 + t * ey
 
@@ -85,7 +92,7 @@ def square_hits_segment(sx, sy, ux, uy, half, x0, y0, x1, y1):
     return abs(nx * ax + ny * ay) < half * (abs(nx) + abs(ny))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def ray(seg, n_seg, disc, n_disc, ox, oy, dx, dy):
     """Distance (m) along the unit ray (o, d) to the nearest obstacle; inf if none is hit."""
     d = INF
@@ -96,7 +103,7 @@ def ray(seg, n_seg, disc, n_disc, ox, oy, dx, dy):
     return d
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def blocked(seg, n_seg, disc, n_disc, ox, oy, tx, ty, dist):
     """Is the line of sight from (ox, oy) towards (tx, ty) blocked by an obstacle nearer
     than `dist` (m) along it?"""
@@ -110,7 +117,7 @@ def blocked(seg, n_seg, disc, n_disc, ox, oy, tx, ty, dist):
     return ray(seg, n_seg, disc, n_disc, ox, oy, dx / L, dy / L) < dist
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def gap(seg, n_seg, disc, n_disc, x, y, r):
     """Smallest gap (m) between the disc (x, y, r) and an obstacle (inf: none)."""
     best = INF
@@ -122,7 +129,7 @@ def gap(seg, n_seg, disc, n_disc, x, y, r):
     return best
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def square_hits(seg, n_seg, disc, n_disc, sx, sy, ux, uy, half):
     """Does the square (centre s, axis u, half side) touch an obstacle?"""
     for k in range(n_seg):
