@@ -249,54 +249,29 @@ def _gather(
             d = np.sqrt(d2)
             fx -= cx
             fy -= cy
-            m = _static(
-                m,
-                a,
-                n_robots,
-                dx / d,
-                dy / d,
-                d - r - ro,
-                fx,
-                fy,
-                r + ro,
-                vx[a],
-                vy[a],
-                inv_m[a],
-                e,
-                dt,
-                slop,
-                beta,
-                v_bounce,
-                cs,
-            )
+            # written here, not in a helper taking `cs`: unpacking it again costs every
+            # call of _gather a reference count per array, obstacles or none
+            ca[m] = a
+            cb[m] = -1
+            if a < n_robots:
+                grip[a] = True
+            cnx[m] = dx / d
+            cny[m] = dy / d
+            ck[m] = 1.0 / inv_m[a]
+            ct[m] = _target(d - r - ro, dt, slop, beta)
+            cacc[m] = 0.0
+            # an impact: overlapping at the predicted position (within r, plus a disc's
+            # radius), approaching faster than v_bounce
+            ce[m] = 0.0
+            f2 = fx * fx + fy * fy
+            if f2 < (r + ro) * (r + ro) and f2 > 0.0:
+                f = np.sqrt(f2)
+                cix[m] = fx / f
+                ciy[m] = fy / f
+                if -(vx[a] * cix[m] + vy[a] * ciy[m]) < -v_bounce:
+                    ce[m] = e
+            m += 1
     return m
-
-
-@njit(cache=True, inline="always")
-def _static(m, a, n_robots, nx, ny, gap, fx, fy, reach, vxa, vya, inv_ma, e, dt, slop, beta, v_bounce, cs):
-    """Write contact m of body a with a static obstacle: normal n from a to it, gap (m), and
-    (fx, fy) from a's predicted centre to the obstacle's nearest point, an impact when
-    shorter than `reach` (r, plus a disc's radius). Returns m + 1."""
-    ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs
-    ca[m] = a
-    cb[m] = -1
-    if a < n_robots:
-        grip[a] = True
-    cnx[m] = nx
-    cny[m] = ny
-    ck[m] = 1.0 / inv_ma
-    ct[m] = _target(gap, dt, slop, beta)
-    cacc[m] = 0.0
-    # an impact: overlapping at the predicted position, approaching faster than v_bounce
-    ce[m] = 0.0
-    f2 = fx * fx + fy * fy
-    if f2 < reach * reach and f2 > 0.0:
-        f = np.sqrt(f2)
-        cix[m] = fx / f
-        ciy[m] = fy / f
-        if -(vxa * cix[m] + vya * ciy[m]) < -v_bounce:
-            ce[m] = e
-    return m + 1
 
 
 @njit(cache=True)
