@@ -170,11 +170,19 @@ def ir_distance_nb(i, sensor_angle, n_rays, opening, x, y, phi, nb, n_nb, robot_
     if not (walls or prey or obst or robots):
         return INF
     best = INF
+    # the obstacles in rays of their own, so that the loop below is the one without
+    # obstacles (in it, their code cost every call ~12 % more instructions); min is exact,
+    # so best is the same (the robots' cull below only keeps more). Before it, not after:
+    # there the arrays' reference counts were no longer pruned (see geometry.py)
+    if obst:
+        for k in range(n_rays):
+            a = a0 + opening * (k / (n_rays - 1) - 0.5) if n_rays > 1 else a0
+            best = min(best, W.ray_among(w, False, False, True, sx, sy, np.cos(a), np.sin(a)))
     for k in range(n_rays):
         a = a0 + opening * (k / (n_rays - 1) - 0.5) if n_rays > 1 else a0
         dx = np.cos(a)
         dy = np.sin(a)
-        d = W.ray_among(w, walls, prey, obst, sx, sy, dx, dy)
+        d = W.ray_among(w, walls, prey, False, sx, sy, dx, dy)
         if robots:
             for jj in range(n_nb):
                 j = nb[jj]
@@ -211,13 +219,23 @@ def bumpers_nb(i, n_bump, span, size, x, y, phi, nb, n_nb, robot_r, w):
         return 0
     mask = 0
     half = 0.5 * size
+    # the obstacles in a pass of their own, for the reason ir_distance_nb gives
+    if obst:
+        for k in range(n_bump):
+            a = phi[i] + span * (2.0 * k / (n_bump - 1) - 1.0) if n_bump > 1 else phi[i]
+            ux = np.cos(a)
+            uy = np.sin(a)
+            sx = x[i] + (robot_r + half) * ux
+            sy = y[i] + (robot_r + half) * uy
+            if W.square_hits_among(w, False, False, True, sx, sy, ux, uy, half):
+                mask |= 1 << k
     for k in range(n_bump):
         a = phi[i] + span * (2.0 * k / (n_bump - 1) - 1.0) if n_bump > 1 else phi[i]
         ux = np.cos(a)
         uy = np.sin(a)
         sx = x[i] + (robot_r + half) * ux
         sy = y[i] + (robot_r + half) * uy
-        hit = W.square_hits_among(w, walls, prey, obst, sx, sy, ux, uy, half)
+        hit = W.square_hits_among(w, walls, prey, False, sx, sy, ux, uy, half)
         jj = 0
         while robots and not hit and jj < n_nb:
             j = nb[jj]
@@ -229,7 +247,9 @@ def bumpers_nb(i, n_bump, span, size, x, y, phi, nb, n_nb, robot_r, w):
     return mask
 
 
-@njit(cache=True)
+# inline: with the obstacles' gap in it, LLVM no longer inlines it by itself, and the call
+# (once per robot-step) cost more than the whole of it
+@njit(cache=True, inline="always")
 def clearance_nb(i, x, y, nb, n_nb, robot_r, w):
     """Smallest gap (m) between robot i's rim and a wall, the prey, an obstacle or another
     robot.
