@@ -8,31 +8,31 @@ CMA-ES (swarmvec.optimize, objective=fit) searches the behaviour constants the t
 not give (the walk's persistence, the alpha windows of Fig. 3.3, the free-spot test, the
 slide towards alpha = 0, the recruitment wait) over the thesis grid prey_mass=3,4.5 x
 recruit=on,off, minimising the discrepancy D from the thesis's mean and sd of transport
-time and its success counts (swarmvec.objectives: a sum of squared
-standardised differences, the thesis's sd/sqrt(n) and binomial sd as the scales), plus
-the straightness bounds of Fig. 4.1 (objectives.straightness_bounds: the prey touches a
-wall in at most 10 % of the trials, the median largest distance from the start-nest line
-is at most 1 m). The motor and body constants are physical choices, not fitted (conf/robot:
-one robot cannot move either prey, the 4.5 kg prey needs three). The recommendation is
-then compared with the current conf/ on held-out seeds, and both are checked against the
+time and path length and its success counts (swarmvec.objectives: a sum of squared
+standardised differences, the thesis's sd/sqrt(n) and binomial sd as the scales), from
+START (bd77477's constants). No straightness bound (see `targets`). The motor and body
+constants are physical choices, not fitted (conf/robot: one robot cannot move either prey,
+the 4.5 kg prey needs three). The start, the recommendation (CMA-ES's mean) and the best
+candidate sampled are then compared on held-out seeds, and each is checked against the
 acceptance bands of experiments/calibrate.py.
 
 This is how the simulator is re-calibrated after a change to its physics: run this, check
-the bands and the validation, then write the recommended values (OUT/best.yaml) into conf/
-with a comment naming this study, and confirm with `python experiments/calibrate.py --seeds
-0 1 2 3 4 5`.
+the bands and the validation, then write the chosen values into conf/ with a comment
+naming this study (conf/controller/thesis.yaml holds the best sampled candidate of the
+committed run, experiments/studies/calibrate: the only one of the three that holds every
+band on the held-out trials), and confirm with `python experiments/fidelity.py`.
 
-Writes OUT/ (a swarmvec.optimize directory: generations.parquet, best.yaml,
-validation.csv/.txt, validation_trials.parquet, convergence.png, optimize.json) and
+Writes OUT/ (a swarmvec.optimize directory: generations.parquet, best.yaml (the
+recommendation), validation.csv/.txt, validation_trials.parquet, convergence.png,
+optimize.json: its "result" holds the recommendation, the best sample and the start) and
 OUT/summary.txt (the validation, the band checks, the recommended overrides). Interrupted,
 the same command resumes where it stopped.
 
-Full size: popsize 10, 25 trials per candidate and point (the thesis ran 25 per strategy),
-20 generations, 100 held-out trials per point: 11 candidates x 4 points x 25 = 1100 trials
-per generation. One full-size generation measured on the 2-core development machine
-(physics of commit 3003117): 317 s of wall time with a load average of 5-8 from other
-jobs, ~185 s of CPU time; so ~95 s per generation on an idle 2-core machine, ~35 min for
-the study with its validation; ~2 h at the load measured.
+Full size: popsize 8, 25 trials per candidate and point (the thesis ran 25 per strategy),
+12 generations from a step of 0.15 of each key's range, 100 held-out trials per point:
+9 candidates x 4 points x 25 = 900 trials per generation. The committed run took 47 min on
+the 2-core development machine with a load average of 3-5 from other jobs (median 187 s
+per generation).
 """
 
 from __future__ import annotations
@@ -61,21 +61,35 @@ SEARCH = {
 }
 
 
+# the search starts from the behaviour constants of bd77477 (conftest.BD77477_CONSTANTS), the
+# last ones tuned before the contact solver: in this physics they already give the thesis's
+# path lengths (12.3-13.0 m at seed 2001, 50 trials per point), which the straight-path
+# optimum of the previous fit (slide_gain 0.45: 11.4-11.6 m) cannot reach
+START = [
+    "controller.walk.turn_rate_hz=0.2",
+    "controller.walk.turn_sigma_deg=50",
+    "controller.prepare.alpha_behind_deg=45",
+    "controller.prepare.free_dist_m=0.55",
+    "controller.prepare.free_angle_deg=50",
+    "controller.transport.slide_gain=0",
+    "controller.transport.alpha_realign_deg=85",
+    "controller.recruitment.wait_timeout_s=20",
+]
+
+
 def targets(trials: int) -> list[dict]:
-    """The thesis's transport times and success counts, and the straightness bounds, per
-    point. Not its path lengths: the thesis's 13.1-13.4 m (efficiency 1.16-1.19) for paths it
-    calls almost straight need 1.5 m of meander that a push without chatter does not make
-    (this physics gives 11.5-11.9 m for every candidate of a first search that included
-    them, z of -9 to -13 per point: that term alone was ~300 of its D ~ 310, and drove the
-    search). experiments/fidelity.py reports the path-length test all the same."""
-    bounds = O.straightness_bounds(trials)
-    return [
-        {**{k: v for k, v in row.items() if k != "path_length_m"}, **bounds} for row in O.thesis_targets()
-    ]
+    """The thesis's Tables 4.3 and 4.4 (path length and transport time, mean and sd) and its
+    success counts, per point. No straightness bound: the thesis's 13.1-13.4 m paths are
+    1.5 m longer than the straight line, and in this physics, as in the thesis's own (the
+    engine before issue 9's contact solver, with the thesis's creep), every controller that
+    makes them does so by a bow that brings the prey to a wall in most trials; a bound of
+    10 % on that (a previous fit) forced 11.4-11.6 m paths, four to nine standard errors
+    from Table 4.3. experiments/fidelity.py reports the straightness all the same."""
+    return O.thesis_targets()
 
 
 SIZES = {
-    "full": dict(popsize=10, trials=25, generations=16, validation_trials=100),
+    "full": dict(popsize=8, trials=25, generations=12, validation_trials=100, sigma0=0.15),
     "reduced": dict(popsize=4, trials=3, generations=2, validation_trials=6),
     # one full-size generation, to time it
     "timing": dict(popsize=10, trials=25, generations=1, validation_trials=2),
@@ -104,7 +118,7 @@ def run(out: Path, size: str, seed: int, quiet: bool) -> str:
         res = opt.load(out)
     else:
         res = opt.optimize(
-            GRID,
+            GRID + START,
             search=SEARCH,
             objective="fit",
             seed=seed,

@@ -80,7 +80,7 @@ def test_space_values_round_ints_and_configure_validates(cfg):
         ("{controller.prepare:[1,2]}", "a group of keys"),
         ("{trials:[1,5]}", "setting of the run"),
         ("{n_robots:[2.5,8]}", "whole-number bounds"),
-        ("{controller.prepare.alpha_behind_deg:[50,60]}", "does not hold the start"),
+        ("{controller.prepare.alpha_behind_deg:[170,175]}", "does not hold the start"),  # conf/: 50
         ("{controller.walk.speed:[0.5,1.5]}", "must be in [0, 1]"),  # a corner the engine refuses
         ("{}", "empty"),
         ("{controller.prepare.alpha_behind_deg:[20,60]", "cannot parse"),

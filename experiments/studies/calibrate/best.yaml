@@ -1,8 +1,8 @@
-controller.walk.turn_rate_hz: 0.06128958047442719
-controller.walk.turn_sigma_deg: 28.90042621215499
-controller.prepare.alpha_behind_deg: 26.647729419592025
-controller.prepare.free_dist_m: 0.6488509903314597
-controller.prepare.free_angle_deg: 32.437538593442056
-controller.transport.alpha_realign_deg: 80.80211086379104
-controller.transport.slide_gain: 0.4529965487189309
-controller.recruitment.wait_timeout_s: 19.345045599884607
+controller.walk.turn_rate_hz: 0.13808273733133472
+controller.walk.turn_sigma_deg: 57.05614292016909
+controller.prepare.alpha_behind_deg: 49.1728943437382
+controller.prepare.free_dist_m: 0.5023046911928126
+controller.prepare.free_angle_deg: 44.53438955544219
+controller.transport.alpha_realign_deg: 86.54304567093776
+controller.transport.slide_gain: 0.002932996916492391
+controller.recruitment.wait_timeout_s: 28.307146887412742
