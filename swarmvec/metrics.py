@@ -106,9 +106,10 @@ def finish(st, t, s, end):
 @njit(cache=True, inline="always", **INTERNAL)
 def record(t, k, rec, prey, rb, n, pusher):
     """Sample k of trial t (nothing past the records' end): the prey (`prey` = [x, y, vx,
-    vy]), the robots in a pushing state (`pusher`: (n_states,) bool), robots if kept."""
+    vy, th, om]), the robots in a pushing state (`pusher`: (n_states,) bool), robots if kept."""
     prey_x = rec.prey_x
     prey_y = rec.prey_y
+    prey_th = rec.prey_th
     prey_speed = rec.prey_speed
     pushers = rec.pushers
     robot_x = rec.robot_x
@@ -125,6 +126,7 @@ def record(t, k, rec, prey, rb, n, pusher):
         return
     prey_x[t, k] = prey[0]
     prey_y[t, k] = prey[1]
+    prey_th[t, k] = prey[4]
     prey_speed[t, k] = np.sqrt(prey[2] ** 2 + prey[3] ** 2)
     c = 0
     for i in range(n):

@@ -131,6 +131,7 @@ class Records(NamedTuple):
 
     prey_x: np.ndarray  # (n_trials, n_rec)
     prey_y: np.ndarray
+    prey_th: np.ndarray  # rad, State.prey_th (a disc's is not integrated: 0)
     prey_speed: np.ndarray
     pushers: np.ndarray  # (n_trials, n_rec) int16, robots in a pushing state
     robot_x: np.ndarray  # (n_trials, n_rec or 0, n_robots) float32
@@ -194,6 +195,7 @@ def allocate_records(n_trials: int, n_rec: int, n_robots: int, robots: bool) -> 
     return Records(
         prey_x=f(),
         prey_y=f(),
+        prey_th=f(),
         prey_speed=f(),
         pushers=np.zeros((n_trials, n_rec), np.int16),
         robot_x=g(np.float32),

@@ -179,6 +179,7 @@ def trajectories(b: Batch, grid: pd.DataFrame) -> pd.DataFrame:
             "t_s": t_s,
             "prey_x": rec.prey_x[ti, ki],
             "prey_y": rec.prey_y[ti, ki],
+            "prey_th_rad": rec.prey_th[ti, ki],
             "prey_speed": rec.prey_speed[ti, ki],
             "pushers": rec.pushers[ti, ki].astype(np.int64),
         }

@@ -17,7 +17,6 @@ from conftest import compose
 
 import swarmvec
 from swarmvec import batch
-from swarmvec import state as S
 
 MASTER_SEED = 11
 RW = ("sim.max_steps=1500", "strategy=random_walk")
@@ -70,7 +69,7 @@ def trial_arrays(b: batch.Batch, t: int) -> dict:
             out["state." + name] = a[:k]
             continue
         out["state." + name] = a[:n] if (a.ndim == 1 and a.shape[0] == b.state.x.shape[1]) else a
-    for name in S.Records._fields:
+    for name in type(b.rec)._fields:  # an older engine's own (test_revision)
         a = getattr(b.rec, name)[t]
         out["rec." + name] = a[..., :n] if a.ndim == 2 else a
     return out

@@ -89,5 +89,6 @@ def test_the_default_sweep_is_unchanged(old):
     got, want = new.state._asdict(), ref.state._asdict()
     for name in want:
         assert same(got[name], want[name], name), name
-    for name, a, b in zip(new.rec._fields, new.rec, ref.rec):
-        assert np.ascontiguousarray(a).tobytes() == np.ascontiguousarray(b).tobytes(), name
+    got = new.rec._asdict()
+    for name, b in ref.rec._asdict().items():  # by name: this engine records more (prey_th)
+        assert np.ascontiguousarray(got[name]).tobytes() == np.ascontiguousarray(b).tobytes(), name

@@ -44,6 +44,8 @@ frame_digest = _digest_module().frame_digest
 @pytest.mark.parametrize("extra", [[], ["scenario=thesis"]], ids=["default", "scenario=thesis"])
 def test_the_thesis_scenario_is_unchanged_bit_for_bit(extra):
     trials, traj = swarmvec.run(PIN_RUN + BD77477_CONSTANTS + extra, trials=2, seed=3)
+    # prey_th_rad came later; the disc's is 0 throughout, the columns pinned are bd77477's
+    assert (traj.pop("prey_th_rad") == 0.0).all()
     assert {"trials": frame_digest(trials), "trajectories": frame_digest(traj)} == PIN
 
 

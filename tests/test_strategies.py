@@ -344,6 +344,7 @@ def test_the_thesis_strategy_file_gives_the_results_of_the_python_tables():
     )
     assert tr["recruitments"].sum() > 0 and tr["occ_push"].sum() > 0
     assert frame_digest(tr) == PINNED["trials"]
+    assert (traj.pop("prey_th_rad") == 0.0).all()  # a later column (the disc's angle: 0)
     assert frame_digest(traj) == PINNED["trajectories"]
 
 

@@ -120,11 +120,13 @@ def test_trajectories_are_long_format_without_rows_past_the_end(sweep):
         "t_s",
         "prey_x",
         "prey_y",
+        "prey_th_rad",
         "prey_speed",
         "pushers",
     ]
     assert str(tj["pushers"].dtype) == "int64" and str(tj["recruit"].dtype) == "bool"
     assert not tj[["prey_x", "prey_y", "prey_speed"]].isna().any().any()
+    assert (tj["prey_th_rad"] == 0.0).all()  # a disc's angle is not integrated
     for (g, k), p in tj.groupby(["point", "trial"]):
         steps = int(trials[(trials["point"] == g) & (trials["trial"] == k)]["steps"].iloc[0])
         assert np.allclose(p["t_s"], np.arange(len(p)) * 0.1)  # sample k at k * 0.1 s
