@@ -1,7 +1,8 @@
 """Figures in the thesis's form, from a results directory (matplotlib's Agg canvas: no
 display needed), each with a legend that says what every colour and line means:
 
-  paths     prey paths per grid point on the arena, coloured by transport time (Fig. 4.1)
+  paths     prey paths per grid point on the arena, coloured by transport time (Fig. 4.1);
+            a polygon prey's outline at its start and, turned, at each path's end
   speed     prey speed and pushing robots over time, one sample trial per point (Fig. 4.2)
   snapshot  one moment of a trial: the robots in their LED colours and, close up, their
             IR rays, bumpers and camera range (Fig. 2.4)
@@ -35,7 +36,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
 from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
-from . import io, obstacles, style
+from . import io, obstacles, shapes, style
 from .analysis import (
     at_seed,
     grid_columns,
@@ -106,7 +107,8 @@ def draw_obstacles(ax, cfg: dict) -> None:
 
 def draw_arena(ax, cfg: dict, prey_start: bool = True) -> None:
     """Floor and walls, the nest (red disc), the success ring (dashed red: the prey's
-    centre inside it counts as transported) and the prey's start (dashed), in metres."""
+    centre inside it counts as transported) and the prey's start (dashed; a polygon prey's
+    outline at angle 0), in metres."""
     a, pr = cfg["arena"], cfg["prey"]
     ax.add_patch(
         Rectangle((0, 0), a["width_m"], a["height_m"], fc=style.FLOOR, ec=style.WALL, lw=2, zorder=0)
@@ -123,16 +125,10 @@ def draw_arena(ax, cfg: dict, prey_start: bool = True) -> None:
             zorder=3,
         )
     )
-    if prey_start:
+    if prey_start:  # at angle 0: the vertices as given
         ax.add_patch(
-            Circle(
-                (pr["x_m"], pr["y_m"]),
-                pr["radius_m"],
-                fill=False,
-                ls="--",
-                color=style.PREY_EDGE,
-                lw=1,
-                zorder=1,
+            prey_patch(
+                cfg, pr["x_m"], pr["y_m"], 0.0, fill=False, ls="--", color=style.PREY_EDGE, lw=1, zorder=1
             )
         )
     draw_obstacles(ax, cfg)
@@ -162,10 +158,41 @@ def arena_handles(cfg: dict, prey_start: bool = True, prey: bool = False) -> lis
     return h
 
 
-def draw_prey(ax, cfg: dict, x: float, y: float):
-    return ax.add_patch(
-        Circle((x, y), cfg["prey"]["radius_m"], fc=style.PREY, ec=style.PREY_EDGE, lw=1, zorder=2)
-    )
+def is_polygon(cfg: dict) -> bool:
+    return shapes.kind(cfg) == "polygon"
+
+
+def prey_patch(cfg: dict, x: float, y: float, th: float, **kw):
+    """The prey at pose (x, y, th) as a patch (not added): a polygon prey's outline
+    (prey.vertices_m turned by th), a disc prey's circle (th changes nothing)."""
+    if is_polygon(cfg):
+        return Polygon(shapes.outline(cfg, x, y, th), closed=True, **kw)
+    return Circle((x, y), cfg["prey"]["radius_m"], **kw)
+
+
+def prey_bound(cfg: dict) -> float:
+    """The prey's circumscribed radius (a disc's radius)."""
+    if is_polygon(cfg):
+        v = shapes.vertices(cfg)
+        return float(np.hypot(v[:, 0], v[:, 1]).max())
+    return float(cfg["prey"]["radius_m"])
+
+
+def move_prey(patch, cfg: dict, x: float, y: float, th: float) -> None:
+    """Put prey_patch's patch at pose (x, y, th)."""
+    if is_polygon(cfg):
+        patch.set_xy(shapes.outline(cfg, x, y, th))
+    else:
+        patch.set_center((x, y))
+
+
+def prey_angle(traj) -> object:
+    """trajectories' prey_th_rad (a row's or a frame's); 0 for a run written before it."""
+    return traj["prey_th_rad"] if "prey_th_rad" in traj else 0.0 * traj["prey_x"]
+
+
+def draw_prey(ax, cfg: dict, x: float, y: float, th: float = 0.0):
+    return ax.add_patch(prey_patch(cfg, x, y, th, fc=style.PREY, ec=style.PREY_EDGE, lw=1, zorder=2))
 
 
 def draw_robots(ax, cfg: dict, frame: pd.DataFrame, detail: bool = False, labels: bool = False) -> list:
@@ -252,6 +279,16 @@ def _draw_sensors(ax, cfg: dict, frame: pd.DataFrame) -> list:
     prey_x, prey_y, prey_r = frame.attrs["prey_x"], frame.attrs["prey_y"], cfg["prey"]["radius_m"]
     seg, disc = obstacles.arrays(cfg)
     the_world = world.World(w, h, prey_x, prey_y, prey_r, obstacles.record(seg, disc))
+    if is_polygon(cfg):  # the rays stop at the outline, as the engine's
+        from . import geometry
+
+        v = shapes.vertices(cfg)
+        body = np.rec.array(np.zeros(1, shapes.DTYPE))[0]
+        body.n = len(v)
+        body.v[: len(v)] = v
+        q = np.rec.array(np.zeros(1, geometry.POLY))[0]
+        geometry.place(q, body, prey_x, prey_y, frame.attrs.get("prey_th", 0.0))
+        the_world = the_world._replace(prey_r=prey_bound(cfg), poly=q)
     out = []
     for i, row in enumerate(frame.itertuples()):
         out.append(
@@ -327,7 +364,8 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
     cfg0 = manifest["points"][0]["config"]
     for k, (ax, (_, pt)) in enumerate(zip(axes, pts.iterrows())):
         g = int(pt["point"])
-        draw_arena(ax, manifest["points"][g]["config"])
+        cfg = manifest["points"][g]["config"]
+        draw_arena(ax, cfg)
         tr = shown[shown["point"] == g]
         by_trial = {t: p for t, p in traj[traj["point"] == g].groupby("trial")}
         for t in tr.itertuples():
@@ -345,6 +383,21 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
                 )
             else:
                 ax.plot(p["prey_x"], p["prey_y"], lw=1.0, color="0.45", ls=":", zorder=2)
+            if is_polygon(cfg):  # how it ended up turned (its start: draw_arena's)
+                end = p.sort_values("t_s").iloc[-1]
+                colour = cmap.to_rgba(t.transport_time_s) if t.transported else "0.45"
+                ax.add_patch(
+                    prey_patch(
+                        cfg,
+                        end["prey_x"],
+                        end["prey_y"],
+                        prey_angle(end),
+                        fill=False,
+                        lw=0.6,
+                        ec=colour,
+                        zorder=2,
+                    )
+                )
         n_ok = int(tr["success"].sum())
         ax.set_title(
             f"({chr(ord('a') + k)}) {point_label(pt, cols)}\n{n_ok}/{len(tr)} shown transported in time",
@@ -357,6 +410,8 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
         Line2D([], [], color="0.2", ls="--", label="transported later (colour: time)"),
         Line2D([], [], color="0.45", ls=":", label="not transported"),
     ]
+    if any(is_polygon(p["config"]) for p in manifest["points"]):
+        lines.append(Patch(fill=False, ec="0.2", lw=0.6, label="prey at the end (colour: time)"))
     _bottom_legend(fig, lines + arena_handles(cfg0), ncol=3)
     fig.suptitle("Prey paths (thesis Fig. 4.1)")
     return fig
@@ -438,8 +493,8 @@ def check_trial(manifest: dict, point: int, trial: int) -> None:
 def snapshot_data(
     out: Path, manifest: dict, point: int = 0, trial: int = 0, quiet: bool = True
 ) -> pd.DataFrame:
-    """The robots of one frame of (point, trial), with prey_x, prey_y, t_s, point and
-    trial in `.attrs`: from robots.parquet, or by re-running that one trial with robot
+    """The robots of one frame of (point, trial), with prey_x, prey_y, prey_th, t_s, point
+    and trial in `.attrs`: from robots.parquet, or by re-running that one trial with robot
     records (with progress on stderr unless `quiet`)."""
     out = Path(out)
     check_trial(manifest, point, trial)
@@ -454,7 +509,12 @@ def snapshot_data(
     frame = rob[rob["t_s"] == t].reset_index(drop=True)
     prey = traj[(traj["point"] == point) & (traj["trial"] == trial) & (traj["t_s"] == t)].iloc[0]
     frame.attrs.update(
-        prey_x=float(prey["prey_x"]), prey_y=float(prey["prey_y"]), t_s=t, point=point, trial=trial
+        prey_x=float(prey["prey_x"]),
+        prey_y=float(prey["prey_y"]),
+        prey_th=float(prey_angle(prey)),
+        t_s=t,
+        point=point,
+        trial=trial,
     )
     return frame
 
@@ -494,15 +554,15 @@ def fig_snapshot(cfg: dict, frame: pd.DataFrame, zoom: bool = True):
     px, py = frame.attrs["prey_x"], frame.attrs["prey_y"]
     for ax in axes:
         draw_arena(ax, cfg)
-        draw_prey(ax, cfg, px, py)
+        draw_prey(ax, cfg, px, py, frame.attrs.get("prey_th", 0.0))
     draw_robots(axes[0], cfg, frame)
     if zoom:
         ax = axes[1]
         draw_robots(ax, cfg, frame, detail=True, labels=True)
-        near = np.hypot(frame["x_m"] - px, frame["y_m"] - py) < cfg["prey"]["radius_m"] + 1.5
+        near = np.hypot(frame["x_m"] - px, frame["y_m"] - py) < prey_bound(cfg) + 1.5
         xs = np.r_[frame["x_m"][near], px]
         ys = np.r_[frame["y_m"][near], py]
-        pad = cfg["prey"]["radius_m"] + 0.6
+        pad = prey_bound(cfg) + 0.6
         x0, x1, y0, y1 = xs.min() - pad, xs.max() + pad, ys.min() - pad, ys.max() + pad
         ax.set_xlim(x0, x1)
         ax.set_ylim(y0, y1)

@@ -31,7 +31,7 @@ from matplotlib.patches import Circle
 from . import style
 from .analysis import load, load_manifest, load_robots, one_seed
 from .errors import ResultsError
-from .plots import arena_handles, draw_arena, draw_prey, figure, led_handles
+from .plots import arena_handles, draw_arena, draw_prey, figure, led_handles, move_prey, prey_angle
 from .progress import Frames
 
 PROG = "python -m swarmvec.replay"
@@ -112,8 +112,9 @@ class _Scene:
         draw_arena(ax, cfg)
         self.ax = ax
         (self.trail,) = ax.plot([], [], color=style.PREY_PATH, lw=1.5, zorder=2)
+        self.prey_th = prey_angle(self.prey)
         p0 = self.prey.iloc[0]
-        self.prey_disc = draw_prey(ax, cfg, p0["prey_x"], p0["prey_y"])
+        self.prey_body = draw_prey(ax, cfg, p0["prey_x"], p0["prey_y"], self.prey_th.iloc[0])
         r = cfg["robot"]["radius_m"]
         n = int(rob["robot"].max()) + 1
         self.discs = [
@@ -145,7 +146,7 @@ class _Scene:
         # blitting: draw the static parts once, then only what moves (~10x faster)
         self.dynamic = [
             self.trail,
-            self.prey_disc,
+            self.prey_body,
             *self.discs,
             *self.ticks,
             self.clock,
@@ -172,7 +173,7 @@ class _Scene:
         seen = self.prey.loc[:t]
         self.trail.set_data(seen["prey_x"].to_numpy(), seen["prey_y"].to_numpy())
         px, py = self.prey.at[t, "prey_x"], self.prey.at[t, "prey_y"]
-        self.prey_disc.set_center((px, py))
+        move_prey(self.prey_body, self.cfg, px, py, self.prey_th.at[t])
         fr = self.by_t[t]
         r = self.cfg["robot"]["radius_m"]
         for disc, tick in zip(self.discs, self.ticks):

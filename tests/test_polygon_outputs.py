@@ -1,15 +1,20 @@
 """A polygon prey in the researcher-facing outputs: trajectories' prey_th_rad is the
-engine's angle at each sample (a disc's is 0)."""
+engine's angle at each sample (a disc's is 0), and the figures and the replay draw the
+prey as its outline at its recorded pose (read back from the matplotlib artists)."""
 
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import pytest
+from matplotlib.colors import to_rgba
+from matplotlib.patches import Circle, Polygon
 
 import swarmvec
-from swarmvec import batch, config, tables
+from swarmvec import analysis, batch, config, plots, replay, shapes, style, tables
 
 # the prey beside the start box on a slippery floor: robots find it and turn it within 30 s
 NEAR = ["scenario=polygon", "prey_mass=3", "prey.x_m=8.4", "prey.y_m=3.0", "prey.friction_coeff=0.05"]
@@ -66,3 +71,77 @@ def test_an_off_centre_push_changes_the_recorded_angle():
     assert len(th) == 11 and th[0] == 0.0
     assert (np.diff(th) > 0).all() and th[-1] > 0.05
     assert th[-1] == b.state.prey_th[0]
+
+
+# ---------------------------------------------------------------- figures and the replay
+
+
+@pytest.fixture(scope="module")
+def out(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("polyfigs") / "run"
+    swarmvec.run(NEAR + ["sim.max_steps=3000"], trials=2, seed=0, out=out, record="robots")
+    return out
+
+
+def _polygons(ax) -> list[np.ndarray]:
+    """Every Polygon patch's vertices (without matplotlib's closing repeat)."""
+    return [p.get_xy()[:-1] for p in ax.patches if isinstance(p, Polygon)]
+
+
+def _has(polys: list[np.ndarray], want: np.ndarray) -> bool:
+    return any(p.shape == want.shape and np.allclose(p, want, atol=1e-12) for p in polys)
+
+
+def test_paths_show_the_outline_at_the_start_and_turned_at_the_end(out):
+    trials, traj = analysis.load(out)
+    manifest = analysis.load_manifest(out)
+    cfg = manifest["points"][0]["config"]
+    fig = plots.fig_paths(trials, traj, manifest)
+    (ax,) = [a for a in fig.axes if a.get_label() != "<colorbar>" and a.patches]
+    polys = _polygons(ax)
+    assert _has(polys, shapes.outline(cfg, cfg["prey"]["x_m"], cfg["prey"]["y_m"], 0.0))
+    ends = traj.sort_values("t_s").groupby("trial").tail(1)
+    assert abs(ends["prey_th_rad"]).max() > 0.1
+    for e in ends.itertuples():
+        assert _has(polys, shapes.outline(cfg, e.prey_x, e.prey_y, e.prey_th_rad))
+    # no disc of prey.radius_m (not read for a polygon prey)
+    assert not [p for p in ax.patches if isinstance(p, Circle) and p.radius == cfg["prey"]["radius_m"]]
+    assert "prey at the end (colour: time)" in [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+
+
+def test_the_snapshot_draws_the_outline_at_the_frames_pose_and_rays_stop_at_it(out):
+    manifest = analysis.load_manifest(out)
+    cfg = manifest["points"][0]["config"]
+    frame = plots.snapshot_data(out, manifest, 0, 0)
+    _, traj = analysis.load(out)
+    row = traj[(traj["trial"] == 0) & (traj["t_s"] == frame.attrs["t_s"])].iloc[0]
+    assert frame.attrs["prey_th"] == row["prey_th_rad"]
+    fig = plots.fig_snapshot(cfg, frame)
+    want = shapes.outline(cfg, frame.attrs["prey_x"], frame.attrs["prey_y"], frame.attrs["prey_th"])
+    overview, zoom = fig.axes[:2]
+    body = [p for p in overview.patches if isinstance(p, Polygon) and p.get_zorder() == 2]
+    assert len(body) == 1 and np.allclose(body[0].get_xy()[:-1], want, atol=1e-12)
+    assert _has(_polygons(zoom), want)
+    # no IR ray ends inside the outline (the engine's polygon, not a disc, stops them)
+    e = np.roll(want, -1, axis=0) - want
+    rays = [ln for ln in zoom.get_lines() if ln.get_linewidth() == 0.8]
+    assert rays
+    for ln in rays:
+        x, y = ln.get_xdata()[-1], ln.get_ydata()[-1]
+        depth = (e[:, 0] * (y - want[:, 1]) - e[:, 1] * (x - want[:, 0])) / np.hypot(*e.T)
+        assert depth.min() <= 1e-9, (x, y)
+
+
+def test_the_replay_moves_and_turns_the_outline(out):
+    manifest, rob, prey, row = replay._trial_data(out, 0, 0)
+    cfg = manifest["points"][0]["config"]
+    times = np.sort(rob["t_s"].unique())
+    scene = replay._Scene(cfg, rob, prey, row, 0, 0, (640, 360), 1.0)
+    assert isinstance(scene.prey_body, Polygon)
+    p = prey.set_index("t_s")
+    for t in (times[0], times[len(times) // 2], times[-1]):
+        scene.draw(t)
+        want = shapes.outline(cfg, p.at[t, "prey_x"], p.at[t, "prey_y"], p.at[t, "prey_th_rad"])
+        assert np.allclose(scene.prey_body.get_xy()[:-1], want, atol=1e-12)
+    assert abs(p["prey_th_rad"].iloc[-1]) > 0.1
+    assert scene.prey_body.get_facecolor()[:3] == pytest.approx(to_rgba(style.PREY)[:3])
