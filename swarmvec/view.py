@@ -7,15 +7,15 @@ inline; no server, no internet, no library) that plays, pauses and scrubs record
 needs a sweep run with record=robots; writes OUT/view-point{P}.html (OUT/view.html with
 --all-points) and prints its path. Open it in any browser. It shows the arena with the
 nest and its success ring, the robots in their LED colours with their headings, the prey
-and the path it has come so far, the time, the prey's speed, the robots pushing and the
-robots in each FSM state; hovering over a robot names its state and LED; a switch draws
-the IR rays (cast in the page against walls, obstacles, prey and robots, as the engine
-does) and the
-camera ranges; a list picks another trial of the grid point (or of every point).
+(a polygon prey as its outline at its recorded angle) and the path it has come so far,
+the time, the prey's speed, the robots pushing and the robots in each FSM state;
+hovering over a robot names its state and LED; a switch draws the IR rays (cast in the
+page against walls, obstacles, prey and robots, as the engine does) and the camera
+ranges; a list picks another trial of the grid point (or of every point).
 
-Positions are stored in millimetres and headings in milliradians (integers keep the file
-small: ~0.1 MB per 5-robot trial of 200 s); `--max-frames` caps the frames per trial by
-keeping every k-th recorded sample (the last always).
+Positions are stored in millimetres and headings (and the prey's angle) in milliradians
+(integers keep the file small: ~0.1 MB per 5-robot trial of 200 s); `--max-frames` caps
+the frames per trial by keeping every k-th recorded sample (the last always).
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import io, obstacles, style
+from . import io, obstacles, shapes, style
 from .analysis import grid_columns, load, load_manifest, load_robots, one_seed, point_label
 from .errors import ResultsError
 
@@ -50,6 +50,8 @@ def _geometry(cfg: dict) -> dict:
         "success_dist_m": cfg["sim"]["success_dist_m"],
         "robot_radius_m": cfg["robot"]["radius_m"],
         "prey_radius_m": cfg["prey"]["radius_m"],
+        # a polygon prey's body-frame outline (prey.vertices_m); None for a disc
+        "prey_vertices_m": shapes.vertices(cfg).tolist() if shapes.kind(cfg) == "polygon" else None,
         "prey_start": [cfg["prey"]["x_m"], cfg["prey"]["y_m"]],
         "ir_offset_rad": math.radians(s["ir"]["offset_deg"]),
         "ir_opening_rad": math.radians(s["ir"]["opening_deg"]),
@@ -69,8 +71,8 @@ def _mm(a) -> list[int]:
 def trial_data(
     rob: pd.DataFrame, prey: pd.DataFrame, row: pd.Series, states: list[str], leds: list[str], max_frames: int
 ) -> dict:
-    """One trial as the page reads it: frame times (s), prey x/y (mm), speed (mm/s) and
-    pushers per frame; robot x/y (mm), heading (mrad), state and LED indices per frame
+    """One trial as the page reads it: frame times (s), prey x/y (mm), angle (mrad), speed
+    (mm/s) and pushers per frame; robot x/y (mm), heading (mrad), state and LED indices per frame
     and robot, flattened frame-major ([frame * n_robots + robot])."""
     rob = rob.sort_values(["t_s", "robot"], kind="stable")
     times = np.sort(rob["t_s"].unique())
@@ -98,6 +100,8 @@ def trial_data(
         "t": np.round(keep, 3).tolist(),
         "prey_x": _mm(p["prey_x"]),
         "prey_y": _mm(p["prey_y"]),
+        # a run written before prey_th_rad: 0, the angle it started at
+        "prey_th": _mm(p["prey_th_rad"]) if "prey_th_rad" in p else [0] * len(p),
         "prey_speed": _mm(p["prey_speed"]),
         "pushers": p["pushers"].astype(np.int64).tolist() if "pushers" in p else [],
         "x": _mm(rob["x_m"]),
@@ -326,7 +330,8 @@ let scale = 1, margin = 24;
 function decode(t) {
   // millimetres and milliradians back to metres and radians
   const m = (a) => Float64Array.from(a, (v) => v / 1000);
-  return Object.assign({}, t, { prey_x: m(t.prey_x), prey_y: m(t.prey_y), prey_speed: m(t.prey_speed),
+  return Object.assign({}, t, { prey_x: m(t.prey_x), prey_y: m(t.prey_y), prey_th: m(t.prey_th),
+    prey_speed: m(t.prey_speed),
     x: m(t.x), y: m(t.y), phi: m(t.phi) });
 }
 
@@ -357,6 +362,24 @@ function circle(x, y, r, fill, stroke, width, dash) {
                 ctx.stroke(); ctx.setLineDash([]); }
 }
 
+// a polygon prey's outline at pose (x, y, th), [[x, y], ...] in metres; null for a disc
+function outline(x, y, th) {
+  const v = geo.prey_vertices_m;
+  if (!v) return null;
+  const c = Math.cos(th), s = Math.sin(th);
+  return v.map((p) => [x + c * p[0] - s * p[1], y + s * p[0] + c * p[1]]);
+}
+function drawPrey(x, y, th, fill, stroke, width, dash) {
+  const q = outline(x, y, th);
+  if (!q) { circle(x, y, geo.prey_radius_m, fill, stroke, width, dash); return; }
+  ctx.beginPath();
+  q.forEach((p, k) => (k ? ctx.lineTo(px(p[0]), py(p[1])) : ctx.moveTo(px(p[0]), py(p[1]))));
+  ctx.closePath();
+  if (fill) { ctx.fillStyle = fill; ctx.fill(); }
+  if (stroke) { ctx.setLineDash(dash || []); ctx.lineWidth = width || 1; ctx.strokeStyle = stroke;
+                ctx.stroke(); ctx.setLineDash([]); }
+}
+
 // ray casts as the engine's (world.ray_circle, world.ray_box): distance along the unit ray
 function rayCircle(ox, oy, dx, dy, cx, cy, r) {
   const fx = ox - cx, fy = oy - cy, b = fx * dx + fy * dy, c = fx * fx + fy * fy - r * r;
@@ -377,6 +400,19 @@ function rayObstacles(ox, oy, dx, dy) {
   for (const c of geo.discs) d = Math.min(d, rayCircle(ox, oy, dx, dy, c[0], c[1], c[2]));
   return d;
 }
+// geometry.ray_polygon: Cyrus-Beck against the counter-clockwise outline q; 0 from inside
+function rayPolygon(ox, oy, dx, dy, q) {
+  let tIn = 0, tOut = Infinity;
+  for (let k = 0; k < q.length; k++) {
+    const a = q[k], b = q[(k + 1) % q.length], ex = b[0] - a[0], ey = b[1] - a[1];
+    const L = Math.hypot(ex, ey), nx = ey / L, ny = -ex / L;
+    const num = (a[0] - ox) * nx + (a[1] - oy) * ny, den = dx * nx + dy * ny;
+    if (den < 0) tIn = Math.max(tIn, num / den);
+    else if (den > 0) tOut = Math.min(tOut, num / den);
+    else if (num < 0) return Infinity;
+  }
+  return tIn > tOut ? Infinity : tIn;
+}
 function rayBox(ox, oy, dx, dy, w, h) {
   let tx = Infinity, ty = Infinity;
   if (dx > 0) tx = (w - ox) / dx; else if (dx < 0) tx = -ox / dx;
@@ -386,6 +422,7 @@ function rayBox(ox, oy, dx, dy, w, h) {
 // the IR rays of every robot at frame f: [robot, sensor x, sensor y, end x, end y, length]
 function rays(f) {
   const n = tr.n_robots, g = geo, out = [];
+  const q = outline(tr.prey_x[f], tr.prey_y[f], tr.prey_th[f]);
   for (let i = 0; i < n; i++) {
     const x = tr.x[f * n + i], y = tr.y[f * n + i], phi = tr.phi[f * n + i];
     for (const side of [1, -1]) {
@@ -395,7 +432,8 @@ function rays(f) {
         const a = a0 + g.ir_opening_rad * (k / (g.ir_rays - 1) - 0.5);
         const dx = Math.cos(a), dy = Math.sin(a);
         let d = Math.min(rayBox(sx, sy, dx, dy, g.width_m, g.height_m),
-                         rayCircle(sx, sy, dx, dy, tr.prey_x[f], tr.prey_y[f], g.prey_radius_m),
+                         q ? rayPolygon(sx, sy, dx, dy, q)
+                           : rayCircle(sx, sy, dx, dy, tr.prey_x[f], tr.prey_y[f], g.prey_radius_m),
                          rayObstacles(sx, sy, dx, dy), g.ir_range_m);
         for (let j = 0; j < n; j++) {
           if (j !== i) d = Math.min(d, rayCircle(sx, sy, dx, dy, tr.x[f * n + j], tr.y[f * n + j],
@@ -419,7 +457,7 @@ function draw() {
   ctx.strokeRect(px(0), py(g.height_m), g.width_m * scale, g.height_m * scale);
   circle(g.nest_x_m, g.nest_y_m, g.nest_radius_m, C.NEST);
   circle(g.nest_x_m, g.nest_y_m, g.success_dist_m, null, C.SUCCESS_RING, 1.5, [6, 4]);
-  circle(g.prey_start[0], g.prey_start[1], g.prey_radius_m, null, C.PREY_EDGE, 1, [4, 4]);
+  drawPrey(g.prey_start[0], g.prey_start[1], 0, null, C.PREY_EDGE, 1, [4, 4]);
   // the scenario's obstacles, in the walls' colour
   ctx.lineWidth = 3; ctx.lineCap = "round"; ctx.strokeStyle = C.WALL;
   for (const s of g.segments) {
@@ -434,7 +472,7 @@ function draw() {
     else ctx.lineTo(px(tr.prey_x[k]), py(tr.prey_y[k]));
   }
   ctx.lineWidth = 2; ctx.strokeStyle = C.PREY_PATH; ctx.stroke();
-  circle(tr.prey_x[f], tr.prey_y[f], g.prey_radius_m, C.PREY, C.PREY_EDGE, 1);
+  drawPrey(tr.prey_x[f], tr.prey_y[f], tr.prey_th[f], C.PREY, C.PREY_EDGE, 1);
   if ($("camera").checked) {
     for (let i = 0; i < n; i++) circle(tr.x[f * n + i], tr.y[f * n + i], g.camera_range_m, null,
                                        C.CAMERA, 1, [2, 3]);
@@ -459,7 +497,8 @@ function draw() {
   const t = tr.t[f];
   view.frame = f;
   view.drawn = { point: tr.point, trial: tr.trial, frame: f, t: t, robots: robots,
-                 prey: { x: tr.prey_x[f], y: tr.prey_y[f], px: px(tr.prey_x[f]), py: py(tr.prey_y[f]) },
+                 prey: { x: tr.prey_x[f], y: tr.prey_y[f], th: tr.prey_th[f], px: px(tr.prey_x[f]),
+                         py: py(tr.prey_y[f]), outline: outline(tr.prey_x[f], tr.prey_y[f], tr.prey_th[f]) },
                  nest: { px: px(g.nest_x_m), py: py(g.nest_y_m) },
                  floor: { px: px(g.width_m * 0.5), py: py(0.25) } };
   $("clock").textContent = "t = " + t.toFixed(1) + " s";

@@ -401,3 +401,100 @@ def test_screenshot_shows_what_the_page_says_it_drew(opened, tmp_path):
     for r in moved:  # the old place no longer shows that robot
         y0, x0 = int(r["py"] + border[1]), int(r["px"] + border[0])
         assert np.abs(a[y0 - 2 : y0 + 3, x0 - 2 : x0 + 3] - b[y0 - 2 : y0 + 3, x0 - 2 : x0 + 3]).max() > 30
+
+
+# ---------------------------------------------------------------- a polygon prey
+
+# scenario=polygon beside the start box on a slippery floor: the rectangle turns in 30 s
+POLYGON_RUN = ["scenario=polygon", "prey_mass=3", "prey.x_m=8.4", "prey.y_m=3.0", "prey.friction_coeff=0.05"]
+
+
+@pytest.fixture(scope="module")
+def poly_page(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("view_poly") / "run"
+    swarmvec.run(POLYGON_RUN + ["sim.max_steps=3000"], trials=1, seed=0, out=out, record="robots")
+    return view.write(out, point=0)
+
+
+def _turned_frame(data: dict) -> int:
+    """The frame where the prey is turned furthest."""
+    return int(np.argmax(np.abs(data["trials"][0]["prey_th"])))
+
+
+def test_a_polygon_preys_outline_and_angle_are_embedded(poly_page):
+    data = embedded(poly_page)
+    cfg = analysis.load_manifest(poly_page.parent)["points"][0]["config"]
+    geo = data["points"][0]["geometry"]
+    assert geo["prey_vertices_m"] == cfg["prey"]["vertices_m"]
+    _, traj = analysis.load(poly_page.parent)
+    th = np.array(data["trials"][0]["prey_th"]) / 1000  # mrad
+    np.testing.assert_allclose(th, traj.sort_values("t_s")["prey_th_rad"], atol=5e-4)
+    assert np.abs(th).max() > 0.1
+
+
+def test_the_page_draws_the_polygon_at_its_pose_and_casts_rays_at_it(browser, poly_page):
+    """The outline the page drew is prey.vertices_m turned by the frame's angle; the prey's
+    colour fills a corner outside the disc of prey.radius_m; the rays equal world.ray's
+    against the engine's placed polygon."""
+    browser.get(poly_page.as_uri())
+    data = js(browser, "return window.swarmview.data")
+    f = _turned_frame(data)
+    seek(browser, f)
+    drawn = js(browser, "return window.swarmview.drawn")
+    tr, geo = data["trials"][0], data["points"][0]["geometry"]
+    x, y, th = tr["prey_x"][f] / 1000, tr["prey_y"][f] / 1000, tr["prey_th"][f] / 1000
+    v = np.array(geo["prey_vertices_m"])
+    c, s = math.cos(th), math.sin(th)
+    want = np.stack([x + c * v[:, 0] - s * v[:, 1], y + s * v[:, 0] + c * v[:, 1]], axis=1)
+    assert drawn["prey"]["th"] == pytest.approx(th) and abs(th) > 0.1
+    np.testing.assert_allclose(drawn["prey"]["outline"], want, atol=1e-12)
+    # a point 0.9 of the way to a corner, clear of the robots: prey-coloured
+    scale = js(browser, "const d = window.swarmview.drawn; return d.robots[0].r_px") / geo["robot_radius_m"]
+    rob = np.array([[r["x"], r["y"]] for r in drawn["robots"]])
+    corners = [(x + 0.9 * (p[0] - x), y + 0.9 * (p[1] - y)) for p in want]
+    clear = [q for q in corners if np.hypot(*(rob - q).T).min() > geo["robot_radius_m"] + 0.1]
+    assert clear and math.hypot(corners[0][0] - x, corners[0][1] - y) > geo["prey_radius_m"]
+    for qx, qy in clear:
+        sx = drawn["prey"]["px"] + (qx - x) * scale
+        sy = drawn["prey"]["py"] - (qy - y) * scale
+        rgba = js(
+            browser,
+            "const c = document.getElementById('arena'); const d = window.devicePixelRatio || 1;"
+            "return Array.from(c.getContext('2d').getImageData("
+            "Math.round(arguments[0] * d), Math.round(arguments[1] * d), 1, 1).data);",
+            sx,
+            sy,
+        )
+        assert _close(rgba[:3], style.PREY), (qx, qy, rgba)
+    # the rays, against the polygon the engine places
+    from swarmvec import geometry, shapes
+
+    body = np.rec.array(np.zeros(1, shapes.DTYPE))[0]
+    body.n = len(v)
+    body.v[: len(v)] = v
+    q = np.rec.array(np.zeros(1, geometry.POLY))[0]
+    geometry.place(q, body, x, y, th)
+    bound = float(np.hypot(v[:, 0], v[:, 1]).max())
+    w = world.World(geo["width_m"], geo["height_m"], x, y, bound, obstacles.record([], []), q)
+    rays = js(browser, "return window.swarmview.rays(arguments[0])", f)
+    n = tr["n_robots"]
+    rx = np.array(tr["x"][f * n : (f + 1) * n]) / 1000
+    ry = np.array(tr["y"][f * n : (f + 1) * n]) / 1000
+    hit = 0
+    for i, sx, sy, ex, ey, d in rays:
+        dx, dy = (ex - sx) / d if d else 0.0, (ey - sy) / d if d else 0.0
+        if not d:
+            continue
+        want_d = min(
+            world.ray(w, sx, sy, dx, dy),
+            *[
+                world.ray_circle(sx, sy, dx, dy, rx[m], ry[m], geo["robot_radius_m"])
+                for m in range(n)
+                if m != i
+            ],
+            geo["ir_range_m"],
+        )
+        assert d == pytest.approx(want_d, abs=1e-9)
+        hit += geometry.ray_polygon(sx, sy, dx, dy, q) == pytest.approx(d, abs=1e-9)
+    assert hit > 0  # some ray stops at the outline
+    assert js(browser, "return window.swarmview.errors") == []
