@@ -406,7 +406,7 @@ def _impact_world(offset, v=0.4, steps=40, *extra):
 @pytest.mark.parametrize("offset", [0.0, 0.3, 0.8])
 def test_an_off_centre_impact_by_eq_2_8_with_the_angular_term(offset):
     """The impact step: j = (1 + e) v / (1/m_r + 1/m_p + l^2 / I), the prey's velocity j/m_p
-    along the normal and its spin j l / I (clockwise for a push right of the centre from
+    along the normal and its spin j l / I (counter-clockwise, positive, for a push right of the centre from
     below), the robot's v - j/m_r; straight through the centroid (l = 0) no spin at all."""
     world_ = _impact_world(offset)
     cfg = world_.cfg
