@@ -3,7 +3,7 @@ transport time with paired differences and t intervals; a markdown table and a f
 
     python experiments/compare_strategies.py [--trials 40] [--masses 3,4.5] [--seed 0]
         [--arms thesis,thesis_off,occlusion,stagnation,decide_recruit]
-        [--scenarios thesis,obstacles,...] [--out experiments/studies/compare_strategies]
+        [--scenarios thesis,obstacles,polygon,large:20] [--out experiments/studies/compare_strategies]
 
 Every arm (a strategy file with its recruit setting) runs the same trials: trial k of every
 arm and prey mass has the same seed (rng.derive_trial_seed(seed, k)), hence the same start
@@ -16,8 +16,11 @@ thesis's strategy with recruitment (the thesis's own set-up); for each other arm
 - transport time of the trials that succeeded, mean with its t interval, and the paired
   difference (arm - reference) over the seeds where both succeeded, with its t interval.
 
---scenarios takes names of the `scenario` config group when the checkout has one (each
-scenario's arms form one block of the table); without the group only the thesis arena runs.
+--scenarios takes names of the `scenario` config group (each scenario's arms form one block
+of the table), each optionally with its own number of trials, NAME:TRIALS (a large swarm's
+trials cost far more); without it only the thesis arena runs. A scenario whose file sets its
+own `prey_mass` (`large`: 9 kg, a prey that needs more pushers) runs at that mass, the
+others at --masses.
 Writes OUT/trials.parquet (every trial of every arm), OUT/summary.csv, OUT/table.md and
 OUT/figure.png.
 """
@@ -54,18 +57,29 @@ ABOUT = {
 }
 
 
+def own_mass(scenario: str) -> float | None:
+    """The prey mass a scenario's file sets (None: it leaves the mass to the sweep)."""
+    from omegaconf import OmegaConf
+
+    return OmegaConf.load(conf_dir() / "scenario" / f"{scenario}.yaml").get("prey_mass")
+
+
 def run_arms(
-    arms: list[str], masses: list[float], trials: int, seed: int, scenarios: list[str | None]
+    arms: list[str], masses: list[float], trials: int, seed: int, scenarios: list[tuple[str | None, int]]
 ) -> pd.DataFrame:
-    """Every trial of every arm, scenario and mass (one batch per arm and scenario)."""
+    """Every trial of every arm, scenario and mass (one batch per arm and scenario);
+    scenarios: (name or None for the thesis arena, trials per cell)."""
     frames = []
-    for sc in scenarios:
+    for sc, n in scenarios:
+        own = own_mass(sc) if sc is not None else None
         for arm in arms:
-            ov = ARMS[arm] + ["prey_mass=" + ",".join(f"{m:g}" for m in masses)]
+            ov = list(ARMS[arm])
+            if own is None:
+                ov.append("prey_mass=" + ",".join(f"{m:g}" for m in masses))
             if sc is not None:
                 ov.append(f"scenario={sc}")
             t0 = time.perf_counter()
-            tr, _ = swarmvec.run(ov, trials=trials, seed=seed)
+            tr, _ = swarmvec.run(ov, trials=n, seed=seed)
             print(
                 f"  {sc or 'thesis arena'} / {arm}: {len(tr)} trials in {time.perf_counter() - t0:.0f} s",
                 file=sys.stderr,
@@ -138,7 +152,8 @@ def _ci(m, lo, hi, fmt="{:.0f}", signed=False) -> str:
 
 def markdown(s: pd.DataFrame, ref: str, trials: int, seed: int) -> str:
     lines = [
-        f"Strategies compared on the same {trials} trial seeds per cell (master seed {seed}), "
+        f"Strategies compared on the same trial seeds in every cell (master seed {seed}; "
+        f"{trials} trials per cell unless the success column says otherwise), "
         f"paired against `{ref}`; 95 % intervals: Wilson for success, t for means and paired "
         f"differences. Time: transport time of the successful trials; Δ time over the seeds "
         f"where both the arm and `{ref}` succeeded (n pairs).",
@@ -224,12 +239,22 @@ def main(argv=None) -> int:
     if bad:
         print(f"--arms {bad[0]}: unknown; arms: {', '.join(ARMS)}", file=sys.stderr)
         return 2
-    scenarios: list[str | None] = [None]
+    scenarios: list[tuple[str | None, int]] = [(None, a.trials)]
     if a.scenarios:
         if not (conf_dir() / "scenario").is_dir():
             print("--scenarios: this checkout has no scenario config group (conf/scenario/)", file=sys.stderr)
             return 2
-        scenarios = a.scenarios.split(",")
+        known = sorted(f.stem for f in (conf_dir() / "scenario").glob("*.yaml"))
+        scenarios = []
+        for item in a.scenarios.split(","):
+            name, _, n = item.partition(":")
+            if name not in known:
+                print(f"--scenarios {name}: unknown scenario; known: {', '.join(known)}", file=sys.stderr)
+                return 2
+            if n and not (n.isdigit() and int(n) > 0):
+                print(f"--scenarios {item}: trials must be a whole number > 0 (NAME:TRIALS)", file=sys.stderr)
+                return 2
+            scenarios.append((name, int(n) if n else a.trials))
     masses = [float(m) for m in a.masses.split(",")]
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)

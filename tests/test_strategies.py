@@ -563,3 +563,34 @@ def stats_wilson(k, n):
     from swarmvec import stats
 
     return stats.wilson(k, n)
+
+
+def test_the_comparison_runs_each_scenario_at_its_own_size_and_mass(monkeypatch, capsys, tmp_path):
+    """--scenarios NAME:TRIALS sets a scenario's trials per cell; a scenario whose file sets
+    prey_mass (large: 9 kg) runs at it, the others at --masses; bad items: one line, exit 2."""
+    monkeypatch.syspath_prepend(str(ROOT / "experiments"))
+    import compare_strategies as cs
+
+    assert cs.own_mass("large") == 9.0 and cs.own_mass("polygon") is None
+    calls = []
+
+    def fake_run(ov, trials, seed):
+        calls.append((tuple(ov), trials))
+        raise SystemExit(0)  # the overrides are all this test needs
+
+    monkeypatch.setattr(cs.swarmvec, "run", fake_run)
+    for item, want in [("large:3", 3), ("polygon", 40)]:
+        calls.clear()
+        with pytest.raises(SystemExit):
+            cs.main(["--scenarios", item, "--arms", "thesis", "--out", str(tmp_path)])
+        ((ov, n),) = calls
+        assert n == want and f"scenario={item.split(':')[0]}" in ov
+        assert ("prey_mass=3,4.5" in ov) == (item == "polygon")
+    for item, msg in [
+        ("maze", "--scenarios maze: unknown scenario; known: "),
+        ("large:0", "--scenarios large:0: trials must be"),
+    ]:
+        capsys.readouterr()
+        assert cs.main(["--scenarios", item, "--out", str(tmp_path)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert err.startswith(msg) and "\n" not in err, err
