@@ -6,15 +6,17 @@
 
 CMA-ES (swarmvec.optimize, objective=fit) searches the behaviour constants the thesis does
 not give (the walk's persistence, the alpha windows of Fig. 3.3, the free-spot test, the
-slide towards alpha = 0, the recruitment wait) over the thesis grid prey_mass=3,4.5 x
-recruit=on,off, minimising the discrepancy D from the thesis's mean and sd of transport
-time and path length and its success counts (swarmvec.objectives: a sum of squared
-standardised differences, the thesis's sd/sqrt(n) and binomial sd as the scales), from
-START (bd77477's constants). No straightness bound (see `targets`). The motor and body
-constants are physical choices, not fitted (conf/robot: one robot cannot move either prey,
-the 4.5 kg prey needs three). The start, the recommendation (CMA-ES's mean) and the best
-candidate sampled are then compared on held-out seeds, and each is checked against the
-acceptance bands of experiments/calibrate.py.
+slide towards alpha = 0, the recruitment wait), and the motor's winding resistance, which
+sets a robot's stall push, over the thesis grid prey_mass=3,4.5 x recruit=on,off,
+minimising the discrepancy D from the thesis's mean and sd of transport time and path
+length and its success counts (swarmvec.objectives: a sum of squared standardised
+differences, the thesis's sd/sqrt(n) and binomial sd as the scales), from START (the
+previous fit's constants). No straightness bound (see `targets`). The body and the other
+motor constants are physical choices, not fitted; the resistance is searched only where one
+robot cannot move either prey and the 4.5 kg prey needs three (conf/robot): nothing else
+pins it, and it sets how much the heavy prey slows the team. The start, the recommendation
+(CMA-ES's mean) and the best candidate sampled are then compared on held-out seeds, and each
+is checked against the acceptance bands of experiments/calibrate.py.
 
 This is how the simulator is re-calibrated after a change to its physics: run this, check
 the bands and the validation, then write the chosen values into conf/ with a comment
@@ -29,9 +31,9 @@ OUT/summary.txt (the validation, the band checks, the recommended overrides). In
 the same command resumes where it stopped.
 
 Full size: popsize 8, 25 trials per candidate and point (the thesis ran 25 per strategy),
-12 generations from a step of 0.15 of each key's range, 100 held-out trials per point:
-9 candidates x 4 points x 25 = 900 trials per generation. The committed run took 47 min on
-the 2-core development machine with a load average of 3-5 from other jobs (median 187 s
+12 generations from a step of 0.12 of each key's range, 100 held-out trials per point:
+9 candidates x 4 points x 25 = 900 trials per generation. The committed run took 48 min on
+the 2-core development machine with a load average of 3-5 from other jobs (median 223 s
 per generation).
 """
 
@@ -52,28 +54,34 @@ GRID = ["prey_mass=3,4.5", "recruit=on,off"]
 SEARCH = {
     "controller.walk.turn_rate_hz": [0.05, 0.8],  # search persistence
     "controller.walk.turn_sigma_deg": [20, 90],
-    "controller.prepare.alpha_behind_deg": [15, 50],  # behind the prey (Fig. 3.3a)
+    "controller.prepare.alpha_behind_deg": [15, 70],  # behind the prey (Fig. 3.3a)
     "controller.prepare.free_dist_m": [0.4, 0.9],  # a free spot (Fig. 3.3b)
     "controller.prepare.free_angle_deg": [20, 70],
-    "controller.transport.alpha_realign_deg": [40, 90],  # give up pushing
+    "controller.transport.alpha_realign_deg": [40, 120],  # give up pushing
     "controller.transport.slide_gain": [0.0, 0.6],  # slide round the rim towards alpha = 0
     "controller.recruitment.wait_timeout_s": [5, 40],  # a lone robot waits this long
+    # the motor winding sets the stall push (23.5 N at 24.5 ohm, inversely): 24.5-30 ohm is
+    # 23.5-19.2 N, inside the (17.7, 26.5) N that keeps thesis 3.3.3's facts (one robot moves
+    # neither prey, the 4.5 kg prey needs three); nothing but the heavy-to-light time ratio
+    # of Table 4.4 pins it (n F(v) = mu m g: the weaker the push, the more the mass slows)
+    "robot.motor.resistance_ohm": [24.5, 30.0],
 }
 
 
-# the search starts from the behaviour constants of bd77477 (conftest.BD77477_CONSTANTS), the
-# last ones tuned before the contact solver: in this physics they already give the thesis's
-# path lengths (12.3-13.0 m at seed 2001, 50 trials per point), which the straight-path
-# optimum of the previous fit (slide_gain 0.45: 11.4-11.6 m) cannot reach
+# the search starts from the previous fit (the behaviour constants of conf/ before this one,
+# whose box ended on the upper bounds of alpha_behind, 50 deg, and alpha_realign, 90 deg)
+# with a 21.7 N stall push (26.5 ohm): at seed 2001 (50 trials per point) that alone brings
+# the 4.5 kg times from 280-288 s to the thesis's 322-331 s
 START = [
-    "controller.walk.turn_rate_hz=0.2",
-    "controller.walk.turn_sigma_deg=50",
-    "controller.prepare.alpha_behind_deg=45",
-    "controller.prepare.free_dist_m=0.55",
-    "controller.prepare.free_angle_deg=50",
-    "controller.transport.slide_gain=0",
-    "controller.transport.alpha_realign_deg=85",
-    "controller.recruitment.wait_timeout_s=20",
+    "controller.walk.turn_rate_hz=0.107",
+    "controller.walk.turn_sigma_deg=49.4",
+    "controller.prepare.alpha_behind_deg=50",
+    "controller.prepare.free_dist_m=0.557",
+    "controller.prepare.free_angle_deg=37.7",
+    "controller.transport.alpha_realign_deg=87.7",
+    "controller.transport.slide_gain=0.0149",
+    "controller.recruitment.wait_timeout_s=32.2",
+    "robot.motor.resistance_ohm=26.5",
 ]
 
 
@@ -89,7 +97,7 @@ def targets(trials: int) -> list[dict]:
 
 
 SIZES = {
-    "full": dict(popsize=8, trials=25, generations=12, validation_trials=100, sigma0=0.15),
+    "full": dict(popsize=8, trials=25, generations=12, validation_trials=100, sigma0=0.12),
     "reduced": dict(popsize=4, trials=3, generations=2, validation_trials=6),
     # one full-size generation, to time it
     "timing": dict(popsize=10, trials=25, generations=1, validation_trials=2),

@@ -326,9 +326,10 @@ PINNED = {
 }
 
 
-# the behaviour constants of conf/controller at bd77477, where PINNED was measured (they have
-# been re-fitted since: experiments/studies/calibrate)
+# the behaviour constants of conf/controller at bd77477, where PINNED was measured, and its
+# motor winding (they have been re-fitted since: experiments/studies/calibrate)
 BD77477_CONSTANTS = [
+    "robot.motor.resistance_ohm=24.5",
     "controller.walk.turn_rate_hz=0.2",
     "controller.walk.turn_sigma_deg=50",
     "controller.prepare.alpha_behind_deg=45",
@@ -467,7 +468,7 @@ def _entered(names, *seq):
 
 
 def test_stagnation_realigns_then_repositions_when_the_prey_does_not_move():
-    # 3 kg: friction 35 N, one robot pushes 23.5 N. No slide along the rim: a robot sliding
+    # 3 kg: friction 35 N, one robot pushes 22.3 N. No slide along the rim: a robot sliding
     # towards alpha = 0 makes progress of its own, which delays the stall by the slide's time
     b = scene("stagnation", "behind", 3.0, "controller.transport.slide_gain=0")
     names, d = advance(b, 40.0)

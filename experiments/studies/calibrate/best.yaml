@@ -1,8 +1,9 @@
-controller.walk.turn_rate_hz: 0.13808273733133472
-controller.walk.turn_sigma_deg: 57.05614292016909
-controller.prepare.alpha_behind_deg: 49.1728943437382
-controller.prepare.free_dist_m: 0.5023046911928126
-controller.prepare.free_angle_deg: 44.53438955544219
-controller.transport.alpha_realign_deg: 86.54304567093776
-controller.transport.slide_gain: 0.002932996916492391
-controller.recruitment.wait_timeout_s: 28.307146887412742
+controller.walk.turn_rate_hz: 0.06677543622062534
+controller.walk.turn_sigma_deg: 28.159239586533815
+controller.prepare.alpha_behind_deg: 53.5256488672552
+controller.prepare.free_dist_m: 0.48517160589569747
+controller.prepare.free_angle_deg: 23.236906167653828
+controller.transport.alpha_realign_deg: 89.17192819951853
+controller.transport.slide_gain: 0.005082316363296954
+controller.recruitment.wait_timeout_s: 35.43066345030707
+robot.motor.resistance_ohm: 26.10407208926403
