@@ -58,8 +58,9 @@ def reference(tmp_path_factory):
 
 
 # the behaviour constants of conf/controller at bd77477, where the tests' pinned digests were
-# measured (they have been re-fitted since: experiments/studies/calibrate)
+# measured, and its motor winding (they have been re-fitted since: experiments/studies/calibrate)
 BD77477_CONSTANTS = [
+    "robot.motor.resistance_ohm=24.5",
     "controller.walk.turn_rate_hz=0.2",
     "controller.walk.turn_sigma_deg=50",
     "controller.prepare.alpha_behind_deg=45",

@@ -454,7 +454,7 @@ def _entered(names, *seq):
 
 
 def test_stagnation_realigns_then_repositions_when_the_prey_does_not_move():
-    # 3 kg: friction 35 N, one robot pushes 23.5 N. No slide along the rim: a robot sliding
+    # 3 kg: friction 35 N, one robot pushes 22.3 N. No slide along the rim: a robot sliding
     # towards alpha = 0 makes progress of its own, which delays the stall by the slide's time
     b = scene("stagnation", "behind", 3.0, "controller.transport.slide_gain=0")
     names, d = advance(b, 40.0)
