@@ -57,6 +57,22 @@ def reference(tmp_path_factory):
     return out
 
 
+# the constants of conf/ before the re-fit with the motor's winding (experiments/studies/
+# calibrate), with which the polygon tests' short runs were chosen: the prey turns, moves and
+# reaches the nest in them (runs of 30 s beside the start box depend on the constants)
+PREV_FIT_CONSTANTS = [
+    "robot.motor.resistance_ohm=24.5",
+    "controller.walk.turn_rate_hz=0.107",
+    "controller.walk.turn_sigma_deg=49.4",
+    "controller.prepare.alpha_behind_deg=50",
+    "controller.prepare.free_dist_m=0.557",
+    "controller.prepare.free_angle_deg=37.7",
+    "controller.transport.alpha_realign_deg=87.7",
+    "controller.transport.slide_gain=0.0149",
+    "controller.recruitment.wait_timeout_s=32.2",
+]
+
+
 # the behaviour constants of conf/controller at bd77477, where the tests' pinned digests were
 # measured, and its motor winding (they have been re-fitted since: experiments/studies/calibrate)
 BD77477_CONSTANTS = [

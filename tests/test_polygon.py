@@ -511,7 +511,11 @@ def test_polygon_trials_rotate_and_transport():
     from swarmvec import batch
     from swarmvec import config as C
 
-    plan = C.expand(["scenario=polygon", "prey_mass=3"])
+    from conftest import PREV_FIT_CONSTANTS
+
+    # the constants these figures were measured with: with conf/'s, fitted for the disc, the
+    # rectangle is rarely transported (docs/scenarios.md)
+    plan = C.expand(["scenario=polygon", "prey_mass=3", *PREV_FIT_CONSTANTS])
     b = batch.make_batch([p.config for p in plan.points], 10, 1)
     batch.run(b)
     st = b.state

@@ -14,10 +14,13 @@ from matplotlib.colors import to_rgba
 from matplotlib.patches import Circle, Polygon
 
 import swarmvec
+from conftest import PREV_FIT_CONSTANTS
 from swarmvec import analysis, batch, config, plots, replay, shapes, style, tables
 
 # the prey beside the start box on a slippery floor: robots find it and turn it within 30 s
+# (with the constants these runs were chosen with)
 NEAR = ["scenario=polygon", "prey_mass=3", "prey.x_m=8.4", "prey.y_m=3.0", "prey.friction_coeff=0.05"]
+NEAR += PREV_FIT_CONSTANTS
 
 
 def _batch(overrides: list[str], trials: int, seed: int, **kw):
@@ -49,7 +52,9 @@ def test_the_recorded_angle_is_the_engines_at_that_step():
 
 def test_a_disc_preys_angle_is_recorded_as_zero():
     """The thesis's disc, pushed about: its angle is not integrated, the column is 0.0."""
-    tr, tj = swarmvec.run(["prey_mass=3", "sim.max_steps=3000", "prey.x_m=8.4", "prey.y_m=3.0"], trials=2)
+    tr, tj = swarmvec.run(
+        ["prey_mass=3", "sim.max_steps=3000", "prey.x_m=8.4", "prey.y_m=3.0", *PREV_FIT_CONSTANTS], trials=2
+    )
     assert tj["prey_speed"].max() > 0.01  # it moved
     assert str(tj["prey_th_rad"].dtype) == "float64" and (tj["prey_th_rad"] == 0.0).all()
 

@@ -23,6 +23,7 @@ import numpy as np
 import pytest
 
 import swarmvec
+from conftest import PREV_FIT_CONSTANTS
 from swarmvec import analysis, obstacles, style, view, world
 
 CHROMIUM = "/usr/bin/chromium"
@@ -407,6 +408,7 @@ def test_screenshot_shows_what_the_page_says_it_drew(opened, tmp_path):
 
 # scenario=polygon beside the start box on a slippery floor: the rectangle turns in 30 s
 POLYGON_RUN = ["scenario=polygon", "prey_mass=3", "prey.x_m=8.4", "prey.y_m=3.0", "prey.friction_coeff=0.05"]
+POLYGON_RUN += PREV_FIT_CONSTANTS  # the constants it was chosen with (conftest)
 
 
 @pytest.fixture(scope="module")
