@@ -508,10 +508,10 @@ def test_polygon_trials_rotate_and_transport():
     """scenario=polygon end to end: finite, the prey turns in some trials (its recorded
     angle; the 2.0 x 1.4 m rectangle's floor friction torque holds it straight in most), and
     the swarm transports it in a reasonable share of them (measured in docs/scenarios.md)."""
+    from conftest import PREV_FIT_CONSTANTS
+
     from swarmvec import batch
     from swarmvec import config as C
-
-    from conftest import PREV_FIT_CONSTANTS
 
     # the constants these figures were measured with: with conf/'s, fitted for the disc, the
     # rectangle is rarely transported (docs/scenarios.md)

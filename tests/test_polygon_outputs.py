@@ -10,11 +10,11 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from conftest import PREV_FIT_CONSTANTS
 from matplotlib.colors import to_rgba
 from matplotlib.patches import Circle, Polygon
 
 import swarmvec
-from conftest import PREV_FIT_CONSTANTS
 from swarmvec import analysis, batch, config, plots, replay, shapes, style, tables
 
 # the prey beside the start box on a slippery floor: robots find it and turn it within 30 s

@@ -21,9 +21,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from conftest import PREV_FIT_CONSTANTS
 
 import swarmvec
-from conftest import PREV_FIT_CONSTANTS
 from swarmvec import analysis, obstacles, style, view, world
 
 CHROMIUM = "/usr/bin/chromium"
