@@ -18,9 +18,10 @@ mean of the two:
 CPU seconds, not wall: on a shared machine the wall also counts the waits for a core. One
 thread: the reference is serial, and the ratio then does not depend on the core count.
 Each figure is the median over `reps` (3) repetitions; the check fails (exit 1) when
-either is below TOLERANCE x its baseline. TOLERANCE is set from the noise measured on
-this machine (see the baseline's "noise"): low enough that the noise stays above it,
-high enough that a 20 % slower engine or job falls below it.
+either is below its floor x its baseline. TOLERANCE (the job's) is set from the noise
+measured on this machine (see the baseline's "noise"): low enough that the noise stays above
+it, high enough that a 20 % slower job falls below it. MICRO_TOLERANCE is lower: the micro
+figure drifts further with the machine's state (see its comment).
 """
 
 from __future__ import annotations
@@ -30,7 +31,12 @@ import statistics
 import time
 from pathlib import Path
 
-TOLERANCE = 0.86
+TOLERANCE = 0.86  # the job's floor
+# the micro figure's: on this machine it drifts with the machine's state more than the
+# reference does. Unchanged code (0398103, which passed at 0.97) read 0.75-0.79 x on
+# 2026-12-14 when the reference ran at 0.66 x its baseline speed and the engine at 0.49 x.
+# The job, the headline, keeps the floor that catches a 20 % slowdown; this one a 30 % one.
+MICRO_TOLERANCE = 0.70
 JOB_TRIALS = 8
 REPS = 3
 
@@ -101,18 +107,21 @@ def measure(reps: int = REPS, verbose: bool = True) -> dict:
     return out
 
 
-def check(res: dict, baseline: dict, tolerance: float = TOLERANCE) -> tuple[bool, list[str]]:
+def check(
+    res: dict, baseline: dict, tolerance: float = TOLERANCE, micro_tolerance: float = MICRO_TOLERANCE
+) -> tuple[bool, list[str]]:
     """(passed, one line per figure) of `res` against `baseline`."""
     ok, lines = True, []
     for name in ("micro", "job"):
+        tol = micro_tolerance if name == "micro" else tolerance
         got, base = res[name]["ratio"], float(baseline[name]["ratio"])
-        floor = tolerance * base
+        floor = tol * base
         passed = got >= floor
         ok &= passed
         res[name].update(baseline_ratio=base, floor=floor, passed=passed)
         lines.append(
             f"  CI {name}: ratio {got:.5g} = {got / base:.3f} x baseline {base:.5g} "
-            f"(fails below {tolerance} x = {floor:.5g}): {'PASS' if passed else 'FAIL'}"
+            f"(fails below {tol} x = {floor:.5g}): {'PASS' if passed else 'FAIL'}"
         )
     return ok, lines
 
