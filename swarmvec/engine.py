@@ -128,7 +128,9 @@ def scratch(prm, n_robots: int) -> Scratch:
         hy=f(n),
         contacts=contacts.scratch(n, n_obst, n_vert),
         keys=np.zeros(n, np.uint64),
-        poly=np.zeros(1, G.POLY),
+        # a record array in plain Python (NUMBA_DISABLE_JIT): its element takes attributes,
+        # as a Numba record does; a plain array's np.void element does not
+        poly=np.rec.array(np.zeros(1, G.POLY)) if numba.config.DISABLE_JIT else np.zeros(1, G.POLY),
     )
 
 
