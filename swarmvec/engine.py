@@ -40,7 +40,7 @@ from numba import njit
 from numba.core import cgutils, types
 from numba.extending import intrinsic
 
-from . import behaviours, camera, contacts, fsm, metrics, neighbours, odometry, sensors
+from . import behaviours, camera, contacts, fsm, metrics, neighbours, odometry, physics, sensors
 from . import geometry as G
 from . import state as S
 from .metrics import STATUS_NONFINITE, STATUS_OK  # noqa: F401  (the engine's statuses)
@@ -126,7 +126,9 @@ def scratch(prm, n_robots: int) -> Scratch:
         prey=f(6),
         hx=f(n),
         hy=f(n),
-        contacts=contacts.scratch(n, n_obst, n_vert),
+        # only the disc's arrays when no point has a polygon prey: the engine is then
+        # compiled without the polygon's solver (physics.polygon_step)
+        contacts=contacts.scratch(n, n_obst, n_vert)[: None if n_vert else physics.N_DISC_SCRATCH],
         keys=np.zeros(n, np.uint64),
         # a record array in plain Python (NUMBA_DISABLE_JIT): its element takes attributes,
         # as a Numba record does; a plain array's np.void element does not
@@ -203,16 +205,6 @@ if numba.config.DISABLE_JIT:  # plain Python (NUMBA_DISABLE_JIT=1): no intrinsic
             return counter[0] - 1
 
 
-@njit(cache=True, nogil=True)
-def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
-    """A worker with its own Scratch `sc`: run the next trial of `order` ((k,) indices,
-    handed out by the shared `counter`) until none is left."""
-    k = _next(counter)
-    while k < order.shape[0]:
-        _trial(order[k], prm, st, rec, point, seeds, step_limit, sc, prof)
-        k = _next(counter)
-
-
 @njit(cache=True)
 def interaction_radius(p):
     """Centre-to-centre distance (m) that covers every robot-robot interaction of point
@@ -220,148 +212,155 @@ def interaction_radius(p):
     return max(sensors.reach(p), 2.0 * p.robot.radius_m) + SLACK_M
 
 
-@njit(cache=True, **INTERNAL)
-def _trial(t, prm, st, rec, point, seeds, step_limit, sc, prof):
-    """Trial t from its current step to step_limit or its end, in the worker's Scratch sc."""
-    g = point[t]
-    seed = seeds[t]
-    p = prm.point[g]
-    n = st.n_active[t]
-    tb = borrowed(fsm.tables(prm, g))
-    rb = borrowed(S.robots(st, t))
-    rd = sensors.Readings(borrow(sc.ir), borrow(sc.bump), borrow(sc.cam), borrow(sc.alpha))
-    nl = neighbours.Lists(
-        borrow(sc.nb),
-        borrow(sc.nb_cnt),
-        borrow(sc.cell_start),
-        borrow(sc.cell_items),
-        borrow(sc.cell_of),
-        interaction_radius(p),
-        n >= p.sim.grid_min_robots,
-    )
-    neighbours.prepare(nl, n)
-    keys = borrow(sc.keys)
-    for i in range(n):
-        keys[i] = robot_key(seed, i)
-    u_l = borrow(sc.u_l)
-    u_r = borrow(sc.u_r)
-    # the bodies of the physics step: robots 0..n-1, the prey last
-    bx = borrow(sc.bx)
-    by = borrow(sc.by)
-    bvx = borrow(sc.bvx)
-    bvy = borrow(sc.bvy)
-    brad = borrow(sc.brad)
-    binv = borrow(sc.binv)
-    brest = borrow(sc.brest)
-    brad[:n] = p.robot.radius_m
-    binv[:n] = 1.0 / p.robot.mass_kg
-    brest[:n] = p.robot.restitution
-    brad[n] = p.prey.radius_m
-    binv[n] = 1.0 / p.prey.mass_kg
-    brest[n] = p.prey.restitution
-    prey = borrow(sc.prey)
-    hx = borrow(sc.hx)
-    hy = borrow(sc.hy)
-    cs = borrowed(sc.contacts)
-    prey[0] = st.prey_x[t]
-    prey[1] = st.prey_y[t]
-    prey[2] = st.prey_vx[t]
-    prey[3] = st.prey_vy[t]
-    prey[4] = st.prey_th[t]
-    prey[5] = st.prey_om[t]
-    # a polygon prey's outline, placed every step before the robots sense it
-    polygon = p.prey_shape.kind == POLYGON
-    poly = borrow(sc.poly)[0]
-    poly.n = 0
-    prey_bound = p.prey_shape.bound_m if polygon else p.prey.radius_m
-    x = rb.x
-    y = rb.y
-    phi = rb.phi
-    speed = rb.speed
-    lat = rb.lat_speed
-    yaw = rb.yaw_rate
-    led = rb.led
-    nb = nl.nb
-    nb_cnt = nl.cnt
-    occupancy = borrow(st.occupancy[t])
-    entries = borrow(st.entries[t])
-    every = p.sim.record_every
-    path = st.path_m[t]
-    gap = st.wall_gap_m[t]
-    dev = st.line_dev_m[t]
-    line = metrics.start_line(p)
-    first_seen = st.first_seen_step[t]
-    end = metrics.RUNNING
-
-    s = st.step[t]
-    if s == 0:
-        gap = metrics.wall_gap(prey, p)
-        metrics.record(t, s, rec, prey, rb, n, tb.pusher)
-    while s < step_limit and end == metrics.RUNNING:
-        ph = _phase(prof, prey, rb, n, tb, p, first_seen)
-        c = _start(prof, t, ph)
-        neighbours.update(nl, x, y, n, p)
-        c = _tick(prof, t, ph, 0, c)
-        if polygon:
-            G.place(poly, p.prey_shape, prey[0], prey[1], prey[4])
-        w = World(p.arena.width_m, p.arena.height_m, prey[0], prey[1], prey_bound, p.scenario, poly)
-        sensors.sense(s, n, keys, x, y, phi, led, w, nb, nb_cnt, p, rd)
-        c = _tick(prof, t, ph, 1, c)
-        if fsm.decide(s, n, keys, rb, rd, tb, p, occupancy, entries) and first_seen < 0:
-            first_seen = s
-        c = _tick(prof, t, ph, 2, c)
-        behaviours.act(s, n, keys, rb, rd, tb, p, u_l, u_r)
-        c = _tick(prof, t, ph, 3, c)
-        ox = prey[0]
-        oy = prey[1]
-        physics_step(
-            x,
-            y,
-            phi,
-            speed,
-            lat,
-            yaw,
-            u_l,
-            u_r,
-            n,
-            prey,
-            bx,
-            by,
-            bvx,
-            bvy,
-            hx,
-            hy,
-            brad,
-            binv,
-            brest,
-            nb,
-            nb_cnt,
-            cs,
-            p,
+@njit(cache=True, nogil=True)
+def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
+    """A worker with its own Scratch `sc`: run the next trial of `order` ((k,) indices,
+    handed out by the shared `counter`) until none is left, each from its current step to
+    step_limit or its end. (The loop and the trial are one function: a jitted callee is
+    compiled to machine code again inside each caller, and the trial is most of the engine.)"""
+    k = _next(counter)
+    while k < order.shape[0]:
+        t = order[k]
+        g = point[t]
+        seed = seeds[t]
+        p = prm.point[g]
+        n = st.n_active[t]
+        tb = borrowed(fsm.tables(prm, g))
+        rb = borrowed(S.robots(st, t))
+        rd = sensors.Readings(borrow(sc.ir), borrow(sc.bump), borrow(sc.cam), borrow(sc.alpha))
+        nl = neighbours.Lists(
+            borrow(sc.nb),
+            borrow(sc.nb_cnt),
+            borrow(sc.cell_start),
+            borrow(sc.cell_items),
+            borrow(sc.cell_of),
+            interaction_radius(p),
+            n >= p.sim.grid_min_robots,
         )
-        c = _tick(prof, t, ph, 4, c)
-        odometry.update(s, n, keys, rb, p)
-        c = _tick(prof, t, ph, 5, c)
-        s += 1
-        travelled, gap_now, dev_now, end = metrics.step(s, prey, ox, oy, rb, n, p, line)
-        path += travelled
-        gap = min(gap, gap_now)
-        dev = max(dev, dev_now)
-        if s % every == 0:
-            metrics.record(t, s // every, rec, prey, rb, n, tb.pusher)
-        c = _tick(prof, t, ph, 6, c)
-    st.prey_x[t] = prey[0]
-    st.prey_y[t] = prey[1]
-    st.prey_vx[t] = prey[2]
-    st.prey_vy[t] = prey[3]
-    st.prey_th[t] = prey[4]
-    st.prey_om[t] = prey[5]
-    st.path_m[t] = path
-    st.wall_gap_m[t] = gap
-    st.line_dev_m[t] = dev
-    st.first_seen_step[t] = first_seen
-    st.step[t] = s
-    metrics.finish(st, t, s, end)
+        neighbours.prepare(nl, n)
+        keys = borrow(sc.keys)
+        for i in range(n):
+            keys[i] = robot_key(seed, i)
+        u_l = borrow(sc.u_l)
+        u_r = borrow(sc.u_r)
+        # the bodies of the physics step: robots 0..n-1, the prey last
+        bx = borrow(sc.bx)
+        by = borrow(sc.by)
+        bvx = borrow(sc.bvx)
+        bvy = borrow(sc.bvy)
+        brad = borrow(sc.brad)
+        binv = borrow(sc.binv)
+        brest = borrow(sc.brest)
+        brad[:n] = p.robot.radius_m
+        binv[:n] = 1.0 / p.robot.mass_kg
+        brest[:n] = p.robot.restitution
+        brad[n] = p.prey.radius_m
+        binv[n] = 1.0 / p.prey.mass_kg
+        brest[n] = p.prey.restitution
+        prey = borrow(sc.prey)
+        hx = borrow(sc.hx)
+        hy = borrow(sc.hy)
+        cs = borrowed(sc.contacts)
+        prey[0] = st.prey_x[t]
+        prey[1] = st.prey_y[t]
+        prey[2] = st.prey_vx[t]
+        prey[3] = st.prey_vy[t]
+        prey[4] = st.prey_th[t]
+        prey[5] = st.prey_om[t]
+        # a polygon prey's outline, placed every step before the robots sense it
+        polygon = p.prey_shape.kind == POLYGON
+        poly = borrow(sc.poly)[0]
+        poly.n = 0
+        prey_bound = p.prey_shape.bound_m if polygon else p.prey.radius_m
+        x = rb.x
+        y = rb.y
+        phi = rb.phi
+        speed = rb.speed
+        lat = rb.lat_speed
+        yaw = rb.yaw_rate
+        led = rb.led
+        nb = nl.nb
+        nb_cnt = nl.cnt
+        occupancy = borrow(st.occupancy[t])
+        entries = borrow(st.entries[t])
+        every = p.sim.record_every
+        path = st.path_m[t]
+        gap = st.wall_gap_m[t]
+        dev = st.line_dev_m[t]
+        line = metrics.start_line(p)
+        first_seen = st.first_seen_step[t]
+        end = metrics.RUNNING
+
+        s = st.step[t]
+        if s == 0:
+            gap = metrics.wall_gap(prey, p)
+            metrics.record(t, s, rec, prey, rb, n, tb.pusher)
+        while s < step_limit and end == metrics.RUNNING:
+            ph = _phase(prof, prey, rb, n, tb, p, first_seen)
+            c = _start(prof, t, ph)
+            neighbours.update(nl, x, y, n, p)
+            c = _tick(prof, t, ph, 0, c)
+            if polygon:
+                G.place(poly, p.prey_shape, prey[0], prey[1], prey[4])
+            w = World(p.arena.width_m, p.arena.height_m, prey[0], prey[1], prey_bound, p.scenario, poly)
+            sensors.sense(s, n, keys, x, y, phi, led, w, nb, nb_cnt, p, rd)
+            c = _tick(prof, t, ph, 1, c)
+            if fsm.decide(s, n, keys, rb, rd, tb, p, occupancy, entries) and first_seen < 0:
+                first_seen = s
+            c = _tick(prof, t, ph, 2, c)
+            behaviours.act(s, n, keys, rb, rd, tb, p, u_l, u_r)
+            c = _tick(prof, t, ph, 3, c)
+            ox = prey[0]
+            oy = prey[1]
+            physics_step(
+                x,
+                y,
+                phi,
+                speed,
+                lat,
+                yaw,
+                u_l,
+                u_r,
+                n,
+                prey,
+                bx,
+                by,
+                bvx,
+                bvy,
+                hx,
+                hy,
+                brad,
+                binv,
+                brest,
+                nb,
+                nb_cnt,
+                cs,
+                p,
+            )
+            c = _tick(prof, t, ph, 4, c)
+            odometry.update(s, n, keys, rb, p)
+            c = _tick(prof, t, ph, 5, c)
+            s += 1
+            travelled, gap_now, dev_now, end = metrics.step(s, prey, ox, oy, rb, n, p, line)
+            path += travelled
+            gap = min(gap, gap_now)
+            dev = max(dev, dev_now)
+            if s % every == 0:
+                metrics.record(t, s // every, rec, prey, rb, n, tb.pusher)
+            c = _tick(prof, t, ph, 6, c)
+        st.prey_x[t] = prey[0]
+        st.prey_y[t] = prey[1]
+        st.prey_vx[t] = prey[2]
+        st.prey_vy[t] = prey[3]
+        st.prey_th[t] = prey[4]
+        st.prey_om[t] = prey[5]
+        st.path_m[t] = path
+        st.wall_gap_m[t] = gap
+        st.line_dev_m[t] = dev
+        st.first_seen_step[t] = first_seen
+        st.step[t] = s
+        metrics.finish(st, t, s, end)
+        k = _next(counter)
 
 
 # ---- the profile (a separate compilation, when `prof` is an array) --------------------

@@ -22,6 +22,7 @@ bodies inside to within the contact slop (and the obstacle contacts out of obsta
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from .contacts import solve, solve_polygon
 from .dynamics import advance_velocity
@@ -29,7 +30,7 @@ from .params import SIDEWAYS_GRIP
 from .shapes import POLYGON
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def step(
     x,
     y,
@@ -104,12 +105,13 @@ def step(
     bvx[n] = prey[2]
     bvy[n] = prey[3]
     friction = p.prey.friction_coeff * p.prey.mass_kg * p.sim.gravity_mps2 * dt
-    if p.prey_shape.kind == POLYGON:
-        _polygon(
-            bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, hx, hy, grip_budget, cs, p, prey, friction
-        )
-        _move(x, y, phi, speed, lat, yaw, n, bx, by, bvx, bvy, hx, hy, grip, p)
+    # fmt: off
+    if polygon_step(
+        x, y, phi, speed, lat, yaw, n, prey, bx, by, bvx, bvy, hx, hy,
+        brad, binv, brest, nb, nb_cnt, grip_budget, grip, cs, p, friction,
+    ):
         return
+    # fmt: on
     # contacts (eq. 2.8), the prey's floor friction (eq. 2.7) and the wheels' sideways grip,
     # solved together
     solve(
@@ -135,7 +137,7 @@ def step(
         hx,
         hy,
         grip_budget,
-        cs[:12],  # the disc's scratch (the rest is solve_polygon's)
+        cs[:N_DISC_SCRATCH],  # the disc's scratch (the rest, if any, is solve_polygon's)
         p.scenario,
     )
     # positions with the velocities the solve left (eq. 2.6c-g); a robot keeps the speed along
@@ -155,6 +157,48 @@ def step(
     prey[1] = min(max(by[n], prey_r), height - prey_r)
 
 
+N_DISC_SCRATCH = 12  # contacts.scratch's arrays a disc's solve reads; the rest are a polygon's
+
+
+def polygon_step(*args):
+    """`_polygon_step(*args)` when the contact scratch `cs` (args[21]) has the polygon's
+    arrays, else False.
+
+    Compiled by type (below): with a contact scratch of only the disc's arrays
+    (engine.scratch, for a batch with no polygon prey) it is `return False`, so a batch of
+    discs never compiles the polygon's solver (about a quarter of the engine's compile)."""
+    return len(args[21]) != N_DISC_SCRATCH and _polygon_step(*args)
+
+
+def _no_polygon(*args):
+    return False
+
+
+def _with_polygon(*args):
+    return _polygon_step(*args)
+
+
+@overload(polygon_step)
+def _polygon_step_typed(*args):
+    return _no_polygon if len(args[21]) == N_DISC_SCRATCH else _with_polygon
+
+
+# fmt: off
+@njit(cache=True)
+def _polygon_step(
+    x, y, phi, speed, lat, yaw, n, prey, bx, by, bvx, bvy, hx, hy,
+    brad, binv, brest, nb, nb_cnt, grip_budget, grip, cs, p, friction,
+):
+    # fmt: on
+    """A polygon prey's solve and the robots' positions (as in `step`), when the grid
+    point's prey is a polygon: returns whether it was."""
+    if p.prey_shape.kind != POLYGON:
+        return False
+    _polygon(bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, hx, hy, grip_budget, cs, p, prey, friction)
+    _move(x, y, phi, speed, lat, yaw, n, bx, by, bvx, bvy, hx, hy, grip, p)
+    return True
+
+
 @njit(cache=True, inline="always")
 def _move(x, y, phi, speed, lat, yaw, n, bx, by, bvx, bvy, hx, hy, grip, p):
     """The robots' positions after the solve (as in `step`)."""
@@ -172,7 +216,7 @@ def _move(x, y, phi, speed, lat, yaw, n, bx, by, bvx, bvy, hx, hy, grip, p):
         phi[i] = phi[i] + yaw[i] * dt
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _polygon(bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, hx, hy, grip_budget, cs, p, prey, friction):
     """The polygon prey's step: the solve with its rotation, then its pose (eq. 2.6c-g and
     the angle, th += om dt), clamped so that its outline stays in the arena."""

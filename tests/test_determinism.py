@@ -259,3 +259,21 @@ def test_the_written_tables_do_not_depend_on_the_thread_count(grid_a, tmp_path):
             pd.read_parquet(grid_a / f"{table}.parquet"),
             check_exact=True,
         )
+
+
+def test_a_disc_trial_is_the_same_in_the_engine_compiled_with_the_polygon():
+    """A batch with no polygon prey runs an engine compiled without the polygon's solver
+    (physics.polygon_step, by the contact scratch's type); a batch that also holds a polygon
+    point runs the one with it. The same disc trial must come out the same from both."""
+    from swarmvec import engine, physics
+
+    disc = compose(*THESIS, "recruit=true")
+    poly = compose("scenario=polygon", *THESIS)
+    alone = run([disc], np.array([[0, 3], [0, 10]]))
+    mixed = run([poly, disc], np.array([[0, 2], [1, 3], [1, 10], [0, 4]]))
+    assert len(engine.scratch(alone.params, 5).contacts) == physics.N_DISC_SCRATCH
+    assert len(engine.scratch(mixed.params, 5).contacts) > physics.N_DISC_SCRATCH
+    assert alone.state.entries[:, TS.S_PUSH].min() > 0  # both trials pushed the prey
+    for t in (0, 1):
+        assert_identical(trial_arrays(mixed, t + 1), trial_arrays(alone, t), f"disc trial {t} beside a polygon")
+    assert (mixed.state.path_m[[0, 3]] > 0.0).all()  # the polygons were pushed: their solver ran

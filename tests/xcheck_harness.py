@@ -50,7 +50,7 @@ def run(world: World) -> Trajectory:
     prey_dv = np.array(world.prey_force, float) / p.prey.mass_kg * dt
     inertia = p.prey_shape.inertia_kgm2
     bx, by, bvx, bvy = (np.empty(n + 1) for _ in range(4))
-    # body tables as the engine builds them (engine._trial): robots, then the prey
+    # body tables as the engine builds them (engine._work): robots, then the prey
     brad = np.full(n + 1, p.robot.radius_m)
     binv = np.full(n + 1, 1.0 / p.robot.mass_kg)
     brest = np.full(n + 1, p.robot.restitution)
