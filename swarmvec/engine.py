@@ -26,7 +26,9 @@ more of them, so every core stays busy to the end of a chunk. (Numba's prange wo
 split the trials into fixed blocks, one per thread, and its parallel compilation costs
 more than the rest of the engine.) Everything a trial computes depends only on its own
 arrays and its seed, so a trial is bit-identical alone, in any batch, on any number of
-threads.
+threads. A trial runs in its worker's own robot rows (Scratch.rows), copied in when it
+starts and back when it stops: the State's rows of neighbouring trials share cache lines,
+and two workers writing them every step slowed each other by a fifth (false sharing).
 """
 
 import threading
@@ -88,11 +90,14 @@ class Scratch(NamedTuple):
     contacts: tuple  # contacts.scratch(n_robots)
     keys: np.ndarray  # (n_robots,) uint64
     poly: np.ndarray  # (1,) geometry.POLY: a polygon prey's outline this step (n = 0: a disc)
+    rows: S.Robots  # the running trial's robot rows, (n_robots,) each
+    occupancy: np.ndarray  # (n_states,) int64, its State.occupancy row
+    entries: np.ndarray  # (n_states,) int32, its State.entries row
 
 
-def scratch(prm, n_robots: int) -> Scratch:
-    """One worker's Scratch for trials of up to `n_robots` robots of the grid points of
-    params.Params `prm`."""
+def scratch(prm, n_robots: int, n_states: int = 1) -> Scratch:
+    """One worker's Scratch for trials of up to `n_robots` robots and `n_states` FSM states
+    of the grid points of params.Params `prm`."""
     pts = prm.point
     use_grid = bool((pts["sim"]["grid_min_robots"] <= n_robots).any())
     n_obst = int((pts["scenario"]["n_seg"] + pts["scenario"]["n_disc"]).max())
@@ -133,6 +138,9 @@ def scratch(prm, n_robots: int) -> Scratch:
         # a record array in plain Python (NUMBA_DISABLE_JIT): its element takes attributes,
         # as a Numba record does; a plain array's np.void element does not
         poly=np.rec.array(np.zeros(1, G.POLY)) if numba.config.DISABLE_JIT else np.zeros(1, G.POLY),
+        rows=S.robot_rows(n),
+        occupancy=np.zeros(n_states, np.int64),
+        entries=np.zeros(n_states, np.int32),
     )
 
 
@@ -156,7 +164,7 @@ def advance(prm, st, rec, point, seeds, step_limit, profile=None):
 
     def work(w):
         try:
-            _work(*args, scratch(prm, st.x.shape[1]), profile)
+            _work(*args, scratch(prm, st.x.shape[1], st.occupancy.shape[1]), profile)
         except BaseException as e:  # re-raised in the calling thread
             errors.append(e)
 
@@ -226,7 +234,11 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
         p = prm.point[g]
         n = st.n_active[t]
         tb = borrowed(fsm.tables(prm, g))
-        rb = borrowed(S.robots(st, t))
+        # the trial's rows in the worker's own arrays while it runs: a State row of 5 robots
+        # shares its cache lines with the next trial's, which another thread may be running
+        rows = S.robots(st, t)
+        rb = borrowed(sc.rows)
+        S.copy_robots(rb, rows)
         rd = sensors.Readings(borrow(sc.ir), borrow(sc.bump), borrow(sc.cam), borrow(sc.alpha))
         nl = neighbours.Lists(
             borrow(sc.nb),
@@ -281,8 +293,10 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
         led = rb.led
         nb = nl.nb
         nb_cnt = nl.cnt
-        occupancy = borrow(st.occupancy[t])
-        entries = borrow(st.entries[t])
+        occupancy = borrow(sc.occupancy)
+        entries = borrow(sc.entries)
+        occupancy[:] = st.occupancy[t]
+        entries[:] = st.entries[t]
         every = p.sim.record_every
         path = st.path_m[t]
         gap = st.wall_gap_m[t]
@@ -359,6 +373,9 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
         st.line_dev_m[t] = dev
         st.first_seen_step[t] = first_seen
         st.step[t] = s
+        S.copy_robots(rows, rb)
+        st.occupancy[t] = occupancy
+        st.entries[t] = entries
         metrics.finish(st, t, s, end)
         k = _next(counter)
 

@@ -157,8 +157,10 @@ def ir_distance_nb(i, sensor_angle, n_rays, opening, x, y, phi, nb, n_nb, robot_
     reach no ray is cast (inf): their hits, at range_m or farther, would read as nothing
     (`proximity`), so this is a cull, not an approximation."""
     a0 = phi[i] + sensor_angle
-    sx = x[i] + robot_r * np.cos(a0)
-    sy = y[i] + robot_r * np.sin(a0)
+    c0 = np.cos(a0)
+    s0 = np.sin(a0)
+    sx = x[i] + robot_r * c0
+    sy = y[i] + robot_r * s0
     walls, prey, obst = W.near(w, sx, sy, range_m)
     lim2 = (range_m + robot_r + W.NEAR_EPS_M) ** 2
     robots = False
@@ -177,11 +179,11 @@ def ir_distance_nb(i, sensor_angle, n_rays, opening, x, y, phi, nb, n_nb, robot_
     if obst:
         for k in range(n_rays):
             a = a0 + opening * (k / (n_rays - 1) - 0.5) if n_rays > 1 else a0
-            best = min(best, W.ray_among(w, False, False, True, sx, sy, np.cos(a), np.sin(a)))
+            dx, dy = _direction(a, a0, c0, s0)
+            best = min(best, W.ray_among(w, False, False, True, sx, sy, dx, dy))
     for k in range(n_rays):
         a = a0 + opening * (k / (n_rays - 1) - 0.5) if n_rays > 1 else a0
-        dx = np.cos(a)
-        dy = np.sin(a)
+        dx, dy = _direction(a, a0, c0, s0)
         d = W.ray_among(w, walls, prey, False, sx, sy, dx, dy)
         if robots:
             for jj in range(n_nb):
@@ -192,6 +194,16 @@ def ir_distance_nb(i, sensor_angle, n_rays, opening, x, y, phi, nb, n_nb, robot_
                     d = min(d, W.ray_circle(sx, sy, dx, dy, x[j], y[j], robot_r))
         best = min(best, d)
     return best
+
+
+@njit(cache=True, inline="always")
+def _direction(a, a0, c0, s0):
+    """(cos a, sin a), given those of a0: the middle ray of an odd number runs along the
+    mount's direction (a == a0 exactly), and sincos is a quarter of a transport step's
+    instructions. Not at 0, where a0 may be -0 and a +0."""
+    if a == a0 and a != 0.0:
+        return c0, s0
+    return np.cos(a), np.sin(a)
 
 
 @njit(cache=True)

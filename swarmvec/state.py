@@ -126,6 +126,40 @@ def robots(st, t):
     )
 
 
+@njit(cache=True, **INTERNAL)
+def copy_robots(dst, src):
+    """Every field of Robots `src` into Robots `dst` (the same shapes), row to row."""
+    dst.x[:] = src.x
+    dst.y[:] = src.y
+    dst.phi[:] = src.phi
+    dst.speed[:] = src.speed
+    dst.lat_speed[:] = src.lat_speed
+    dst.yaw_rate[:] = src.yaw_rate
+    dst.x_est[:] = src.x_est
+    dst.y_est[:] = src.y_est
+    dst.phi_est[:] = src.phi_est
+    dst.walk_heading[:] = src.walk_heading
+    dst.mem_prey_x[:] = src.mem_prey_x
+    dst.mem_prey_y[:] = src.mem_prey_y
+    dst.fsm_state[:] = src.fsm_state
+    dst.t_in_state[:] = src.t_in_state
+    dst.flags[:] = src.flags
+    dst.led[:] = src.led
+    dst.turn_dir[:] = src.turn_dir
+    dst.circle_dir[:] = src.circle_dir
+    dst.prey_lost[:] = src.prey_lost
+    dst.lead_lost[:] = src.lead_lost
+    dst.anchor_x[:] = src.anchor_x
+    dst.anchor_y[:] = src.anchor_y
+    dst.still[:] = src.still
+
+
+def robot_rows(n_robots: int) -> Robots:
+    """Robots arrays of one trial's rows, not views of a State (an engine worker's own)."""
+    one = allocate(1, n_robots, 1)
+    return Robots(*(getattr(one, f)[0] for f in Robots._fields))
+
+
 class Records(NamedTuple):
     """Decimated samples; sample k is at step k * record_every."""
 

@@ -275,5 +275,5 @@ def test_a_disc_trial_is_the_same_in_the_engine_compiled_with_the_polygon():
     assert len(engine.scratch(mixed.params, 5).contacts) > physics.N_DISC_SCRATCH
     assert alone.state.entries[:, TS.S_PUSH].min() > 0  # both trials pushed the prey
     for t in (0, 1):
-        assert_identical(trial_arrays(mixed, t + 1), trial_arrays(alone, t), f"disc trial {t} beside a polygon")
+        assert_identical(trial_arrays(mixed, t + 1), trial_arrays(alone, t), f"disc {t} beside a polygon")
     assert (mixed.state.path_m[[0, 3]] > 0.0).all()  # the polygons were pushed: their solver ran

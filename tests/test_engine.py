@@ -1,5 +1,6 @@
 """The engine's stage profile (engine.advance(..., profile=...)): it leaves every result
-as it is, counts each step once in the phase it belongs to, and times every stage."""
+as it is, counts each step once in the phase it belongs to, and times every stage. And a
+worker's own robot rows (engine.Scratch.rows) carry every field."""
 
 from __future__ import annotations
 
@@ -7,9 +8,11 @@ import numba
 import numpy as np
 import thesis_states as TS
 from conftest import compose
+from numba import njit
 from test_determinism import THESIS, trial_arrays
 
 from swarmvec import batch, engine
+from swarmvec import state as S
 
 
 def _run(cfg, trials, profile=None, threads=2):
@@ -44,3 +47,21 @@ def test_the_profile_changes_no_result_and_counts_every_step():
     assert (cycles > 0).all()  # every stage was timed
     # the stages that do the work dominate the bookkeeping one
     assert cycles[engine.STAGES.index("sense")] > cycles[engine.STAGES.index("neighbours")]
+
+
+@njit
+def _copy_robots(dst, src):
+    S.copy_robots(dst, src)
+
+
+def test_a_workers_robot_rows_take_every_field():
+    """engine._work runs a trial in its worker's own robot rows (state.robot_rows) and
+    copies them back at the end: every field of state.Robots must make the round trip."""
+    src = S.robot_rows(7)
+    for k, a in enumerate(src):
+        a[:] = (np.arange(7) + 3 * k + 1) % 120  # nonzero, and not the same in every field
+    dst = S.robot_rows(7)
+    _copy_robots(dst, src)
+    for name, a, b in zip(S.Robots._fields, dst, src):
+        assert a.dtype == b.dtype and np.array_equal(a, b), name
+        assert a.dtype == getattr(S.allocate(1, 7, 1), name).dtype, name
