@@ -205,16 +205,29 @@ def figure(s: pd.DataFrame, ref: str, dest: Path) -> None:
         bars(axes[1, j], x, cell["time_mean_s"], cell["time_lo_s"], cell["time_hi_s"], fmt="s", color="C1")
         axes[1, j].set_ylabel("transport time of\nsuccesses, s (t 95 %)")
         ax = axes[2, j]
-        other = cell["arm"] != ref
+        other = (cell["arm"] != ref).to_numpy()
+        pairs = cell["pairs_both_succeeded"].to_numpy()
+        paired = other & (pairs >= 2)  # a t interval needs two pairs
         bars(
             ax,
-            x[other],
-            cell.loc[other, "d_time_s"],
-            cell.loc[other, "d_time_lo_s"],
-            cell.loc[other, "d_time_hi_s"],
+            x[paired],
+            cell.loc[paired, "d_time_s"],
+            cell.loc[paired, "d_time_lo_s"],
+            cell.loc[paired, "d_time_hi_s"],
             fmt="D",
             color="C2",
         )
+        single = other & (pairs == 1)
+        if single.any():  # one pair: its difference, hollow, without an interval
+            ax.plot(
+                x[single],
+                cell.loc[single, "d_time_s"],
+                "D",
+                mfc="none",
+                color="C2",
+                label="one pair, no interval",
+            )
+            ax.legend(fontsize=7, loc="best")
         ax.axhline(0.0, color="0.5", lw=0.8)
         ax.set_ylabel(f"paired time difference\nvs {ref}, s (t 95 %)")
         ax.set_xticks(x, cell["arm"], rotation=30, ha="right")

@@ -594,3 +594,40 @@ def test_the_comparison_runs_each_scenario_at_its_own_size_and_mass(monkeypatch,
         assert cs.main(["--scenarios", item, "--out", str(tmp_path)]) == 2
         err = capsys.readouterr().err.strip()
         assert err.startswith(msg) and "\n" not in err, err
+
+
+def test_the_comparison_figure_draws_a_single_pair_without_an_interval(monkeypatch, tmp_path):
+    """A paired difference over one seed has no t interval: the figure draws it hollow and
+    says so, and an arm with none is left out; two or more pairs get their interval."""
+    monkeypatch.syspath_prepend(str(ROOT / "experiments"))
+    import compare_strategies as cs
+    import matplotlib.pyplot as plt
+
+    s = pd.read_csv(ROOT / "experiments" / "studies" / "compare_strategies" / "summary.csv")
+    drawn = {}
+    real_savefig = plt.Figure.savefig
+
+    def grab(fig, *a, **k):
+        drawn["fig"] = fig
+        return real_savefig(fig, *a, **k)
+
+    monkeypatch.setattr(plt.Figure, "savefig", grab)
+    cs.figure(s, "thesis", tmp_path / "f.png")
+    axes = drawn["fig"].axes
+    cells = list(s.groupby(["scenario", "prey_mass"], sort=False))
+    n_cols = len(cells)
+    assert len(axes) == 3 * n_cols  # success, time, paired difference: rows of cells
+    for j, (_, cell) in enumerate(cells):
+        ax = axes[2 * n_cols + j]
+        pairs = cell.loc[cell["arm"] != "thesis", "pairs_both_succeeded"].to_numpy()
+        hollow = [ln for ln in ax.lines if ln.get_markerfacecolor() == "none"]
+        n_hollow = sum(len(ln.get_xdata()) for ln in hollow)
+        assert n_hollow == int((pairs == 1).sum())
+        legend = ax.get_legend()
+        assert (legend is not None) == bool((pairs == 1).any())
+        if legend is not None:
+            assert legend.get_texts()[0].get_text() == "one pair, no interval"
+        bars = [c for c in ax.containers if hasattr(c, "lines")]
+        n_bars = sum(len(c.lines[0].get_xdata()) for c in bars)
+        assert n_bars == int((pairs >= 2).sum())
+    assert (tmp_path / "f.png").stat().st_size > 10_000
