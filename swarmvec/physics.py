@@ -161,13 +161,22 @@ N_DISC_SCRATCH = 12  # contacts.scratch's arrays a disc's solve reads; the rest 
 
 
 def polygon_step(*args):
-    """`_polygon_step(*args)` when the contact scratch `cs` (args[21]) has the polygon's
+    """`_polygon_step(*args)` when the contact scratch `cs` (args[CS_ARG]) has the polygon's
     arrays, else False.
 
     Compiled by type (below): with a contact scratch of only the disc's arrays
     (engine.scratch, for a batch with no polygon prey) it is `return False`, so a batch of
     discs never compiles the polygon's solver (about a quarter of the engine's compile)."""
-    return len(args[21]) != N_DISC_SCRATCH and _polygon_step(*args)
+    return _with_scratch(args) and _polygon_step(*args)
+
+
+CS_ARG = 21  # where the contact scratch stands in _polygon_step's arguments
+
+
+def _with_scratch(args):
+    """Whether the contact scratch in `args` (values, or their Numba types) has the
+    polygon's arrays."""
+    return len(args[CS_ARG]) != N_DISC_SCRATCH
 
 
 def _no_polygon(*args):
@@ -180,7 +189,7 @@ def _with_polygon(*args):
 
 @overload(polygon_step)
 def _polygon_step_typed(*args):
-    return _no_polygon if len(args[21]) == N_DISC_SCRATCH else _with_polygon
+    return _with_polygon if _with_scratch(args) else _no_polygon
 
 
 # fmt: off

@@ -373,3 +373,14 @@ def test_ir_reads_zero_when_nothing_is_in_range():
     # just out of range: still 0
     x = WIDTH - 0.2 - 0.8001
     assert ir(0, 0.0, 1, [x], [5.0], [0.0])[1] == 0.0
+
+
+def test_the_polygon_dispatch_reads_the_contact_scratch_argument():
+    """physics.polygon_step picks its compiled version by the contact scratch's length,
+    found at CS_ARG among its arguments: that must be `cs`."""
+    import inspect
+
+    from swarmvec import physics
+
+    fn = getattr(physics._polygon_step, "py_func", physics._polygon_step)
+    assert list(inspect.signature(fn).parameters).index("cs") == physics.CS_ARG
