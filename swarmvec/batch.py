@@ -39,6 +39,7 @@ def build_params(cfgs: list[dict], sts: list[strategies.Strategy] | None = None)
             pusher=np.stack([s.pusher for s in sts]),
             alpha_source=np.array([s.alpha_source for s in sts], dtype=np.int64),
             needs=np.array([s.needs for s in sts], dtype=np.int64),
+            near=np.stack([strategies.senses_near(s) for s in sts]),
         ),
     )
 

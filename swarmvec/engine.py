@@ -5,7 +5,8 @@ A step of a trial is a short pipeline of stages, each in the module of its conce
 (thesis 2.3, Fig. 2.1, 2.2.5):
 
   neighbours.update   who is near whom (the grid, for large swarms)
-  sensors.sense       IR, bumpers and camera of every robot, on the last step's LEDs
+  sensors.sense       camera of every robot, on the last step's LEDs; IR and bumpers of
+                      the robots whose state reads them
   fsm.decide          percepts, events, FSM transitions, the LEDs shown from now on
   behaviours.act      each state's motor primitive -> motor voltages
   physics.step        motors and body dynamics (eq. 2.2, 2.5, 2.6), contacts (eq. 2.8),
@@ -317,9 +318,9 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
             if polygon:
                 G.place(poly, p.prey_shape, prey[0], prey[1], prey[4])
             w = World(p.arena.width_m, p.arena.height_m, prey[0], prey[1], prey_bound, p.scenario, poly)
-            sensors.sense(s, n, keys, x, y, phi, led, w, nb, nb_cnt, p, rd)
+            sensors.sense(s, n, keys, x, y, phi, led, rb.fsm_state, tb.near, w, nb, nb_cnt, p, rd)
             c = _tick(prof, t, ph, 1, c)
-            if fsm.decide(s, n, keys, rb, rd, tb, p, occupancy, entries) and first_seen < 0:
+            if fsm.decide(s, n, keys, rb, rd, tb, p, occupancy, entries, w, nb, nb_cnt) and first_seen < 0:
                 first_seen = s
             c = _tick(prof, t, ph, 2, c)
             behaviours.act(s, n, keys, rb, rd, tb, p, u_l, u_r)

@@ -30,6 +30,7 @@ from .camera import (
     CF_WHITE_NEAR,
 )
 from .rng import STREAM_FSM, STREAM_GOAL, normal_pair, uniform
+from .sensors import proximal
 from .shapes import POLYGON
 from .views import INTERNAL
 from .vocabulary import (
@@ -70,7 +71,8 @@ class Tables(NamedTuple):
     steps before EV_TIMEOUT (0 = never); enter_flags: (n_states,) int8 memory bits set on
     entry; pusher: (n_states,) bool, counts as pushing the prey; alpha_source: where alpha
     comes from (vocabulary.ALPHA_*); needs: vocabulary.NEED_* bits (work only some
-    strategies' events need)."""
+    strategies' events need); near: (n_states,) bool, the state reads the IR or the bumpers
+    (strategies.senses_near): only then are they sensed, or on a transition out of it."""
 
     trans_event: np.ndarray
     trans_next: np.ndarray
@@ -81,6 +83,7 @@ class Tables(NamedTuple):
     pusher: np.ndarray
     alpha_source: np.ndarray
     needs: np.ndarray
+    near: np.ndarray
 
 
 @njit(cache=True, inline="always", **INTERNAL)
@@ -98,6 +101,7 @@ def tables(prm, g):
         tb.pusher[g],
         tb.alpha_source[g],
         tb.needs[g],
+        tb.near[g],
     )
 
 
@@ -215,13 +219,14 @@ def transition(state, ev, trans_event, trans_next):
 
 
 @njit(cache=True, inline="always", **INTERNAL)
-def decide(s, n, keys, rb, rd, tb, p, occupancy, entries):
+def decide(s, n, keys, rb, rd, tb, p, occupancy, entries, w, nb, nb_cnt):
     """The decide stage for robots 0..n-1 at step s, in place on the robots' rows `rb`
     (state.Robots): what the brain keeps of the readings `rd` (prey memory, lost
     counters, rd.alpha, progress), events, the FSM transition of Tables `tb` with its entry
     effects, and the LED each robot shows from now on. Counts state entries and robot-steps
     per state into `entries`, `occupancy` ((n_states,)). Returns whether any robot saw the
-    prey.
+    prey. A robot that leaves a state which does not read the IR (tb.near) senses it here,
+    on world `w` and its neighbours nb[i, :nb_cnt[i]], for the turning side it chooses.
     """
     prey_r = p.prey.radius_m
     # a polygon's centre lies CF_PREY_R beyond the rim seen (a disc's: its radius)
@@ -243,7 +248,7 @@ def decide(s, n, keys, rb, rd, tb, p, occupancy, entries):
     anchor_x, anchor_y, still = rb.anchor_x, rb.anchor_y, rb.still
     ir, bump, cams, alphas = rd.ir, rd.bump, rd.cam, rd.alpha
     trans_event, trans_next = tb.trans_event, tb.trans_next
-    timeout_steps, enter_flags, led_of = tb.timeout_steps, tb.enter_flags, tb.led
+    timeout_steps, enter_flags, led_of, near = tb.timeout_steps, tb.enter_flags, tb.led, tb.near
     any_seen = False
     for i in range(n):
         cam = cams[i]
@@ -313,6 +318,11 @@ def decide(s, n, keys, rb, rd, tb, p, occupancy, entries):
             t_in_state[i] = 0
             flags[i] |= enter_flags[nxt]
             entries[nxt] += 1
+            if not near[cur]:  # not sensed this step (sensors.sense): positions are unchanged
+                ir_l, ir_r, b = proximal(i, s, keys[i], x, y, phi, nb[i], nb_cnt[i], w, p)
+                ir[i, 0] = ir_l
+                ir[i, 1] = ir_r
+                bump[i] = b
             if ir_l > ir_r:
                 turn_dir[i] = -1
             elif ir_r > ir_l:

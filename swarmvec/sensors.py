@@ -37,12 +37,11 @@ class Readings(NamedTuple):
 
 
 @njit(cache=True, inline="always", **INTERNAL)
-def sense(s, n, keys, x, y, phi, led, w, nb, nb_cnt, p, rd):
+def sense(s, n, keys, x, y, phi, led, state, near, w, nb, nb_cnt, p, rd):
     """Fill `rd` for robots 0..n-1 at step s: poses x, y, phi and LEDs `led` (the last
-    step's), world `w`, neighbour lists nb[i, :nb_cnt[i]], point record `p`."""
-    rr = p.robot.radius_m
-    ir = p.sensors.ir
-    bumper = p.sensors.bumper
+    step's), world `w`, neighbour lists nb[i, :nb_cnt[i]], point record `p`. The IR and
+    bumpers only of robots whose FSM state (`state`) reads them (`near`, fsm.Tables.near):
+    0 for the others, until fsm.decide reads them for a robot that changes state."""
     cam = p.sensors.camera
     ctl = p.controller
     ir_out = rd.ir
@@ -51,27 +50,12 @@ def sense(s, n, keys, x, y, phi, led, w, nb, nb_cnt, p, rd):
     for i in range(n):
         nbi = nb[i]
         nbc = nb_cnt[i]
-        gap = clearance_nb(i, x, y, nbi, nbc, rr, w)
-        ir_out[i, 0], ir_out[i, 1] = ir_pair(
-            i,
-            s,
-            keys[i],
-            gap,
-            x,
-            y,
-            phi,
-            nbi,
-            nbc,
-            rr,
-            w,
-            ir.offset_rad,
-            ir.opening_rad,
-            ir.range_m,
-            ir.noise_sigma,
-        )
-        bump_out[i] = 0
-        if gap < 2.0 * bumper.size_m:  # a bumper reaches < 1.5 sides beyond the rim
-            bump_out[i] = bumpers_nb(i, N_BUMPERS, bumper.span_rad, bumper.size_m, x, y, phi, nbi, nbc, rr, w)
+        if near[state[i]]:
+            ir_out[i, 0], ir_out[i, 1], bump_out[i] = proximal(i, s, keys[i], x, y, phi, nbi, nbc, w, p)
+        else:
+            ir_out[i, 0] = 0.0
+            ir_out[i, 1] = 0.0
+            bump_out[i] = 0
         camera.look_nb(
             cam_out[i],
             i,
@@ -94,6 +78,22 @@ def sense(s, n, keys, x, y, phi, led, w, nb, nb_cnt, p, rd):
             ctl.prepare.free_dist_m,
             ctl.prepare.free_angle_rad,
         )
+
+
+@njit(cache=True)
+def proximal(i, s, key, x, y, phi, nb, n_nb, w, p):
+    """Robot i's noisy IR proximities (left, right) and bumper bits at step s."""
+    rr = p.robot.radius_m
+    ir = p.sensors.ir
+    bumper = p.sensors.bumper
+    gap = clearance_nb(i, x, y, nb, n_nb, rr, w)
+    ir_l, ir_r = ir_pair(
+        i, s, key, gap, x, y, phi, nb, n_nb, rr, w, ir.offset_rad, ir.opening_rad, ir.range_m, ir.noise_sigma
+    )
+    bump = 0
+    if gap < 2.0 * bumper.size_m:  # a bumper reaches < 1.5 sides beyond the rim
+        bump = bumpers_nb(i, N_BUMPERS, bumper.span_rad, bumper.size_m, x, y, phi, nb, n_nb, rr, w)
+    return ir_l, ir_r, bump
 
 
 @njit(cache=True)

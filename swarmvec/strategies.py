@@ -277,3 +277,12 @@ def pad(sts: list[Strategy]) -> list[Strategy]:
             )
         )
     return out
+
+
+def senses_near(st: Strategy) -> np.ndarray:
+    """(n_states,) bool: the states that read the IR or the bumpers, by an obstacle
+    transition or an IR-reading action (vocabulary.IR_ACTIONS). The sense stage reads them
+    only for robots in these states; a robot leaving another state reads them then, for the
+    turning side it chooses on entry (fsm.decide). What is never read is not sensed: the
+    results are the same, bit for bit, and a pushing robot skips its six ray casts."""
+    return (st.trans_event == V.EV_OBSTACLE).any(axis=1) | np.isin(st.action, V.IR_ACTIONS)

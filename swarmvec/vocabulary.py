@@ -106,6 +106,10 @@ ACTIONS = (
     N_ACTIONS,
 ) = range(len(ACTIONS) + 1)
 ACTION_NAMES = tuple(name for name, _ in ACTIONS)
+# the primitives that read the IR proximities (behaviours.command); they and EV_OBSTACLE (IR
+# and bumpers) are all that read them, so a state with neither does not sense near
+# obstacles (fsm.Tables.near)
+IR_ACTIONS = (A_AVOID, A_TO_NEST, A_TO_PREY)
 
 # LED colours a state shows (camera.py sees them); a robot carrying the `flagged` memory
 # bit shows `flagged` instead of `white`

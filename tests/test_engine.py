@@ -1,11 +1,13 @@
 """The engine's stage profile (engine.advance(..., profile=...)): it leaves every result
 as it is, counts each step once in the phase it belongs to, and times every stage. And a
-worker's own robot rows (engine.Scratch.rows) carry every field."""
+worker's own robot rows (engine.Scratch.rows) carry every field. Sensing the IR only in
+the states that read it (fsm.Tables.near) changes no result."""
 
 from __future__ import annotations
 
 import numba
 import numpy as np
+import pytest
 import thesis_states as TS
 from conftest import compose
 from numba import njit
@@ -15,8 +17,11 @@ from swarmvec import batch, engine
 from swarmvec import state as S
 
 
-def _run(cfg, trials, profile=None, threads=2):
+def _run(cfg, trials, profile=None, threads=2, sense_all=False):
     b = batch.make_batch([cfg], trials, 3, record_robots=True)
+    if sense_all:  # every state senses the IR and bumpers, as before fsm.Tables.near
+        tb = b.params.tables
+        b = b._replace(params=b.params._replace(tables=tb._replace(near=np.ones_like(tb.near))))
     before = numba.get_num_threads()
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     try:
@@ -47,6 +52,24 @@ def test_the_profile_changes_no_result_and_counts_every_step():
     assert (cycles > 0).all()  # every stage was timed
     # the stages that do the work dominate the bookkeeping one
     assert cycles[engine.STAGES.index("sense")] > cycles[engine.STAGES.index("neighbours")]
+
+
+@pytest.mark.parametrize("strategy", ["thesis", "stagnation"])
+def test_sensing_the_ir_only_where_a_state_reads_it_changes_no_result(strategy):
+    """fsm.Tables.near: the sense stage skips the IR and bumpers of robots whose state
+    reads neither, and fsm.decide senses them for a robot that leaves such a state. The
+    trials must be the same, bit for bit, as with every robot sensing every step."""
+    cfg = compose(*THESIS, "recruit=true", f"strategy={strategy}")
+    lazy, full = _run(cfg, 8), _run(cfg, 8, sense_all=True)
+    for t in range(8):
+        got, want = trial_arrays(lazy, t), trial_arrays(full, t)
+        for k in want:
+            assert np.ascontiguousarray(got[k]).tobytes() == np.ascontiguousarray(want[k]).tobytes(), (t, k)
+    near = lazy.params.tables.near[0]
+    skipped = lazy.state.occupancy[:, ~near].sum()  # robot-steps that did not sense the IR
+    # robots that left such a state (and sensed in fsm.decide): entries less those still in one
+    left = lazy.state.entries[:, ~near].sum() - 5 * 8
+    assert skipped > 0.15 * lazy.state.occupancy.sum() and left > 20, (skipped, left)
 
 
 @njit

@@ -11,7 +11,20 @@ import pytest
 import thesis_states as TS
 from numba import njit
 
-from swarmvec import camera, config, contacts, dynamics, fsm, motors, odometry, rng, sensors, world
+from swarmvec import (
+    behaviours,
+    camera,
+    config,
+    contacts,
+    dynamics,
+    fsm,
+    motors,
+    odometry,
+    rng,
+    sensors,
+    strategies,
+    world,
+)
 from swarmvec import vocabulary as V
 from swarmvec.obstacles import record
 
@@ -857,3 +870,49 @@ def test_rng_normal_pair_matches_twin_and_its_halves_are_independent_normals():
     assert np.all(abs(z.var(axis=0) - 1) < 5 * se * np.sqrt(2))
     assert abs(np.corrcoef(z.T)[0, 1]) < 5 * se
     assert abs(np.corrcoef(z.T**2)[0, 1]) < 5 * se * 2  # Box-Muller halves: independent
+
+
+# ---- what reads the IR and the bumpers (fsm.Tables.near: only those states sense them) ----
+
+
+def test_only_the_ir_actions_read_the_ir(phys):
+    """vocabulary.IR_ACTIONS is what the sense stage trusts: a primitive outside it must
+    give the same command whatever the IR reads, and each one in it must read it."""
+    cam = np.zeros(camera.N_CF)
+    cam[camera.CF_PREY_SEEN] = 1.0
+    cam[camera.CF_PREY_D] = 0.5
+    cam[camera.CF_PREY_B] = 0.3
+    cam[camera.CF_LEAD_D] = 0.8
+    cam[camera.CF_LEAD_B] = -0.2
+    readings = [(0.0, 0.0), (0.9, 0.1), (0.1, 0.95), (0.6, 0.6)]
+    for a in range(V.N_ACTIONS):
+        got = {
+            behaviours.command(a, cam, l, r, 5.0, 5.0, 0.3, 0.7, 1, -1, 9.0, 6.0, 0.2, phys)
+            for l, r in readings
+        }
+        assert (len(got) > 1) == (a in V.IR_ACTIONS), V.ACTION_NAMES[a]
+
+
+def test_only_the_obstacle_event_reads_the_ir_and_bumpers(phys):
+    cam = np.zeros(camera.N_CF)
+    cam[camera.CF_PREY_SEEN] = 1.0
+    cam[camera.CF_PREY_D] = 0.3
+    cam[camera.CF_PREY_B] = 0.1
+    obstacle = 1 << fsm.EV_OBSTACLE
+    base = _events(phys, cam)
+    for ir, bump in (((0.9, 0.0), 0), ((0.0, 0.99), 0), ((0.0, 0.0), 0b10001), ((0.9, 0.9), 0b11111)):
+        assert _events(phys, cam, ir=ir, bump=bump) & ~obstacle == base & ~obstacle
+
+
+def test_the_states_that_sense_near_obstacles():
+    thesis = config.load_strategy("thesis", True)
+    near = strategies.senses_near(thesis)
+    want = {"walk", "avoid", "follow", "recruit_out", "recruit_back"}  # obstacle event or IR action
+    assert {thesis.names[s] for s in np.flatnonzero(near)} == want
+    for name in ("thesis", "stagnation", "occlusion", "random_walk", "decide_recruit"):
+        for recruit in (False, True):
+            st = config.load_strategy(name, recruit)
+            near = strategies.senses_near(st)
+            for s in range(st.n_states):
+                tests_obstacle = V.EV_OBSTACLE in st.trans_event[s]
+                assert near[s] == (tests_obstacle or st.action[s] in V.IR_ACTIONS), (name, st.names[s])
