@@ -40,6 +40,7 @@ def build_params(cfgs: list[dict], sts: list[strategies.Strategy] | None = None)
             alpha_source=np.array([s.alpha_source for s in sts], dtype=np.int64),
             needs=np.array([s.needs for s in sts], dtype=np.int64),
             near=np.stack([strategies.senses_near(s) for s in sts]),
+            peers=np.stack([strategies.sees_peers(s) for s in sts]),
         ),
     )
 

@@ -49,6 +49,9 @@ N_LED = 5
 # noise is drawn only for robots within this many sigmas of the range (box cull): the
 # camera model truncates the distance noise there
 N_SIGMA_CULL = 4.0
+# no normal of rng.normal_pair exceeds sqrt(-2 ln 2^-33) = 6.764 in size (its u1 >= 2^-33):
+# a robot nearer than range / (1 + NOISE_MAX sigma) is in range whatever its draw
+NOISE_MAX = 6.8
 
 
 @njit(cache=True)
@@ -104,6 +107,7 @@ def look(
         pair_dist,
         free_dist,
         free_angle,
+        True,
     )
 
 
@@ -129,13 +133,17 @@ def look_nb(
     pair_dist,
     free_dist,
     free_angle,
+    peers,
 ):
     """Fill out[:N_CF] with what robot i's camera sees (world w: the prey).
 
     Distances are to the prey's and nest's rims and to other robots' centres (their
     LED). The 'leader' is the nearest robot showing that it has found the prey
     (white, recruiter or flagged); 'occupied' is a robot within free_dist and within
-    free_angle of the prey's bearing (thesis Fig. 3.3b).
+    free_angle of the prey's bearing (thesis Fig. 3.3b). With `peers` False (a state that
+    reads nothing else of other robots, fsm.Tables.peers) only CF_LEAD_SEEN of the robot
+    features is filled: it is the same as with peers, and a leader surely in range despite
+    the noise (NOISE_MAX) needs no draw.
     """
     out[:] = 0.0
     xi = x[i]
@@ -184,6 +192,18 @@ def look_nb(
         dx = x[j] - xi
         dy = y[j] - yi
         if abs(dx) > reach or abs(dy) > reach:
+            continue
+        if not peers:
+            if out[CF_LEAD_SEEN] > 0.0:
+                break
+            if c == LED_WHITE or c == LED_RECRUITER or c == LED_FLAGGED:
+                d0 = np.sqrt(dx * dx + dy * dy)
+                if d0 * (1.0 + abs(d_sigma) * NOISE_MAX) > cam_range:  # the draw decides, as below
+                    n_d, _ = normal_pair(key, step, STREAM_CAM, 2 + j)
+                    if d0 * (1.0 + d_sigma * n_d) > cam_range:
+                        continue
+                if not sight_blocked(w, xi, yi, x[j], y[j], d0):
+                    out[CF_LEAD_SEEN] = 1.0
             continue
         n_d, n_b = normal_pair(key, step, STREAM_CAM, 2 + j)
         d0 = np.sqrt(dx * dx + dy * dy)

@@ -318,7 +318,7 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
             if polygon:
                 G.place(poly, p.prey_shape, prey[0], prey[1], prey[4])
             w = World(p.arena.width_m, p.arena.height_m, prey[0], prey[1], prey_bound, p.scenario, poly)
-            sensors.sense(s, n, keys, x, y, phi, led, rb.fsm_state, tb.near, w, nb, nb_cnt, p, rd)
+            sensors.sense(s, n, keys, x, y, phi, led, rb.fsm_state, tb.near, tb.peers, w, nb, nb_cnt, p, rd)
             c = _tick(prof, t, ph, 1, c)
             if fsm.decide(s, n, keys, rb, rd, tb, p, occupancy, entries, w, nb, nb_cnt) and first_seen < 0:
                 first_seen = s

@@ -72,7 +72,9 @@ class Tables(NamedTuple):
     entry; pusher: (n_states,) bool, counts as pushing the prey; alpha_source: where alpha
     comes from (vocabulary.ALPHA_*); needs: vocabulary.NEED_* bits (work only some
     strategies' events need); near: (n_states,) bool, the state reads the IR or the bumpers
-    (strategies.senses_near): only then are they sensed, or on a transition out of it."""
+    (strategies.senses_near): only then are they sensed, or on a transition out of it;
+    peers: (n_states,) bool, the state reads what the camera sees of other robots beyond
+    whether a leader is in view (strategies.sees_peers; camera.look_nb)."""
 
     trans_event: np.ndarray
     trans_next: np.ndarray
@@ -84,6 +86,7 @@ class Tables(NamedTuple):
     alpha_source: np.ndarray
     needs: np.ndarray
     near: np.ndarray
+    peers: np.ndarray
 
 
 @njit(cache=True, inline="always", **INTERNAL)
@@ -102,6 +105,7 @@ def tables(prm, g):
         tb.alpha_source[g],
         tb.needs[g],
         tb.near[g],
+        tb.peers[g],
     )
 
 

@@ -37,11 +37,12 @@ class Readings(NamedTuple):
 
 
 @njit(cache=True, inline="always", **INTERNAL)
-def sense(s, n, keys, x, y, phi, led, state, near, w, nb, nb_cnt, p, rd):
+def sense(s, n, keys, x, y, phi, led, state, near, peers, w, nb, nb_cnt, p, rd):
     """Fill `rd` for robots 0..n-1 at step s: poses x, y, phi and LEDs `led` (the last
     step's), world `w`, neighbour lists nb[i, :nb_cnt[i]], point record `p`. The IR and
     bumpers only of robots whose FSM state (`state`) reads them (`near`, fsm.Tables.near):
-    0 for the others, until fsm.decide reads them for a robot that changes state."""
+    0 for the others, until fsm.decide reads them for a robot that changes state. What the
+    camera sees of other robots in full only for states that read it (`peers`)."""
     cam = p.sensors.camera
     ctl = p.controller
     ir_out = rd.ir
@@ -77,6 +78,7 @@ def sense(s, n, keys, x, y, phi, led, state, near, w, nb, nb_cnt, p, rd):
             ctl.recruitment.pair_dist_m,
             ctl.prepare.free_dist_m,
             ctl.prepare.free_angle_rad,
+            peers[state[i]],
         )
 
 

@@ -286,3 +286,16 @@ def senses_near(st: Strategy) -> np.ndarray:
     turning side it chooses on entry (fsm.decide). What is never read is not sensed: the
     results are the same, bit for bit, and a pushing robot skips its six ray casts."""
     return (st.trans_event == V.EV_OBSTACLE).any(axis=1) | np.isin(st.action, V.IR_ACTIONS)
+
+
+def sees_peers(st: Strategy) -> np.ndarray:
+    """(n_states,) bool: the states that read what the camera sees of other robots beyond
+    whether a leader is in view: by a transition on such an event (vocabulary.PEER_EVENTS),
+    by an action on the leader's place (vocabulary.PEER_ACTIONS), or by a transition to a
+    state with such an action (the act stage runs after the transition, on this step's
+    camera). In the others the camera only tells whether a leader is in view, mostly
+    without a noise draw (camera.look_nb): the results are the same, bit for bit."""
+    events = np.isin(st.trans_event, V.PEER_EVENTS).any(axis=1)
+    acts = np.isin(st.action, V.PEER_ACTIONS)
+    to_acting = np.array([acts[nx[nx >= 0]].any() for nx in st.trans_next], dtype=np.bool_)
+    return events | acts | to_acting

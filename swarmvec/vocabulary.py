@@ -110,6 +110,20 @@ ACTION_NAMES = tuple(name for name, _ in ACTIONS)
 # and bumpers) are all that read them, so a state with neither does not sense near
 # obstacles (fsm.Tables.near)
 IR_ACTIONS = (A_AVOID, A_TO_NEST, A_TO_PREY)
+# the events that read what the camera sees of other robots beyond whether a leader is in
+# view, and the primitives that read the leader's distance and bearing: a state with neither
+# (and no transition to a state acting on the leader) sees of other robots only whether a
+# leader is in view (fsm.Tables.peers; the leader-lost counter needs that every step)
+PEER_EVENTS = (
+    EV_SEE_RECRUITER,
+    EV_BEHIND_ASSIGNED,
+    EV_BEHIND_FREE_DONE,
+    EV_BEHIND_PAIR,
+    EV_BEHIND_FREE,
+    EV_FOLLOWER_SEEN,
+    EV_STALLED_ALONE,
+)
+PEER_ACTIONS = (A_FOLLOW,)
 
 # LED colours a state shows (camera.py sees them); a robot carrying the `flagged` memory
 # bit shows `flagged` instead of `white`

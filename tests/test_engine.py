@@ -1,7 +1,7 @@
 """The engine's stage profile (engine.advance(..., profile=...)): it leaves every result
 as it is, counts each step once in the phase it belongs to, and times every stage. And a
-worker's own robot rows (engine.Scratch.rows) carry every field. Sensing the IR only in
-the states that read it (fsm.Tables.near) changes no result."""
+worker's own robot rows (engine.Scratch.rows) carry every field. Sensing only what a
+state reads (fsm.Tables.near, .peers) changes no result."""
 
 from __future__ import annotations
 
@@ -19,9 +19,10 @@ from swarmvec import state as S
 
 def _run(cfg, trials, profile=None, threads=2, sense_all=False):
     b = batch.make_batch([cfg], trials, 3, record_robots=True)
-    if sense_all:  # every state senses the IR and bumpers, as before fsm.Tables.near
+    if sense_all:  # every state senses everything, as before fsm.Tables.near and .peers
         tb = b.params.tables
-        b = b._replace(params=b.params._replace(tables=tb._replace(near=np.ones_like(tb.near))))
+        tb = tb._replace(near=np.ones_like(tb.near), peers=np.ones_like(tb.peers))
+        b = b._replace(params=b.params._replace(tables=tb))
     before = numba.get_num_threads()
     numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
     try:
@@ -55,10 +56,12 @@ def test_the_profile_changes_no_result_and_counts_every_step():
 
 
 @pytest.mark.parametrize("strategy", ["thesis", "stagnation"])
-def test_sensing_the_ir_only_where_a_state_reads_it_changes_no_result(strategy):
+def test_sensing_only_what_a_state_reads_changes_no_result(strategy):
     """fsm.Tables.near: the sense stage skips the IR and bumpers of robots whose state
-    reads neither, and fsm.decide senses them for a robot that leaves such a state. The
-    trials must be the same, bit for bit, as with every robot sensing every step."""
+    reads neither, and fsm.decide senses them for a robot that leaves such a state;
+    fsm.Tables.peers: the camera tells a robot whose state reads nothing else of other
+    robots only whether a leader is in view. The trials must be the same, bit for bit, as
+    with every robot sensing everything every step."""
     cfg = compose(*THESIS, "recruit=true", f"strategy={strategy}")
     lazy, full = _run(cfg, 8), _run(cfg, 8, sense_all=True)
     for t in range(8):
@@ -70,6 +73,8 @@ def test_sensing_the_ir_only_where_a_state_reads_it_changes_no_result(strategy):
     # robots that left such a state (and sensed in fsm.decide): entries less those still in one
     left = lazy.state.entries[:, ~near].sum() - 5 * 8
     assert skipped > 0.15 * lazy.state.occupancy.sum() and left > 20, (skipped, left)
+    lean = lazy.params.tables.peers[0]
+    assert lazy.state.occupancy[:, ~lean].sum() > 0.1 * lazy.state.occupancy.sum()
 
 
 @njit

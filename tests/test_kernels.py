@@ -630,6 +630,58 @@ def test_look_matches_twin_with_the_same_draws(seed, sigmas):
     assert min(seen.values()) > 0, seen
 
 
+ROBOT_FEATURES = [
+    camera.CF_LEAD_D,
+    camera.CF_LEAD_B,
+    camera.CF_WHITE_NEAR,
+    camera.CF_ASSIGNED,
+    camera.CF_RECRUITER,
+    camera.CF_PURPLE,
+    camera.CF_OCCUPIED,
+]
+
+
+@pytest.mark.parametrize("seed", SEEDS)
+@pytest.mark.parametrize("d_sigma", [0.0, 0.05, 0.3])
+def test_look_without_peers_tells_the_same_leader_in_view(seed, d_sigma):
+    """camera.look_nb(..., peers=False), for states that read nothing else of other robots
+    (fsm.Tables.peers): every feature as with peers except the other robot features (0),
+    and CF_LEAD_SEEN the same, also for leaders at the edge of the range, where the noise
+    decides and the same draw must be made."""
+    g = np.random.default_rng(seed)
+    edge = 0
+    for _ in range(80):
+        n = int(g.integers(2, 9))
+        x, y, phi, prey = random_swarm(g, n, 3.0, 2.5)
+        led = g.integers(0, camera.N_LED, n).astype(np.int8)
+        w = world.World(50.0, 50.0, *prey)
+        key, step = np.uint64(g.integers(0, 2**63)), int(g.integers(0, 50000))
+        for i in range(n):
+            outs = []
+            for peers in (True, False):
+                out = np.full(camera.N_CF, -7.0)
+                nb = np.array([j for j in range(n) if j != i], dtype=np.int64)
+                camera.look_nb(
+                    out, i, key, step, x, y, phi, led, nb, len(nb), w, 1.0, 1.0, 0.2,
+                    1.0, d_sigma, 0.05, 0.9, 0.55, FREE_ANGLE, peers,
+                )  # fmt: skip
+                outs.append(out)
+            full, lean = outs
+            assert lean[ROBOT_FEATURES].tobytes() == np.zeros(len(ROBOT_FEATURES)).tobytes()
+            rest = [k for k in range(camera.N_CF) if k not in ROBOT_FEATURES]
+            assert full[rest].tobytes() == lean[rest].tobytes(), i
+            d = np.hypot(x - x[i], y - y[i])
+            lead = np.isin(led, [camera.LED_WHITE, camera.LED_RECRUITER, camera.LED_FLAGGED])
+            edge += int(np.any(lead & (d > 1.0 / (1.0 + camera.NOISE_MAX * d_sigma)) & (d < 1.3)))
+    assert edge > 20  # leaders where the draw decides were there
+
+
+def test_no_camera_draw_exceeds_the_noise_bound():
+    """camera.NOISE_MAX bounds |N(0,1)| of rng.normal_pair: its smallest u1 is 2^-33."""
+    largest = np.sqrt(-2.0 * np.log((0.0 + 0.5) * rng._INV32))  # u1 of a draw whose high half is 0
+    assert largest < camera.NOISE_MAX and largest > camera.NOISE_MAX - 0.1  # and it is tight
+
+
 def test_look_noise_is_eq_2_1():
     """Distance noise is multiplicative, S' = S N(1, sigma): its spread scales with S."""
     x, y, phi = np.array([5.0]), np.array([5.0]), np.array([0.0])
@@ -916,3 +968,43 @@ def test_the_states_that_sense_near_obstacles():
             for s in range(st.n_states):
                 tests_obstacle = V.EV_OBSTACLE in st.trans_event[s]
                 assert near[s] == (tests_obstacle or st.action[s] in V.IR_ACTIONS), (name, st.names[s])
+
+
+def test_the_states_that_see_peers():
+    thesis = config.load_strategy("thesis", True)
+    peers = strategies.sees_peers(thesis)
+    # walk: leader_seen -> follow acts on the leader's place on the same step
+    want = {"walk", "follow", "circle", "wait", "recruit_out"}
+    assert {thesis.names[s] for s in np.flatnonzero(peers)} == want
+    follow = np.isin(thesis.action, V.PEER_ACTIONS)
+    for s in range(thesis.n_states):
+        nxt = thesis.trans_next[s][thesis.trans_next[s] >= 0]
+        reads = np.isin(thesis.trans_event[s], V.PEER_EVENTS).any() or follow[s] or follow[nxt].any()
+        assert peers[s] == reads, thesis.names[s]
+
+
+def test_only_the_peer_events_read_the_other_robots(phys):
+    """vocabulary.PEER_EVENTS: the robot features of the camera other than CF_LEAD_SEEN
+    change no other event; and of the primitives only PEER_ACTIONS read the leader's place."""
+    cam = np.zeros(camera.N_CF)
+    cam[camera.CF_PREY_SEEN] = 1.0
+    cam[camera.CF_PREY_D] = 0.3
+    cam[camera.CF_PREY_B] = 0.0
+    peer_bits = sum(1 << e for e in V.PEER_EVENTS)
+    base = fsm.events(cam, 0.0, 0.0, 0, 0, 0, 0, 1000, 0, 5.0, 5.0, 0.0, -1.0, 10**6, phys)
+    changed = 0
+    g = np.random.default_rng(1)
+    for _ in range(200):
+        c = cam.copy()
+        c[ROBOT_FEATURES] = g.integers(0, 2, len(ROBOT_FEATURES)) * g.uniform(0.1, 1.0, len(ROBOT_FEATURES))
+        ev = fsm.events(c, 0.0, 0.0, 0, 0, 0, 0, 1000, 0, 5.0, 5.0, 0.0, -1.0, 10**6, phys)
+        assert ev & ~peer_bits == base & ~peer_bits
+        changed += ev != base
+    assert changed > 50
+    for a in range(V.N_ACTIONS):
+        got = set()
+        for lead_d, lead_b in ((0.2, 0.0), (0.9, 0.6), (0.7, -1.0)):
+            c = cam.copy()
+            c[camera.CF_LEAD_D], c[camera.CF_LEAD_B] = lead_d, lead_b
+            got.add(behaviours.command(a, c, 0.0, 0.0, 5.0, 5.0, 0.3, 0.7, 1, -1, 9.0, 6.0, 0.2, phys))
+        assert (len(got) > 1) == (a in V.PEER_ACTIONS), V.ACTION_NAMES[a]

@@ -104,7 +104,7 @@ def test_each_sensor_reads_the_same_from_the_robots_within_its_declared_reach(se
                     assert a[0] == a[1], (name, i)
                 else:
                     outs = []
-                    for nb in (every, near):
+                    for nb, peers in ((every, True), (near, True), (every, False), (near, False)):
                         out = np.zeros(camera.N_CF)
                         camera.look_nb(
                             out,
@@ -127,8 +127,10 @@ def test_each_sensor_reads_the_same_from_the_robots_within_its_declared_reach(se
                             ctl.recruitment.pair_dist_m,
                             ctl.prepare.free_dist_m,
                             ctl.prepare.free_angle_rad,
+                            peers,
                         )
                         outs.append(out)
                     assert outs[0].tobytes() == outs[1].tobytes(), (name, i)
+                    assert outs[2].tobytes() == outs[3].tobytes(), (name, i)
                 compared += len(every) > len(near)
     assert compared > 100  # robots beyond the reach were really left out
