@@ -30,7 +30,7 @@ from .camera import (
     CF_WHITE_NEAR,
 )
 from .rng import STREAM_FSM, STREAM_GOAL, normal_pair, uniform
-from .sensors import proximal
+from .sensors import proximal_call
 from .shapes import POLYGON
 from .views import INTERNAL
 from .vocabulary import (
@@ -323,7 +323,7 @@ def decide(s, n, keys, rb, rd, tb, p, occupancy, entries, w, nb, nb_cnt):
             flags[i] |= enter_flags[nxt]
             entries[nxt] += 1
             if not near[cur]:  # not sensed this step (sensors.sense): positions are unchanged
-                ir_l, ir_r, b = proximal(i, s, keys[i], x, y, phi, nb[i], nb_cnt[i], w, p)
+                ir_l, ir_r, b = proximal_call(i, s, keys[i], x, y, phi, nb[i], nb_cnt[i], w, p)
                 ir[i, 0] = ir_l
                 ir[i, 1] = ir_r
                 bump[i] = b

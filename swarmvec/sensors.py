@@ -82,9 +82,12 @@ def sense(s, n, keys, x, y, phi, led, state, near, peers, w, nb, nb_cnt, p, rd):
         )
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def proximal(i, s, key, x, y, phi, nb, n_nb, w, p):
-    """Robot i's noisy IR proximities (left, right) and bumper bits at step s."""
+    """Robot i's noisy IR proximities (left, right) and bumper bits at step s. Inlined in
+    `sense`: as a call it cost the search phase 7 % more instructions (its arguments' reference
+    counts, the world passed by value); fsm.decide, which needs it only on a transition, calls
+    `proximal_call`."""
     rr = p.robot.radius_m
     ir = p.sensors.ir
     bumper = p.sensors.bumper
@@ -96,6 +99,12 @@ def proximal(i, s, key, x, y, phi, nb, n_nb, w, p):
     if gap < 2.0 * bumper.size_m:  # a bumper reaches < 1.5 sides beyond the rim
         bump = bumpers_nb(i, N_BUMPERS, bumper.span_rad, bumper.size_m, x, y, phi, nb, n_nb, rr, w)
     return ir_l, ir_r, bump
+
+
+@njit(cache=True)
+def proximal_call(i, s, key, x, y, phi, nb, n_nb, w, p):
+    """`proximal` as a call, for fsm.decide (a robot leaving a state that does not sense)."""
+    return proximal(i, s, key, x, y, phi, nb, n_nb, w, p)
 
 
 @njit(cache=True)
