@@ -156,12 +156,14 @@ def figure(df: pd.DataFrame, path: Path) -> None:
         sc = ax.scatter(
             d.line_dev_median_m, d.efficiency, c=d.wall_share, cmap="viridis", vmin=0, vmax=1, zorder=3
         )
+        # numbers, not names, beside the points (the names overlap); the key is below
         for _, r in d.iterrows():
+            k = [lab for lab, _ in SETTINGS].index(r.setting) + 1
             ax.annotate(
-                r.setting,
+                str(k),
                 (r.line_dev_median_m, r.efficiency),
                 fontsize=7,
-                xytext=(3, 3),
+                xytext=(4, 1),
                 textcoords="offset points",
             )
         ax.set_title(f"{m:g} kg prey")
@@ -170,6 +172,8 @@ def figure(df: pd.DataFrame, path: Path) -> None:
     axes[0].set_ylabel("mean path efficiency")
     axes[0].legend(fontsize=7, loc="upper left")
     fig.colorbar(sc, ax=axes, label="share of trials touching a wall")
+    key = ";  ".join(f"{k} {lab}" for k, (lab, _) in enumerate(SETTINGS, 1))
+    fig.text(0.06, -0.04, key, fontsize=7, wrap=True)
     fig.savefig(path, dpi=110, bbox_inches="tight")
     plt.close(fig)
 
