@@ -16,7 +16,7 @@ from .views import INTERNAL
 from .world import wrap
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _steer(err, gain):
     return min(max(gain * err, -1.0), 1.0)
 

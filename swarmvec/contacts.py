@@ -107,7 +107,7 @@ def scratch(n_robots, n_obstacles=0, n_vertices=0):
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _target(gap, dt, slop, beta):
     """The least relative normal velocity a contact must end the step with."""
     if gap >= 0.0:
@@ -543,7 +543,7 @@ def _put(m, a, b, nx, ny, cw, k, gap, dt, slop, beta, cs):
     cki[m] = k
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _cross(rx, ry, nx, ny):
     return rx * ny - ry * nx
 

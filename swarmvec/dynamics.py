@@ -5,7 +5,7 @@ from numba import njit
 from .motors import output_torque, wheel_speeds
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def advance_velocity(
     speed_mps,
     yaw_rate,

@@ -296,8 +296,11 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
         nb_cnt = nl.cnt
         occupancy = borrow(sc.occupancy)
         entries = borrow(sc.entries)
-        occupancy[:] = st.occupancy[t]
-        entries[:] = st.entries[t]
+        occ_t = st.occupancy[t]
+        ent_t = st.entries[t]
+        for j in range(occupancy.shape[0]):  # loops, not slice copies: see S.copy_robots
+            occupancy[j] = occ_t[j]
+            entries[j] = ent_t[j]
         every = p.sim.record_every
         path = st.path_m[t]
         gap = st.wall_gap_m[t]
@@ -375,8 +378,9 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
         st.first_seen_step[t] = first_seen
         st.step[t] = s
         S.copy_robots(rows, rb)
-        st.occupancy[t] = occupancy
-        st.entries[t] = entries
+        for j in range(occupancy.shape[0]):
+            occ_t[j] = occupancy[j]
+            ent_t[j] = entries[j]
         metrics.finish(st, t, s, end)
         k = _next(counter)
 

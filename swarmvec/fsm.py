@@ -109,7 +109,7 @@ def tables(prm, g):
     )
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def alpha(prey_bearing, x_est, y_est, phi_est, nest_x, nest_y):
     """Thesis Fig. 3.3a: angle between the camera's bearing to the prey and the
     odometry-estimated direction to the nest; 0 when the robot is right behind the prey."""
@@ -117,7 +117,7 @@ def alpha(prey_bearing, x_est, y_est, phi_est, nest_x, nest_y):
     return wrap(phi_est + prey_bearing - to_nest)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def goal_bearing(key, step, x, y, phi, nest_x, nest_y, sigma):
     """The goal beacon (Chen et al. 2015: a goal the camera sees from anywhere in the arena):
     the nest centre's bearing from the robot's true pose, with the camera's bearing noise

@@ -161,7 +161,7 @@ def square_hits_polygon(sx, sy, ux, uy, half, q):
 # ---- the exact primitives (kernels) -----------------------------------------------------
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def ray_circle(ox, oy, dx, dy, cx, cy, r):
     """Distance along the unit ray (o, d) to the circle (c, r); 0 from inside; inf if missed."""
     fx = ox - cx
@@ -176,7 +176,7 @@ def ray_circle(ox, oy, dx, dy, cx, cy, r):
     return -b - np.sqrt(disc)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def square_hits_circle(sx, sy, ux, uy, half, cx, cy, r):
     """Does the square (centre s, axis u, half side) overlap the circle (c, r)?"""
     dx = cx - sx
@@ -188,7 +188,7 @@ def square_hits_circle(sx, sy, ux, uy, half, cx, cy, r):
     return (a - ca) ** 2 + (b - cb) ** 2 < r * r
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def closest_on_segment(px, py, x0, y0, x1, y1):
     """The point of the segment (x0, y0)-(x1, y1) nearest to (px, py)."""
     ex = x1 - x0
@@ -200,7 +200,7 @@ def closest_on_segment(px, py, x0, y0, x1, y1):
     return x0 + t * ex, y0 + t * ey
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def ray_segment(ox, oy, dx, dy, x0, y0, x1, y1):
     """Distance along the unit ray (o, d) to the segment; inf if missed (or parallel)."""
     ex = x1 - x0
@@ -217,7 +217,7 @@ def ray_segment(ox, oy, dx, dy, x0, y0, x1, y1):
     return t
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def square_hits_segment(sx, sy, ux, uy, half, x0, y0, x1, y1):
     """Does the square (centre s, axis u, half side) overlap the segment? (Separating
     axes: the square's two axes and the segment's normal.)"""

@@ -10,7 +10,7 @@ from .rng import STREAM_ODO, normal_pair
 from .views import INTERNAL
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def integrate(x_est, y_est, phi_est, v_l, v_r, half_base, dt, noise_l, noise_r, sigma):
     """New estimated pose from wheel speeds (m/s) and two N(0,1) draws."""
     ml = v_l * (1.0 + sigma * noise_l)

@@ -31,7 +31,7 @@ _TWO_PI = 2.0 * np.pi
 _DRAW = (uint64, int64, int64, int64)
 
 
-@njit(uint64(uint64), cache=True, inline="always")
+@njit(uint64(uint64), cache=True)
 def mix64(z):
     """SplitMix64 finaliser (a bijection on uint64)."""
     z = uint64(z)
@@ -40,26 +40,26 @@ def mix64(z):
     return z ^ (z >> uint64(31))
 
 
-@njit(uint64(uint64, int64), cache=True, inline="always")
+@njit(uint64(uint64, int64), cache=True)
 def robot_key(trial_seed, robot):
     """Per-(trial, robot) key; computed once per trial, reused every step."""
     return mix64(uint64(trial_seed) ^ mix64(uint64(robot) * _GOLDEN + uint64(0x5EED)))
 
 
-@njit(uint64(*_DRAW), cache=True, inline="always")
+@njit(uint64(*_DRAW), cache=True)
 def draw_u64(key, step, stream, k):
     """The k-th uint64 of (key, step, stream); step < 2**32, stream < 256, k < 2**24."""
     c = (uint64(step) << uint64(32)) | (uint64(stream) << uint64(24)) | uint64(k)
     return mix64(uint64(key) + c * _GOLDEN)
 
 
-@njit(float64(*_DRAW), cache=True, inline="always")
+@njit(float64(*_DRAW), cache=True)
 def uniform(key, step, stream, k):
     """U[0, 1) with 53 random bits."""
     return float(draw_u64(key, step, stream, k) >> uint64(11)) * _INV53
 
 
-@njit(float64(*_DRAW), cache=True, inline="always")
+@njit(float64(*_DRAW), cache=True)
 def normal(key, step, stream, k):
     """N(0, 1) by Box-Muller from the two 32-bit halves of one draw."""
     x = draw_u64(key, step, stream, k)
@@ -68,7 +68,7 @@ def normal(key, step, stream, k):
     return np.sqrt(-2.0 * np.log(u1)) * np.cos(_TWO_PI * u2)
 
 
-@njit(UniTuple(float64, 2)(*_DRAW), cache=True, inline="always")
+@njit(UniTuple(float64, 2)(*_DRAW), cache=True)
 def normal_pair(key, step, stream, k):
     """Two independent N(0, 1): both Box-Muller outputs of one draw (half the cost of
     two `normal` calls; used where a sensor needs two noises at once)."""

@@ -127,7 +127,7 @@ def bumper_reach(p):
     return 2.0 * p.robot.radius_m + 1.5 * p.sensors.bumper.size_m
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def proximity(dist, range_m):
     """IR reading before noise: 1 - d/range inside the range, 0 when nothing is in range."""
     if dist >= range_m:
@@ -207,7 +207,7 @@ def ir_distance_nb(i, sensor_angle, n_rays, opening, x, y, phi, nb, n_nb, robot_
     return best
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _direction(a, a0, c0, s0):
     """(cos a, sin a), given those of a0: the middle ray of an odd number runs along the
     mount's direction (a == a0 exactly), and sincos is a quarter of a transport step's

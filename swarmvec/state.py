@@ -128,30 +128,33 @@ def robots(st, t):
 
 @njit(cache=True, **INTERNAL)
 def copy_robots(dst, src):
-    """Every field of Robots `src` into Robots `dst` (the same shapes), row to row."""
-    dst.x[:] = src.x
-    dst.y[:] = src.y
-    dst.phi[:] = src.phi
-    dst.speed[:] = src.speed
-    dst.lat_speed[:] = src.lat_speed
-    dst.yaw_rate[:] = src.yaw_rate
-    dst.x_est[:] = src.x_est
-    dst.y_est[:] = src.y_est
-    dst.phi_est[:] = src.phi_est
-    dst.walk_heading[:] = src.walk_heading
-    dst.mem_prey_x[:] = src.mem_prey_x
-    dst.mem_prey_y[:] = src.mem_prey_y
-    dst.fsm_state[:] = src.fsm_state
-    dst.t_in_state[:] = src.t_in_state
-    dst.flags[:] = src.flags
-    dst.led[:] = src.led
-    dst.turn_dir[:] = src.turn_dir
-    dst.circle_dir[:] = src.circle_dir
-    dst.prey_lost[:] = src.prey_lost
-    dst.lead_lost[:] = src.lead_lost
-    dst.anchor_x[:] = src.anchor_x
-    dst.anchor_y[:] = src.anchor_y
-    dst.still[:] = src.still
+    """Every field of Robots `src` into Robots `dst` (the same shapes), row to row. (A loop,
+    not `dst.x[:] = src.x`: a slice assignment compiles NumPy's shape-mismatch message,
+    string formatting and all, seconds of the cold compile.)"""
+    for i in range(dst.x.shape[0]):
+        dst.x[i] = src.x[i]
+        dst.y[i] = src.y[i]
+        dst.phi[i] = src.phi[i]
+        dst.speed[i] = src.speed[i]
+        dst.lat_speed[i] = src.lat_speed[i]
+        dst.yaw_rate[i] = src.yaw_rate[i]
+        dst.x_est[i] = src.x_est[i]
+        dst.y_est[i] = src.y_est[i]
+        dst.phi_est[i] = src.phi_est[i]
+        dst.walk_heading[i] = src.walk_heading[i]
+        dst.mem_prey_x[i] = src.mem_prey_x[i]
+        dst.mem_prey_y[i] = src.mem_prey_y[i]
+        dst.fsm_state[i] = src.fsm_state[i]
+        dst.t_in_state[i] = src.t_in_state[i]
+        dst.flags[i] = src.flags[i]
+        dst.led[i] = src.led[i]
+        dst.turn_dir[i] = src.turn_dir[i]
+        dst.circle_dir[i] = src.circle_dir[i]
+        dst.prey_lost[i] = src.prey_lost[i]
+        dst.lead_lost[i] = src.lead_lost[i]
+        dst.anchor_x[i] = src.anchor_x[i]
+        dst.anchor_y[i] = src.anchor_y[i]
+        dst.still[i] = src.still[i]
 
 
 def robot_rows(n_robots: int) -> Robots:

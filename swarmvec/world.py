@@ -44,13 +44,13 @@ class World(NamedTuple):
     poly: np.record = NO_POLYGON
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def wrap(a):
     """Angle wrapped to [-pi, pi)."""
     return (a + np.pi) % (2.0 * np.pi) - np.pi
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def ray_box(ox, oy, dx, dy, width, height):
     """Distance along the unit ray from inside the box [0, W] x [0, H] to its walls."""
     tx = INF
