@@ -59,10 +59,11 @@ USAGE = (
 )
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def _reference_kernel(n):
     """A fixed amount of serial float work: n iterations of a dependent chain of
-    multiply-adds, one sqrt, one sin and one cos (the engine's kind of arithmetic)."""
+    multiply-adds, one sqrt, one sin and one cos (the engine's kind of arithmetic).
+    Without the GIL, so that several threads can run it at once (bench_job.machine_scaling)."""
     x = 0.5
     y = 0.25
     acc = 0.0

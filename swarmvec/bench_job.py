@@ -24,7 +24,11 @@ figures are of a warm cache. Definitions:
                      share the trials (2.0 = both cores busy to the end)
 
 Medians over repetitions, min and max beside them. With threads=1,2 both counts are run
-and `scaling` = engine wall on 1 thread / on 2. The last line printed is one JSON object.
+and `scaling` = engine wall on 1 thread / on 2, beside `machine`: what this machine allows,
+measured in the same run (before and after the job's runs) as k x a serial reference
+kernel's time alone / the time of k copies of it on k threads at once. Two virtual cores
+that share one physical core, or a neighbour on the host, show there as less than k: the
+engine cannot scale better than that. The last line printed is one JSON object.
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -213,6 +218,31 @@ def _summary(runs: list[dict]) -> dict:
     return out
 
 
+MACHINE_ITERS = 3_000_000  # reference-kernel iterations per thread (~0.1 s here)
+
+
+def machine_scaling(k: int, reps: int = 3, iters: int = MACHINE_ITERS) -> float:
+    """k x (the reference kernel's wall time alone) / (wall time of k copies on k threads at
+    once), median over `reps`: the speed-up a perfectly parallel serial workload of the
+    engine's kind of arithmetic gets from k threads on this machine, now."""
+    from .bench import _reference_kernel
+
+    _reference_kernel(10)  # compiled or loaded before timing
+    out = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        _reference_kernel(iters)
+        alone = time.perf_counter() - t0
+        workers = [threading.Thread(target=_reference_kernel, args=(iters,)) for _ in range(k)]
+        t0 = time.perf_counter()
+        for w in workers:
+            w.start()
+        for w in workers:
+            w.join()
+        out.append(k * alone / (time.perf_counter() - t0))
+    return statistics.median(out)
+
+
 def job(
     trials: int = 50,
     threads=(None,),
@@ -230,6 +260,8 @@ def job(
     args = GRID + [f"trials={trials}", f"seed={seed}", "quiet=true"]
     res = {"grid": GRID, "trials_per_point": trials, "reps": reps, "cores": n_cores, "by_threads": {}}
     prev = numba.get_num_threads()
+    top = max(counts)
+    machine = [machine_scaling(top)] if top > 1 else []
     with tempfile.TemporaryDirectory(prefix="swarmvec-bench-job-") as tmp:
         root = Path(tmp)
         _in_process(GRID + ["trials=1", "seed=0", "quiet=true"], root / "warm-up")
@@ -249,18 +281,26 @@ def job(
             res["by_threads"][str(t)] = entry
             if verbose:
                 _print(t, entry)
+    if machine:
+        machine.append(machine_scaling(top))
+        res["machine_scaling"] = {"threads": top, "before": machine[0], "after": machine[1]}
     if len(counts) > 1 and "1" in res["by_threads"]:
         one = res["by_threads"]["1"]["in_process"]
-        best = res["by_threads"][str(max(counts))]["in_process"]
+        best = res["by_threads"][str(top)]["in_process"]
         res["scaling"] = {
             "engine": one["engine"]["wall_s"]["median"] / best["engine"]["wall_s"]["median"],
             "end_to_end": one["wall_s"]["median"] / best["wall_s"]["median"],
         }
         if verbose:
             print(
-                f"  scaling 1 -> {max(counts)} threads: engine {res['scaling']['engine']:.2f}x, "
+                f"  scaling 1 -> {top} threads: engine {res['scaling']['engine']:.2f}x, "
                 f"end to end {res['scaling']['end_to_end']:.2f}x"
             )
+    if machine and verbose:
+        print(
+            f"  the machine, 1 -> {top} threads (a serial reference kernel alone and {top} copies "
+            f"at once): {machine[0]:.2f}x before the runs, {machine[1]:.2f}x after"
+        )
     return res
 
 

@@ -64,6 +64,26 @@ def test_job_bench_splits_the_sweep_into_its_stages():
     assert 0 < ip["engine"]["cores_busy"]["median"] <= 1.05
 
 
+def test_machine_scaling_runs_the_reference_kernel_alone_and_on_threads_at_once():
+    from swarmvec import bench, bench_job
+
+    # with the GIL held the copies would take turns, and the machine would read 1x at best
+    assert bench._reference_kernel.targetoptions["nogil"] is True
+    one = bench_job.machine_scaling(1, reps=3, iters=300_000)
+    assert 0.5 < one < 1.5  # one thread against itself
+    two = bench_job.machine_scaling(2, reps=1, iters=300_000)
+    assert 0.3 < two < 2.2  # two copies can at most halve the time per copy
+
+
+def test_job_bench_reports_the_machine_beside_its_scaling():
+    from swarmvec import bench_job
+
+    res = bench_job.job(trials=1, threads=(1, 2), reps=1, command=False, verbose=False)
+    assert set(res["scaling"]) == {"engine", "end_to_end"}
+    m = res["machine_scaling"]
+    assert m["threads"] == 2 and 0.3 < m["before"] < 2.2 and 0.3 < m["after"] < 2.2
+
+
 @pytest.mark.slow
 def test_sidebyside_runs_both_engines_on_the_same_trials():
     from swarmvec import bench_compare
