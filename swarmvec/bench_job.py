@@ -24,11 +24,11 @@ figures are of a warm cache. Definitions:
                      share the trials (2.0 = both cores busy to the end)
 
 Medians over repetitions, min and max beside them. With threads=1,2 both counts are run
-and `scaling` = engine wall on 1 thread / on 2, beside `machine`: what this machine allows,
-measured in the same run (before and after the job's runs) as k x a serial reference
-kernel's time alone / the time of k copies of it on k threads at once. Two virtual cores
-that share one physical core, or a neighbour on the host, show there as less than k: the
-engine cannot scale better than that. The last line printed is one JSON object.
+and `scaling` = engine wall on 1 thread / on 2, beside `machine_scaling`: what this
+machine allows, measured in the same run (before and after the job's runs) as k x a serial
+reference kernel's time alone / the time of k copies of it on k threads at once. Two
+virtual cores that share one physical core, or a neighbour on the host, show there as less
+than k: the engine cannot scale better than that. The last line printed is one JSON object.
 """
 
 from __future__ import annotations
