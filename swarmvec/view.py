@@ -519,6 +519,7 @@ function seek(f) { frame = Math.max(0, Math.min(tr.t.length - 1, f)); simT = tr.
 function select(k) {
   tr = decode(DATA.trials[k]);
   geo = DATA.points.find((p) => p.point === tr.point).geometry;
+  legend();  // the prey's swatch is the selected point's shape
   view.trial = k;
   $("slider").max = String(tr.t.length - 1);
   $("trials").value = String(k);
@@ -542,6 +543,18 @@ function setPlaying(on) {
   if (on) { if (frame === tr.t.length - 1) seek(0); requestAnimationFrame(tick); }
 }
 
+// the legend's prey: a disc, or the selected point's polygon outline (at angle 0, y up)
+function preySwatch() {
+  const v = geo && geo.prey_vertices_m;
+  if (!v) {
+    return '<i id="prey-swatch" style="background:' + C.PREY + ';border-color:' + C.PREY_EDGE + '"></i>';
+  }
+  const r = Math.max(...v.map((p) => Math.hypot(p[0], p[1])));
+  const pts = v.map((p) => (7 + 6.5 * p[0] / r).toFixed(2) + "," + (7 - 6.5 * p[1] / r).toFixed(2));
+  return '<svg id="prey-swatch" width="14" height="14" style="flex:none"><polygon points="' + pts.join(" ") +
+         '" fill="' + C.PREY + '" stroke="' + C.PREY_EDGE + '"/></svg>';
+}
+
 function legend() {
   const rows = DATA.leds.map((k) => '<div><i style="background:' + DATA.led_colours[k] + '"></i>' +
                                     DATA.led_meanings[k] + "</div>");
@@ -549,7 +562,7 @@ function legend() {
   rows.push('<div><i class="ring" style="border-color:' + C.SUCCESS_RING + '"></i>' +
             "success ring: the prey's " +
             "centre inside it counts as transported</div>");
-  rows.push('<div><i style="background:' + C.PREY + ';border-color:' + C.PREY_EDGE + '"></i>prey</div>');
+  rows.push("<div>" + preySwatch() + "prey</div>");
   rows.push('<div><i class="line" style="background:' + C.PREY_PATH + '"></i>prey path so far</div>');
   rows.push('<div><i class="line" style="background:' + C.IR_RAY + '"></i>IR ray (to what it hits)</div>');
   rows.push('<div><i class="ring" style="border-color:' + C.CAMERA + '"></i>camera range</div>');
@@ -595,7 +608,6 @@ function init() {
     if (e.key === "ArrowRight") seek(frame + 1);
     if (e.key === "ArrowLeft") seek(frame - 1);
   });
-  legend();
   select(DATA.initial);
 }
 init();

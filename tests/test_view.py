@@ -434,6 +434,22 @@ def test_a_polygon_preys_outline_and_angle_are_embedded(poly_page):
     assert np.abs(th).max() > 0.1
 
 
+def test_the_legend_shows_the_prey_in_its_shape(browser, poly_page, page):
+    """A polygon prey's swatch is its outline (scaled into 14 px, y up), a disc's is round."""
+    browser.get(poly_page.as_uri())
+    sw = browser.find_element("css selector", "#legend #prey-swatch")
+    assert sw.tag_name == "svg"
+    pts = sw.find_element("css selector", "polygon").get_attribute("points").split()
+    got = np.array([[float(a) for a in q.split(",")] for q in pts])
+    v = np.array(js(browser, "return window.swarmview.data.points[0].geometry.prey_vertices_m"))
+    r = np.hypot(v[:, 0], v[:, 1]).max()
+    want = np.stack([7 + 6.5 * v[:, 0] / r, 7 - 6.5 * v[:, 1] / r], axis=1)
+    np.testing.assert_allclose(got, want, atol=0.006)  # drawn with 2 decimals
+    browser.get(page.as_uri())
+    sw = browser.find_element("css selector", "#legend #prey-swatch")
+    assert sw.tag_name == "i" and sw.value_of_css_property("border-radius") == "50%"
+
+
 def test_the_page_draws_the_polygon_at_its_pose_and_casts_rays_at_it(browser, poly_page):
     """The outline the page drew is prey.vertices_m turned by the frame's angle; the prey's
     colour fills a corner outside the disc of prey.radius_m; the rays equal world.ray's
