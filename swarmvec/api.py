@@ -395,7 +395,8 @@ def execute(
             writer.progress = progress
             B.run(b, chunk_steps=chunk_steps, progress=writer)
         b = None  # everything is in the parts now: free the batch before merging
-        merged = {t: io.merge_sorted(out, t, ["point", "trial"], run_tag) for t in names}
+        merged = {t: io.merge_sorted(out, t, ["point", "trial"], run_tag, writer.kept[t]) for t in names}
+        writer.kept = None  # the merged tables hold the data now
         _check_complete(merged["trials"], ids, shown)
         man = M.manifest(
             plan, settings, merged, argv, started, time.perf_counter() - t0, len(done_before), fp, rejected

@@ -153,9 +153,14 @@ def subset(b: B.Batch, idx: np.ndarray) -> B.Batch:
     )
 
 
+KEEP_MAX_BYTES = 256 * 2**20  # parts held in memory for the merge, at most (then read back)
+
+
 class ChunkWriter:
     """batch.run's progress callback with an out: after each chunk, the trials finished in
-    it as part k of every table (trials last: a trial is saved once its trials part is)."""
+    it as part k of every table (trials last: a trial is saved once its trials part is).
+    It keeps the parts it wrote in memory (`kept`, up to KEEP_MAX_BYTES in all), so that
+    the merge does not read them back."""
 
     def __init__(
         self,
@@ -175,6 +180,8 @@ class ChunkWriter:
         self.saved = np.zeros(len(b.point), dtype=bool)
         self.written = 0
         self.progress = None
+        self.kept = {name: {} for name in self.order}
+        self.kept_bytes = 0
 
     def _dir(self, table: str) -> None:
         d = io.parts_dir(self.out, table)
@@ -186,10 +193,15 @@ class ChunkWriter:
         new = np.flatnonzero(b.state.done & ~self.saved)
         if len(new):
             frames = tables.frames(subset(b, new), self.grids)
+            keep = self.kept_bytes + sum(f.memory_usage(index=False).sum() for f in frames.values())
+            keep = keep <= KEEP_MAX_BYTES
             for name in self.order:
                 self._dir(name)
                 self.target.wrote(io.parts_dir(self.out, name) / f"part-{self.k:06d}.parquet")
-                io.write_part(self.out, name, self.k, frames[name], self.run)
+                into = self.kept[name] if keep else None
+                io.write_part(self.out, name, self.k, frames[name], self.run, into)
+                if keep:
+                    self.kept_bytes += self.kept[name][self.k].nbytes
             self.saved[new] = True
             self.written += len(new)
             self.k += 1

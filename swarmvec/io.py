@@ -19,7 +19,8 @@ content. On resume `scan_parts` accepts chunk k only when every table's part k i
 readable (checksums), tagged with this run's id and fingerprint and its own number, holds
 exactly what its content digest says, and covers the same (point, trial) set as the trials
 part; anything else costs only that chunk, whose parts are deleted and whose trials run
-again. `merge_sorted` then builds each table from the parts and `drop_parts` deletes them.
+again. `merge_sorted` then builds each table from the parts (those this process wrote from
+the copies it kept in memory, the others read back) and `drop_parts` deletes them.
 """
 
 from __future__ import annotations
@@ -207,12 +208,17 @@ def content_digest(at: pa.Table) -> str:
     return h.hexdigest()[:32]
 
 
-def write_part(out: Path | str, table: str, k: int, df: pd.DataFrame, run: dict) -> Path:
+def write_part(
+    out: Path | str, table: str, k: int, df: pd.DataFrame, run: dict, keep: dict | None = None
+) -> Path:
     """Part k of a table written in chunks; `run` = {"run_id", "fingerprint"} of the run.
-    The parts directory must exist (`mkdir(parts_dir(out, table))`)."""
+    The parts directory must exist (`mkdir(parts_dir(out, table))`). With `keep`, the part's
+    Arrow table is also kept there as keep[k], for `merge_sorted` (the same values as the file)."""
     at = pa.Table.from_pandas(df, preserve_index=False)
     path = parts_dir(out, table) / f"part-{k:06d}.parquet"
     _write_arrow(at, path, table, {**run, "chunk": k, "rows": at.num_rows, "digest": content_digest(at)})
+    if keep is not None:
+        keep[k] = at
     return path
 
 
@@ -347,17 +353,22 @@ def count_saved(out: Path | str) -> int:
     return n
 
 
-def merge_sorted(out: Path | str, table: str, keys: list[str], tag: dict | None = None) -> pd.DataFrame:
+def merge_sorted(
+    out: Path | str, table: str, keys: list[str], tag: dict | None = None, kept: dict | None = None
+) -> pd.DataFrame:
     """The parts of a table as `<table>.parquet`, rows stably sorted by `keys` (each trial's
     rows keep their order): the table as one uninterrupted run writes it, whatever order
     the chunks came in. Returns the merged table. The parts stay (`drop_parts` once every
     table is merged and the manifest written), so a run killed while merging still
-    resumes. Merged in Arrow, not pandas, to hold fewer copies of a large table at once."""
+    resumes. Merged in Arrow, not pandas, to hold fewer copies of a large table at once.
+    `kept`: {chunk: Arrow table} of the parts this process wrote (`write_part(keep=...)`);
+    those are not read back (a third of the merge's time), the others are."""
     out = Path(out)
     parts = part_files(out, table)
     if not parts:
         raise ResultsError(f"{out}: no {table} parts to merge")
-    tables = [_read_arrow(p, table) for p in parts.values()]
+    kept = kept or {}
+    tables = [kept[k] if k in kept else _read_arrow(p, table) for k, p in parts.items()]
     at = pa.concat_tables([t.replace_schema_metadata(None) for t in tables])
     at = at.take(pc.sort_indices(at, sort_keys=[(k, "ascending") for k in keys]))  # stable
     at = at.replace_schema_metadata(tables[0].schema.metadata)

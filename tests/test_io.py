@@ -7,6 +7,7 @@ import os
 
 import numpy as np
 import pandas as pd
+import pyarrow.parquet as pq
 import pytest
 
 from swarmvec import io, outdir
@@ -83,6 +84,50 @@ def test_parts_are_read_in_order_then_merged_into_one_file(tmp_path):
     io.drop_parts(tmp_path)
     assert sorted(os.listdir(tmp_path)) == ["trials.parquet"]
     assert io.read_table(tmp_path / "trials.parquet", "trials")["trial"].tolist() == list(range(6))
+
+
+def test_a_merge_reads_back_only_the_parts_it_does_not_hold(tmp_path, monkeypatch):
+    io.mkdir(io.parts_dir(tmp_path, "trials"))
+    kept = {}
+    for k in (2, 0, 1):
+        f = frame(2, start=2 * k).assign(point=0)
+        io.write_part(tmp_path, "trials", k, f, RUN, kept if k != 1 else None)
+    assert sorted(kept) == [0, 2]
+    from_disk = io.merge_sorted(tmp_path, "trials", ["point", "trial"])
+    disk_file = io.content_digest(pq.read_table(tmp_path / "trials.parquet"))
+    read = []
+    real = io._read_arrow
+    monkeypatch.setattr(io, "_read_arrow", lambda p, t: read.append(p.name) or real(p, t))
+    merged = io.merge_sorted(tmp_path, "trials", ["point", "trial"], kept=kept)
+    assert read == ["part-000001.parquet"]  # the one it was not given
+    pd.testing.assert_frame_equal(merged, from_disk)
+    assert io.content_digest(pq.read_table(tmp_path / "trials.parquet")) == disk_file
+
+
+def test_the_chunk_writer_keeps_its_parts_in_memory_up_to_a_cap(tmp_path, monkeypatch):
+    import swarmvec
+    from swarmvec import checkpoint
+
+    given = {}
+    real = io.merge_sorted
+
+    def spy(out, table, keys, tag=None, kept=None):
+        given[table] = sorted(kept)
+        return real(out, table, keys, tag, kept)
+
+    monkeypatch.setattr(io, "merge_sorted", spy)
+    args = dict(trials=4, seed=1, quiet=True, chunk_steps=3000)  # trials end in different chunks
+    kept = swarmvec.run(["prey_mass=3"], out=tmp_path / "kept", **args)
+    parts = given["trials"]
+    assert len(parts) >= 2 and parts == given["trajectories"] == list(range(len(parts)))
+    monkeypatch.setattr(checkpoint, "KEEP_MAX_BYTES", 0)  # nothing kept: every part read back
+    read = swarmvec.run(["prey_mass=3"], out=tmp_path / "read", **args)
+    assert given["trials"] == given["trajectories"] == []
+    for t in ("trials", "trajectories"):
+        a = pq.read_table(tmp_path / "kept" / f"{t}.parquet")
+        b = pq.read_table(tmp_path / "read" / f"{t}.parquet")
+        assert io.content_digest(a) == io.content_digest(b) and a.schema.equals(b.schema)
+    pd.testing.assert_frame_equal(kept.trajectories, read.trajectories)
 
 
 def test_claim_creates_missing_parents_and_discard_removes_only_those(tmp_path):

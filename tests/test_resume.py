@@ -142,9 +142,9 @@ def test_a_kill_while_merging_is_resumed(reference, tmp_path):
     real = io.merge_sorted
     calls = []
 
-    def merge_then_die(o, table, keys, tag=None):
+    def merge_then_die(o, table, keys, tag=None, kept=None):
         calls.append(table)
-        df = real(o, table, keys, tag)
+        df = real(o, table, keys, tag, kept)
         if table == "trials":
             raise KeyboardInterrupt  # trials.parquet written, trajectories not
         return df
