@@ -218,10 +218,10 @@ def _summary(runs: list[dict]) -> dict:
     return out
 
 
-MACHINE_ITERS = 3_000_000  # reference-kernel iterations per thread (~0.1 s here)
+MACHINE_ITERS = 10_000_000  # reference-kernel iterations per thread (~0.35 s here: shorter read above 2x)
 
 
-def machine_scaling(k: int, reps: int = 3, iters: int = MACHINE_ITERS) -> float:
+def machine_scaling(k: int, reps: int = 5, iters: int = MACHINE_ITERS) -> float:
     """k x (the reference kernel's wall time alone) / (wall time of k copies on k threads at
     once), median over `reps`: the speed-up a perfectly parallel serial workload of the
     engine's kind of arithmetic gets from k threads on this machine, now."""
