@@ -1,5 +1,6 @@
-"""The benchmark's CI check: the micro figure and the job figure, each as a ratio to a
-reference kernel timed in the same process, against experiments/bench_baseline.json.
+"""The benchmark's CI check: the job against a pinned revision's job, run alternately as
+commands, and the micro and job figures as ratios to a reference kernel timed in the same
+process, against experiments/bench_baseline.json.
 
     python -m swarmvec.bench --ci [--baseline FILE] [--out FILE]
     python -m swarmvec.bench --write-baseline FILE        (the same runs; writes FILE)
@@ -18,20 +19,53 @@ mean of the two:
 CPU seconds, not wall: on a shared machine the wall also counts the waits for a core. One
 thread: the reference is serial, and the ratio then does not depend on the core count.
 Each figure is the median over `reps` (3) repetitions; the check fails (exit 1) when
-either is below its floor x its baseline. TOLERANCE (the job's) is set from the noise
-measured on this machine (see the baseline's "noise"): low enough that the noise stays above
-it, high enough that a 20 % slower job falls below it. MICRO_TOLERANCE is lower: the micro
-figure drifts further with the machine's state (see its comment).
+either is below its floor x its baseline.
+
+The reference kernel does not slow down with the machine as the job does: on unchanged code
+the job's ratio read 0.83-1.05 x its baseline in four CI runs of 2026-12-14/15, and its
+repetitions within one run 0.0186-0.0255 (the kernel is arithmetic in registers; the job also
+touches memory, the file system and the allocator). So the floor that catches a 20 % slower
+job is the paired one:
+
+  job vs pin  `python -m swarmvec.sweep prey_mass=3,4.5 recruit=on,off trials=8` as a
+              command on 1 thread, from this checkout and from PIN_REV (extracted with
+              revision.tree), alternately (this first on even pairs, the pin first on odd
+              ones), after one untimed run of each (which compiles the pin's kernels on a
+              fresh clone); CPU seconds of each command (interpreter start and imports
+              included: the user's job); the figure is the median over PAIRS pairs of
+              pin CPU / this CPU, and fails below PIN_FLOOR. Both must do the same work
+              (equal robot-steps); if the physics changes, PIN_REV moves to a commit with it.
+
+Both commands suffer the machine's state alike: 10 pairs of identical code read 0.92-1.06
+(median 1.00) on 2026-12-15, and 7 in a busier hour 0.89-1.09 (median 1.01), when the
+reference kernel ran anywhere from 41 to 68 M iterations per CPU s. The median of 9 pairs
+lies within a few per cent of 1; PIN_FLOOR (0.88) is well below that and above a 20 %
+slower job (0.80). The reference-kernel figures stay, with looser floors, as the check
+that does not move with the pin (TOLERANCE, MICRO_TOLERANCE; see their comments).
 """
 
 from __future__ import annotations
 
 import json
+import os
+import resource
 import statistics
+import subprocess
+import sys
+import tempfile
 import time
 from pathlib import Path
 
-TOLERANCE = 0.86  # the job's floor
+# The job's speed as of this commit (the same physics as now). Move it to a newer commit
+# when the work changes (the check refuses a pin whose job does other work), or when a
+# deliberate slowdown is accepted.
+PIN_REV = "0e6a499"
+PIN_FLOOR = 0.88
+PAIRS = 9
+# the job's floor against the reference kernel: unchanged code read 0.83 x (see above) and
+# the kernel itself 41-68 M iterations per CPU s within one hour of 2026-12-15; like the
+# micro figure's, it catches a 30 % slowdown that the pin moved along with
+TOLERANCE = 0.70
 # the micro figure's: on this machine it drifts with the machine's state more than the
 # reference does. Unchanged code (0398103, which passed at 0.97) read 0.75-0.79 x on
 # 2026-12-14 when the reference ran at 0.66 x its baseline speed and the engine at 0.49 x.
@@ -41,12 +75,18 @@ JOB_TRIALS = 8
 REPS = 3
 
 
-def _reference() -> float:
+def _reference(blocks: int = 5) -> float:
+    """Reference iterations per CPU second: the median of `blocks` runs of ~0.08 s (one
+    such run read as low as 0.74 x the others right after a job's run)."""
     from .bench import REF_ITERS, _reference_kernel
 
-    t0 = time.process_time()
-    _reference_kernel(REF_ITERS // 4)
-    return (REF_ITERS // 4) / (time.process_time() - t0)
+    n = REF_ITERS // 4
+    rates = []
+    for _ in range(blocks):
+        t0 = time.process_time()
+        _reference_kernel(n)
+        rates.append(n / (time.process_time() - t0))
+    return statistics.median(rates)
 
 
 def _micro_once() -> float:
@@ -66,6 +106,75 @@ def _job_once() -> float:
     r = job(trials=JOB_TRIALS, threads=(1,), reps=1, command=False, verbose=False)
     ip = r["by_threads"]["1"]["in_process"]
     return ip["robot_steps"] / ip["cpu_s"]["median"]
+
+
+def _sweep(root: Path, out: Path) -> tuple[float, int]:
+    """(CPU seconds, robot-steps) of the default sweep, 8 trials per point on 1 thread, run
+    as a command with `root` (a checkout or a revision.tree) first on the path."""
+    from .bench_job import GRID, _robot_steps
+
+    path = [str(root)] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else [])
+    env = dict(os.environ, NUMBA_NUM_THREADS="1", PYTHONPATH=os.pathsep.join(path))
+    args = [*GRID, f"trials={JOB_TRIALS}", "seed=0", "quiet=true", f"out={out}"]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    proc = subprocess.run(
+        [sys.executable, "-m", "swarmvec.sweep", *args],
+        env=env,
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=1800,
+    )
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode != 0:
+        tail = proc.stderr.strip().splitlines()[-1:] or ["(no output)"]
+        raise RuntimeError(f"bench --ci: the sweep from {root} exited {proc.returncode}: {tail[0]}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return cpu, _robot_steps(out)
+
+
+def paired(rev: str = PIN_REV, pairs: int = PAIRS, run=_sweep, verbose: bool = True) -> dict:
+    """This checkout's job against revision `rev`'s, alternately (see the module docstring):
+    the median over `pairs` of (the pin's CPU seconds / this checkout's)."""
+    from . import revision
+
+    here, pin = revision.ROOT, revision.tree(rev)
+    sha = revision.resolve(rev)
+    with tempfile.TemporaryDirectory(prefix="swarmvec-bench-ci-") as tmp:
+        tmp = Path(tmp)
+
+        def both(i: int) -> tuple[float, float]:
+            order = [("this", here), ("pin", pin)]
+            got = {}
+            for name, root in order if i % 2 == 0 else order[::-1]:
+                got[name] = run(root, tmp / f"{name}-{i}")
+            if got["this"][1] != got["pin"][1]:
+                raise RuntimeError(
+                    f"bench --ci: the pinned revision {sha[:10]} did other work than this checkout "
+                    f"({got['pin'][1]} vs {got['this'][1]} robot-steps): the physics changed since; "
+                    "pin a commit with this physics (bench_ci.PIN_REV)"
+                )
+            return got["this"][0], got["pin"][0]
+
+        t0 = time.perf_counter()
+        both(-1)  # untimed: loads both engines, compiling the pin's on a fresh clone
+        if verbose:
+            print(f"  pin  : {sha[:10]} loaded beside this checkout in {time.perf_counter() - t0:.1f} s")
+        this_s, pin_s = zip(*(both(i) for i in range(pairs)))
+    ratios = [p / t for t, p in zip(this_s, pin_s)]
+    out = {
+        "rev": sha,
+        "pairs": pairs,
+        "ratio": statistics.median(ratios),
+        "ratios": ratios,
+        "cpu_s": {"this": statistics.median(this_s), "pin": statistics.median(pin_s)},
+    }
+    if verbose:
+        print(
+            f"  job vs pin: {out['cpu_s']['this']:.2f} CPU s against {out['cpu_s']['pin']:.2f}, "
+            f"ratio {out['ratio']:.3f} (pairs {', '.join(f'{r:.3f}' for r in ratios)})"
+        )
+    return out
 
 
 def measure(reps: int = REPS, verbose: bool = True) -> dict:
@@ -112,6 +221,15 @@ def check(
 ) -> tuple[bool, list[str]]:
     """(passed, one line per figure) of `res` against `baseline`."""
     ok, lines = True, []
+    if "pinned" in res:
+        got = res["pinned"]["ratio"]
+        passed = got >= PIN_FLOOR
+        ok &= passed
+        res["pinned"].update(floor=PIN_FLOOR, passed=passed)
+        lines.append(
+            f"  CI job vs pin {res['pinned']['rev'][:10]}: ratio {got:.3f} "
+            f"(fails below {PIN_FLOOR}): {'PASS' if passed else 'FAIL'}"
+        )
     for name in ("micro", "job"):
         tol = micro_tolerance if name == "micro" else tolerance
         got, base = res[name]["ratio"], float(baseline[name]["ratio"])
@@ -127,8 +245,19 @@ def check(
 
 
 def main(baseline: str, write: str | None, out: str | None) -> int:
-    print(f"swarmvec bench --ci: micro and job figures against the reference kernel, {REPS} reps")
+    print(
+        f"swarmvec bench --ci: the job against {PIN_REV}'s, {PAIRS} pairs; micro and job "
+        f"figures against the reference kernel, {REPS} reps"
+    )
+    from .revision import RevisionError
+
     res = measure()
+    if not write:
+        try:
+            res["pinned"] = paired()
+        except (RevisionError, RuntimeError) as e:
+            print(str(e), file=sys.stderr)
+            return 2
     rc = 0
     if write:
         prev = json.loads(Path(write).read_text()) if Path(write).is_file() else {}

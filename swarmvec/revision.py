@@ -84,6 +84,18 @@ def load(rev: str = BASELINE_REV) -> SimpleNamespace:
     return SimpleNamespace(package=pkg, sha=sha, name=name, **mods)
 
 
+def tree(rev: str) -> Path:
+    """A directory holding commit `rev`'s `swarmvec/` and `conf/` under their own names, to
+    run that revision as a command: `PYTHONPATH=<tree> python -m swarmvec.sweep ...` (the
+    benchmark's CI check runs the user's job of a pinned revision beside this checkout's).
+    Kept in `.cache/revisions/<sha>-tree/`, so Numba's cache of its kernels survives."""
+    sha = resolve(rev)
+    base = CACHE / f"{sha}-tree"
+    if not (base / "swarmvec" / "__init__.py").is_file():
+        _extract(sha, base, "swarmvec")
+    return base
+
+
 def _extract(sha: str, base: Path, name: str) -> None:
     data = _git("archive", "--format=tar", sha, "swarmvec", "conf")
     base.parent.mkdir(parents=True, exist_ok=True)
@@ -91,7 +103,8 @@ def _extract(sha: str, base: Path, name: str) -> None:
     try:
         with tarfile.open(fileobj=io.BytesIO(data)) as tar:
             tar.extractall(tmp, filter="data")
-        (tmp / "swarmvec").rename(tmp / name)
+        if name != "swarmvec":
+            (tmp / "swarmvec").rename(tmp / name)
         if base.exists():  # a half-made one from an interrupted extraction
             shutil.rmtree(base)
         tmp.rename(base)

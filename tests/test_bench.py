@@ -2,6 +2,8 @@
 trial made exactly the steps asked for."""
 
 import json
+import os
+from pathlib import Path
 
 import pytest
 
@@ -95,7 +97,7 @@ def test_sidebyside_runs_both_engines_on_the_same_trials():
     assert res["ratio"] == min(ph["ratio"] for ph in res["phases"].values())
 
 
-def test_ci_check_fails_a_20_percent_slowdown_and_passes_the_noise():
+def test_ci_reference_checks_fail_a_30_percent_slowdown_and_pass_the_noise():
     import json
 
     from swarmvec import bench_ci
@@ -116,4 +118,76 @@ def test_ci_check_fails_a_20_percent_slowdown_and_passes_the_noise():
     assert bench_ci.check(res(0.75, 1.0), base)[0]  # the micro's drift measured on 2026-12-14
     assert bench_ci.check(res(min(noise["micro_spread"]), min(noise["job_spread"])), base)[0]
     assert not bench_ci.check(res(0.68, 1.0), base)[0]  # a 32 % slower micro figure
-    assert not bench_ci.check(res(1.0, 0.8), base)[0]  # a 20 % slower job
+    assert bench_ci.check(res(1.0, 0.826), base)[0]  # unchanged code in CI on 2026-12-15
+    assert not bench_ci.check(res(1.0, 0.68), base)[0]  # a 32 % slower job (20 %: the pin's check)
+
+
+def test_ci_job_against_the_pin_passes_the_noise_and_fails_a_20_percent_slowdown():
+    import json
+
+    from swarmvec import bench_ci
+
+    base = json.loads(bench.BASELINE.read_text())
+    ok = {k: {"ratio": base[k]["ratio"]} for k in ("micro", "job")}
+
+    def res(pinned):
+        return {**json.loads(json.dumps(ok)), "pinned": {"rev": "0" * 40, "ratio": pinned}}
+
+    assert bench_ci.check(res(1.0), base)[0]
+    # the lowest pair of identical code in the noise measured on 2026-12-15 (a median of 7 lies higher)
+    assert bench_ci.check(res(min(base["noise"]["pinned_pairs"])), base)[0]
+    assert not bench_ci.check(res(0.8), base)[0]  # a 20 % slower job
+    passed, lines = bench_ci.check(res(0.8), base)
+    assert any("job vs pin" in ln and "FAIL" in ln for ln in lines)
+
+
+def test_ci_pairs_alternate_and_refuse_a_pin_that_does_other_work(tmp_path):
+    from swarmvec import bench_ci, revision
+
+    calls = []
+    cpu = {"this": iter([9.0, 4.0, 4.0, 5.0]), "pin": iter([9.0, 4.4, 4.8, 5.0])}
+
+    def run(root, out):
+        name = "this" if root == revision.ROOT else "pin"
+        calls.append(name)
+        return next(cpu[name]), 1000
+
+    r = bench_ci.paired(pairs=3, run=run, verbose=False)
+    assert calls == ["pin", "this"] + ["this", "pin", "pin", "this", "this", "pin"]  # warm-up first
+    assert r["ratios"] == pytest.approx([1.1, 1.2, 1.0])
+    assert r["ratio"] == pytest.approx(1.1)
+    assert r["rev"] == revision.resolve(bench_ci.PIN_REV)
+
+    def other_work(root, out):
+        return 1.0, 1000 if root == revision.ROOT else 999
+
+    with pytest.raises(RuntimeError, match="did other work"):
+        bench_ci.paired(pairs=1, run=other_work, verbose=False)
+
+
+def test_the_pins_tree_runs_as_swarmvec_and_the_job_command_counts_its_work(tmp_path):
+    """revision.tree's package is the one a command with it on PYTHONPATH imports; _sweep runs
+    the job as a command and reads back the robot-steps of its trials."""
+    import subprocess
+    import sys
+
+    import pandas as pd
+
+    from swarmvec import bench_ci, revision
+
+    t = revision.tree(bench_ci.PIN_REV)
+    assert (t / "swarmvec" / "__init__.py").is_file() and (t / "conf" / "config.yaml").is_file()
+    got = subprocess.run(
+        [sys.executable, "-c", "import swarmvec; print(swarmvec.__file__)"],
+        env={**os.environ, "PYTHONPATH": str(t)},
+        cwd=t,
+        capture_output=True,
+        text=True,
+        check=True,
+    ).stdout.strip()
+    assert Path(got).resolve().is_relative_to(t.resolve())
+
+    cpu, steps = bench_ci._sweep(revision.ROOT, tmp_path / "job")
+    tr = pd.read_parquet(tmp_path / "job" / "trials.parquet")
+    assert len(tr) == 4 * bench_ci.JOB_TRIALS and set(tr["n_robots"]) == {5}
+    assert steps == int((tr["steps"] * tr["n_robots"]).sum()) and cpu > 0
