@@ -193,15 +193,16 @@ class ChunkWriter:
         new = np.flatnonzero(b.state.done & ~self.saved)
         if len(new):
             frames = tables.frames(subset(b, new), self.grids)
-            keep = self.kept_bytes + sum(f.memory_usage(index=False).sum() for f in frames.values())
-            keep = keep <= KEEP_MAX_BYTES
             for name in self.order:
                 self._dir(name)
                 self.target.wrote(io.parts_dir(self.out, name) / f"part-{self.k:06d}.parquet")
-                into = self.kept[name] if keep else None
-                io.write_part(self.out, name, self.k, frames[name], self.run, into)
-                if keep:
-                    self.kept_bytes += self.kept[name][self.k].nbytes
+                io.write_part(self.out, name, self.k, frames[name], self.run, self.kept[name])
+                # counted as Arrow holds it; beyond the cap the merge reads the part back
+                size = self.kept[name][self.k].nbytes
+                if self.kept_bytes + size <= KEEP_MAX_BYTES:
+                    self.kept_bytes += size
+                else:
+                    del self.kept[name][self.k]
             self.saved[new] = True
             self.written += len(new)
             self.k += 1

@@ -111,8 +111,11 @@ def test_the_chunk_writer_keeps_its_parts_in_memory_up_to_a_cap(tmp_path, monkey
     given = {}
     real = io.merge_sorted
 
+    sizes = {}
+
     def spy(out, table, keys, tag=None, kept=None):
         given[table] = sorted(kept)
+        sizes[table] = sum(at.nbytes for at in kept.values())
         return real(out, table, keys, tag, kept)
 
     monkeypatch.setattr(io, "merge_sorted", spy)
@@ -120,14 +123,22 @@ def test_the_chunk_writer_keeps_its_parts_in_memory_up_to_a_cap(tmp_path, monkey
     kept = swarmvec.run(["prey_mass=3"], out=tmp_path / "kept", **args)
     parts = given["trials"]
     assert len(parts) >= 2 and parts == given["trajectories"] == list(range(len(parts)))
+    total = sum(sizes.values())
+    # the cap counts what Arrow holds: at half of it, some parts are kept and the rest read back
+    monkeypatch.setattr(checkpoint, "KEEP_MAX_BYTES", total // 2)
+    half = swarmvec.run(["prey_mass=3"], out=tmp_path / "half", **args)
+    assert 0 < sum(sizes.values()) <= total // 2
+    assert 0 < len(given["trials"]) + len(given["trajectories"]) < 2 * len(parts)
     monkeypatch.setattr(checkpoint, "KEEP_MAX_BYTES", 0)  # nothing kept: every part read back
     read = swarmvec.run(["prey_mass=3"], out=tmp_path / "read", **args)
     assert given["trials"] == given["trajectories"] == []
     for t in ("trials", "trajectories"):
         a = pq.read_table(tmp_path / "kept" / f"{t}.parquet")
-        b = pq.read_table(tmp_path / "read" / f"{t}.parquet")
-        assert io.content_digest(a) == io.content_digest(b) and a.schema.equals(b.schema)
+        for other in ("read", "half"):
+            b = pq.read_table(tmp_path / other / f"{t}.parquet")
+            assert io.content_digest(a) == io.content_digest(b) and a.schema.equals(b.schema)
     pd.testing.assert_frame_equal(kept.trajectories, read.trajectories)
+    pd.testing.assert_frame_equal(kept.trajectories, half.trajectories)
 
 
 def test_claim_creates_missing_parents_and_discard_removes_only_those(tmp_path):

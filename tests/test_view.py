@@ -301,18 +301,18 @@ def test_the_rays_the_page_draws_are_the_engines(opened):
             for j in range(3):
                 a = a0 + geo["ir_opening_rad"] * (j / 2 - 0.5)
                 dx, dy = math.cos(a), math.sin(a)
-                d = min(
-                    world.ray(w, sx, sy, dx, dy),
-                    *[
-                        world.ray_circle(sx, sy, dx, dy, x[m], y[m], geo["robot_radius_m"])
-                        for m in range(n)
-                        if m != i
-                    ],
-                    geo["ir_range_m"],
-                )
+                d = engine_ray(w, geo, sx, sy, dx, dy, x, y, i)
                 assert rays[k][0] == i and rays[k][5] == pytest.approx(d, abs=1e-9)
                 k += 1
     assert js(opened, "return window.swarmview.errors") == []
+
+
+def engine_ray(w, geo, sx, sy, dx, dy, x, y, i) -> float:
+    """The engine's IR ray from robot i: the nearest of world w (walls, obstacles, prey), the
+    other robots at (x, y), and the sensor's range."""
+    r = geo["robot_radius_m"]
+    others = [world.ray_circle(sx, sy, dx, dy, x[m], y[m], r) for m in range(len(x)) if m != i]
+    return min(world.ray(w, sx, sy, dx, dy), *others, geo["ir_range_m"])
 
 
 def embedded_geometry(driver) -> dict:
@@ -503,16 +503,7 @@ def test_the_page_draws_the_polygon_at_its_pose_and_casts_rays_at_it(browser, po
         dx, dy = (ex - sx) / d if d else 0.0, (ey - sy) / d if d else 0.0
         if not d:
             continue
-        want_d = min(
-            world.ray(w, sx, sy, dx, dy),
-            *[
-                world.ray_circle(sx, sy, dx, dy, rx[m], ry[m], geo["robot_radius_m"])
-                for m in range(n)
-                if m != i
-            ],
-            geo["ir_range_m"],
-        )
-        assert d == pytest.approx(want_d, abs=1e-9)
+        assert d == pytest.approx(engine_ray(w, geo, sx, sy, dx, dy, rx, ry, i), abs=1e-9)
         hit += geometry.ray_polygon(sx, sy, dx, dy, q) == pytest.approx(d, abs=1e-9)
     assert hit > 0  # some ray stops at the outline
     assert js(browser, "return window.swarmview.errors") == []
