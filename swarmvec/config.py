@@ -56,6 +56,7 @@ from omegaconf.errors import (
 from . import params as P
 from . import schema, strategies
 from .errors import ConfigError
+from .interrupts import held
 from .schema import RUN_KEYS
 
 schema.register()
@@ -149,10 +150,18 @@ def _hydra():
         theirs = Singleton._instances.pop(GlobalHydra, None)
         base = hydra_version.VersionBase.instance().version_base
         _inside.depth = 1
+        init = None
         try:
-            with initialize_config_dir(config_dir=str(conf_dir()), version_base=None):
-                yield
+            # Hydra's set-up (on a process's first composition it scans and imports its
+            # plugins) and its tear-down, each whole or not at all (interrupts.py)
+            with held():
+                init = initialize_config_dir(config_dir=str(conf_dir()), version_base=None)
+                init.__enter__()
+            yield
         finally:
+            if init is not None:  # set up, even if a held signal came at its end
+                with held():
+                    init.__exit__(None, None, None)
             _inside.depth = 0
             Singleton._instances.pop(GlobalHydra, None)
             if theirs is not None:
@@ -166,7 +175,8 @@ def load_strategy(name: str, recruit: bool = True, dirs=()) -> strategies.Strate
     for d in [*map(Path, dirs), conf_dir()]:
         path = d / "strategy" / f"{name}.yaml"
         if path.is_file():
-            spec = OmegaConf.to_container(OmegaConf.load(path))
+            with held():
+                spec = OmegaConf.to_container(OmegaConf.load(path))
             try:
                 strategies.check(spec, TIMEOUT_KEYS)
             except strategies.StrategyError as e:
@@ -282,20 +292,23 @@ class _GridComposer:
         return self.repo.group_exists(ov.key_or_group) and not isinstance(ov.value(), dict)
 
     def __call__(self, combo: list[str]) -> dict:
-        try:
-            ovs = [self._override(t) for t in combo]
-            groups = tuple(o.input_line for o in ovs if self._is_group(o))
-            base = self.bases.get(groups)
-            if base is None:
-                base = self.bases[groups] = compose(
-                    config_name="config", overrides=list(groups) + _searchpath()
-                )
-            cfg = copy.deepcopy(base)
-            ConfigLoaderImpl._apply_overrides_to_config([o for o in ovs if not self._is_group(o)], cfg)
-            return _checked(cfg, combo)
-        except Exception:
-            # any error: the full composition of this point, whose error is Hydra's own
-            return _compose(combo)
+        # a Ctrl-C half-way through would turn into an OmegaConf error that the fallback
+        # below swallows: it waits for the point's end (interrupts.py)
+        with held():
+            try:
+                ovs = [self._override(t) for t in combo]
+                groups = tuple(o.input_line for o in ovs if self._is_group(o))
+                base = self.bases.get(groups)
+                if base is None:
+                    base = self.bases[groups] = compose(
+                        config_name="config", overrides=list(groups) + _searchpath()
+                    )
+                cfg = copy.deepcopy(base)
+                ConfigLoaderImpl._apply_overrides_to_config([o for o in ovs if not self._is_group(o)], cfg)
+                return _checked(cfg, combo)
+            except Exception:
+                # any error: the full composition of this point, whose error is Hydra's own
+                return _compose(combo)
 
 
 def plan_of_job(cfg, overrides: list[str]) -> Plan:
@@ -399,7 +412,8 @@ def _hints(cls) -> dict:
 def _compose(overrides: list[str]) -> dict:
     """Compose inside an initialized Hydra context; schema, types and ranges checked."""
     try:
-        cfg = compose(config_name="config", overrides=overrides + _searchpath())
+        with held():
+            cfg = compose(config_name="config", overrides=overrides + _searchpath())
     except MissingConfigException as e:
         raise ConfigError(_missing_option(e, overrides)) from None
     except OverrideParseException as e:
@@ -412,7 +426,8 @@ def _compose(overrides: list[str]) -> dict:
 def _checked(cfg, overrides: list[str]) -> dict:
     """A composed DictConfig as a plain dict, checked against the schema and params.validate."""
     try:
-        cfg = OmegaConf.to_container(cfg, resolve=True, enum_to_str=True, throw_on_missing=True)
+        with held():
+            cfg = OmegaConf.to_container(cfg, resolve=True, enum_to_str=True, throw_on_missing=True)
     except OmegaConfBaseException as e:
         raise ConfigError(_explain(e, overrides)) from None
     _check_bools(overrides)

@@ -18,6 +18,7 @@ from omegaconf import OmegaConf
 
 from . import __version__, io
 from .config import Plan
+from .interrupts import held
 from .params import get
 from .rng import derive_trial_seed
 from .schema import RUN_KEYS
@@ -150,7 +151,9 @@ def config_yaml(plan: Plan, settings: dict) -> str:
             "# every point's full config is in manifest.json",
         ]
     head.append("# re-run: " + rerun_command(plan, settings))
-    return "\n".join(head) + "\n" + OmegaConf.to_yaml(OmegaConf.create(plan.points[0].config))
+    with held():  # OmegaConf cut half-way by a signal raises its own error (interrupts.py)
+        text = OmegaConf.to_yaml(OmegaConf.create(plan.points[0].config))
+    return "\n".join(head) + "\n" + text
 
 
 def rerun_command(plan: Plan, settings: dict) -> str:

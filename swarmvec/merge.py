@@ -174,10 +174,13 @@ def _default_option(group: str) -> str:
     from omegaconf import OmegaConf
 
     from .config import conf_dir
+    from .interrupts import held
 
-    for item in OmegaConf.load(conf_dir() / "config.yaml").get("defaults", []):
-        if isinstance(item, dict) or OmegaConf.is_dict(item):
-            for k, v in dict(item).items():
+    with held():
+        defaults = OmegaConf.to_container(OmegaConf.load(conf_dir() / "config.yaml")).get("defaults", [])
+    for item in defaults:
+        if isinstance(item, dict):
+            for k, v in item.items():
                 if k == group:
                     return str(v)
     raise ResultsError(f"--grid {group}: not a key with a value (a group without a default)")

@@ -75,8 +75,6 @@ _MAIN_KEYS = [
 
 
 def help_text() -> str:
-    from omegaconf import OmegaConf
-
     from .config import compose_one, keys_help
     from .params import get
 
@@ -93,7 +91,7 @@ def help_text() -> str:
         "main keys (KEY=default  meaning [type]):",
     ]
     for key, what in _MAIN_KEYS:
-        default = OmegaConf.to_yaml({"v": get(cfg, key)}).strip()[3:]  # YAML spelling: true, null
+        default = _yaml({"v": get(cfg, key)}).strip()[3:]  # YAML spelling: true, null
         lines.append(f"  {key + '=' + default:<30} {what} [{types[key]}]")
     lines += [
         "",
@@ -166,6 +164,16 @@ def _say(msg: str) -> None:
         print(f"{NAME}: {' '.join(str(msg).split())}", file=sys.stderr, flush=True)
     except (OSError, ValueError):
         pass
+
+
+def _yaml(d: dict) -> str:
+    """OmegaConf's YAML of a plain dict, not cut half-way by a signal (interrupts.py)."""
+    from omegaconf import OmegaConf
+
+    from .interrupts import held
+
+    with held():
+        return OmegaConf.to_yaml(OmegaConf.create(d))
 
 
 def fail(msg: str, code: int = EXIT_USAGE) -> int:
@@ -291,13 +299,9 @@ def _run(argv: list[str], show_cfg: bool, state: dict, dirs: list[str]) -> int:
         finally:
             bar.close()
         if show_cfg:
-            from omegaconf import OmegaConf
-
             return _print(
                 lambda: "\n".join(
-                    f"# point {p.index}: {' '.join(p.overrides)}\n"
-                    + OmegaConf.to_yaml(OmegaConf.create(p.config))
-                    for p in plan.points
+                    f"# point {p.index}: {' '.join(p.overrides)}\n" + _yaml(p.config) for p in plan.points
                 )
             )
         settings = settle(plan, {})

@@ -1,0 +1,109 @@
+"""interrupts.held: a Ctrl-C or SIGTERM that lands inside OmegaConf or Hydra waits for the
+end of the block, and then reaches the handler that was in place. Without it, a signal
+half-way through building an OmegaConf node came out as an OmegaConf error (CI, 2026-12-15:
+SIGTERM during a run's last write ended it as "unexpected ConfigKeyError", exit 70)."""
+
+from __future__ import annotations
+
+import os
+import signal
+import sys
+
+import pytest
+
+from swarmvec import config, interrupts, manifest
+from swarmvec.api import settle
+
+
+def test_a_signal_within_the_block_is_delivered_when_it_ends():
+    ran = []
+    with pytest.raises(KeyboardInterrupt):
+        with interrupts.held():
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(1000):  # Python runs handlers between bytecodes: many chances
+                pass
+            ran.append(1)
+    assert ran == [1]
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+def test_the_first_signal_goes_to_the_handler_in_place_and_nesting_keeps_it():
+    got = []
+    before = signal.signal(signal.SIGTERM, lambda s, f: got.append(s))
+    try:
+        with interrupts.held():
+            with interrupts.held():
+                os.kill(os.getpid(), signal.SIGTERM)
+                sum(range(1000))
+            assert got == []  # still held by the outer block
+            os.kill(os.getpid(), signal.SIGTERM)
+            sum(range(1000))
+        assert got == [signal.SIGTERM]  # one delivery: the first noted
+    finally:
+        signal.signal(signal.SIGTERM, before)
+
+
+def test_an_ignored_signal_stays_ignored():
+    before = signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    try:
+        with interrupts.held():
+            os.kill(os.getpid(), signal.SIGTERM)
+            sum(range(1000))
+        assert signal.getsignal(signal.SIGTERM) == signal.SIG_IGN
+    finally:
+        signal.signal(signal.SIGTERM, before)
+
+
+def _interrupt_inside(filename: str, name: str, nth: int):
+    """A tracer that sends this process SIGINT the nth time a function `name` of a file
+    ending in `filename` starts: a Ctrl-C landing inside that library's code."""
+    seen = [0]
+
+    def tracer(frame, event, arg):
+        code = frame.f_code
+        if event == "call" and code.co_name == name and code.co_filename.endswith(filename):
+            seen[0] += 1
+            if seen[0] == nth:
+                os.kill(os.getpid(), signal.SIGINT)
+        return None
+
+    return tracer, seen
+
+
+def _outcome(call, filename: str, name: str, nth: int) -> str:
+    tracer, seen = _interrupt_inside(filename, name, nth)
+    sys.settrace(tracer)
+    try:
+        call()
+        return "finished" if seen[0] >= nth else "not reached"
+    except KeyboardInterrupt:
+        return "KeyboardInterrupt"
+    except Exception as e:  # what the signal turned into
+        return type(e).__name__
+    finally:
+        sys.settrace(None)
+
+
+def test_ctrl_c_inside_omegaconf_while_writing_config_yaml_is_a_keyboard_interrupt():
+    """Without interrupts.held, 8 of these 20 moments came out as ConfigKeyError (the CI case)."""
+    plan = config.expand(["prey_mass=3"])
+    settings = settle(plan, {})
+    got = [
+        _outcome(
+            lambda: manifest.config_yaml(plan, settings), "omegaconf/dictconfig.py", "_set_value_impl", n
+        )
+        for n in range(1, 60, 3)
+    ]
+    assert got == ["KeyboardInterrupt"] * len(got)
+
+
+def test_ctrl_c_inside_omegaconf_while_composing_a_grid_stops_it():
+    """Without interrupts.held, some of these moments were swallowed (5 of 20 when counted):
+    the grid's composition caught the OmegaConf error, composed the point again, and the run
+    went on as if no Ctrl-C had come."""
+    config.expand(["prey_mass=3"])  # Hydra set up once, as the moments were counted
+    grid = ["prey_mass=3,4.5", "recruit=on,off"]
+    where = ("omegaconf/basecontainer.py", "_set_item_impl")
+    got = [_outcome(lambda: config.expand(grid), *where, n) for n in range(1, 60, 3)]
+    assert got == ["KeyboardInterrupt"] * len(got)
+    assert len(config.expand(grid).points) == 4  # and Hydra works after
