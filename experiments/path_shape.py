@@ -1,0 +1,142 @@
+"""The shape of the prey's path: one smooth bow, or a straight path made long by wiggle?
+
+    python experiments/path_shape.py [--trials 50] [--seed 2001] [--rev REV ...] [--out FILE]
+
+Runs the default sweep (`python -m swarmvec.sweep prey_mass=3,4.5 recruit=on,off`) as a
+command from this checkout and from each git revision REV (extracted with
+swarmvec.revision.tree; e.g. 3003117, the engine before issue 9's contact solver, with the
+thesis's impulse passes: restitution 0.5, five passes, eq. 2.7 after them), and for each
+grid point's successful trials prints:
+
+  path       the prey's path summed every step (trials.parquet: the thesis's measure, which
+             saves the centroid "at each time step", thesis 4.3.3)
+  0.1 s, 1 s, 5 s   the path through the trajectory's samples taken that far apart
+  wiggle     (path - 1 s path) / path: the share of the length made by motion on scales
+             under a second (hammering, zig-zag)
+  dev        the median of each trial's largest distance from the straight start-nest line
+  wall       the share of trials whose prey's rim comes within 1 cm of a wall
+  bow        the height a single smooth bow (a parabola) needs for the mean path: from
+             path = L + 8 h^2 / (3 L), L the straight distance less the arrival radius
+
+If the thesis's "almost straight" paths (Fig. 4.1) and its 13 m paths (Table 4.3) were both to
+hold, the wiggle would have to make up the difference; the table says whether it does.
+The seed is a tuning seed (never one of the fidelity report's 101-110).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+ROOT = Path(__file__).resolve().parent.parent
+GRID = ["prey_mass=3,4.5", "recruit=on,off"]
+WALL_TOUCH_M = 0.01  # as columns.WALL_TOUCH_M
+
+
+def sweep(root: Path, out: Path, trials: int, seed: int) -> None:
+    """The default sweep as a command with `root` (a checkout or a revision tree) on the path."""
+    env = dict(os.environ, PYTHONPATH=str(root))
+    args = [*GRID, f"trials={trials}", f"seed={seed}", "quiet=true", f"out={out}"]
+    p = subprocess.run(
+        [sys.executable, "-m", "swarmvec.sweep", *args], env=env, cwd=root, capture_output=True, text=True
+    )
+    if p.returncode != 0:
+        raise SystemExit(
+            f"path_shape: the sweep from {root} exited {p.returncode}: {p.stderr.strip()[-500:]}"
+        )
+
+
+def shape(out: Path) -> pd.DataFrame:
+    """One row per successful trial: the path at each scale, the line deviation, the wall touch."""
+    cfg = yaml.safe_load((out / "config.yaml").read_text())
+    arena, radius = cfg["arena"], cfg["prey"]["radius_m"]
+    nest = np.array([arena["nest_x_m"], arena["nest_y_m"]])
+    trials = pd.read_parquet(out / "trials.parquet")
+    ok = trials[trials["success"]].set_index(["point", "trial"])
+    traj = pd.read_parquet(out / "trajectories.parquet", columns=["point", "trial", "prey_x", "prey_y"])
+    rows = []
+    for key, g in traj.groupby(["point", "trial"], sort=True):
+        if key not in ok.index:
+            continue
+        t = ok.loc[key]
+        xy = g[["prey_x", "prey_y"]].to_numpy()
+        line = (nest - xy[0]) / np.linalg.norm(nest - xy[0])
+        rel = xy - xy[0]
+        gap = np.minimum.reduce(
+            [xy[:, 0], arena["width_m"] - xy[:, 0], xy[:, 1], arena["height_m"] - xy[:, 1]]
+        )
+        rows.append(
+            {
+                "prey_mass": t["prey_mass"],
+                "recruit": bool(t["recruit"]),
+                "straight_m": np.linalg.norm(nest - xy[0]) - cfg["sim"]["success_dist_m"],
+                "path": t["path_length_m"],
+                **{
+                    f"p{name}": np.linalg.norm(np.diff(xy[::k], axis=0), axis=1).sum()
+                    for name, k in (("0.1", 1), ("1", 10), ("5", 50))
+                },
+                "dev": np.abs(rel[:, 0] * line[1] - rel[:, 1] * line[0]).max(),
+                "wall": (gap - radius).min() < WALL_TOUCH_M,
+            }
+        )
+    return pd.DataFrame(rows)
+
+
+def table(label: str, df: pd.DataFrame) -> str:
+    head = (
+        f"{label}\n{'point':<20}{'n':>4}{'path m':>9}{'0.1 s':>8}{'1 s':>8}{'5 s':>8}"
+        f"{'wiggle':>8}{'dev m':>7}{'wall':>6}{'bow m':>7}"
+    )
+    lines = [head]
+    for (mass, rec), g in df.groupby(["prey_mass", "recruit"]):
+        L, path = g["straight_m"].mean(), g["path"].mean()
+        bow = math.sqrt(max(path - L, 0.0) * 3 * L / 8)
+        lines.append(
+            f"{f'{mass:g} kg ' + ('recruit' if rec else 'no recruit'):<20}{len(g):>4}{path:>9.2f}"
+            f"{g['p0.1'].mean():>8.2f}{g['p1'].mean():>8.2f}{g['p5'].mean():>8.2f}"
+            f"{(g['path'] - g['p1']).mean() / path:>8.3f}{g['dev'].median():>7.2f}"
+            f"{g['wall'].mean():>6.2f}{bow:>7.2f}"
+        )
+    return "\n".join(lines)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--trials", type=int, default=50)
+    ap.add_argument("--seed", type=int, default=2001)
+    ap.add_argument("--rev", action="append", default=[], help="a git revision to run beside this checkout")
+    ap.add_argument("--out", type=Path, help="also write the tables to this file")
+    a = ap.parse_args(argv)
+    sys.path.insert(0, str(ROOT))
+    from swarmvec import revision
+
+    roots = [(f"this checkout ({revision.resolve('HEAD')[:10]})", ROOT)]
+    for rev in a.rev:
+        roots.append((f"{rev} ({revision.resolve(rev)[:10]})", revision.tree(rev)))
+    cmd = f"python experiments/path_shape.py --trials {a.trials} --seed {a.seed}" + "".join(
+        f" --rev {r}" for r in a.rev
+    )
+    parts = [f"# {cmd}", f"# {' '.join(GRID)}, {a.trials} trials per point, master seed {a.seed}"]
+    with tempfile.TemporaryDirectory(prefix="swarmvec-path-shape-") as tmp:
+        for i, (label, root) in enumerate(roots):
+            out = Path(tmp) / f"run{i}"
+            sweep(root, out, a.trials, a.seed)
+            parts.append(table(label, shape(out)))
+    text = "\n\n".join(parts) + "\n"
+    print(text, end="")
+    if a.out:
+        a.out.write_text(text)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
