@@ -36,12 +36,13 @@ job is the paired one:
               pin CPU / this CPU, and fails below PIN_FLOOR. Both must do the same work
               (equal robot-steps); if the physics changes, PIN_REV moves to a commit with it.
 
-Both commands suffer the machine's state alike: 10 pairs of identical code read 0.92-1.06
-(median 1.00) on 2026-12-15, and 7 in a busier hour 0.89-1.09 (median 1.01), when the
-reference kernel ran anywhere from 41 to 68 M iterations per CPU s. The median of 9 pairs
-lies within a few per cent of 1; PIN_FLOOR (0.88) is well below that and above a 20 %
-slower job (0.80). The reference-kernel figures stay, with looser floors, as the check
-that does not move with the pin (TOLERANCE, MICRO_TOLERANCE; see their comments).
+Both commands suffer the machine's state alike: pairs of identical code read 0.92-1.06
+(10 pairs, median 1.00), 0.89-1.09 (7, median 1.01) and, in a fresh clone after its tests,
+0.86-1.17 (9, median 0.99) on 2026-12-15, while the reference kernel ran anywhere from 41 to
+68 M iterations per CPU s. A pair varies by up to 15 %, the median of 9 by a few per cent;
+PIN_FLOOR (0.88) is well below 1 and above a 20 % slower job (0.80). The reference-kernel
+figures stay, with looser floors, as the check that does not move with the pin
+(TOLERANCE, MICRO_TOLERANCE; see their comments).
 """
 
 from __future__ import annotations

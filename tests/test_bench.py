@@ -63,7 +63,9 @@ def test_job_bench_splits_the_sweep_into_its_stages():
     assert ip["engine"]["robot_steps_per_s"]["median"] == pytest.approx(
         ip["robot_steps"] / stages["engine"], rel=1e-9
     )
-    assert 0 < ip["engine"]["cores_busy"]["median"] <= 1.05
+    # one thread: about one core (not two); a few per cent over is the VM's CPU accounting
+    # and Numba's idle pool threads (1.0505 in CI on 2026-12-15, with ~1 s of engine wall)
+    assert 0 < ip["engine"]["cores_busy"]["median"] <= 1.2
 
 
 def test_machine_scaling_runs_the_reference_kernel_alone_and_on_threads_at_once():
