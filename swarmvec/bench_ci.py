@@ -250,15 +250,24 @@ def main(baseline: str, write: str | None, out: str | None) -> int:
         f"swarmvec bench --ci: the job against {PIN_REV}'s, {PAIRS} pairs; micro and job "
         f"figures against the reference kernel, {REPS} reps"
     )
-    from .revision import RevisionError
+    from .revision import RevisionError, resolve
 
+    def failed(e: Exception) -> int:  # no git checkout, an unknown pin, a sweep that failed
+        msg = str(e)
+        print(msg if msg.startswith("bench --ci") else f"bench --ci: {msg}", file=sys.stderr)
+        return 2
+
+    if not write:
+        try:
+            resolve(PIN_REV)  # before the minute of measuring
+        except RevisionError as e:
+            return failed(e)
     res = measure()
     if not write:
         try:
             res["pinned"] = paired()
         except (RevisionError, RuntimeError) as e:
-            print(str(e), file=sys.stderr)
-            return 2
+            return failed(e)
     rc = 0
     if write:
         prev = json.loads(Path(write).read_text()) if Path(write).is_file() else {}

@@ -193,3 +193,13 @@ def test_the_pins_tree_runs_as_swarmvec_and_the_job_command_counts_its_work(tmp_
     tr = pd.read_parquet(tmp_path / "job" / "trials.parquet")
     assert len(tr) == 4 * bench_ci.JOB_TRIALS and set(tr["n_robots"]) == {5}
     assert steps == int((tr["steps"] * tr["n_robots"]).sum()) and cpu > 0
+
+
+def test_ci_with_a_pin_that_is_not_a_commit_fails_at_once_in_one_line(monkeypatch, capsys):
+    from swarmvec import bench_ci
+
+    monkeypatch.setattr(bench_ci, "PIN_REV", "no-such-commit")
+    monkeypatch.setattr(bench_ci, "measure", lambda: pytest.fail("measured before checking the pin"))
+    assert bench_ci.main(str(bench.BASELINE), None, None) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("bench --ci: git rev-parse") and "no-such-commit" in err[0]
