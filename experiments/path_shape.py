@@ -27,8 +27,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
-import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -44,15 +42,12 @@ WALL_TOUCH_M = 0.01  # as columns.WALL_TOUCH_M
 
 def sweep(root: Path, out: Path, trials: int, seed: int) -> None:
     """The default sweep as a command with `root` (a checkout or a revision tree) on the path."""
-    env = dict(os.environ, PYTHONPATH=str(root))
-    args = [*GRID, f"trials={trials}", f"seed={seed}", "quiet=true", f"out={out}"]
-    p = subprocess.run(
-        [sys.executable, "-m", "swarmvec.sweep", *args], env=env, cwd=root, capture_output=True, text=True
-    )
-    if p.returncode != 0:
-        raise SystemExit(
-            f"path_shape: the sweep from {root} exited {p.returncode}: {p.stderr.strip()[-500:]}"
-        )
+    import numba
+
+    from swarmvec.bench_job import _command
+
+    args = [*GRID, f"trials={trials}", f"seed={seed}", "quiet=true"]
+    _command(args, out, numba.config.NUMBA_NUM_THREADS, root, "path_shape")
 
 
 def shape(out: Path) -> pd.DataFrame:

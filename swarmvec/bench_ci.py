@@ -48,10 +48,7 @@ figures stay, with looser floors, as the check that does not move with the pin
 from __future__ import annotations
 
 import json
-import os
-import resource
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -112,26 +109,10 @@ def _job_once() -> float:
 def _sweep(root: Path, out: Path) -> tuple[float, int]:
     """(CPU seconds, robot-steps) of the default sweep, 8 trials per point on 1 thread, run
     as a command with `root` (a checkout or a revision.tree) first on the path."""
-    from .bench_job import GRID, _robot_steps
+    from .bench_job import GRID, _command
 
-    path = [str(root)] + ([os.environ["PYTHONPATH"]] if os.environ.get("PYTHONPATH") else [])
-    env = dict(os.environ, NUMBA_NUM_THREADS="1", PYTHONPATH=os.pathsep.join(path))
-    args = [*GRID, f"trials={JOB_TRIALS}", "seed=0", "quiet=true", f"out={out}"]
-    before = resource.getrusage(resource.RUSAGE_CHILDREN)
-    proc = subprocess.run(
-        [sys.executable, "-m", "swarmvec.sweep", *args],
-        env=env,
-        cwd=root,
-        capture_output=True,
-        text=True,
-        timeout=1800,
-    )
-    after = resource.getrusage(resource.RUSAGE_CHILDREN)
-    if proc.returncode != 0:
-        tail = proc.stderr.strip().splitlines()[-1:] or ["(no output)"]
-        raise RuntimeError(f"bench --ci: the sweep from {root} exited {proc.returncode}: {tail[0]}")
-    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
-    return cpu, _robot_steps(out)
+    r = _command([*GRID, f"trials={JOB_TRIALS}", "seed=0", "quiet=true"], out, 1, root, "bench --ci")
+    return r["cpu_s"], r["robot_steps"]
 
 
 def paired(rev: str = PIN_REV, pairs: int = PAIRS, run=_sweep, verbose: bool = True) -> dict:

@@ -167,13 +167,22 @@ def _in_process(args: list[str], out: Path) -> dict:
     }
 
 
-def _command(args: list[str], out: Path, threads: int) -> dict:
+def _command(
+    args: list[str], out: Path, threads: int, root: Path | None = None, who: str = "bench job"
+) -> dict:
+    """The sweep as a new process on `threads` threads; with `root` (a checkout or a
+    revision.tree), that one's swarmvec, first on the path (bench_ci's pinned job)."""
     env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
+    if root is not None:
+        env["PYTHONPATH"] = os.pathsep.join(
+            [str(root)] + ([env["PYTHONPATH"]] if env.get("PYTHONPATH") else [])
+        )
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run(
         [sys.executable, "-m", "swarmvec.sweep", *args, f"out={out}"],
         env=env,
+        cwd=root,
         capture_output=True,
         text=True,
         timeout=3600,
@@ -181,7 +190,8 @@ def _command(args: list[str], out: Path, threads: int) -> dict:
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
-        raise RuntimeError(f"bench job: the command exited {proc.returncode}: {proc.stderr[-500:]}")
+        where = f" from {root}" if root is not None else ""
+        raise RuntimeError(f"{who}: the command{where} exited {proc.returncode}: {proc.stderr[-500:]}")
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     rs = _robot_steps(out)
     return {
