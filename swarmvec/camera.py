@@ -194,8 +194,6 @@ def look_nb(
         if abs(dx) > reach or abs(dy) > reach:
             continue
         if not peers:
-            if out[CF_LEAD_SEEN] > 0.0:
-                break
             if c == LED_WHITE or c == LED_RECRUITER or c == LED_FLAGGED:
                 d0 = np.sqrt(dx * dx + dy * dy)
                 if d0 * (1.0 + abs(d_sigma) * NOISE_MAX) > cam_range:  # the draw decides, as below
@@ -204,6 +202,7 @@ def look_nb(
                         continue
                 if not sight_blocked(w, xi, yi, x[j], y[j], d0):
                     out[CF_LEAD_SEEN] = 1.0
+                    break  # all the lean path fills
             continue
         n_d, n_b = normal_pair(key, step, STREAM_CAM, 2 + j)
         d0 = np.sqrt(dx * dx + dy * dy)

@@ -286,6 +286,58 @@ def _gather(
     return m
 
 
+@njit(cache=True, inline="always")
+def _grip_start(n_robots, vx, vy, hx, hy, grip_budget, grip, glat):
+    """Robots sliding sideways are gripped, touching or not; no grip impulse taken yet."""
+    for i in range(n_robots):
+        grip[i] = grip_budget > 0.0 and -vx[i] * hy[i] + vy[i] * hx[i] != 0.0
+        glat[i] = 0.0
+
+
+@njit(cache=True, inline="always")
+def _grip_pass(n_robots, vx, vy, hx, hy, inv_m, grip_budget, grip, glat):
+    """One pass of the wheels' sideways grip: a capped impulse across each gripped robot's
+    heading (glat: taken so far this step). Returns whether a velocity changed by more
+    than SETTLED."""
+    changed = False
+    for i in range(n_robots):
+        if grip[i]:
+            lat = -vx[i] * hy[i] + vy[i] * hx[i]
+            g = glat[i] - lat / inv_m[i]
+            g = min(max(g, -grip_budget), grip_budget)
+            j = g - glat[i]
+            if j != 0.0:
+                glat[i] = g
+                vx[i] -= j * hy[i] * inv_m[i]
+                vy[i] += j * hx[i] * inv_m[i]
+                changed |= abs(j) * inv_m[i] > SETTLED
+    return changed
+
+
+@njit(cache=True, inline="always")
+def _floor_pass(vx, vy, prey, m_prey, inv_m_prey, budget, fx, fy):
+    """One pass of the floor's friction on the prey (eq. 2.7 as a capped impulse): (fx, fy)
+    taken so far this step; stop the prey if the budget left allows it (held: stopped
+    exactly, eq. 2.7's max(., 0)), else take the whole budget against the motion (and a NaN
+    velocity stays NaN, to be caught). Returns the impulse taken and whether the prey's
+    velocity changed by more than SETTLED."""
+    gx = fx - m_prey * vx[prey]
+    gy = fy - m_prey * vy[prey]
+    g = np.sqrt(gx * gx + gy * gy)
+    if g <= budget:
+        nvx = 0.0
+        nvy = 0.0
+    else:
+        gx *= budget / g
+        gy *= budget / g
+        nvx = vx[prey] + (gx - fx) * inv_m_prey
+        nvy = vy[prey] + (gy - fy) * inv_m_prey
+    moved = max(abs(nvx - vx[prey]), abs(nvy - vy[prey])) > SETTLED
+    vx[prey] = nvx
+    vy[prey] = nvy
+    return gx, gy, moved
+
+
 @njit(cache=True)
 def solve(
     px,
@@ -326,9 +378,7 @@ def solve(
     obstacles, an obstacles.DTYPE record (one pointer to pass, however many there are).
     Returns the number of contact passes made."""
     ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs[:12]
-    for i in range(n_robots):  # robots sliding sideways are gripped, touching or not
-        grip[i] = grip_budget > 0.0 and -vx[i] * hy[i] + vy[i] * hx[i] != 0.0
-        glat[i] = 0.0
+    _grip_start(n_robots, vx, vy, hx, hy, grip_budget, grip, glat)
     m = _gather(
         px,
         py,
@@ -396,36 +446,11 @@ def solve(
                     dv += abs(j) * inv_m[b]
                 changed |= dv > SETTLED
         if grip_budget > 0.0:
-            # the wheels' sideways grip: a capped impulse across each robot's heading
-            for i in range(n_robots):
-                if grip[i]:
-                    lat = -vx[i] * hy[i] + vy[i] * hx[i]
-                    g = glat[i] - lat / inv_m[i]
-                    g = min(max(g, -grip_budget), grip_budget)
-                    j = g - glat[i]
-                    if j != 0.0:
-                        glat[i] = g
-                        vx[i] -= j * hy[i] * inv_m[i]
-                        vy[i] += j * hx[i] * inv_m[i]
-                        changed |= abs(j) * inv_m[i] > SETTLED
+            changed |= _grip_pass(n_robots, vx, vy, hx, hy, inv_m, grip_budget, grip, glat)
         if friction_budget > 0.0 and m_prey > 0.0:
             # eq. 2.7 as a capped impulse: stop the prey if the budget left allows it
-            gx = fx - m_prey * vx[prey]
-            gy = fy - m_prey * vy[prey]
-            g = np.sqrt(gx * gx + gy * gy)
-            if g <= friction_budget:  # held: stopped exactly (eq. 2.7's max(., 0))
-                nvx = 0.0
-                nvy = 0.0
-            else:  # sliding: the whole budget, against the motion
-                gx *= friction_budget / g  # (and a NaN velocity stays NaN, to be caught)
-                gy *= friction_budget / g
-                nvx = vx[prey] + (gx - fx) * inv_m[prey]
-                nvy = vy[prey] + (gy - fy) * inv_m[prey]
-            changed |= max(abs(nvx - vx[prey]), abs(nvy - vy[prey])) > SETTLED
-            vx[prey] = nvx
-            vy[prey] = nvy
-            fx = gx
-            fy = gy
+            fx, fy, moved = _floor_pass(vx, vy, prey, m_prey, inv_m[prey], friction_budget, fx, fy)
+            changed |= moved
         if not changed:  # settled: the remaining passes would change nothing that matters
             break
     return passes
@@ -749,9 +774,7 @@ def solve_polygon(
     about the centroid, shared across the passes likewise (in Chipmunk: a pivot joint with
     max force mu m g and a gear joint with max torque mu m g r_eff)."""
     ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat, cw, cwi, cki, polys = cs
-    for i in range(n_robots):
-        grip[i] = grip_budget > 0.0 and -vx[i] * hy[i] + vy[i] * hx[i] != 0.0
-        glat[i] = 0.0
+    _grip_start(n_robots, vx, vy, hx, hy, grip_budget, grip, glat)
     m = _gather(
         px,
         py,
@@ -804,6 +827,9 @@ def solve_polygon(
         cs,
         obst,
     )
+    # impacts and passes as in `solve`, with the prey's angular terms (cw, cwi, om): kept
+    # apart from `solve`'s loops, which would otherwise carry them for every disc prey;
+    # the grip and the floor's friction are the same helpers
     # impacts: eq. 2.8 with the angular term, once per impacting pair, in order
     for c in range(m):
         if ce[c] > 0.0:
@@ -856,35 +882,11 @@ def solve_polygon(
                 om += dw
                 changed |= dv + abs(dw) * body.bound_m > SETTLED  # (the rim's change)
         if grip_budget > 0.0:
-            for i in range(n_robots):
-                if grip[i]:
-                    lat = -vx[i] * hy[i] + vy[i] * hx[i]
-                    g = glat[i] - lat / inv_m[i]
-                    g = min(max(g, -grip_budget), grip_budget)
-                    j = g - glat[i]
-                    if j != 0.0:
-                        glat[i] = g
-                        vx[i] -= j * hy[i] * inv_m[i]
-                        vy[i] += j * hx[i] * inv_m[i]
-                        changed |= abs(j) * inv_m[i] > SETTLED
+            changed |= _grip_pass(n_robots, vx, vy, hx, hy, inv_m, grip_budget, grip, glat)
         if friction_budget > 0.0:
             # eq. 2.7 as a capped impulse (as in `solve`)
-            gx = fx - m_prey * vx[prey]
-            gy = fy - m_prey * vy[prey]
-            g = np.sqrt(gx * gx + gy * gy)
-            if g <= friction_budget:
-                nvx = 0.0
-                nvy = 0.0
-            else:
-                gx *= friction_budget / g
-                gy *= friction_budget / g
-                nvx = vx[prey] + (gx - fx) * inv_m[prey]
-                nvy = vy[prey] + (gy - fy) * inv_m[prey]
-            changed |= max(abs(nvx - vx[prey]), abs(nvy - vy[prey])) > SETTLED
-            vx[prey] = nvx
-            vy[prey] = nvy
-            fx = gx
-            fy = gy
+            fx, fy, moved = _floor_pass(vx, vy, prey, m_prey, inv_m[prey], friction_budget, fx, fy)
+            changed |= moved
         if spin_budget > 0.0:
             # the floor's torque, capped likewise: stop the spin if the budget left allows
             g = fr - i_prey * om

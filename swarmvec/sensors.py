@@ -189,12 +189,10 @@ def ir_distance_nb(i, sensor_angle, n_rays, opening, x, y, phi, nb, n_nb, robot_
     # there the arrays' reference counts were no longer pruned (see geometry.py)
     if obst:
         for k in range(n_rays):
-            a = a0 + opening * (k / (n_rays - 1) - 0.5) if n_rays > 1 else a0
-            dx, dy = _direction(a, a0, c0, s0)
+            dx, dy = _ray(k, n_rays, opening, a0, c0, s0)
             best = min(best, W.ray_among(w, False, False, True, sx, sy, dx, dy))
     for k in range(n_rays):
-        a = a0 + opening * (k / (n_rays - 1) - 0.5) if n_rays > 1 else a0
-        dx, dy = _direction(a, a0, c0, s0)
+        dx, dy = _ray(k, n_rays, opening, a0, c0, s0)
         d = W.ray_among(w, walls, prey, False, sx, sy, dx, dy)
         if robots:
             for jj in range(n_nb):
@@ -205,6 +203,14 @@ def ir_distance_nb(i, sensor_angle, n_rays, opening, x, y, phi, nb, n_nb, robot_
                     d = min(d, W.ray_circle(sx, sy, dx, dy, x[j], y[j], robot_r))
         best = min(best, d)
     return best
+
+
+@njit(cache=True)
+def _ray(k, n_rays, opening, a0, c0, s0):
+    """Direction (unit vector) of ray k of n_rays spread over `opening` about the mount's
+    direction a0 (cos c0, sin s0)."""
+    a = a0 + opening * (k / (n_rays - 1) - 0.5) if n_rays > 1 else a0
+    return _direction(a, a0, c0, s0)
 
 
 @njit(cache=True)
@@ -245,19 +251,11 @@ def bumpers_nb(i, n_bump, span, size, x, y, phi, nb, n_nb, robot_r, w):
     # the obstacles in a pass of their own, for the reason ir_distance_nb gives
     if obst:
         for k in range(n_bump):
-            a = phi[i] + span * (2.0 * k / (n_bump - 1) - 1.0) if n_bump > 1 else phi[i]
-            ux = np.cos(a)
-            uy = np.sin(a)
-            sx = x[i] + (robot_r + half) * ux
-            sy = y[i] + (robot_r + half) * uy
+            sx, sy, ux, uy = _bumper(k, n_bump, span, x[i], y[i], phi[i], robot_r + half)
             if W.square_hits_among(w, False, False, True, sx, sy, ux, uy, half):
                 mask |= 1 << k
     for k in range(n_bump):
-        a = phi[i] + span * (2.0 * k / (n_bump - 1) - 1.0) if n_bump > 1 else phi[i]
-        ux = np.cos(a)
-        uy = np.sin(a)
-        sx = x[i] + (robot_r + half) * ux
-        sy = y[i] + (robot_r + half) * uy
+        sx, sy, ux, uy = _bumper(k, n_bump, span, x[i], y[i], phi[i], robot_r + half)
         hit = W.square_hits_among(w, walls, prey, False, sx, sy, ux, uy, half)
         jj = 0
         while robots and not hit and jj < n_nb:
@@ -268,6 +266,16 @@ def bumpers_nb(i, n_bump, span, size, x, y, phi, nb, n_nb, robot_r, w):
         if hit:
             mask |= 1 << k
     return mask
+
+
+@njit(cache=True)
+def _bumper(k, n_bump, span, xi, yi, phi_i, r):
+    """Bumper k of n_bump spread over -span..span about the heading phi_i: its square's
+    centre, r from the robot's (xi, yi), and its outward direction (ux, uy)."""
+    a = phi_i + span * (2.0 * k / (n_bump - 1) - 1.0) if n_bump > 1 else phi_i
+    ux = np.cos(a)
+    uy = np.sin(a)
+    return xi + r * ux, yi + r * uy, ux, uy
 
 
 # inline: with the obstacles' gap in it, LLVM no longer inlines it by itself, and the call
