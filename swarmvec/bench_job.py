@@ -26,9 +26,13 @@ figures are of a warm cache. Definitions:
 Medians over repetitions, min and max beside them. With threads=1,2 both counts are run
 and `scaling` = engine wall on 1 thread / on 2, beside `machine_scaling`: what this
 machine allows, measured in the same run (before and after the job's runs) as k x a serial
-reference kernel's time alone / the time of k copies of it on k threads at once. Two
-virtual cores that share one physical core, or a neighbour on the host, show there as less
-than k: the engine cannot scale better than that. The last line printed is one JSON object.
+reference kernel's time alone / the time of k copies of it on k threads at once. A
+neighbour on the host shows there as less than k. Two virtual CPUs that are hyperthreads of
+one physical core may not: the reference kernel needs little of a core, and two copies of
+it run side by side at nearly full speed. `beside_load` shows that case: the engine on one
+thread alone and beside the reference kernel on another; slower beside it, the cores share
+hardware, and 2 / slowdown bounds the engine's scaling (on this machine, 2026-12-15: 1.3-1.45x
+slower, although lscpu reports one thread per core). The last line printed is one JSON object.
 """
 
 from __future__ import annotations
@@ -253,6 +257,75 @@ def machine_scaling(k: int, reps: int = 5, iters: int = MACHINE_ITERS) -> float:
     return statistics.median(out)
 
 
+# the engine's share of beside_load: ~1.5 s on one thread (runs of 0.3 s read about 1.0x
+# where runs of 1.5-4 s read 1.2-1.3x: the slowdown shows only once the load has run a while)
+BESIDE_TRIALS, BESIDE_STEPS = 128, 4000
+
+
+def beside_load(reps: int = 3, trials: int = BESIDE_TRIALS, steps: int = BESIDE_STEPS) -> dict:
+    """The engine on one thread alone, and again while another thread runs the reference
+    kernel (one dependent chain of arithmetic: it touches no memory and leaves most of a
+    core idle), alternately, `reps` times each on a fresh batch of `trials` trials x `steps`
+    steps of the bench's scenario. Returns the median wall times and `slowdown`, the median
+    of (beside / alone).
+
+    Two cores of their own run the engine as fast beside such a load as alone (1.0x). Two
+    virtual CPUs that are hyperthreads of one physical core share its execution resources,
+    and the engine slows beside anything the other one runs, while the reference kernel,
+    which needs little of a core, still reads about k x in machine_scaling: so
+    2 / slowdown bounds what the engine can gain from a second thread."""
+    from . import batch, engine
+    from .bench import _reference_kernel, scenario_configs
+
+    cfgs = scenario_configs(steps)
+    _reference_kernel(10)
+    prev = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+
+        def run() -> float:
+            b = batch.make_batch(cfgs, trials, 0)
+            t0 = time.perf_counter()
+            engine.advance(b.params, b.state, b.rec, b.point, b.seeds, steps)
+            return time.perf_counter() - t0
+
+        calls = [0]
+
+        def loaded() -> float:
+            stop, started = threading.Event(), threading.Event()
+
+            def load():
+                started.set()
+                while not stop.is_set():
+                    _reference_kernel(300_000)  # ~10 ms: stops soon after the engine
+                    calls[0] += 1
+
+            th = threading.Thread(target=load, daemon=True)
+            th.start()
+            started.wait()
+            try:
+                return run()
+            finally:
+                stop.set()
+                th.join()
+
+        run()  # the engine compiled or loaded before timing
+        alone, beside = [], []
+        for r in range(reps):
+            pair = (run, loaded) if r % 2 == 0 else (loaded, run)
+            t = {f: f() for f in pair}
+            alone.append(t[run])
+            beside.append(t[loaded])
+    finally:
+        numba.set_num_threads(prev)
+    return {
+        "alone_s": statistics.median(alone),
+        "beside_s": statistics.median(beside),
+        "slowdown": statistics.median(b / a for a, b in zip(alone, beside)),
+        "load_calls": calls[0],  # the load's kernel calls (~10 ms each) while the engine ran
+    }
+
+
 def job(
     trials: int = 50,
     threads=(None,),
@@ -260,8 +333,10 @@ def job(
     seed: int = 0,
     command: bool = True,
     verbose: bool = True,
+    beside: tuple[int, int] = (BESIDE_TRIALS, BESIDE_STEPS),
 ) -> dict:
-    """Run the benchmark (see the module docstring); returns the result dict."""
+    """Run the benchmark (see the module docstring); returns the result dict. `beside`:
+    trials and steps of beside_load's engine runs."""
     n_cores = numba.config.NUMBA_NUM_THREADS
     counts = [n_cores if t is None else int(t) for t in threads]
     for t in counts:
@@ -294,6 +369,7 @@ def job(
     if machine:
         machine.append(machine_scaling(top))
         res["machine_scaling"] = {"threads": top, "before": machine[0], "after": machine[1]}
+        res["beside_load"] = beside_load(trials=beside[0], steps=beside[1])
     if len(counts) > 1 and "1" in res["by_threads"]:
         one = res["by_threads"]["1"]["in_process"]
         best = res["by_threads"][str(top)]["in_process"]
@@ -310,6 +386,12 @@ def job(
         print(
             f"  the machine, 1 -> {top} threads (a serial reference kernel alone and {top} copies "
             f"at once): {machine[0]:.2f}x before the runs, {machine[1]:.2f}x after"
+        )
+        bl = res["beside_load"]
+        print(
+            f"  the engine on one thread beside the reference kernel on another: "
+            f"{bl['slowdown']:.2f}x slower ({bl['alone_s']:.2f} s alone, {bl['beside_s']:.2f} s beside); "
+            f"2 threads can gain at most {2 / bl['slowdown']:.2f}x"
         )
     return res
 

@@ -82,10 +82,26 @@ def test_machine_scaling_runs_the_reference_kernel_alone_and_on_threads_at_once(
 def test_job_bench_reports_the_machine_beside_its_scaling():
     from swarmvec import bench_job
 
-    res = bench_job.job(trials=1, threads=(1, 2), reps=1, command=False, verbose=False)
+    res = bench_job.job(trials=1, threads=(1, 2), reps=1, command=False, verbose=False, beside=(4, 300))
     assert set(res["scaling"]) == {"engine", "end_to_end"}
     m = res["machine_scaling"]
     assert m["threads"] == 2 and 0.3 < m["before"] < 2.2 and 0.3 < m["after"] < 2.2
+    assert set(res["beside_load"]) == {"alone_s", "beside_s", "slowdown", "load_calls"}
+
+
+def test_beside_load_runs_the_engine_alone_and_beside_a_load_that_runs_meanwhile():
+    import threading
+
+    from swarmvec import bench_job
+
+    before = threading.active_count()
+    res = bench_job.beside_load(reps=2, trials=8, steps=600)
+    assert threading.active_count() == before  # the load's thread is stopped and joined
+    assert res["alone_s"] > 0 and res["beside_s"] > 0
+    # the load ran while the engine did (without the GIL: it is not queued behind it), at
+    # least once per loaded run
+    assert res["load_calls"] >= 2
+    assert 0.3 < res["slowdown"] < 5.0
 
 
 @pytest.mark.slow
