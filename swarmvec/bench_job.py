@@ -262,6 +262,30 @@ def machine_scaling(k: int, reps: int = 5, iters: int = MACHINE_ITERS) -> float:
 BESIDE_TRIALS, BESIDE_STEPS = 128, 4000
 
 
+def run_beside(run, load, args: tuple, calls: list | None = None):
+    """run()'s result, with load(*args) called again and again on another thread meanwhile
+    (from before run() starts until it returns; `load` should release the GIL and take
+    milliseconds, so that the thread stops soon after). calls[0], if given, gains the
+    number of load calls made."""
+    stop, started = threading.Event(), threading.Event()
+
+    def loop():
+        started.set()
+        while not stop.is_set():
+            load(*args)
+            if calls is not None:
+                calls[0] += 1
+
+    th = threading.Thread(target=loop, daemon=True)
+    th.start()
+    started.wait()
+    try:
+        return run()
+    finally:
+        stop.set()
+        th.join()
+
+
 def beside_load(reps: int = 3, trials: int = BESIDE_TRIALS, steps: int = BESIDE_STEPS) -> dict:
     """The engine on one thread alone, and again while another thread runs the reference
     kernel (one dependent chain of arithmetic: it touches no memory and leaves most of a
@@ -291,23 +315,8 @@ def beside_load(reps: int = 3, trials: int = BESIDE_TRIALS, steps: int = BESIDE_
 
         calls = [0]
 
-        def loaded() -> float:
-            stop, started = threading.Event(), threading.Event()
-
-            def load():
-                started.set()
-                while not stop.is_set():
-                    _reference_kernel(300_000)  # ~10 ms: stops soon after the engine
-                    calls[0] += 1
-
-            th = threading.Thread(target=load, daemon=True)
-            th.start()
-            started.wait()
-            try:
-                return run()
-            finally:
-                stop.set()
-                th.join()
+        def loaded() -> float:  # ~10 ms a call: it stops soon after the engine
+            return run_beside(run, _reference_kernel, (300_000,), calls)
 
         run()  # the engine compiled or loaded before timing
         alone, beside = [], []

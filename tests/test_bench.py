@@ -219,3 +219,22 @@ def test_ci_with_a_pin_that_is_not_a_commit_fails_at_once_in_one_line(monkeypatc
     assert bench_ci.main(str(bench.BASELINE), None, None) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith("bench --ci: git rev-parse") and "no-such-commit" in err[0]
+
+
+def test_vcpu_probe_times_the_kernels_and_the_engine_in_every_case(capsys):
+    import importlib.util
+
+    from swarmvec import bench
+
+    path = bench.BASELINE.parent / "vcpu_probe.py"  # experiments/
+    spec = importlib.util.spec_from_file_location("vcpu_probe", path)
+    probe = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(probe)
+    assert probe.main(["--trials", "1", "--reps", "1"]) == 0
+    out = capsys.readouterr().out
+    for name in probe.KERNELS:
+        assert f"  {name} " in out
+        assert f"beside {name} " in out
+    # the second process's run is read from its output: a child that printed nothing fails
+    assert "two processes" in out and "two threads, 2x work" in out
+    assert out.count("x slower") == len(probe.KERNELS) + 2
