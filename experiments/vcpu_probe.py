@@ -40,7 +40,9 @@ GRID = [(m, r) for m in (3, 4.5) for r in ("on", "off")]
 CHASE_N = 1 << 21  # 16 MiB of int64
 
 
-@njit(nogil=True, cache=True)
+# not cached: a script loaded by path (the test's importlib) gets cache entries whose
+# environment names a module '<dynamic>', which the next load cannot import
+@njit(nogil=True)
 def _integer(n):
     s = 0
     for i in range(n):
@@ -48,7 +50,7 @@ def _integer(n):
     return s
 
 
-@njit(nogil=True, cache=True)
+@njit(nogil=True)
 def _chase(n, a):
     m = a.shape[0] - 1
     j = 0

@@ -181,6 +181,8 @@ def test_cluster_slurm_runs_its_shards_in_batch_jobs(tmp_path, walk_ref):
         DASK_JOBQUEUE__SLURM__INTERFACE="lo",
         TMPDIR=str(tmp_path),
     )
+    # the job script keeps a NUMBA_CACHE_DIR it is given (a developer's): test its default
+    env.pop("NUMBA_CACHE_DIR", None)
     import subprocess
     import sys
 
