@@ -394,6 +394,7 @@ def execute(
         with Progress(n_total, b.params.point, settings["quiet"], already=len(done_before)) as progress:
             writer.progress = progress
             B.run(b, chunk_steps=chunk_steps, progress=writer)
+        writer.close()  # the last chunk's part is written
         b = None  # everything is in the parts now: free the batch before merging
         merged = {t: io.merge_sorted(out, t, ["point", "trial"], run_tag, writer.kept[t]) for t in names}
         writer.kept = None  # the merged tables hold the data now
@@ -410,6 +411,11 @@ def execute(
         # the manifest on disk marks a finished run, whatever was cut short after it; its
         # leftover parts are tidied by the next run that claims this out
         complete = complete or outdir.exists(out / io.MANIFEST)
+        if writer is not None:
+            try:  # the part in flight is saved before the count; its own error is not e
+                writer.close()
+            except BaseException:
+                pass
         try:
             if not complete:
                 raise _failure(e, target, shown, writer, len(done_before), n_total) from None

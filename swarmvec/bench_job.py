@@ -10,7 +10,9 @@ points x `trials` trials, quiet, into a temporary out directory) twice:
     taken where it happens: compose (config.expand), setup (batch.make_batch: parameters,
     seeds, start poses), engine (engine.advance, wall and CPU), tables (tables.frames),
     write (the io functions that write and merge Parquet and JSON), summary (the printed
-    tables) and other (the rest: checks, manifest, progress);
+    tables) and other (the rest: checks, manifest, progress), all on the main thread (they
+    add up to the wall time); beside them, the tables and write time of the part writer's
+    thread, which runs while the engine computes the next chunk (checkpoint.ChunkWriter);
   * as the command itself, in a new process (`--no-command` skips it): the wall time a
     user waits, interpreter start and imports included, and the CPU time it used.
 
@@ -88,25 +90,49 @@ def _hooks():
     return pairs
 
 
+PARTS_THREAD = "swarmvec-parts"  # checkpoint.ChunkWriter's writer thread (name prefix)
+
+
+def _parts_cpu() -> float:
+    """CPU seconds of the part-writer threads alive now (they run beside the engine)."""
+    total = 0.0
+    for t in threading.enumerate():
+        if t.name.startswith(PARTS_THREAD) and t.ident is not None:
+            try:
+                total += time.clock_gettime(time.pthread_getcpuclockid(t.ident))
+            except (OSError, ProcessLookupError):  # ended meanwhile
+                pass
+    return total
+
+
 class Timers:
     """Wrap each hooked function wherever a swarmvec module refers to it (so that
     `from .io import write_part` is timed too), accumulating wall (and for the engine,
-    CPU) seconds per stage; restore everything on exit."""
+    CPU) seconds per stage; restore everything on exit. Time spent on the part writer's
+    thread (tables and write, while the engine runs the next chunk) goes to `beside`, not
+    to the stages, which are the main thread's and add up to the wall time; the engine's
+    CPU is the process's during engine.advance less the writer's."""
 
     def __init__(self):
         self.wall = dict.fromkeys(STAGES, 0.0)
+        self.beside = {"tables": 0.0, "write": 0.0}
         self.engine_cpu = 0.0
         self._undo = []
 
     def _wrap(self, fn, stage):
         def timed(*a, **k):
-            t0, c0 = time.perf_counter(), _cpu()
+            main = threading.current_thread() is threading.main_thread()
+            t0, c0, p0 = time.perf_counter(), _cpu(), _parts_cpu() if stage == "engine" else 0.0
             try:
                 return fn(*a, **k)
             finally:
-                self.wall[stage] += time.perf_counter() - t0
+                dt = time.perf_counter() - t0
+                if main:
+                    self.wall[stage] += dt
+                else:
+                    self.beside[stage] = self.beside.get(stage, 0.0) + dt
                 if stage == "engine":
-                    self.engine_cpu += _cpu() - c0
+                    self.engine_cpu += (_cpu() - c0) - (_parts_cpu() - p0)
 
         return timed
 
@@ -161,6 +187,7 @@ def _in_process(args: list[str], out: Path) -> dict:
         "robot_steps": rs,
         "robot_steps_per_s": rs / wall,
         "stages_s": stages,
+        "beside_engine_s": dict(tm.beside),
         "engine": {
             "wall_s": eng,
             "cpu_s": tm.engine_cpu,
@@ -229,6 +256,8 @@ def _summary(runs: list[dict]) -> dict:
     if "engine" in runs[0]:
         out["engine"] = {k: agg("engine." + k) for k in runs[0]["engine"]}
         out["stages_s"] = {k: _median(runs, "stages_s." + k)[0] for k in STAGES}
+        beside = runs[0]["beside_engine_s"]
+        out["beside_engine_s"] = {k: _median(runs, "beside_engine_s." + k)[0] for k in beside}
     return out
 
 
@@ -429,6 +458,10 @@ def _print(t: int, e: dict) -> None:
         f"{eng['cores_busy']['median']:.2f} cores busy"
     )
     print("    stages   : " + ", ".join(f"{k} {v:.2f} s" for k, v in ip["stages_s"].items()))
+    print(
+        "    beside   : on the part writer's thread, while the engine ran: "
+        + ", ".join(f"{k} {v:.2f} s" for k, v in ip["beside_engine_s"].items())
+    )
 
 
 def main(argv: list[str]) -> int:

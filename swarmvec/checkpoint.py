@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import uuid
+from concurrent.futures import ThreadPoolExecutor
 from datetime import datetime
 from pathlib import Path
 
@@ -160,7 +161,16 @@ class ChunkWriter:
     """batch.run's progress callback with an out: after each chunk, the trials finished in
     it as part k of every table (trials last: a trial is saved once its trials part is).
     It keeps the parts it wrote in memory (`kept`, up to KEEP_MAX_BYTES in all), so that
-    the merge does not read them back."""
+    the merge does not read them back.
+
+    The parts are written on a thread of their own while the engine runs the next chunk:
+    written between chunks they held the engine up for about a sixth of the default sweep's
+    wall time on two threads. The chunk's trials are copied out first (`subset`), so the
+    thread never reads the batch the engine writes. One write is in flight at most: the
+    next chunk's call waits for the last one and raises its error, if any, in the calling
+    thread. `close()` waits for it (batch.run's caller calls it before the merge and on any
+    exception, so an interrupted run still saves every chunk it finished). With `on_chunk`
+    (tests, the API) each chunk's part is written before `on_chunk` sees it."""
 
     def __init__(
         self,
@@ -182,6 +192,8 @@ class ChunkWriter:
         self.progress = None
         self.kept = {name: {} for name in self.order}
         self.kept_bytes = 0
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="swarmvec-parts")
+        self._pending = None
 
     def _dir(self, table: str) -> None:
         d = io.parts_dir(self.out, table)
@@ -189,26 +201,44 @@ class ChunkWriter:
             self.target.wrote(d)
             io.mkdir(d)
 
+    def _write(self, sub: B.Batch, k: int) -> None:
+        frames = tables.frames(sub, self.grids)
+        for name in self.order:
+            self._dir(name)
+            self.target.wrote(io.parts_dir(self.out, name) / f"part-{k:06d}.parquet")
+            io.write_part(self.out, name, k, frames[name], self.run, self.kept[name])
+            # counted as Arrow holds it; beyond the cap the merge reads the part back
+            size = self.kept[name][k].nbytes
+            if self.kept_bytes + size <= KEEP_MAX_BYTES:
+                self.kept_bytes += size
+            else:
+                del self.kept[name][k]
+        self.written += len(sub.point)
+
+    def wait(self) -> None:
+        """Wait for the part in flight; raise its error here."""
+        pending, self._pending = self._pending, None
+        if pending is not None:
+            pending.result()
+
+    def close(self) -> None:
+        """Wait for the part in flight (its error, if any, raised here) and stop the thread."""
+        try:
+            self.wait()
+        finally:
+            self._pool.shutdown(wait=True)
+
     def __call__(self, b: B.Batch, limit: int) -> None:
+        self.wait()
         new = np.flatnonzero(b.state.done & ~self.saved)
         if len(new):
-            frames = tables.frames(subset(b, new), self.grids)
-            for name in self.order:
-                self._dir(name)
-                self.target.wrote(io.parts_dir(self.out, name) / f"part-{self.k:06d}.parquet")
-                io.write_part(self.out, name, self.k, frames[name], self.run, self.kept[name])
-                # counted as Arrow holds it; beyond the cap the merge reads the part back
-                size = self.kept[name][self.k].nbytes
-                if self.kept_bytes + size <= KEEP_MAX_BYTES:
-                    self.kept_bytes += size
-                else:
-                    del self.kept[name][self.k]
+            self._pending = self._pool.submit(self._write, subset(b, new), self.k)
             self.saved[new] = True
-            self.written += len(new)
             self.k += 1
         if self.progress is not None:
             self.progress(b, limit)
         if self.on_chunk is not None:
+            self.wait()
             self.on_chunk(
                 {
                     "step_limit": limit,

@@ -57,7 +57,10 @@ def test_job_bench_splits_the_sweep_into_its_stages():
     stages = ip["stages_s"]
     assert set(stages) == set(bench_job.STAGES)
     assert sum(stages.values()) == pytest.approx(ip["wall_s"]["median"], rel=1e-6)
-    assert stages["engine"] > 0 and stages["tables"] > 0 and stages["write"] > 0 and stages["compose"] > 0
+    assert stages["engine"] > 0 and stages["write"] > 0 and stages["compose"] > 0
+    # the parts (their tables and files) are made on the writer's thread, beside the engine
+    beside = ip["beside_engine_s"]
+    assert set(beside) == {"tables", "write"} and beside["tables"] > 0 and beside["write"] > 0
     # 4 grid points x 1 trial of the default sweep: real trials, tens of thousands of steps
     assert ip["robot_steps"] > 4 * 5 * 10_000
     assert ip["engine"]["robot_steps_per_s"]["median"] == pytest.approx(

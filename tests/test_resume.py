@@ -4,11 +4,14 @@ out gives the tables of an uninterrupted run, bit for bit, no row missing or twi
 
 from __future__ import annotations
 
+import _thread
+import errno
 import json
 import os
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -20,6 +23,7 @@ import swarmvec
 from swarmvec import api, io
 from swarmvec import sweep as sweep_cli
 from swarmvec.config import ConfigError, expand
+from swarmvec.errors import OutputError
 
 ROOT = Path(__file__).resolve().parent.parent
 # point 0 stops at 20 s, point 1 runs the thesis controller (transports end between ~150
@@ -119,6 +123,64 @@ def test_interruption_before_any_trial_finished_leaves_nothing(tmp_path):
         execute(out, on_chunk=hook)
     assert e.value.out is None and e.value.done == 0
     assert not out.exists()
+
+
+def _slow_parts(monkeypatch, then):
+    """io.write_part on the writer thread, slowed so that the engine's next chunk runs
+    meanwhile; `then(k)` is called on that thread before part k's trials are written."""
+    real = io.write_part
+    threads = set()
+
+    def write_part(out, table, k, *a, **kw):
+        threads.add(threading.current_thread().name)
+        if table == "trials":
+            then(k)
+            time.sleep(0.3)
+        return real(out, table, k, *a, **kw)
+
+    monkeypatch.setattr(io, "write_part", write_part)
+    return threads
+
+
+def test_ctrl_c_while_a_part_is_written_saves_that_part(reference, tmp_path, monkeypatch):
+    """The parts are written on a thread of their own while the next chunk runs: a Ctrl-C
+    that reaches the main thread meanwhile still saves the part in flight, the count is
+    what is on disk, and the same command finishes the run bit for bit."""
+    out = tmp_path / "run"
+    asked = []
+
+    def then(k):
+        if k == 1:  # Ctrl-C in the main thread, while this part is being written
+            asked.append(k)
+            _thread.interrupt_main()
+
+    threads = _slow_parts(monkeypatch, then)
+    with pytest.raises(api.Interrupted) as e:
+        execute(out)
+    monkeypatch.undo()
+    assert asked == [1] and threads == {"swarmvec-parts_0"}
+    assert sorted(io.part_files(out, "trials")) == [0, 1]  # part 1 was in flight
+    assert e.value.done == io.count_saved(out) > 0
+    execute(out)
+    assert_same_tables(out, reference[0])
+
+
+def test_an_error_of_the_part_writer_is_the_runs_one_line_error(tmp_path, monkeypatch):
+    """A full disk met by the writer thread stops the run at the next chunk with the
+    one-line account of what is saved, as it did when parts were written in between."""
+    out = tmp_path / "run"
+
+    def then(k):
+        if k == 1:
+            raise OSError(errno.ENOSPC, "No space left on device")
+
+    _slow_parts(monkeypatch, then)
+    with pytest.raises(OutputError) as e:
+        execute(out)
+    msg = str(e.value)
+    assert "\n" not in msg and msg.startswith(f"out={out}: no space left on device")
+    assert e.value.saved == io.count_saved(out) > 0
+    assert f"{e.value.saved} of {2 * TRIALS} trials are saved" in msg
 
 
 def test_a_kill_between_the_part_writes_of_a_chunk_is_repaired(reference, tmp_path):
