@@ -24,7 +24,6 @@ import argparse
 import statistics
 import subprocess
 import sys
-import threading
 import time
 from datetime import datetime
 
@@ -34,7 +33,7 @@ from numba import njit
 
 from swarmvec import batch, config
 from swarmvec.bench import _reference_kernel
-from swarmvec.bench_job import run_beside
+from swarmvec.bench_job import alternate, at_once, run_beside
 
 GRID = [(m, r) for m in (3, 4.5) for r in ("on", "off")]
 CHASE_N = 1 << 21  # 16 MiB of int64
@@ -70,16 +69,6 @@ KERNELS = {
 }
 
 
-def _threads(f, args, k: int) -> float:
-    ts = [threading.Thread(target=f, args=args) for _ in range(k)]
-    t0 = time.perf_counter()
-    for t in ts:
-        t.start()
-    for t in ts:
-        t.join()
-    return time.perf_counter() - t0
-
-
 def _configs():
     return [config.compose_one([f"prey_mass={m}", f"recruit={r}"]) for m, r in GRID]
 
@@ -111,7 +100,7 @@ def main(argv=None) -> int:
     print(f"# {datetime.now().isoformat(timespec='minutes')}; medians of {a.reps}; 2.0x = no interference")
     print("kernels, two copies at once / one:")
     for name, (f, args, _) in KERNELS.items():
-        r = [2 * _threads(f, args, 1) / _threads(f, args, 2) for _ in range(a.reps)]
+        r = [2 * at_once(f, args, 1) / at_once(f, args, 2) for _ in range(a.reps)]
         print(f"  {name:8s} {statistics.median(r):.2f}x  ({', '.join(f'{x:.2f}' for x in r)})")
     print(f"the engine, 1 thread, default grid x {a.trials} trials (against 'alone' runs beside):")
     run = lambda: _engine(cfgs, a.trials)  # noqa: E731
@@ -126,14 +115,7 @@ def main(argv=None) -> int:
     cases["two threads, 2x work"] = lambda: _two_threads(cfgs, a.trials)
     alone_all = []
     for label, case in cases.items():
-        alone, other = [], []
-        for r in range(a.reps):
-            if r % 2 == 0:
-                alone.append(run())
-                other.append(case())
-            else:
-                other.append(case())
-                alone.append(run())
+        alone, other = alternate(run, case, a.reps)
         alone_all += alone
         slow = [o / al for o, al in zip(other, alone)]
         print(

@@ -276,14 +276,34 @@ def machine_scaling(k: int, reps: int = 5, iters: int = MACHINE_ITERS) -> float:
         t0 = time.perf_counter()
         _reference_kernel(iters)
         alone = time.perf_counter() - t0
-        workers = [threading.Thread(target=_reference_kernel, args=(iters,)) for _ in range(k)]
-        t0 = time.perf_counter()
-        for w in workers:
-            w.start()
-        for w in workers:
-            w.join()
-        out.append(k * alone / (time.perf_counter() - t0))
+        out.append(k * alone / at_once(_reference_kernel, (iters,), k))
     return statistics.median(out)
+
+
+def alternate(a, b, reps: int) -> tuple[list, list]:
+    """a() and b() `reps` times each, in alternating order (a first on even repetitions), so
+    that a drift of the machine falls on both alike: ([a's results], [b's results])."""
+    ra, rb = [], []
+    for r in range(reps):
+        if r % 2 == 0:
+            ra.append(a())
+            rb.append(b())
+        else:
+            rb.append(b())
+            ra.append(a())
+    return ra, rb
+
+
+def at_once(f, args: tuple, k: int) -> float:
+    """Wall seconds of k threads each calling f(*args), started together (f should release
+    the GIL, or the threads take turns)."""
+    workers = [threading.Thread(target=f, args=args) for _ in range(k)]
+    t0 = time.perf_counter()
+    for w in workers:
+        w.start()
+    for w in workers:
+        w.join()
+    return time.perf_counter() - t0
 
 
 # the engine's share of beside_load: ~1.5 s on one thread (runs of 0.3 s read about 1.0x
@@ -348,12 +368,7 @@ def beside_load(reps: int = 3, trials: int = BESIDE_TRIALS, steps: int = BESIDE_
             return run_beside(run, _reference_kernel, (300_000,), calls)
 
         run()  # the engine compiled or loaded before timing
-        alone, beside = [], []
-        for r in range(reps):
-            pair = (run, loaded) if r % 2 == 0 else (loaded, run)
-            t = {f: f() for f in pair}
-            alone.append(t[run])
-            beside.append(t[loaded])
+        alone, beside = alternate(run, loaded, reps)
     finally:
         numba.set_num_threads(prev)
     return {

@@ -123,7 +123,9 @@ def _local(dask, distributed, workers: int | None) -> Cluster:
 
 def _scheduler(distributed, address: str) -> Cluster:
     try:
-        client = distributed.Client(address, timeout=30)
+        # Dask's connect timeout (distributed.comm.timeouts.connect, 30 s unless configured,
+        # e.g. DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT=5s)
+        client = distributed.Client(address)
     except (OSError, TimeoutError) as e:
         raise ClusterError(
             f"cluster={address}: no Dask scheduler answers there ({_short(e)}); "

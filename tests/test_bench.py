@@ -71,6 +71,17 @@ def test_job_bench_splits_the_sweep_into_its_stages():
     assert 0 < ip["engine"]["cores_busy"]["median"] <= 1.2
 
 
+def test_alternate_swaps_the_order_every_repetition():
+    from swarmvec import bench_job
+
+    calls = []
+    a, b = bench_job.alternate(
+        lambda: calls.append("a") or len(calls), lambda: calls.append("b") or -len(calls), 4
+    )
+    assert calls == ["a", "b", "b", "a", "a", "b", "b", "a"]
+    assert a == [1, 4, 5, 8] and b == [-2, -3, -6, -7]
+
+
 def test_machine_scaling_runs_the_reference_kernel_alone_and_on_threads_at_once():
     from swarmvec import bench, bench_job
 

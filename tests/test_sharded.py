@@ -295,8 +295,10 @@ def test_a_different_config_on_resume_is_refused(local2, tmp_path):
         (["cluster=tcp://127.0.0.1:9"], 69, "cluster=tcp://127.0.0.1:9: no Dask scheduler answers"),
     ],
 )
-def test_bad_cluster_settings_are_one_line(tmp_path, args, code, fragment):
+def test_bad_cluster_settings_are_one_line(tmp_path, args, code, fragment, monkeypatch):
     out = tmp_path / "o"
+    # no scheduler at port 9: Dask's connect timeout (30 s by default) set short, as a user can
+    monkeypatch.setenv("DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT", "3s")
     p = runs.command(*runs.ARGS, *args, f"out={out}")
     _, err = p.communicate(timeout=300)
     assert p.returncode == code, err
