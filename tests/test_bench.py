@@ -236,14 +236,7 @@ def test_ci_with_a_pin_that_is_not_a_commit_fails_at_once_in_one_line(monkeypatc
 
 
 def test_vcpu_probe_times_the_kernels_and_the_engine_in_every_case(capsys):
-    import importlib.util
-
-    from swarmvec import bench
-
-    path = bench.BASELINE.parent / "vcpu_probe.py"  # experiments/
-    spec = importlib.util.spec_from_file_location("vcpu_probe", path)
-    probe = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(probe)
+    probe = _experiment("vcpu_probe")  # experiments/vcpu_probe.py
     assert probe.main(["--trials", "1", "--reps", "1"]) == 0
     out = capsys.readouterr().out
     for name in probe.KERNELS:
@@ -252,3 +245,39 @@ def test_vcpu_probe_times_the_kernels_and_the_engine_in_every_case(capsys):
     # the second process's run is read from its output: a child that printed nothing fails
     assert "two processes" in out and "two threads, 2x work" in out
     assert out.count("x slower") == len(probe.KERNELS) + 2
+
+
+def _experiment(name: str):
+    import importlib.util
+
+    from swarmvec import bench
+
+    spec = importlib.util.spec_from_file_location(name, bench.BASELINE.parent / f"{name}.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_compile_profile_takes_each_callees_compile_out_of_its_caller():
+    prof = _experiment("compile_profile")
+    # _work (0-10 s) types look (1-3 s, which types ray, 1.5-2 s) and solve (4-5 s); look again later
+    events = [
+        (0.0, True, "_work"),
+        (1.0, True, "look"),
+        (1.5, True, "ray"),
+        (2.0, False, "ray"),
+        (3.0, False, "look"),
+        (4.0, True, "solve"),
+        (5.0, False, "solve"),
+        (10.0, False, "_work"),
+        (11.0, True, "look"),
+        (11.5, False, "look"),
+    ]
+    own = prof.exclusive(events)
+    assert own == pytest.approx({"_work": 7.0, "look": 2.0, "ray": 0.5, "solve": 1.0})
+    assert sum(own.values()) == pytest.approx(10.0 + 0.5)  # the wall the compiles took
+    with pytest.raises(ValueError, match="out of order"):
+        prof.exclusive([(0.0, True, "a"), (1.0, True, "b"), (2.0, False, "a")])
+    assert prof.held([(0.0, True), (2.0, False), (5.0, True), (5.5, False)]) == pytest.approx(2.5)
+    with pytest.raises(SystemExit, match="Numba is imported already"):
+        prof.main([])  # in this process Numba is loaded: the compile would not be cold
