@@ -14,7 +14,8 @@ Runs prey_mass=3,4.5 x recruit=on,off for each master seed (default: the ten see
    and n (Welch's t-test from summary statistics; n = the thesis's successes per strategy,
    24 at 3 kg and 22 at 4.5 kg, half of its pooled counts);
 3. per-seed consistency: each seed's success rate and mean time against the pooled value,
-   in standard errors of a seed (must be within 3);
+   in standard errors of a seed (must be within 3), with the exact binomial chance of the
+   largest success reading and of any seed-point beyond 3 standard errors;
 4. the acceptance bands: success >= 90 % at 3 kg and >= 80 % at 4.5 kg, path efficiency
    1.10-1.25, mean time 150-210 s at 3 kg and 280-380 s at 4.5 kg, heavy >= 1.4 x light;
 5. the qualitative findings: straight paths (share of trials in which the prey's rim
@@ -80,6 +81,16 @@ def welch_p(x: np.ndarray, mean: float, sd: float, n: int) -> float:
     return float(
         stats.ttest_ind_from_stats(x.mean(), x.std(ddof=1), len(x), mean, sd, n, equal_var=False).pvalue
     )
+
+
+def binom_beyond(n: int, p: float, dev: float) -> float:
+    """P(|X/n - p| >= dev) for X ~ Binomial(n, p): the exact chance that a seed of n trials
+    at the true success rate p reads at least `dev` away from it (two-sided). Near 100 %
+    the binomial is skewed, and its tail beyond 3 standard errors is several times the
+    normal approximation's 0.0027."""
+    k = np.arange(n + 1)
+    pmf = stats.binom.pmf(k, n, p)
+    return float(pmf[np.abs(k / n - p) >= dev - 1e-12].sum())
 
 
 def stop_and_go(traj: pd.DataFrame, trials: pd.DataFrame) -> pd.DataFrame:
@@ -200,7 +211,7 @@ def report(
 
     lines.append("")
     lines.append("3. Per-seed consistency: largest |seed - pooled| / (standard error of one seed)")
-    worst = []
+    worst, beyond3 = [], []
     for (m, rec), g in tr.groupby(["prey_mass", "recruit"]):
         p_all = g.success.mean()
         ok_g = g[g.success]
@@ -210,16 +221,26 @@ def report(
             ok_s = gs[gs.success]
             z_p = (gs.success.mean() - p_all) / se_p
             z_t = (ok_s.transport_time_s.mean() - mu_all) / (sd_all / math.sqrt(max(len(ok_s), 1)))
-            worst.append((abs(z_p), "success", m, rec, s))
-            worst.append((abs(z_t), "time", m, rec, s))
+            worst.append((abs(z_p), "success", m, rec, s, len(gs), p_all, se_p))
+            worst.append((abs(z_t), "time", m, rec, s, len(ok_s), mu_all, 0.0))
+            beyond3.append(binom_beyond(len(gs), p_all, 3.0 * se_p))
     for what in ("success", "time"):
-        z, _, m, rec, s = max(w for w in worst if w[1] == what)
+        z, _, m, rec, s, n_s, p_all, se_p = max(w for w in worst if w[1] == what)
         ok = z <= 3.0
         failures += [] if ok else [f"seed {s} {what} z={z:.2f}"]
         lines.append(
             f"  {what:<8} largest z = {z:.2f} (seed {s}, {m:g} kg, "
             f"{'recruit' if rec else 'no recruit'}): {'within 3' if ok else 'OUTSIDE 3'}"
         )
+        if what == "success":
+            # the criterion stays as stated; these say how surprising its reading is
+            anyone = 1.0 - float(np.prod(1.0 - np.array(beyond3)))
+            lines.append(
+                f"           exact binomial: a seed of {n_s} this far from its point's pooled "
+                f"{p_all:.3f} has probability {binom_beyond(n_s, p_all, z * se_p):.2g}; among "
+                f"the {len(beyond3)} seed-points, one or more beyond 3 standard errors has "
+                f"probability {anyone:.2f} if every seed shares its point's rate"
+            )
 
     lines.append("")
     lines.append("4. Acceptance bands (pooled)")
