@@ -90,11 +90,10 @@ def _hooks():
     return pairs
 
 
-PARTS_THREAD = "swarmvec-parts"  # checkpoint.ChunkWriter's writer thread (name prefix)
-
-
 def _parts_cpu() -> float:
     """CPU seconds of the part-writer threads alive now (they run beside the engine)."""
+    from .checkpoint import PARTS_THREAD
+
     total = 0.0
     for t in threading.enumerate():
         if t.name.startswith(PARTS_THREAD) and t.ident is not None:

@@ -10,8 +10,9 @@ ChunkWriter                batch.run's progress callback: the trials finished in
 from __future__ import annotations
 
 import json
+import queue
+import threading
 import uuid
-from concurrent.futures import ThreadPoolExecutor
 from datetime import datetime
 from pathlib import Path
 
@@ -19,7 +20,7 @@ import numpy as np
 
 from . import batch as B
 from . import fingerprint as F
-from . import io, tables
+from . import interrupts, io, tables
 from .errors import ConfigError
 from .outdir import Target
 
@@ -154,6 +155,7 @@ def subset(b: B.Batch, idx: np.ndarray) -> B.Batch:
     )
 
 
+PARTS_THREAD = "swarmvec-parts"  # the name (prefix) of ChunkWriter's writer thread
 KEEP_MAX_BYTES = 256 * 2**20  # parts held in memory for the merge, at most (then read back)
 
 
@@ -168,9 +170,13 @@ class ChunkWriter:
     wall time on two threads. The chunk's trials are copied out first (`subset`), so the
     thread never reads the batch the engine writes. One write is in flight at most: the
     next chunk's call waits for the last one and raises its error, if any, in the calling
-    thread. `close()` waits for it (batch.run's caller calls it before the merge and on any
-    exception, so an interrupted run still saves every chunk it finished). With `on_chunk`
-    (tests, the API) each chunk's part is written before `on_chunk` sees it."""
+    thread. `close()` waits for it and ends the thread (batch.run's caller calls it before
+    the merge and on any exception, so an interrupted run still saves every chunk it
+    finished, and no part is written after the run has counted its parts and let go of
+    its out). Starting the thread, handing it a part and closing it run with Ctrl-C and
+    SIGTERM held off (interrupts.held), so a signal cannot leave a part handed over but
+    not waited for. With `on_chunk` (tests, the API) each chunk's part is written before
+    `on_chunk` sees it."""
 
     def __init__(
         self,
@@ -192,14 +198,32 @@ class ChunkWriter:
         self.progress = None
         self.kept = {name: {} for name in self.order}
         self.kept_bytes = 0
-        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="swarmvec-parts")
-        self._pending = None
+        self._jobs: queue.SimpleQueue = queue.SimpleQueue()
+        self._idle = threading.Event()
+        self._idle.set()
+        self._error: BaseException | None = None
+        # a daemon: should a caller ever skip close(), the process can still exit
+        self._thread = threading.Thread(target=self._loop, name=PARTS_THREAD, daemon=True)
+        with interrupts.held():
+            self._thread.start()
 
     def _dir(self, table: str) -> None:
         d = io.parts_dir(self.out, table)
         if not d.is_dir():
             self.target.wrote(d)
             io.mkdir(d)
+
+    def _loop(self) -> None:
+        while True:
+            job = self._jobs.get()
+            if job is None:
+                return
+            try:
+                self._write(*job)
+            except BaseException as e:  # raised in the calling thread by wait()
+                self._error = e
+            finally:
+                self._idle.set()
 
     def _write(self, sub: B.Batch, k: int) -> None:
         frames = tables.frames(sub, self.grids)
@@ -216,25 +240,32 @@ class ChunkWriter:
         self.written += len(sub.point)
 
     def wait(self) -> None:
-        """Wait for the part in flight; raise its error here."""
-        pending, self._pending = self._pending, None
-        if pending is not None:
-            pending.result()
+        """Wait for the part in flight; raise its error here (once)."""
+        self._idle.wait()
+        err, self._error = self._error, None
+        if err is not None:
+            raise err
 
     def close(self) -> None:
-        """Wait for the part in flight (its error, if any, raised here) and stop the thread."""
-        try:
-            self.wait()
-        finally:
-            self._pool.shutdown(wait=True)
+        """Wait for the part in flight and end the thread; the part's error, if any, is
+        raised here. Idempotent."""
+        with interrupts.held():
+            self._idle.wait()
+            if self._thread.is_alive():
+                self._jobs.put(None)
+                self._thread.join()
+        self.wait()
 
     def __call__(self, b: B.Batch, limit: int) -> None:
         self.wait()
         new = np.flatnonzero(b.state.done & ~self.saved)
         if len(new):
-            self._pending = self._pool.submit(self._write, subset(b, new), self.k)
-            self.saved[new] = True
-            self.k += 1
+            sub = subset(b, new)
+            with interrupts.held():  # handed over and counted as in flight, or neither
+                self._idle.clear()
+                self._jobs.put((sub, self.k))
+                self.saved[new] = True
+                self.k += 1
         if self.progress is not None:
             self.progress(b, limit)
         if self.on_chunk is not None:

@@ -20,7 +20,7 @@ import pytest
 from runs import interrupt_after
 
 import swarmvec
-from swarmvec import api, io
+from swarmvec import api, checkpoint, io
 from swarmvec import sweep as sweep_cli
 from swarmvec.config import ConfigError, expand
 from swarmvec.errors import OutputError
@@ -158,8 +158,39 @@ def test_ctrl_c_while_a_part_is_written_saves_that_part(reference, tmp_path, mon
     with pytest.raises(api.Interrupted) as e:
         execute(out)
     monkeypatch.undo()
-    assert asked == [1] and threads == {"swarmvec-parts_0"}
+    assert asked == [1] and threads == {checkpoint.PARTS_THREAD}
     assert sorted(io.part_files(out, "trials")) == [0, 1]  # part 1 was in flight
+    assert e.value.done == io.count_saved(out) > 0
+    execute(out)
+    assert_same_tables(out, reference[0])
+
+
+def test_ctrl_c_while_a_part_is_handed_to_the_writer_still_saves_it(reference, tmp_path, monkeypatch):
+    """A Ctrl-C that arrives while a chunk's part is handed to the writer's thread is held
+    off until the hand-over is complete: the part is then written and waited for before the
+    run counts what it saved and lets go of its out, never after."""
+    out = tmp_path / "run"
+    real_init = checkpoint.ChunkWriter.__init__
+    handed = []
+
+    def init(self, *a, **kw):
+        real_init(self, *a, **kw)
+        clear = self._idle.clear  # called once per hand-over, inside it
+
+        def handing_over():
+            handed.append(self.k)
+            if self.k == 1:
+                signal.raise_signal(signal.SIGINT)  # Ctrl-C, in the middle of the hand-over
+            clear()
+
+        self._idle.clear = handing_over
+
+    monkeypatch.setattr(checkpoint.ChunkWriter, "__init__", init)
+    with pytest.raises(api.Interrupted) as e:
+        execute(out)
+    monkeypatch.undo()
+    assert handed == [0, 1]
+    assert sorted(io.part_files(out, "trials")) == [0, 1]  # the part handed over is saved
     assert e.value.done == io.count_saved(out) > 0
     execute(out)
     assert_same_tables(out, reference[0])
