@@ -21,7 +21,8 @@ Runs prey_mass=3,4.5 x recruit=on,off for each master seed (default: the ten see
 5. the qualitative findings: straight paths (share of trials in which the prey's rim
    touches a wall, median of each trial's largest distance from the start-nest line),
    stop-and-go pushing (Fig. 4.2: share of the transport spent stopped, stops per
-   minute, for the heavy prey more erratic), recruitment no faster (paired by trial seed).
+   minute, for the heavy prey more erratic: more stops per minute, and beside that verdict
+   whether it spends a larger share stopped), recruitment no faster (paired by trial seed).
 
 Exit status 0 when every test, band and qualitative target holds, else 1. The behaviour
 constants in conf/ were tuned on master seeds 1000 and up and on the optimiser's own
@@ -311,6 +312,18 @@ def report(
         f"{'yes' if erratic else 'NO'}"
     )
     failures += [] if erratic else ["heavy prey not more erratic"]
+    # a second reading of Fig. 4.2, reported beside the verdict (which stays the stops' rate)
+    p_s = float(
+        stats.mannwhitneyu(
+            sg[sg.prey_mass == 4.5].stopped_share,
+            sg[sg.prey_mass == 3.0].stopped_share,
+            alternative="greater",
+        ).pvalue
+    )
+    lines.append(
+        f"    (beside it: heavy prey stopped a larger share of the transport; Mann-Whitney "
+        f"one-sided p = {p_s:.2g}: {'yes' if p_s < ALPHA else 'no'})"
+    )
     lines.append(
         "  recruitment no faster (paired by trial seed: time with - without, trials "
         "transported in both; 95 % t interval)"

@@ -35,3 +35,9 @@ def test_the_committed_report_gives_the_exact_chance_beside_the_largest_seed_z()
     assert text.startswith("# python experiments/fidelity.py --seeds 101-110 --trials 50")
     line = next(ln for ln in text.splitlines() if "exact binomial" in ln)
     assert "among the 40 seed-points" in line and "if every seed shares its point's rate" in line
+    # Fig. 4.2's second reading stands beside the verdict, not in it
+    assert "heavy prey more erratic (more stops per minute" in text
+    assert "(beside it: heavy prey stopped a larger share of the transport" in text
+    assert (
+        text.splitlines()[-1].startswith("FAILS:") and "heavy prey not more erratic" in text.splitlines()[-1]
+    )
