@@ -212,7 +212,7 @@ def report(
 
     lines.append("")
     lines.append("3. Per-seed consistency: largest |seed - pooled| / (standard error of one seed)")
-    worst, beyond3 = [], []
+    worst, succ = [], {}  # succ: (prey mass, recruit, seed) -> (trials, pooled rate, se)
     for (m, rec), g in tr.groupby(["prey_mass", "recruit"]):
         p_all = g.success.mean()
         ok_g = g[g.success]
@@ -222,11 +222,11 @@ def report(
             ok_s = gs[gs.success]
             z_p = (gs.success.mean() - p_all) / se_p
             z_t = (ok_s.transport_time_s.mean() - mu_all) / (sd_all / math.sqrt(max(len(ok_s), 1)))
-            worst.append((abs(z_p), "success", m, rec, s, len(gs), p_all, se_p))
-            worst.append((abs(z_t), "time", m, rec, s, len(ok_s), mu_all, 0.0))
-            beyond3.append(binom_beyond(len(gs), p_all, 3.0 * se_p))
+            worst.append((abs(z_p), "success", m, rec, s))
+            worst.append((abs(z_t), "time", m, rec, s))
+            succ[m, rec, s] = (len(gs), p_all, se_p)
     for what in ("success", "time"):
-        z, _, m, rec, s, n_s, p_all, se_p = max(w for w in worst if w[1] == what)
+        z, _, m, rec, s = max(w for w in worst if w[1] == what)
         ok = z <= 3.0
         failures += [] if ok else [f"seed {s} {what} z={z:.2f}"]
         lines.append(
@@ -235,6 +235,8 @@ def report(
         )
         if what == "success":
             # the criterion stays as stated; these say how surprising its reading is
+            n_s, p_all, se_p = succ[m, rec, s]
+            beyond3 = [binom_beyond(n, p, 3.0 * se) for n, p, se in succ.values()]
             anyone = 1.0 - float(np.prod(1.0 - np.array(beyond3)))
             lines.append(
                 f"           exact binomial: a seed of {n_s} this far from its point's pooled "
@@ -303,8 +305,8 @@ def report(
             f"of the time (median), {g.stops_per_min.median():.1f} stops/min, speed CV "
             f"{g.speed_cv.median():.2f}"
         )
-    light = sg[sg.prey_mass == 3.0].stops_per_min
-    heavy = sg[sg.prey_mass == 4.5].stops_per_min
+    light_sg, heavy_sg = sg[sg.prey_mass == 3.0], sg[sg.prey_mass == 4.5]
+    light, heavy = light_sg.stops_per_min, heavy_sg.stops_per_min
     p = float(stats.mannwhitneyu(heavy, light, alternative="greater").pvalue)
     erratic = heavy.median() > light.median() and p < ALPHA
     lines.append(
@@ -314,11 +316,7 @@ def report(
     failures += [] if erratic else ["heavy prey not more erratic"]
     # a second reading of Fig. 4.2, reported beside the verdict (which stays the stops' rate)
     p_s = float(
-        stats.mannwhitneyu(
-            sg[sg.prey_mass == 4.5].stopped_share,
-            sg[sg.prey_mass == 3.0].stopped_share,
-            alternative="greater",
-        ).pvalue
+        stats.mannwhitneyu(heavy_sg.stopped_share, light_sg.stopped_share, alternative="greater").pvalue
     )
     lines.append(
         f"    (beside it: heavy prey stopped a larger share of the transport; Mann-Whitney "

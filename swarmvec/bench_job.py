@@ -96,7 +96,7 @@ def _parts_cpu() -> float:
 
     total = 0.0
     for t in threading.enumerate():
-        if t.name.startswith(PARTS_THREAD) and t.ident is not None:
+        if t.name == PARTS_THREAD and t.ident is not None:
             try:
                 total += time.clock_gettime(time.pthread_getcpuclockid(t.ident))
             except (OSError, ProcessLookupError):  # ended meanwhile

@@ -155,7 +155,7 @@ def subset(b: B.Batch, idx: np.ndarray) -> B.Batch:
     )
 
 
-PARTS_THREAD = "swarmvec-parts"  # the name (prefix) of ChunkWriter's writer thread
+PARTS_THREAD = "swarmvec-parts"  # the name of ChunkWriter's writer thread
 KEEP_MAX_BYTES = 256 * 2**20  # parts held in memory for the merge, at most (then read back)
 
 
