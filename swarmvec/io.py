@@ -151,7 +151,11 @@ def write_table(df: pd.DataFrame, path: Path | str, table: str, tag: dict | None
 def _write_arrow(at: pa.Table, path: Path, table: str, tag: dict | None = None) -> None:
     meta = json.dumps({"format": FORMAT, "table": table, "swarmvec": __version__, **(tag or {})})
     at = at.replace_schema_metadata({**(at.schema.metadata or {}), _META_KEY: meta.encode()})
-    _atomic(path, lambda tmp: pq.write_table(at, tmp, write_page_checksum=True))
+    # dictionary-encode only the columns that repeat (ids, flags, counts, strings): a float
+    # column's values are nearly all distinct, and hashing them costs more than the whole
+    # rest of the write (the default sweep's trajectories: 79 -> 31 ms, 8.1 -> 8.3 MB)
+    coded = [f.name for f in at.schema if not pa.types.is_floating(f.type)]
+    _atomic(path, lambda tmp: pq.write_table(at, tmp, use_dictionary=coded, write_page_checksum=True))
 
 
 def write_results(out: Path | str, frames: dict[str, pd.DataFrame], manifest: dict, config_yaml: str) -> None:

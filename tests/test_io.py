@@ -36,6 +36,20 @@ def test_table_round_trip_keeps_dtypes_and_leaves_no_temp_files(tmp_path):
     assert sorted(os.listdir(tmp_path)) == ["trials.parquet"]
 
 
+def test_only_columns_that_repeat_are_dictionary_encoded(tmp_path):
+    # a float column's values are nearly all distinct: hashing them for a dictionary that
+    # the writer then drops cost more than the rest of a trajectories part's write
+    io.write_table(frame(200), tmp_path / "trials.parquet", "trials")
+    meta = pq.ParquetFile(tmp_path / "trials.parquet").metadata
+    rg = meta.row_group(0)
+    coded = {
+        rg.column(i).path_in_schema
+        for i in range(meta.num_columns)
+        if any("DICTIONARY" in e for e in rg.column(i).encodings)
+    }
+    assert coded == {"trial", "status"}  # not t_s (a bool column is never: bit-packed)
+
+
 def test_failed_write_keeps_the_old_file_and_no_temp(tmp_path, monkeypatch):
     path = tmp_path / "trials.parquet"
     io.write_table(frame(3), path, "trials")
