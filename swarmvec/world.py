@@ -44,10 +44,26 @@ class World(NamedTuple):
     poly: np.record = NO_POLYGON
 
 
+_TWO_PI = 2.0 * np.pi
+
+
 @njit(cache=True)
 def wrap(a):
-    """Angle wrapped to [-pi, pi)."""
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
+    """Angle wrapped to [-pi, pi): (a + pi) % 2 pi - pi, Python's float modulo."""
+    x = a + np.pi
+    # Within one turn of [0, 2 pi) (a difference of two angles), Python's x % 2 pi is one
+    # rounding of x, x + 2 pi or x - 2 pi (fmod is exact there, and x - 2 pi too), so those
+    # cases skip the library call, 5 % of the engine's time. Bit for bit the same
+    # (tests/test_kernels.py)
+    if 0.0 <= x < _TWO_PI:
+        pass
+    elif -_TWO_PI < x < 0.0:
+        x = x + _TWO_PI  # fmod gives x; the sign fix-up adds 2 pi
+    elif _TWO_PI <= x < 2.0 * _TWO_PI:
+        x = x - _TWO_PI
+    else:
+        x = x % _TWO_PI
+    return x - np.pi
 
 
 @njit(cache=True)

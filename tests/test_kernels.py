@@ -443,6 +443,20 @@ def test_wrap():
         assert naive.angle_diff(w, a) < 1e-12
 
 
+def test_wrap_is_bit_for_bit_the_python_modulo_it_shortcuts():
+    # the fast path (no fmod for a + pi in [0, 2 pi)) must not move a single bit
+    g = np.random.default_rng(1)
+    two_pi = 2.0 * np.pi
+    edges = [0.0, -0.0, np.pi, -np.pi, two_pi, -two_pi, 3 * np.pi, 1e-300, -1e-300, 5e-324]
+    turns = [v * np.pi for v in (-3, -1, 1, 3)]  # a + pi at -2 pi, 0, 2 pi, 4 pi: the cases' ends
+    edges += turns + [np.nextafter(v, d) for v in turns for d in (-9.0, 9.0)]
+    edges += [-np.pi - 1e-17, 1e6, -1e6, 1e300, -1e300, np.inf, -np.inf, np.nan]
+    for a in [*g.uniform(-12, 12, 4000), *g.uniform(-1e4, 1e4, 500), *edges]:
+        want = (a + np.pi) % two_pi - np.pi  # Python's float modulo, the formula before
+        got = world.wrap(a)
+        assert np.isnan(want) and np.isnan(got) or np.float64(got).tobytes() == np.float64(want).tobytes(), a
+
+
 def random_swarm(g, n, width=4.0, height=3.0):
     """Robots scattered round a prey in a small arena: many rays and bumpers hit something."""
     x = g.uniform(0.25, width - 0.25, n)
