@@ -22,6 +22,7 @@ load is an ordinary interruption.
 
 from __future__ import annotations
 
+import gc
 import os
 import signal
 import sys
@@ -287,9 +288,24 @@ def _config_dir_flags(argv: list[str]):
     return rest, dirs
 
 
+# As a command, the cyclic garbage collector is off while the run's modules are imported
+# (Numba, pandas, Hydra: ~180,000 objects, no garbage; its passes over them took 0.18 s of a
+# 1.2 s start), and those objects are then frozen out of the run's own passes (0.06 s).
+_GC_OFF_FOR_IMPORTS = False
+
+
+def _imported() -> None:
+    """The run's modules are imported: freeze what they made and collect again."""
+    if _GC_OFF_FOR_IMPORTS and not gc.isenabled():
+        gc.freeze()
+        gc.enable()
+
+
 def _run(argv: list[str], show_cfg: bool, state: dict, dirs: list[str]) -> int:
     from .api import ComposeProgress, Interrupted, execute, grid_size, plan_of, settle
     from .errors import ClusterError, ConfigError, OutInUse, OutputError, ResultsError, ShardsFailed
+
+    _imported()
 
     try:
         quiet = any(a.replace(" ", "").lower() in ("quiet=true", "quiet=on", "quiet=yes") for a in argv)
@@ -400,6 +416,8 @@ def _multirun(argv: list[str]) -> int:
     from .api import plan_of
     from .errors import ConfigError
 
+    _imported()
+
     flags, overrides, skip = [], [], False
     for a in argv:
         if skip:
@@ -489,4 +507,6 @@ def _hydra_main():
 
 
 if __name__ == "__main__":
+    _GC_OFF_FOR_IMPORTS = True
+    gc.disable()
     sys.exit(main(_restore_signals=False))

@@ -231,6 +231,34 @@ def test_the_command_runs_the_grid_and_prints_the_thesis_table(tmp_path):
     assert len(t) == 8 and t["seed"].tolist() == [derive_trial_seed(3, k % 2) for k in range(8)]
 
 
+# the command as `python -m swarmvec.sweep` runs it, with api.execute reporting the collector
+GC_PROBE = """
+import gc, runpy, sys
+from swarmvec import api
+execute = api.execute
+def probe(*a, **k):
+    print("collector in the run:", gc.isenabled(), gc.get_freeze_count() > 0, file=sys.stderr)
+    return execute(*a, **k)
+api.execute = probe
+sys.argv = ["swarmvec.sweep", *sys.argv[1:]]
+runpy.run_module("swarmvec.sweep", run_name="__main__", alter_sys=True)
+"""
+
+
+def test_the_command_collects_garbage_in_the_run_with_its_imports_frozen(tmp_path):
+    # the collector is off only while the command imports; the run collects as any program
+    p = subprocess.run(
+        [sys.executable, "-c", GC_PROBE, *FAST, "trials=1", f"out={tmp_path / 'run'}", "quiet=true"],
+        cwd=ROOT,
+        env=dict(os.environ, PYTHONPATH=str(ROOT)),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert p.returncode == 0, p.stderr
+    assert "collector in the run: True True" in p.stderr
+
+
 @pytest.mark.slow
 def test_the_command_defaults_out_to_a_new_directory_under_results(tmp_path):
     runs = [command("sim.max_steps=100", "trials=1", cwd=tmp_path) for _ in range(2)]
