@@ -32,8 +32,10 @@ starts and back when it stops: the State's rows of neighbouring trials share cac
 and two workers writing them every step slowed each other by a fifth (false sharing).
 """
 
+import gc
 import threading
 import time
+from contextlib import contextmanager
 from typing import NamedTuple
 
 import numba
@@ -145,6 +147,23 @@ def scratch(prm, n_robots: int, n_states: int = 1) -> Scratch:
     )
 
 
+@contextmanager
+def collector_held(hold: bool = True):
+    """Python's cyclic garbage collector off inside (with `hold`), on again after.
+
+    Around a compile: the Numba compiler makes millions of short-lived objects, and the
+    collector's passes over them were 13 % of the engine's cold compile (22 -> 19 s).
+    What the compile leaves is freed by the collector's next pass."""
+    if not hold or not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
+
+
 def advance(prm, st, rec, point, seeds, step_limit, profile=None):
     """Advance every unfinished trial until it is done or has made `step_limit` steps.
 
@@ -172,7 +191,10 @@ def advance(prm, st, rec, point, seeds, step_limit, profile=None):
     threads = [threading.Thread(target=work, args=(w,), daemon=True) for w in range(1, n_workers)]
     for th in threads:
         th.start()
-    work(0)  # the calling thread is worker 0
+    # the first call compiles the engine (or loads it from the cache); in plain Python
+    # (NUMBA_DISABLE_JIT) there is nothing to compile
+    with collector_held(getattr(_work, "overloads", None) == {}):
+        work(0)  # the calling thread is worker 0
     try:
         for th in threads:
             th.join()

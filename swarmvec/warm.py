@@ -20,9 +20,11 @@ def warm() -> float:
     t0 = time.perf_counter()
     from . import batch
     from .config import compose_one
+    from .engine import collector_held
 
-    b = batch.make_batch([compose_one(["sim.max_steps=2"])], 1, 0)
-    batch.run(b)
+    with collector_held():  # the start poses' kernels too
+        b = batch.make_batch([compose_one(["sim.max_steps=2"])], 1, 0)
+        batch.run(b)
     return time.perf_counter() - t0
 
 

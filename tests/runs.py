@@ -97,6 +97,18 @@ def command(*args, cwd=None, **kw) -> subprocess.Popen:
     )
 
 
+def python(code: str, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    """`python -c CODE ARGS` as a real process, in the repository, its output captured."""
+    return subprocess.run(
+        [sys.executable, "-c", code, *args],
+        cwd=ROOT,
+        env=env(),
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+    )
+
+
 def one_line(err: str) -> str:
     """The single stderr line of a failed command (asserting there is exactly one)."""
     lines = [ln for ln in err.splitlines() if ln.strip()]

@@ -93,3 +93,53 @@ def test_a_workers_robot_rows_take_every_field():
     for name, a, b in zip(S.Robots._fields, dst, src):
         assert a.dtype == b.dtype and np.array_equal(a, b), name
         assert a.dtype == getattr(S.allocate(1, 7, 1), name).dtype, name
+
+
+# ---- the collector held off while the engine compiles --------------------------------------
+
+
+def test_collector_held_turns_the_collector_off_inside_and_back_on_after_even_on_error():
+    import gc
+
+    assert gc.isenabled()
+    with engine.collector_held():
+        assert not gc.isenabled()
+    assert gc.isenabled()
+    with pytest.raises(RuntimeError), engine.collector_held():
+        raise RuntimeError("in the compile")
+    assert gc.isenabled()
+    with engine.collector_held(False):
+        assert gc.isenabled()
+    gc.disable()  # off already (the command's imports): left off
+    try:
+        with engine.collector_held():
+            pass
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
+
+
+FIRST_CALL_PROBE = """
+from swarmvec import batch, engine
+from swarmvec.config import compose_one
+held = []
+real = engine.collector_held
+def probe(hold=True):
+    held.append(hold)
+    return real(hold)
+engine.collector_held = probe
+for _ in range(2):
+    batch.run(batch.make_batch([compose_one(["sim.max_steps=2"])], 1, 0))
+print(held)
+"""
+
+
+def test_only_the_engines_first_call_in_a_process_holds_the_collector():
+    import ast
+
+    import runs
+
+    p = runs.python(FIRST_CALL_PROBE)
+    assert p.returncode == 0, p.stderr
+    held = ast.literal_eval(p.stdout.strip().splitlines()[-1])  # one entry per engine call
+    assert held[0] is True and len(held) >= 2 and not any(held[1:])

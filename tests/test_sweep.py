@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import runs
 import thesis_states as TS
 from omegaconf import OmegaConf
 
@@ -247,14 +248,7 @@ runpy.run_module("swarmvec.sweep", run_name="__main__", alter_sys=True)
 
 def test_the_command_collects_garbage_in_the_run_with_its_imports_frozen(tmp_path):
     # the collector is off only while the command imports; the run collects as any program
-    p = subprocess.run(
-        [sys.executable, "-c", GC_PROBE, *FAST, "trials=1", f"out={tmp_path / 'run'}", "quiet=true"],
-        cwd=ROOT,
-        env=dict(os.environ, PYTHONPATH=str(ROOT)),
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    p = runs.python(GC_PROBE, *FAST, "trials=1", f"out={tmp_path / 'run'}", "quiet=true")
     assert p.returncode == 0, p.stderr
     assert "collector in the run: True True" in p.stderr
 
