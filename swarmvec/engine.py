@@ -152,7 +152,7 @@ def collector_held(hold: bool = True):
     """Python's cyclic garbage collector off inside (with `hold`), on again after.
 
     Around a compile: the Numba compiler makes millions of short-lived objects, and the
-    collector's passes over them were 13 % of the engine's cold compile (22 -> 19 s).
+    collector's passes over them were 10-13 % of the engine's cold compile (22 -> 20 s).
     What the compile leaves is freed by the collector's next pass."""
     if not hold or not gc.isenabled():
         yield
