@@ -1,13 +1,18 @@
 """The engine's stage profile (engine.advance(..., profile=...)): it leaves every result
 as it is, counts each step once in the phase it belongs to, and times every stage. And a
 worker's own robot rows (engine.Scratch.rows) carry every field. Sensing only what a
-state reads (fsm.Tables.near, .peers) changes no result."""
+state reads (fsm.Tables.near, .peers) changes no result. The garbage collector is held off
+around the engine's first call in a process (its compile) and only then."""
 
 from __future__ import annotations
+
+import ast
+import gc
 
 import numba
 import numpy as np
 import pytest
+import runs
 import thesis_states as TS
 from conftest import compose
 from numba import njit
@@ -99,8 +104,6 @@ def test_a_workers_robot_rows_take_every_field():
 
 
 def test_collector_held_turns_the_collector_off_inside_and_back_on_after_even_on_error():
-    import gc
-
     assert gc.isenabled()
     with engine.collector_held():
         assert not gc.isenabled()
@@ -135,10 +138,6 @@ print(held)
 
 
 def test_only_the_engines_first_call_in_a_process_holds_the_collector():
-    import ast
-
-    import runs
-
     p = runs.python(FIRST_CALL_PROBE)
     assert p.returncode == 0, p.stderr
     held = ast.literal_eval(p.stdout.strip().splitlines()[-1])  # one entry per engine call
