@@ -293,9 +293,28 @@ def _config_dir_flags(argv: list[str]):
 # 1.2 s start), and those objects are then frozen out of the run's own passes (0.06 s).
 _GC_OFF_FOR_IMPORTS = False
 
+# As a command, Numba's import-time probe for BLAS is turned away: numba.np.arraymath imports
+# scipy.linalg to find it (0.12-0.15 s of the start), and no kernel calls BLAS (no np.dot,
+# np.linalg). The run's own code never compiles anything else, and scipy.linalg imports as
+# usual once the run's modules are in.
+_BLAS_PROBE = "scipy.linalg"
+_blas_probe_turned_away = False
+
+
+def _turn_away_blas_probe() -> None:
+    global _blas_probe_turned_away
+    if _BLAS_PROBE not in sys.modules:
+        sys.modules[_BLAS_PROBE] = None  # an import of it raises ImportError
+        _blas_probe_turned_away = True
+
 
 def _imported() -> None:
-    """The run's modules are imported: freeze what they made and collect again."""
+    """The run's modules are imported: freeze what they made and collect again; let
+    scipy.linalg be imported again."""
+    global _blas_probe_turned_away
+    if _blas_probe_turned_away and sys.modules.get(_BLAS_PROBE, 0) is None:
+        del sys.modules[_BLAS_PROBE]
+    _blas_probe_turned_away = False
     if _GC_OFF_FOR_IMPORTS and not gc.isenabled():
         gc.freeze()
         gc.enable()
@@ -509,4 +528,5 @@ def _hydra_main():
 if __name__ == "__main__":
     _GC_OFF_FOR_IMPORTS = True
     gc.disable()
+    _turn_away_blas_probe()
     sys.exit(main(_restore_signals=False))

@@ -253,6 +253,37 @@ def test_the_command_collects_garbage_in_the_run_with_its_imports_frozen(tmp_pat
     assert "collector in the run: True True" in p.stderr
 
 
+# what the command imported, read at its exit: the probe imports nothing of swarmvec itself
+BLAS_PROBE = """
+import atexit, runpy, sys
+def report():
+    import numba.np.arraymath as am
+    had = "scipy.linalg" in sys.modules
+    import scipy.linalg  # importable again after the run's imports
+    print("blas probe:", am._HAVE_BLAS, had, scipy.linalg.__name__, file=sys.stderr)
+atexit.register(report)
+sys.argv = ["swarmvec.sweep", *sys.argv[1:]]
+runpy.run_module("swarmvec.sweep", run_name="__main__", alter_sys=True)
+"""
+
+
+def test_the_command_imports_without_numbas_blas_probe(tmp_path):
+    # Numba's probe imports scipy.linalg (0.12-0.15 s); the command turns it away while it
+    # imports, and scipy.linalg imports as usual afterwards
+    p = runs.python(BLAS_PROBE, *FAST, "trials=1", f"out={tmp_path / 'run'}", "quiet=true")
+    assert p.returncode == 0, p.stderr
+    assert "blas probe: False False scipy.linalg" in p.stderr
+
+
+def test_no_kernel_calls_blas():
+    # why turning the probe away is safe: nothing in the package calls BLAS from jitted code
+    pkg = Path(sweep_cli.__file__).parent
+    for f in sorted(pkg.glob("*.py")):
+        text = f.read_text(encoding="utf-8")
+        for call in ("np.dot(", "np.vdot(", "np.linalg.", "np.matmul(", "np.outer("):
+            assert call not in text, f"{f.name} calls {call}: BLAS in a kernel needs Numba's probe"
+
+
 @pytest.mark.slow
 def test_the_command_defaults_out_to_a_new_directory_under_results(tmp_path):
     runs = [command("sim.max_steps=100", "trials=1", cwd=tmp_path) for _ in range(2)]
