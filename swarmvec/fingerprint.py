@@ -12,7 +12,9 @@ and what turns a config into numbers:
     sensors, state, strategies, tables, vocabulary. The front ends and readers (api, io, sweep, progress,
     analysis, plots, replay, bench, ...) move or show numbers but make none, so editing them
     keeps a run resumable. Hashed as the modules' syntax trees: comments and formatting do not
-    count, code and docstrings do.
+    count, code and docstrings do. Each module's tree digest and imports are kept in
+    `__pycache__/fingerprint-cache.json` beside the package, keyed by the digest of the file's
+    bytes, so a command parses only what changed (the trees' dumps took 0.18 s of every start).
   * `numeric_versions()`: the libraries and platform the numbers depend on: numpy and numba
     (and llvmlite, numba's compiler) compute them, Python's version and the machine's
     architecture and CPU model (Numba compiles for the host CPU) change floating-point
@@ -25,6 +27,7 @@ from __future__ import annotations
 import ast
 import hashlib
 import json
+import os
 import platform
 from functools import lru_cache
 from pathlib import Path
@@ -41,9 +44,10 @@ def _module_file(root: Path, name: str) -> Path | None:
     return None
 
 
-def _imports(root: Path, name: str, tree: ast.AST) -> set[str]:
-    """The package-internal modules `name`'s source imports."""
-    pkg = name.split(".")[:-1] if not _module_file(root, name).name == "__init__.py" else name.split(".")
+def _imports(path: Path, name: str, tree: ast.AST) -> set[str]:
+    """The package-internal modules `name`'s source (at `path`) imports, whether or not each
+    exists (`_closure` keeps those that do)."""
+    pkg = name.split(".")[:-1] if not path.name == "__init__.py" else name.split(".")
     found = set()
     for node in ast.walk(tree):
         if isinstance(node, ast.ImportFrom):
@@ -63,12 +67,63 @@ def _imports(root: Path, name: str, tree: ast.AST) -> set[str]:
             for alias in node.names:
                 if alias.name.startswith(PACKAGE.name + "."):
                     found.add(alias.name.split(".", 1)[1])
-    return {m for m in found if m and _module_file(root, m) is not None}
+    return {m for m in found if m}
+
+
+CACHE = "fingerprint-cache.json"  # in the package's __pycache__
+
+
+def _digest(text: str | bytes) -> str:
+    return hashlib.sha256(text.encode() if isinstance(text, str) else text).hexdigest()
+
+
+def _summary(path: Path, name: str, data: bytes) -> dict:
+    """A module's syntax-tree digest and the package modules it imports."""
+    tree = ast.parse(data.decode("utf-8"), filename=str(path))
+    return {
+        "tree": _digest(ast.dump(tree, include_attributes=False)),
+        "imports": sorted(_imports(path, name, tree)),
+    }
+
+
+def _valid(e) -> bool:
+    return (
+        isinstance(e, dict)
+        and isinstance(e.get("tree"), str)
+        and isinstance(e.get("imports"), list)
+        and all(isinstance(m, str) for m in e["imports"])
+    )
+
+
+def _read_cache(root: Path) -> dict:
+    try:
+        got = json.loads((root / "__pycache__" / CACHE).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    return got if isinstance(got, dict) else {}
+
+
+def _write_cache(root: Path, entries: dict) -> None:
+    """Atomically (several processes may start at once); not at all where the package is
+    read-only: the digests are then computed every time."""
+    d = root / "__pycache__"
+    tmp = d / f"{CACHE}.{os.getpid()}.tmp"
+    try:
+        d.mkdir(exist_ok=True)
+        tmp.write_text(json.dumps(entries, sort_keys=True), encoding="utf-8")
+        os.replace(tmp, d / CACHE)
+    except OSError:
+        try:
+            tmp.unlink()
+        except OSError:
+            pass
 
 
 @lru_cache(maxsize=8)
 def _closure(root: Path) -> tuple[tuple[str, str], ...]:
-    """(module, ast dump) of every module reachable from ROOTS, sorted by name."""
+    """(module, syntax-tree digest) of every module reachable from ROOTS, sorted by name."""
+    cache = _read_cache(root)
+    used: dict[str, dict] = {}
     seen: dict[str, str] = {}
     todo = list(ROOTS)
     while todo:
@@ -78,9 +133,16 @@ def _closure(root: Path) -> tuple[tuple[str, str], ...]:
         path = _module_file(root, name)
         if path is None:
             raise FileNotFoundError(f"{root}: no module {name}")
-        tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-        seen[name] = ast.dump(tree, include_attributes=False)
-        todo.extend(_imports(root, name, tree) - set(seen))
+        data = path.read_bytes()
+        key = f"{name} {_digest(data)}"  # by content: a stale entry cannot be hit
+        e = cache.get(key)
+        if not _valid(e):
+            e = _summary(path, name, data)
+        used[key] = e
+        seen[name] = e["tree"]
+        todo.extend(m for m in e["imports"] if m not in seen and _module_file(root, m) is not None)
+    if used.keys() != cache.keys():  # only this tree's entries: the cache does not grow
+        _write_cache(root, used)
     return tuple(sorted(seen.items()))
 
 
@@ -91,8 +153,8 @@ def engine_modules(root: Path = PACKAGE) -> list[str]:
 
 def engine_source_hash(root: Path = PACKAGE) -> str:
     h = hashlib.sha256()
-    for name, dump in _closure(Path(root)):
-        h.update(name.encode() + b"\0" + dump.encode() + b"\0")
+    for name, tree in _closure(Path(root)):
+        h.update(name.encode() + b"\0" + tree.encode() + b"\0")
     return h.hexdigest()[:20]
 
 

@@ -253,6 +253,56 @@ def test_the_source_hash_follows_the_engine_code_not_its_readers(tmp_path):
     assert "walls" not in fingerprint.engine_modules(pkg)
 
 
+def test_the_source_hash_reads_its_cache_by_content(tmp_path, monkeypatch):
+    pkg = _copy_package(tmp_path)
+    cache = pkg / "__pycache__" / fingerprint.CACHE
+    fingerprint._closure.cache_clear()
+    base = fingerprint.engine_source_hash(pkg)
+    assert base == fingerprint.engine_source_hash()
+    entries = json.loads(cache.read_text())
+    assert sorted(k.split()[0] for k in entries) == fingerprint.engine_modules(pkg)
+
+    # with the cache, no module is parsed, and the hash is the same
+    def no_parse(*a, **k):
+        raise AssertionError("parsed a cached module")
+
+    fingerprint._closure.cache_clear()
+    with monkeypatch.context() as m:
+        m.setattr(fingerprint.ast, "parse", no_parse)
+        assert fingerprint.engine_source_hash(pkg) == base
+    # an edited module is parsed again (its entry is keyed by its bytes), and only it
+    parsed = []
+    real = fingerprint.ast.parse
+    p = pkg / "contacts.py"
+    p.write_text(p.read_text() + "\nX = 1\n")
+    fingerprint._closure.cache_clear()
+    with monkeypatch.context() as m:
+        m.setattr(
+            fingerprint.ast, "parse", lambda src, filename: parsed.append(filename) or real(src, filename)
+        )
+        assert fingerprint.engine_source_hash(pkg) != base
+    assert parsed == [str(p)]
+    assert len(json.loads(cache.read_text())) == len(entries)  # the old entry is gone
+    # a damaged cache is not used, and a cache that cannot be written is not needed: the
+    # digests are computed, the same
+    p.write_text(p.read_text().replace("\nX = 1\n", ""))
+    for bad in ("{not json", "[1, 2]", json.dumps({k: {"tree": 1} for k in entries})):
+        cache.write_text(bad)
+        fingerprint._closure.cache_clear()
+        assert fingerprint.engine_source_hash(pkg) == base
+    cache.unlink()
+
+    def read_only(*a):
+        raise PermissionError(13, "Permission denied")
+
+    fingerprint._closure.cache_clear()
+    with monkeypatch.context() as m:
+        m.setattr(fingerprint.os, "replace", read_only)
+        assert fingerprint.engine_source_hash(pkg) == base
+    fingerprint._closure.cache_clear()
+    assert not cache.exists() and not list(cache.parent.glob("*.tmp"))
+
+
 def test_parts_and_tables_carry_the_fingerprint(reference, stopped):
     run = json.loads((stopped / io.RUN_STATE).read_text())
     for t in ALL:
