@@ -7,6 +7,8 @@ import os
 
 import numpy as np
 import pandas as pd
+import pyarrow as pa
+import pyarrow.compute as pc
 import pyarrow.parquet as pq
 import pytest
 
@@ -98,6 +100,43 @@ def test_parts_are_read_in_order_then_merged_into_one_file(tmp_path):
     io.drop_parts(tmp_path)
     assert sorted(os.listdir(tmp_path)) == ["trials.parquet"]
     assert io.read_table(tmp_path / "trials.parquet", "trials")["trial"].tolist() == list(range(6))
+
+
+def _row_sorted(tables, keys):
+    at = pa.concat_tables(tables)
+    return at.take(pc.sort_indices(at, sort_keys=[(k, "ascending") for k in keys]))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_merge_sorts_runs_as_the_stable_sort_of_rows(seed):
+    # parts of trials in any order, a trial split over parts or not contiguous within one,
+    # equal keys in several parts, empty and one-row parts: the same table as sorting rows
+    rng = np.random.default_rng(seed)
+    tables = []
+    for i in range(7):
+        if rng.random() < 0.6:  # runs of rows with equal keys, as a part holds a trial's rows
+            m = int(rng.integers(0, 6))
+            lengths = rng.integers(1, 9, size=m)
+            point = np.repeat(rng.integers(0, 3, size=m), lengths)
+            trial = np.repeat(rng.integers(0, 5, size=m), lengths)
+        else:  # keys row by row: runs of one, or none at all
+            n = int(rng.choice([0, 1, 30]))
+            point, trial = rng.integers(0, 3, size=n), rng.integers(0, 5, size=n)
+        rows = np.arange(len(point)) + 1000 * i
+        tables.append(
+            pa.table({"point": point.astype(np.int64), "trial": trial.astype(np.int64), "row": rows})
+        )
+    got = io.sort_stably(tables, ["point", "trial"])
+    assert got.equals(_row_sorted(tables, ["point", "trial"]))
+    assert got.num_rows == sum(t.num_rows for t in tables)
+
+
+def test_the_merge_sorts_keys_that_are_not_integers_row_by_row():
+    tables = [pa.table({"k": [2.0, 1.0, 2.0], "v": [0, 1, 2]}), pa.table({"k": [1.0, 0.5], "v": [3, 4]})]
+    assert io.sort_stably(tables, ["k"]).equals(_row_sorted(tables, ["k"]))
+    assert io.sort_stably(tables, ["k"]).column("v").to_pylist() == [4, 1, 3, 0, 2]
+    empty = [pa.table({"point": pa.array([], pa.int64()), "trial": pa.array([], pa.int64())})]
+    assert io.sort_stably(empty, ["point", "trial"]).num_rows == 0
 
 
 def test_a_merge_reads_back_only_the_parts_it_does_not_hold(tmp_path, monkeypatch):
