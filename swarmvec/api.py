@@ -74,10 +74,8 @@ class Result(tuple):
 
     def __repr__(self) -> str:
         rob = "None" if self.robots is None else f"{len(self.robots)} rows"
-        return (
-            f"swarmvec.Result({len(self[0])} trials, {len(self[1])} trajectory rows, "
-            f"robots={rob}, out={self.out})"
-        )
+        traj = "not read back" if self[1] is None else f"{len(self[1])} trajectory rows"
+        return f"swarmvec.Result({len(self[0])} trials, {traj}, robots={rob}, out={self.out})"
 
 
 def run(
@@ -332,9 +330,13 @@ def execute(
     tables equal those of an uninterrupted run. A different config or code there is a
     ConfigError. `on_chunk(info)` is called after each chunk (tests: interruption).
     With settings["cluster"], the run is sharded over Dask workers (sharded.execute; its
-    Result holds only the trials with read_back="trials"). `allow_files`: names that may
-    be in out besides the run's own (outdir.claim: a Hydra job's log)."""
+    Result holds only the trials with read_back="trials"). With an out, read_back="trials"
+    leaves the Result's other tables None (they are in out; the command reads only the
+    trials, and converting the trajectories cost it 0.05-0.1 s). `allow_files`: names that
+    may be in out besides the run's own (outdir.claim: a Hydra job's log)."""
     chunk_steps = _whole("chunk_steps", chunk_steps)
+    if read_back not in ("all", "trials"):
+        raise ValueError(f"read_back={read_back!r}: 'all' or 'trials'")
     if settings.get("cluster") is not None:
         from . import sharded
 
@@ -370,6 +372,7 @@ def execute(
         man = M.manifest(plan, settings, frames, argv, started, time.perf_counter() - t0, 0, fp)
         return Result(frames["trials"], frames["trajectories"], frames.get("robots"), man, None, plan)
 
+    read = names if read_back == "all" else ["trials"]  # the tables the Result holds
     shown = short(settings["out"])
     target, settings = claim_out(plan, settings, settings["out"], unique_out, n_total, allow=allow_files)
     out = target.path
@@ -396,7 +399,10 @@ def execute(
             B.run(b, chunk_steps=chunk_steps, progress=writer)
         writer.close()  # the last chunk's part is written
         b = None  # everything is in the parts now: free the batch before merging
-        merged = {t: io.merge_sorted(out, t, ["point", "trial"], run_tag, writer.kept[t]) for t in names}
+        merged = {
+            t: io.merge_sorted(out, t, ["point", "trial"], run_tag, writer.kept[t], frame=t in read)
+            for t in names
+        }
         writer.kept = None  # the merged tables hold the data now
         _check_complete(merged["trials"], ids, shown)
         man = M.manifest(

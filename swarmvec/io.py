@@ -358,15 +358,21 @@ def count_saved(out: Path | str) -> int:
 
 
 def merge_sorted(
-    out: Path | str, table: str, keys: list[str], tag: dict | None = None, kept: dict | None = None
-) -> pd.DataFrame:
+    out: Path | str,
+    table: str,
+    keys: list[str],
+    tag: dict | None = None,
+    kept: dict | None = None,
+    frame: bool = True,
+) -> pd.DataFrame | None:
     """The parts of a table as `<table>.parquet`, rows stably sorted by `keys` (each trial's
     rows keep their order): the table as one uninterrupted run writes it, whatever order
     the chunks came in. Returns the merged table. The parts stay (`drop_parts` once every
     table is merged and the manifest written), so a run killed while merging still
     resumes. Merged in Arrow, not pandas, to hold fewer copies of a large table at once.
     `kept`: {chunk: Arrow table} of the parts this process wrote (`write_part(keep=...)`);
-    those are not read back (a third of the merge's time), the others are."""
+    those are not read back (a third of the merge's time), the others are. `frame=False`:
+    returns None, not the table as a DataFrame."""
     out = Path(out)
     parts = part_files(out, table)
     if not parts:
@@ -376,7 +382,7 @@ def merge_sorted(
     at = sort_stably([t.replace_schema_metadata(None) for t in tables], keys)
     at = at.replace_schema_metadata(tables[0].schema.metadata)
     _write_arrow(at, table_path(out, table), table, tag)
-    return _to_pandas(at, table_path(out, table))
+    return _to_pandas(at, table_path(out, table)) if frame else None
 
 
 def sort_stably(tables: list[pa.Table], keys: list[str]) -> pa.Table:

@@ -512,7 +512,7 @@ def _hydra_main():
         try:
             plan = plan_of_job(cfg, task)
             settings = settle(plan, {"out": str(out)})
-            res = execute(plan, settings, argv=[PROG, *sys.argv[1:]], allow_files=allow)
+            res = execute(plan, settings, argv=[PROG, *sys.argv[1:]], allow_files=allow, read_back="trials")
         except ConfigError as e:
             sys.exit(fail(str(e)))
         except OutputError as e:

@@ -166,10 +166,10 @@ def test_the_chunk_writer_keeps_its_parts_in_memory_up_to_a_cap(tmp_path, monkey
 
     sizes = {}
 
-    def spy(out, table, keys, tag=None, kept=None):
+    def spy(out, table, keys, tag=None, kept=None, frame=True):
         given[table] = sorted(kept)
         sizes[table] = sum(at.nbytes for at in kept.values())
-        return real(out, table, keys, tag, kept)
+        return real(out, table, keys, tag, kept, frame)
 
     monkeypatch.setattr(io, "merge_sorted", spy)
     args = dict(trials=4, seed=1, quiet=True, chunk_steps=3000)  # trials end in different chunks

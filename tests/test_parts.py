@@ -9,6 +9,7 @@ import json
 import shutil
 from pathlib import Path
 
+import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
@@ -325,3 +326,16 @@ def test_a_results_table_with_a_flipped_bit_is_an_error_not_a_number(reference, 
     DAMAGE["bits flipped"](p, None)
     with pytest.raises(io.ResultsError, match="not a readable Parquet file"):
         io.read_table(p, "trajectories")
+
+
+def test_a_run_that_reads_back_only_its_trials_writes_every_table(reference, tmp_path):
+    # the command's read_back="trials": the Result holds the trials, the files all tables
+    out = tmp_path / "run"
+    res = execute(out, record="robots", read_back="trials")
+    assert res.trajectories is None and res.robots is None
+    assert "trajectory rows" not in repr(res) and "not read back" in repr(res)
+    pd.testing.assert_frame_equal(res.trials, pd.read_parquet(reference / "trials.parquet"), check_exact=True)
+    runs.assert_same_tables(out, reference, ALL)
+    with pytest.raises(ValueError, match="read_back='some': 'all' or 'trials'"):
+        execute(tmp_path / "other", read_back="some")
+    assert not (tmp_path / "other").exists()

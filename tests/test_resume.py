@@ -235,9 +235,9 @@ def test_a_kill_while_merging_is_resumed(reference, tmp_path):
     real = io.merge_sorted
     calls = []
 
-    def merge_then_die(o, table, keys, tag=None, kept=None):
+    def merge_then_die(o, table, keys, tag=None, kept=None, frame=True):
         calls.append(table)
-        df = real(o, table, keys, tag, kept)
+        df = real(o, table, keys, tag, kept, frame)
         if table == "trials":
             raise KeyboardInterrupt  # trials.parquet written, trajectories not
         return df
