@@ -232,18 +232,26 @@ def test_the_command_runs_the_grid_and_prints_the_thesis_table(tmp_path):
     assert len(t) == 8 and t["seed"].tolist() == [derive_trial_seed(3, k % 2) for k in range(8)]
 
 
-# the command as `python -m swarmvec.sweep` runs it, with api.execute reporting the collector
-GC_PROBE = """
-import gc, runpy, sys
+# the end of a probe script: the command, as `python -m swarmvec.sweep` runs it
+AS_COMMAND = """
+import runpy, sys
+sys.argv = ["swarmvec.sweep", *sys.argv[1:]]
+runpy.run_module("swarmvec.sweep", run_name="__main__", alter_sys=True)
+"""
+
+# the command with api.execute reporting the collector
+GC_PROBE = (
+    """
+import gc, sys
 from swarmvec import api
 execute = api.execute
 def probe(*a, **k):
     print("collector in the run:", gc.isenabled(), gc.get_freeze_count() > 0, file=sys.stderr)
     return execute(*a, **k)
 api.execute = probe
-sys.argv = ["swarmvec.sweep", *sys.argv[1:]]
-runpy.run_module("swarmvec.sweep", run_name="__main__", alter_sys=True)
 """
+    + AS_COMMAND
+)
 
 
 def test_the_command_collects_garbage_in_the_run_with_its_imports_frozen(tmp_path):
@@ -254,17 +262,18 @@ def test_the_command_collects_garbage_in_the_run_with_its_imports_frozen(tmp_pat
 
 
 # what the command imported, read at its exit: the probe imports nothing of swarmvec itself
-BLAS_PROBE = """
-import atexit, runpy, sys
+BLAS_PROBE = (
+    """
+import atexit, sys
 def report():
     import numba.np.arraymath as am
     had = "scipy.linalg" in sys.modules
     import scipy.linalg  # importable again after the run's imports
     print("blas probe:", am._HAVE_BLAS, had, scipy.linalg.__name__, file=sys.stderr)
 atexit.register(report)
-sys.argv = ["swarmvec.sweep", *sys.argv[1:]]
-runpy.run_module("swarmvec.sweep", run_name="__main__", alter_sys=True)
 """
+    + AS_COMMAND
+)
 
 
 def test_the_command_imports_without_numbas_blas_probe(tmp_path):
