@@ -12,9 +12,10 @@ figure is 2 x alone / both, 2.0 = no interference):
 The engine: the default sweep's four grid points at `--trials` each, 1 thread, timed alone
 and then (alternating with fresh "alone" runs) beside each kernel running on another thread,
 beside a copy of the same run in a second process, and as two threads on twice the work.
-Slower beside a kernel that barely uses a core, and no faster in two processes than in
-two threads: the two virtual CPUs share a physical core's resources (lscpu inside a VM
-shows only the VM's topology). Two threads then gain at most 2 / (the slowdown beside).
+Slower beside a kernel that barely uses a core: the two virtual CPUs share a physical
+core's resources (lscpu inside a VM shows only the VM's topology), and two threads then
+gain at most 2 / (the slowdown beside). Slower as two threads than as two processes: the
+threads share memory that both write (false sharing: engine._private, README "Speed").
 The host's state changes within minutes: run it beside `bench job`, not from memory.
 """
 

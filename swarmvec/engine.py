@@ -30,6 +30,7 @@ arrays and its seed, so a trial is bit-identical alone, in any batch, on any num
 threads. A trial runs in its worker's own robot rows (Scratch.rows), copied in when it
 starts and back when it stops: the State's rows of neighbouring trials share cache lines,
 and two workers writing them every step slowed each other by a fifth (false sharing).
+For the same reason each worker's Scratch lies in a block of memory of its own (_private).
 """
 
 import gc
@@ -100,7 +101,11 @@ class Scratch(NamedTuple):
 
 def scratch(prm, n_robots: int, n_states: int = 1) -> Scratch:
     """One worker's Scratch for trials of up to `n_robots` robots and `n_states` FSM states
-    of the grid points of params.Params `prm`."""
+    of the grid points of params.Params `prm`, in a block of memory of its own (_private)."""
+    return _private(_scratch_arrays(prm, n_robots, n_states))
+
+
+def _scratch_arrays(prm, n_robots: int, n_states: int) -> Scratch:
     pts = prm.point
     use_grid = bool((pts["sim"]["grid_min_robots"] <= n_robots).any())
     n_obst = int((pts["scenario"]["n_seg"] + pts["scenario"]["n_disc"]).max())
@@ -145,6 +150,50 @@ def scratch(prm, n_robots: int, n_states: int = 1) -> Scratch:
         occupancy=np.zeros(n_states, np.int64),
         entries=np.zeros(n_states, np.int32),
     )
+
+
+LINE = 128  # bytes: a cache line pair (the adjacent-line prefetcher fetches lines in pairs)
+
+
+def _private(tree):
+    """`tree` (a Scratch: named tuples and tuples of arrays) with every array moved into
+    one block of memory of its own, each array on a LINE boundary, the block page-aligned
+    and padded at its end.
+
+    Why: the Scratch's arrays are small (48 bytes to a few hundred) and written every
+    step. As separate allocations, the allocator (and NumPy's cache of small blocks)
+    put one worker's arrays on the same cache lines as another worker's, and the two
+    cores then took the lines from each other every step: two threads on twice the work
+    took 1.22-1.31x the time of one thread on the work alone, 1.07-1.08x with each
+    worker's arrays in a block of its own (experiments/vcpu_probe.py). The arrays are
+    the same (dtype, shape, C order, aligned), so the engine's compiled code is too."""
+    arrays = []
+
+    def collect(node):
+        if isinstance(node, np.ndarray):
+            arrays.append(node)
+        elif isinstance(node, tuple):
+            for v in node:
+                collect(v)
+
+    collect(tree)
+    size = sum(-(-max(a.nbytes, 1) // LINE) * LINE for a in arrays) + LINE
+    raw = np.zeros(size + 4096, np.uint8)
+    block = raw[(-raw.ctypes.data) % 4096 :]
+    at = [0]
+
+    def move(node):
+        if isinstance(node, np.ndarray):
+            a = block[at[0] : at[0] + node.nbytes].view(node.dtype).reshape(node.shape)
+            at[0] += -(-max(node.nbytes, 1) // LINE) * LINE
+            a[...] = node
+            return a.view(type(node)) if isinstance(node, np.recarray) else a
+        if isinstance(node, tuple):
+            moved = [move(v) for v in node]
+            return type(node)(*moved) if hasattr(node, "_fields") else tuple(moved)
+        return node
+
+    return move(tree)
 
 
 @contextmanager

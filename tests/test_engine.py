@@ -100,6 +100,74 @@ def test_a_workers_robot_rows_take_every_field():
         assert a.dtype == getattr(S.allocate(1, 7, 1), name).dtype, name
 
 
+def _arrays(tree):
+    if isinstance(tree, np.ndarray):
+        return [tree]
+    return [a for v in tree for a in _arrays(v)] if isinstance(tree, tuple) else []
+
+
+def _lines(a):
+    start = a.ctypes.data // engine.LINE
+    return set(range(start, (a.ctypes.data + max(a.nbytes, 1) - 1) // engine.LINE + 1))
+
+
+def test_two_workers_scratch_share_no_cache_line_in_a_run(monkeypatch):
+    """In a run of several chunks on two threads, the two workers' Scratch of each chunk
+    share no line pair. (Allocated as separate arrays, they shared 69 over the default
+    grid's 20 chunks: NumPy's cache of small blocks hands one chunk's freed arrays of
+    either thread to the next chunk's workers, interleaved; the threads then slowed each
+    other by a fifth.)"""
+    if numba.config.NUMBA_NUM_THREADS < 2:
+        pytest.fail("needs 2 Numba threads (NUMBA_NUM_THREADS): this machine has 2 cores")
+    chunks = []
+    scratch, advance = engine.scratch, batch.advance
+
+    def recorded(*a):
+        sc = scratch(*a)
+        chunks[-1].append(set().union(*map(_lines, _arrays(sc))))  # no reference kept
+        return sc
+
+    def chunk(*a):
+        chunks.append([])
+        return advance(*a)
+
+    monkeypatch.setattr(engine, "scratch", recorded)
+    monkeypatch.setattr(batch, "advance", chunk)
+    numba.set_num_threads(2)
+    try:
+        batch.run(batch.make_batch([compose(f"prey_mass={m}") for m in (3, 4.5)], 8, 0))
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    two = [c for c in chunks if len(c) == 2]
+    assert len(two) >= 10
+    assert sum(len(a & b) for a, b in two) == 0
+
+
+@pytest.mark.parametrize("scenario", ["thesis", "obstacles", "polygon"])
+def test_a_workers_scratch_shares_no_cache_line_with_another_workers(scenario):
+    """Every worker writes its Scratch every step: no line pair (engine.LINE) may hold
+    bytes of two workers' arrays, nor of two arrays of one worker (so no allocation
+    placed between them can land there). The arrays keep what engine._work was compiled
+    for: dtype, shape, C order, alignment, writeable, contents zero."""
+    b = batch.make_batch([compose(f"scenario={scenario}")], 2, 0)
+    plain = [engine._scratch_arrays(b.params, 5, 4) for _ in range(3)]  # as allocated
+    workers = [engine._private(sc) for sc in plain]
+    assert type(engine.scratch(b.params, 5, 4)) is engine.Scratch
+    seen = set()
+    for sc, src in zip(workers, plain):
+        arrays = _arrays(sc)
+        assert len(arrays) == len(_arrays(src)) > 30
+        for a, p in zip(arrays, _arrays(src)):
+            assert (type(a), a.dtype, a.shape) == (type(p), p.dtype, p.shape)
+            assert a.flags.c_contiguous and a.flags.aligned and a.flags.writeable
+            assert a.ctypes.data % engine.LINE == 0
+            assert np.array_equal(a.view(np.uint8), p.view(np.uint8))
+            lines = _lines(a)
+            assert not lines & seen
+            seen |= lines
+    assert type(workers[0].rows) is S.Robots and type(workers[0].contacts) is tuple
+
+
 # ---- the collector held off while the engine compiles --------------------------------------
 
 
