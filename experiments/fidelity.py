@@ -19,7 +19,8 @@ Runs prey_mass=3,4.5 x recruit=on,off for each master seed (default: the ten see
 4. the acceptance bands: success >= 90 % at 3 kg and >= 80 % at 4.5 kg, path efficiency
    1.10-1.25, mean time 150-210 s at 3 kg and 280-380 s at 4.5 kg, heavy >= 1.4 x light;
 5. the qualitative findings: straight paths (share of trials in which the prey's rim
-   touches a wall, median of each trial's largest distance from the start-nest line),
+   touches a wall, median of each trial's largest distance from the start-nest line;
+   beside them, how far from the nest the prey was when it first touched a wall),
    stop-and-go pushing (Fig. 4.2: share of the transport spent stopped, stops per
    minute, for the heavy prey more erratic: more stops per minute, and beside that verdict
    whether it spends a larger share stopped), recruitment no faster (paired by trial seed).
@@ -41,7 +42,9 @@ import pandas as pd
 from scipy import stats
 
 import swarmvec
+import swarmvec.config
 from swarmvec.analysis import THESIS, THESIS_SUCCESS
+from swarmvec.columns import WALL_TOUCH_M
 
 ALPHA = 0.01
 THESIS_N = {3.0: 24, 4.5: 22}  # the thesis's successes per strategy (48/2, 44/2)
@@ -49,6 +52,7 @@ BANDS = {3.0: dict(success=0.90, time=(150.0, 210.0)), 4.5: dict(success=0.80, t
 EFFICIENCY = (1.10, 1.25)
 WALL_SHARE_MAX = 0.10
 LINE_DEV_MAX_M = 1.0
+FIRST_TOUCH_M = (3.0, 6.0)  # bands of the prey's distance from the nest at its first wall touch
 STOP_MPS = 0.02  # the prey counts as stopped below this speed
 GO_MPS = 0.05  # and as moving again above this (hysteresis: a stop is a real stop)
 
@@ -127,6 +131,21 @@ def stop_and_go(traj: pd.DataFrame, trials: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def first_touch(tj: pd.DataFrame, overrides: list[str] = ()) -> pd.DataFrame:
+    """Per trial (seed_master, point, trial): where its prey first touched a wall in the
+    0.1 s samples (rim within WALL_TOUCH_M), as the centre's distance from the nest (m;
+    NaN if no sample touches). From the samples, so a touch shorter than 0.1 s can be
+    missed: the trials table's `wall_touched` is checked every step."""
+    cfg = swarmvec.config.compose_one(list(overrides))
+    a, r = cfg["arena"], cfg["prey"]["radius_m"] + WALL_TOUCH_M
+    x, y = tj.prey_x.to_numpy(), tj.prey_y.to_numpy()
+    touch = (x < r) | (x > a["width_m"] - r) | (y < r) | (y > a["height_m"] - r)
+    d = np.hypot(x - a["nest_x_m"], y - a["nest_y_m"])
+    keys = ["seed_master", "point", "trial"]
+    at = tj.loc[touch, keys].assign(nest_dist_m=d[touch]).groupby(keys, sort=False).first()
+    return tj[keys].drop_duplicates().join(at, on=keys).reset_index(drop=True)
+
+
 def run(seeds: list[int], trials: int, overrides: list[str]) -> tuple[pd.DataFrame, pd.DataFrame]:
     tr_all, tj_all = [], []
     for s in seeds:
@@ -135,7 +154,7 @@ def run(seeds: list[int], trials: int, overrides: list[str]) -> tuple[pd.DataFra
             ["prey_mass=3,4.5", "recruit=on,off", *overrides], trials=trials, seed=s, quiet=True
         )
         tr["seed_master"] = s
-        tj = tj[["point", "trial", "t_s", "prey_speed"]].copy()
+        tj = tj[["point", "trial", "t_s", "prey_speed", "prey_x", "prey_y"]].copy()
         tj["seed_master"] = s
         tr_all.append(tr)
         tj_all.append(tj)
@@ -292,6 +311,28 @@ def report(
             f"    {m:g} kg {'recruit' if rec else 'no recruit':<11} wall touched {k / len(g):.3f} "
             f"[{lo:.3f}, {hi:.3f}], median line distance {dev:.2f} m (90th pct "
             f"{g.line_dev_max_m.quantile(0.9):.2f}): {'ok' if ok else 'FAILS'}"
+        )
+    ft = first_touch(tj, overrides).merge(
+        tr[["seed_master", "point", "trial", "prey_mass", "recruit", "success"]]
+    )
+    lines.append(
+        "  where the prey first touches a wall (0.1 s samples; thesis 4.3.4: coordination is "
+        "hardest near the nest, which is near two walls): the share of the point's trials whose "
+        "prey's centre was this far from the nest at its first touch"
+    )
+    for (m, rec), g in ft.groupby(["prey_mass", "recruit"]):
+        d = g.nest_dist_m.to_numpy()
+        edges = (0.0, *FIRST_TOUCH_M, np.inf)
+        parts = [
+            f"{lo:g}-{hi:g} m {np.mean((d >= lo) & (d < hi)):.2f}"
+            if np.isfinite(hi)
+            else f"> {lo:g} m {np.mean(d >= lo):.2f}"
+            for lo, hi in zip(edges[:-1], edges[1:])
+        ]
+        lines.append(
+            f"    {m:g} kg {'recruit' if rec else 'no recruit':<11} "
+            + ", ".join(parts)
+            + f"; none {np.isnan(d).mean():.2f}"
         )
     sg = stop_and_go(tj, tr)
     lines.append(

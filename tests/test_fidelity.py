@@ -41,3 +41,24 @@ def test_the_committed_report_gives_the_exact_chance_beside_the_largest_seed_z()
     assert (
         text.splitlines()[-1].startswith("FAILS:") and "heavy prey not more erratic" in text.splitlines()[-1]
     )
+
+
+def test_first_touch_is_the_nest_distance_at_the_first_sample_whose_rim_touches_a_wall(fid):
+    """The thesis arena: 14 x 10 m, a prey of radius 1 m, the nest at (1.2, 1.2)."""
+    import pandas as pd
+
+    rows = [
+        # never touches: 1.02 m from every wall at its nearest
+        (1, 0, 0, [(11.5, 7.5), (6.0, 5.0), (2.02, 2.5)]),
+        # touches the top wall first (rim 0.5 cm off), then the left one
+        (1, 0, 1, [(11.5, 7.5), (9.0, 8.995), (0.99, 3.0)]),
+        # touches the bottom wall near the nest: (2.2, 1.0) is 1.0198 m from it
+        (2, 1, 0, [(11.5, 7.5), (4.0, 2.5), (2.2, 1.0), (1.5, 1.0)]),
+    ]
+    tj = pd.DataFrame(
+        [dict(seed_master=s, point=p, trial=t, prey_x=x, prey_y=y) for s, p, t, xy in rows for x, y in xy]
+    )
+    ft = fid.first_touch(tj).set_index(["seed_master", "point", "trial"]).nest_dist_m
+    assert len(ft) == 3 and ft.isna().tolist() == [True, False, False]
+    assert ft[(1, 0, 1)] == pytest.approx(((9.0 - 1.2) ** 2 + (8.995 - 1.2) ** 2) ** 0.5)
+    assert ft[(2, 1, 0)] == pytest.approx((1.0**2 + 0.2**2) ** 0.5)
