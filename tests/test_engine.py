@@ -113,10 +113,9 @@ def _lines(a):
 
 def test_two_workers_scratch_share_no_cache_line_in_a_run(monkeypatch):
     """In a run of several chunks on two threads, the two workers' Scratch of each chunk
-    share no line pair. (Allocated as separate arrays, they shared 69 over the default
-    grid's 20 chunks: NumPy's cache of small blocks hands one chunk's freed arrays of
-    either thread to the next chunk's workers, interleaved; the threads then slowed each
-    other by a fifth.)"""
+    share no line pair. (Allocated as separate arrays, on 5168e85, they shared 89 in this
+    run: NumPy's cache of small blocks hands one chunk's freed arrays of either thread to
+    the next chunk's workers, interleaved; the threads then slowed each other by a fifth.)"""
     if numba.config.NUMBA_NUM_THREADS < 2:
         pytest.fail("needs 2 Numba threads (NUMBA_NUM_THREADS): this machine has 2 cores")
     chunks = []
@@ -148,7 +147,7 @@ def test_a_workers_scratch_shares_no_cache_line_with_another_workers(scenario):
     """Every worker writes its Scratch every step: no line pair (engine.LINE) may hold
     bytes of two workers' arrays, nor of two arrays of one worker (so no allocation
     placed between them can land there). The arrays keep what engine._work was compiled
-    for: dtype, shape, C order, alignment, writeable, contents zero."""
+    for (dtype, shape, C order, alignment, writeable) and their contents."""
     b = batch.make_batch([compose(f"scenario={scenario}")], 2, 0)
     plain = [engine._scratch_arrays(b.params, 5, 4) for _ in range(3)]  # as allocated
     workers = [engine._private(sc) for sc in plain]
