@@ -85,7 +85,7 @@ def run(
     out: str | os.PathLike | None = None,
     quiet: bool | None = None,
     record: str | None = None,
-    chunk_steps: int = 1000,
+    chunk_steps: int = 2500,
     cluster=None,
     workers: int | None = None,
     shard_trials: int | None = None,
@@ -97,7 +97,9 @@ def run(
     overrides: a list of strings; trials: per grid point (default 50); seed: master seed
     (default 0); out: results directory (default: write nothing); quiet: no progress bar
     (default True); record: "prey" or "robots" (adds robots.parquet; default "prey");
-    chunk_steps: steps between checkpoints (>= 1); cluster: None (one process, one batch),
+    chunk_steps: steps between checkpoints (>= 1; 2500 = 25 s of a trial: each chunk ends in a
+    wait for both threads and a part per table, and 1000 made the default sweep 7 % slower on
+    2 threads); cluster: None (one process, one batch),
     "local", "tcp://HOST:PORT", "slurm", "pbs" or a dask.distributed Client: the trials run
     as shards on Dask workers (swarmvec.sharded; out then holds a dataset partitioned by
     grid point); workers, shard_trials: see the command's --help. Each run setting may also
@@ -314,7 +316,7 @@ def execute(
     plan: Plan,
     settings: dict,
     argv: list[str] | None = None,
-    chunk_steps: int = 1000,
+    chunk_steps: int = 2500,
     unique_out: bool = False,
     on_chunk: Callable[[dict], None] | None = None,
     read_back: str = "all",

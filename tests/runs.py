@@ -1,7 +1,7 @@
 """Small runs for the reliability tests (ownership of out, parts, faults, failures).
 
-The scenario's three grid points stop at 10, 20 and 30 s of simulated time, so with the
-default chunk of 1000 steps its trials finish in three different chunks: every table gets
+The scenario's three grid points stop at 25, 50 and 75 s of simulated time, so with the
+default chunk of 2500 steps its trials finish in three different chunks: every table gets
 three parts, and every kind of write happens more than once."""
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from swarmvec import api
 from swarmvec.config import expand
 
 ROOT = Path(__file__).resolve().parent.parent
-OVERRIDES = ["sim.max_steps=1000,2000,3000", "prey.x_m=9.0", "prey.y_m=4.0"]
+OVERRIDES = ["sim.max_steps=2500,5000,7500", "prey.x_m=9.0", "prey.y_m=4.0"]
 TRIALS, SEED = 2, 4
 N_TRIALS = 3 * TRIALS
 ARGS = [*OVERRIDES, f"trials={TRIALS}", f"seed={SEED}", "quiet=true"]
