@@ -160,13 +160,14 @@ def _private(tree):
     one block of memory of its own, each array on a LINE boundary, the block page-aligned
     and padded at its end.
 
-    Why: the Scratch's arrays are small (48 bytes to a few hundred) and written every
-    step. As separate allocations, the allocator (and NumPy's cache of small blocks)
-    put one worker's arrays on the same cache lines as another worker's, and the two
-    cores then took the lines from each other every step: two threads on twice the work
-    took 1.22-1.31x the time of one thread on the work alone, 1.07-1.08x with each
-    worker's arrays in a block of its own (experiments/vcpu_probe.py). The arrays are
-    the same (dtype, shape, C order, aligned), so the engine's compiled code is too."""
+    Why: the Scratch's arrays are small (40 bytes to a few hundred) and written every
+    step. As separate allocations, NumPy's cache of freed small blocks handed the arrays
+    one chunk's two workers freed to the next chunk's workers interleaved, so one worker's
+    arrays shared cache lines with the other's, and the two cores took the lines from
+    each other every step: two threads on twice the work took 1.18-1.31x the time of one
+    thread on the work alone, 1.05-1.12x with each worker's arrays in a block of its own
+    (README, Speed). The arrays are the same (dtype, shape, C order, aligned), so the
+    engine's compiled code is too."""
     arrays = []
 
     def collect(node):
