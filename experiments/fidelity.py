@@ -312,9 +312,7 @@ def report(
             f"[{lo:.3f}, {hi:.3f}], median line distance {dev:.2f} m (90th pct "
             f"{g.line_dev_max_m.quantile(0.9):.2f}): {'ok' if ok else 'FAILS'}"
         )
-    ft = first_touch(tj, overrides).merge(
-        tr[["seed_master", "point", "trial", "prey_mass", "recruit", "success"]]
-    )
+    ft = first_touch(tj, overrides).merge(tr[["seed_master", "point", "trial", "prey_mass", "recruit"]])
     lines.append(
         "  where the prey first touches a wall (0.1 s samples; thesis 4.3.4: coordination is "
         "hardest near the nest, which is near two walls): the share of the point's trials whose "

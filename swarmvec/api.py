@@ -78,6 +78,11 @@ class Result(tuple):
         return f"swarmvec.Result({len(self[0])} trials, {traj}, robots={rob}, out={self.out})"
 
 
+# steps between checkpoints (25 s of a trial): each chunk ends in a wait for both threads and
+# a part per table, and 1000 made the default sweep 7 % slower on 2 threads
+CHUNK_STEPS = 2500
+
+
 def run(
     overrides: list[str] | None = None,
     trials: int | None = None,
@@ -85,7 +90,7 @@ def run(
     out: str | os.PathLike | None = None,
     quiet: bool | None = None,
     record: str | None = None,
-    chunk_steps: int = 2500,
+    chunk_steps: int = CHUNK_STEPS,
     cluster=None,
     workers: int | None = None,
     shard_trials: int | None = None,
@@ -97,15 +102,14 @@ def run(
     overrides: a list of strings; trials: per grid point (default 50); seed: master seed
     (default 0); out: results directory (default: write nothing); quiet: no progress bar
     (default True); record: "prey" or "robots" (adds robots.parquet; default "prey");
-    chunk_steps: steps between checkpoints (>= 1; 2500 = 25 s of a trial: each chunk ends in a
-    wait for both threads and a part per table, and 1000 made the default sweep 7 % slower on
-    2 threads); cluster: None (one process, one batch),
-    "local", "tcp://HOST:PORT", "slurm", "pbs" or a dask.distributed Client: the trials run
-    as shards on Dask workers (swarmvec.sharded; out then holds a dataset partitioned by
-    grid point); workers, shard_trials: see the command's --help. Each run setting may also
-    be given as an override (`trials=10`), but not both ways. Raises ConfigError (one line, naming the
-    argument or key) for a bad argument, key, type or value, before anything runs; OutInUse
-    when another run holds `out`; OutputError (an OSError) when writing `out` fails.
+    chunk_steps: steps between checkpoints (>= 1; default CHUNK_STEPS); cluster: None (one
+    process, one batch), "local", "tcp://HOST:PORT", "slurm", "pbs" or a dask.distributed
+    Client: the trials run as shards on Dask workers (swarmvec.sharded; out then holds a
+    dataset partitioned by grid point); workers, shard_trials: see the command's --help.
+    Each run setting may also be given as an override (`trials=10`), but not both ways.
+    Raises ConfigError (one line, naming the argument or key) for a bad argument, key, type
+    or value, before anything runs; OutInUse when another run holds `out`; OutputError (an
+    OSError) when writing `out` fails.
     """
     overrides = _check_overrides(overrides)
     given = {
@@ -316,7 +320,7 @@ def execute(
     plan: Plan,
     settings: dict,
     argv: list[str] | None = None,
-    chunk_steps: int = 2500,
+    chunk_steps: int = CHUNK_STEPS,
     unique_out: bool = False,
     on_chunk: Callable[[dict], None] | None = None,
     read_back: str = "all",

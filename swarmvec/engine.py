@@ -177,8 +177,11 @@ def _private(tree):
             for v in node:
                 collect(v)
 
+    def span(a):  # the bytes an array takes in the block: whole line pairs, at least one
+        return -(-max(a.nbytes, 1) // LINE) * LINE
+
     collect(tree)
-    size = sum(-(-max(a.nbytes, 1) // LINE) * LINE for a in arrays) + LINE
+    size = sum(span(a) for a in arrays) + LINE
     raw = np.zeros(size + 4096, np.uint8)
     block = raw[(-raw.ctypes.data) % 4096 :]
     at = [0]
@@ -186,7 +189,7 @@ def _private(tree):
     def move(node):
         if isinstance(node, np.ndarray):
             a = block[at[0] : at[0] + node.nbytes].view(node.dtype).reshape(node.shape)
-            at[0] += -(-max(node.nbytes, 1) // LINE) * LINE
+            at[0] += span(node)
             a[...] = node
             return a.view(type(node)) if isinstance(node, np.recarray) else a
         if isinstance(node, tuple):
