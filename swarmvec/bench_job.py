@@ -263,19 +263,21 @@ def _summary(runs: list[dict]) -> dict:
 MACHINE_ITERS = 10_000_000  # reference-kernel iterations per thread (~0.35 s here: shorter read above 2x)
 
 
-def machine_scaling(k: int, reps: int = 5, iters: int = MACHINE_ITERS) -> float:
+def machine_scaling(k: int, reps: int = 5, iters: int = MACHINE_ITERS, kernel=None) -> float:
     """k x (the reference kernel's wall time alone) / (wall time of k copies on k threads at
     once), median over `reps`: the speed-up a perfectly parallel serial workload of the
-    engine's kind of arithmetic gets from k threads on this machine, now."""
-    from .bench import _reference_kernel
+    engine's kind of arithmetic gets from k threads on this machine, now. `kernel(iters)`
+    replaces the reference kernel (the tests time a stand-in whose duration is known)."""
+    if kernel is None:
+        from .bench import _reference_kernel as kernel
 
-    _reference_kernel(10)  # compiled or loaded before timing
+        kernel(10)  # compiled or loaded before timing
     out = []
     for _ in range(reps):
         t0 = time.perf_counter()
-        _reference_kernel(iters)
+        kernel(iters)
         alone = time.perf_counter() - t0
-        out.append(k * alone / at_once(_reference_kernel, (iters,), k))
+        out.append(k * alone / at_once(kernel, (iters,), k))
     return statistics.median(out)
 
 
