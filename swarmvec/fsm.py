@@ -29,6 +29,7 @@ from .camera import (
     CF_RECRUITER,
     CF_WHITE_NEAR,
 )
+from .params import ALPHA_FROM_PREY
 from .rng import STREAM_FSM, STREAM_GOAL, normal_pair, uniform
 from .sensors import proximal_call
 from .shapes import POLYGON
@@ -112,7 +113,12 @@ def tables(prm, g):
 @njit(cache=True)
 def alpha(prey_bearing, x_est, y_est, phi_est, nest_x, nest_y):
     """Thesis Fig. 3.3a: angle between the camera's bearing to the prey and the
-    odometry-estimated direction to the nest; 0 when the robot is right behind the prey."""
+    odometry-estimated direction to the nest from (x_est, y_est); 0 when the robot is right
+    behind the prey. From the robot's own position (the thesis, 3.3.2) it shrinks as the prey
+    nears the nest: with the prey's centre 1.5 m from it, a robot touching the prey (1.2 m
+    from its centre) and pushing 60 deg off the prey-nest line reads 34 deg, and 87 deg only
+    at 140 deg off. From the prey's estimated centre (controller.prepare.alpha_from=prey) it
+    is the push's angle off that line at any range."""
     to_nest = np.arctan2(nest_y - y_est, nest_x - x_est)
     return wrap(phi_est + prey_bearing - to_nest)
 
@@ -239,6 +245,7 @@ def decide(s, n, keys, rb, rd, tb, p, occupancy, entries, w, nb, nb_cnt):
     nest_y = p.arena.nest_y_m
     realign = p.controller.transport.alpha_realign_rad
     beacon = tb.alpha_source == ALPHA_BEACON
+    from_prey = p.controller.prepare.alpha_from == ALPHA_FROM_PREY
     progress = (tb.needs & NEED_PROGRESS) != 0
     progress2 = p.controller.stagnation.progress_m**2
     margin = p.controller.occlusion.margin_rad
@@ -282,6 +289,8 @@ def decide(s, n, keys, rb, rd, tb, p, occupancy, entries, w, nb, nb_cnt):
                 )
                 # the prey's angular half-width seen from the camera, less the margin
                 occl_half = max(np.arcsin(min(rho / (cam[CF_PREY_D] + rho), 1.0)) - margin, 0.0)
+            elif from_prey:  # the nest's direction from the prey's estimated centre (not the thesis)
+                al = alpha(cam[CF_PREY_B], mem_px[i], mem_py[i], phi_est[i], nest_x, nest_y)
             else:
                 al = alpha(cam[CF_PREY_B], x_est[i], y_est[i], phi_est[i], nest_x, nest_y)
         alphas[i] = al

@@ -35,10 +35,16 @@ DERIVED = {
     ],
     "prey": [("mass_kg", np.float64, "kg", "prey_mass (the top-level factor)")],
     "robot": [("sideways", np.int64, "model", "robot.sideways as SIDEWAYS_SKID (0) or SIDEWAYS_GRIP (1)")],
+    "controller.prepare": [
+        ("alpha_from", np.int64, "model", "controller.prepare.alpha_from as ALPHA_FROM_ROBOT (0) or PREY (1)")
+    ],
 }
 # robot.sideways, as the integer the kernels read (physics.py)
 SIDEWAYS_MODELS = ("skid", "grip")
 SIDEWAYS_SKID, SIDEWAYS_GRIP = 0, 1
+# controller.prepare.alpha_from, as the integer the decide stage reads (fsm.py)
+ALPHA_FROM = ("robot", "prey")
+ALPHA_FROM_ROBOT, ALPHA_FROM_PREY = 0, 1
 
 
 class Field(NamedTuple):
@@ -175,6 +181,7 @@ def validate(cfg: dict) -> None:
     """Raise ParamError naming the first key whose value cannot be simulated: every number
     against its schema range, whole numbers, and the rules that tie keys together."""
     _choice(cfg, "robot.sideways", SIDEWAYS_MODELS)
+    _choice(cfg, "controller.prepare.alpha_from", ALPHA_FROM)
     for path, _, _ in _NUMBERS:
         _number(cfg, path)
     for path, _, rng in _NUMBERS:
@@ -257,6 +264,8 @@ def build_point(cfg: dict) -> np.record:
     _put(rec, "sim.record_every", max(1, int(round(every))))
     _put(rec, "prey.mass_kg", prey_mass)
     _put(rec, "robot.sideways", SIDEWAYS_MODELS.index(_choice(cfg, "robot.sideways", SIDEWAYS_MODELS)))
+    alpha_from = _choice(cfg, "controller.prepare.alpha_from", ALPHA_FROM)
+    _put(rec, "controller.prepare.alpha_from", ALPHA_FROM.index(alpha_from))
     G.pack(cfg, rec["scenario"])
     shapes.pack(cfg, rec["prey_shape"])
     for f in FIELDS:

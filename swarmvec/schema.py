@@ -60,6 +60,11 @@ class PreyShape(Enum):
     polygon = "polygon"  # a convex polygon, prey.vertices_m (shapes.py)
 
 
+class AlphaFrom(Enum):
+    robot = "robot"  # the thesis's (3.3.2): the nest's direction from the robot's own position
+    prey = "prey"  # from the prey's position the robot estimates (odometry, camera range, bearing)
+
+
 class Sideways(Enum):
     skid = "skid"  # the thesis's eq. 2.6d-e: a contact moves a robot any way for a step
     grip = "grip"  # the wheels' sideways Coulomb friction (robot.wheel_grip_coeff)
@@ -208,6 +213,7 @@ class Prepare:
     alpha_behind_deg: float = num("deg", **HALF_TURN)
     free_dist_m: float = num("m", **NONNEG)
     free_angle_deg: float = num("deg", **HALF_TURN)
+    alpha_from: AlphaFrom = MISSING  # params: POINT's controller.prepare.alpha_from, 0 robot, 1 prey
 
 
 @dataclass

@@ -148,6 +148,7 @@ BAD = [
     (["prey_mass=-1"], "prey_mass=-1.0: must be > 0"),
     (["controller.walk.speed=1.5"], "controller.walk.speed=1.5: must be in [0, 1]"),
     (["controller.prepare.alpha_behind_deg=270"], "controller.prepare.alpha_behind_deg=270.0"),
+    (["controller.prepare.alpha_from=gps"], "controller.prepare.alpha_from=gps: must be one of robot, prey"),
     (["controller.walk.turn_rate_hz=500"], "controller.walk.turn_rate_hz=500.0"),
     (["prey_mass=range(1,1)"], "prey_mass=range(1,1): the sweep of prey_mass is empty"),
     (["seed=1,2"], "seed=1,2: seed is a setting of the whole run"),

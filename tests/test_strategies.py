@@ -19,6 +19,7 @@ import swarmvec
 from swarmvec import batch, config, engine, strategies
 from swarmvec import vocabulary as V
 from swarmvec.errors import ConfigError
+from swarmvec.world import wrap
 
 ROOT = Path(__file__).resolve().parent.parent
 SHIPPED = sorted(p.stem for p in (ROOT / "conf" / "strategy").glob("*.yaml"))
@@ -366,15 +367,18 @@ def test_a_strategy_sweep_puts_unpadded_names_in_the_robot_table():
 # ---- behaviour scenarios of the strategies beyond the thesis's -------------------------
 
 
-def scene(strategy, where, mass, *ov, odo_error=(0.0, 0.0, 0.0), steps=20000):
+def scene(strategy, where, mass, *ov, odo_error=(0.0, 0.0, 0.0), steps=20000, off_deg=0.0):
     """A one-robot batch with the robot `where` ("behind": 1.25 m centre to centre on the far
     side of the prey from the nest, "front": between prey and nest), facing the prey, in
-    state 0 of `strategy`; odo_error: its odometry's error (m, m, rad)."""
+    state 0 of `strategy`; odo_error: its odometry's error (m, m, rad); off_deg: the robot
+    placed that far round the prey (counter-clockwise) from there."""
     c = compose(f"strategy={strategy}", "n_robots=1", f"prey_mass={mass}", f"sim.max_steps={steps}", *ov)
     b = batch.make_batch([c], 1, 0, record_robots=True)
     p = b.params.point[0]
     px, py, nx, ny = p.prey.x_m, p.prey.y_m, p.arena.nest_x_m, p.arena.nest_y_m
     u = np.array([px - nx, py - ny]) / np.hypot(px - nx, py - ny)
+    t = np.radians(off_deg)
+    u = np.array([np.cos(t) * u[0] - np.sin(t) * u[1], np.sin(t) * u[0] + np.cos(t) * u[1]])
     side = 1.0 if where == "behind" else -1.0
     x, y = px + side * 1.25 * u[0], py + side * 1.25 * u[1]
     phi = np.arctan2(-side * u[1], -side * u[0])
@@ -440,6 +444,32 @@ def test_occlusion_needs_no_odometry_but_the_thesis_does():
     _, d_th = advance(th, 20.0)
     assert d_occ < nest_dist0(occ) - 1.0
     assert d_th > d_occ + 0.5
+
+
+def test_alpha_from_the_prey_makes_a_robot_near_the_nest_circle_to_the_prey_nest_line():
+    """The prey 2.3 m from the nest, the robot touching it 60 deg round from the prey-nest
+    line: alpha from the robot's own position (the thesis) reads 40 deg, under the 51.4 deg
+    of "behind", so it pushes at once, 60 deg off the line; from the prey's estimated centre
+    (controller.prepare.alpha_from=prey) it reads 60 deg, so the robot circles first and
+    pushes from within 51.4 deg of the line."""
+    near = ("recruit=off", "prey.x_m=3.2", "prey.y_m=2.4")
+    first, off = {}, {}
+    for origin in ("robot", "prey"):
+        b = scene("thesis", "behind", 3.0, *near, f"controller.prepare.alpha_from={origin}", off_deg=60.0)
+        names, _ = advance(b, 4.0)
+        k = int(np.argmax(names == "push"))
+        assert names[k] == "push", origin
+        p = b.params.point[0]
+        # the robot's angle round the prey from the prey-nest line's far side, when it pushes
+        away = np.arctan2(p.prey.y_m - p.arena.nest_y_m, p.prey.x_m - p.arena.nest_x_m)
+        at = np.arctan2(b.rec.robot_y[0, k, 0] - p.prey.y_m, b.rec.robot_x[0, k, 0] - p.prey.x_m)
+        first[origin], off[origin] = k, abs(np.degrees(wrap(at - away)))
+    p = b.params.point[0]
+    assert first["robot"] == 1 and off["robot"] == pytest.approx(60.0, abs=1.0)  # 0.1 s records
+    # circled for half a second or more, and pushed once the camera's (noisy) alpha fell under
+    # 51.4 deg: at most two standard deviations of its bearing noise early (54.7 deg here)
+    early = np.degrees(p.controller.prepare.alpha_behind_rad + 2 * p.sensors.camera.bearing_noise_rad)
+    assert first["prey"] >= 5 and off["prey"] < early < 60.0
 
 
 def _entered(names, *seq):

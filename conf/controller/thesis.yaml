@@ -39,6 +39,9 @@ prepare:                   # circle the prey by wall following (thesis 3.3.2, Fi
   free_dist_m: 0.525       # a robot nearer than this, centre to centre, (fitted*)
   free_angle_deg: 38.5     # and within this angle of the prey's bearing, takes the spot (Fig. 3.3b)
                            # (fitted*)
+  alpha_from: robot        # alpha's nest direction from the robot's own estimated position (thesis
+                           # 3.3.2); `prey`: from the prey's estimated position, so that alpha is
+                           # the push's angle off the prey-nest line at any range (not the thesis)
 transport:                 # face the prey and push (thesis 3.3.4)
   push_speed: 1.0
   face_gain: 2.0           # turn command per radian of prey bearing
