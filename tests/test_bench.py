@@ -108,7 +108,9 @@ def test_job_bench_reports_the_machine_beside_its_scaling():
     res = bench_job.job(trials=1, threads=(1, 2), reps=1, command=False, verbose=False, beside=(4, 300))
     assert set(res["scaling"]) == {"engine", "end_to_end"}
     m = res["machine_scaling"]
-    assert m["threads"] == 2 and 0.3 < m["before"] < 2.2 and 0.3 < m["after"] < 2.2
+    # figures, whatever the shared host does meanwhile (machine_scaling's arithmetic is tested
+    # above on a stand-in; a median of 0.35 s runs can read above 2 when the lone run is slowed)
+    assert m["threads"] == 2 and 0.2 < m["before"] < 3.0 and 0.2 < m["after"] < 3.0
     assert set(res["beside_load"]) == {"alone_s", "beside_s", "slowdown", "load_calls"}
 
 
