@@ -234,6 +234,8 @@ def _gather(
             m += 1
         # obstacles: the normal from the centre to the nearest point; an impact, as between
         # two bodies, along the normal at the predicted position (thesis 2.2.5)
+        if obst is None:  # a batch without obstacles: Numba compiles none of this (its type)
+            continue
         n_seg = obst.n_seg
         n_disc = obst.n_disc
         if n_seg + n_disc == 0:
@@ -375,7 +377,8 @@ def solve(
     impact speed from which contacts rebound; hx, hy: (n_robots,) the robots' headings as
     unit vectors; grip_budget: mu_w m g dt (N s), the most sideways impulse a robot's wheels
     take this step (0: no grip); cs: `scratch(n_robots, number of obstacles)`; obst: the
-    obstacles, an obstacles.DTYPE record (one pointer to pass, however many there are).
+    obstacles, an obstacles.DTYPE record (one pointer to pass, however many there are), or
+    None (world.obstacles_of: a batch with none).
     Returns the number of contact passes made."""
     ca, cb, cnx, cny, ck, ct, cacc, ce, cix, ciy, grip, glat = cs[:12]
     _grip_start(n_robots, vx, vy, hx, hy, grip_budget, grip, glat)

@@ -49,6 +49,7 @@ from numba.extending import intrinsic
 from . import behaviours, camera, contacts, fsm, metrics, neighbours, odometry, physics, sensors
 from . import geometry as G
 from . import state as S
+from . import world as W
 from .metrics import STATUS_NONFINITE, STATUS_OK  # noqa: F401  (the engine's statuses)
 from .physics import step as physics_step
 from .rng import robot_key
@@ -97,6 +98,9 @@ class Scratch(NamedTuple):
     rows: S.Robots  # the running trial's robot rows, (n_robots,) each
     occupancy: np.ndarray  # (n_states,) int64, its State.occupancy row
     entries: np.ndarray  # (n_states,) int32, its State.entries row
+    # None when no grid point has an obstacle: the engine is then compiled without their
+    # code (world.obstacles_of), else True
+    obstacles: bool | None
 
 
 def scratch(prm, n_robots: int, n_states: int = 1) -> Scratch:
@@ -149,6 +153,7 @@ def _scratch_arrays(prm, n_robots: int, n_states: int) -> Scratch:
         rows=S.robot_rows(n),
         occupancy=np.zeros(n_states, np.int64),
         entries=np.zeros(n_states, np.int32),
+        obstacles=True if n_obst > 0 else None,
     )
 
 
@@ -360,6 +365,7 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
         poly = borrow(sc.poly)[0]
         poly.n = 0
         prey_bound = p.prey_shape.bound_m if polygon else p.prey.radius_m
+        obst = W.obstacles_of(p, sc.obstacles)
         x = rb.x
         y = rb.y
         phi = rb.phi
@@ -395,7 +401,7 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
             c = _tick(prof, t, ph, 0, c)
             if polygon:
                 G.place(poly, p.prey_shape, prey[0], prey[1], prey[4])
-            w = World(p.arena.width_m, p.arena.height_m, prey[0], prey[1], prey_bound, p.scenario, poly)
+            w = World(p.arena.width_m, p.arena.height_m, prey[0], prey[1], prey_bound, obst, poly)
             sensors.sense(s, n, keys, x, y, phi, led, rb.fsm_state, tb.near, tb.peers, w, nb, nb_cnt, p, rd)
             c = _tick(prof, t, ph, 1, c)
             if fsm.decide(s, n, keys, rb, rd, tb, p, occupancy, entries, w, nb, nb_cnt) and first_seen < 0:
@@ -429,6 +435,7 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
                 nb_cnt,
                 cs,
                 p,
+                obst,
             )
             c = _tick(prof, t, ph, 4, c)
             odometry.update(s, n, keys, rb, p)

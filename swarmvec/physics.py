@@ -55,6 +55,7 @@ def step(
     nb_cnt,
     cs,
     p,
+    obst,
 ):
     """Advance robots 0..n-1 (pose x, y, phi; forward and sideways speed, yaw rate) under
     motor voltages u_l, u_r (V) and the prey (`prey`) by one step of p.sim.dt_s, in place.
@@ -62,7 +63,8 @@ def step(
     bx, by, bvx, bvy: (n+1,) and hx, hy: (n,) scratch; brad, binv, brest: (n+1,) radius, inverse mass and
     restitution of each body (the prey last); nb, nb_cnt: neighbour lists (neighbours.py);
     cs: contact scratch (contacts.scratch(n, number of obstacles, a polygon's vertices)); p: the grid point's
-    params.POINT record (its `scenario` holds the obstacles, obstacles.py).
+    params.POINT record; obst: its obstacles (p.scenario, obstacles.py), or None for a batch
+    with none at any point (world.obstacles_of: then compiled without their contacts).
     """
     dt = p.sim.dt_s
     rr = p.robot.radius_m
@@ -138,7 +140,7 @@ def step(
         hy,
         grip_budget,
         cs[:N_DISC_SCRATCH],  # the disc's scratch (the rest, if any, is solve_polygon's)
-        p.scenario,
+        obst,
     )
     # positions with the velocities the solve left (eq. 2.6c-g); a robot keeps the speed along
     # its heading (which its motors see next step) and, with grip, its sideways slide

@@ -13,7 +13,8 @@ queries, so the sensors did not change when they came.
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from . import geometry as G
 from .geometry import ray_circle, square_hits_circle  # noqa: F401  (the world's primitives)
@@ -29,7 +30,9 @@ class World(NamedTuple):
     prey and the obstacles, an obstacles.DTYPE record (segments seg[:n_seg], rows
     x0, y0, x1, y1; discs disc[:n_disc], rows x, y, r). A record, not its arrays: it is
     passed as one pointer, so carrying it costs the sensors' calls nothing (arrays in the
-    tuple cost each call a few percent of a robot-step, with no obstacle at all).
+    tuple cost each call a few percent of a robot-step, with no obstacle at all). None:
+    the engine's batch has no obstacles at any point, and the queries below are compiled
+    without their code (`obstacles_of`).
 
     The prey is the disc (prey_x, prey_y, prey_r) unless `poly` (a geometry.POLY record)
     has vertices: then it is that polygon, and prey_r its circumscribed radius (the culls'
@@ -95,8 +98,7 @@ def near(w, x, y, reach):
     walls = min(min(x, w.width_m - x), min(y, w.height_m - y)) < r
     dx = w.prey_x - x
     dy = w.prey_y - y
-    o = w.obst
-    obst = (o.n_seg > 0 or o.n_disc > 0) and G.gap(o.seg, o.n_seg, o.disc, o.n_disc, x, y, 0.0) < r
+    obst = obstacle_gap(w.obst, x, y, 0.0) < r
     return walls, dx * dx + dy * dy < (r + w.prey_r) ** 2, obst
 
 
@@ -117,8 +119,7 @@ def ray_among(w, walls, prey, obst, ox, oy, dx, dy):
         else:
             d = min(d, ray_circle(ox, oy, dx, dy, w.prey_x, w.prey_y, w.prey_r))
     if obst:
-        o = w.obst
-        d = min(d, G.ray(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, dx, dy))
+        d = min(d, obstacle_ray(w.obst, ox, oy, dx, dy))
     return d
 
 
@@ -144,8 +145,7 @@ def square_hits_among(w, walls, prey, obst, sx, sy, ux, uy, half):
             return True
     if not obst:
         return False
-    o = w.obst
-    return G.square_hits(o.seg, o.n_seg, o.disc, o.n_disc, sx, sy, ux, uy, half)
+    return obstacle_square_hits(w.obst, sx, sy, ux, uy, half)
 
 
 @njit(cache=True, inline="always")
@@ -158,9 +158,8 @@ def clearance(w, x, y, r):
         dx = w.prey_x - x
         dy = w.prey_y - y
         gap = min(gap, np.sqrt(dx * dx + dy * dy) - w.prey_r - r)
-    o = w.obst
-    if o.n_seg > 0 or o.n_disc > 0:
-        gap = min(gap, G.gap(o.seg, o.n_seg, o.disc, o.n_disc, x, y, r))
+    if has_obstacles(w.obst):
+        gap = min(gap, obstacle_gap(w.obst, x, y, r))
     return gap
 
 
@@ -182,7 +181,114 @@ def prey_distance(w, x, y):
 def sight_blocked(w, ox, oy, tx, ty, dist):
     """Does an obstacle cut the line of sight from (ox, oy) towards (tx, ty) within `dist`
     (m)? (Robots and the prey do not occlude: the thesis's camera sees through them.)"""
-    o = w.obst
-    if o.n_seg == 0 and o.n_disc == 0:
+    if not has_obstacles(w.obst):
+        return False
+    return obstacle_blocked(w.obst, ox, oy, tx, ty, dist)
+
+
+# ---- the obstacles of a World: a record, or None for a batch without any --------------
+#
+# Each query is a plain function (run as it is with NUMBA_DISABLE_JIT) and, compiled, an
+# overload chosen by the type of `o`: for None it is the constant, so a batch whose points
+# have no obstacles compiles none of their code (the cold compile of the default sweep's
+# engine: 20.9-22.3 s against 26.6-27.3 s, alternating, 2026-12-16); for a record it is
+# the code that was inline here before. They are calls, which LLVM inlines: inlined by
+# Numba (inline="always") they cost the compile what they saved. Measured against the
+# inlined code: `bench sidebyside` 1.00 and 0.97 (1 thread, search and transport), the
+# obstacles scenario 3.29-3.45 s against 3.71-4.11 s (16 trials, 1 thread), the same results.
+
+
+def obstacles_of(p, marker):
+    """The grid point's obstacles (p.scenario, an obstacles.DTYPE record), or None when
+    `marker` (engine.Scratch.obstacles) is None: no point of the batch has any."""
+    return None if marker is None else p.scenario
+
+
+def has_obstacles(o):
+    """Whether the obstacles `o` (a record or None) hold a segment or a disc."""
+    return o is not None and (o.n_seg > 0 or o.n_disc > 0)
+
+
+def obstacle_gap(o, x, y, r):
+    """Smallest gap (m) between the disc (x, y, r) and an obstacle of `o` (inf: none)."""
+    if not has_obstacles(o):
+        return INF
+    return G.gap(o.seg, o.n_seg, o.disc, o.n_disc, x, y, r)
+
+
+def obstacle_ray(o, ox, oy, dx, dy):
+    """Distance (m) along the unit ray (o, d) to the nearest obstacle (inf: none hit)."""
+    if o is None:
+        return INF
+    return G.ray(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, dx, dy)
+
+
+def obstacle_square_hits(o, sx, sy, ux, uy, half):
+    """Does the square (centre s, axis u, half side) touch an obstacle?"""
+    if o is None:
+        return False
+    return G.square_hits(o.seg, o.n_seg, o.disc, o.n_disc, sx, sy, ux, uy, half)
+
+
+def obstacle_blocked(o, ox, oy, tx, ty, dist):
+    """Is the line of sight from (ox, oy) towards (tx, ty) blocked by an obstacle nearer
+    than `dist` (m)?"""
+    if o is None:
         return False
     return G.blocked(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, tx, ty, dist)
+
+
+def _none(o):
+    return isinstance(o, (types.NoneType, types.Omitted))
+
+
+@overload(obstacles_of)
+def _obstacles_of(p, marker):
+    if _none(marker):
+        return lambda p, marker: None
+    return lambda p, marker: p.scenario
+
+
+@overload(has_obstacles)
+def _has_obstacles(o):
+    if _none(o):
+        return lambda o: False
+    return lambda o: o.n_seg > 0 or o.n_disc > 0
+
+
+@overload(obstacle_gap)
+def _obstacle_gap(o, x, y, r):
+    if _none(o):
+        return lambda o, x, y, r: INF
+
+    def gap(o, x, y, r):
+        if o.n_seg == 0 and o.n_disc == 0:
+            return INF
+        return G.gap(o.seg, o.n_seg, o.disc, o.n_disc, x, y, r)
+
+    return gap
+
+
+@overload(obstacle_ray)
+def _obstacle_ray(o, ox, oy, dx, dy):
+    if _none(o):
+        return lambda o, ox, oy, dx, dy: INF
+    return lambda o, ox, oy, dx, dy: G.ray(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, dx, dy)
+
+
+@overload(obstacle_square_hits)
+def _obstacle_square_hits(o, sx, sy, ux, uy, half):
+    if _none(o):
+        return lambda o, sx, sy, ux, uy, half: False
+
+    def hits(o, sx, sy, ux, uy, half):
+        return G.square_hits(o.seg, o.n_seg, o.disc, o.n_disc, sx, sy, ux, uy, half)
+
+    return hits
+
+
+@overload(obstacle_blocked)
+def _obstacle_blocked(o, ox, oy, tx, ty, dist):
+    if _none(o):
+        return lambda o, ox, oy, tx, ty, dist: False
+    return lambda o, ox, oy, tx, ty, dist: G.blocked(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, tx, ty, dist)

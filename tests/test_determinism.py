@@ -261,6 +261,30 @@ def test_the_written_tables_do_not_depend_on_the_thread_count(grid_a, tmp_path):
         )
 
 
+def test_a_trial_is_the_same_in_the_engine_compiled_with_the_obstacles():
+    """A batch with no obstacles at any point runs an engine compiled without their code
+    (world.obstacles_of, by the type of the Scratch's marker); a batch that also holds an
+    obstacles point runs the one with it. The same open-arena trial must come out the same
+    from both, and the obstacles must act in the second (a robot's IR sees them)."""
+    from swarmvec import engine
+
+    open_ = compose(*THESIS, "recruit=true")
+    walls = compose("scenario=obstacles", "sim.max_steps=3000")
+    alone = run([open_], np.array([[0, 3], [0, 10]]))
+    mixed = run([walls, open_], np.array([[0, 2], [1, 3], [1, 10], [0, 4]]))
+    assert engine.scratch(alone.params, 5).obstacles is None
+    assert engine.scratch(mixed.params, 5).obstacles is True
+    for t in (0, 1):
+        assert_identical(trial_arrays(mixed, t + 1), trial_arrays(alone, t), f"open trial {t} by obstacles")
+    # two engines were compiled: one whose Scratch marker is None, one whose is a bool
+    kinds = {str(sig[8].types[-1]) for sig in engine._work.signatures}
+    assert {"none", "bool"} <= kinds, kinds
+    # and the obstacles acted: their trials differ from the same config and seeds without them
+    plain = run([compose("sim.max_steps=3000"), open_], np.array([[0, 2], [1, 3], [1, 10], [0, 4]]))
+    for t in (0, 3):
+        assert not np.array_equal(mixed.state.x[t], plain.state.x[t]), t
+
+
 def test_a_disc_trial_is_the_same_in_the_engine_compiled_with_the_polygon():
     """A batch with no polygon prey runs an engine compiled without the polygon's solver
     (physics.polygon_step, by the contact scratch's type); a batch that also holds a polygon

@@ -7,7 +7,7 @@ change of the solver's internals means adapting this adapter only:
   * neighbours.full(n, nb, nb_cnt)               every robot's neighbour list (all robots)
   * contacts.scratch(n)                          the contact solver's scratch arrays
   * physics.step(x, y, phi, speed, lat, yaw, u_l, u_r, n, prey, bx, by, bvx, bvy, hx, hy,
-                 brad, binv, brest, nb, nb_cnt, cs, p)   one step of every body, in place
+                 brad, binv, brest, nb, nb_cnt, cs, p, obst)   one step of every body
   * motors.output_torque(...)                    eq. 2.2: a robot's drive force F(v), for
                                                  the closed forms of pushing teams
   * dynamics.steady_speed(...)                   its free-running speed (checks F(v))
@@ -102,6 +102,7 @@ def run(world: World) -> Trajectory:
             nb_cnt,
             cs,
             p,
+            p.scenario,
         )
         record(k, (np.stack([x, y], axis=1) - before) / dt)
     return tr
