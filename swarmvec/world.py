@@ -204,38 +204,56 @@ def obstacles_of(p, marker):
     return None if marker is None else p.scenario
 
 
-def has_obstacles(o):
-    """Whether the obstacles `o` (a record or None) hold a segment or a disc."""
-    return o is not None and (o.n_seg > 0 or o.n_disc > 0)
+# each query on a record, written once: the plain functions below and the overloads' record
+# case both run these
 
 
-def obstacle_gap(o, x, y, r):
-    """Smallest gap (m) between the disc (x, y, r) and an obstacle of `o` (inf: none)."""
-    if not has_obstacles(o):
+def _has(o):
+    return o.n_seg > 0 or o.n_disc > 0
+
+
+def _gap(o, x, y, r):
+    if o.n_seg == 0 and o.n_disc == 0:
         return INF
     return G.gap(o.seg, o.n_seg, o.disc, o.n_disc, x, y, r)
 
 
+def _ray(o, ox, oy, dx, dy):
+    return G.ray(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, dx, dy)
+
+
+def _hits(o, sx, sy, ux, uy, half):
+    return G.square_hits(o.seg, o.n_seg, o.disc, o.n_disc, sx, sy, ux, uy, half)
+
+
+def _blocked(o, ox, oy, tx, ty, dist):
+    return G.blocked(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, tx, ty, dist)
+
+
+def has_obstacles(o):
+    """Whether the obstacles `o` (a record or None) hold a segment or a disc."""
+    return o is not None and _has(o)
+
+
+def obstacle_gap(o, x, y, r):
+    """Smallest gap (m) between the disc (x, y, r) and an obstacle of `o` (inf: none)."""
+    return INF if o is None else _gap(o, x, y, r)
+
+
 def obstacle_ray(o, ox, oy, dx, dy):
     """Distance (m) along the unit ray (o, d) to the nearest obstacle (inf: none hit)."""
-    if o is None:
-        return INF
-    return G.ray(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, dx, dy)
+    return INF if o is None else _ray(o, ox, oy, dx, dy)
 
 
 def obstacle_square_hits(o, sx, sy, ux, uy, half):
     """Does the square (centre s, axis u, half side) touch an obstacle?"""
-    if o is None:
-        return False
-    return G.square_hits(o.seg, o.n_seg, o.disc, o.n_disc, sx, sy, ux, uy, half)
+    return False if o is None else _hits(o, sx, sy, ux, uy, half)
 
 
 def obstacle_blocked(o, ox, oy, tx, ty, dist):
     """Is the line of sight from (ox, oy) towards (tx, ty) blocked by an obstacle nearer
     than `dist` (m)?"""
-    if o is None:
-        return False
-    return G.blocked(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, tx, ty, dist)
+    return False if o is None else _blocked(o, ox, oy, tx, ty, dist)
 
 
 def _none(o):
@@ -251,44 +269,24 @@ def _obstacles_of(p, marker):
 
 @overload(has_obstacles)
 def _has_obstacles(o):
-    if _none(o):
-        return lambda o: False
-    return lambda o: o.n_seg > 0 or o.n_disc > 0
+    return (lambda o: False) if _none(o) else _has
 
 
 @overload(obstacle_gap)
 def _obstacle_gap(o, x, y, r):
-    if _none(o):
-        return lambda o, x, y, r: INF
-
-    def gap(o, x, y, r):
-        if o.n_seg == 0 and o.n_disc == 0:
-            return INF
-        return G.gap(o.seg, o.n_seg, o.disc, o.n_disc, x, y, r)
-
-    return gap
+    return (lambda o, x, y, r: INF) if _none(o) else _gap
 
 
 @overload(obstacle_ray)
 def _obstacle_ray(o, ox, oy, dx, dy):
-    if _none(o):
-        return lambda o, ox, oy, dx, dy: INF
-    return lambda o, ox, oy, dx, dy: G.ray(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, dx, dy)
+    return (lambda o, ox, oy, dx, dy: INF) if _none(o) else _ray
 
 
 @overload(obstacle_square_hits)
 def _obstacle_square_hits(o, sx, sy, ux, uy, half):
-    if _none(o):
-        return lambda o, sx, sy, ux, uy, half: False
-
-    def hits(o, sx, sy, ux, uy, half):
-        return G.square_hits(o.seg, o.n_seg, o.disc, o.n_disc, sx, sy, ux, uy, half)
-
-    return hits
+    return (lambda o, sx, sy, ux, uy, half: False) if _none(o) else _hits
 
 
 @overload(obstacle_blocked)
 def _obstacle_blocked(o, ox, oy, tx, ty, dist):
-    if _none(o):
-        return lambda o, ox, oy, tx, ty, dist: False
-    return lambda o, ox, oy, tx, ty, dist: G.blocked(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, tx, ty, dist)
+    return (lambda o, ox, oy, tx, ty, dist: False) if _none(o) else _blocked
