@@ -1,7 +1,7 @@
 """Where a robot-step's time goes: the engine's stages in each phase of a trial, over the
 default sweep's real trial mix, beside the bench's search phase.
 
-    python experiments/profile_stages.py [--trials 50] [--threads 1]
+    python experiments/profile_stages.py [--trials 50] [--threads 1] [--rounds 7]
 
 Runs prey_mass=3,4.5 x recruit=on,off (`--trials` per point, master seed 0) with the
 engine's stage profile (engine.advance(..., profile=...): CPU cycles per stage, per trial
@@ -9,7 +9,8 @@ phase: search, gathering = the prey found but nobody pushing, pushing, near_wall
 prey within two robot diameters of a wall), and prints ns per robot-step per stage
 (cycles converted at the measured cycle-counter rate). Then the target of issue 15: the
 real mix's cost per robot-step against the bench's (256 trials x 2000 steps from t = 0,
-the search phase), both as CPU time of plain (unprofiled) runs on one thread.
+the search phase), both as CPU time of plain (unprofiled) runs on one thread, alternating
+for `--rounds` rounds: the median of the rounds' ratios.
 """
 
 from __future__ import annotations
@@ -65,6 +66,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=50)
     ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--rounds", type=int, default=7, help="alternating plain runs of each")
     a = ap.parse_args(argv)
     numba.set_num_threads(a.threads)
     rate = cycles_per_ns()
@@ -94,11 +96,17 @@ def main(argv=None) -> int:
 
     bench_cfg = bench.scenario_configs(2000)
     cpu_per_robot_step(bench_cfg, 4, 10)  # compile / load
-    search = min(cpu_per_robot_step(bench_cfg, 256, 2000) for _ in range(3))
-    mix = min(cpu_per_robot_step(cfgs, a.trials) for _ in range(2))
+    # rounds of one run each, alternating, and the median of their ratios: the host's
+    # speed drifts over a minute by more than the difference measured
+    ratios, searches, mixes = [], [], []
+    for _ in range(a.rounds):
+        searches.append(cpu_per_robot_step(bench_cfg, 256, 2000))
+        mixes.append(cpu_per_robot_step(cfgs, a.trials))
+        ratios.append(mixes[-1] / searches[-1])
     print(
-        f"\nplain runs, CPU time per robot-step: bench search phase {search * 1e9:.0f} ns, "
-        f"default sweep's mix {mix * 1e9:.0f} ns: mix / search = {mix / search:.2f}"
+        f"\nplain runs, CPU time per robot-step, {a.rounds} rounds alternating (medians): bench search "
+        f"phase {np.median(searches) * 1e9:.0f} ns, default sweep's mix {np.median(mixes) * 1e9:.0f} ns: "
+        f"mix / search = {np.median(ratios):.2f} (rounds {min(ratios):.2f}-{max(ratios):.2f})"
     )
     return 0
 

@@ -10,9 +10,9 @@ from numba import njit
 
 from . import vocabulary as F
 from .camera import CF_LEAD_B, CF_LEAD_D, CF_PREY_B, CF_PREY_D, CF_PREY_SEEN
+from .jitflags import INTERNAL
 from .motors import voltages
 from .rng import STREAM_WALK, normal, uniform
-from .views import INTERNAL
 from .world import wrap
 
 

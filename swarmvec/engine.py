@@ -16,9 +16,11 @@ A step of a trial is a short pipeline of stages, each in the module of its conce
 
 The stages read the trial's robot rows (state.Robots), its readings (sensors.Readings),
 neighbour lists (neighbours.Lists) and tables (fsm.Tables): small named tuples of
-borrowed views (views.py) of the batch's State and of the worker's Scratch, so handing
-them from stage to stage costs no reference counting. A stage takes the fields it needs
-into locals at its top.
+views of the batch's State and of the worker's Scratch. The engine is compiled without
+Numba's reference counting (`_nrt=False`, jitflags.py): it allocates nothing, so handing
+arrays from stage to stage costs nothing (the counting was half of its LLVM IR; without it
+a step is 1.1-1.25x faster and the cold compile 11 % shorter: README, Speed). A stage
+takes the fields it needs into locals at its top.
 
 Parallelism: `advance` runs one worker per thread (numba.get_num_threads(); Python
 threads, each in the jitted `_work` with the GIL released). Workers take trials one at
@@ -50,11 +52,11 @@ from . import behaviours, camera, contacts, fsm, metrics, neighbours, odometry, 
 from . import geometry as G
 from . import state as S
 from . import world as W
+from .jitflags import INTERNAL
 from .metrics import STATUS_NONFINITE, STATUS_OK  # noqa: F401  (the engine's statuses)
 from .physics import step as physics_step
 from .rng import robot_key
 from .shapes import POLYGON
-from .views import INTERNAL, borrow, borrowed
 from .world import World
 
 SLACK_M = 0.05  # neighbour radius beyond the farthest reach: each body's motion within a
@@ -301,7 +303,7 @@ def interaction_radius(p):
     return max(sensors.reach(p), 2.0 * p.robot.radius_m) + SLACK_M
 
 
-@njit(cache=True, nogil=True)
+@njit(cache=True, nogil=True, _nrt=False)  # no reference counting: jitflags.py
 def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
     """A worker with its own Scratch `sc`: run the next trial of `order` ((k,) indices,
     handed out by the shared `counter`) until none is left, each from its current step to
@@ -314,46 +316,46 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
         seed = seeds[t]
         p = prm.point[g]
         n = st.n_active[t]
-        tb = borrowed(fsm.tables(prm, g))
+        tb = fsm.tables(prm, g)
         # the trial's rows in the worker's own arrays while it runs: a State row of 5 robots
         # shares its cache lines with the next trial's, which another thread may be running
         rows = S.robots(st, t)
-        rb = borrowed(sc.rows)
+        rb = sc.rows
         S.copy_robots(rb, rows)
-        rd = sensors.Readings(borrow(sc.ir), borrow(sc.bump), borrow(sc.cam), borrow(sc.alpha))
+        rd = sensors.Readings(sc.ir, sc.bump, sc.cam, sc.alpha)
         nl = neighbours.Lists(
-            borrow(sc.nb),
-            borrow(sc.nb_cnt),
-            borrow(sc.cell_start),
-            borrow(sc.cell_items),
-            borrow(sc.cell_of),
+            sc.nb,
+            sc.nb_cnt,
+            sc.cell_start,
+            sc.cell_items,
+            sc.cell_of,
             interaction_radius(p),
             n >= p.sim.grid_min_robots,
         )
         neighbours.prepare(nl, n)
-        keys = borrow(sc.keys)
+        keys = sc.keys
         for i in range(n):
             keys[i] = robot_key(seed, i)
-        u_l = borrow(sc.u_l)
-        u_r = borrow(sc.u_r)
+        u_l = sc.u_l
+        u_r = sc.u_r
         # the bodies of the physics step: robots 0..n-1, the prey last
-        bx = borrow(sc.bx)
-        by = borrow(sc.by)
-        bvx = borrow(sc.bvx)
-        bvy = borrow(sc.bvy)
-        brad = borrow(sc.brad)
-        binv = borrow(sc.binv)
-        brest = borrow(sc.brest)
+        bx = sc.bx
+        by = sc.by
+        bvx = sc.bvx
+        bvy = sc.bvy
+        brad = sc.brad
+        binv = sc.binv
+        brest = sc.brest
         brad[:n] = p.robot.radius_m
         binv[:n] = 1.0 / p.robot.mass_kg
         brest[:n] = p.robot.restitution
         brad[n] = p.prey.radius_m
         binv[n] = 1.0 / p.prey.mass_kg
         brest[n] = p.prey.restitution
-        prey = borrow(sc.prey)
-        hx = borrow(sc.hx)
-        hy = borrow(sc.hy)
-        cs = borrowed(sc.contacts)
+        prey = sc.prey
+        hx = sc.hx
+        hy = sc.hy
+        cs = sc.contacts
         prey[0] = st.prey_x[t]
         prey[1] = st.prey_y[t]
         prey[2] = st.prey_vx[t]
@@ -362,7 +364,7 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
         prey[5] = st.prey_om[t]
         # a polygon prey's outline, placed every step before the robots sense it
         polygon = p.prey_shape.kind == POLYGON
-        poly = borrow(sc.poly)[0]
+        poly = sc.poly[0]
         poly.n = 0
         prey_bound = p.prey_shape.bound_m if polygon else p.prey.radius_m
         obst = W.obstacles_of(p, sc.obstacles)
@@ -375,8 +377,8 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
         led = rb.led
         nb = nl.nb
         nb_cnt = nl.cnt
-        occupancy = borrow(sc.occupancy)
-        entries = borrow(sc.entries)
+        occupancy = sc.occupancy
+        entries = sc.entries
         occ_t = st.occupancy[t]
         ent_t = st.entries[t]
         for j in range(occupancy.shape[0]):  # loops, not slice copies: see S.copy_robots

@@ -29,11 +29,11 @@ from .camera import (
     CF_RECRUITER,
     CF_WHITE_NEAR,
 )
+from .jitflags import INTERNAL
 from .params import ALPHA_FROM_PREY
 from .rng import STREAM_FSM, STREAM_GOAL, normal_pair, uniform
 from .sensors import proximal_call
 from .shapes import POLYGON
-from .views import INTERNAL
 from .vocabulary import (
     ALPHA_BEACON,
     EV_ALIGN_LOST,

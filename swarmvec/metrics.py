@@ -5,8 +5,8 @@ these per-step counters, not from the decimated samples (tables.py)."""
 import numpy as np
 from numba import njit
 
+from .jitflags import INTERNAL
 from .shapes import POLYGON
-from .views import INTERNAL
 
 STATUS_OK, STATUS_NONFINITE = 0, 1
 # how a step ended, as bits (a trial can reach the nest in a step that also went non-finite)

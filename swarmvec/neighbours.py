@@ -18,7 +18,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from .views import INTERNAL
+from .jitflags import INTERNAL
 
 MAX_NEIGHBOURS = 192  # list width with the grid (a 1.75 m disc holds < 80 robots)
 

@@ -5,9 +5,9 @@ measured wheel speeds; each wheel's reading carries multiplicative noise for sli
 import numpy as np
 from numba import njit
 
+from .jitflags import INTERNAL
 from .motors import wheel_speeds
 from .rng import STREAM_ODO, normal_pair
-from .views import INTERNAL
 
 
 @njit(cache=True)

@@ -18,9 +18,9 @@ from numba import njit
 
 from . import camera
 from . import world as W
+from .jitflags import INTERNAL
 from .neighbours import others
 from .rng import STREAM_IR, normal_pair
-from .views import INTERNAL
 
 INF = np.inf
 N_IR_RAYS = 3

@@ -13,9 +13,9 @@ from numba import njit
 
 from . import geometry as G
 from . import params as P
+from .jitflags import INTERNAL
 from .rng import STREAM_INIT, robot_key, uniform
 from .shapes import POLYGON
-from .views import INTERNAL
 
 
 class State(NamedTuple):

@@ -209,3 +209,33 @@ def test_only_the_engines_first_call_in_a_process_holds_the_collector():
     assert p.returncode == 0, p.stderr
     held = ast.literal_eval(p.stdout.strip().splitlines()[-1])  # one entry per engine call
     assert held[0] is True and len(held) >= 2 and not any(held[1:])
+
+
+ALLOCATION_PROBE = """
+import os
+os.environ["NUMBA_NRT_STATS"] = "1"  # read when Numba is imported
+from numba.core.runtime import rtsys
+from swarmvec import batch, config
+cfgs = [p.config for p in config.expand(["prey_mass=3,4.5", "recruit=on,off"]).points]
+b = batch.make_batch(cfgs, 3, 0)
+batch.advance(b.params, b.state, b.rec, b.point, b.seeds, 1)
+out = []
+for limit in (11, 3001):
+    s0 = rtsys.get_allocation_stats()
+    batch.advance(b.params, b.state, b.rec, b.point, b.seeds, limit)
+    s1 = rtsys.get_allocation_stats()
+    out.append((s1.alloc - s0.alloc, s1.mi_alloc - s0.mi_alloc))
+print(out, int(b.state.step.sum()))
+"""
+
+
+def test_the_engine_allocates_nothing_per_step():
+    # the engine runs without reference counting (jitflags.py): an allocation in a kernel
+    # it calls would never be freed. Ten steps and three thousand allocate the same: the
+    # workers' Scratch, made in Python before each call
+    p = runs.python(ALLOCATION_PROBE)
+    assert p.returncode == 0, p.stderr
+    out, steps = p.stdout.strip().splitlines()[-1].rsplit(" ", 1)
+    short, long = ast.literal_eval(out)
+    assert int(steps) > 12 * 2000  # the long call ran the trials on
+    assert short == long and 0 < short[0] <= 2 * len(engine.Scratch._fields) + 8, (short, long)
