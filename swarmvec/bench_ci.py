@@ -55,9 +55,11 @@ import time
 from pathlib import Path
 
 # The job's speed as of this commit (the same physics as now). Move it to a newer commit
-# when the work changes (the check refuses a pin whose job does other work), or when a
-# deliberate slowdown is accepted.
-PIN_REV = "0e6a499"
+# when the work changes (the check refuses a pin whose job does other work), when a
+# deliberate slowdown is accepted, or after a speed-up: the pin before this one (0e6a499)
+# read 1.24-1.40 in CI, so a job 20 % slower than the engine of then would have passed.
+# 3ea5127: the engine compiled without reference counting.
+PIN_REV = "3ea5127"
 PIN_FLOOR = 0.88
 PAIRS = 9
 # the job's floor against the reference kernel: unchanged code read 0.83 x (see above) and
