@@ -21,7 +21,7 @@ from numba import njit
 
 from .neighbours import others
 from .rng import STREAM_CAM, normal_pair
-from .world import prey_distance, sight_blocked, wrap
+from .world import has_polygon, prey_distance, sight_blocked, wrap
 
 # LED colours (thesis 3.3); OFF robots are invisible to cameras
 LED_OFF, LED_WHITE, LED_PURPLE, LED_RECRUITER, LED_FLAGGED = 0, 1, 2, 3, 4
@@ -152,7 +152,7 @@ def look_nb(
     # prey
     dx = w.prey_x - xi
     dy = w.prey_y - yi
-    if w.poly.n > 0:  # its outline's nearest point: the rim's distance and the sight line
+    if has_polygon(w.poly):  # its outline's nearest point: the rim's distance and the sight line
         d, tx, ty = prey_distance(w, xi, yi)
         rho = np.sqrt(dx * dx + dy * dy) - d
     else:

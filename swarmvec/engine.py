@@ -49,7 +49,6 @@ from numba.core import cgutils, types
 from numba.extending import intrinsic
 
 from . import behaviours, camera, contacts, fsm, metrics, neighbours, odometry, physics, sensors
-from . import geometry as G
 from . import state as S
 from . import world as W
 from .jitflags import INTERNAL
@@ -96,13 +95,19 @@ class Scratch(NamedTuple):
     hy: np.ndarray
     contacts: tuple  # contacts.scratch(n_robots)
     keys: np.ndarray  # (n_robots,) uint64
-    poly: np.ndarray  # (1,) geometry.POLY: a polygon prey's outline this step (n = 0: a disc)
+    # (1,) geometry.POLY: a polygon prey's outline this step (n = 0: a disc); None when no
+    # grid point has a polygon prey: the engine is then compiled without the polygon's
+    # geometry (world.polygon_of)
+    poly: np.ndarray | None
     rows: S.Robots  # the running trial's robot rows, (n_robots,) each
     occupancy: np.ndarray  # (n_states,) int64, its State.occupancy row
     entries: np.ndarray  # (n_states,) int32, its State.entries row
     # None when no grid point has an obstacle: the engine is then compiled without their
     # code (world.obstacles_of), else True
     obstacles: bool | None
+    # None when no trial of the batch has enough robots for the neighbour grid
+    # (sim.grid_min_robots): the engine is then compiled without it (neighbours.update)
+    grid: bool | None
 
 
 def scratch(prm, n_robots: int, n_states: int = 1) -> Scratch:
@@ -151,11 +156,12 @@ def _scratch_arrays(prm, n_robots: int, n_states: int) -> Scratch:
         keys=np.zeros(n, np.uint64),
         # a record array in plain Python (NUMBA_DISABLE_JIT): its element takes attributes,
         # as a Numba record does; a plain array's np.void element does not
-        poly=np.rec.array(np.zeros(1, G.POLY)) if numba.config.DISABLE_JIT else np.zeros(1, G.POLY),
+        poly=S.outline() if n_vert else None,
         rows=S.robot_rows(n),
         occupancy=np.zeros(n_states, np.int64),
         entries=np.zeros(n_states, np.int32),
         obstacles=True if n_obst > 0 else None,
+        grid=True if use_grid else None,
     )
 
 
@@ -364,8 +370,7 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
         prey[5] = st.prey_om[t]
         # a polygon prey's outline, placed every step before the robots sense it
         polygon = p.prey_shape.kind == POLYGON
-        poly = sc.poly[0]
-        poly.n = 0
+        poly = W.polygon_of(sc.poly)
         prey_bound = p.prey_shape.bound_m if polygon else p.prey.radius_m
         obst = W.obstacles_of(p, sc.obstacles)
         x = rb.x
@@ -394,15 +399,15 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
 
         s = st.step[t]
         if s == 0:
-            gap = metrics.wall_gap(prey, p)
+            gap = metrics.wall_gap(prey, p, poly)
             metrics.record(t, s, rec, prey, rb, n, tb.pusher)
         while s < step_limit and end == metrics.RUNNING:
             ph = _phase(prof, prey, rb, n, tb, p, first_seen)
             c = _start(prof, t, ph)
-            neighbours.update(nl, x, y, n, p)
+            neighbours.update(nl, x, y, n, p, sc.grid)
             c = _tick(prof, t, ph, 0, c)
             if polygon:
-                G.place(poly, p.prey_shape, prey[0], prey[1], prey[4])
+                W.place_polygon(poly, p.prey_shape, prey[0], prey[1], prey[4])
             w = World(p.arena.width_m, p.arena.height_m, prey[0], prey[1], prey_bound, obst, poly)
             sensors.sense(s, n, keys, x, y, phi, led, rb.fsm_state, tb.near, tb.peers, w, nb, nb_cnt, p, rd)
             c = _tick(prof, t, ph, 1, c)
@@ -443,7 +448,7 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
             odometry.update(s, n, keys, rb, p)
             c = _tick(prof, t, ph, 5, c)
             s += 1
-            travelled, gap_now, dev_now, end = metrics.step(s, prey, ox, oy, rb, n, p, line)
+            travelled, gap_now, dev_now, end = metrics.step(s, prey, ox, oy, rb, n, p, line, poly)
             path += travelled
             gap = min(gap, gap_now)
             dev = max(dev, dev_now)

@@ -4,9 +4,11 @@ these per-step counters, not from the decimated samples (tables.py)."""
 
 import numpy as np
 from numba import njit
+from numba.extending import overload
 
 from .jitflags import INTERNAL
 from .shapes import POLYGON
+from .world import none_type
 
 STATUS_OK, STATUS_NONFINITE = 0, 1
 # how a step ended, as bits (a trial can reach the nest in a step that also went non-finite)
@@ -14,14 +16,28 @@ RUNNING, TRANSPORTED, OUT_OF_STEPS, NONFINITE = 0, 1, 2, 4
 
 
 @njit(cache=True, inline="always", **INTERNAL)
-def wall_gap(prey, p):
+def wall_gap(prey, p, poly):
     """Gap (m) between the prey's rim (`prey` = [x, y, vx, vy, angle, ...]) and the nearest
-    wall (a polygon's: its nearest vertex's)."""
+    wall (a polygon's: its nearest vertex's). poly: the trial's outline (world.polygon_of),
+    None in a batch of discs, which then compiles no polygon code."""
     if p.prey_shape.kind == POLYGON:
-        return _polygon_wall_gap(prey, p)
+        return polygon_wall_gap(poly, prey, p)
     gx = min(prey[0], p.arena.width_m - prey[0])
     gy = min(prey[1], p.arena.height_m - prey[1])
     return min(gx, gy) - p.prey.radius_m
+
+
+def polygon_wall_gap(poly, prey, p):
+    """`_polygon_wall_gap`; compiled for a batch of discs (poly None), the constant inf:
+    never reached, no point has a polygon prey."""
+    return np.inf if poly is None else _polygon_wall_gap(prey, p)
+
+
+@overload(polygon_wall_gap)
+def _polygon_wall_gap_typed(poly, prey, p):
+    if none_type(poly):
+        return lambda poly, prey, p: np.inf
+    return lambda poly, prey, p: _polygon_wall_gap(prey, p)
 
 
 @njit(cache=True)
@@ -50,15 +66,16 @@ def start_line(p):
 
 
 @njit(cache=True, inline="always", **INTERNAL)
-def step(s, prey, ox, oy, rb, n, p, line):
+def step(s, prey, ox, oy, rb, n, p, line, poly):
     """After a trial's step s - 1 -> s, in which the prey (`prey` = [x, y, vx, vy, angle,
     angular velocity]) moved
     from (ox, oy): (the distance it travelled, m; its rim's gap to the nearest wall, m; its
     centre's distance from the start-nest `line` (start_line), m; how the step ended:
-    RUNNING or the bits TRANSPORTED, OUT_OF_STEPS, NONFINITE). rb: the trial's state.Robots."""
+    RUNNING or the bits TRANSPORTED, OUT_OF_STEPS, NONFINITE). rb: the trial's state.Robots;
+    poly: its outline (wall_gap)."""
     travelled = np.sqrt((prey[0] - ox) ** 2 + (prey[1] - oy) ** 2)
     # straightness (thesis Fig. 4.1): closest approach to a wall, largest distance from the line
-    gap = wall_gap(prey, p)
+    gap = wall_gap(prey, p, poly)
     dev = abs((prey[0] - p.prey.x_m) * line[1] - (prey[1] - p.prey.y_m) * line[0])
     end = RUNNING
     dnx = prey[0] - p.arena.nest_x_m

@@ -16,7 +16,8 @@ largest reach of any robot-robot interaction (engine.interaction_radius).
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from .jitflags import INTERNAL
 
@@ -57,18 +58,44 @@ def prepare(nl, n):
 
 
 @njit(cache=True, inline="always", **INTERNAL)
-def update(nl, x, y, n, p):
+def update(nl, x, y, n, p, marker):
     """The neighbour stage: rebuild the grid's lists from the positions x, y (nothing to do
-    for all-pairs lists)."""
+    for all-pairs lists). marker: None when no trial of the engine's batch has enough robots
+    for the grid (engine.Scratch.grid): the grid's code is then not compiled."""
     nb = nl.nb
     cnt = nl.cnt
     cell_start = nl.cell_start
     cell_items = nl.cell_items
     cell_of = nl.cell_of
     if nl.use_grid:
-        grid(
-            x, y, n, nl.radius_m, p.arena.width_m, p.arena.height_m, nb, cnt, cell_start, cell_items, cell_of
+        rebuild(
+            marker,
+            x,
+            y,
+            n,
+            nl.radius_m,
+            p.arena.width_m,
+            p.arena.height_m,
+            nb,
+            cnt,
+            cell_start,
+            cell_items,
+            cell_of,
         )
+
+
+def rebuild(marker, *args):
+    """`grid(*args)`; compiled for marker None (a batch that never uses the grid, so never
+    reached), nothing."""
+    if marker is not None:
+        grid(*args)
+
+
+@overload(rebuild)
+def _rebuild(marker, *args):
+    if isinstance(marker, (types.NoneType, types.Omitted)):
+        return lambda marker, *args: None
+    return lambda marker, *args: grid(*args)
 
 
 @njit(cache=True)

@@ -8,11 +8,13 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import numba
 import numpy as np
 from numba import njit
 
 from . import geometry as G
 from . import params as P
+from . import world as W
 from .jitflags import INTERNAL
 from .rng import STREAM_INIT, robot_key, uniform
 from .shapes import POLYGON
@@ -243,19 +245,27 @@ def allocate_records(n_trials: int, n_rec: int, n_robots: int, robots: bool) -> 
     )
 
 
+def outline(n: int = 1):
+    """(n,) geometry.POLY records for a polygon prey's outline: a record array in plain
+    Python (NUMBA_DISABLE_JIT), whose element takes attributes as a Numba record does (a
+    plain array's np.void element does not)."""
+    return np.rec.array(np.zeros(n, G.POLY)) if numba.config.DISABLE_JIT else np.zeros(n, G.POLY)
+
+
 @njit(cache=True)
-def _place(t, seed, n, p, x, y, phi):
+def _place(t, seed, n, p, x, y, phi, outline):
     """Start poses of trial t (point record p): uniform in the start box without overlap
     with each other, the prey or an obstacle (rejection), heading uniform in [-h, h]
-    (thesis Table 4.1).
+    (thesis Table 4.1). outline: a (1,) geometry.POLY array for the prey's outline, or None
+    when no point has a polygon prey (world.polygon_of: then its code is not compiled).
     Returns False if they do not fit."""
     r = p.robot.radius_m
     a = p.arena
     o = p.scenario
     polygon = p.prey_shape.kind == POLYGON
-    q = np.zeros(1, G.POLY)[0]
+    q = W.polygon_of(outline)
     if polygon:  # at its start pose (its vertices give the orientation)
-        G.place(q, p.prey_shape, p.prey.x_m, p.prey.y_m, 0.0)
+        W.place_polygon(q, p.prey_shape, p.prey.x_m, p.prey.y_m, 0.0)
     for i in range(n):
         key = robot_key(seed, i)
         placed = False
@@ -264,7 +274,7 @@ def _place(t, seed, n, p, x, y, phi):
             cy = a.start_y_lo_m + (a.start_y_hi_m - a.start_y_lo_m) * uniform(key, attempt, STREAM_INIT, 1)
             # clear of the prey too (a prey moved over the start box)
             if polygon:
-                ok = G.point_polygon(cx, cy, q)[0] >= r
+                ok = W.polygon_point(q, cx, cy)[0] >= r
             else:
                 ok = (cx - p.prey.x_m) ** 2 + (cy - p.prey.y_m) ** 2 >= (p.prey.radius_m + r) ** 2
             ok = ok and G.gap(o.seg, o.n_seg, o.disc, o.n_disc, cx, cy, r) >= 0.0  # and obstacles
@@ -292,10 +302,11 @@ def initial(
     n_states: the FSM states of the batch's strategies (the most of any point)."""
     n_trials = len(point)
     st = allocate(n_trials, int(n_active.max()) if n_trials else 0, n_states)
+    q = outline() if n_trials and (points["prey_shape"]["n"] > 0).any() else None
     for t in range(n_trials):
         p = points[point[t]]
         n = int(n_active[t])
-        if not _place(t, np.uint64(seeds[t]), n, p, st.x, st.y, st.phi):
+        if not _place(t, np.uint64(seeds[t]), n, p, st.x, st.y, st.phi, q):
             raise P.ParamError(
                 f"n_robots={n}: that many robots of radius {p['robot']['radius_m']} m do "
                 f"not fit without overlap (with each other, the prey and the "

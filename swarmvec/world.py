@@ -36,7 +36,8 @@ class World(NamedTuple):
 
     The prey is the disc (prey_x, prey_y, prey_r) unless `poly` (a geometry.POLY record)
     has vertices: then it is that polygon, and prey_r its circumscribed radius (the culls'
-    bound)."""
+    bound). `poly` None: no point of the engine's batch has a polygon prey, and the queries
+    are compiled without the polygon's code (`polygon_of`)."""
 
     width_m: float
     height_m: float
@@ -114,8 +115,8 @@ def ray_among(w, walls, prey, obst, ox, oy, dx, dy):
     """`ray` among the shapes flagged (see `near`); inf when none is."""
     d = ray_box(ox, oy, dx, dy, w.width_m, w.height_m) if walls else INF
     if prey:
-        if w.poly.n > 0:
-            d = min(d, G.ray_polygon(ox, oy, dx, dy, w.poly))
+        if has_polygon(w.poly):
+            d = min(d, polygon_ray(w.poly, ox, oy, dx, dy))
         else:
             d = min(d, ray_circle(ox, oy, dx, dy, w.prey_x, w.prey_y, w.prey_r))
     if obst:
@@ -138,8 +139,8 @@ def square_hits_among(w, walls, prey, obst, sx, sy, ux, uy, half):
         if sx - ext < 0.0 or sx + ext > w.width_m or sy - ext < 0.0 or sy + ext > w.height_m:
             return True
     if prey:
-        if w.poly.n > 0:
-            if G.square_hits_polygon(sx, sy, ux, uy, half, w.poly):
+        if has_polygon(w.poly):
+            if polygon_square_hits(w.poly, sx, sy, ux, uy, half):
                 return True
         elif square_hits_circle(sx, sy, ux, uy, half, w.prey_x, w.prey_y, w.prey_r):
             return True
@@ -152,7 +153,7 @@ def square_hits_among(w, walls, prey, obst, sx, sy, ux, uy, half):
 def clearance(w, x, y, r):
     """Smallest gap (m) between the disc (x, y, r) and a wall, the prey or an obstacle."""
     gap = min(min(x, w.width_m - x), min(y, w.height_m - y)) - r
-    if w.poly.n > 0:
+    if has_polygon(w.poly):
         gap = min(gap, prey_distance(w, x, y)[0] - r)
     else:
         dx = w.prey_x - x
@@ -167,8 +168,8 @@ def clearance(w, x, y, r):
 def prey_distance(w, x, y):
     """(d, qx, qy): the distance (m) from (x, y) to the prey's rim and the rim's point
     nearest to (x, y) (for a disc, on the line to its centre)."""
-    if w.poly.n > 0:
-        d, _, _, qx, qy = G.point_polygon(x, y, w.poly)
+    if has_polygon(w.poly):
+        d, _, _, qx, qy = polygon_point(w.poly, x, y)
         return d, qx, qy
     dx = w.prey_x - x
     dy = w.prey_y - y
@@ -256,37 +257,137 @@ def obstacle_blocked(o, ox, oy, tx, ty, dist):
     return False if o is None else _blocked(o, ox, oy, tx, ty, dist)
 
 
-def _none(o):
+def none_type(o):
+    """Whether the Numba type `o` is None's (an overload's constant case)."""
     return isinstance(o, (types.NoneType, types.Omitted))
 
 
 @overload(obstacles_of)
 def _obstacles_of(p, marker):
-    if _none(marker):
+    if none_type(marker):
         return lambda p, marker: None
     return lambda p, marker: p.scenario
 
 
 @overload(has_obstacles)
 def _has_obstacles(o):
-    return (lambda o: False) if _none(o) else _has
+    return (lambda o: False) if none_type(o) else _has
 
 
 @overload(obstacle_gap)
 def _obstacle_gap(o, x, y, r):
-    return (lambda o, x, y, r: INF) if _none(o) else _gap
+    return (lambda o, x, y, r: INF) if none_type(o) else _gap
 
 
 @overload(obstacle_ray)
 def _obstacle_ray(o, ox, oy, dx, dy):
-    return (lambda o, ox, oy, dx, dy: INF) if _none(o) else _ray
+    return (lambda o, ox, oy, dx, dy: INF) if none_type(o) else _ray
 
 
 @overload(obstacle_square_hits)
 def _obstacle_square_hits(o, sx, sy, ux, uy, half):
-    return (lambda o, sx, sy, ux, uy, half: False) if _none(o) else _hits
+    return (lambda o, sx, sy, ux, uy, half: False) if none_type(o) else _hits
 
 
 @overload(obstacle_blocked)
 def _obstacle_blocked(o, ox, oy, tx, ty, dist):
-    return (lambda o, ox, oy, tx, ty, dist: False) if _none(o) else _blocked
+    return (lambda o, ox, oy, tx, ty, dist: False) if none_type(o) else _blocked
+
+
+# ---- the prey's outline in a World: a geometry.POLY record, or None for a batch of discs ---
+#
+# As the obstacles above: a plain function and an overload chosen by the type of `q`, the
+# constant for None, so that a batch whose prey is a disc at every point compiles none of
+# the polygon's geometry (with the neighbour grid's pruning, the trial loop's optimised IR
+# 16,730 -> 14,793 lines; the default sweep's cold compile a median of 27.9 -> 23.7 s,
+# alternating, 2026-12-16). The None cases are never reached at run time: a point with a
+# polygon prey makes the outline a record (engine.Scratch.poly).
+
+
+def _outline(a):
+    q = a[0]
+    q.n = 0  # a disc until placed (a point of the batch may have one)
+    return q
+
+
+def _has_polygon(q):
+    return q.n > 0
+
+
+def _polygon_point(q, x, y):
+    return G.point_polygon(x, y, q)
+
+
+def _polygon_ray(q, ox, oy, dx, dy):
+    return G.ray_polygon(ox, oy, dx, dy, q)
+
+
+def _polygon_hits(q, sx, sy, ux, uy, half):
+    return G.square_hits_polygon(sx, sy, ux, uy, half, q)
+
+
+def _place_polygon(q, body, x, y, th):
+    G.place(q, body, x, y, th)
+
+
+def polygon_of(a):
+    """The outline record a[0] (a (1,) geometry.POLY array), cleared to a disc (n = 0), or
+    None when `a` is None: no point of the batch has a polygon prey."""
+    return None if a is None else _outline(a)
+
+
+def has_polygon(q):
+    """Whether the outline `q` (a record or None) has vertices: the prey is that polygon."""
+    return q is not None and _has_polygon(q)
+
+
+def polygon_point(q, x, y):
+    """geometry.point_polygon of (x, y) and the outline `q`: (d, nx, ny, qx, qy)."""
+    return (INF, 0.0, 0.0, 0.0, 0.0) if q is None else _polygon_point(q, x, y)
+
+
+def polygon_ray(q, ox, oy, dx, dy):
+    """Distance (m) along the unit ray (o, d) to the outline `q` (inf: not hit)."""
+    return INF if q is None else _polygon_ray(q, ox, oy, dx, dy)
+
+
+def polygon_square_hits(q, sx, sy, ux, uy, half):
+    """Does the square (centre s, axis u, half side) touch the outline `q`?"""
+    return False if q is None else _polygon_hits(q, sx, sy, ux, uy, half)
+
+
+def place_polygon(q, body, x, y, th):
+    """The outline `q` of the prey shape `body` (shapes.DTYPE) at the pose (x, y, th)
+    (geometry.place); nothing for None."""
+    if q is not None:
+        _place_polygon(q, body, x, y, th)
+
+
+@overload(polygon_of)
+def _polygon_of(a):
+    return (lambda a: None) if none_type(a) else _outline
+
+
+@overload(has_polygon)
+def _has_polygon_typed(q):
+    return (lambda q: False) if none_type(q) else _has_polygon
+
+
+@overload(polygon_point)
+def _polygon_point_typed(q, x, y):
+    return (lambda q, x, y: (INF, 0.0, 0.0, 0.0, 0.0)) if none_type(q) else _polygon_point
+
+
+@overload(polygon_ray)
+def _polygon_ray_typed(q, ox, oy, dx, dy):
+    return (lambda q, ox, oy, dx, dy: INF) if none_type(q) else _polygon_ray
+
+
+@overload(polygon_square_hits)
+def _polygon_hits_typed(q, sx, sy, ux, uy, half):
+    return (lambda q, sx, sy, ux, uy, half: False) if none_type(q) else _polygon_hits
+
+
+@overload(place_polygon)
+def _place_polygon_typed(q, body, x, y, th):
+    return (lambda q, body, x, y, th: None) if none_type(q) else _place_polygon

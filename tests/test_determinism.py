@@ -277,7 +277,8 @@ def test_a_trial_is_the_same_in_the_engine_compiled_with_the_obstacles():
     for t in (0, 1):
         assert_identical(trial_arrays(mixed, t + 1), trial_arrays(alone, t), f"open trial {t} by obstacles")
     # two engines were compiled: one whose Scratch marker is None, one whose is a bool
-    kinds = {str(sig[8].types[-1]) for sig in engine._work.signatures}
+    at = engine.Scratch._fields.index("obstacles")
+    kinds = {str(sig[8].types[at]) for sig in engine._work.signatures}
     assert {"none", "bool"} <= kinds, kinds
     # and the obstacles acted: their trials differ from the same config and seeds without them
     plain = run([compose("sim.max_steps=3000"), open_], np.array([[0, 2], [1, 3], [1, 10], [0, 4]]))
@@ -287,8 +288,9 @@ def test_a_trial_is_the_same_in_the_engine_compiled_with_the_obstacles():
 
 def test_a_disc_trial_is_the_same_in_the_engine_compiled_with_the_polygon():
     """A batch with no polygon prey runs an engine compiled without the polygon's solver
-    (physics.polygon_step, by the contact scratch's type); a batch that also holds a polygon
-    point runs the one with it. The same disc trial must come out the same from both."""
+    (physics.polygon_step, by the contact scratch's type) and geometry (world.polygon_of, by
+    the type of the Scratch's outline); a batch that also holds a polygon point runs the one
+    with them. The same disc trial must come out the same from both."""
     from swarmvec import engine, physics
 
     disc = compose(*THESIS, "recruit=true")
@@ -297,6 +299,12 @@ def test_a_disc_trial_is_the_same_in_the_engine_compiled_with_the_polygon():
     mixed = run([poly, disc], np.array([[0, 2], [1, 3], [1, 10], [0, 4]]))
     assert len(engine.scratch(alone.params, 5).contacts) == physics.N_DISC_SCRATCH
     assert len(engine.scratch(mixed.params, 5).contacts) > physics.N_DISC_SCRATCH
+    assert engine.scratch(alone.params, 5).poly is None
+    assert engine.scratch(mixed.params, 5).poly.shape == (1,)
+    # two engines were compiled: one whose outline is None, one whose is a record array
+    at = engine.Scratch._fields.index("poly")
+    kinds = {type(sig[8].types[at]).__name__ for sig in engine._work.signatures}
+    assert {"NoneType", "Array"} <= kinds, kinds
     assert alone.state.entries[:, TS.S_PUSH].min() > 0  # both trials pushed the prey
     for t in (0, 1):
         assert_identical(trial_arrays(mixed, t + 1), trial_arrays(alone, t), f"disc {t} beside a polygon")

@@ -43,6 +43,10 @@ def test_full_lists_are_every_other_robot():
 
 
 def test_grid_changes_no_result_of_a_large_swarm():
+    """... nor does the engine compiled without the grid (engine.Scratch.grid None: no
+    trial of the batch has grid_min_robots robots), which the second batch runs."""
+    from swarmvec import engine
+
     ov = ["n_robots=30", "sim.max_steps=4000", "prey_mass=4.5"]
     runs = []
     for gmin in (1, 10_000):  # grid always / never
@@ -50,6 +54,9 @@ def test_grid_changes_no_result_of_a_large_swarm():
         batch.run(b)
         runs.append(b)
     a, c = runs
+    assert engine.scratch(a.params, 30).grid is True and engine.scratch(c.params, 30).grid is None
+    at = engine.Scratch._fields.index("grid")
+    assert {str(sig[8].types[at]) for sig in engine._work.signatures} >= {"bool", "none"}
     assert a.state.occupancy[:, 2:].sum() > 0  # robots got to the prey
     for name in a.state._fields:
         np.testing.assert_array_equal(getattr(a.state, name), getattr(c.state, name), err_msg=name)
