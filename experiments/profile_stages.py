@@ -9,8 +9,8 @@ phase: search, gathering = the prey found but nobody pushing, pushing, near_wall
 prey within two robot diameters of a wall), and prints ns per robot-step per stage
 (cycles converted at the measured cycle-counter rate). Then the target of issue 15: the
 real mix's cost per robot-step against the bench's (256 trials x 2000 steps from t = 0,
-the search phase), both as CPU time of plain (unprofiled) runs on one thread, alternating
-for `--rounds` rounds: the median of the rounds' ratios.
+the search phase), both as CPU time of plain (unprofiled) runs on one thread, advanced in
+turns of 50 steps (`interleaved`), for `--rounds` rounds: the median of the rounds' ratios.
 """
 
 from __future__ import annotations
@@ -62,11 +62,45 @@ def cpu_per_robot_step(cfgs, trials: int, steps: int | None = None) -> float:
     return (time.process_time() - c0) / float((b.state.step * b.state.n_active).sum())
 
 
+def _robot_steps(b) -> float:
+    return float((b.state.step.astype(np.int64) * b.state.n_active).sum())
+
+
+def interleaved(mix_cfgs, trials: int, bench_cfgs, slice_steps: int = 50) -> tuple[float, float]:
+    """(bench search phase, mix) CPU s per robot-step of plain runs advanced in turns of
+    `slice_steps` steps (10-30 ms each): the mix (`trials` per point) from start to end, and
+    beside it the bench's 256 trials x 2000 steps from t = 0, begun anew each time they end.
+    The host's speed drifts over seconds by up to a third on this machine; in turns this
+    short the drift falls on both alike (run one after the other, the two's ratio spread
+    0.88-1.65 for the same code)."""
+    mix = batch.make_batch(mix_cfgs, trials, 0)
+    cap = int(mix.params.point["sim"]["max_steps"].max())
+    search = batch.make_batch(bench_cfgs, 256, 0)
+    s_cpu = m_cpu = s_steps = 0.0
+    s_limit = m_limit = 0
+    while not mix.state.done.all():
+        if s_limit >= 2000:
+            s_steps += _robot_steps(search)
+            search = batch.make_batch(bench_cfgs, 256, 0)
+            s_limit = 0
+        s_limit += slice_steps
+        c0 = time.process_time()
+        batch.advance(search.params, search.state, search.rec, search.point, search.seeds, s_limit)
+        c1 = time.process_time()
+        m_limit = min(m_limit + 2 * slice_steps, cap)
+        batch.advance(mix.params, mix.state, mix.rec, mix.point, mix.seeds, m_limit)
+        c2 = time.process_time()
+        s_cpu += c1 - c0
+        m_cpu += c2 - c1
+    s_steps += _robot_steps(search)
+    return s_cpu / s_steps, m_cpu / _robot_steps(mix)
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=50)
     ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--rounds", type=int, default=7, help="alternating plain runs of each")
+    ap.add_argument("--rounds", type=int, default=7, help="interleaved runs of the mix and the search phase")
     a = ap.parse_args(argv)
     numba.set_num_threads(a.threads)
     rate = cycles_per_ns()
@@ -96,16 +130,16 @@ def main(argv=None) -> int:
 
     bench_cfg = bench.scenario_configs(2000)
     cpu_per_robot_step(bench_cfg, 4, 10)  # compile / load
-    # rounds of one run each, alternating, and the median of their ratios: the host's
-    # speed drifts over a minute by more than the difference measured
     ratios, searches, mixes = [], [], []
     for _ in range(a.rounds):
-        searches.append(cpu_per_robot_step(bench_cfg, 256, 2000))
-        mixes.append(cpu_per_robot_step(cfgs, a.trials))
-        ratios.append(mixes[-1] / searches[-1])
+        s, m = interleaved(cfgs, a.trials, bench_cfg)
+        searches.append(s)
+        mixes.append(m)
+        ratios.append(m / s)
     print(
-        f"\nplain runs, CPU time per robot-step, {a.rounds} rounds alternating (medians): bench search "
-        f"phase {np.median(searches) * 1e9:.0f} ns, default sweep's mix {np.median(mixes) * 1e9:.0f} ns: "
+        f"\nplain runs in turns of 50 steps, CPU time per robot-step, {a.rounds} rounds (medians): bench "
+        f"search phase {np.median(searches) * 1e9:.0f} ns, "
+        f"default sweep's mix {np.median(mixes) * 1e9:.0f} ns: "
         f"mix / search = {np.median(ratios):.2f} (rounds {min(ratios):.2f}-{max(ratios):.2f})"
     )
     return 0
