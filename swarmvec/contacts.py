@@ -70,7 +70,6 @@ SETTLED = 1e-9
 MAX_OBSTACLE_CONTACTS = 6
 
 
-@njit(cache=True)
 def scratch(n_robots, n_obstacles=0, n_vertices=0):
     """Contact scratch arrays for a trial of n_robots robots (and its prey, a polygon of
     n_vertices vertices or, with 0, a disc) among n_obstacles obstacles (segments and

@@ -253,15 +253,16 @@ def outline(n: int = 1):
 
 
 @njit(cache=True)
-def _place(t, seed, n, p, x, y, phi, outline):
+def _place(t, seed, n, p, x, y, phi, outline, marker):
     """Start poses of trial t (point record p): uniform in the start box without overlap
     with each other, the prey or an obstacle (rejection), heading uniform in [-h, h]
     (thesis Table 4.1). outline: a (1,) geometry.POLY array for the prey's outline, or None
-    when no point has a polygon prey (world.polygon_of: then its code is not compiled).
+    when no point has a polygon prey (world.polygon_of: then its code is not compiled);
+    marker: None when no point has an obstacle (world.obstacles_of, likewise), else True.
     Returns False if they do not fit."""
     r = p.robot.radius_m
     a = p.arena
-    o = p.scenario
+    o = W.obstacles_of(p, marker)
     polygon = p.prey_shape.kind == POLYGON
     q = W.polygon_of(outline)
     if polygon:  # at its start pose (its vertices give the orientation)
@@ -277,7 +278,7 @@ def _place(t, seed, n, p, x, y, phi, outline):
                 ok = W.polygon_point(q, cx, cy)[0] >= r
             else:
                 ok = (cx - p.prey.x_m) ** 2 + (cy - p.prey.y_m) ** 2 >= (p.prey.radius_m + r) ** 2
-            ok = ok and G.gap(o.seg, o.n_seg, o.disc, o.n_disc, cx, cy, r) >= 0.0  # and obstacles
+            ok = ok and W.obstacle_gap(o, cx, cy, r) >= 0.0  # and obstacles
             for j in range(i):
                 if (cx - x[t, j]) ** 2 + (cy - y[t, j]) ** 2 < (2.0 * r) ** 2:
                     ok = False
@@ -303,10 +304,13 @@ def initial(
     n_trials = len(point)
     st = allocate(n_trials, int(n_active.max()) if n_trials else 0, n_states)
     q = outline() if n_trials and (points["prey_shape"]["n"] > 0).any() else None
+    obst = (
+        True if n_trials and (points["scenario"]["n_seg"] + points["scenario"]["n_disc"]).max() > 0 else None
+    )
     for t in range(n_trials):
         p = points[point[t]]
         n = int(n_active[t])
-        if not _place(t, np.uint64(seeds[t]), n, p, st.x, st.y, st.phi, q):
+        if not _place(t, np.uint64(seeds[t]), n, p, st.x, st.y, st.phi, q, obst):
             raise P.ParamError(
                 f"n_robots={n}: that many robots of radius {p['robot']['radius_m']} m do "
                 f"not fit without overlap (with each other, the prey and the "

@@ -225,17 +225,28 @@ for limit in (11, 3001):
     batch.advance(b.params, b.state, b.rec, b.point, b.seeds, limit)
     s1 = rtsys.get_allocation_stats()
     out.append((s1.alloc - s0.alloc, s1.mi_alloc - s0.mi_alloc))
+# the counter's control: a kernel that allocates one array
+import numpy as np
+from numba import njit
+one = njit(lambda n: np.empty(n))
+one(3)
+s0 = rtsys.get_allocation_stats()
+one(3)
+s1 = rtsys.get_allocation_stats()
+out.append((s1.alloc - s0.alloc, s1.mi_alloc - s0.mi_alloc))
 print(out, int(b.state.step.sum()))
 """
 
 
 def test_the_engine_allocates_nothing_per_step():
     # the engine runs without reference counting (jitflags.py): an allocation in a kernel
-    # it calls would never be freed. Ten steps and three thousand allocate the same: the
-    # workers' Scratch, made in Python before each call
+    # it calls would never be freed. Neither ten steps nor three thousand allocate anything
+    # (the workers' Scratch is made by NumPy before each call), while the same counter sees
+    # the one array a kernel allocates
     p = runs.python(ALLOCATION_PROBE)
     assert p.returncode == 0, p.stderr
     out, steps = p.stdout.strip().splitlines()[-1].rsplit(" ", 1)
-    short, long = ast.literal_eval(out)
+    short, long, control = ast.literal_eval(out)
     assert int(steps) > 12 * 2000  # the long call ran the trials on
-    assert short == long and 0 < short[0] <= 2 * len(engine.Scratch._fields) + 8, (short, long)
+    assert control == (1, 1), control
+    assert short == long == (0, 0), (short, long)
