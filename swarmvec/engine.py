@@ -154,8 +154,6 @@ def _scratch_arrays(prm, n_robots: int, n_states: int) -> Scratch:
         # compiled without the polygon's solver (physics.polygon_step)
         contacts=contacts.scratch(n, n_obst, n_vert)[: None if n_vert else physics.N_DISC_SCRATCH],
         keys=np.zeros(n, np.uint64),
-        # a record array in plain Python (NUMBA_DISABLE_JIT): its element takes attributes,
-        # as a Numba record does; a plain array's np.void element does not
         poly=S.outline() if n_vert else None,
         rows=S.robot_rows(n),
         occupancy=np.zeros(n_states, np.int64),

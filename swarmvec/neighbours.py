@@ -16,10 +16,11 @@ largest reach of any robot-robot interaction (engine.interaction_radius).
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit, types
+from numba import njit
 from numba.extending import overload
 
 from .jitflags import INTERNAL
+from .world import none_type
 
 MAX_NEIGHBOURS = 192  # list width with the grid (a 1.75 m disc holds < 80 robots)
 
@@ -93,7 +94,7 @@ def rebuild(marker, *args):
 
 @overload(rebuild)
 def _rebuild(marker, *args):
-    if isinstance(marker, (types.NoneType, types.Omitted)):
+    if none_type(marker):
         return lambda marker, *args: None
     return lambda marker, *args: grid(*args)
 
