@@ -20,9 +20,10 @@ is checked against the acceptance bands of experiments/calibrate.py.
 
 This is how the simulator is re-calibrated after a change to its physics: run this, check
 the bands and the validation, then write the chosen values into conf/ with a comment
-naming this study (conf/controller/thesis.yaml holds the best sampled candidate of the
-committed run, experiments/studies/calibrate: the only one of the three that holds every
-band on the held-out trials), and confirm with `python experiments/fidelity.py`.
+naming this study, and confirm with `python experiments/fidelity.py`. The rule: of the
+three validated (start, recommendation, best sample), those holding every band on the
+held-out trials, the one with the lowest held-out discrepancy. conf/controller/thesis.yaml
+holds the committed run's (experiments/studies/calibrate) recommendation by that rule.
 
 Writes OUT/ (a swarmvec.optimize directory: generations.parquet, best.yaml (the
 recommendation), validation.csv/.txt, validation_trials.parquet, convergence.png,
@@ -30,11 +31,12 @@ optimize.json: its "result" holds the recommendation, the best sample and the st
 OUT/summary.txt (the validation, the band checks, the recommended overrides). Interrupted,
 the same command resumes where it stopped.
 
-Full size: popsize 8, 25 trials per candidate and point (the thesis ran 25 per strategy),
-12 generations from a step of 0.12 of each key's range, 100 held-out trials per point:
-9 candidates x 4 points x 25 = 900 trials per generation. The committed run took 48 min on
-the 2-core development machine with a load average of 3-5 from other jobs (median 223 s
-per generation).
+Full size: popsize 10, 50 trials per candidate and point (twice the thesis's 25 per
+strategy: at 25 the noise of one point's mean path, 0.25 m, was as large as the heavy
+prey's shortfall), 16 generations from a step of 0.12 of each key's range, 100 held-out
+trials per point: 11 candidates x 4 points x 50 = 2,200 trials per generation. The
+committed run took 17 min on the 2-core development machine (median 64 s per generation,
+2026-12-16).
 """
 
 from __future__ import annotations
@@ -60,28 +62,27 @@ SEARCH = {
     "controller.transport.alpha_realign_deg": [40, 120],  # give up pushing
     "controller.transport.slide_gain": [0.0, 0.6],  # slide round the rim towards alpha = 0
     "controller.recruitment.wait_timeout_s": [5, 40],  # a lone robot waits this long
-    # the motor winding sets the stall push (23.5 N at 24.5 ohm, inversely): 24.5-30 ohm is
-    # 23.5-19.2 N, inside the (17.7, 26.5) N that keeps thesis 3.3.3's facts (one robot moves
+    # the motor winding sets the stall push (23.5 N at 24.5 ohm, inversely): 23.5-30 ohm is
+    # 24.5-19.2 N, inside the (17.7, 26.5) N that keeps thesis 3.3.3's facts (one robot moves
     # neither prey, the 4.5 kg prey needs three); nothing but the heavy-to-light time ratio
     # of Table 4.4 pins it (n F(v) = mu m g: the weaker the push, the more the mass slows)
-    "robot.motor.resistance_ohm": [24.5, 30.0],
+    "robot.motor.resistance_ohm": [23.5, 30.0],
 }
 
 
-# the search starts from the previous fit (the behaviour constants of conf/ before this one,
-# whose box ended on the upper bounds of alpha_behind, 50 deg, and alpha_realign, 90 deg)
-# with a 21.7 N stall push (26.5 ohm): at seed 2001 (50 trials per point) that alone brings
-# the 4.5 kg times from 280-288 s to the thesis's 322-331 s
+# the search starts from the previous fit (conf/ before this one: the best sample of a run of
+# 8 candidates x 25 trials x 12 generations, whose held-out 4.5 kg paths, 12.55-12.60 m, were
+# 4-5 of the thesis's standard errors short of Table 4.3; experiments/fidelity_report.txt)
 START = [
-    "controller.walk.turn_rate_hz=0.107",
-    "controller.walk.turn_sigma_deg=49.4",
-    "controller.prepare.alpha_behind_deg=50",
-    "controller.prepare.free_dist_m=0.557",
-    "controller.prepare.free_angle_deg=37.7",
-    "controller.transport.alpha_realign_deg=87.7",
-    "controller.transport.slide_gain=0.0149",
-    "controller.recruitment.wait_timeout_s=32.2",
-    "robot.motor.resistance_ohm=26.5",
+    "controller.walk.turn_rate_hz=0.136",
+    "controller.walk.turn_sigma_deg=36.3",
+    "controller.prepare.alpha_behind_deg=51.4",
+    "controller.prepare.free_dist_m=0.525",
+    "controller.prepare.free_angle_deg=38.5",
+    "controller.transport.alpha_realign_deg=86.6",
+    "controller.transport.slide_gain=0.0004",
+    "controller.recruitment.wait_timeout_s=36.9",
+    "robot.motor.resistance_ohm=25.8",
 ]
 
 
@@ -97,7 +98,7 @@ def targets(trials: int) -> list[dict]:
 
 
 SIZES = {
-    "full": dict(popsize=8, trials=25, generations=12, validation_trials=100, sigma0=0.12),
+    "full": dict(popsize=10, trials=50, generations=16, validation_trials=100, sigma0=0.12),
     "reduced": dict(popsize=4, trials=3, generations=2, validation_trials=6),
     # one full-size generation, to time it
     "timing": dict(popsize=10, trials=25, generations=1, validation_trials=2),

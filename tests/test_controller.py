@@ -237,10 +237,15 @@ def test_robot_on_the_wrong_side_circles_round_to_the_back(phys):
     first_circle = np.argmax(s == TS.S_CIRCLE)
     assert s[first_circle] == TS.S_CIRCLE
     assert TS.S_PUSH in set(s[first_circle:])
-    # it got round: at the first push it is on the far side of the prey from the nest
+    # it got round: at the first push it is on the far side of the prey from the nest, within
+    # the "behind" window of the far-side line (alpha read through the camera's bearing noise,
+    # 4 sd of it, and 5 deg for alpha's nest direction taken from the robot, not the prey)
     k = first_circle + np.argmax(s[first_circle:] == TS.S_PUSH)
     rx, ry = b.rec.robot_x[0, k, 0], b.rec.robot_y[0, k, 0]
-    assert (rx - px) * u[0] + (ry - py) * u[1] > 0.5
+    off = np.degrees(np.arccos(((rx - px) * u[0] + (ry - py) * u[1]) / np.hypot(rx - px, ry - py)))
+    p = b.params.point[0]
+    window = np.degrees(p.controller.prepare.alpha_behind_rad + 4 * p.sensors.camera.bearing_noise_rad) + 5
+    assert off < window < 90.0  # it started 180 deg round, between the prey and the nest
 
 
 def test_robot_that_loses_the_prey_searches_again(phys):

@@ -77,7 +77,7 @@ def test_column_speed_solves_the_force_balance():
         v = S.column_speed(cfg, n)
         assert 0.0 < v < H.free_speed(cfg)
         assert n * H.drive_force(cfg, v, u) == pytest.approx(S.friction_force(cfg), rel=1e-9)
-    assert S.column_speed(cfg, 1) == 0.0  # 22.3 N < 35.3 N: stalled
+    assert S.column_speed(cfg, 1) == 0.0  # 23.3 N < 35.3 N: stalled
     free = S.config(("prey_mass=3", "prey.friction_coeff=0"))
     assert S.column_speed(free, 2) == pytest.approx(H.free_speed(free), rel=1e-9)
 

@@ -451,8 +451,9 @@ def test_alpha_from_the_prey_makes_a_robot_near_the_nest_circle_to_the_prey_nest
     line: alpha from the robot's own position (the thesis) reads 40 deg, under the 51.4 deg
     of "behind", so it pushes at once, 60 deg off the line; from the prey's estimated centre
     (controller.prepare.alpha_from=prey) it reads 60 deg, so the robot circles first and
-    pushes from within 51.4 deg of the line."""
-    near = ("recruit=off", "prey.x_m=3.2", "prey.y_m=2.4")
+    pushes from within 51.4 deg of the line. The behind window is held at 51.4 deg (a previous
+    fit's) so that 60 deg lies outside it by more than the camera's noise."""
+    near = ("recruit=off", "prey.x_m=3.2", "prey.y_m=2.4", "controller.prepare.alpha_behind_deg=51.4")
     first, off = {}, {}
     for origin in ("robot", "prey"):
         b = scene("thesis", "behind", 3.0, *near, f"controller.prepare.alpha_from={origin}", off_deg=60.0)
@@ -484,7 +485,7 @@ def _entered(names, *seq):
 
 
 def test_stagnation_realigns_then_repositions_when_the_prey_does_not_move():
-    # 3 kg: friction 35 N, one robot pushes 22.3 N. No slide along the rim: a robot sliding
+    # 3 kg: friction 35 N, one robot pushes 23.3 N. No slide along the rim: a robot sliding
     # towards alpha = 0 makes progress of its own, which delays the stall by the slide's time
     b = scene("stagnation", "behind", 3.0, "controller.transport.slide_gain=0")
     names, d = advance(b, 40.0)

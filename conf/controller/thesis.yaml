@@ -4,15 +4,17 @@
 # Speeds are fractions of the full motor voltage.
 # (fitted*): behaviour constants the thesis does not give, fitted by CMA-ES to the thesis's
 # Tables 4.3/4.4 (path length, transport time) and success counts with the sequential-impulse
-# contact solver, together with the motor's stall push (conf/robot/thesis.yaml): experiments/study_calibrate.py, outputs and held-out validation in
-# experiments/studies/calibrate/ (its best sampled candidate, the only one of the three
-# validated that holds every acceptance band on the held-out trials; rounded to 3 digits).
+# contact solver, together with the motor's stall push (conf/robot/thesis.yaml):
+# experiments/study_calibrate.py, outputs and held-out validation in
+# experiments/studies/calibrate/ (CMA-ES's recommendation, its mean: of the three candidates
+# validated, all holding every acceptance band on the held-out trials, the one with the
+# lowest held-out discrepancy; rounded to 3 digits).
 # The strategy (states, transitions) is the `strategy` config group (conf/strategy/); these
 # are the gains and times its behaviours and events read.
 walk:                      # correlated random walk (thesis 3.3.1, [9])
   speed: 1.0               # full voltage: 0.43 m/s (calibrated: discovery in ~30 s)
-  turn_rate_hz: 0.136      # new heading drawn at Poisson times: mean run 7.4 s, ~3 m (fitted*)
-  turn_sigma_deg: 36.3     # persistence: a new heading is the old one + N(0, 36.3 deg) (fitted*)
+  turn_rate_hz: 0.0507     # new heading drawn at Poisson times: mean run 19.7 s, ~8 m (fitted*)
+  turn_sigma_deg: 76.8     # persistence: a new heading is the old one + N(0, 76.8 deg) (fitted*)
   heading_gain: 1.5        # turn command per radian of heading error
 avoid:
   ir_threshold: 0.5        # proximity 1 - d/0.8 above which the robot avoids: d < 0.4 m
@@ -35,9 +37,9 @@ prepare:                   # circle the prey by wall following (thesis 3.3.2, Fi
   gap_m: 0.08              # rim-to-rim distance kept while circling
   gap_gain: 4.0            # turn command per metre of gap error
   bearing_gain: 2.0        # turn command per radian away from keeping the prey abeam
-  alpha_behind_deg: 51.4   # |alpha| below this: the robot is behind the prey (Fig. 3.3a) (fitted*)
-  free_dist_m: 0.525       # a robot nearer than this, centre to centre, (fitted*)
-  free_angle_deg: 38.5     # and within this angle of the prey's bearing, takes the spot (Fig. 3.3b)
+  alpha_behind_deg: 58.8   # |alpha| below this: the robot is behind the prey (Fig. 3.3a) (fitted*)
+  free_dist_m: 0.547       # a robot nearer than this, centre to centre, (fitted*)
+  free_angle_deg: 52.7     # and within this angle of the prey's bearing, takes the spot (Fig. 3.3b)
                            # (fitted*)
   alpha_from: robot        # alpha's nest direction from the robot's own estimated position (thesis
                            # 3.3.2); `prey`: from the prey's estimated position, so that alpha is
@@ -45,13 +47,13 @@ prepare:                   # circle the prey by wall following (thesis 3.3.2, Fi
 transport:                 # face the prey and push (thesis 3.3.4)
   push_speed: 1.0
   face_gain: 2.0           # turn command per radian of prey bearing
-  slide_gain: 0.0004       # aim off the prey's centre by this x alpha to slide towards alpha = 0
+  slide_gain: 0.0007       # aim off the prey's centre by this x alpha to slide towards alpha = 0
                            # (fitted*)
   slide_max_deg: 30.0      # at most this far off the centre
-  alpha_realign_deg: 86.6  # |alpha| above this: reposition (prepare again) (fitted*)
+  alpha_realign_deg: 93.1  # |alpha| above this: reposition (prepare again) (fitted*)
   prey_lost_s: 0.5         # prey unseen this long, in any prey state: search again
 recruitment:               # thesis 3.3.3; used only when recruit is on
-  wait_timeout_s: 36.9     # a robot waiting alone behind the prey gives up, pushes and flags
+  wait_timeout_s: 30.5     # a robot waiting alone behind the prey gives up, pushes and flags
                            # (fitted*)
   wait_face_gain: 1.5      # while waiting, turn command per radian of prey bearing (holds the spot
                            # facing the prey, gentler than approach: no overshoot on the spot)

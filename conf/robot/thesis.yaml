@@ -1,5 +1,5 @@
 # Body: thesis Table 4.1. Motor and drive train: not in the thesis; physical choices for a
-# 3 kg, 0.2 m robot: a robot's stall push is 22.3 N, below the 3 kg prey's 35.3 N floor
+# 3 kg, 0.2 m robot: a robot's stall push is 23.3 N, below the 3 kg prey's 35.3 N floor
 # friction (one robot alone cannot move it) and, for two, below the 4.5 kg prey's 53 N (three
 # are needed: the thesis's working assumption, 3.3.3); two move the 3 kg prey. Any stall push
 # in (17.7, 26.5) N keeps those facts (tests/test_crosscheck.py checks them through the
@@ -29,9 +29,9 @@ motor:                        # eq. 2.2: a small 12 V gear motor
   voltage_max_v: 12.0
   torque_const_nmpa: 0.06     # c_t; equal to c_e in SI units for an ideal DC motor
   emf_const_vspr: 0.06        # c_e: no-load shaft speed 12/0.06 = 200 rad/s, 0.5 m/s at the rim
-  resistance_ohm: 25.8        # R: a small winding; stall current 0.47 A, stall torque 0.028 N m at the shaft
-                              # (fitted in 24.5-30 ohm, 23.5-19.2 N, with the behaviour constants)
+  resistance_ohm: 24.7        # R: a small winding; stall current 0.49 A, stall torque 0.029 N m at the shaft
+                              # (fitted in 23.5-30 ohm, 24.5-19.2 N, with the behaviour constants)
   coulomb_nm: 0.001           # c_C: brush and bearing friction
   viscous_nmspr: 1.0e-5       # c_v
-  gear_ratio: 20.0            # G: stall torque 0.56 N m at each wheel: 11.2 N, 22.3 N per robot, so
+  gear_ratio: 20.0            # G: stall torque 0.58 N m at each wheel: 11.7 N, 23.3 N per robot, so
                               # two robots move the 3 kg prey (35 N) but the 4.5 kg one (53 N) needs three
