@@ -58,8 +58,9 @@ from pathlib import Path
 # when the work changes (the check refuses a pin whose job does other work), when a
 # deliberate slowdown is accepted, or after a speed-up: the pin before this one (0e6a499)
 # read 1.24-1.40 in CI, so a job 20 % slower than the engine of then would have passed.
-# 3ea5127: the engine compiled without reference counting.
-PIN_REV = "3ea5127"
+# 11a1f51: the thesis world re-calibrated (issue 9), so the default sweep does other work
+# (27,962,795 robot-steps, was 25,551,450); its engine is 3ea5127's and later's.
+PIN_REV = "11a1f51"
 PIN_FLOOR = 0.88
 PAIRS = 9
 # the job's floor against the reference kernel: unchanged code read 0.83 x (see above) and
