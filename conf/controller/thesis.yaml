@@ -12,7 +12,8 @@
 # The strategy (states, transitions) is the `strategy` config group (conf/strategy/); these
 # are the gains and times its behaviours and events read.
 walk:                      # correlated random walk (thesis 3.3.1, [9])
-  speed: 1.0               # full voltage: 0.43 m/s (calibrated: discovery in ~30 s)
+  speed: 1.0               # full voltage: 0.43 m/s (with the fitted walk the first robot finds the prey
+                           # in ~20 s, median)
   turn_rate_hz: 0.0507     # new heading drawn at Poisson times: mean run 19.7 s, ~8 m (fitted*)
   turn_sigma_deg: 76.8     # persistence: a new heading is the old one + N(0, 76.8 deg) (fitted*)
   heading_gain: 1.5        # turn command per radian of heading error
