@@ -33,10 +33,10 @@ the same command resumes where it stopped.
 
 Full size: popsize 10, 50 trials per candidate and point (twice the thesis's 25 per
 strategy: at 25 the standard error of a point's mean path, about 0.28 m, exceeds the
-thesis's own, 0.14-0.31 m, by which the discrepancy scales it), 16 generations from a step of 0.12 of each key's range, 100 held-out
-trials per point: 11 candidates x 4 points x 50 = 2,200 trials per generation. The
-committed run took 17 min on the 2-core development machine (median 64 s per generation,
-2026-12-16).
+thesis's own, 0.14-0.31 m, by which the discrepancy scales it), 16 generations from a
+step of 0.12 of each key's range, 100 held-out trials per point: 11 candidates x 4 points
+x 50 = 2,200 trials per generation. The committed run took 17 min on the 2-core
+development machine (median 64 s per generation, 2026-12-16).
 """
 
 from __future__ import annotations
