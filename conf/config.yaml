@@ -40,10 +40,10 @@ sim:
   contact_bias: 0.2          # not in the thesis: share of the overlap beyond the slop removed per
                              # step (Baumgarte; Box2D and Chipmunk use 0.1-0.2)
   restitution_threshold_mps: 0.2  # not in the thesis: impacts slower than this do not rebound. A
-                             # robot pushing the prey gains at most 22.3 N / 3 kg x 0.01 s = 0.07 m/s
+                             # robot pushing the prey gains at most 23.3 N / 3 kg x 0.01 s = 0.08 m/s
                              # per step; rebounding at that speed, it would be back within two
-                             # steps at ~0.14 m/s and bounce for ever, hammering the prey. Above
-                             # 2 x 0.07 it stays on the prey and pushes; robots that meet driving
+                             # steps at ~0.16 m/s and bounce for ever, hammering the prey. Above
+                             # 2 x 0.08 it stays on the prey and pushes; robots that meet driving
                              # (0.3-0.9 m/s) rebound with e as eq. 2.8 says
   gravity_mps2: 9.81
   grid_min_robots: 13        # from this swarm size a uniform grid finds each robot's neighbours

@@ -11,8 +11,9 @@
                    (~/.config/dask/jobqueue.yaml, or DASK_JOBQUEUE__SLURM__CORES=... variables)
   a Client         (from Python) used as it is, and left open
 
-One Dask thread per worker: the engine holds the GIL while it runs, so two Dask threads of
-one process would take turns; a process per core runs them side by side. Dask's and
+One Dask thread per worker: a shard's engine runs its own worker threads (its share of the
+CPUs, numba.set_num_threads), so one Dask thread per process fills them; a process per core
+runs the shards side by side. Dask's and
 dask-jobqueue's imports happen here only (the extra `pip install 'swarmvec[dask]'`).
 """
 
