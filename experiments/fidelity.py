@@ -20,7 +20,9 @@ Runs prey_mass=3,4.5 x recruit=on,off for each master seed (default: the ten see
    1.10-1.25, mean time 150-210 s at 3 kg and 280-380 s at 4.5 kg, heavy >= 1.4 x light;
 5. the qualitative findings: straight paths (share of trials in which the prey's rim
    touches a wall, median of each trial's largest distance from the start-nest line;
-   beside them, how far from the nest the prey was when it first touched a wall),
+   beside them, the bow a smooth path of the point's mean length needs, the share of trials
+   straying farthest above the line, and how far from the nest the prey was when it first
+   touched a wall),
    stop-and-go pushing (Fig. 4.2: share of the transport spent stopped, stops per
    minute, for the heavy prey more erratic: more stops per minute, and beside that verdict
    whether it spends a larger share stopped), recruitment no faster (paired by trial seed).
@@ -144,6 +146,28 @@ def first_touch(tj: pd.DataFrame, overrides: list[str] = ()) -> pd.DataFrame:
     keys = ["seed_master", "point", "trial"]
     at = tj.loc[touch, keys].assign(nest_dist_m=d[touch]).groupby(keys, sort=False).first()
     return tj[keys].drop_duplicates().join(at, on=keys).reset_index(drop=True)
+
+
+def bow_and_side(tj: pd.DataFrame, overrides: list[str] = ()) -> pd.DataFrame:
+    """Per trial (seed_master, point, trial): on which side of the straight start-nest line its
+    prey's centre strayed farthest in the 0.1 s samples (`above`: to the right of the direction
+    of travel from the start to the nest; for the thesis's set-up, towards the arena's top-left)."""
+    cfg = swarmvec.config.compose_one(list(overrides))
+    a, pr = cfg["arena"], cfg["prey"]
+    ux, uy = a["nest_x_m"] - pr["x_m"], a["nest_y_m"] - pr["y_m"]
+    norm = math.hypot(ux, uy)
+    # signed distance, > 0 on the right of the travel from the start to the nest
+    side = (uy * (tj.prey_x.to_numpy() - pr["x_m"]) - ux * (tj.prey_y.to_numpy() - pr["y_m"])) / norm
+    keys = ["seed_master", "point", "trial"]
+    d = tj[keys].assign(dev=side, absdev=np.abs(side))
+    far = d.loc[d.groupby(keys, sort=False).absdev.idxmax()]
+    return far[keys].assign(above=far.dev.to_numpy() > 0.0).reset_index(drop=True)
+
+
+def bow_needed_m(path_m: float, straight_m: float) -> float:
+    """The height of the one smooth (parabolic) bow whose length is path_m over a chord of
+    straight_m: path = L + 8 h^2 / (3 L) (as experiments/path_shape.py)."""
+    return math.sqrt(max(path_m - straight_m, 0.0) * 3.0 * straight_m / 8.0)
 
 
 def run(seeds: list[int], trials: int, overrides: list[str]) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -311,6 +335,27 @@ def report(
             f"    {m:g} kg {'recruit' if rec else 'no recruit':<11} wall touched {k / len(g):.3f} "
             f"[{lo:.3f}, {hi:.3f}], median line distance {dev:.2f} m (90th pct "
             f"{g.line_dev_max_m.quantile(0.9):.2f}): {'ok' if ok else 'FAILS'}"
+        )
+    # why both aims cannot hold with these paths: the bow a smooth path of the point's mean length
+    # needs, and which side of the line the paths stray to
+    cfg = swarmvec.config.compose_one(list(overrides))
+    a, pr = cfg["arena"], cfg["prey"]
+    chord = math.hypot(a["nest_x_m"] - pr["x_m"], a["nest_y_m"] - pr["y_m"]) - cfg["sim"]["success_dist_m"]
+    bs = bow_and_side(tj, overrides).merge(tr[["seed_master", "point", "trial", "prey_mass", "recruit"]])
+    lines.append(
+        f"  a smooth path of the point's mean length (successful trials) bows this far from the "
+        f"{chord:.2f} m chord (path = L + 8 h^2 / 3L); the share of trials whose prey strays farthest "
+        f"above the line (to the right of its travel)"
+    )
+    for (m, rec), g in bs.groupby(["prey_mass", "recruit"]):
+        path = tr[(tr.prey_mass == m) & (tr.recruit == rec) & tr.success].path_length_m.mean()
+        k = int(g.above.sum())
+        lo, hi = wilson(k, len(g))
+        theirs = bow_needed_m(THESIS[float(m), bool(rec)]["path_length_mean_m"], chord)
+        lines.append(
+            f"    {m:g} kg {'recruit' if rec else 'no recruit':<11} bow {bow_needed_m(path, chord):.2f} m "
+            f"(the thesis's mean path: {theirs:.2f} m); "
+            f"above the line {k / len(g):.2f} [{lo:.2f}, {hi:.2f}]"
         )
     ft = first_touch(tj, overrides).merge(tr[["seed_master", "point", "trial", "prey_mass", "recruit"]])
     lines.append(

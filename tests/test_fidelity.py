@@ -62,3 +62,35 @@ def test_first_touch_is_the_nest_distance_at_the_first_sample_whose_rim_touches_
     assert len(ft) == 3 and ft.isna().tolist() == [True, False, False]
     assert ft[(1, 0, 1)] == pytest.approx(((9.0 - 1.2) ** 2 + (8.995 - 1.2) ** 2) ** 0.5)
     assert ft[(2, 1, 0)] == pytest.approx((1.0**2 + 0.2**2) ** 0.5)
+
+
+def test_bow_needed_is_the_parabola_whose_length_is_the_path(fid):
+    """A parabola y = 4 h x (L - x) / L^2 over a chord L: its arc length, by quadrature, is the
+    path whose bow bow_needed_m gives back (to the formula's order, h << L)."""
+    import numpy as np
+
+    chord, h = 11.27, 0.8
+    x = np.linspace(0.0, chord, 200_001)
+    y = 4.0 * h * x * (chord - x) / chord**2
+    arc = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
+    assert fid.bow_needed_m(arc, chord) == pytest.approx(h, rel=0.01)
+    assert fid.bow_needed_m(chord, chord) == 0.0
+    assert fid.bow_needed_m(chord - 0.1, chord) == 0.0  # shorter than the chord: no bow
+
+
+def test_bow_and_side_reads_the_side_of_the_farthest_sample(fid):
+    """The thesis arena: from (11.5, 7.5) to the nest at (1.2, 1.2); above the line is to the
+    right of that travel (towards the top-left)."""
+    import pandas as pd
+
+    rows = [
+        # strays 1 m up-left of the line at its middle, then a little below it
+        (1, 0, 0, [(11.5, 7.5), (6.35 - 0.52, 4.35 + 0.85), (4.0, 2.7)]),
+        # strays below the line (towards the bottom-right)
+        (1, 0, 1, [(11.5, 7.5), (6.35 + 0.52, 4.35 - 0.85), (6.0, 4.3)]),
+    ]
+    tj = pd.DataFrame(
+        [dict(seed_master=s, point=p, trial=t, prey_x=x, prey_y=y) for s, p, t, xy in rows for x, y in xy]
+    )
+    side = fid.bow_and_side(tj).set_index(["seed_master", "point", "trial"]).above
+    assert side[(1, 0, 0)] and not side[(1, 0, 1)]
