@@ -331,8 +331,10 @@ def check_run(run: dict) -> None:
     t, s = run["trials"], run["seed"]
     if isinstance(t, bool) or not isinstance(t, int) or t < 1:
         raise ConfigError(f"trials={t!r}: must be a whole number >= 1")
-    if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s < 2**64:
-        raise ConfigError(f"seed={s!r}: must be a whole number in [0, 2**64)")
+    # < 2**63: the master seed is an int64 column of merged results (swarmvec.merge), as
+    # swarmvec.optimize's seed
+    if isinstance(s, bool) or not isinstance(s, int) or not 0 <= s < 2**63:
+        raise ConfigError(f"seed={s!r}: must be a whole number in [0, 2**63)")
     if run["record"] not in ("prey", "robots"):
         raise ConfigError(f"record={run['record']!r}: must be one of prey, robots")
     if not isinstance(run["quiet"], bool):

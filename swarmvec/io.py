@@ -39,6 +39,7 @@ import pyarrow.dataset as ds
 import pyarrow.parquet as pq
 
 from . import __version__
+from .columns import OCC_PREFIX
 from .errors import ConfigError, ResultsError
 
 FORMAT = "swarmvec-results/1"
@@ -571,9 +572,21 @@ def sort_keys(column_names) -> list[str]:
     return [k for k in ("point", "master_seed", "trial") if k in column_names]
 
 
+def _point_of(frag) -> int:
+    """The grid point a dataset file belongs to (its point=P directory)."""
+    expr = ds.get_partition_keys(frag.partition_expression)
+    return int(expr.get("point", -1))
+
+
 def read_dataset(out: Path | str, table: str) -> pa.Table:
     """A dataset's table as one Arrow table: every file checked (checksums, swarmvec tag),
-    `point` first, rows in sort_keys order - the table one batch would have written."""
+    `point` first, rows in sort_keys order - the table one batch would have written.
+
+    The files' schemas are unified in the order of their points: a grid whose points run
+    different strategies has different occ_<state> columns in each point's files (a shard is
+    one point's batch), and one batch writes them all, those of later points' strategies
+    after, 0 where a trial's strategy lacks the state; so does this. (Read with one file's
+    schema, the columns only later files hold would be dropped.)"""
     d = dataset_dir(out, table)
     if not d.is_dir():
         raise ResultsError(f"{d}: no such dataset directory")
@@ -582,12 +595,17 @@ def read_dataset(out: Path | str, table: str) -> pa.Table:
     )
     try:
         dset = ds.dataset(d, format=fmt, partitioning=POINT_PARTITIONING)
-        for frag in dset.get_fragments():
+        frags = sorted(dset.get_fragments(), key=lambda f: (_point_of(f), f.path))
+        for frag in frags:
             tag = _tag(frag.physical_schema)
             if tag.get("format") != FORMAT or tag.get("table") != table:
                 raise ResultsError(
                     f"{frag.path}: not a swarmvec '{table}' file (no '{FORMAT}' tag for it in its metadata)"
                 )
+        if frags:
+            part = POINT_PARTITIONING.schema
+            schema = pa.unify_schemas([f.physical_schema for f in frags] + [part])
+            dset = ds.dataset(d, schema=schema, format=fmt, partitioning=POINT_PARTITIONING)
         at = dset.to_table()
     except (pa.ArrowException, OSError, ValueError) as e:
         if isinstance(e, ResultsError):
@@ -595,6 +613,9 @@ def read_dataset(out: Path | str, table: str) -> pa.Table:
         raise ResultsError(f"{d}: not a readable dataset ({_one_line(e)})") from None
     names = ["point"] + [c for c in at.column_names if c != "point"]
     at = at.select(names)
+    for i, name in enumerate(at.column_names):
+        if name.startswith(OCC_PREFIX) and at.column(i).null_count:
+            at = at.set_column(i, name, pc.fill_null(at.column(i), 0.0))
     keys = sort_keys(at.column_names)
     return at.take(pc.sort_indices(at, sort_keys=[(k, "ascending") for k in keys]))
 

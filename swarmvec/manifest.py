@@ -129,7 +129,9 @@ def manifest(
         "rejected_parts": list(rejected or []),
         "fingerprint": F.digest(fingerprint) if fingerprint is not None else None,
         "engine_source": (fingerprint or {}).get("code", {}).get("engine_source"),
-        # what made the numbers (fingerprint.code): swarmvec.merge merges only runs that agree
+        # what made the numbers (fingerprint.code): a resume refuses any difference; swarmvec.merge
+        # refuses other engine code (engine_source) and pools runs of other machines or library
+        # versions (each trial a sample all the same; each run's manifest is kept beside)
         "code": (fingerprint or {}).get("code"),
         "sim_steps_total": int(frames["trials"]["steps"].sum()),
         "numba_threads": numba.get_num_threads(),

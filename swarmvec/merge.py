@@ -88,10 +88,16 @@ class MergedPoint:
     seeds: dict = field(default_factory=dict)  # master seed -> source index
 
 
-def find_runs(paths: list[str | Path]) -> list[Path]:
-    """The run directories the arguments name (see the module docstring)."""
+def find_runs(paths: list[str | Path], into: str | Path | None = None) -> list[Path]:
+    """The run directories the arguments name (see the module docstring). A directory of
+    runs that holds the merge's own target `into` (`merge DIR --into DIR/merged`) is read
+    without it: a merge stopped midway there is not an incomplete run to refuse, nor a
+    finished one a source of itself."""
+    skip = Path(into).resolve() if into is not None else None
     found: list[Path] = []
     for p in map(Path, paths):
+        if skip is not None and p.resolve() == skip:
+            raise ResultsError(f"{p}: the merge's own target (--into) cannot be one of its runs")
         if (p / io.MANIFEST).is_file():
             found.append(p)
         elif (p / io.RUN_STATE).is_file():
@@ -103,11 +109,12 @@ def find_runs(paths: list[str | Path]) -> list[Path]:
                 if d.is_dir()
                 and not d.name.startswith(".")
                 and ((d / io.MANIFEST).is_file() or (d / io.RUN_STATE).is_file())
+                and d.resolve() != skip
             ]
             if not subs:
                 raise ResultsError(f"{p}: neither a finished run (no manifest.json) nor a directory of runs")
             subs.sort(key=lambda d: (0, int(d.name), "") if d.name.isdigit() else (1, 0, d.name))
-            found += find_runs(subs)
+            found += find_runs(subs, into)
         else:
             raise ResultsError(f"{p}: no such results directory")
     seen: dict = {}
@@ -133,13 +140,6 @@ def _load(index: int, path: Path) -> Source:
 
 def _engine(m: dict) -> str | None:
     return (m.get("code") or {}).get("engine_source") or m.get("engine_source")
-
-
-def _numeric(m: dict) -> dict:
-    code = dict(m.get("code") or {})
-    code.pop("engine_source", None)
-    code.pop("canary", None)
-    return code
 
 
 def _get(cfg: dict, key: str):
@@ -303,7 +303,7 @@ def merge(
 
     t0 = time.perf_counter()
     started = datetime.now(timezone.utc)
-    sources = [_load(i, p) for i, p in enumerate(find_runs(paths))]
+    sources = [_load(i, p) for i, p in enumerate(find_runs(paths, into))]
     cols, points = plan_merge(sources, list(grid or []))
     schema = _grid_schema(cols, points)
     names = [t for t in ("robots", "trajectories", "trials") if all(t in s.tables for s in sources)]

@@ -11,6 +11,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 import runs
@@ -18,7 +19,7 @@ from runs import one_line
 
 import swarmvec
 from swarmvec import analysis, api, io, merge
-from swarmvec.errors import ResultsError
+from swarmvec.errors import ConfigError, ResultsError
 
 SMALL = ["sim.max_steps=3000", "prey.x_m=4.0", "prey.y_m=3.0"]  # some trials succeed
 GRID = ["prey_mass=3,4.5", "recruit=on,off"]
@@ -231,10 +232,9 @@ def test_an_incomplete_run_is_refused(tmp_path):
     assert sorted(p.name for p in c.iterdir()) == ["x.txt"]
 
 
-def test_an_interrupted_merge_is_finished_by_the_same_command(tmp_path, monkeypatch):
-    a = _run(tmp_path, "a", [*GRID, "sim.max_steps=300"], trials=2)
-    b = _run(tmp_path, "b", [*GRID, "sim.max_steps=300"], seed=1, trials=2)
-    want = merge.merge([a, b], tmp_path / "whole")
+def _interrupt_at_fifth_write(monkeypatch) -> list:
+    """A Ctrl-C at the merge's fifth file; returns the list of writes seen (clear it to
+    interrupt again)."""
     real, calls = io.write_shard, []
 
     def stop(*args, **kw):
@@ -244,6 +244,14 @@ def test_an_interrupted_merge_is_finished_by_the_same_command(tmp_path, monkeypa
         return real(*args, **kw)
 
     monkeypatch.setattr(io, "write_shard", stop)
+    return calls
+
+
+def test_an_interrupted_merge_is_finished_by_the_same_command(tmp_path, monkeypatch):
+    a = _run(tmp_path, "a", [*GRID, "sim.max_steps=300"], trials=2)
+    b = _run(tmp_path, "b", [*GRID, "sim.max_steps=300"], seed=1, trials=2)
+    want = merge.merge([a, b], tmp_path / "whole")
+    calls = _interrupt_at_fifth_write(monkeypatch)
     with pytest.raises(KeyboardInterrupt):  # Ctrl-C: what it wrote is removed
         merge.merge([a, b], tmp_path / "m")
     assert not (tmp_path / "m").exists()
@@ -261,3 +269,44 @@ def test_an_interrupted_merge_is_finished_by_the_same_command(tmp_path, monkeypa
     for x, y in zip(analysis.load(tmp_path / "m"), analysis.load(tmp_path / "whole")):
         pd.testing.assert_frame_equal(x, y, check_exact=True)
     shutil.rmtree(tmp_path / "whole")
+
+
+def test_a_merge_into_the_directory_of_its_runs_skips_its_target_and_is_finished_again(tmp_path, monkeypatch):
+    """merge DIR --into DIR/merged: the target is not one of DIR's runs, neither while a
+    merge stopped midway holds it (it was refused as an incomplete run) nor once finished."""
+    runs_dir = tmp_path / "runs"
+    _run(runs_dir, "a", [*GRID, "sim.max_steps=300"], trials=2)
+    _run(runs_dir, "b", [*GRID, "sim.max_steps=300"], seed=1, trials=2)
+    into = runs_dir / "merged"
+    from swarmvec import outdir
+
+    _interrupt_at_fifth_write(monkeypatch)
+    monkeypatch.setattr(outdir.Target, "discard", lambda self: None)  # killed: no cleanup
+    with pytest.raises(KeyboardInterrupt):
+        merge.merge([runs_dir], into)
+    monkeypatch.undo()
+    assert (into / io.RUN_STATE).exists() and not (into / io.MANIFEST).exists()
+    got = merge.merge([runs_dir], into)  # the same command finishes it
+    assert got["n_trials"] == 16
+    # and again: refused as a finished target, not read as a source of itself
+    with pytest.raises(ConfigError, match="already holds results"):
+        merge.merge([runs_dir], into)
+    with pytest.raises(ResultsError, match="the merge's own target"):
+        merge.merge([runs_dir / "a", into], into)
+
+
+def test_runs_of_different_strategies_merge_with_every_strategys_states(tmp_path):
+    """The occ_<state> columns of both strategies, 0 where a point's strategy lacks the
+    state, as one batch of both writes them."""
+    ov = ["sim.max_steps=300", "prey.x_m=9.0", "prey.y_m=4.0"]
+    a = _run(tmp_path, "a", [*ov, "strategy=thesis"], trials=2)
+    b = _run(tmp_path, "b", [*ov, "strategy=stagnation"], seed=1, trials=2)
+    merge.merge([a, b], tmp_path / "m", grid=["strategy"])
+    t, _ = analysis.load(tmp_path / "m")
+    assert {"occ_wait", "occ_realign", "occ_reposition"} <= set(t.columns)
+    thesis, stag = t[t.strategy == "thesis"], t[t.strategy == "stagnation"]
+    assert len(thesis) == len(stag) == 2
+    assert (thesis[["occ_realign", "occ_reposition"]] == 0.0).all().all()
+    assert t.filter(like="occ_").notna().all().all()
+    # each row's occupancy still sums to 1 over the states
+    np.testing.assert_allclose(t.filter(like="occ_").sum(axis=1), 1.0, rtol=1e-12)

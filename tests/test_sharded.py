@@ -99,6 +99,28 @@ def test_a_sharded_run_equals_one_batch_bit_for_bit(local2, batch_ref, tmp_path)
     assert sorted(plain["point"].astype(int).unique()) == [0, 1, 2] and len(plain) == 15
 
 
+def test_a_grid_of_strategies_sharded_equals_one_batch_bit_for_bit(local2, tmp_path):
+    """Each shard is one point's batch and writes the occ_<state> columns of that point's
+    strategy only; read back, the dataset has every point's, later strategies' states after
+    and 0 where a strategy lacks one, as one batch writes them (pyarrow's dataset alone
+    would take the first file's columns and drop the rest)."""
+    ov = ["strategy=thesis,stagnation,occlusion", "sim.max_steps=2000", "prey.x_m=9.0", "prey.y_m=4.0"]
+    ref = tmp_path / "batch"
+    swarmvec.run(ov, trials=3, seed=SEED, out=ref)
+    out = tmp_path / "run"
+    plan = expand(ov)
+    given = {"trials": 3, "seed": SEED, "out": str(out), "quiet": True, "cluster": local2, "shard_trials": 2}
+    api.execute(plan, api.settle(plan, given))
+    got, want = analysis.load(out)[0], analysis.load(ref)[0]
+    # the stagnation strategy's recovery states, absent from the thesis's and the occlusion's;
+    # the thesis's recruitment wait, absent from the occlusion's
+    assert {"occ_realign", "occ_reposition", "occ_wait"} <= set(got.columns)
+    assert (got.loc[got.point != 1, ["occ_realign", "occ_reposition"]] == 0.0).all().all()
+    assert (got.loc[got.point == 2, "occ_wait"] == 0.0).all()
+    assert list(got.columns) == list(want.columns)
+    pd.testing.assert_frame_equal(got, want, check_exact=True)
+
+
 def test_the_workers_spawned_one_numba_thread_each_and_never_imported_hydra(local2, tmp_path):
     out = tmp_path / "run"
     sharded_run(out, local2)
