@@ -222,3 +222,26 @@ def test_claim_rejects_unusable_directories(tmp_path, make, fragment):
         outdir.claim(out)
     assert str(e.value).startswith(f"out={out}")
     assert sorted(os.listdir(tmp_path)) == before
+
+
+def test_a_dataset_unifies_its_files_columns_in_point_order_and_reads_absent_states_as_0(tmp_path):
+    """Points 0-11, each its own file: point 2's strategy adds state b, point 10's state c.
+    Read back: every column, b before c (point order, where the paths sort point=10 before
+    point=2), 0 where a point's strategy lacks the state; other columns keep their nulls."""
+    run = {"run_id": "r"}
+    for g in range(12):
+        cols = {"trial": pa.array([0, 1], pa.int64()), "occ_a": pa.array([1.0, 1.0])}
+        if g == 2:
+            cols["occ_b"] = pa.array([0.25, 0.5])
+        if g == 10:
+            cols["occ_c"] = pa.array([0.75, 0.5])
+            cols["extra"] = pa.array([1.5, 2.5])
+        io.write_shard(tmp_path, "trials", g, "000000-000002", pa.table(cols), run)
+    at = io.read_dataset(tmp_path, "trials")
+    assert at.column_names == ["point", "trial", "occ_a", "occ_b", "occ_c", "extra"]
+    assert at.column("point").to_pylist() == [g for g in range(12) for _ in range(2)]
+    b, c = at.column("occ_b").to_pylist(), at.column("occ_c").to_pylist()
+    assert b[4:6] == [0.25, 0.5] and b[:4] == [0.0] * 4 and b[6:] == [0.0] * 18
+    assert c[20:22] == [0.75, 0.5] and c[:20] == [0.0] * 20 and c[22:] == [0.0] * 2
+    extra = at.column("extra")
+    assert extra.null_count == 22 and extra.to_pylist()[20:22] == [1.5, 2.5]
