@@ -700,7 +700,10 @@ def adequacy(trials: pd.DataFrame, confidence: float = stats.CONFIDENCE) -> dict
       comparisons  paired_effect of every swept key with all trials and with the first
                    half: `resolved` (the interval excludes 0), `settled` (half the trials
                    gave the same sign and the same resolved-or-not), `pairs_to_resolve`
+                   (pairs for 80 % power at a true difference of the size seen)
       swept        the swept grid columns (the labels of the points)
+      merged       whether the trials hold several master seeds (a merged dataset: its
+                   first n trials are trial 0 of every seed, then trial 1, ...)
     """
     grid = grid_columns(trials)
     swept = varying_columns(trials)
@@ -776,15 +779,15 @@ def adequacy(trials: pd.DataFrame, confidence: float = stats.CONFIDENCE) -> dict
                 and np.sign(h["diff_mean"]) == np.sign(r["diff_mean"])
                 and bool(h["diff_ci_lo"] > 0 or h["diff_ci_hi"] < 0) == row["resolved"]
             )
-            # pairs whose interval would exclude 0 for a true difference of this mean and sd
+            # pairs whose interval would exclude 0, 8 times in 10, for a true difference of
+            # this mean and sd (the paired t test's 80 % power)
             row["pairs_to_resolve"] = (
-                stats.n_for_halfwidth(r["diff_sd"], abs(r["diff_mean"]), confidence)
-                if r["n_pairs"] > 1
-                else math.nan
+                stats.n_for_power(r["diff_sd"], r["diff_mean"], confidence) if r["n_pairs"] > 1 else math.nan
             )
             comps.append(row)
     return {
         "swept": swept,
+        "merged": MASTER_SEED in trials,
         "growth": pd.DataFrame(growth),
         "needed": pd.DataFrame(needed),
         "comparisons": pd.DataFrame(comps),
@@ -794,12 +797,14 @@ def adequacy(trials: pd.DataFrame, confidence: float = stats.CONFIDENCE) -> dict
 def format_adequacy(rep: dict) -> str:
     """adequacy's report as text."""
     growth, needed, comps, swept = rep["growth"], rep["needed"], rep["comparisons"], rep["swept"]
-    lines = [
-        "Have I run enough trials? Estimates on the first n trials of each point (the run "
-        "with trials=n: a trial's seed depends only on the master seed and its index); "
-        "95 % intervals.",
-        "",
-    ]
+    nested = (
+        "the first n trials of each point, taken trial by trial across its master seeds "
+        "(trial 0 of every seed, then trial 1, ...)"
+        if rep.get("merged")
+        else "the first n trials of each point (the run with trials=n: a trial's seed depends "
+        "only on the master seed and its index)"
+    )
+    lines = [f"Have I run enough trials? Estimates on {nested}; 95 % intervals.", ""]
     rows = [["point", "", "n", "success", "95 % CI", "mean time (s)", "95 % CI"]]
     for _, r in growth.iterrows():
         rows.append(
@@ -837,7 +842,7 @@ def format_adequacy(rep: dict) -> str:
             if not r["resolved"]:
                 verdict = (
                     f"not resolved: ~{_f(r['pairs_to_resolve'], '.0f')} pairs would resolve "
-                    f"a true difference of this size"
+                    f"a true difference of this size 8 times in 10"
                 )
             elif r["settled"]:
                 verdict = "resolved, as with half the trials: more trials are unlikely to change it"

@@ -19,6 +19,7 @@ from statistics import NormalDist
 import numpy as np
 
 CONFIDENCE = 0.95
+POWER = 0.8  # the chance of detecting a true difference that sample sizes are chosen for
 
 
 def z_quantile(p: float) -> float:
@@ -164,6 +165,25 @@ def n_for_halfwidth(sd: float, halfwidth: float, confidence: float = CONFIDENCE,
 
     return _smallest(
         lambda n: t_quantile(0.5 + confidence / 2, n - 1) * sd / math.sqrt(n), halfwidth, 2, n_max
+    )
+
+
+def n_for_power(
+    sd: float, diff: float, confidence: float = CONFIDENCE, power: float = POWER, n_max: int = 10**7
+) -> float:
+    """The smallest n of pairs whose two-sided paired t test at level 1 - confidence detects
+    a true mean difference `diff` with probability `power`, for differences of spread `sd`:
+    (t(1 - alpha/2, n-1) + t(power, n-1)) sd / sqrt(n) <= |diff| (the usual normal-theory
+    sample size with t quantiles; within a pair or two of the noncentral t's exact answer).
+    NaN when it cannot be said (sd or diff not positive and finite)."""
+    d = abs(diff)
+    if not (math.isfinite(sd) and math.isfinite(d) and sd > 0 and d > 0) or not 0.5 <= power < 1.0:
+        return math.nan
+    return _smallest(
+        lambda n: (t_quantile(0.5 + confidence / 2, n - 1) + t_quantile(power, n - 1)) * sd / math.sqrt(n),
+        d,
+        2,
+        n_max,
     )
 
 

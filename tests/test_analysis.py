@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 import thesis_states as TS
 
-from swarmvec import analysis, io
+from swarmvec import analysis, io, stats
 
 
 def make_trials(points: list[dict], times: list[list[float]], limit_per_kg=100.0) -> pd.DataFrame:
@@ -355,6 +355,16 @@ def test_adequacy_on_nested_subsets_is_the_summary_of_the_first_n_trials(swept):
     assert (big["a_magnitude"] == "large").all()
     text = analysis.format_adequacy(rep)
     assert "n_robots 4 -> 6 at recruit=False" in text and "more trials are unlikely to change it" in text
+    assert "(the run with trials=n" in text and not rep["merged"]
+    # an unresolved comparison's pairs: 80 % power at the difference and spread seen
+    open_ = c[~c["resolved"] & (c["n_pairs"] > 1)]
+    assert len(open_)
+    for _, r in open_.iterrows():
+        assert r["pairs_to_resolve"] == stats.n_for_power(r["diff_sd"], r["diff_mean"])
+    # merged seeds: the nested subsets are taken trial by trial across them, and said so
+    two = pd.concat([swept.assign(master_seed=0), swept.assign(master_seed=1)], ignore_index=True)
+    text2 = analysis.format_adequacy(analysis.adequacy(two))
+    assert "trial 0 of every seed, then trial 1" in text2 and "(the run with trials=n" not in text2
 
 
 def test_the_analysis_command_by_key_and_adequacy_writes_the_figures(tmp_path, swept, capsys):

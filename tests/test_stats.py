@@ -112,6 +112,26 @@ def test_n_for_halfwidth_is_the_smallest_n():
     assert stats.n_for_halfwidth(1.0, 100.0) == 2 and math.isnan(stats.n_for_halfwidth(0.0, 1.0))
 
 
+def _paired_t_power(n: int, d: float, sd: float, alpha: float = 0.05) -> float:
+    """The exact power of the two-sided one-sample t test (noncentral t)."""
+    crit = sps.t.ppf(1 - alpha / 2, n - 1)
+    nc = math.sqrt(n) * d / sd
+    return float(sps.nct.sf(crit, n - 1, nc) + sps.nct.cdf(-crit, n - 1, nc))
+
+
+def test_n_for_power_gives_80_percent_power_by_the_noncentral_t():
+    for sd, d in ((30.0, 10.0), (36.0, 5.0), (1.0, 0.9), (5.0, 0.4), (20.0, -6.0)):
+        n = stats.n_for_power(sd, d)
+        exact = next(k for k in range(2, 10**5) if _paired_t_power(k, abs(d), sd) >= 0.8)
+        assert abs(n - exact) <= 2, (sd, d, n, exact)
+        assert _paired_t_power(n, abs(d), sd) >= 0.78
+    # 10 s of mean difference at 30 s spread needs ~73 pairs, where the
+    # half-width rule's 38 detect it about half the time
+    assert 71 <= stats.n_for_power(30.0, 10.0) <= 75
+    assert 0.45 < _paired_t_power(stats.n_for_halfwidth(30.0, 10.0), 10.0, 30.0) < 0.6
+    assert math.isnan(stats.n_for_power(0.0, 1.0)) and math.isnan(stats.n_for_power(1.0, 0.0))
+
+
 def test_n_for_wilson_halfwidth_is_the_smallest_n():
     def half(rate, m):
         lo, hi = stats.wilson(rate * m, m)
