@@ -108,6 +108,7 @@ import numpy as np
 import pandas as pd
 
 from . import __version__, io, outdir
+from . import fingerprint as F
 from . import objectives as O
 from . import search as S
 from .errors import ConfigError, ResultsError
@@ -359,6 +360,11 @@ class _Run:
                         )
                     },
                     "targets": problem.targets,
+                    # what the candidates run on: each point's composed config (conf/ edited
+                    # between a kill and its resume is another simulator) and the code that
+                    # makes the numbers (engine source, numeric libraries), as a sweep's
+                    "configs": [F.config_id(c) for c in problem.bases],
+                    "code": F.code(),
                 },
                 default=str,
             )
@@ -532,11 +538,15 @@ class _Run:
                 f"out={out}: holds {done} generations already; give generations >= "
                 f"{done} to continue it, or a new directory"
             )
-        if state.get("status") == "done" and (done == G or state.get("stop")):
-            why = f" (pycma stopped it: {', '.join(state['stop'])})" if state.get("stop") else ""
+        if state.get("status") == "done" and state.get("stop"):
             raise ConfigError(
-                f"out={out}: already holds a finished optimisation{why}; give more "
-                f"generations to continue it, or a new directory"
+                f"out={out}: already holds a finished optimisation (pycma stopped it: "
+                f"{', '.join(state['stop'])}; more generations would not continue it); give a new directory"
+            )
+        if state.get("status") == "done" and done == G:
+            raise ConfigError(
+                f"out={out}: already holds a finished optimisation; give more generations to "
+                f"continue it, or a new directory"
             )
         if done == 0:
             return 0

@@ -485,6 +485,36 @@ def test_resume_refuses_other_settings_and_finished_runs(tmp_path):
         _run(tmp_path, "b", generations=4, popsize=9)
 
 
+def test_resume_refuses_an_edited_config_or_engine(tmp_path, monkeypatch):
+    """The same command after conf/ or a kernel was edited would run the later generations
+    on another simulator: refused, naming what differs."""
+
+    def stop(g):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _run(tmp_path, "b", generations=4, on_generation=stop)
+    real_id, real_code = opt.F.config_id, opt.F.code
+    monkeypatch.setattr(opt.F, "config_id", lambda c: "edited" + real_id(c)[6:])
+    with pytest.raises(ConfigError, match="differs in configs"):
+        _run(tmp_path, "b", generations=4)
+    monkeypatch.setattr(opt.F, "config_id", real_id)
+    monkeypatch.setattr(opt.F, "code", lambda: {**real_code(), "engine_source": "edited"})
+    with pytest.raises(ConfigError, match="differs in code"):
+        _run(tmp_path, "b", generations=4)
+    monkeypatch.setattr(opt.F, "code", real_code)
+    _run(tmp_path, "b", generations=4)  # unchanged: it resumes
+
+
+def test_a_run_pycma_stopped_is_not_offered_more_generations(tmp_path, monkeypatch):
+    _run(tmp_path, "a", generations=2)
+    state = json.loads((tmp_path / "a" / "optimize.json").read_text())
+    state["stop"] = ["tolfun"]
+    (tmp_path / "a" / "optimize.json").write_text(json.dumps(state))
+    with pytest.raises(ConfigError, match="pycma stopped it: tolfun; more generations would not continue it"):
+        _run(tmp_path, "a", generations=5)
+
+
 def test_one_optimisation_per_out(tmp_path):
     """Another run holding out (the sweep's lock, outdir.hold) refuses a new optimisation
     there and a resumed one alike, with one line naming the holder; nothing is written."""
