@@ -22,7 +22,6 @@ machine without the engine's compiler reads results quickly.
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
@@ -30,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import io, stats
+from . import cli, io, stats
 from .columns import ID_COLUMNS, MASTER_SEED, OCC_PREFIX, TRIAL_METRICS
 from .errors import ResultsError
 
@@ -863,7 +862,7 @@ def format_adequacy(rep: dict) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
+    ap = cli.Parser(
         prog=PROG,
         description="The thesis-style summary of a results directory with 95 % "
         "intervals; optionally along one swept key (table and plots) and a trial-count report.",
@@ -884,7 +883,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--dest", help="where to write figures (default OUT/figures)")
     ap.add_argument("--format", default="png", choices=("png", "pdf", "svg"))
-    ap.add_argument("--dpi", type=int, default=200, help="raster resolution (default 200)")
+    ap.add_argument("--dpi", type=cli.dpi, default=200, help="raster resolution (default 200)")
     try:
         args = ap.parse_args(argv)
     except SystemExit as e:
@@ -893,8 +892,6 @@ def main(argv: list[str] | None = None) -> int:
         trials, _ = load(args.out)
         if args.by is not None:
             check_key(trials, args.by)
-        if args.dpi <= 0:
-            raise ResultsError(f"--dpi {args.dpi}: must be a positive number of dots per inch")
     except ResultsError as e:
         print(f"swarmvec.analysis: error: {e}", file=sys.stderr)
         return 2

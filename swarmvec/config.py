@@ -258,6 +258,9 @@ def _axes(parser, overrides: list[str], multirun: bool) -> tuple[dict[str, list[
                 raise ConfigError(f"{text}: {_first_line(e)}") from None
             if not values:
                 raise ConfigError(f"{text}: the sweep of {name} is empty; give at least one value")
+            twice = next((v for i, v in enumerate(values) if v in values[:i]), None)
+            if twice is not None:  # two points with the same config and the same trial seeds
+                raise ConfigError(f"{text}: {name} lists {twice} twice; give each value once")
             axes[key] = [f"{key}={v}" for v in values]
             if name not in grid_keys:
                 grid_keys.append(name)
@@ -341,6 +344,9 @@ def check_run(run: dict) -> None:
         raise ConfigError(f"quiet={run['quiet']!r}: must be true or false")
     if run["out"] is not None and not isinstance(run["out"], (str, Path)):
         raise ConfigError(f"out={run['out']!r}: must be a directory path")
+    if isinstance(run["out"], str) and not run["out"].strip():
+        # not the current directory: the run's files would land among whatever is there
+        raise ConfigError("out=: empty; give a directory, or leave out unset for a new one under results/")
     check_placement(run)
 
 
@@ -422,6 +428,11 @@ def _compose(overrides: list[str]) -> dict:
         raise ConfigError(f"{' '.join(overrides)}: {_first_line(e)}; see {GRAMMAR_URL}") from None
     except (HydraException, OmegaConfBaseException) as e:
         raise ConfigError(_explain(e, overrides)) from None
+    except OverflowError:  # OmegaConf turning an integer of hundreds of digits into a float
+        big = next((o for o in overrides if any(len(w) > 300 for w in o.replace(",", "=").split("="))), None)
+        raise ConfigError(
+            f"{(big or ' '.join(overrides))[:60]}...: a number too large for a float; give a physical value"
+        ) from None
     return _checked(cfg, overrides)
 
 

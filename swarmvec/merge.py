@@ -32,7 +32,6 @@ the master seeds, with the spread between seeds beside it (docs/outputs.md).
 
 from __future__ import annotations
 
-import argparse
 import json
 import platform
 import sys
@@ -46,7 +45,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.compute as pc
 
-from . import __version__, io
+from . import __version__, cli, io
 from . import fingerprint as F
 from .columns import MASTER_SEED
 from .errors import ConfigError, OutInUse, OutputError, ResultsError, shown
@@ -444,7 +443,7 @@ def _manifest(sources, cols, points, names, n_rows, argv, started, wall, fp) -> 
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
+    ap = cli.Parser(
         prog=PROG,
         description="Merge finished runs of one study (-m jobs, runs under other "
         "master seeds, sharded runs) into one dataset with one row per grid point in the summary.",

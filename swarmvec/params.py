@@ -147,7 +147,10 @@ def _number(cfg: dict, path: str) -> float:
     v = get(cfg, path)
     if isinstance(v, bool) or not isinstance(v, (int, float)):
         raise ParamError(f"{path}={v!r}: must be a number")
-    v = float(v)
+    try:
+        v = float(v)
+    except OverflowError:  # a whole number of hundreds of digits
+        raise ParamError(f"{path}={str(v)[:20]}...: too large; give a physical value") from None
     if not math.isfinite(v):
         raise ParamError(f"{path}={v}: must be finite")
     return v
@@ -201,7 +204,18 @@ def validate(cfg: dict) -> None:
     pr = _number(cfg, "prey.radius_m")
     px, py = _number(cfg, "prey.x_m"), _number(cfg, "prey.y_m")
     if not (pr <= px <= w - pr and pr <= py <= h - pr):
-        raise ParamError(f"prey.x_m, prey.y_m=({px}, {py}): the prey must lie inside the {w} x {h} m arena")
+        raise ParamError(
+            f"prey.x_m, prey.y_m=({px}, {py}) with prey.radius_m={pr}: the prey must lie inside "
+            f"the {w} x {h} m arena"
+        )
+    # a prey that starts inside the arrival circle is "transported" at its first step
+    reach = _number(cfg, "sim.success_dist_m")
+    start = math.hypot(px - _number(cfg, "arena.nest_x_m"), py - _number(cfg, "arena.nest_y_m"))
+    if reach >= start:
+        raise ParamError(
+            f"sim.success_dist_m={get(cfg, 'sim.success_dist_m')}: must be less than the prey's "
+            f"start distance from the nest ({start:.2f} m), else every trial succeeds at once"
+        )
     try:
         polygon = shapes.kind(cfg) == "polygon"
         out = shapes.outline(cfg, px, py, 0.0) if polygon else None

@@ -20,7 +20,6 @@ engine, so it is the one figure that imports Numba).
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import sys
@@ -36,7 +35,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
 from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
 
-from . import io, obstacles, shapes, style
+from . import cli, io, obstacles, shapes, style
 from .analysis import (
     at_seed,
     grid_columns,
@@ -769,19 +768,17 @@ def write_all(
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
-        prog="python -m swarmvec.plots", description="Write the thesis-style figures of a sweep."
-    )
+    ap = cli.Parser(prog="python -m swarmvec.plots", description="Write the thesis-style figures of a sweep.")
     ap.add_argument("out", help="results directory of a sweep")
     ap.add_argument("--dest", help="where to write the figures (default OUT/figures)")
     ap.add_argument("--format", default="png", choices=FORMATS)
-    ap.add_argument("--dpi", type=int, default=DPI, help=f"raster resolution (default {DPI})")
+    ap.add_argument("--dpi", type=cli.dpi, default=DPI, help=f"raster resolution (default {DPI})")
     ap.add_argument("--point", type=int, default=0, help="grid point of the snapshot (default 0)")
     ap.add_argument("--trial", type=int, default=0, help="trial of the snapshot (default 0)")
-    args = ap.parse_args(argv)
-    if args.dpi <= 0:
-        print(f"swarmvec.plots: error: --dpi {args.dpi}: must be positive", file=sys.stderr)
-        return 2
+    try:
+        args = ap.parse_args(argv)
+    except SystemExit as e:  # a usage error (one line, cli.Parser) or --help
+        return int(e.code or 0)
     try:
         write_all(
             args.out,

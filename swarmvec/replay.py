@@ -17,7 +17,6 @@ in memory, so it defaults to 800x450 and at most 300 frames.
 
 from __future__ import annotations
 
-import argparse
 import math
 import os
 import sys
@@ -28,7 +27,7 @@ import pandas as pd
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 
-from . import style
+from . import cli, style
 from .analysis import load, load_manifest, load_robots, one_seed
 from .errors import ResultsError
 from .plots import arena_handles, draw_arena, draw_prey, figure, led_handles, move_prey, prey_angle
@@ -259,9 +258,16 @@ def replay(
     out = Path(out)
     if fmt not in FORMATS:
         raise VideoError(f"--format {fmt}: one of {', '.join(FORMATS)}")
-    fps = fps or DEFAULTS[fmt]["fps"]
+    fps = DEFAULTS[fmt]["fps"] if fps is None else fps
     if fps < 1 or (max_frames is not None and max_frames < 1) or (speedup is not None and speedup <= 0):
         raise VideoError("--fps and --max-frames must be >= 1 and --speedup > 0")
+    if dest is not None:
+        dest = Path(dest)
+        # a video's own name only: a typo must not replace a run's tables or manifest
+        if dest.suffix.lower() != f".{fmt}":
+            raise VideoError(f"--out {dest}: must end in .{fmt} (--format {fmt})")
+        if dest.exists() and not dest.is_file():
+            raise VideoError(f"--out {dest}: exists and is not a file")
     if fmt == "gif":
         fps = gif_fps(fps)
     size = size or DEFAULTS[fmt]["size"]
@@ -269,12 +275,17 @@ def replay(
     manifest, rob, prey, row = _trial_data(out, point, trial)
     cfg = manifest["points"][point]["config"]
     times, speed = frame_times(np.sort(rob["t_s"].unique()), fps, max_frames, speedup)
-    dest = Path(dest) if dest is not None else out / f"replay-point{point}-trial{trial}.{fmt}"
+    dest = dest if dest is not None else out / f"replay-point{point}-trial{trial}.{fmt}"
     tmp = dest.with_name(f".{dest.stem}.tmp-{os.getpid()}{dest.suffix}")
-    scene = _Scene(cfg, rob, prey, row, point, trial, size, speed)
-    writer = _mp4_writer(tmp, size, round(fps)) if fmt == "mp4" else None
+    try:  # before rendering: a destination that cannot be written is said at once
+        tmp.touch()
+    except OSError as e:
+        raise VideoError(f"--out {dest}: cannot write in {dest.parent} ({e.strerror or e})") from None
+    writer = None
     gif: list = []
     try:
+        scene = _Scene(cfg, rob, prey, row, point, trial, size, speed)
+        writer = _mp4_writer(tmp, size, round(fps)) if fmt == "mp4" else None
         with Frames(len(times), f"rendering {dest.name}", quiet=quiet) as bar:
             for k, t in enumerate(times):
                 rgb = scene.draw(t)
@@ -301,7 +312,7 @@ def replay(
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
+    ap = cli.Parser(
         prog=PROG, description="A video (MP4 or GIF) of one trial (needs a sweep run with record=robots)."
     )
     ap.add_argument("out", help="results directory of a sweep")

@@ -464,6 +464,18 @@ def _multirun(argv: list[str]) -> int:
             "Hydra job per grid point (merge their outputs with python -m swarmvec.merge)"
         )
     out = plan.run.get("out")
+    if out is not None:
+        from . import io
+
+        d = Path(os.path.expanduser(str(out)))
+        if d.exists() and not d.is_dir():
+            return fail(f"out={out}: exists and is not a directory")
+        if any((d / f).exists() for f in (io.MANIFEST, io.RUN_STATE, "trials.parquet")):
+            # -m writes one directory per job under out: never into another run's own
+            return fail(
+                f"out={out}: holds a run of its own; -m writes one directory per job under out: "
+                f"give a new directory (or the out of an earlier -m sweep, to resume it)"
+            )
     if out is not None and not any(
         o.startswith(("hydra.sweep.dir=", "hydra.sweep.subdir=")) for o in overrides
     ):

@@ -20,7 +20,6 @@ the frames per trial by keeping every k-th recorded sample (the last always).
 
 from __future__ import annotations
 
-import argparse
 import html
 import json
 import math
@@ -30,7 +29,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from . import io, obstacles, shapes, style
+from . import cli, io, obstacles, shapes, style
 from .analysis import grid_columns, load, load_manifest, load_robots, one_seed, point_label
 from .errors import ResultsError
 
@@ -221,7 +220,7 @@ def write(
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(
+    ap = cli.Parser(
         prog=PROG,
         description="Write a self-contained HTML page that "
         "plays the recorded trials of a sweep run with record=robots.",

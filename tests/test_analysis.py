@@ -390,7 +390,10 @@ def test_the_analysis_command_by_key_and_adequacy_writes_the_figures(tmp_path, s
 
 @pytest.mark.parametrize(
     "args,fragment",
-    [(["--by", "nope"], "--by nope: not a grid column"), (["--dpi", "0"], "--dpi 0: must be a positive")],
+    [
+        (["--by", "nope"], "--by nope: not a grid column"),
+        (["--dpi", "0"], "argument --dpi: 0: must be in 20..1200"),
+    ],
 )
 def test_the_analysis_command_rejects_bad_options_in_one_line(tmp_path, swept, capsys, args, fragment):
     write_dir(tmp_path / "r", swept)

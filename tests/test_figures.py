@@ -265,12 +265,26 @@ def test_replay_without_robot_records_says_to_record_them(tmp_path, capsys):
         (["--trial", "7"], "--trial 7: no such trial"),
         (["--trial", "0", "--size", "1281x720"], "must be even"),
         (["--trial", "0", "--size", "big"], "give WIDTHxHEIGHT"),
+        (["--trial", "0", "--fps", "0"], "--fps and --max-frames must be >= 1"),
+        (["--trial", "0", "--format", "gif", "--out", "/proc/x.gif"], "cannot write in /proc"),
+        (["--trial", "0", "--format", "gif", "--out", "clip.mp4"], "--out clip.mp4: must end in .gif"),
     ],
 )
 def test_replay_rejects_bad_arguments_in_one_line(out, capsys, args, fragment):
     assert replay.main([str(out), *args]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and fragment in err
+
+
+def test_replay_never_writes_over_a_runs_own_files(out, capsys):
+    """--out names a video: a typo naming the run's tables or manifest is refused before
+    anything is rendered, and the file is left as it was."""
+    for name in ("trials.parquet", "manifest.json"):
+        before = (out / name).read_bytes()
+        assert replay.main([str(out), "--trial", "0", "--format", "gif", "--out", str(out / name)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "must end in .gif" in err
+        assert (out / name).read_bytes() == before
 
 
 def test_mp4_without_the_video_extra_says_how_to_get_it(out, capsys, monkeypatch):

@@ -340,6 +340,10 @@ def bad_cases(root: Path) -> dict:
         "too many robots": (["n_robots=500"], root / "o6", "n_robots=500"),
         "swept seed": (["seed=1,2"], root / "o7", "seed=1,2"),
         "unknown option": (["--frobnicate"], root / "o8", "--frobnicate: unknown option"),
+        "a value twice": (["prey_mass=3,4.5,3"], root / "o9", "prey_mass lists 3 twice"),
+        "prey starts arrived": (["sim.success_dist_m=20"], root / "o10", "sim.success_dist_m=20"),
+        "float of 400 digits": (["prey_mass=" + "9" * 400], root / "o11", "too large for a float"),
+        "int of 400 digits": (["n_robots=" + "9" * 400], root / "o12", "n_robots=9999"),
     }
 
 
@@ -354,7 +358,29 @@ CASES = [
     "too many robots",
     "swept seed",
     "unknown option",
+    "a value twice",
+    "prey starts arrived",
+    "float of 400 digits",
+    "int of 400 digits",
 ]
+
+
+def test_an_empty_out_and_an_m_sweep_into_a_run_are_refused_writing_nothing(tmp_path, capsys, monkeypatch):
+    """out= (empty) would write the run into the working directory; -m out=RUN would write
+    its jobs' directories into another run's own."""
+    monkeypatch.chdir(tmp_path)
+    assert sweep_cli.main([*FAST, "trials=1", "out="]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "out=: empty" in err[0] and os.listdir(tmp_path) == []
+    run = tmp_path / "run"
+    assert sweep_cli.main(["sim.max_steps=10", "trials=1", "quiet=true", f"out={run}"]) == 0
+    capsys.readouterr()
+    before = sorted(os.listdir(run))
+    for target, words in ((run, "holds a run of its own"), (run / "trials.parquet", "is not a directory")):
+        assert sweep_cli.main(["-m", "sim.max_steps=10", "trials=1", f"out={target}"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and words in err[0], err
+    assert sorted(os.listdir(run)) == before
 
 
 def check_rejected(rc, stdout, stderr, out, fragment):
