@@ -7,6 +7,8 @@ run stays within its noise model. And a soak run: 400 short trials written in ch
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 from conftest import compose
@@ -24,15 +26,20 @@ STEPS = 500
 @st.composite
 def scenarios(draw):
     n = draw(st.integers(1, 9))
+    x, y = draw(st.floats(1.0, 13.0)), draw(st.floats(1.0, 9.0))
     ov = [
         f"n_robots={n}",
         f"prey_mass={draw(st.sampled_from([0.5, 3.0, 4.5, 20.0]))}",
-        f"prey.x_m={draw(st.floats(1.0, 13.0)):.3f}",
-        f"prey.y_m={draw(st.floats(1.0, 9.0)):.3f}",
+        f"prey.x_m={x:.3f}",
+        f"prey.y_m={y:.3f}",
         f"recruit={draw(st.booleans())}",
         f"sim.max_steps={STEPS}",
         f"strategy={draw(st.sampled_from(['thesis', 'random_walk']))}",
     ]
+    if math.hypot(x - 1.2, y - 1.2) < 1.0:
+        # a prey starting at the nest is refused (it would arrive at step 1): the nest moves to
+        # the far corner, and the prey stays by the near one for the physics there
+        ov += ["arena.nest_x_m=12.8", "arena.nest_y_m=8.8"]
     seed = draw(st.integers(0, 2**32))
     kick = draw(st.floats(0.0, 0.6))  # random initial speeds, m/s
     return ov, seed, kick
