@@ -470,7 +470,7 @@ def _multirun(argv: list[str]) -> int:
         d = Path(os.path.expanduser(str(out)))
         if d.exists() and not d.is_dir():
             return fail(f"out={out}: exists and is not a directory")
-        if any((d / f).exists() for f in (io.MANIFEST, io.RUN_STATE, "trials.parquet")):
+        if (d / io.MANIFEST).exists() or (d / io.RUN_STATE).exists() or io.has_table(d, "trials"):
             # -m writes one directory per job under out: never into another run's own
             return fail(
                 f"out={out}: holds a run of its own; -m writes one directory per job under out: "
