@@ -49,6 +49,8 @@ import numba
 import numpy as np
 from numba import njit
 
+from . import jitflags  # noqa: F401  (Numba's cache saved under a lock: cachelock.py)
+
 ROBOTS = 5
 FULL_TRIAL_STEPS = 50_000
 BASELINE = Path(__file__).resolve().parent.parent / "experiments" / "bench_baseline.json"

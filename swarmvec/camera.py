@@ -19,6 +19,7 @@ stream, k = 0 prey, 1 nest, 2 + j robot j.
 import numpy as np
 from numba import njit
 
+from . import jitflags  # noqa: F401  (Numba's cache saved under a lock: cachelock.py)
 from .neighbours import others
 from .rng import STREAM_CAM, normal_pair
 from .world import has_polygon, prey_distance, sight_blocked, wrap

@@ -56,6 +56,7 @@ onto constraints that zero velocity satisfies.
 import numpy as np
 from numba import njit
 
+from . import jitflags  # noqa: F401  (Numba's cache saved under a lock: cachelock.py)
 from .geometry import POLY, closest_on_segment, place, point_polygon
 from .neighbours import full
 from .obstacles import record

@@ -2,6 +2,7 @@
 
 from numba import njit
 
+from . import jitflags  # noqa: F401  (Numba's cache saved under a lock: cachelock.py)
 from .motors import output_torque, wheel_speeds
 
 

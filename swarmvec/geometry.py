@@ -20,6 +20,7 @@ the disc prey's sensor loops never run them, and inlined they made those loops s
 import numpy as np
 from numba import njit
 
+from . import jitflags  # noqa: F401  (Numba's cache saved under a lock: cachelock.py)
 from .shapes import MAX_VERTICES
 
 INF = np.inf

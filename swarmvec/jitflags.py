@@ -9,6 +9,12 @@ other code keeps its reference counting, and an allocation there would never be 
 not return an array: a caller with reference counting would release one never taken.
 """
 
+from . import cachelock
+
 # options of jitted functions that only jitted code calls: no Python entry point (whose
 # unboxing code, for the State's 33 arrays, takes longer to compile than the function)
 INTERNAL = {"no_cpython_wrapper": True, "no_cfunc_wrapper": True}
+
+# Numba's on-disk cache saved under a lock (cachelock.py): every module with cached kernels
+# imports this one, so the lock is in place before anything compiles
+cachelock.install()

@@ -3,6 +3,8 @@
 import numpy as np
 from numba import njit
 
+from . import jitflags  # noqa: F401  (Numba's cache saved under a lock: cachelock.py)
+
 
 @njit(cache=True)
 def output_torque(volt_v, shaft_w, c_t, c_e, r_ohm, c_c, c_v, gear):

@@ -24,6 +24,7 @@ import numpy as np
 from numba import njit
 from numba.extending import overload
 
+from . import jitflags  # noqa: F401  (Numba's cache saved under a lock: cachelock.py)
 from .contacts import solve, solve_polygon
 from .dynamics import advance_velocity
 from .params import SIDEWAYS_GRIP

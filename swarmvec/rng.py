@@ -11,6 +11,8 @@ import numpy as np
 from numba import float64, int64, njit, uint64
 from numba.types import UniTuple
 
+from . import jitflags  # noqa: F401  (Numba's cache saved under a lock: cachelock.py)
+
 # streams: one id per consumer, so adding draws to one never shifts another
 STREAM_INIT = 1  # start poses
 STREAM_IR = 2  # IR noise, eq. 2.1

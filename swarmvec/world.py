@@ -17,6 +17,7 @@ from numba import njit, types
 from numba.extending import overload
 
 from . import geometry as G
+from . import jitflags  # noqa: F401  (Numba's cache saved under a lock: cachelock.py)
 from .geometry import ray_circle, square_hits_circle  # noqa: F401  (the world's primitives)
 from .obstacles import record
 
