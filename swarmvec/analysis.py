@@ -164,6 +164,9 @@ def load_robots(out: str | Path) -> pd.DataFrame:
     """robots.parquet of a run with record=robots; ResultsError with the command that
     records them when the run did not."""
     out = Path(out)
+    # a missing, foreign or interrupted directory is said as load() says it, not as "no robots"
+    _check_dir(out)
+    io.check_complete(out)
     if not io.has_table(out, "robots"):
         try:
             hint = io.read_json(out / io.MANIFEST).get("rerun", "python -m swarmvec.sweep ...")
@@ -873,7 +876,7 @@ def main(argv: list[str] | None = None) -> int:
         metavar="KEY",
         help="a grid column (e.g. n_robots, prey_mass, "
         "robot.motor.gear_ratio): print the table along it and plot the metrics "
-        "against it with 95 %% bands (OUT/figures/by-KEY.FORMAT)",
+        "against it with 95 %% error bars (OUT/figures/by-KEY.FORMAT)",
     )
     ap.add_argument(
         "--adequacy",

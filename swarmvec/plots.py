@@ -7,7 +7,7 @@ display needed), each with a legend that says what every colour and line means:
   snapshot  one moment of a trial: the robots in their LED colours and, close up, their
             IR rays, bumpers and camera range (Fig. 2.4)
   by-KEY    success, transport time and path efficiency against a swept key with 95 %
-            bands (`python -m swarmvec.analysis OUT --by KEY`)
+            error bars (`python -m swarmvec.analysis OUT --by KEY`)
   adequacy  interval half-widths against the number of trials (`analysis --adequacy`)
 
     python -m swarmvec.plots OUT [--format png|pdf|svg] [--dpi 200] [--dest DIR]
@@ -33,7 +33,7 @@ from matplotlib.colors import Normalize
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
-from matplotlib.ticker import LogLocator, NullFormatter, ScalarFormatter
+from matplotlib.ticker import LogLocator, MaxNLocator, NullFormatter, ScalarFormatter
 
 from . import cli, io, obstacles, shapes, style
 from .analysis import (
@@ -87,8 +87,21 @@ def _panels(n: int, size=(5.2, 4.0), ncol: int = 2, **kw):
     fig = figure(figsize=(size[0] * ncol, size[1] * nrow + 0.8))
     axes = fig.subplots(nrow, ncol, squeeze=False, **kw)
     for ax in axes.flat[n:]:
-        ax.set_visible(False)
+        fig.delaxes(ax)
     return fig, list(axes.flat[:n])
+
+
+def _label_outer(axes: list, ncol: int = 2) -> None:
+    """Axis labels and tick labels only on the outer panels of _panels' grid: x on a panel
+    with none below it (also above an empty cell of an odd count, which Axes.label_outer
+    and sharex leave bare), y on the first column."""
+    ncol = min(len(axes), ncol)
+    for i, ax in enumerate(axes):
+        below = i + ncol < len(axes)
+        ax.xaxis.set_tick_params(which="both", labelbottom=not below)
+        ax.xaxis.label.set_visible(not below)
+        ax.yaxis.set_tick_params(which="both", labelleft=i % ncol == 0)
+        ax.yaxis.label.set_visible(i % ncol == 0)
 
 
 # ---- drawing primitives (shared with replay.py) -----------------------------------------
@@ -402,7 +415,7 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
             f"({chr(ord('a') + k)}) {point_label(pt, cols)}\n{n_ok}/{len(tr)} shown transported in time",
             fontsize=9,
         )
-        ax.label_outer()
+    _label_outer(axes)
     fig.colorbar(cmap, ax=axes, label="transport time (s)", shrink=0.8)
     lines = [
         Line2D([], [], color="0.2", label="transported within the time limit (colour: time)"),
@@ -449,14 +462,16 @@ def fig_speed(trials: pd.DataFrame, traj: pd.DataFrame):
         if row["transported"]:
             ax.axvline(row["transport_time_s"], color=style.NEST, ls="--", lw=1)
         ax.set_title(f"{point_label(pt, cols)}, trial {k}", fontsize=9)
+    ncol = min(len(axes), 2)
     for i, (ax, ax2) in enumerate(zip(axes, twins)):
         ax.set_xlabel("t (s)")
         ax.set_ylabel("prey speed (m/s)")
-        ax.label_outer()
-        if i % 2 == 1 or len(axes) == 1:
+        # the right axis labelled where no panel stands to the right (the last of an odd count too)
+        if i % ncol == ncol - 1 or i == len(axes) - 1:
             ax2.set_ylabel("robots pushing", color="0.4")
         else:
             ax2.tick_params(labelright=False)
+    _label_outer(axes, ncol)
     for ax in twins[1:]:
         ax.sharey(twins[0])
     _bottom_legend(
@@ -592,13 +607,30 @@ def _x_positions(values: pd.Series):
     return np.array([cats.index(v) for v in values], dtype=float), cats
 
 
+# axis labels of the usual swept keys; another key is its config path with the unit its
+# name ends in (schema.py's convention: range_m, dt_s, ...)
+KEY_LABELS = {"prey_mass": "prey mass (kg)", "n_robots": "number of robots", "recruit": "recruitment"}
+UNIT_SUFFIXES = {"_m": "m", "_s": "s", "_kg": "kg", "_deg": "deg", "_rad": "rad", "_mps": "m/s", "_hz": "Hz"}
+
+
+def key_label(key: str) -> str:
+    """A swept key as an axis label, with its unit: 'prey mass (kg)', 'sensors.ir.range (m)'."""
+    if key in KEY_LABELS:
+        return KEY_LABELS[key]
+    for suffix, unit in UNIT_SUFFIXES.items():
+        if key.endswith(suffix):
+            return f"{key[: -len(suffix)]} ({unit})"
+    return key
+
+
 def fig_by_key(s: pd.DataFrame, key: str):
     """analysis.by_key's table as three panels against `key` on a shared x axis: success
-    rate with its Wilson band, mean transport time and mean path efficiency (over the
-    successful trials) with their Student t bands; one line per setting of the other
-    swept keys; the thesis's numbers as crosses in the colour of their series where the
-    set-up matches."""
+    rate with its Wilson interval, mean transport time and mean path efficiency (over the
+    successful trials) with their Student t intervals, as error bars wherever an interval
+    exists; one line per setting of the other swept keys; the thesis's numbers as crosses
+    in the colour of their series where the set-up matches."""
     series = [c for c in summary_grid_columns(s) if c != key and s[c].nunique() > 1]
+    fixed = [c for c in summary_grid_columns(s) if c != key and c not in series]
     fig = figure(figsize=(13, 4.4))
     axes = fig.subplots(1, 3, sharex=True)
     panels = [
@@ -624,23 +656,46 @@ def fig_by_key(s: pd.DataFrame, key: str):
     s = s.assign(_x=x_all)
     groups = s.groupby(series, sort=True) if series else [((), s)]
     thesis_shown = False
+    drawn = [False] * len(panels)  # which panels have an interval to show
     for i, (setting, g) in enumerate(groups):
         setting = setting if isinstance(setting, tuple) else (setting,)
-        label = point_label(pd.Series(dict(zip(series, setting))), series) or "all trials"
+        # one series: named by the settings it holds (its means are over successful trials)
+        label = point_label(pd.Series(dict(zip(series, setting))), series) or (
+            point_label(g.iloc[0], fixed) or "the run"
+        )
         g = g.sort_values("_x")
         colour = f"C{i % 10}"
-        for ax, (mean, lo, hi, scale, _, ref) in zip(axes, panels):
-            ax.fill_between(g["_x"], g[lo] * scale, g[hi] * scale, color=colour, alpha=0.2, lw=0)
+        for k, (ax, (mean, lo, hi, scale, _, ref)) in enumerate(zip(axes, panels)):
+            # error bars, not a band: a band needs two neighbouring intervals and hides a lone one
+            ok = g[lo].notna() & g[hi].notna()
+            if ok.any():
+                ax.errorbar(
+                    g.loc[ok, "_x"],
+                    (g.loc[ok, lo] + g.loc[ok, hi]) * scale / 2,
+                    yerr=(g.loc[ok, hi] - g.loc[ok, lo]) * scale / 2,
+                    fmt="none",
+                    ecolor=colour,
+                    elinewidth=1.2,
+                    capsize=4,
+                    alpha=0.7,
+                )
+                drawn[k] = True
             ax.plot(g["_x"], g[mean] * scale, "o-", color=colour, label=label, ms=4)
             if ref in g and g[ref].notna().any():
                 ax.plot(g["_x"], g[ref] * scale, "X", color=colour, mec="k", mew=0.8, ms=8, ls="", zorder=5)
                 thesis_shown = True
     for ax, (_, _, _, _, ylabel, _) in zip(axes, panels):
-        ax.set_xlabel(key)
+        ax.set_xlabel(key_label(key))
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
         if cats is not None:
             ax.set_xticks(range(len(cats)), [str(c) for c in cats])
+        elif pd.api.types.is_integer_dtype(s[key]):  # a count: no 4.5 robots
+            ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    if cats is None and s["_x"].nunique() == 1:  # one value: centred, with whole ticks room to show
+        v = float(s["_x"].iloc[0])
+        d = 1.0 if pd.api.types.is_integer_dtype(s[key]) or v == 0 else 0.1 * abs(v)
+        axes[0].set_xlim(v - d, v + d)
     axes[0].set_ylim(-2, 102)
     handles = [
         Line2D([], [], color=f"C{i % 10}", marker="o", ms=4, label=lab)
@@ -650,9 +705,21 @@ def fig_by_key(s: pd.DataFrame, key: str):
             if not h.get_label().startswith("_") and h.get_marker() == "o"
         )
     ]
-    handles.append(
-        Patch(color="0.5", alpha=0.3, label="95 % interval (Wilson for success; Student t for the means)")
-    )
+    kinds = ["Wilson for success"] * drawn[0] + ["Student t for the means"] * any(drawn[1:])
+    if kinds:  # only what is drawn
+        none = "" if any(drawn[1:]) else "; none for the means: fewer than two successful trials"
+        handles.append(
+            Line2D(
+                [],
+                [],
+                ls="",
+                marker="|",
+                ms=12,
+                mew=1.2,
+                color="0.4",
+                label=f"95 % interval ({'; '.join(kinds)}){none}",
+            )
+        )
     if thesis_shown:
         handles.append(
             Line2D(
@@ -668,7 +735,7 @@ def fig_by_key(s: pd.DataFrame, key: str):
             )
         )
     _bottom_legend(fig, handles, ncol=min(len(handles), 3))
-    fig.suptitle(f"Against {key}: means over the successful trials, with 95 % intervals")
+    fig.suptitle(f"Against {key}: success over all trials, means over the successful ones; 95 % intervals")
     return fig
 
 
@@ -686,6 +753,7 @@ def fig_adequacy(rep: dict):
         for ax, h in zip(axes, (hs, ht)):
             ax.plot(g["n"], h.where(h > 0), "o-", color=f"C{i % 10}", ms=4, label=label)
     n = np.array(sorted(growth["n"].unique()), dtype=float)
+    slope = False
     for ax in axes:
         ends = [ln.get_ydata()[-1] for ln in ax.get_lines()]
         ends = [y for y in ends if np.isfinite(y)]
@@ -705,9 +773,10 @@ def fig_adequacy(rep: dict):
                 color="0.4",
             )
             continue
-        if len(n) > 1:
+        if len(n) > 1:  # a slope needs two n; the legend names it only when drawn
             y_end = float(np.median(ends))
             ax.plot(n, y_end * np.sqrt(n[-1] / n), "--", color="0.4", lw=1)
+            slope = True
         ax.set_yscale("log")
         ax.yaxis.set_major_locator(LogLocator(subs=(1.0, 2.0, 5.0)))
         ax.yaxis.set_major_formatter(ScalarFormatter())
@@ -719,7 +788,8 @@ def fig_adequacy(rep: dict):
         for h in axes[0].get_lines()
         if h.get_marker() == "o"
     ]
-    handles.append(Line2D([], [], ls="--", color="0.4", label="∝ 1/√n (what more trials give)"))
+    if slope:
+        handles.append(Line2D([], [], ls="--", color="0.4", label="∝ 1/√n (what more trials give)"))
     _bottom_legend(fig, handles, ncol=min(len(handles), 3))
     fig.suptitle("Have I run enough trials? 95 % interval half-widths on nested subsets of the trials")
     return fig

@@ -78,8 +78,10 @@ def frame_times(times: np.ndarray, fps: int, max_frames: int, speedup: float | N
     dt = float(np.median(np.diff(times))) if len(times) > 1 else 1.0 / fps
     if speedup is not None:
         stride = max(1, round(speedup / (fps * dt)))
-    else:
-        stride = max(1, math.ceil(len(times) / max_frames))
+    elif max_frames == 1:
+        return times[-1:], dt * fps
+    else:  # the last sample comes on top of every stride-th: room for it within max_frames
+        stride = max(1, math.ceil((len(times) - 1) / (max_frames - 1)))
     shown = times[::stride]
     if shown[-1] != times[-1]:
         shown = np.r_[shown, times[-1]]  # always show how it ended
@@ -192,9 +194,8 @@ class _Scene:
                     f"speed-up x{self.speedup:.0f}: 1 s of video = {self.speedup:.0f} s simulated",
                     f"prey speed {self.prey.at[t, 'prey_speed']:.3f} m/s, "
                     f"{_robots(int(self.prey.at[t, 'pushers']))} pushing",
-                    "FSM states: " + ", ".join(states[:3]),
+                    *_wrap("FSM states: ", states),
                 ]
-                + (["            " + ", ".join(states[3:])] if len(states) > 3 else [])
             )
         )
         self.cursor.set_xdata([t, t])
@@ -204,6 +205,24 @@ class _Scene:
             if a.get_visible():
                 (a.axes or self.fig).draw_artist(a)
         return np.asarray(canvas.buffer_rgba())[:, :, :3]
+
+
+# characters of the info text's monospace that fit beside the arena (the layout is the
+# same at every size: 12.8 in wide, scaled by the dpi)
+INFO_CHARS = 44
+
+
+def _wrap(head: str, items: list[str], width: int = INFO_CHARS) -> list[str]:
+    """`head` and the items joined by commas, in lines of at most `width` characters (an
+    item longer than a line has one of its own), continuations indented under the first."""
+    lines, line, empty = [], head, True
+    for k, item in enumerate(items):
+        piece = item + ("," if k < len(items) - 1 else "")
+        if not empty and len(line) + len(piece) > width:
+            lines.append(line.rstrip())
+            line = " " * len(head)
+        line, empty = line + piece + " ", False
+    return lines + [line.rstrip()]
 
 
 def _robots(k: int) -> str:
@@ -259,8 +278,12 @@ def replay(
     if fmt not in FORMATS:
         raise VideoError(f"--format {fmt}: one of {', '.join(FORMATS)}")
     fps = DEFAULTS[fmt]["fps"] if fps is None else fps
-    if fps < 1 or (max_frames is not None and max_frames < 1) or (speedup is not None and speedup <= 0):
-        raise VideoError("--fps and --max-frames must be >= 1 and --speedup > 0")
+    if fps < 1:
+        raise VideoError(f"--fps {fps}: must be at least 1")
+    if max_frames is not None and max_frames < 1:
+        raise VideoError(f"--max-frames {max_frames}: must be at least 1")
+    if speedup is not None and not 0 < speedup < math.inf:
+        raise VideoError(f"--speedup {speedup:g}: must be a positive number")
     if dest is not None:
         dest = Path(dest)
         # a video's own name only: a typo must not replace a run's tables or manifest

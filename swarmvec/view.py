@@ -5,13 +5,14 @@ inline; no server, no internet, no library) that plays, pauses and scrubs record
                                 [--out PATH]
 
 needs a sweep run with record=robots; writes OUT/view-point{P}.html (OUT/view.html with
---all-points) and prints its path. Open it in any browser. It shows the arena with the
-nest and its success ring, the robots in their LED colours with their headings, the prey
-(a polygon prey as its outline at its recorded angle) and the path it has come so far,
-the time, the prey's speed, the robots pushing and the robots in each FSM state;
-hovering over a robot names its state and LED; a switch draws the IR rays (cast in the
-page against walls, obstacles, prey and robots, as the engine does) and the camera
-ranges; a list picks another trial of the grid point (or of every point).
+--all-points, where --point and --trial pick the trial it opens on) and prints its path.
+Open it in any browser. It shows the arena with the nest and its success ring, the robots
+in their LED colours with their headings, the prey (a polygon prey as its outline at its
+recorded angle) and the path it has come so far, the time, the prey's speed, the robots
+pushing and the robots in each FSM state; hovering over a robot names its state and LED;
+a switch draws the IR rays (cast in the page against walls, obstacles, prey and robots,
+as the engine does) and the camera ranges; a list picks another trial of the grid point
+(or of every point).
 
 Positions are stored in millimetres and headings (and the prey's angle) in milliradians
 (integers keep the file small: ~0.1 MB per 5-robot trial of 200 s); `--max-frames` caps
@@ -23,6 +24,7 @@ from __future__ import annotations
 import html
 import json
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -75,7 +77,8 @@ def trial_data(
     and robot, flattened frame-major ([frame * n_robots + robot])."""
     rob = rob.sort_values(["t_s", "robot"], kind="stable")
     times = np.sort(rob["t_s"].unique())
-    stride = max(1, math.ceil(len(times) / max_frames))
+    # every k-th sample plus the last: k sized so that both together are at most max_frames
+    stride = max(1, math.ceil((len(times) - 1) / (max_frames - 1)))
     keep = times[::stride]
     if keep[-1] != times[-1]:
         keep = np.r_[keep, times[-1]]
@@ -193,30 +196,49 @@ def write(
     trial: int | None = None,
     max_frames: int = MAX_FRAMES,
     dest: str | Path | None = None,
+    all_points: bool = False,
 ) -> Path:
-    """Write the viewer of `point`'s trials (every point's when None), opening on `trial`
-    (default: the point's first); returns the file's path."""
+    """Write the viewer of `point`'s trials (every point's when None or `all_points`),
+    opening on `trial` of `point` (default: its first); returns the file's path."""
     out = Path(out)
     if max_frames < 2:
         raise ResultsError(f"--max-frames {max_frames}: must be at least 2")
-    data = page_data(out, point, max_frames)
-    if not data["trials"]:
-        raise ResultsError(f"{out}: no recorded trials at point {point}")
-    keys = [(t["point"], t["trial"]) for t in data["trials"]]
-    first = keys[0][0] if point is None else point
-    initial = 0
-    if trial is not None:
-        if (first, trial) not in keys:
-            have = sorted(k for p, k in keys if p == first)
-            raise ResultsError(
-                f"--trial {trial}: no recorded trial {trial} at point {first}; it has "
-                f"trials {have[0]}..{have[-1]}"
-            )
-        initial = keys.index((first, trial))
-    name = "view.html" if point is None else f"view-point{point}.html"
+    all_points = all_points or point is None
+    name = "view.html" if all_points else f"view-point{point}.html"
+    what = "--out " if dest is not None else ""
     dest = Path(dest) if dest is not None else out / name
+    data = page_data(out, None if all_points else point, max_frames)
+    n_points = len(data["points"])
+    if point is not None and not 0 <= point < n_points:
+        raise ResultsError(f"--point {point}: the run has grid points 0..{n_points - 1}")
+    keys = [(t["point"], t["trial"]) for t in data["trials"]]
+    if not keys:
+        raise ResultsError(f"{out}: no recorded trials" + ("" if all_points else f" at point {point}"))
+    first = keys[0][0] if point is None else point
+    have = sorted(k for p, k in keys if p == first)
+    if not have:
+        raise ResultsError(f"--point {point}: no recorded trials at point {point}")
+    if trial is not None and trial not in have:
+        raise ResultsError(
+            f"--trial {trial}: no recorded trial {trial} at point {first}; it has "
+            f"trials {have[0]}..{have[-1]}"
+        )
+    initial = keys.index((first, have[0] if trial is None else trial))
+    _check_writable(dest, what + str(dest))
     io.write_text(render(data, initial), dest)
     return dest
+
+
+def _check_writable(dest: Path, what: str) -> None:
+    # before rendering: a destination that cannot be written is said in one line, not as an OSError
+    if dest.exists() and not dest.is_file():
+        raise ResultsError(f"{what}: exists and is not a file")
+    probe = dest.with_name(f".{dest.name}.probe-{os.getpid()}")
+    try:
+        probe.touch()
+    except OSError as e:
+        raise ResultsError(f"{what}: cannot write in {dest.parent} ({e.strerror or e})") from None
+    probe.unlink(missing_ok=True)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -226,7 +248,12 @@ def main(argv: list[str] | None = None) -> int:
         "plays the recorded trials of a sweep run with record=robots.",
     )
     ap.add_argument("out", help="results directory of a sweep")
-    ap.add_argument("--point", type=int, default=0, help="grid point whose trials to include (default 0)")
+    ap.add_argument(
+        "--point",
+        type=int,
+        default=0,
+        help="grid point whose trials to include; with --all-points, the one to open on (default 0)",
+    )
     ap.add_argument("--trial", type=int, help="the trial to open on (default: the first)")
     ap.add_argument(
         "--all-points", action="store_true", help="include the trials of every grid point (a larger file)"
@@ -237,12 +264,14 @@ def main(argv: list[str] | None = None) -> int:
         default=MAX_FRAMES,
         help=f"at most this many frames per trial (default {MAX_FRAMES})",
     )
-    ap.add_argument("--out", dest="dest", help="output file (default OUT/view-point{P}.html)")
+    ap.add_argument(
+        "--out",
+        dest="dest",
+        help="output file (default OUT/view-point{P}.html; OUT/view.html with --all-points)",
+    )
     args = ap.parse_args(argv)
     try:
-        path = write(
-            args.out, None if args.all_points else args.point, args.trial, args.max_frames, args.dest
-        )
+        path = write(args.out, args.point, args.trial, args.max_frames, args.dest, args.all_points)
     except (ResultsError, OSError) as e:
         print(f"swarmvec.view: error: {e}", file=sys.stderr)
         return 2

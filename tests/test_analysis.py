@@ -388,6 +388,75 @@ def test_the_analysis_command_by_key_and_adequacy_writes_the_figures(tmp_path, s
         assert (tmp_path / "figs" / name).read_bytes()[:5] == b"%PDF-"
 
 
+def _bars(ax) -> set[tuple[float, float, float]]:
+    """(x, lo, hi) of every error bar an axes draws."""
+    from matplotlib.collections import LineCollection
+
+    segs = [seg for c in ax.collections if isinstance(c, LineCollection) for seg in c.get_segments()]
+    return {(round(a[0], 6), round(a[1], 6), round(b[1], 6)) for a, b in segs}
+
+
+def _want(s: pd.DataFrame, key: str, lo: str, hi: str, scale: float = 1.0) -> set:
+    ok = s[s[lo].notna() & s[hi].notna()]
+    return {
+        (round(x, 6), round(a * scale, 6), round(b * scale, 6)) for x, a, b in zip(ok[key], ok[lo], ok[hi])
+    }
+
+
+def _legend(fig) -> list[str]:
+    return [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+
+
+def test_by_key_figure_draws_every_interval_there_is_and_only_promises_those(swept):
+    from swarmvec import plots
+
+    s = analysis.by_key(swept, "n_robots")
+    # an interval missing between two that exist (too few successes there): its neighbours'
+    # are still drawn, where a band between neighbours would draw nothing for the series
+    gap = (s["recruit"]) & (s["n_robots"] == 6)
+    s.loc[gap, ["transport_time_ci_lo_s", "transport_time_ci_hi_s"]] = np.nan
+    fig = plots.fig_by_key(s, "n_robots")
+    success, time, eff = fig.axes[:3]
+    assert _bars(success) == _want(s, "n_robots", "success_ci_lo", "success_ci_hi", 100.0)
+    assert _bars(time) == _want(s, "n_robots", "transport_time_ci_lo_s", "transport_time_ci_hi_s")
+    assert len(_bars(time)) == 5 and len(_bars(eff)) == 6
+    assert any(
+        t.startswith("95 % interval (Wilson for success; Student t for the means)") for t in _legend(fig)
+    )
+    assert [ax.get_xlabel() for ax in fig.axes[:3]] == ["number of robots"] * 3
+    # one value of the key and one series: still its intervals, whole-number ticks, and the
+    # series named by its setting (its means are over successful trials, not "all trials")
+    one = s[(s["n_robots"] == 4) & s["recruit"]]
+    one = one.assign(transport_time_ci_lo_s=np.nan, transport_time_ci_hi_s=np.nan)
+    one = one.assign(path_efficiency_ci_lo=np.nan, path_efficiency_ci_hi=np.nan)
+    fig = plots.fig_by_key(one, "n_robots")
+    fig.canvas.draw()
+    assert _bars(fig.axes[0]) == _want(one, "n_robots", "success_ci_lo", "success_ci_hi", 100.0)
+    assert not _bars(fig.axes[1]) and not _bars(fig.axes[2])
+    texts = _legend(fig)
+    assert "all trials" not in texts and "3 kg, with recruitment" in texts
+    interval = [t for t in texts if t.startswith("95 % interval")]
+    assert interval == [
+        "95 % interval (Wilson for success); none for the means: fewer than two successful trials"
+    ]
+    ticks = [v for v in fig.axes[0].get_xticks() if 3 <= v <= 5]
+    assert 4 in ticks and all(float(v).is_integer() for v in ticks)
+    # a continuous key gets its unit
+    fig = plots.fig_by_key(analysis.by_key(make_trials(THESIS_GRID, TIMES), "prey_mass"), "prey_mass")
+    assert fig.axes[0].get_xlabel() == "prey mass (kg)"
+    assert plots.key_label("sensors.ir.range_m") == "sensors.ir.range (m)"
+
+
+def test_adequacy_figure_draws_the_slope_it_names(swept):
+    from swarmvec import plots
+
+    for trials, slope in ((swept, True), (swept[swept["trial"] < 3], False)):  # n = 5, 10, 20; n = 3
+        fig = plots.fig_adequacy(analysis.adequacy(trials))
+        dashed = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+        named = any("1/√n" in t for t in _legend(fig))
+        assert bool(dashed) == slope and named == slope
+
+
 @pytest.mark.parametrize(
     "args,fragment",
     [

@@ -145,6 +145,34 @@ def test_speed_panels_share_axes_and_mark_the_arrival(loaded):
             assert not arrivals
 
 
+def _shown(labels) -> list[str]:
+    return [t.get_text() for t in labels if t.get_visible() and t.get_text()]
+
+
+def test_an_odd_number_of_panels_keeps_the_axis_labels_above_the_empty_cell(loaded):
+    """Three points: the top-right panel has no panel below it, so it keeps its x axis's
+    labels; the bottom-left has none to its right, so its right axis keeps its labels."""
+    trials, traj, manifest = loaded
+    trials, traj = trials[trials["point"] < 3], traj[traj["point"] < 3]
+    paths = plots.fig_paths(trials, traj, manifest)
+    speed = plots.fig_speed(trials, traj)
+    for fig in (paths, speed):
+        fig.canvas.draw()
+    for fig, xlabel in ((paths, "x (m)"), (speed, "t (s)")):
+        axes = _panels(fig)
+        assert len(axes) == 3 and not [ax for ax in fig.axes if not ax.get_visible()]
+        for i, ax in enumerate(axes):
+            outer = i != 0  # only the top-left has a panel below it
+            assert bool(_shown(ax.get_xticklabels())) == outer, (xlabel, i)
+            assert (ax.xaxis.label.get_visible() and ax.get_xlabel() == xlabel) == outer, (xlabel, i)
+            assert bool(_shown(ax.get_yticklabels())) == (i != 1)
+    twins = [ax for ax in speed.axes if ax.yaxis.get_label_position() == "right"]
+    assert len(twins) == 3
+    for i, ax in enumerate(twins):  # right axis labelled on the right column and on the last panel
+        assert bool(_shown(ax.get_yticklabels())) == (i != 0), i
+        assert (ax.get_ylabel() == "robots pushing") == (i != 0), i
+
+
 def test_snapshot_legend_gives_every_colour_a_meaning_and_sensors_are_drawn(out, loaded):
     _, _, manifest = loaded
     frame = plots.snapshot_data(out, manifest)
@@ -206,7 +234,9 @@ def test_replay_writes_a_slide_sized_mp4(out, capsys):
     meta = next(reader)
     frames = list(reader)
     assert meta["size"] == (1280, 720) and meta["fps"] == 30 and meta["codec"].startswith("h264")
-    assert 24 <= len(frames) <= 25
+    rob = analysis.load_robots(out)
+    times = np.sort(rob[(rob["point"] == 2) & (rob["trial"] == 1)]["t_s"].unique())
+    assert len(frames) == len(replay.frame_times(times, 30, 24, None)[0]) <= 24
 
 
 def test_replay_gif_and_the_frame_shows_robots_clock_and_speedup(out, loaded, capsys):
@@ -218,13 +248,15 @@ def test_replay_gif_and_the_frame_shows_robots_clock_and_speedup(out, loaded, ca
     )
     gif = Path(capsys.readouterr().out.strip())
     with Image.open(gif) as im:
-        assert gif.suffix == ".gif" and im.size == (800, 450) and 12 <= im.n_frames <= 13
+        assert gif.suffix == ".gif" and im.size == (800, 450) and im.n_frames <= 12
+        n_frames = im.n_frames
         assert im.info["duration"] == 50  # 20 fps: 5 cs exactly
     # one frame rendered directly: the robots are where robots.parquet has them, in their LED
     # colours; the clock and the speed-up are written on it
     manifest, rob, prey, row = replay._trial_data(out, 1, 0)
     times, speedup = replay.frame_times(np.sort(rob["t_s"].unique()), 20, 12, None)
-    assert speedup == pytest.approx(20 * 0.1 * math.ceil(len(rob["t_s"].unique()) / 12))
+    assert n_frames == len(times)
+    assert speedup == pytest.approx(20 * 0.1 * math.ceil((len(rob["t_s"].unique()) - 1) / 11))
     scene = replay._Scene(manifest["points"][1]["config"], rob, prey, row, 1, 0, (1280, 720), speedup)
     t = times[len(times) // 2]
     rgb = scene.draw(t)
@@ -238,6 +270,34 @@ def test_replay_gif_and_the_frame_shows_robots_clock_and_speedup(out, loaded, ca
         pix = rgb[int(round(720 - by)), int(round(bx))]
         want = np.array(to_rgba(style.LED_COLOURS[led])[:3]) * 255
         assert np.abs(pix - want).max() <= 12, (led, pix)
+
+
+def test_the_status_lines_fit_in_the_frame_however_many_states(out):
+    """Five robots in five states with long names: the FSM line wraps under itself instead
+    of running off the frame's right edge, at the GIF's default size."""
+    manifest, rob, prey, row = replay._trial_data(out, 0, 0)
+    t = float(rob["t_s"].iloc[len(rob) // 2])
+    names = ["walk", "recruit_back", "push_flagged", "approach_prey", "recruit_out"]
+    at = rob.index[rob["t_s"] == t]
+    rob = rob.copy()
+    rob.loc[at, "state"] = names[: len(at)]
+    scene = replay._Scene(manifest["points"][0]["config"], rob, prey, row, 0, 0, (800, 450), 1000.0)
+    scene.draw(t)
+    box = scene.info.get_window_extent(scene.fig.canvas.get_renderer())
+    assert box.x1 <= scene.fig.bbox.width and box.y0 >= 0
+    text = scene.info.get_text()
+    for name in names[: len(at)]:  # every state still said, once
+        assert text.count(f"1 {name}") == 1
+    assert text.splitlines()[2].startswith("FSM states: ") and len(text.splitlines()) > 3
+
+
+def test_max_frames_is_at_most_and_keeps_the_last_sample():
+    for n in (1, 2, 7, 100, 101, 1999):
+        times = np.arange(n) * 0.1
+        for m in (1, 2, 3, 10, 24, 300):
+            shown, _ = replay.frame_times(times, 20, m, None)
+            assert 1 <= len(shown) <= m and shown[-1] == times[-1], (n, m)
+            assert len(shown) == min(n, m) or m > 2 and len(shown) > m // 2, (n, m)
 
 
 def test_gif_frame_rates_are_whole_centiseconds():
@@ -259,13 +319,35 @@ def test_replay_without_robot_records_says_to_record_them(tmp_path, capsys):
     assert len(err.splitlines()) == 1 and "record=robots" in err and "no robots.parquet" in err
 
 
+def test_replay_of_a_directory_that_is_not_a_run_is_said_as_analysis_says_it(out, tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    stopped = tmp_path / "stopped"  # an interrupted run: run.json, no manifest, robots not merged
+    shutil.copytree(out, stopped)
+    (stopped / "manifest.json").unlink()
+    (stopped / "robots.parquet").unlink()
+    (stopped / "run.json").write_text('{"n_trials": 8}')
+    for where, fragment in (
+        (tmp_path / "nope", "no such results directory"),
+        (tmp_path / "empty", "not a swarmvec results directory"),
+        (stopped, "an incomplete run ("),
+    ):
+        dest = tmp_path / "x.gif"
+        assert replay.main([str(where), "--trial", "0", "--format", "gif", "--out", str(dest)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and fragment in err and "robots.parquet" not in err, err
+        assert not dest.exists()
+
+
 @pytest.mark.parametrize(
     "args,fragment",
     [
         (["--trial", "7"], "--trial 7: no such trial"),
         (["--trial", "0", "--size", "1281x720"], "must be even"),
         (["--trial", "0", "--size", "big"], "give WIDTHxHEIGHT"),
-        (["--trial", "0", "--fps", "0"], "--fps and --max-frames must be >= 1"),
+        (["--trial", "0", "--fps", "0"], "--fps 0: must be at least 1"),
+        (["--trial", "0", "--max-frames", "0"], "--max-frames 0: must be at least 1"),
+        (["--trial", "0", "--speedup", "-2"], "--speedup -2: must be a positive number"),
+        (["--trial", "0", "--speedup", "inf"], "--speedup inf: must be a positive number"),
         (["--trial", "0", "--format", "gif", "--out", "/proc/x.gif"], "cannot write in /proc"),
         (["--trial", "0", "--format", "gif", "--out", "clip.mp4"], "--out clip.mp4: must end in .gif"),
     ],

@@ -110,10 +110,14 @@ def test_max_frames_keeps_every_kth_sample_and_the_last(run, tmp_path):
     rob = analysis.load_robots(run)
     for t in data["trials"]:
         times = np.sort(rob[(rob["point"] == 1) & (rob["trial"] == t["trial"])]["t_s"].unique())
-        k = math.ceil(len(times) / 100)
+        k = math.ceil((len(times) - 1) / 99)  # with the last sample, at most 100
         want = np.r_[times[::k], times[-1]] if (len(times) - 1) % k else times[::k]
         np.testing.assert_allclose(t["t"], want, atol=1e-3)
-        assert len(t["t"]) <= 101 and len(t["x"]) == len(t["t"]) * t["n_robots"]
+        assert len(t["t"]) <= 100 and len(t["x"]) == len(t["t"]) * t["n_robots"]
+        assert len(t["t"]) > 50  # the smallest stride that fits, not a needlessly coarse one
+    for m in (2, 3, 7):  # "at most": the last sample counts among them
+        for t in embedded(view.write(run, point=1, max_frames=m, dest=tmp_path / "v.html"))["trials"]:
+            assert 2 <= len(t["t"]) <= m and t["t"][0] == 0.0, (m, t["t"])
 
 
 def test_all_points_includes_every_trial(run, tmp_path, capsys):
@@ -125,18 +129,55 @@ def test_all_points_includes_every_trial(run, tmp_path, capsys):
     assert embedded(run / "view-point0.html")["points"][1]["label"] == "4.5 kg"
 
 
+def test_all_points_opens_on_the_given_point_and_trial(run, tmp_path, capsys):
+    dest = tmp_path / "all.html"
+    assert view.main([str(run), "--all-points", "--point", "1", "--trial", "1", "--out", str(dest)]) == 0
+    data = embedded(dest)
+    assert (data["trials"][data["initial"]]["point"], data["trials"][data["initial"]]["trial"]) == (1, 1)
+    assert view.main([str(run), "--all-points", "--point", "1", "--out", str(dest)]) == 0
+    data = embedded(dest)  # no --trial: the point's first
+    assert (data["trials"][data["initial"]]["point"], data["trials"][data["initial"]]["trial"]) == (1, 0)
+    assert len(data["trials"]) == 4 and capsys.readouterr().err == ""
+
+
 @pytest.mark.parametrize(
     "args,fragment",
     [
         (["--point", "5"], "--point 5: the run has grid points 0..1"),
+        (["--all-points", "--point", "5"], "--point 5: the run has grid points 0..1"),
         (["--trial", "9"], "--trial 9: no recorded trial 9 at point 0"),
+        (["--all-points", "--point", "1", "--trial", "9"], "--trial 9: no recorded trial 9 at point 1"),
         (["--max-frames", "1"], "--max-frames 1: must be at least 2"),
+        (
+            ["--out", "/missing/dir/v.html"],
+            "--out /missing/dir/v.html: cannot write in /missing/dir (No such file or directory)",
+        ),
+        (["--out", "/"], "--out /: exists and is not a file"),
     ],
 )
 def test_bad_arguments_are_one_line_exit_2(run, args, fragment, capsys):
+    before = sorted(p.name for p in run.iterdir())
     assert view.main([str(run), *args]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and fragment in err
+    assert sorted(p.name for p in run.iterdir()) == before  # nothing written, no temporary left
+
+
+def test_a_directory_that_is_not_a_run_is_said_as_analysis_says_it(run, tmp_path, capsys):
+    (tmp_path / "empty").mkdir()
+    stopped = tmp_path / "stopped"  # an interrupted run: run.json, no manifest, robots not merged
+    shutil.copytree(run, stopped)
+    (stopped / "manifest.json").unlink()
+    (stopped / "robots.parquet").unlink()
+    (stopped / "run.json").write_text('{"n_trials": 8}')
+    for out, fragment in (
+        (tmp_path / "nope", "no such results directory"),
+        (tmp_path / "empty", "not a swarmvec results directory"),
+        (stopped, "an incomplete run ("),
+    ):
+        assert view.main([str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and fragment in err and "robots.parquet" not in err, err
 
 
 def test_a_run_without_robot_records_says_how_to_record_them(run, tmp_path, capsys):
