@@ -66,33 +66,68 @@ def test_pymunk_reference_against_closed_form(check):
 # ---------------------------------------------------------------------------- the closed forms' inputs
 
 
+def _drive_line(cfg) -> tuple[float, float]:
+    """(A, B) of a robot's forward force A - B v (N) at speed v > 0, full voltage, from eq.
+    2.2 and 2.5a written out by hand (not through swarmvec.motors): each wheel's torque G
+    (c_t V / R - c_t c_e w / R - c_C - c_v w) at shaft speed w = G v / r_w, both wheels over
+    r_w, less the linear damping b v. At v = 0 the Coulomb term sgn(w) c_C is 0."""
+    r, m = cfg["robot"], cfg["robot"]["motor"]
+    g, rw, res = m["gear_ratio"], r["wheel_radius_m"], m["resistance_ohm"]
+    k = 2.0 * g / rw
+    a = k * (m["torque_const_nmpa"] * m["voltage_max_v"] / res - m["coulomb_nm"])
+    b = k * g / rw * (m["torque_const_nmpa"] * m["emf_const_vspr"] / res + m["viscous_nmspr"])
+    return a, b + r["lin_damping_nspm"]
+
+
+def _stall_push(cfg) -> float:
+    m = cfg["robot"]["motor"]
+    return (
+        2.0
+        * m["gear_ratio"]
+        * m["torque_const_nmpa"]
+        * m["voltage_max_v"]
+        / (m["resistance_ohm"] * cfg["robot"]["wheel_radius_m"])
+    )
+
+
 def test_column_speed_solves_the_force_balance():
-    """n F(v) = mu m g at the closed-form speed, F from eq. 2.2 + 2.5a; with no friction
-    the column runs at the motors' free-running speed (dynamics.steady_speed)."""
+    """The columns' closed-form speed against the force balance solved by hand: n (A - B v)
+    = mu m g, so v = (A - mu m g / n) / B; with no friction the free-running speed A / B."""
     import xcheck_harness as H
 
     cfg = S.config(("prey_mass=3",))
-    u = cfg["robot"]["motor"]["voltage_max_v"]
+    a, b = _drive_line(cfg)
     for n in (2, 3, 5):
         v = S.column_speed(cfg, n)
+        assert v == pytest.approx((a - S.friction_force(cfg) / n) / b, rel=1e-9)
         assert 0.0 < v < H.free_speed(cfg)
-        assert n * H.drive_force(cfg, v, u) == pytest.approx(S.friction_force(cfg), rel=1e-9)
     assert S.column_speed(cfg, 1) == 0.0  # 23.3 N < 35.3 N: stalled
+    assert S.stall_push(cfg) == pytest.approx(_stall_push(cfg), rel=1e-12)
     free = S.config(("prey_mass=3", "prey.friction_coeff=0"))
-    assert S.column_speed(free, 2) == pytest.approx(H.free_speed(free), rel=1e-9)
+    assert S.column_speed(free, 2) == pytest.approx(a / b, rel=1e-9)
+    assert H.free_speed(free) == pytest.approx(a / b, rel=1e-9)
 
 
 def test_weak_teams_come_from_the_motor_constants():
-    """For each thesis prey mass, the teams of 1, 2, ... robots whose summed stall push
-    (from conf/) is below mu m g, and no larger one."""
-    teams = S.weak_teams()
-    assert teams, "conf/ has no team too weak to move a prey: nothing to check"
+    """The teams too weak to move a thesis prey, from the stall push written out by hand:
+    those of n robots with n 2 G c_t V / (R r_w) < mu m g. conf/'s motors make the thesis's
+    facts (3.3.3) true: one robot moves neither prey, the 3 kg one needs two, the 4.5 kg three."""
+    want = []
     for mass in S.THESIS_MASSES:
         cfg = S.config((f"prey_mass={mass:g}",))
-        ns = [n for n, m in teams if m == mass]
-        assert ns == list(range(1, len(ns) + 1))
-        assert all(n * S.stall_push(cfg) < S.friction_force(cfg) for n in ns)
-        assert (len(ns) + 1) * S.stall_push(cfg) >= S.friction_force(cfg)
+        f0 = cfg["prey"]["friction_coeff"] * mass * cfg["sim"]["gravity_mps2"]
+        want += [(n, mass) for n in range(1, 10) if n * _stall_push(cfg) < f0]
+    assert S.weak_teams() == want
+    assert want == [(1, 3.0), (1, 4.5), (2, 4.5)]
+
+
+def test_every_column_that_should_move_is_checked_for_its_speed():
+    """The columns' steady-speed checks exist wherever the closed form moves the prey (a
+    conf/ change that stalled them all would otherwise turn them into creep bounds)."""
+    speed = {
+        c.scenario for c in S.CHECKS if c.quantity == "steady prey speed" and c.scenario.startswith("column")
+    }
+    assert speed == {"column of 2 vs 3 kg", "column of 3 vs 3 kg", "column of 3 vs 4.5 kg"}
 
 
 def test_harness_and_reference_agree_on_a_free_cruise():
@@ -153,7 +188,10 @@ def test_a_team_weaker_than_floor_friction_cannot_move_the_prey(team):
     """Whole engine trials (the thesis controller, recruitment on) of a team whose summed
     stall push n F(0) is below mu m g: the prey never gets 5 cm from where it started."""
     n, mass = team
-    far, path = S.trial_displacements(n, mass, TRIALS, seed=0)
+    far, path, trials = S.trial_displacements(n, mass, TRIALS, seed=0)
+    # the team found the prey and pushed it: a prey never reached would pass the bound too
+    assert trials["first_discovery_s"].notna().all(), trials["first_discovery_s"].tolist()
+    assert (trials["mean_pushers"] > 0.1).all(), trials["mean_pushers"].tolist()
     assert far.max() < 0.05, (
         f"{n} robot(s) vs {mass:g} kg: the prey got {far.max():.3f} m from its "
         f"start (mean {far.mean():.3f} m, path {path.mean():.3f} m) "

@@ -139,10 +139,13 @@ def test_other_seeds_give_other_trials(cfgs):
     assert not np.array_equal(a.state.x, b.state.x)
 
 
-@pytest.mark.skipif(
-    numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 Numba threads (the subprocess test covers it)"
-)
+def _two_threads():
+    if numba.config.NUMBA_NUM_THREADS < 2:  # a failure, not a skip: this machine has 2 cores
+        pytest.fail("needs 2 Numba threads (NUMBA_NUM_THREADS)")
+
+
 def test_one_and_two_threads_agree(cfgs, big):
+    _two_threads()
     ids, b = big
     one = run(cfgs, ids, threads=1)
     two = run(cfgs, ids, threads=2)
@@ -242,8 +245,8 @@ def test_a_trial_gives_the_same_rows_in_another_grid(grid_a, tmp_path, table):
     )
 
 
-@pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 Numba threads")
 def test_the_written_tables_do_not_depend_on_the_thread_count(grid_a, tmp_path):
+    _two_threads()
     import pandas as pd
 
     before = numba.get_num_threads()

@@ -297,32 +297,71 @@ def _collisions():
         False,
     )
     _two_disc("oblique robot-prey", _cruising(cfg, 4.0, 5.0, 0.0, 0.4), (5.2, 5.6, 0.0, 0.0), True, cfg, True)
+    # conf/ gives robots and prey the same restitution, under which the smaller and the
+    # larger of the pair are one: here they differ, so eq. 2.8's rule is seen
+    odd = config(FREE_PREY + ("prey_mass=4.5", "robot.restitution=0.8", "prey.restitution=0.3"))
+    _two_disc(
+        "head-on robot-prey, unequal restitutions",
+        _cruising(odd, 4.0, 5.0, 0.0, 0.4),
+        (4.0 + rr + pr + 0.03, 5.0, -0.2, 0.0),
+        True,
+        odd,
+        False,
+    )
 
 
 def _wall_bounces():
-    cfg = config(FREE_PREY + ("prey_mass=4.5",))
+    _bounces(config(FREE_PREY + ("prey_mass=4.5",)), "")
+    # conf/'s walls (1.0) and bodies (0.5): the smaller and the product are one; here not
+    _bounces(config(FREE_PREY + ("prey_mass=4.5", "arena.wall_restitution=0.6")), ", wall e 0.6")
+
+
+def _bounces(cfg, tag):
     rr, pr = cfg["robot"]["radius_m"], cfg["prey"]["radius_m"]
     w = cfg["arena"]["width_m"]
     e_w = cfg["arena"]["wall_restitution"]
-    cases = [
+    cases = [  # (name, body, the wall's normal into the arena, a point of the wall, radius, e, world)
         (
-            "robot off the bottom wall",
+            "robot off the bottom wall" + tag,
             0,
             np.array([0.0, 1.0]),
+            np.array([0.0, 0.0]),
+            rr,
             cfg["robot"]["restitution"],
             World(cfg, (_cruising(cfg, 4.0, rr + 0.03, -1.2, 0.4),), (*PREY_AT, 0.0, 0.0), 30),
         ),
         (
-            "prey off the right wall",
+            "prey off the right wall" + tag,
             -1,
             np.array([-1.0, 0.0]),
+            np.array([w, 0.0]),
+            pr,
             cfg["prey"]["restitution"],
-            World(cfg, (), (w - pr - 0.02, 5.0, 0.5, 0.3), 30),
+            World(cfg, (), (w - pr - 0.0215, 5.0, 0.5, 0.3), 30),  # not a whole number of steps away
         ),
     ]
-    for name, body, normal, e_body, world in cases:
+    for name, body, normal, wall, radius, e_body, world in cases:
         _world(name, world)
         e = min(e_body, e_w)
+
+        def where(_w, traj, body=body, normal=normal, wall=wall, radius=radius):
+            """|the rim's gap to the wall| on the step before the bounce, in steps of the
+            approach."""
+            k = _impact(traj, (body,))
+            gap = (_pos(traj, body)[k - 1] - wall) @ normal - radius
+            return float(abs(gap) / (-(_vel(traj, body)[k - 1] @ normal) * traj.dt))
+
+        _check(
+            name,
+            "gap before the bounce (steps of approach)",
+            "",
+            where,
+            0.0,
+            Tol(abs=1.0 + 1e-9),
+            None,
+            "the bounce comes within one step's travel of the wall (swarmvec: the step whose "
+            "candidate position would cross it, thesis 2.2.5; pymunk: the step after overlap)",
+        )
 
         def pre_post(traj, body=body):
             k = _impact(traj, (body,))
@@ -605,6 +644,10 @@ def _walls():
         def at_rest(_w, traj):
             return float(np.linalg.norm(traj.prey_vel[len(traj.prey_vel) // 2 :], axis=1).mean())
 
+        def short_of_it(w, traj):  # the rim's largest gap to the wall over the last 5 s
+            x = traj.prey_pos[len(traj.prey_pos) // 2 :, 0]
+            return float((w.cfg["arena"]["width_m"] - w.cfg["prey"]["radius_m"] - x).max())
+
         _check(
             name,
             "prey in the wall (last 5 s)",
@@ -624,6 +667,16 @@ def _walls():
             Tol(abs=1e-3),
             None,
             "mean over the last 5 s: the prey is pressed still",
+        )
+        _check(
+            name,
+            "prey short of the wall (last 5 s)",
+            "m",
+            short_of_it,
+            0.0,
+            Tol(abs=1e-3),
+            Tol(abs=1e-3),
+            "pushed into the wall, the prey reaches it (the bounds above hold for a prey that stops short)",
         )
 
 
@@ -714,8 +767,10 @@ def max_displacement(trajectories) -> np.ndarray:
     return np.array(far)
 
 
-def trial_displacements(n: int, mass: float, trials: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+def trial_displacements(n: int, mass: float, trials: int, seed: int):
     """Whole engine trials of n robots and the prey (the default controller): each trial's
-    largest distance (m) of the prey from its start, and its path length (m)."""
+    largest distance (m) of the prey from its start, its path length (m), and the trials
+    table (sorted by trial)."""
     tr, tj = H.whole_trials([f"n_robots={n}", f"prey_mass={mass:g}"], trials, seed)
-    return max_displacement(tj), tr.sort_values("trial")["path_length_m"].to_numpy()
+    tr = tr.sort_values("trial")
+    return max_displacement(tj), tr["path_length_m"].to_numpy(), tr
