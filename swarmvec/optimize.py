@@ -753,10 +753,17 @@ def convergence_figure(gens: pd.DataFrame, space: S.Space, path: Path, objective
 
 
 def _text(v) -> str:
+    """A best.yaml value that PyYAML (YAML 1.1) and OmegaConf both read back as it is:
+    repr's 3e-05 is a string to PyYAML, 3.0e-05 a float; inf is .inf."""
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, (float, np.floating)):
-        return repr(float(v))
+        f = float(v)
+        if not math.isfinite(f):
+            return ".nan" if math.isnan(f) else (".inf" if f > 0 else "-.inf")
+        t = repr(f)
+        mantissa, e, exponent = t.partition("e")
+        return f"{mantissa}.0e{exponent}" if e and "." not in mantissa else t
     return str(v)
 
 

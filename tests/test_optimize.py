@@ -407,6 +407,19 @@ def test_outputs_and_best_yaml_form(tmp_path, monkeypatch):
     assert pd.read_csv(out / "validation.csv").shape[0] == 3
 
 
+INF = float("inf")
+
+
+@pytest.mark.parametrize("v", [3e-05, -4e-07, 1e20, 1.5e-10, 0.5, 2.0, 123456.789, INF, -INF])
+def test_best_yaml_values_read_back_as_the_same_float(v):
+    import yaml
+    from omegaconf import OmegaConf
+
+    line = f"k: {opt._text(v)}"
+    for got in (yaml.safe_load(line)["k"], OmegaConf.create(line)["k"]):
+        assert isinstance(got, float) and got == v, (line, got)
+
+
 def test_callable_module_and_progress_lines(capsys):
     assert swarmvec.optimize is opt
     res = swarmvec.optimize(
