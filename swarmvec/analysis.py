@@ -917,9 +917,9 @@ def main(argv: list[str] | None = None) -> int:
             print("\n" + format_adequacy(rep))
             print(plots.save(plots.fig_adequacy(rep), dest, "adequacy", args.format, args.dpi))
     except OSError as e:
-        print(
-            f"swarmvec.analysis: error: {dest}: cannot write the figure ({e.strerror or e})", file=sys.stderr
-        )
+        where = f"--dest {dest}" if args.dest else str(dest)
+        msg = f"{where}: cannot write the figure ({e.strerror or e})"
+        print(f"swarmvec.analysis: error: {msg}", file=sys.stderr)
         return 2
     return 0
 

@@ -860,7 +860,15 @@ def main(argv: list[str] | None = None) -> int:
             log=lambda p: print(p, flush=True),
             quiet=False,
         )
-    except (ResultsError, OSError) as e:
+    except ResultsError as e:
+        print(f"swarmvec.plots: error: {e}", file=sys.stderr)
+        return 2
+    except OSError as e:
+        dest = Path(args.dest if args.dest else Path(args.out) / "figures").absolute()
+        failed = Path(e.filename).absolute() if e.filename else None
+        if failed is not None and (failed == dest or dest in failed.parents):  # writing: name --dest
+            where = f"--dest {args.dest}" if args.dest else str(dest)
+            e = f"{where}: cannot write the figures ({e.strerror or e})"
         print(f"swarmvec.plots: error: {e}", file=sys.stderr)
         return 2
     return 0

@@ -388,6 +388,15 @@ def test_the_analysis_command_by_key_and_adequacy_writes_the_figures(tmp_path, s
         assert (tmp_path / "figs" / name).read_bytes()[:5] == b"%PDF-"
 
 
+def test_a_dest_that_cannot_be_written_is_named_in_one_line(tmp_path, swept, capsys):
+    write_dir(tmp_path / "r", swept)
+    (tmp_path / "afile").write_text("")
+    dest = tmp_path / "afile" / "figs"  # under a file: Not a directory
+    assert analysis.main([str(tmp_path / "r"), "--by", "n_robots", "--dest", str(dest)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"--dest {dest}: cannot write the figure" in err, err
+
+
 def _bars(ax) -> set[tuple[float, float, float]]:
     """(x, lo, hi) of every error bar an axes draws."""
     from matplotlib.collections import LineCollection

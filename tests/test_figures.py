@@ -215,6 +215,14 @@ def test_snapshot_of_a_trial_that_is_not_there(out, tmp_path, capsys):
     assert not (tmp_path / "f").exists()
 
 
+def test_a_dest_that_cannot_be_written_is_named_in_one_line(out, tmp_path, capsys):
+    (tmp_path / "afile").write_text("")
+    dest = tmp_path / "afile" / "figs"  # under a file: Not a directory
+    assert plots.main([str(out), "--dest", str(dest)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"--dest {dest}: cannot write the figures" in err, err
+
+
 # ------------------------------------------------------------------ the video
 
 
