@@ -55,22 +55,36 @@ def start(
 
 def check_layout(target: Target, layout: str, shown: str) -> None:
     """ConfigError if the interrupted run in `target` was written in another layout (a
-    sharded run resumed without cluster=, or a one-process run with it)."""
+    sharded run resumed without cluster=, a one-process run with it, a merge stopped midway
+    given to a sweep, a sweep's run given to a merge), saying which command finishes it.
+    `layout`: the caller's ("parts", "dataset": the sweep, `out=`; "merge": `--into`)."""
     try:
         theirs = io.read_json(target.path / io.RUN_STATE).get("layout", "parts")
     except io.ResultsError:
         return  # resume() says what is wrong with it
     if theirs == layout:
         return
+    who = f"--into {shown}" if layout == "merge" else f"out={shown}"
+    if theirs == "merge":
+        raise ConfigError(
+            f"{who}: holds an interrupted merge (stopped before its manifest.json); finish "
+            f"it by running the same merge again (python -m swarmvec.merge RUN... --into "
+            f"{shown}) or give a new directory"
+        )
+    if layout == "merge":
+        kind = "sharded run (cluster=...)" if theirs == "dataset" else "one-process run"
+        raise ConfigError(
+            f"{who}: holds an interrupted {kind} of python -m swarmvec.sweep, not a merge; "
+            f"resume it with the sweep command that started it, or give --into a new directory"
+        )
     if theirs == "dataset":
         raise ConfigError(
-            f"out={shown}: holds an interrupted sharded run (cluster=...); resume it "
+            f"{who}: holds an interrupted sharded run (cluster=...); resume it "
             f"with cluster= (local, tcp://HOST:PORT, slurm or pbs: any cluster gives "
             f"the same numbers) or give a new directory"
         )
     raise ConfigError(
-        f"out={shown}: holds an interrupted one-process run; resume it without "
-        f"cluster= or give a new directory"
+        f"{who}: holds an interrupted one-process run; resume it without cluster= or give a new directory"
     )
 
 

@@ -586,15 +586,20 @@ def read_dataset(out: Path | str, table: str) -> pa.Table:
     different strategies has different occ_<state> columns in each point's files (a shard is
     one point's batch), and one batch writes them all, those of later points' strategies
     after, 0 where a trial's strategy lacks the state; so does this. (Read with one file's
-    schema, the columns only later files hold would be dropped.)"""
+    schema, the columns only later files hold would be dropped.)
+
+    Only the shard files (`point=P/*.parquet`, shard_files) are read, as a resume scans
+    them: anything else under the table's directory is no part of the dataset."""
     d = dataset_dir(out, table)
     if not d.is_dir():
         raise ResultsError(f"{d}: no such dataset directory")
     fmt = ds.ParquetFileFormat(
         default_fragment_scan_options=ds.ParquetFragmentScanOptions(page_checksum_verification=True)
     )
+    paths = [str(p) for p in shard_files(out, table).values()]
+    base = {"format": fmt, "partitioning": POINT_PARTITIONING, "partition_base_dir": str(d)}
     try:
-        dset = ds.dataset(d, format=fmt, partitioning=POINT_PARTITIONING)
+        dset = ds.dataset(paths, **base)
         frags = sorted(dset.get_fragments(), key=lambda f: (_point_of(f), f.path))
         for frag in frags:
             tag = _tag(frag.physical_schema)
@@ -605,7 +610,7 @@ def read_dataset(out: Path | str, table: str) -> pa.Table:
         if frags:
             part = POINT_PARTITIONING.schema
             schema = pa.unify_schemas([f.physical_schema for f in frags] + [part])
-            dset = ds.dataset(d, schema=schema, format=fmt, partitioning=POINT_PARTITIONING)
+            dset = ds.dataset(paths, schema=schema, **base)
         at = dset.to_table()
     except (pa.ArrowException, OSError, ValueError) as e:
         if isinstance(e, ResultsError):

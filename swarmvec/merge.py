@@ -317,14 +317,14 @@ def merge(
         ],
         "grid": cols,
     }
-    target = outdir.claim(into)
+    target = outdir.claim(into, label="--into ")
     try:
         if target.partial:
             checkpoint.check_layout(target, "merge", shown(into))
             prev = io.read_json(target.path / io.RUN_STATE).get("fingerprint_full")
             if prev != json.loads(json.dumps(fp, default=str)):
                 raise ConfigError(
-                    f"out={shown(into)}: holds an interrupted merge of other runs; give a new directory"
+                    f"--into {shown(into)}: holds an interrupted merge of other runs; give a new directory"
                 )
             tag = {"run_id": io.read_json(target.path / io.RUN_STATE)["run_id"], "fingerprint": F.digest(fp)}
         else:

@@ -17,7 +17,10 @@ same command resumes); 141 stdout closed early (`| head`). Every failure is one 
 stderr, never a traceback.
 
 The heavy imports (Hydra, Numba, pandas) happen inside main(), so that a Ctrl-C while they
-load is an ordinary interruption.
+load is an ordinary interruption: they run with Ctrl-C and SIGTERM held off (interrupts.held)
+and the signal is delivered as soon as they are in. (Raised at whatever line an import was
+on, it landed inside OmegaConf - Hydra builds its configs as it is imported - and came out as
+an AttributeError with a traceback, or in a __del__ that swallowed it and the run went on.)
 """
 
 from __future__ import annotations
@@ -31,6 +34,8 @@ import threading
 from contextlib import contextmanager
 from datetime import datetime
 from pathlib import Path
+
+from . import interrupts  # the standard library only: light
 
 PROG = "python -m swarmvec.sweep"
 NAME = "swarmvec.sweep"
@@ -245,7 +250,9 @@ def _main(argv: list[str], state: dict) -> int:
     if bad:
         return fail(f"{bad[0]!r}: contains a NUL character")
     if "-h" in argv or "--help" in argv:
-        return _print(help_text)
+        with interrupts.held():  # it imports Hydra and composes the defaults
+            text = help_text()
+        return _print(lambda: text)
     if "-m" in argv or "--multirun" in argv:
         return _multirun(argv)
     show_cfg = "--cfg" in argv
@@ -259,8 +266,9 @@ def _main(argv: list[str], state: dict) -> int:
             f"{flags[0]}: unknown option; options are -h/--help, --cfg, --config-dir DIR, "
             f"-m/--multirun (settings are KEY=VALUE, e.g. trials=10)"
         )
-    from .config import config_dirs
-    from .errors import ConfigError
+    with interrupts.held():  # a signal while Hydra is imported: delivered once it is in
+        from .config import config_dirs
+        from .errors import ConfigError
 
     try:
         with config_dirs(dirs):
@@ -321,10 +329,11 @@ def _imported() -> None:
 
 
 def _run(argv: list[str], show_cfg: bool, state: dict, dirs: list[str]) -> int:
-    from .api import ComposeProgress, Interrupted, execute, grid_size, plan_of, settle
-    from .errors import ClusterError, ConfigError, OutInUse, OutputError, ResultsError, ShardsFailed
+    with interrupts.held():  # Numba, pandas, pyarrow: see _main
+        from .api import ComposeProgress, Interrupted, execute, grid_size, plan_of, settle
+        from .errors import ClusterError, ConfigError, OutInUse, OutputError, ResultsError, ShardsFailed
 
-    _imported()
+        _imported()
 
     try:
         quiet = any(a.replace(" ", "").lower() in ("quiet=true", "quiet=on", "quiet=yes") for a in argv)
@@ -385,7 +394,8 @@ def _run(argv: list[str], show_cfg: bool, state: dict, dirs: list[str]) -> int:
 
 
 def _report(res) -> str:
-    from . import analysis
+    with interrupts.held():
+        from . import analysis
 
     lines = [analysis.format_summary(analysis.summary(res.trials))]
     effect = analysis.format_recruit_effect(analysis.recruit_effect(res.trials))
@@ -432,10 +442,11 @@ def _print(make) -> int:
 
 
 def _multirun(argv: list[str]) -> int:
-    from .api import plan_of
-    from .errors import ConfigError
+    with interrupts.held():  # see _main
+        from .api import plan_of
+        from .errors import ConfigError, OutInUse
 
-    _imported()
+        _imported()
 
     flags, overrides, skip = [], [], False
     for a in argv:
@@ -451,7 +462,8 @@ def _multirun(argv: list[str]) -> int:
             overrides.append(a)
     _, dirs = _config_dir_flags(flags)
     try:  # the same one-line errors as without -m, before Hydra starts any job
-        from .config import config_dirs
+        with interrupts.held():
+            from .config import config_dirs
 
         with config_dirs(dirs):  # Hydra takes the same flag for its jobs
             plan = plan_of(overrides, multirun=True)
@@ -465,7 +477,7 @@ def _multirun(argv: list[str]) -> int:
         )
     out = plan.run.get("out")
     if out is not None:
-        from . import io
+        from . import io, outdir
 
         d = Path(os.path.expanduser(str(out)))
         if d.exists() and not d.is_dir():
@@ -476,6 +488,12 @@ def _multirun(argv: list[str]) -> int:
                 f"out={out}: holds a run of its own; -m writes one directory per job under out: "
                 f"give a new directory (or the out of an earlier -m sweep, to resume it)"
             )
+        try:  # inside another run's directory: Hydra would write its records there first
+            outdir.refuse_nested(d)
+        except ConfigError as e:
+            return fail(str(e))
+        except OutInUse as e:
+            return fail(str(e), EXIT_BUSY)
     if out is not None and not any(
         o.startswith(("hydra.sweep.dir=", "hydra.sweep.subdir=")) for o in overrides
     ):
@@ -516,8 +534,8 @@ def _hydra_main():
         task = [o for o in hc.overrides.task if o.partition("=")[0].lstrip("+~") != "out"]
         out = Path(hc.runtime.output_dir)
         # Hydra's job directory holds its records (.hydra/) and the job's log before the job
-        # starts: the results go there beside them
-        allow = (f"{hc.job.name}.log",)
+        # starts: the results go there beside them (any other entry, hidden or not, is refused)
+        allow = (f"{hc.job.name}.log", ".hydra")
         if cfg.out is not None:  # a shared out= would make every job write the same files
             out = Path(cfg.out) / str(hc.job.num) if hc.mode == RunMode.MULTIRUN else Path(cfg.out)
             allow = ()

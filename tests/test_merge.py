@@ -310,3 +310,45 @@ def test_runs_of_different_strategies_merge_with_every_strategys_states(tmp_path
     assert t.filter(like="occ_").notna().all().all()
     # each row's occupancy still sums to 1 over the states
     np.testing.assert_allclose(t.filter(like="occ_").sum(axis=1), 1.0, rtol=1e-12)
+
+
+@pytest.mark.parametrize("cluster", [[], ["cluster=local", "workers=1"]], ids=["one process", "cluster="])
+def test_a_sweep_into_an_interrupted_merge_names_the_merge(tmp_path, monkeypatch, capsys, cluster):
+    """A merge killed before its manifest, given to a sweep as out=: said to be a merge, to
+    be finished by the merge (it was called a one-process run, to resume without cluster=)."""
+    from swarmvec import outdir
+    from swarmvec import sweep as sweep_cli
+
+    a = _run(tmp_path, "a", [*GRID, "sim.max_steps=300"], trials=2)
+    m = tmp_path / "m"
+    _interrupt_at_fifth_write(monkeypatch)
+    monkeypatch.setattr(outdir.Target, "discard", lambda self: None)  # killed: no cleanup
+    with pytest.raises(KeyboardInterrupt):
+        merge.merge([a], m)
+    monkeypatch.undo()
+    before = sorted(str(p.relative_to(m)) for p in m.rglob("*"))
+    rc = sweep_cli.main(["prey_mass=3", "trials=2", "sim.max_steps=300", "quiet=true", *cluster, f"out={m}"])
+    line = one_line(capsys.readouterr().err)
+    assert rc == 2
+    assert f"out={m}: holds an interrupted merge" in line
+    assert f"python -m swarmvec.merge RUN... --into {m}" in line
+    assert "one-process" not in line and "cluster=" not in line
+    assert sorted(str(p.relative_to(m)) for p in m.rglob("*")) == before
+    assert merge.merge([a], m)["n_trials"] == 8  # and the merge finishes it
+
+
+def test_a_merge_into_an_interrupted_sweep_speaks_of_into(tmp_path, capsys):
+    a = _run(tmp_path, "a", ["sim.max_steps=300"])
+    pr = tmp_path / "pr"
+    with pytest.raises(api.Interrupted):
+        runs.execute(pr, overrides=["sim.max_steps=300,600"], on_chunk=runs.interrupt_after(1))
+    before = sorted(str(p.relative_to(pr)) for p in pr.rglob("*"))
+    rc = merge.main([str(a), "--into", str(pr)])
+    line = one_line(capsys.readouterr().err)
+    assert rc == 2
+    assert line.startswith(
+        f"swarmvec.merge: error: --into {pr}: holds an interrupted one-process run of "
+        f"python -m swarmvec.sweep, not a merge"
+    )
+    assert "out=" not in line and "cluster=" not in line
+    assert sorted(str(p.relative_to(pr)) for p in pr.rglob("*")) == before

@@ -284,6 +284,38 @@ def test_the_command_imports_without_numbas_blas_probe(tmp_path):
     assert "blas probe: False False scipy.linalg" in p.stderr
 
 
+# the command, sent SIGTERM by itself the nth time OmegaConf's flag_override starts (Hydra
+# builds its configs with it while it is imported): a SIGTERM landing inside that library
+SIGTERM_INSIDE_OMEGACONF = (
+    """
+import atexit, os, signal, sys
+nth, seen = int(sys.argv.pop(1)), [0]
+def tracer(frame, event, arg):
+    code = frame.f_code
+    if event == "call" and code.co_name == "flag_override" and code.co_filename.endswith("omegaconf.py"):
+        seen[0] += 1
+        if seen[0] == nth:
+            os.kill(os.getpid(), signal.SIGTERM)
+atexit.register(lambda: print("signalled:", seen[0] >= nth))
+sys.settrace(tracer)
+"""
+    + AS_COMMAND
+)
+
+
+@pytest.mark.parametrize("nth", [5, 10, 20])
+def test_sigterm_while_the_command_imports_is_one_line_and_exit_143(tmp_path, nth):
+    """It used to be a ~98-line traceback and exit 1: the handler's exception raised inside
+    OmegaConf's flag_override, whose cleanup turned it into an AttributeError, outside the
+    command's handling. The imports now run with the signal held off, delivered once they
+    are in."""
+    out = tmp_path / "si"
+    p = runs.python(SIGTERM_INSIDE_OMEGACONF, str(nth), *FAST, "trials=1", f"out={out}", "quiet=true")
+    assert "signalled: True" in p.stdout  # the signal was sent, inside OmegaConf
+    assert runs.one_line(p.stderr) == "swarmvec.sweep: SIGTERM; nothing written"
+    assert p.returncode == 143 and not out.exists()
+
+
 def test_no_kernel_calls_blas():
     # why turning the probe away is safe: nothing in the package calls BLAS from jitted code
     pkg = Path(sweep_cli.__file__).parent
@@ -376,7 +408,11 @@ def test_an_empty_out_and_an_m_sweep_into_a_run_are_refused_writing_nothing(tmp_
     assert sweep_cli.main(["sim.max_steps=10", "trials=1", "quiet=true", f"out={run}"]) == 0
     capsys.readouterr()
     before = sorted(os.listdir(run))
-    for target, words in ((run, "holds a run of its own"), (run / "trials.parquet", "is not a directory")):
+    for target, words in (
+        (run, "holds a run of its own"),
+        (run / "trials.parquet", "is not a directory"),
+        (run / "jobs", f"lies inside {run}, which holds a finished run"),
+    ):
         assert sweep_cli.main(["-m", "sim.max_steps=10", "trials=1", f"out={target}"]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and words in err[0], err
