@@ -28,8 +28,10 @@ def _run(cfg, trials, profile=None, threads=2, sense_all=False):
         tb = b.params.tables
         tb = tb._replace(near=np.ones_like(tb.near), peers=np.ones_like(tb.peers))
         b = b._replace(params=b.params._replace(tables=tb))
+    if threads > numba.config.NUMBA_NUM_THREADS:  # a failure, not a quiet 1-thread run
+        pytest.fail(f"needs {threads} Numba threads (NUMBA_NUM_THREADS): this machine has 2 cores")
     before = numba.get_num_threads()
-    numba.set_num_threads(min(threads, numba.config.NUMBA_NUM_THREADS))
+    numba.set_num_threads(threads)
     try:
         limit = 0
         while not b.state.done.all():

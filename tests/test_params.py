@@ -206,16 +206,15 @@ def test_start_poses_are_in_the_box_without_overlap():
 
 
 def test_start_poses_never_overlap_the_prey():
-    """A prey placed over the start box must either be rejected by name or the robots
-    placed clear of it; robots must never start inside the prey."""
+    """A prey placed over the start box: the robots are placed in the box clear of it
+    (state.py), never inside the prey."""
     cfg = compose("prey.x_m=4.0", "prey.y_m=3.0")
-    try:
-        st = batch.make_batch([cfg], 20, 0).state
-    except P.ParamError as e:
-        assert "prey" in str(e)
-        return
+    st = batch.make_batch([cfg], 20, 0).state
     gap = np.hypot(st.x - 4.0, st.y - 3.0) - (cfg["prey"]["radius_m"] + cfg["robot"]["radius_m"])
     assert gap.min() >= 0.0, f"{(gap < 0).sum()} robots start overlapping the prey"
+    a = cfg["arena"]
+    assert np.all((a["start_x_m"][0] <= st.x) & (st.x <= a["start_x_m"][1]))
+    assert np.all((a["start_y_m"][0] <= st.y) & (st.y <= a["start_y_m"][1]))
 
 
 @pytest.mark.parametrize("value,recruit", [("on", True), ("off", False), ("true", True), ("false", False)])
