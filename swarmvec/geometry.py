@@ -270,6 +270,29 @@ def gap(seg, n_seg, disc, n_disc, x, y, r):
     return best
 
 
+@njit(cache=True)
+def inside_closed(seg, n_seg, x, y):
+    """Whether (x, y) lies inside a closed chain of segments: consecutive rows each ending
+    where the next begins, the last where the first began (a box's four sides, as
+    obstacles.shapes packs them). An open wall encloses nothing. Even-odd crossings of the
+    ray from (x, y) towards +x."""
+    s0 = 0
+    for k in range(n_seg):
+        last = k + 1 == n_seg or seg[k, 2] != seg[k + 1, 0] or seg[k, 3] != seg[k + 1, 1]
+        if not last:
+            continue
+        if seg[k, 2] == seg[s0, 0] and seg[k, 3] == seg[s0, 1] and k > s0:  # closed
+            inside = False
+            for j in range(s0, k + 1):
+                x0, y0, x1, y1 = seg[j, 0], seg[j, 1], seg[j, 2], seg[j, 3]
+                if (y0 > y) != (y1 > y) and x < x0 + (y - y0) * (x1 - x0) / (y1 - y0):
+                    inside = not inside
+            if inside:
+                return True
+        s0 = k + 1
+    return False
+
+
 @njit(cache=True, inline="always")
 def square_hits(seg, n_seg, disc, n_disc, sx, sy, ux, uy, half):
     """Does the square (centre s, axis u, half side) touch an obstacle?"""

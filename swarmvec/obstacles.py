@@ -84,6 +84,11 @@ def _dist_segment(px, py, x0, y0, x1, y1) -> float:
     return math.hypot(px - x0 - t * ex, py - y0 - t * ey)
 
 
+def _dist_box(px, py, x0, y0, x1, y1) -> float:
+    """Distance from a point to the solid box [x0, x1] x [y0, y1] (0 inside it)."""
+    return math.hypot(max(x0 - px, 0.0, px - x1), max(y0 - py, 0.0, py - y1))
+
+
 def check(cfg: dict) -> None:
     """Raise GeometryError for an obstacle that is malformed, outside the arena, or that
     overlaps the prey's start disc or the nest (those could never be reached)."""
@@ -95,6 +100,12 @@ def check(cfg: dict) -> None:
         pr = float(np.hypot(*prey_shape.vertices(cfg).T).max())
     nx, ny, nr = (float(a[k]) for k in ("nest_x_m", "nest_y_m", "nest_radius_m"))
     labels = _labels(cfg)
+    # a box is solid: the prey or the nest inside one is as unreachable as one its sides cross
+    for k, box in enumerate(_rows(cfg, "boxes", 4, "[x_lo, y_lo, x_hi, y_hi] in m")):
+        if _dist_box(px, py, *box) < pr:
+            raise GeometryError(f"scenario.boxes[{k}]: covers the prey's start disc (prey.x_m, prey.y_m)")
+        if _dist_box(nx, ny, *box) < nr:
+            raise GeometryError(f"scenario.boxes[{k}]: covers the nest (arena.nest_*)")
     for (x0, y0, x1, y1), key in zip(segs, labels):
         if not all(0.0 <= v <= w for v in (x0, x1)) or not all(0.0 <= v <= h for v in (y0, y1)):
             raise GeometryError(f"{key}: leaves the {w} x {h} m arena")

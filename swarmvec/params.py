@@ -203,10 +203,17 @@ def validate(cfg: dict) -> None:
     w, h = _number(cfg, "arena.width_m"), _number(cfg, "arena.height_m")
     pr = _number(cfg, "prey.radius_m")
     px, py = _number(cfg, "prey.x_m"), _number(cfg, "prey.y_m")
-    if not (pr <= px <= w - pr and pr <= py <= h - pr):
+    disc = get(cfg, "prey.shape") != "polygon"  # a polygon's outline is checked below; radius_m unread
+    if disc and not (pr <= px <= w - pr and pr <= py <= h - pr):
         raise ParamError(
             f"prey.x_m, prey.y_m=({px}, {py}) with prey.radius_m={pr}: the prey must lie inside "
             f"the {w} x {h} m arena"
+        )
+    nx, ny, nr = (_number(cfg, f"arena.nest_{k}") for k in ("x_m", "y_m", "radius_m"))
+    if not (nr <= nx <= w - nr and nr <= ny <= h - nr):
+        raise ParamError(
+            f"arena.nest_x_m, arena.nest_y_m=({nx}, {ny}) with arena.nest_radius_m={nr}: the nest "
+            f"must lie inside the {w} x {h} m arena"
         )
     # a prey that starts inside the arrival circle is "transported" at its first step
     reach = _number(cfg, "sim.success_dist_m")

@@ -278,7 +278,8 @@ def _place(t, seed, n, p, x, y, phi, outline, marker):
                 ok = W.polygon_point(q, cx, cy)[0] >= r
             else:
                 ok = (cx - p.prey.x_m) ** 2 + (cy - p.prey.y_m) ** 2 >= (p.prey.radius_m + r) ** 2
-            ok = ok and W.obstacle_gap(o, cx, cy, r) >= 0.0  # and obstacles
+            # and obstacles: clear of their sides, and not inside a box (its sides far off)
+            ok = ok and W.obstacle_gap(o, cx, cy, r) >= 0.0 and not W.obstacle_inside(o, cx, cy)
             for j in range(i):
                 if (cx - x[t, j]) ** 2 + (cy - y[t, j]) ** 2 < (2.0 * r) ** 2:
                     ok = False

@@ -220,6 +220,10 @@ def _gap(o, x, y, r):
     return G.gap(o.seg, o.n_seg, o.disc, o.n_disc, x, y, r)
 
 
+def _inside(o, x, y):
+    return G.inside_closed(o.seg, o.n_seg, x, y)
+
+
 def _ray(o, ox, oy, dx, dy):
     return G.ray(o.seg, o.n_seg, o.disc, o.n_disc, ox, oy, dx, dy)
 
@@ -240,6 +244,12 @@ def has_obstacles(o):
 def obstacle_gap(o, x, y, r):
     """Smallest gap (m) between the disc (x, y, r) and an obstacle of `o` (inf: none)."""
     return INF if o is None else _gap(o, x, y, r)
+
+
+def obstacle_inside(o, x, y):
+    """Whether (x, y) lies inside a solid obstacle of `o` (a box, or any closed chain of
+    segments), where a gap to its sides says nothing."""
+    return False if o is None else _inside(o, x, y)
 
 
 def obstacle_ray(o, ox, oy, dx, dy):
@@ -278,6 +288,11 @@ def _has_obstacles(o):
 @overload(obstacle_gap)
 def _obstacle_gap(o, x, y, r):
     return (lambda o, x, y, r: INF) if none_type(o) else _gap
+
+
+@overload(obstacle_inside)
+def _obstacle_inside(o, x, y):
+    return (lambda o, x, y: False) if none_type(o) else _inside
 
 
 @overload(obstacle_ray)

@@ -141,6 +141,43 @@ def test_obstacle_trials_keep_bodies_out_of_obstacles():
             assert d.min() > r - slop
         for cx, cy, R in discs:
             assert np.hypot(x - cx, y - cy).min() > r + R - slop
+        for x0, y0, x1, y1 in cfg["scenario"]["boxes"]:  # far from a box's sides may be inside it
+            assert not ((x0 < x) & (x < x1) & (y0 < y) & (y < y1)).any()
+
+
+def test_no_robot_starts_inside_a_box():
+    """A robot placed deep inside a box is far from its four sides: the gap to them says
+    nothing (7 of 200 trials of scenario=obstacles started a robot in the crate, stuck
+    there for the whole trial). A box over much of the start box, and the shipped crate."""
+    for extra, trials in ((["scenario.boxes=[[2.0,1.5,6.0,4.5]]"], 30), (["scenario=obstacles"], 200)):
+        cfg = config.compose_one(extra)
+        b = swarmvec.batch.make_batch([cfg], trials, 0)
+        x, y = b.state.x, b.state.y
+        rr = cfg["robot"]["radius_m"]
+        for x0, y0, x1, y1 in cfg["scenario"]["boxes"]:  # the gap to the solid box
+            dx = np.maximum(np.maximum(x0 - x, x - x1), 0.0)
+            dy = np.maximum(np.maximum(y0 - y, y - y1), 0.0)
+            gap = np.hypot(dx, dy)
+            assert gap.min() >= rr, extra
+
+
+def test_inside_closed_against_a_twin():
+    """geometry.inside_closed against the plain rule: inside a box, or inside the closed
+    triangle; the open wall (three sides of a square, not closed) encloses nothing."""
+    from swarmvec import geometry as G
+
+    box = [(2.0, 2.0, 4.0, 2.0), (4.0, 2.0, 4.0, 3.0), (4.0, 3.0, 2.0, 3.0), (2.0, 3.0, 2.0, 2.0)]
+    wall = [(6.0, 1.0, 8.0, 1.0), (8.0, 1.0, 8.0, 3.0), (8.0, 3.0, 6.0, 3.0)]
+    tri = [(9.0, 5.0, 12.0, 5.0), (12.0, 5.0, 9.0, 8.0), (9.0, 8.0, 9.0, 5.0)]
+    seg = np.array(wall + box + tri, float)
+    rng = np.random.default_rng(4)
+    pts = rng.uniform([0.0, 0.0], [14.0, 10.0], size=(4000, 2))
+    in_box = (2 < pts[:, 0]) & (pts[:, 0] < 4) & (2 < pts[:, 1]) & (pts[:, 1] < 3)
+    in_tri = (pts[:, 0] > 9) & (pts[:, 1] > 5) & (pts[:, 0] + pts[:, 1] < 17)
+    got = np.array([G.inside_closed(seg, len(seg), px, py) for px, py in pts])
+    assert in_box.sum() > 20 and in_tri.sum() > 50
+    np.testing.assert_array_equal(got, in_box | in_tri)
+    assert not G.inside_closed(seg, 3, 7.0, 2.0)  # inside the open wall's three sides
 
 
 def _seg_dist(px, py, s) -> float:
@@ -214,6 +251,9 @@ BAD = {
     ),
     "zero segment": (["scenario.segments=[[2.0,2.0,2.0,2.0]]"], "scenario.segments[0]: its end points"),
     "over the prey": (["scenario.discs=[[11.0,7.0,0.3]]"], "scenario.discs[0]: overlaps the prey"),
+    "box round the prey": (["scenario.boxes=[[10.0,6.0,13.0,9.0]]"], "scenario.boxes[0]: covers the prey"),
+    "box round the nest": (["scenario.boxes=[[0.5,0.5,2.0,2.0]]"], "scenario.boxes[0]: covers the nest"),
+    "nest outside": (["arena.nest_x_m=20"], "the nest must lie inside the 14.0 x 10.0 m arena"),
     "not a list": (["scenario.discs=3"], "scenario.discs"),
     "too many": (["scenario.discs=[" + ",".join(["[3.0,8.0,0.1]"] * 17) + "]"], "at most 16"),
     "no such dir": (["--config-dir", "/nonexistent/dir"], "--config-dir /nonexistent/dir: no such"),
