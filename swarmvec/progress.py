@@ -24,7 +24,7 @@ from tqdm import tqdm
 
 EVERY_S = 10.0  # at most one plain line this often when stderr is not a terminal
 COMPILE_NOTE = (
-    "compiling the engine (once, ~30 s on a quiet machine, longer under load; later "
+    "compiling the engine (once, 15-30 s on a quiet machine, longer under load; later "
     "runs load it from Numba's cache in ~1 s)"
 )
 _FORMAT = "{desc}{percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} {unit} [{elapsed}{postfix}]"

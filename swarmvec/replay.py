@@ -73,11 +73,22 @@ def _trial_data(out: Path, point: int, trial: int):
 
 def frame_times(times: np.ndarray, fps: int, max_frames: int, speedup: float | None):
     """(the sample times to show, the speed-up): every `stride`-th recorded sample, the
-    last one always; stride from `speedup` (simulated s per video s) or else the smallest
-    that fits `max_frames`."""
+    last one always; stride the smallest that fits `max_frames`, or for a `speedup`
+    (simulated s per video s) the sample nearest each frame's time, so that the video runs
+    at that speed-up exactly (not at the nearest whole stride: 10 at 30 fps was x9), at
+    least one sample a frame."""
     dt = float(np.median(np.diff(times))) if len(times) > 1 else 1.0 / fps
-    if speedup is not None:
-        stride = max(1, round(speedup / (fps * dt)))
+    step = None if speedup is None else speedup / fps  # simulated s per frame
+    if step is not None and step > dt and len(times) > 1:
+        want = times[0] + step * np.arange(int((times[-1] - times[0]) / step + 1e-9) + 1)
+        j = np.clip(np.searchsorted(times, want), 1, len(times) - 1)
+        j -= (want - times[j - 1]) < (times[j] - want)  # the nearer neighbour
+        shown = times[np.unique(j)]
+        if shown[-1] != times[-1]:
+            shown = np.r_[shown, times[-1]]  # always show how it ended
+        return shown, float(speedup)
+    if speedup is not None:  # no faster than one sample a frame
+        stride = 1
     elif max_frames == 1:
         return times[-1:], dt * fps
     else:  # the last sample comes on top of every stride-th: room for it within max_frames

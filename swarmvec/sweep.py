@@ -103,7 +103,7 @@ def help_text() -> str:
         "",
         *textwrap.wrap(
             "config groups: arena, robot, prey, sensors, controller (option: thesis); "
-            "scenario, the world (thesis, obstacles, large; docs/scenarios.md); and "
+            "scenario, the world (thesis, obstacles, polygon, large; docs/scenarios.md); and "
             f"strategy, the controller's states and transitions (options: {', '.join(_strategies())}; "
             "strategy=a,b and scenario=a,b sweep). Every other parameter is set by its path, "
             "e.g. robot.motor.gear_ratio=25 or sensors.ir.noise_sigma=0,0.05,0.1; list them all "

@@ -319,6 +319,16 @@ def test_replay_speedup_sets_the_stride():
     assert shown[-1] == times[-1]
 
 
+def test_replay_speedup_is_the_speedup_asked_for_between_whole_strides():
+    # 10x at 30 fps of 0.1 s samples is 3.33 samples a frame: the nearest stride, 3, gave x9
+    times = np.round(np.arange(0, 30.0, 0.1), 10)
+    shown, speed = replay.frame_times(times, 30, 10_000, speedup=10.0)
+    assert speed == 10.0 and shown[-1] == times[-1]
+    per_frame = (shown[-2] - shown[0]) / (len(shown) - 2)  # simulated s a frame, the last aside
+    assert per_frame == pytest.approx(10.0 / 30, abs=0.005)
+    assert set(np.round(np.diff(shown[:-1]), 6)) <= {0.3, 0.4}
+
+
 def test_replay_without_robot_records_says_to_record_them(tmp_path, capsys):
     bare = tmp_path / "bare"
     swarmvec.run(["sim.max_steps=300"], trials=1, out=bare)

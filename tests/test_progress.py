@@ -111,7 +111,7 @@ def test_a_one_time_line_says_the_engine_is_being_compiled(monkeypatch, cold):
         f = FakeFile(tty)
         with Progress(2, phys(), quiet=False, file=f) as prog:
             prog(fake_batch([True, True]), 1000)
-        assert (f.text.count("compiling the engine (once, ~30 s on a quiet machine") == 1) == cold
+        assert (f.text.count("compiling the engine (once, 15-30 s on a quiet machine") == 1) == cold
         assert f.text.startswith("swarmvec: compiling the engine") == cold
         f = FakeFile(tty)
         with Progress(2, phys(), quiet=True, file=f):
