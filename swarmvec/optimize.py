@@ -121,6 +121,8 @@ STATE = "optimize.json"
 GENERATIONS = "generations.parquet"
 BEST = "best.yaml"
 FIGURE = "convergence.png"
+VALIDATION, VALIDATION_TEXT = "validation.csv", "validation.txt"
+VALIDATION_TRIALS = "validation_trials.parquet"
 _STREAM_SEARCH, _STREAM_VALIDATION, _STREAM_CMA = 0, 1, 2
 _BOOTSTRAP = 2000
 
@@ -264,13 +266,13 @@ def load(out: str | Path) -> OptimizeResult:
     if state.get("format") != FORMAT or state.get("status") != "done":
         raise ResultsError(f"{out}: not a finished swarmvec optimisation")
     gens = io.read_table(out / GENERATIONS, "generations")
-    vt = io.read_table(out / "validation_trials.parquet", "validation_trials")
+    vt = io.read_table(out / VALIDATION_TRIALS, "validation_trials")
     best = state["result"]["recommended"]
     return OptimizeResult(
         best,
         [f"{k}={_text(v)}" for k, v in best.items()],
         gens,
-        pd.read_csv(out / "validation.csv"),
+        pd.read_csv(out / VALIDATION),
         out,
         state,
         vt,
@@ -685,9 +687,9 @@ class _Run:
         }
         manifest = self._state("done", extra)
         if self.out is not None:
-            io.write_table(vtrials, self.out / "validation_trials.parquet", "validation_trials")
-            io.atomic(self.out / "validation.csv", lambda tmp: table.to_csv(tmp, index=False))
-            io.write_text(O.format_compare(table, s["objective"]) + "\n", self.out / "validation.txt")
+            io.write_table(vtrials, self.out / VALIDATION_TRIALS, "validation_trials")
+            io.atomic(self.out / VALIDATION, lambda tmp: table.to_csv(tmp, index=False))
+            io.write_text(O.format_compare(table, s["objective"]) + "\n", self.out / VALIDATION_TEXT)
             io.write_text("".join(f"{k}: {_text(v)}\n" for k, v in best.items()), self.out / BEST)
             convergence_figure(gens, sp, self.out / FIGURE, s["objective"])
             self._save("done", extra)

@@ -57,12 +57,15 @@ _OWN_FILES = (
     io.MANIFEST,
     io.CONFIG,
     *(f"{t}.parquet" for t in io.TABLES),
+    # optimize.py's STATE, GENERATIONS, BEST, FIGURE, VALIDATION* (it imports this module;
+    # tests/test_outdir.py checks the two agree)
     "optimize.json",
     "generations.parquet",
     "best.yaml",
     "convergence.png",
     "validation.csv",
     "validation.txt",
+    "validation_trials.parquet",
 )
 _OWN_TEMP = re.compile(r"\.(?:" + "|".join(map(re.escape, _OWN_FILES)) + r")\.tmp-[0-9]+")
 # in the directories a run makes inside its out (<table>.parts/, <table>/point=P/, a merge's

@@ -114,3 +114,22 @@ def one_line(err: str) -> str:
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1 and "Traceback" not in err, err[-3000:]
     return lines[0]
+
+
+def not_runs(run: Path, tmp_path: Path) -> list[tuple[Path, str]]:
+    """(directory, what analysis says of it) for three that a reading command must refuse
+    as analysis does: none there, an empty one, and an interrupted copy of `run` (run.json,
+    no manifest, robots not merged)."""
+    import shutil
+
+    (tmp_path / "empty").mkdir()
+    stopped = tmp_path / "stopped"
+    shutil.copytree(run, stopped)
+    (stopped / "manifest.json").unlink()
+    (stopped / "robots.parquet").unlink()
+    (stopped / "run.json").write_text('{"n_trials": 8}')
+    return [
+        (tmp_path / "nope", "no such results directory"),
+        (tmp_path / "empty", "not a swarmvec results directory"),
+        (stopped, "an incomplete run ("),
+    ]

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+import runs
 from matplotlib.colors import to_rgba
 from matplotlib.patches import Circle
 from PIL import Image
@@ -338,17 +339,7 @@ def test_replay_without_robot_records_says_to_record_them(tmp_path, capsys):
 
 
 def test_replay_of_a_directory_that_is_not_a_run_is_said_as_analysis_says_it(out, tmp_path, capsys):
-    (tmp_path / "empty").mkdir()
-    stopped = tmp_path / "stopped"  # an interrupted run: run.json, no manifest, robots not merged
-    shutil.copytree(out, stopped)
-    (stopped / "manifest.json").unlink()
-    (stopped / "robots.parquet").unlink()
-    (stopped / "run.json").write_text('{"n_trials": 8}')
-    for where, fragment in (
-        (tmp_path / "nope", "no such results directory"),
-        (tmp_path / "empty", "not a swarmvec results directory"),
-        (stopped, "an incomplete run ("),
-    ):
+    for where, fragment in runs.not_runs(out, tmp_path):
         dest = tmp_path / "x.gif"
         assert replay.main([str(where), "--trial", "0", "--format", "gif", "--out", str(dest)]) == 2
         err = capsys.readouterr().err.strip()

@@ -218,3 +218,10 @@ def test_a_hydra_job_directory_with_its_records_is_accepted(tmp_path):
     assert files(d) == [".hydra", "sweep.log"]
     with pytest.raises(ConfigError, match="holds other files"):
         outdir.claim(d, allow=("sweep.log",))
+
+
+def test_the_optimisers_files_are_among_swarmvecs_own():
+    from swarmvec import optimize as opt
+
+    names = (opt.STATE, opt.GENERATIONS, opt.BEST, opt.FIGURE, opt.VALIDATION, opt.VALIDATION_TEXT)
+    assert set(names + (opt.VALIDATION_TRIALS,)) <= set(outdir._OWN_FILES)

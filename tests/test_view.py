@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import runs
 from conftest import PREV_FIT_CONSTANTS
 
 import swarmvec
@@ -164,17 +165,7 @@ def test_bad_arguments_are_one_line_exit_2(run, args, fragment, capsys):
 
 
 def test_a_directory_that_is_not_a_run_is_said_as_analysis_says_it(run, tmp_path, capsys):
-    (tmp_path / "empty").mkdir()
-    stopped = tmp_path / "stopped"  # an interrupted run: run.json, no manifest, robots not merged
-    shutil.copytree(run, stopped)
-    (stopped / "manifest.json").unlink()
-    (stopped / "robots.parquet").unlink()
-    (stopped / "run.json").write_text('{"n_trials": 8}')
-    for out, fragment in (
-        (tmp_path / "nope", "no such results directory"),
-        (tmp_path / "empty", "not a swarmvec results directory"),
-        (stopped, "an incomplete run ("),
-    ):
+    for out, fragment in runs.not_runs(run, tmp_path):
         assert view.main([str(out)]) == 2
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and fragment in err and "robots.parquet" not in err, err
