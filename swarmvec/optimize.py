@@ -24,6 +24,19 @@ candidates are ranked on the same start poses and noise draws; each generation h
 master seed. pycma sees only ranks, so paired evaluation is what makes a generation's
 ranking precise.
 
+Infeasible candidates. The corners of the box are checked before the run (swarmvec.search),
+but a candidate strictly inside can still break a parameter rule that no corner does (a
+rule not convex in the searched keys: with scenario=obstacles and prey.x_m:[6,12], the
+prey's start disc overlaps a pillar for 6.06 < prey.x_m < 7.94). Such a candidate is not
+run: it is drawn again from the same distribution (pycma's practice, as in its
+ask_and_eval), until one the simulator accepts takes its place, so pycma is told a full
+population of candidates that ran. Each rejected draw is a row of generations.parquet
+(role infeasible, its rule), optimize.json counts them by rule, and a generation with any
+prints one line. A distribution mean that breaks a rule is recorded the same way and not
+run. A generation in which MAX_RESAMPLES (100) draws in a row all break a rule stops the
+run with a one-line error naming the rule (exit code 2): narrow the bounds. The
+generations before it stay as saved; the failing one writes nothing.
+
 Seeds. All derive from the user's `seed` by rng.derive_trial_seed in separate streams:
 generation g's master seed is derive(derive(seed, 0), g), the validation's is
 derive(derive(seed, 1), 0), pycma's sampler is a NumPy PCG64 generator seeded with
@@ -33,7 +46,7 @@ validation's trial seeds are checked against the set of all search trial seeds, 
 next validation master seed of stream 1 is taken should one ever collide.
 
 pycma's settings. The search runs in the keys' own units with pycma's box bounds
-(`bounds`, handled by its default BoundTransform, so every candidate is feasible) and
+(`bounds`, handled by its default BoundTransform, so every candidate lies in the box) and
 per-key scaling `CMA_stds = high - low`: the initial distribution has standard deviation
 sigma0 (default 0.25) times each key's range around x0 = the config's current values.
 Integer keys keep integer coordinates (pycma's `integer_variables`: a minimal standard
@@ -44,23 +57,28 @@ and the reason is recorded.
 
 Noise. The recommendation (best.yaml) is the final distribution mean, not the best
 sample: under noise the best-scored sample is the luckiest one (pycma's own advice for
-noisy functions). The mean is evaluated every generation on that generation's seeds (the
-convergence curve) and, at the end, validated against the start and against the
-best-scored sample on held-out seeds. pycma's uncertainty handling (cma.NoiseHandler,
-UH-CMA-ES of Hansen et al. 2009) is available with noise=true: the first r = int(2 +
-popsize/20) candidates are re-evaluated, in the same batch, on a second block of trial
-seeds of the generation (trial indices trials..2*trials-1); NoiseHandler's rank-change
-measure decides whether noise dominates the ranking and, when it does, multiplies sigma by
-its alpha (so the population spreads until differences exceed the noise). It is off by
-default: it costs r/popsize more trials, and with common random numbers the ranking is
-paired while the re-evaluation is not, so the measure also counts the shift between the
-two seed blocks as noise and widens the search more than needed.
+noisy functions); should the final mean break a rule, the latest evaluated mean that ran
+(optimize.json's result.recommended_from says which). The mean is evaluated every
+generation on that generation's seeds (the convergence curve) and, at the end, validated
+against the start and against the best-scored sample on held-out seeds. pycma's
+uncertainty handling (cma.NoiseHandler, UH-CMA-ES of Hansen et al. 2009) is available
+with noise=true: the first r = int(2 + popsize/20) candidates are re-evaluated, in the
+same batch, on a second block of trial seeds of the generation (trial indices
+trials..2*trials-1); NoiseHandler's rank-change measure decides whether noise dominates
+the ranking and, when it does, multiplies sigma by its alpha (so the population spreads
+until differences exceed the noise). It is off by default: it costs r/popsize more
+trials, and with common random numbers the ranking is paired while the re-evaluation is
+not, so the measure also counts the shift between the two seed blocks as noise and widens
+the search more than needed.
 
 Outputs in out/ (each written atomically: temp file, fsync, rename):
   generations.parquet  every candidate evaluated: generation, role (sample | mean |
-                       reeval), index (the sample's; -1: the mean), every searched
-                       key's value (rounded for ints) and its raw pycma coordinate
-                       (raw.KEY), score, per-point metrics
+                       reeval | infeasible: a draw rejected and resampled), index (the
+                       sample's, or the one a rejected draw was for; -1: the mean), every
+                       searched key's value (rounded for ints) and its raw pycma coordinate
+                       (raw.KEY), score (NaN for a candidate not run), rule (the parameter
+                       rule it broke, params.validate's message; "" if it ran), per-point
+                       metrics
                        (pJ.METRIC, J = the grid point, names in optimize.json), master_seed,
                        trial_first, trial_count (trial k's seed is
                        rng.derive_trial_seed(master_seed, k)), sigma (pycma's step size
@@ -78,13 +96,14 @@ Outputs in out/ (each written atomically: temp file, fsync, rename):
   convergence.png      scores per generation (samples, best, median, the mean) and the mean's
                        path through the box.
   optimize.json        settings, points, space, seeds, status, per-generation wall time,
-                       the result.
+                       the infeasible candidates (counts by rule), the result.
 Progress: one line per generation on stderr (quiet=true: none).
 
 Resume. After each generation generations.parquet and then optimize.json are replaced.
 The same command with the same out resumes an interrupted or killed run: pycma is rebuilt
 from the settings (the same seeded sampler) and the saved generations are replayed into it
-(ask, check that it proposes the saved candidates bit for bit, tell the saved scores), so
+(ask, check that it proposes the saved candidates and rejected draws bit for bit, tell the
+saved scores), so
 it continues exactly as an uninterrupted run would; nothing is pickled. A finished run is
 continued the same way with a larger `generations` (then validated anew): the result is
 that of a run given the larger number from the start. A different setting there is a
@@ -96,9 +115,12 @@ from __future__ import annotations
 
 import json
 import math
+import re
 import sys
 import time
 import types
+import warnings
+from collections import Counter
 from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from pathlib import Path
@@ -125,6 +147,11 @@ VALIDATION, VALIDATION_TEXT = "validation.csv", "validation.txt"
 VALIDATION_TRIALS = "validation_trials.parquet"
 _STREAM_SEARCH, _STREAM_VALIDATION, _STREAM_CMA = 0, 1, 2
 _BOOTSTRAP = 2000
+# draws in a row that all break a rule before a generation gives up (a share of feasible
+# candidates this small means the distribution sits where the simulator refuses to run)
+MAX_RESAMPLES = 100
+# pycma's warning (with integer keys) of solutions ask gave and tell was not given
+_UNTOLD = r"\s*tell: \d+ solution\(s\) of round int archive have not been consumed"
 
 # runner(cfgs, trial_ids, master_seed) -> trials: the engine by default (engine_runner);
 # trial_ids[:, 0] indexes cfgs, trial_ids[:, 1] is the trial index k (seed derived from
@@ -400,14 +427,48 @@ class _Run:
         nh = cma.NoiseHandler(sp.dim, maxevals=[1, 1, 1], reevals=self.n_reeval) if self.n_reeval else None
         return es, nh
 
-    @staticmethod
-    def _propose(es) -> tuple[list[np.ndarray], np.ndarray, float]:
-        """The generation's samples, the distribution mean (in the box) and sigma."""
+    def _propose(self, es, g: int) -> tuple[list[np.ndarray], np.ndarray, float, list[tuple]]:
+        """The generation's samples (each one the simulator accepts), the distribution mean
+        (in the box; it may break a rule), sigma, and the draws rejected on the way as
+        (sample index, x, rule), in draw order."""
         sigma = float(es.sigma)
-        return es.ask(), np.asarray(es.result.xfavorite, dtype=np.float64), sigma
+        # A candidate that breaks a rule (one inside a box whose corners passed) is drawn
+        # again from the same distribution, es.ask(1), as pycma's ask_and_eval does for an
+        # infeasible solution. Resampling rather than a fitness worse than every feasible
+        # one: the rule is known before anything runs (a config check), so a rejected draw
+        # costs no simulation, and pycma ranks only candidates that ran, no made-up score
+        # among them. The draws come from pycma's seeded sampler: the same on every run
+        # and on a resume's replay.
+        X = es.ask()
+        rejected = []
+        for i in range(len(X)):
+            rule = self.p.space.broken_rule(self.p.bases, X[i])
+            tries = 0
+            while rule:
+                rejected.append((i, np.asarray(X[i], dtype=np.float64), rule))
+                tries += 1
+                if tries == MAX_RESAMPLES:
+                    raise ConfigError(self._hopeless(g, rejected[-tries:]))
+                X[i] = es.ask(1)[0]
+                rule = self.p.space.broken_rule(self.p.bases, X[i])
+        return X, np.asarray(es.result.xfavorite, dtype=np.float64), sigma, rejected
 
-    def _learn(self, es, nh, X, fit, refit) -> dict:
-        es.tell(X, list(fit))
+    def _hopeless(self, g: int, rejected: list[tuple]) -> str:
+        """The one-line error of a generation whose every draw, MAX_RESAMPLES in a row, broke a rule."""
+        (key, n), *_ = Counter(rule_key(r) for _, _, r in rejected).most_common(1)
+        rule = next(r for _, _, r in reversed(rejected) if rule_key(r) == key)
+        return (
+            f"search: generation {g + 1}: {len(rejected)} candidates in a row broke a rule of the "
+            f"simulator (the rule on {key}: {n} of them; the last: {rule}); the search distribution "
+            f"sits where the simulator refuses to run; narrow the search box {self.p.space.box()} "
+            f"to values it accepts"
+        )
+
+    def _learn(self, es, nh, X, fit, refit, resampled: bool) -> dict:
+        with warnings.catch_warnings():
+            if resampled:  # pycma warns of the rejected draws (asked, never told), then drops them
+                warnings.filterwarnings("ignore", _UNTOLD, UserWarning)
+            es.tell(X, list(fit))
         if nh is not None:
             nh.fit, nh.fitre = list(fit), list(fit)
             for j, f in enumerate(refit):
@@ -419,34 +480,51 @@ class _Run:
         return stop
 
     # -- one generation --------------------------------------------------------------------
-    def _evaluate(self, g: int, X, mean) -> list[dict]:
+    def _evaluate(self, g: int, X, mean, rejected) -> list[dict]:
+        """The generation's rows: its samples, the mean, the re-evaluations (all run in one
+        batch), then the rejected draws (role infeasible, not run). A mean that breaks a
+        rule is recorded, with its rule, and not run either."""
         s, sp, P = self.s, self.p.space, len(self.p.bases)
         T = s["trials"]
         master = generation_seed(s["seed"], g)
-        cands = [("sample", i, x, 0) for i, x in enumerate(X)] + [("mean", -1, mean, 0)]
-        cands += [("reeval", i, X[i], T) for i in range(self.n_reeval)]
+        cands = [("sample", i, x, 0, "") for i, x in enumerate(X)]
+        cands += [("mean", -1, mean, 0, sp.broken_rule(self.p.bases, mean))]
+        cands += [("reeval", i, X[i], T, "") for i in range(self.n_reeval)]
+        run = [c for c in cands if not c[4]]
         cfgs, ids = [], []
-        for c, (_, _, x, first) in enumerate(cands):
+        for c, (_, _, x, first, _) in enumerate(run):
             for p in range(P):
                 cfgs.append(sp.configure(self.p.bases[p], x))
                 ids.extend((c * P + p, k) for k in range(first, first + T))
         trials = self.runner(cfgs, np.array(ids, dtype=np.int64), master)
         groups = dict(tuple(trials.groupby("point", sort=True)))
-        rows = []
-        for c, (role, i, x, first) in enumerate(cands):
-            per_point = [groups[c * P + p] for p in range(P)]
-            row = {
+
+        def row(role, i, x, score, metrics, first, count, rule):
+            r = {
                 "generation": g,
                 "role": role,
                 "index": i,
                 **sp.values(x),
                 **{f"raw.{k}": float(v) for k, v in zip(sp.keys, x)},
-                "score": O.score(s["objective"], per_point, self.p.targets),
+                "score": score,
+                "rule": rule,
             }
-            for p, t in enumerate(per_point):
-                row.update({f"p{p}.{m}": v for m, v in O.point_metrics(t).items()})
-            row.update({"master_seed": int(master), "trial_first": first, "trial_count": T})
-            rows.append(row)
+            for p, m in enumerate(metrics):
+                r.update({f"p{p}.{name}": v for name, v in m.items()})
+            r.update({"master_seed": int(master), "trial_first": first, "trial_count": count})
+            return r
+
+        unrun = [dict.fromkeys(O.POINT_METRICS, math.nan) | {"n_trials": 0, "n_success": 0}] * P
+        rows, c = [], 0
+        for role, i, x, first, rule in cands:
+            if rule:
+                rows.append(row(role, i, x, math.nan, unrun, 0, 0, rule))
+                continue
+            per_point = [groups[c * P + p] for p in range(P)]
+            c += 1
+            score = O.score(s["objective"], per_point, self.p.targets)
+            rows.append(row(role, i, x, score, [O.point_metrics(t) for t in per_point], first, T, ""))
+        rows += [row("infeasible", i, x, math.nan, unrun, 0, 0, rule) for i, x, rule in rejected]
         return rows
 
     def _scores(self, rows: list[dict]) -> tuple[list[float], list[float]]:
@@ -479,10 +557,10 @@ class _Run:
                 if self.stop_reason:
                     break
                 t0 = time.perf_counter()
-                X, mean, sigma = self._propose(es)
-                rows = self._evaluate(g, X, mean)
+                X, mean, sigma, rejected = self._propose(es, g)
+                rows = self._evaluate(g, X, mean, rejected)
                 fit, refit = self._scores(rows)
-                self.stop_reason = self._learn(es, nh, X, fit, refit)
+                self.stop_reason = self._learn(es, nh, X, fit, refit, bool(rejected))
                 for r in rows:
                     r["sigma"] = sigma
                     r["noise_measure"] = float(nh.noiseS) if nh is not None else math.nan
@@ -491,6 +569,7 @@ class _Run:
                 if out is not None:
                     self._save(status="running")
                     target = None  # a generation is saved: the directory is kept
+                self._report_infeasible(g, rows)
                 self._progress(g, rows, es)
                 if self.on_generation is not None:
                     self.on_generation(g)
@@ -562,20 +641,28 @@ class _Run:
                 f"out={out}: {GENERATIONS} holds fewer generations than {STATE} "
                 f"says ({done}); give a new directory"
             )
+        if "rule" not in gens:  # written before infeasible candidates were resampled
+            gens.insert(gens.columns.get_loc("score") + 1, "rule", "")
         raw = [f"raw.{k}" for k in self.p.space.keys]
         for g in range(done):
             rows = gens[gens["generation"] == g]
-            X, mean, _ = self._propose(es)
+            X, mean, _, rejected = self._propose(es, g)
             saved = rows.loc[rows["role"] == "sample", raw].to_numpy(dtype=np.float64)
             saved_mean = rows.loc[rows["role"] == "mean", raw].to_numpy(dtype=np.float64)
-            if not (np.array_equal(np.asarray(X), saved) and np.array_equal(mean[None], saved_mean)):
+            drawn = np.array([x for _, x, _ in rejected], dtype=np.float64).reshape(-1, len(raw))
+            saved_drawn = rows.loc[rows["role"] == "infeasible", raw].to_numpy(dtype=np.float64)
+            if not (
+                np.array_equal(np.asarray(X), saved)
+                and np.array_equal(mean[None], saved_mean)
+                and np.array_equal(drawn, saved_drawn)
+            ):
                 raise ConfigError(
                     f"out={out}: pycma does not replay generation {g} as saved "
                     f"(another cma or NumPy version?); give a new directory"
                 )
             recs = rows.to_dict("records")
             fit, refit = self._scores(recs)
-            self.stop_reason = self._learn(es, nh, X, fit, refit)
+            self.stop_reason = self._learn(es, nh, X, fit, refit, bool(rejected))
         self.rows = gens.to_dict("records")
         self.wall = list(state.get("generation_wall_s", []))[:done]
         self.started = datetime.fromisoformat(state["started_utc"])
@@ -617,6 +704,13 @@ class _Run:
                 "rule": "trial k of generation g: rng.derive_trial_seed(generation_seed(seed, g), k)",
             },
             "generation_wall_s": [round(w, 3) for w in self.wall],
+            # candidates that broke a parameter rule (rows with a rule in generations.parquet)
+            "infeasible": {
+                "resampled": sum(r["role"] == "infeasible" for r in self.rows),
+                "means_not_run": sum(r["role"] == "mean" and bool(r["rule"]) for r in self.rows),
+                # how many broke the rule on each key (the messages, with values, are the rows')
+                "rules": dict(Counter(rule_key(r["rule"]) for r in self.rows if r["rule"]).most_common()),
+            },
             **(extra or {}),
         }
 
@@ -632,11 +726,26 @@ class _Run:
         mean_row = next(r for r in rows if r["role"] == "mean")
         vals = " ".join(f"{k.rsplit('.', 1)[-1]}={mean_row[k]:.4g}" for k in self.p.space.keys)
         left = (self.s["generations"] - g - 1) * float(np.median(self.wall))
+        at_mean = "infeasible" if mean_row["rule"] else f"{mean_row['score']:.4g}"
         print(
             f"optimize: generation {g + 1}/{self.s['generations']}  best {min(samples):.4g}  "
-            f"median {float(np.median(samples)):.4g}  mean-point {mean_row['score']:.4g}  "
+            f"median {float(np.median(samples)):.4g}  mean-point {at_mean}  "
             f"sigma {float(es.sigma):.3g}  [{vals}]  {self.wall[-1]:.1f} s, "
             f"ETA {left / 60:.1f} min",
+            file=sys.stderr,
+            flush=True,
+        )
+
+    def _report_infeasible(self, g: int, rows: list[dict]) -> None:
+        """One line for a generation with a candidate that broke a rule (none otherwise)."""
+        bad = [r for r in rows if r["rule"]]
+        if self.quiet or not bad:
+            return
+        drawn = sum(r["role"] == "infeasible" for r in bad)
+        what = [f"{drawn} candidate{'s' * (drawn != 1)} resampled"] if drawn else []
+        what += ["the mean not run"] if any(r["role"] == "mean" for r in bad) else []
+        print(
+            f"optimize: generation {g + 1}: {' and '.join(what)}, breaking a rule: {_rules(bad)}",
             file=sys.stderr,
             flush=True,
         )
@@ -644,6 +753,20 @@ class _Run:
     def _finish(self, recommended: np.ndarray) -> OptimizeResult:
         sp, s = self.p.space, self.s
         gens = self.generations_frame()
+        # the final mean can break a rule (the mean of feasible samples around a hole
+        # is not always feasible): then the latest evaluated mean that ran is recommended
+        source, final_rule = "final mean", sp.broken_rule(self.p.bases, recommended)
+        if final_rule:
+            means = gens[(gens["role"] == "mean") & (gens["rule"] == "")]
+            if len(means):
+                last = means.loc[means["generation"].idxmax()]
+                recommended = last[[f"raw.{k}" for k in sp.keys]].to_numpy(dtype=np.float64)
+                source = f"mean of generation {int(last['generation']) + 1}"
+            else:
+                recommended, source = sp.x0, "start"
+            source += f" (the final mean broke: {final_rule})"
+            if not self.quiet:
+                print(f"optimize: recommending the {source}", file=sys.stderr, flush=True)
         samples = gens[gens["role"] == "sample"]
         best_row = samples.loc[samples["score"].idxmin()]
         cands = {
@@ -677,6 +800,7 @@ class _Run:
         extra = {
             "result": {
                 "recommended": best,
+                "recommended_from": source,
                 "best_sample": sp.values(cands["best_sample"]),
                 "best_sample_generation": int(best_row["generation"]),
                 "start": sp.values(sp.x0),
@@ -754,6 +878,24 @@ def convergence_figure(gens: pd.DataFrame, space: S.Space, path: Path, objective
     plt.close(fig)
 
 
+def rule_key(rule: str) -> str:
+    """The key(s) a rule's message names, its values left out ("sim.success_dist_m" of
+    "sim.success_dist_m=0.8: must be less than ... (0.78 m), ..."), with the grid point
+    when there are several: what messages of one rule share."""
+    point, sep, rest = rule.partition(": ") if rule.startswith("grid point ") else ("", "", rule)
+    return point + sep + re.match(r"[^=:]*", rest).group().strip()
+
+
+def _rules(rows: list[dict]) -> str:
+    """The rules `rows` broke, the most frequent first, each by its first message:
+    "RULE (x3); RULE"."""
+    first, counts = {}, Counter()
+    for r in rows:
+        first.setdefault(rule_key(r["rule"]), r["rule"])
+        counts[rule_key(r["rule"])] += 1
+    return "; ".join(f"{first[k]}{f' (x{n})' if n > 1 else ''}" for k, n in counts.most_common())
+
+
 def _text(v) -> str:
     """A best.yaml value that PyYAML (YAML 1.1) and OmegaConf both read back as it is:
     repr's 3e-05 is a string to PyYAML, 3.0e-05 a float; inf is .inf."""
@@ -785,7 +927,10 @@ def help_text() -> str:
             "each generation, then the recommended point, the start and the best sample on held-out",
             "seeds. Writes generations.parquet, best.yaml, validation.csv/.txt, convergence.png and",
             "optimize.json to out/; the same command with the same out resumes an interrupted run",
-            "(and a larger generations= continues a finished one).",
+            "(and a larger generations= continues a finished one). A candidate inside the box that",
+            "breaks a parameter rule its corners keep is not run but drawn again (recorded as role",
+            "infeasible with its rule in generations.parquet, one line per generation);",
+            f"{MAX_RESAMPLES} such draws in a row stop the run with an error: narrow the bounds.",
             "",
             "settings (KEY=default):",
             "  search=...           {key:[low,high], ...} (Hydra dict syntax) or a YAML file of it;",

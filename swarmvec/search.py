@@ -9,8 +9,11 @@ Any key of the schema whose type is a number can be searched; a key the schema t
 integers (bounds must be whole numbers; candidates are rounded, and pycma is told via
 `integer_variables`). The start point is the config's current value of every key (the
 composed config, so `key=value` among the overrides sets it); it must lie within the
-bounds. Every bound is checked against params.validate before anything runs, so a
-search cannot wander into values the simulator refuses.
+bounds. Every corner of the box is checked against params.validate before anything runs
+(a box the simulator refuses at a corner is a mistake in the bounds). A point strictly
+inside can still break a rule its corners keep (a rule not convex in the searched keys:
+e.g. scenario=obstacles with prey.x_m:[6,12], whose start disc overlaps a pillar between
+6.06 and 7.94 m); `broken_rule` names it, and swarmvec.optimize resamples such a candidate.
 """
 
 from __future__ import annotations
@@ -68,6 +71,22 @@ class Space:
         except P.ParamError as e:
             raise ConfigError(f"search: {e}") from None
         return cfg
+
+    def broken_rule(self, bases: list[dict], x) -> str:
+        """The rule point x breaks at the first grid point whose config (of `bases`) refuses
+        it (params.validate's message, prefixed with the point's index when there are
+        several), or "" when every point accepts it."""
+        for j, base in enumerate(bases):
+            try:
+                self.configure(base, x)
+            except ConfigError as e:
+                msg = str(e).removeprefix("search: ")
+                return msg if len(bases) == 1 else f"grid point {j}: {msg}"
+        return ""
+
+    def box(self) -> str:
+        """The bounds as text: "key:[low, high], ..." (for messages)."""
+        return ", ".join(f"{k}:[{_fmt(a)}, {_fmt(b)}]" for k, a, b in zip(self.keys, self.lo, self.hi))
 
     def describe(self) -> list[dict]:
         """JSON-ready description (manifests, fingerprints)."""
@@ -256,11 +275,8 @@ def _check_corners(space: Space, base_cfgs: list[dict]) -> None:
             try:
                 space.configure(base, x)
             except ConfigError as e:
-                box = ", ".join(
-                    f"{k}:[{_fmt(a)}, {_fmt(b)}]" for k, a, b in zip(space.keys, space.lo, space.hi)
-                )
                 raise ConfigError(
-                    f"{e} (at a corner of the search box {box}); narrow the "
+                    f"{e} (at a corner of the search box {space.box()}); narrow the "
                     f"bounds to values the simulator accepts"
                 ) from None
 

@@ -589,6 +589,163 @@ def test_resume_after_kill_9_is_bit_identical(tmp_path):
     assert not [p.name for p in cut.iterdir() if p.name.startswith(".")]
 
 
+# ---- candidates inside the box that break a rule -----------------------------------------
+
+# scenario=obstacles: the prey's start disc (radius 1 m, at y = 7.5 m) overlaps the pillar at
+# (7.0, 6.6) for 6.06 < prey.x_m < 7.94 m, while both ends of prey.x_m:[6,12] are clear, so
+# the box passes its corner check and a candidate inside it can still break the rule
+OBSTACLES = ["prey_mass=3", "scenario=obstacles", "prey.x_m=7.95"]
+SEARCH_X = syn.SEARCH[:-1] + ", prey.x_m:[6,12]}"
+PILLAR = "scenario.discs[1]: overlaps the prey's start disc"
+
+
+def _in_pillar(x) -> bool:
+    return 6.06 < x < 7.94
+
+
+def test_space_names_the_rule_a_point_inside_the_box_breaks():
+    base = compose(*OBSTACLES)
+    sp = S.parse({"prey.x_m": [6, 12]}, [base])  # every corner passes
+    assert sp.broken_rule([base], [7.0]) == PILLAR
+    assert sp.broken_rule([base], [9.0]) == ""
+    with pytest.raises(ConfigError, match="overlaps the prey's start disc"):
+        sp.configure(base, [7.0])
+    heavy = compose(*OBSTACLES, "prey_mass=4.5")
+    assert sp.broken_rule([heavy, base], [7.0]) == f"grid point 0: {PILLAR}"
+    assert opt.rule_key(sp.broken_rule([base], [7.0])) == "scenario.discs[1]"
+    assert opt.rule_key("prey.x_m=3.5: must be in [0, 14]") == "prey.x_m"
+
+
+def test_a_candidate_breaking_a_rule_is_resampled_recorded_and_never_run(tmp_path, capsys):
+    from swarmvec.params import get
+
+    ran = []
+
+    def runner(cfgs, ids, master):
+        ran.extend(get(c, "prey.x_m") for c in cfgs)
+        return syn.runner(cfgs, ids, master)
+
+    res = opt.optimize(
+        OBSTACLES,
+        search=SEARCH_X,
+        popsize=8,
+        trials=3,
+        generations=3,
+        seed=5,
+        validation_trials=4,
+        out=tmp_path / "o",
+        runner=runner,
+        quiet=False,
+    )
+    g = res.generations
+    assert ran and not [x for x in ran if _in_pillar(x)]  # none reached the simulator
+    drawn = g[g.role == "infeasible"]
+    assert len(drawn) > 0 and drawn["prey.x_m"].map(_in_pillar).all() and (drawn.rule == PILLAR).all()
+    assert drawn.score.isna().all() and (drawn.trial_count == 0).all() and (drawn["p0.n_trials"] == 0).all()
+    assert g.role.value_counts()["sample"] == 3 * 8  # pycma was told a full population each time
+    samples = g[g.role == "sample"]
+    assert (samples.rule == "").all() and not samples["prey.x_m"].map(_in_pillar).any()
+    # the distribution mean can fall in the hole too: recorded with its rule, not run
+    mean_out = g[(g.role == "mean") & (g.rule != "")]
+    assert len(mean_out) == 1 and mean_out.score.isna().all() and (mean_out.trial_count == 0).all()
+    assert np.isfinite(g[g.rule == ""].score).all()
+    state = json.loads((tmp_path / "o" / "optimize.json").read_text())
+    assert state["status"] == "done"
+    assert state["infeasible"] == {
+        "resampled": len(drawn),
+        "means_not_run": 1,
+        "rules": {"scenario.discs[1]": len(drawn) + 1},
+    }
+    assert pd.read_parquet(tmp_path / "o" / "generations.parquet").equals(g)
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if "breaking a rule" in ln]
+    assert len(lines) == g.loc[g.rule != "", "generation"].nunique()
+    assert all(ln.startswith("optimize: generation ") and PILLAR in ln for ln in lines)
+    assert any("the mean not run" in ln for ln in lines)
+
+
+def test_a_final_mean_breaking_a_rule_is_not_recommended():
+    res = opt.optimize(
+        OBSTACLES,
+        search=SEARCH_X,
+        popsize=8,
+        trials=3,
+        generations=1,
+        seed=5,
+        validation_trials=4,
+        runner=syn.runner,
+    )
+    got = res.manifest["result"]["recommended_from"]
+    assert got == f"mean of generation 1 (the final mean broke: {PILLAR})"
+    assert res.best["prey.x_m"] == 7.95 and set(res.validation.candidate) >= {"recommended"}
+
+
+def test_resume_with_resampled_candidates_continues_identically(tmp_path):
+    kw = dict(overrides=OBSTACLES, search=SEARCH_X, seed=5, generations=5)
+    whole = _run(tmp_path, "whole", **kw)
+    assert (whole.generations.role == "infeasible").sum() > 5
+
+    def stop(g):
+        if g == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _run(tmp_path, "cut", on_generation=stop, **kw)
+    saved = pd.read_parquet(tmp_path / "cut" / "generations.parquet")
+    # the resume replays these rejected draws, too
+    assert saved.generation.max() == 2 and (saved.role == "infeasible").any()
+    _run(tmp_path, "cut", **kw)
+    _run(tmp_path, "again", **kw)  # the same seed: the same run
+    for d in ("cut", "again"):
+        for f in ("generations.parquet", "best.yaml", "validation.csv"):
+            assert (tmp_path / d / f).read_bytes() == (tmp_path / "whole" / f).read_bytes(), (d, f)
+
+
+# the nest moved to (7, 5): the prey must start more than sim.success_dist_m = 0.8 m from it,
+# which in this box only its corners (0.80002 m away) do
+HOPELESS = [
+    "arena.nest_x_m=7",
+    "arena.nest_y_m=5",
+    "prey.x_m=7.5657",
+    "prey.y_m=5.5657",
+    "search={prey.x_m:[6.4343,7.5657], prey.y_m:[4.4343,5.5657]}",
+]
+
+
+def test_every_candidate_breaking_a_rule_is_one_line_exit_2_nothing_written(tmp_path, capsys):
+    out = tmp_path / "out"
+    rc = opt.main(HOPELESS + ["popsize=4", "trials=2", "quiet=true", f"out={out}"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1, err
+    assert err.startswith(
+        f"optimize: error: search: generation 1: {opt.MAX_RESAMPLES} candidates in a row broke a rule"
+    )
+    assert "the rule on sim.success_dist_m" in err and "narrow the search box prey.x_m:[6.4343, " in err
+    assert not out.exists()
+
+
+def test_a_generation_that_gives_up_leaves_the_saved_ones_whole(tmp_path, monkeypatch):
+    """A later generation that finds no candidate the simulator accepts (here after one draw:
+    MAX_RESAMPLES=1) writes nothing of its own: the generations before it stay as saved,
+    and the same command fails the same way."""
+    monkeypatch.setattr(opt, "MAX_RESAMPLES", 1)
+    kw = dict(overrides=["prey_mass=3", "scenario=obstacles", "prey.x_m=10"], search=SEARCH_X, seed=2)
+    out = tmp_path / "o"
+    with pytest.raises(
+        ConfigError, match=r"^search: generation 3: 1 candidates in a row .* the last: scenario"
+    ):
+        _run(tmp_path, "o", generations=4, **kw)
+    from swarmvec.outdir import LOCK
+
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.name != LOCK}
+    assert set(before) == {"generations.parquet", "optimize.json"}  # no best.yaml, no temp file
+    state = json.loads(before["optimize.json"])
+    assert state["status"] == "running" and state["generations_done"] == 2
+    assert set(pd.read_parquet(out / "generations.parquet").generation) == {0, 1}
+    with pytest.raises(ConfigError, match="generation 3"):
+        _run(tmp_path, "o", generations=4, **kw)
+    assert {p.name: p.read_bytes() for p in out.iterdir() if p.name != LOCK} == before
+
+
 # ---- the command: bad input -------------------------------------------------------------
 
 GOOD = ["prey_mass=3", "search={controller.prepare.alpha_behind_deg:[20,60]}"]
