@@ -70,7 +70,7 @@ def pair(src: str, how: str) -> tuple[int, int]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--pairs", type=int, default=150)
     a = ap.parse_args(argv)
     src = tempfile.mkdtemp(prefix="cache-race-src-")

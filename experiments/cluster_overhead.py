@@ -158,7 +158,7 @@ def shards(n: int) -> None:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="what", required=True)
     s = sub.add_parser("sweeps")
     s.add_argument("--trials", type=int, nargs="+", default=[50])

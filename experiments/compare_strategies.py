@@ -3,7 +3,7 @@ transport time with paired differences and t intervals; a markdown table and a f
 
     python experiments/compare_strategies.py [--trials 40] [--masses 3,4.5] [--seed 0]
         [--arms thesis,thesis_off,occlusion,stagnation,decide_recruit]
-        [--scenarios thesis,obstacles,polygon,large:20] [--out experiments/studies/compare_strategies]
+        [--scenarios thesis,obstacles,polygon,large:20] [--out DIR]
 
 Every arm (a strategy file with its recruit setting) runs the same trials: trial k of every
 arm and prey mass has the same seed (rng.derive_trial_seed(seed, k)), hence the same start
@@ -22,7 +22,11 @@ trials cost far more); without it only the thesis arena runs. A scenario whose f
 own `prey_mass` (`large`: 9 kg, a prey that needs more pushers) runs at that mass, the
 others at --masses.
 Writes OUT/trials.parquet (every trial of every arm), OUT/summary.csv, OUT/table.md and
-OUT/figure.png.
+OUT/figure.png; OUT is results/compare_strategies unless --out says otherwise, never the
+committed study by default. The committed study is regenerated with
+
+    python experiments/compare_strategies.py --trials 100 --scenarios thesis,obstacles,polygon,large:10 \
+        --out experiments/studies/compare_strategies
 """
 
 from __future__ import annotations
@@ -40,6 +44,9 @@ from swarmvec import stats
 from swarmvec.config import conf_dir
 
 ROOT = Path(__file__).resolve().parent.parent
+# where a run writes without --out (as the study scripts': results/NAME); the committed study,
+# experiments/studies/compare_strategies, only when --out names it
+DEFAULT_OUT = Path("results") / "compare_strategies"
 # label -> overrides; the first arm is the reference
 ARMS = {
     "thesis": ["strategy=thesis", "recruit=on"],
@@ -237,7 +244,7 @@ def figure(s: pd.DataFrame, ref: str, dest: Path) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--trials", type=int, default=40)
     ap.add_argument("--masses", default="3,4.5")
     ap.add_argument("--seed", type=int, default=0)
@@ -245,7 +252,11 @@ def main(argv=None) -> int:
     ap.add_argument(
         "--scenarios", default=None, help="names of the scenario config group (default: the thesis arena)"
     )
-    ap.add_argument("--out", default=str(ROOT / "experiments" / "studies" / "compare_strategies"))
+    ap.add_argument(
+        "--out",
+        default=str(DEFAULT_OUT),
+        help=f"default: {DEFAULT_OUT}; the committed study: --out experiments/studies/compare_strategies",
+    )
     a = ap.parse_args(argv)
     arms = a.arms.split(",")
     bad = [x for x in arms if x not in ARMS]

@@ -8,16 +8,20 @@ calls) with NUMBA_CACHE_DIR set to a new temporary directory, so nothing is load
 cache, and prints the warm-up's wall time, the functions' exclusive compile seconds, largest
 first, and how long LLVM held its lock (optimisation and code generation). A function's
 inclusive time holds the compiles its typing set off (a callee is compiled when its caller is
-typed), so each callee's time is taken out of its caller's.
+typed), so each callee's time is taken out of its caller's. The temporary cache is removed
+when it ends, also after an error, Ctrl-C or SIGTERM.
 """
 
 from __future__ import annotations
 
 import argparse
 import os
+import shutil
+import signal
 import sys
 import tempfile
 import time
+from contextlib import contextmanager
 
 
 def exclusive(events) -> dict[str, float]:
@@ -50,23 +54,46 @@ def held(events) -> float:
     return total
 
 
+def _terminated(signum, frame):
+    raise SystemExit(128 + signum)
+
+
+@contextmanager
+def cold_cache():
+    """NUMBA_CACHE_DIR set to a new temporary directory (yielded), removed with what Numba
+    wrote there on the way out: after an error or Ctrl-C too, and after SIGTERM, which
+    raises SystemExit(143) here so that the removal runs."""
+    path = tempfile.mkdtemp(prefix="swarmvec-cold-")
+    before = signal.signal(signal.SIGTERM, _terminated)
+    os.environ["NUMBA_CACHE_DIR"] = path
+    try:
+        yield path
+    finally:
+        shutil.rmtree(path, ignore_errors=True)
+        signal.signal(signal.SIGTERM, before)
+
+
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--top", type=int, default=25, help="functions listed")
     a = ap.parse_args(argv)
     if "numba" in sys.modules:
         raise SystemExit("compile_profile: Numba is imported already; run it as a script")
-    os.environ["NUMBA_CACHE_DIR"] = tempfile.mkdtemp(prefix="swarmvec-cold-")
-    from numba.core import event as ev
+    try:
+        with cold_cache():
+            from numba.core import event as ev
 
-    comp, lock = ev.RecordingListener(), ev.RecordingListener()
-    ev.register("numba:compile", comp)
-    ev.register("numba:llvm_lock", lock)
-    from swarmvec import warm
+            comp, lock = ev.RecordingListener(), ev.RecordingListener()
+            ev.register("numba:compile", comp)
+            ev.register("numba:llvm_lock", lock)
+            from swarmvec import warm
 
-    t0 = time.perf_counter()
-    warm.warm()
-    wall = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            warm.warm()
+            wall = time.perf_counter() - t0
+    except KeyboardInterrupt:
+        print("compile_profile: interrupted; its temporary Numba cache is removed", file=sys.stderr)
+        return 130
 
     def name(e):
         f = e.data["dispatcher"].py_func

@@ -40,7 +40,7 @@ def per_point_shared(overrides: list[str]) -> float:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--points", type=int, default=200)
     ap.add_argument("--reps", type=int, default=5)
     a = ap.parse_args()

@@ -124,7 +124,7 @@ def trial_table(trials: int, seed: int) -> list[str]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--trials", type=int, default=50, help="whole trials per team (default 50)")
     ap.add_argument("--seed", type=int, default=0, help="master seed of the whole trials")
     a = ap.parse_args(argv)

@@ -428,7 +428,7 @@ def report(
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=seeds_arg, default=seeds_arg("101-110"))
     ap.add_argument("--trials", type=int, default=50)
     ap.add_argument("--out", help="also write the report to this file")

@@ -105,7 +105,7 @@ def table(label: str, df: pd.DataFrame) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--trials", type=int, default=50)
     ap.add_argument("--seed", type=int, default=2001)
     ap.add_argument("--rev", action="append", default=[], help="a git revision to run beside this checkout")

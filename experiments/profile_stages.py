@@ -97,7 +97,7 @@ def interleaved(mix_cfgs, trials: int, bench_cfgs, slice_steps: int = 50) -> tup
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--trials", type=int, default=50)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--rounds", type=int, default=7, help="interleaved runs of the mix and the search phase")

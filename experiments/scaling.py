@@ -57,7 +57,7 @@ def measure(trials, robots, steps, start, reps):
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--robots", type=int, nargs="+", default=[5, 50, 200, 1000])
     ap.add_argument("--trials", type=int, default=16)
     ap.add_argument("--steps", type=int, default=1000)

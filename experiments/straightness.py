@@ -179,7 +179,7 @@ def figure(df: pd.DataFrame, path: Path) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seed", type=int, default=2001)
     ap.add_argument("--trials", type=int, default=50)
     ap.add_argument("--out", type=Path, default=Path("experiments/studies/straightness"))

@@ -13,7 +13,7 @@ from swarmvec import io
 def main(name: str, doc: str, sizes: dict, run, argv=None) -> int:
     """Parse the study's arguments, `run(out, size, seed, quiet)` -> its summary text, print it
     and write it to OUT/summary.txt."""
-    ap = argparse.ArgumentParser(description=doc.splitlines()[0])
+    ap = argparse.ArgumentParser(description=doc.split("\n\n")[0])
     ap.add_argument("--size", choices=sorted(sizes), default="full")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=None, help=f"default: results/{name}[-SIZE]")

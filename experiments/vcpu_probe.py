@@ -84,7 +84,7 @@ def _engine(cfgs, trials: int, copies: int = 1) -> float:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--trials", type=int, default=12, help="trials per grid point of the engine's runs")
     ap.add_argument("--reps", type=int, default=3)
     ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)  # a child: one timed run

@@ -410,11 +410,17 @@ PAIRED_COLUMNS = [
 ]
 
 
-def recruit_effect(trials: pd.DataFrame, confidence: float = stats.CONFIDENCE) -> pd.DataFrame:
+def recruit_effect(
+    trials: pd.DataFrame, confidence: float = stats.CONFIDENCE, no_recruit: dict | None = None
+) -> pd.DataFrame:
     """The effect of recruitment on the transport time: `paired_effect` of `recruit` (time
     with - without), one row per setting of the other grid keys, in the columns
     n_pairs, time_diff_mean_s, time_diff_sd_s, time_diff_ci95_lo_s, time_diff_ci95_hi_s
-    (Student t), success_on, success_off, n_trials, a_slower, a_magnitude."""
+    (Student t), success_on, success_off, n_trials, a_slower, a_magnitude. The points of
+    `no_recruit` (no_recruitment of the run's manifest: strategies without recruitment) are
+    left out: recruit=on and off run the same controller there, there is no effect to show."""
+    if no_recruit:
+        trials = trials[~trials["point"].isin(list(no_recruit))]
     e = paired_effect(trials, "recruit", confidence=confidence)
     if e.empty:
         return e
@@ -445,15 +451,77 @@ RECRUIT_EFFECT_COLUMNS = [
 ]
 
 
-def point_label(row, cols: list[str]) -> str:
-    """A grid point in words for figures and lists: '3 kg, with recruitment, n_robots=8'."""
+# ---- what `recruit` means at a grid point ------------------------------------------------
+
+
+def recruitment_note(point: dict) -> str | None:
+    """Why `recruit` changes nothing at a grid point (a manifest's point: its config, grid
+    and overrides), e.g. 'random_walk has no recruitment'; None where it may change
+    something. `recruit` acts only through the strategy's transitions marked `recruit:
+    true/false` (strategies.py): a strategy without them runs the same controller with
+    recruit=on and off. Read from the strategy file in the config (no Numba)."""
+    spec = (point.get("config") or {}).get("strategy")
+    if not isinstance(spec, dict) or not isinstance(spec.get("states"), dict):
+        return None
+    states = [d for d in spec["states"].values() if isinstance(d, dict)]
+    if any(isinstance(t, dict) and "recruit" in t for d in states for t in d.get("transitions") or []):
+        return None
+    name = _strategy_name(point)
+    if any(d.get("recruitment") is True for d in states):  # it recruits whatever recruit says
+        return f"{name} ignores recruit"
+    return f"{name} has no recruitment"
+
+
+def _strategy_name(point: dict) -> str:
+    """The strategy option a point composed (its grid value, else its last strategy=
+    override), or 'its strategy' (the default's, changed by overrides of its states)."""
+    if isinstance((point.get("grid") or {}).get("strategy"), str):
+        return point["grid"]["strategy"]
+    for o in reversed(point.get("overrides") or []):
+        k, _, v = str(o).partition("=")
+        if k.lstrip("+~") == "strategy" and v:
+            return v
+    return "its strategy"
+
+
+def no_recruitment(manifest: dict) -> dict[int, str]:
+    """The grid points of a run (its manifest) where `recruit` has no effect, each with
+    recruitment_note's reason: their rows and labels say so (recruit_label) and
+    recruit_effect leaves them out. Empty for a manifest without configs."""
+    notes = {}
+    for q in manifest.get("points") or []:
+        note = recruitment_note(q)
+        if note is not None:
+            notes[int(q["point"])] = note
+    return notes
+
+
+def recruit_label(recruit, note: str | None = None) -> str:
+    """'with recruitment' / 'without recruitment'; where `recruit` has no effect (`note`:
+    recruitment_note's reason) 'recruit=on (no effect: random_walk has no recruitment)'."""
+    if note:
+        return f"recruit={'on' if bool(recruit) else 'off'} (no effect: {note})"
+    return "with recruitment" if bool(recruit) else "without recruitment"
+
+
+def _note(row, no_recruit: dict | None) -> str | None:
+    """The no_recruitment note of a row's point (a row with a `point`), or None."""
+    if not no_recruit or "point" not in row or pd.isna(row["point"]):
+        return None
+    return no_recruit.get(int(row["point"]))
+
+
+def point_label(row, cols: list[str], no_recruit: dict | None = None) -> str:
+    """A grid point in words for figures and lists: '3 kg, with recruitment, n_robots=8';
+    at a point of `no_recruit` (no_recruitment of the run's manifest; the row's `point`)
+    '3 kg, recruit=on (no effect: random_walk has no recruitment)'."""
     parts = []
     for c in cols:
         v = row[c]
         if c == "prey_mass":
             parts.append(f"{v:g} kg")
         elif c == "recruit":
-            parts.append("with recruitment" if v else "without recruitment")
+            parts.append(recruit_label(v, _note(row, no_recruit)))
         else:
             parts.append(_kv(c, v))
     return ", ".join(parts)
@@ -521,19 +589,17 @@ def _table(rows: list[list[str]], heads: int = 2) -> list[str]:
     return lines
 
 
-def _strategy(recruit) -> str:
-    return "with recruitment" if bool(recruit) else "without recruitment"
-
-
 def summary_grid_columns(s: pd.DataFrame) -> list[str]:
     """The grid columns of a summary (or by_key) table."""
     known = set(STAT_COLUMNS) | set(CI_COLUMNS) | set(SEED_COLUMNS) | {"point", MASTER_SEED}
     return [c for c in s.columns if c not in known and not c.startswith("thesis_")]
 
 
-def format_summary(s: pd.DataFrame) -> str:
+def format_summary(s: pd.DataFrame, no_recruit: dict | None = None) -> str:
     """The summary as text: Tables 4.3 and 4.4 side by side with 95 % intervals, one line
-    per grid point and, where the point matches the thesis's set-up, a 'thesis' line under it."""
+    per grid point and, where the point matches the thesis's set-up, a 'thesis' line under it.
+    no_recruit: no_recruitment of the run's manifest, whose points' Strategy reads
+    'recruit=on (no effect: ...)' instead of 'with recruitment'."""
     extra = [c for c in summary_grid_columns(s) if c not in ("prey_mass", "recruit") and s[c].nunique() > 1]
     head1 = [
         "Prey mass",
@@ -566,7 +632,7 @@ def format_summary(s: pd.DataFrame) -> str:
         body.append(
             [
                 f"m = {r['prey_mass']:g} kg",
-                _strategy(r["recruit"]),
+                recruit_label(r["recruit"], _note(r, no_recruit)),
                 *[_kv(c, r[c]) for c in extra],
                 f"{r['n_success']}/{r['n_trials']} ({100 * r['success_rate']:.0f}%)",
                 _ci(r["success_ci_lo"], r["success_ci_hi"], ".0f", 100, "%"),
@@ -620,7 +686,7 @@ def format_summary(s: pd.DataFrame) -> str:
                     f"{_f(r['seed_transport_time_mean_sd_s'], '.1f')} s)"
                 )
             notes.append(
-                f"  {point_label(r, label_cols)}: {int(r['n_seeds'])} seeds; success "
+                f"  {point_label(r, label_cols, no_recruit)}: {int(r['n_seeds'])} seeds; success "
                 f"{100 * r['seed_success_rate_min']:.0f}-"
                 f"{100 * r['seed_success_rate_max']:.0f}% (sd "
                 f"{100 * r['seed_success_rate_sd']:.1f} pp); {time}"
@@ -898,8 +964,12 @@ def main(argv: list[str] | None = None) -> int:
     except ResultsError as e:
         print(f"swarmvec.analysis: error: {e}", file=sys.stderr)
         return 2
-    print(format_summary(summary(trials)))
-    effect = format_recruit_effect(recruit_effect(trials))
+    try:
+        no_recruit = no_recruitment(load_manifest(args.out))
+    except ResultsError:  # tables without a (readable) manifest: the labels of recruit alone
+        no_recruit = {}
+    print(format_summary(summary(trials), no_recruit))
+    effect = format_recruit_effect(recruit_effect(trials, no_recruit=no_recruit))
     if effect:
         print("\n" + effect)
     if args.by is None and not args.adequacy:
@@ -911,11 +981,15 @@ def main(argv: list[str] | None = None) -> int:
         if args.by is not None:
             s = by_key(trials, args.by)
             print("\n" + format_by_key(s, args.by))
-            print(plots.save(plots.fig_by_key(s, args.by), dest, f"by-{args.by}", args.format, args.dpi))
+            print(
+                plots.save(
+                    plots.fig_by_key(s, args.by, no_recruit), dest, f"by-{args.by}", args.format, args.dpi
+                )
+            )
         if args.adequacy:
             rep = adequacy(trials)
             print("\n" + format_adequacy(rep))
-            print(plots.save(plots.fig_adequacy(rep), dest, "adequacy", args.format, args.dpi))
+            print(plots.save(plots.fig_adequacy(rep, no_recruit), dest, "adequacy", args.format, args.dpi))
     except OSError as e:
         where = f"--dest {dest}" if args.dest else str(dest)
         msg = f"{where}: cannot write the figure ({e.strerror or e})"

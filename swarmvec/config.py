@@ -314,15 +314,51 @@ class _GridComposer:
                 return _compose(combo)
 
 
-def plan_of_job(cfg, overrides: list[str]) -> Plan:
+SWEEPER_PARAMS = "hydra.sweeper.params."
+
+
+def multirun_grid_keys(overrides: list[str]) -> list[str]:
+    """The grid keys of a -m sweep's jobs: the simulation keys its overrides sweep (a,b,
+    range(), choice(), glob(), a sweeper's interval(), or hydra.sweeper.params.KEY=...), in
+    the user's order - as a plain sweep's grid keys are its swept keys. A key given one
+    value is part of every job's shared config (the config_id swarmvec.merge compares), not
+    a grid column; run settings and Hydra's own keys never are."""
+    with _hydra():
+        loader = GlobalHydra.instance().hydra.config_loader
+        parser = OverridesParser.create(config_loader=loader)
+        keys: list[str] = []
+        for text in overrides:
+            ov = _parse(parser, text)
+            name = ov.key_or_group
+            if name.startswith(SWEEPER_PARAMS):  # the sweeper sweeps it in every job
+                name, swept = name[len(SWEEPER_PARAMS) :], True
+            elif name == SEARCHPATH or ov.is_hydra_override() or name.startswith("hydra/"):
+                continue
+            else:
+                swept = ov.is_sweep_override()
+            if name in RUN_KEYS:
+                continue
+            if swept and name not in keys:
+                keys.append(name)
+            elif not swept and name in keys:  # a later single value replaces an earlier sweep
+                keys.remove(name)
+        return keys
+
+
+def plan_of_job(cfg, overrides: list[str], swept: list[str] | None = None) -> Plan:
     """The one-point Plan of a Hydra job (-m), from the config Hydra composed for it and
-    the job's overrides; every overridden simulation key becomes a grid column."""
+    the job's overrides. Its grid columns are the overridden simulation keys the sweep
+    varies, `swept` (multirun_grid_keys of the sweep's overrides); the keys it gives one
+    value are the job's config, like any default. swept=None: every overridden simulation
+    key (a job whose sweep is unknown)."""
     d = _checked(cfg, overrides)
     keys = []
     for item in overrides:
         k = _parse_key(item)
         if k not in RUN_KEYS and not k.startswith("hydra") and k not in keys:
             keys.append(k)
+    if swept is not None:  # in the sweep's order, as a plain sweep's
+        keys = [k for k in dict.fromkeys(swept) if k in keys]
     point = Point(0, list(overrides), {k: _grid_value(d, k, overrides) for k in keys}, d)
     run = {k: d[k] for k in RUN_KEYS}
     check_run(run)

@@ -480,7 +480,7 @@ def main(argv: list[str] | None = None) -> int:
     from . import analysis
 
     trials, _ = analysis.load(args.into)
-    print(analysis.format_summary(analysis.summary(trials)))
+    print(analysis.format_summary(analysis.summary(trials), analysis.no_recruitment(man)))
     print(
         f"\n{len(man['runs'])} runs, {man['n_points']} grid points, {man['n_trials']} trials, "
         f"master seeds {', '.join(map(str, man['master_seeds']))}; merged into {args.into}"

@@ -42,6 +42,7 @@ from .analysis import (
     load,
     load_manifest,
     load_robots,
+    no_recruitment,
     one_seed,
     point_label,
     summary_grid_columns,
@@ -374,6 +375,7 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
     norm = Normalize(float(times.min()) if len(times) else 0.0, float(times.max()) if len(times) else 1.0)
     cmap = ScalarMappable(norm=norm, cmap=TIME_CMAP)
     cfg0 = manifest["points"][0]["config"]
+    no_recruit = no_recruitment(manifest)
     for k, (ax, (_, pt)) in enumerate(zip(axes, pts.iterrows())):
         g = int(pt["point"])
         cfg = manifest["points"][g]["config"]
@@ -412,7 +414,8 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
                 )
         n_ok = int(tr["success"].sum())
         ax.set_title(
-            f"({chr(ord('a') + k)}) {point_label(pt, cols)}\n{n_ok}/{len(tr)} shown transported in time",
+            f"({chr(ord('a') + k)}) {point_label(pt, cols, no_recruit)}\n"
+            f"{n_ok}/{len(tr)} shown transported in time",
             fontsize=9,
         )
     _label_outer(axes)
@@ -439,10 +442,11 @@ def sample_trial(trials: pd.DataFrame, point: int) -> int:
     return int((ok if len(ok) else t)["trial"].iloc[0])
 
 
-def fig_speed(trials: pd.DataFrame, traj: pd.DataFrame):
+def fig_speed(trials: pd.DataFrame, traj: pd.DataFrame, no_recruit: dict | None = None):
     """Thesis Fig. 4.2: the prey's speed over time in one sample trial per grid point (its
     first transported in time), the number of robots pushing behind it, and the moment it
-    reached the nest; every panel on the same axes."""
+    reached the nest; every panel on the same axes. no_recruit: analysis.no_recruitment of
+    the run's manifest (the panels of strategies without recruitment say so)."""
     pts, cols = _points(trials)
     fig, axes = _panels(len(pts), size=(6.0, 3.2), sharex=True, sharey=True)
     n_max = max(1, int(trials["n_robots"].max()))
@@ -461,7 +465,7 @@ def fig_speed(trials: pd.DataFrame, traj: pd.DataFrame):
         ax.plot(p["t_s"], p["prey_speed"], lw=0.8, color=style.SPEED)
         if row["transported"]:
             ax.axvline(row["transport_time_s"], color=style.NEST, ls="--", lw=1)
-        ax.set_title(f"{point_label(pt, cols)}, trial {k}", fontsize=9)
+        ax.set_title(f"{point_label(pt, cols, no_recruit)}, trial {k}", fontsize=9)
     ncol = min(len(axes), 2)
     for i, (ax, ax2) in enumerate(zip(axes, twins)):
         ax.set_xlabel("t (s)")
@@ -623,12 +627,14 @@ def key_label(key: str) -> str:
     return key
 
 
-def fig_by_key(s: pd.DataFrame, key: str):
+def fig_by_key(s: pd.DataFrame, key: str, no_recruit: dict | None = None):
     """analysis.by_key's table as three panels against `key` on a shared x axis: success
     rate with its Wilson interval, mean transport time and mean path efficiency (over the
     successful trials) with their Student t intervals, as error bars wherever an interval
     exists; one line per setting of the other swept keys; the thesis's numbers as crosses
-    in the colour of their series where the set-up matches."""
+    in the colour of their series where the set-up matches. no_recruit:
+    analysis.no_recruitment of the run's manifest (a series whose points all have a
+    strategy without recruitment is labelled so)."""
     series = [c for c in summary_grid_columns(s) if c != key and s[c].nunique() > 1]
     fixed = [c for c in summary_grid_columns(s) if c != key and c not in series]
     fig = figure(figsize=(13, 4.4))
@@ -660,8 +666,11 @@ def fig_by_key(s: pd.DataFrame, key: str):
     for i, (setting, g) in enumerate(groups):
         setting = setting if isinstance(setting, tuple) else (setting,)
         # one series: named by the settings it holds (its means are over successful trials)
-        label = point_label(pd.Series(dict(zip(series, setting))), series) or (
-            point_label(g.iloc[0], fixed) or "the run"
+        # the series' note when every point of it has one and the same (else none)
+        notes = {(no_recruit or {}).get(int(q)) for q in g["point"]}
+        one = {"point": g["point"].iloc[0]} if len(notes) == 1 and None not in notes else {}
+        label = point_label(pd.Series({**dict(zip(series, setting)), **one}), series, no_recruit) or (
+            point_label(g.iloc[0], fixed, no_recruit) or "the run"
         )
         g = g.sort_values("_x")
         colour = f"C{i % 10}"
@@ -739,15 +748,15 @@ def fig_by_key(s: pd.DataFrame, key: str):
     return fig
 
 
-def fig_adequacy(rep: dict):
+def fig_adequacy(rep: dict, no_recruit: dict | None = None):
     """analysis.adequacy's growth table: the half-widths of the success-rate and mean-time
     intervals against the number of trials (log-log), one line per grid point, with the
-    1/sqrt(n) slope that more trials would follow."""
+    1/sqrt(n) slope that more trials would follow. no_recruit: as fig_by_key's."""
     growth, swept = rep["growth"], rep["swept"]
     fig = figure(figsize=(11, 4.4))
     axes = fig.subplots(1, 2, sharex=True)
     for i, (point, g) in enumerate(growth.groupby("point", sort=True)):
-        label = f"point {point}" + (f": {point_label(g.iloc[0], swept)}" if swept else "")
+        label = f"point {point}" + (f": {point_label(g.iloc[0], swept, no_recruit)}" if swept else "")
         hs = 100 * (g["success_ci_hi"] - g["success_ci_lo"]) / 2
         ht = (g["transport_time_ci_hi_s"] - g["transport_time_ci_lo_s"]) / 2
         for ax, h in zip(axes, (hs, ht)):
@@ -822,7 +831,7 @@ def write_all(
     written = []
     for name, make in (
         ("paths", lambda: fig_paths(trials, traj, manifest)),
-        ("speed", lambda: fig_speed(trials, traj)),
+        ("speed", lambda: fig_speed(trials, traj, no_recruitment(manifest))),
         (
             "snapshot",
             lambda: fig_snapshot(

@@ -28,7 +28,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 
 from . import cli, style
-from .analysis import load, load_manifest, load_robots, one_seed
+from .analysis import load, load_manifest, load_robots, one_seed, recruit_label, recruitment_note
 from .errors import ResultsError
 from .plots import arena_handles, draw_arena, draw_prey, figure, led_handles, move_prey, prey_angle
 from .progress import Frames
@@ -112,11 +112,14 @@ class _Scene:
         trial: int,
         size: tuple[int, int],
         speedup: float,
+        recruit_note: str | None = None,
     ):
         # laid out for 12.8 in wide and scaled by the dpi: the same picture at any size
         w, h = size
         self.fig = figure(figsize=(12.8, 12.8 * h / w), dpi=w / 12.8, layout=None)
         self.cfg, self.point, self.trial, self.speedup = cfg, point, trial, speedup
+        # analysis.recruitment_note of the point: why recruit has no effect there, or None
+        self.recruit_note = recruit_note
         self.by_t = {t: g for t, g in rob.groupby("t_s")}
         self.prey = prey.set_index("t_s")
         self.row = row
@@ -173,7 +176,7 @@ class _Scene:
     def _where(self) -> str:
         c = self.cfg
         s = (
-            f"{c['prey_mass']:g} kg prey, {'with' if c['recruit'] else 'without'} recruitment, "
+            f"{c['prey_mass']:g} kg prey, {recruit_label(c['recruit'], self.recruit_note)}, "
             f"{c['n_robots']} robots"
         )
         if self.row["transported"]:
@@ -318,7 +321,9 @@ def replay(
     writer = None
     gif: list = []
     try:
-        scene = _Scene(cfg, rob, prey, row, point, trial, size, speed)
+        scene = _Scene(
+            cfg, rob, prey, row, point, trial, size, speed, recruitment_note(manifest["points"][point])
+        )
         writer = _mp4_writer(tmp, size, round(fps)) if fmt == "mp4" else None
         with Frames(len(times), f"rendering {dest.name}", quiet=quiet) as bar:
             for k, t in enumerate(times):

@@ -45,6 +45,8 @@ EXIT_BUSY = 75  # sysexits.h EX_TEMPFAIL: try again later
 EXIT_PIPE = 141  # 128 + SIGPIPE, as a tool killed by the broken pipe would
 EXIT_BUG = 70  # sysexits.h EX_SOFTWARE: an error swarmvec did not expect (a bug)
 EXIT_CLUSTER = 69  # sysexits.h EX_UNAVAILABLE: the cluster cannot be reached or has no usable worker
+# -m: the keys the sweep varies, in every job's Hydra config (hydra.job.env_set): its grid columns
+GRID_ENV = "SWARMVEC_MULTIRUN_GRID"
 # Hydra's flags that take a value (so it is not taken for an override when checking a -m grid)
 _HYDRA_VALUE_FLAGS = {
     "-cp",
@@ -397,8 +399,9 @@ def _report(res) -> str:
     with interrupts.held():
         from . import analysis
 
-    lines = [analysis.format_summary(analysis.summary(res.trials))]
-    effect = analysis.format_recruit_effect(analysis.recruit_effect(res.trials))
+    no_recruit = analysis.no_recruitment(res.manifest)
+    lines = [analysis.format_summary(analysis.summary(res.trials), no_recruit)]
+    effect = analysis.format_recruit_effect(analysis.recruit_effect(res.trials, no_recruit=no_recruit))
     if effect:
         lines.append("\n" + effect)
     lines.append("\n" + final_line(res.manifest, res.out))
@@ -463,10 +466,11 @@ def _multirun(argv: list[str]) -> int:
     _, dirs = _config_dir_flags(flags)
     try:  # the same one-line errors as without -m, before Hydra starts any job
         with interrupts.held():
-            from .config import config_dirs
+            from .config import config_dirs, multirun_grid_keys
 
         with config_dirs(dirs):  # Hydra takes the same flag for its jobs
             plan = plan_of(overrides, multirun=True)
+            grid = multirun_grid_keys(overrides)
     except ConfigError as e:
         return fail(str(e))
     if plan.run.get("cluster") is not None:
@@ -500,6 +504,9 @@ def _multirun(argv: list[str]) -> int:
         # Hydra's own records go under out/.hydra, not into ./multirun of the working directory
         where = os.path.abspath(os.path.join(os.path.expanduser(str(out)), ".hydra"))
         overrides += [f"hydra.sweep.dir={_quoted(where)}", "hydra.sweep.subdir=${hydra.job.num}"]
+    # every job's grid columns are the keys the sweep varies (a job sees its own overrides
+    # only): told through Hydra's config of every job, whatever launcher runs it
+    overrides.append(f"++hydra.job.env_set.{GRID_ENV}={_quoted(' '.join(grid), always=True)}")
     # flags first: Hydra's argparse takes the overrides as one positional list, which it
     # cannot split around a flag (`a=1 -m b=2` is an argparse error)
     sys.argv = [sys.argv[0], *flags, *overrides]
@@ -507,9 +514,9 @@ def _multirun(argv: list[str]) -> int:
     return 0
 
 
-def _quoted(path: str) -> str:
-    """A path as a value in Hydra's override grammar."""
-    if all(c.isalnum() or c in "/._-" for c in path):
+def _quoted(path: str, always: bool = False) -> str:
+    """A path (or any text) as a value in Hydra's override grammar."""
+    if not always and all(c.isalnum() or c in "/._-" for c in path):
         return path
     return "'" + path.replace("\\", "\\\\").replace("'", "\\'") + "'"
 
@@ -532,6 +539,9 @@ def _hydra_main():
 
         hc = HydraConfig.get()
         task = [o for o in hc.overrides.task if o.partition("=")[0].lstrip("+~") != "out"]
+        swept = hc.job.env_set.get(GRID_ENV)  # the keys the sweep varies (_multirun)
+        if swept is not None:
+            swept = swept.split() + [str(k) for k in (hc.sweeper.get("params") or {})]
         out = Path(hc.runtime.output_dir)
         # Hydra's job directory holds its records (.hydra/) and the job's log before the job
         # starts: the results go there beside them (any other entry, hidden or not, is refused)
@@ -540,7 +550,7 @@ def _hydra_main():
             out = Path(cfg.out) / str(hc.job.num) if hc.mode == RunMode.MULTIRUN else Path(cfg.out)
             allow = ()
         try:
-            plan = plan_of_job(cfg, task)
+            plan = plan_of_job(cfg, task, swept)
             settings = settle(plan, {"out": str(out)})
             res = execute(plan, settings, argv=[PROG, *sys.argv[1:]], allow_files=allow, read_back="trials")
         except ConfigError as e:
@@ -549,7 +559,7 @@ def _hydra_main():
             sys.exit(fail(str(e), EXIT_IO))
         except OutInUse as e:
             sys.exit(fail(str(e), EXIT_BUSY))
-        print(analysis.format_summary(analysis.summary(res.trials)))
+        print(analysis.format_summary(analysis.summary(res.trials), analysis.no_recruitment(res.manifest)))
         print(f"results in {res.out}")
 
     return job

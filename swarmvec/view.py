@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 
 from . import cli, io, obstacles, shapes, style
-from .analysis import grid_columns, load, load_manifest, load_robots, one_seed, point_label
+from .analysis import grid_columns, load, load_manifest, load_robots, no_recruitment, one_seed, point_label
 from .errors import ResultsError
 
 PROG = "python -m swarmvec.view"
@@ -139,12 +139,13 @@ def page_data(out: Path, point: int | None, max_frames: int = MAX_FRAMES) -> dic
         if key in by_rob and key in by_traj:
             out_trials.append(trial_data(by_rob[key], by_traj[key], row, states, leds, max_frames))
     points = []
+    no_recruit = no_recruitment(manifest)
     for p in manifest["points"]:
         g = all_trials[all_trials["point"] == p["point"]]
         points.append(
             {
                 "point": p["point"],
-                "label": point_label(g.iloc[0], cols) if len(g) else "",
+                "label": point_label(g.iloc[0], cols, no_recruit) if len(g) else "",
                 "geometry": _geometry(p["config"]),
             }
         )

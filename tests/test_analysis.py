@@ -130,6 +130,77 @@ def test_format_summary_shows_swept_keys_beyond_mass_and_strategy():
     assert "n_robots=4" in text and "n_robots=6" in text and "thesis" not in text.split("\n\n")[0]
 
 
+# ------------------------------------------------------------------ strategies without recruitment
+
+
+def _strategy_spec(name: str) -> dict:
+    from omegaconf import OmegaConf
+
+    from swarmvec.config import conf_dir
+
+    return OmegaConf.to_container(OmegaConf.load(conf_dir() / "strategy" / f"{name}.yaml"))
+
+
+def _manifest_of(strategies: list[str | None]) -> dict:
+    """A manifest whose point g ran strategies[g] (None: the default, no strategy= override)."""
+    return {
+        "points": [
+            {
+                "point": g,
+                "overrides": [] if name is None else [f"strategy={name}"],
+                "grid": {},
+                "config": {"strategy": _strategy_spec(name or "thesis")},
+            }
+            for g, name in enumerate(strategies)
+        ]
+    }
+
+
+def test_the_strategies_where_recruit_has_no_effect_are_named():
+    man = _manifest_of([None, "thesis", "decide_recruit", "random_walk", "occlusion", "stagnation"])
+    assert analysis.no_recruitment(man) == {
+        3: "random_walk has no recruitment",
+        4: "occlusion has no recruitment",
+        5: "stagnation has no recruitment",
+    }
+    # a strategy swept: its name from the grid; the states changed by overrides: unnamed
+    q = {
+        "point": 0,
+        "grid": {"strategy": "random_walk"},
+        "config": {"strategy": _strategy_spec("random_walk")},
+    }
+    assert analysis.recruitment_note(q) == "random_walk has no recruitment"
+    assert analysis.recruitment_note({**q, "grid": {}}) == "its strategy has no recruitment"
+    # recruitment states entered whatever recruit says: recruit has no effect, yet it recruits
+    spec = _strategy_spec("random_walk")
+    spec["states"]["avoid"]["recruitment"] = True
+    assert analysis.recruitment_note({**q, "config": {"strategy": spec}}) == "random_walk ignores recruit"
+    assert analysis.no_recruitment({"points": []}) == {}
+
+
+def test_rows_of_a_strategy_without_recruitment_do_not_claim_recruitment(trials):
+    """The summary's Strategy column, point labels (figures, lists) and the recruitment
+    effect of a strategy that ignores recruit (random_walk) say so; thesis rows keep theirs."""
+    no = {0: "random_walk has no recruitment", 1: "random_walk has no recruitment"}
+    text = analysis.format_summary(analysis.summary(trials), no)
+    rows = [ln for ln in text.splitlines() if ln.startswith("m = ")]
+    assert "recruit=on (no effect: random_walk has no recruitment)" in rows[0]
+    assert "recruit=off (no effect: random_walk has no recruitment)" in rows[1]
+    assert "recruitment" not in rows[0].replace("no recruitment", "")
+    assert "with recruitment" in rows[2] and "without recruitment" in rows[3]
+    s = analysis.summary(trials)
+    assert analysis.point_label(s.iloc[0], ["prey_mass", "recruit"], no) == (
+        "3 kg, recruit=on (no effect: random_walk has no recruitment)"
+    )
+    assert analysis.point_label(s.iloc[2], ["prey_mass", "recruit"], no) == "4.5 kg, with recruitment"
+    assert analysis.point_label(s.iloc[0], ["prey_mass", "recruit"]) == "3 kg, with recruitment"
+    # no recruitment effect where there is no recruitment: only the 4.5 kg pair is left
+    e = analysis.recruit_effect(trials, no_recruit=no)
+    assert e["prey_mass"].tolist() == [4.5]
+    assert analysis.recruit_effect(trials, no_recruit={g: "x" for g in range(4)}).empty
+    assert analysis.recruit_effect(trials)["prey_mass"].tolist() == [3.0, 4.5]
+
+
 # ------------------------------------------------------------------ loading
 
 

@@ -292,3 +292,53 @@ def test_compile_profile_takes_each_callees_compile_out_of_its_caller():
     assert prof.held([(0.0, True), (2.0, False), (5.0, True), (5.5, False)]) == pytest.approx(2.5)
     with pytest.raises(SystemExit, match="Numba is imported already"):
         prof.main([])  # in this process Numba is loaded: the compile would not be cold
+
+
+# compile_profile.main with a stand-in for swarmvec.warm (no compile): it writes into the cold
+# cache, then ends as asked; the temporary directory must be gone after each ending
+_COLD_PROBE = """
+import os, signal, sys, types
+sys.path.insert(0, sys.argv[1])
+import compile_profile
+
+def warm():
+    with open(os.path.join(os.environ["NUMBA_CACHE_DIR"], "index.nbi"), "w") as f:
+        f.write("cache")
+    end = sys.argv[2]
+    if end == "error":
+        raise RuntimeError("a compile failed")
+    if end == "interrupt":
+        raise KeyboardInterrupt
+    if end == "sigterm":
+        os.kill(os.getpid(), signal.SIGTERM)
+    return 0.0
+
+sys.modules["swarmvec.warm"] = types.SimpleNamespace(warm=warm)
+sys.exit(compile_profile.main([]))
+"""
+
+
+@pytest.mark.parametrize("end,code", [("done", 0), ("error", 1), ("interrupt", 130), ("sigterm", 143)])
+def test_compile_profile_removes_its_temporary_cache_however_it_ends(tmp_path, end, code):
+    import subprocess
+    import sys
+
+    import runs
+
+    from swarmvec import bench
+
+    temp = tmp_path / "tmp"
+    temp.mkdir()
+    env = dict(runs.env(), TMPDIR=str(temp))
+    env.pop("NUMBA_CACHE_DIR", None)
+    p = subprocess.run(
+        [sys.executable, "-c", _COLD_PROBE, str(bench.BASELINE.parent), end],
+        env=env,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert p.returncode == code, p.stderr
+    assert list(temp.iterdir()) == []
+    if end == "done":
+        assert "functions compiled" in p.stdout

@@ -88,6 +88,52 @@ def test_multirun_jobs_run_and_merge_into_one_row_per_point(batch, tmp_path, lau
     assert "4 runs, 4 grid points" in r.stdout
 
 
+def test_a_multirun_sweeps_grid_keys_are_the_keys_it_varies():
+    from swarmvec.config import multirun_grid_keys
+
+    assert multirun_grid_keys(["prey_mass=3,4.5", "sim.max_steps=500"]) == ["prey_mass"]
+    assert multirun_grid_keys(
+        [
+            "sim.max_steps=500",
+            "robot.motor.gear_ratio=interval(20,30)",  # a sweeper plugin's: it varies too
+            "seed=0,1",  # a run setting: never a grid column
+            "n_robots=4,5",
+            "n_robots=5",  # a later single value replaces the sweep
+            "strategy=thesis,random_walk",
+            "hydra/launcher=joblib",
+            "hydra.sweep.dir=/tmp/x",
+            "hydra.sweeper.params.prey_mass=3,4.5",
+        ]
+    ) == ["robot.motor.gear_ratio", "strategy", "prey_mass"]
+
+
+@pytest.mark.slow
+def test_a_multiruns_single_valued_overrides_are_its_config_not_grid_columns(tmp_path):
+    """`-m prey_mass=3,4.5 sim.max_steps=300`: each job's grid columns are those of the same
+    sweep without -m (sim.max_steps is the shared config, not a column), and a run that
+    differs only in sim.max_steps is refused beside them, as between two plain runs."""
+    short = ["sim.max_steps=300", "trials=1", "quiet=true"]
+    p = runs.command("-m", "prey_mass=3,4.5", *short, f"out={tmp_path / 'm'}")
+    _, err = p.communicate(timeout=600)
+    assert p.returncode == 0, err[-3000:]
+    for job in ("0", "1"):
+        man = json.loads((tmp_path / "m" / job / "manifest.json").read_text())
+        assert man["grid_keys"] == ["prey_mass"] and man["grid_columns"] == list(merge.ALWAYS)
+        assert "sim.max_steps" not in pd.read_parquet(tmp_path / "m" / job / "trials.parquet")
+    r = merge_cli(tmp_path / "m", "--into", tmp_path / "merged")
+    assert r.returncode == 0, r.stderr
+    assert analysis.grid_columns(analysis.load(tmp_path / "merged")[0]) == list(merge.ALWAYS)
+    other = _run(tmp_path, "other", ["prey_mass=3", "sim.max_steps=400"], seed=1)
+    r = merge_cli(tmp_path / "m", other, "--into", tmp_path / "bad")
+    line = one_line(r.stderr)
+    assert r.returncode == 2 and not (tmp_path / "bad").exists()
+    assert (
+        "are both prey_mass=3.0, recruit=True, n_robots=5 but their configs differ in sim.max_steps" in line
+    )
+    r = merge_cli(tmp_path / "m", other, "--into", tmp_path / "ok", "--grid", "sim.max_steps")
+    assert r.returncode == 0, r.stderr
+
+
 # ------------------------------------------------------------------ seeds
 
 

@@ -627,6 +627,56 @@ def test_the_comparison_runs_each_scenario_at_its_own_size_and_mass(monkeypatch,
         assert err.startswith(msg) and "\n" not in err, err
 
 
+def test_the_comparison_writes_outside_the_committed_study_unless_told(monkeypatch, tmp_path, capsys):
+    """Without --out the comparison writes results/compare_strategies (as the study scripts
+    write results/NAME), never into experiments/studies/compare_strategies; --out writes
+    where it says, and table.md records the command that made it."""
+    monkeypatch.syspath_prepend(str(ROOT / "experiments"))
+    import compare_strategies as cs
+
+    repo = tmp_path / "repo"  # stands in for the checkout: its committed study must stay alone
+    monkeypatch.setattr(cs, "ROOT", repo)
+    study = repo / "experiments" / "studies" / "compare_strategies"
+    study.mkdir(parents=True)
+    (study / "table.md").write_text("committed\n")
+    rows = [
+        {
+            "arm": arm,
+            "scenario": "thesis",
+            "prey_mass": 3.0,
+            "seed": seed,
+            "success": True,
+            "transport_time_s": 100.0 + seed + (5.0 if arm == "thesis_off" else 0.0),
+            "recruitments": 0,
+            "mean_pushers": 2.0,
+        }
+        for arm in ("thesis", "thesis_off")
+        for seed in (1, 2, 3)
+    ]
+    monkeypatch.setattr(cs, "run_arms", lambda *a: pd.DataFrame(rows))
+    work = tmp_path / "cwd"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    args = ["--arms", "thesis,thesis_off", "--trials", "3", "--masses", "3"]
+    assert cs.main(args) == 0
+    written = work / "results" / "compare_strategies"
+    assert sorted(p.name for p in written.iterdir()) == [
+        "figure.png",
+        "summary.csv",
+        "table.md",
+        "trials.parquet",
+    ]
+    assert sorted(p.name for p in study.iterdir()) == ["table.md"]
+    assert (study / "table.md").read_text() == "committed\n"
+    assert cs.main([*args, "--out", str(study)]) == 0  # regenerating the study: said so
+    assert (
+        (study / "table.md")
+        .read_text()
+        .startswith(f"<!-- python experiments/compare_strategies.py {' '.join(args)} --out {study} -->")
+    )
+    assert "--out experiments/studies/compare_strategies" in cs.__doc__
+
+
 def test_the_comparison_figure_draws_a_single_pair_without_an_interval(monkeypatch, tmp_path):
     """A paired difference over one seed has no t interval: the figure draws it hollow and
     says so, and an arm with none is left out; two or more pairs get their interval."""

@@ -232,6 +232,27 @@ def test_the_command_runs_the_grid_and_prints_the_thesis_table(tmp_path):
     assert len(t) == 8 and t["seed"].tolist() == [derive_trial_seed(3, k % 2) for k in range(8)]
 
 
+def test_a_strategy_without_recruitment_is_not_labelled_with_recruitment(tmp_path, capsys):
+    """random_walk ignores recruit: the printed summary, analysis's and the figures' labels
+    say so, and no 'recruitment effect' is reported between its identical rows."""
+    from swarmvec import plots
+
+    out = tmp_path / "rw"
+    args = ["strategy=random_walk", "recruit=on,off", "trials=2", "sim.max_steps=300", "quiet=true"]
+    assert sweep_cli.main([*args, f"out={out}"]) == 0
+    printed = capsys.readouterr().out
+    assert analysis.main([str(out)]) == 0
+    for text in (printed, capsys.readouterr().out):
+        assert "with recruitment" not in text and "without recruitment" not in text
+        assert "Recruitment effect" not in text
+        assert "recruit=on (no effect: random_walk has no recruitment)" in text
+        assert "recruit=off (no effect: random_walk has no recruitment)" in text
+    trials, traj = analysis.load(out)
+    fig = plots.fig_paths(trials, traj, analysis.load_manifest(out))
+    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    assert titles[0].startswith("(a) 3 kg, recruit=on (no effect: random_walk has no recruitment)")
+
+
 # the end of a probe script: the command, as `python -m swarmvec.sweep` runs it
 AS_COMMAND = """
 import runpy, sys

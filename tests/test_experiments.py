@@ -1,0 +1,66 @@
+"""The experiment scripts' command lines (experiments/*.py), read without running them."""
+
+from __future__ import annotations
+
+import ast
+import textwrap
+from pathlib import Path
+
+import pytest
+
+EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
+
+
+def _parsers(path: Path) -> list[ast.Call]:
+    calls = []
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Call):
+            f = node.func
+            if (isinstance(f, ast.Attribute) and f.attr == "ArgumentParser") or (
+                isinstance(f, ast.Name) and f.id == "ArgumentParser"
+            ):
+                calls.append(node)
+    return calls
+
+
+SCRIPTS = sorted(p for p in EXPERIMENTS.glob("*.py") if _parsers(p))
+
+
+def _descriptions(path: Path) -> list[str]:
+    """What --help prints as the description of the script `path`: its ArgumentParser's
+    description= evaluated with the module's docstring as __doc__ (studies.py's `doc` is the
+    docstring of each study script that hands it over)."""
+    out = []
+    for call in _parsers(path):
+        kw = {k.arg: k.value for k in call.keywords}
+        assert "description" in kw, f"{path.name}: ArgumentParser without a description"
+        expr = compile(ast.Expression(kw["description"]), str(path), "eval")
+        if "doc" in expr.co_names:
+            docs = [
+                ast.get_docstring(ast.parse(p.read_text(encoding="utf-8")), clean=False) for p in _users(path)
+            ]
+            assert docs, f"{path.name}: no script hands it a docstring"
+        else:
+            docs = [ast.get_docstring(ast.parse(path.read_text(encoding="utf-8")), clean=False)]
+        out += [" ".join(str(eval(expr, {"__doc__": d, "doc": d})).split()) for d in docs]  # noqa: S307
+    return out
+
+
+def _users(module: Path) -> list[Path]:
+    return [p for p in EXPERIMENTS.glob("*.py") if f"import {module.stem}" in p.read_text(encoding="utf-8")]
+
+
+def test_there_are_scripts_to_check():
+    names = {p.stem for p in SCRIPTS}
+    assert {"compile_profile", "compare_strategies", "scaling", "compose_time", "studies"} <= names
+
+
+@pytest.mark.parametrize("path", SCRIPTS, ids=lambda p: p.name)
+def test_each_scripts_help_describes_it_in_whole_sentences(path):
+    """The description --help prints is the docstring's first paragraph, ending its
+    sentence (it used to be the first line, cut mid-sentence)."""
+    for text in _descriptions(path):
+        assert text[-1] in ".?!", (
+            f"{path.name}: --help description stops mid-sentence: {textwrap.shorten(text, 200)}"
+        )
+        assert len(text) > 20
