@@ -1,6 +1,7 @@
 """Straight paths against path length: how the transport behaviour's levers trade them.
 
     python experiments/straightness.py [--seed 2001] [--trials 50] [--out DIR]
+    python experiments/straightness.py --out experiments/studies/straightness   # the committed study
 
 The thesis reports both a path efficiency of 1.16-1.19 (Table 4.3: the prey travels 1.8-2.2 m
 more than the 11.27 m straight distance) and "almost straight" paths (Fig. 4.1). This study
@@ -10,7 +11,8 @@ slide_gain) and two of them together, and records per prey mass (both strategies
 success, mean transport time, mean path efficiency, the median of each trial's largest distance
 from the start-nest line, the share of trials whose prey touches a wall, and the share of the
 transport the prey spends stopped (Fig. 4.2). Writes DIR/straightness.txt, DIR/straightness.csv
-and DIR/straightness.png (default DIR: experiments/studies/straightness).
+and DIR/straightness.png (default DIR: results/straightness, as the study scripts' results/NAME;
+the committed study, experiments/studies/straightness, only when --out names it).
 
 Why the two pull apart: a path that bows once, smoothly (a parabola of height h over the straight
 line of length L), is L + 8 h^2 / (3 L) long to first order, so h = 1 m gives an efficiency of
@@ -105,9 +107,9 @@ def measure(label: str, overrides: list[str], trials: int, seed: int) -> list[di
     return rows
 
 
-def table(df: pd.DataFrame, trials: int, seed: int) -> str:
+def table(df: pd.DataFrame, trials: int, seed: int, out: Path) -> str:
     lines = [
-        f"# python experiments/straightness.py --seed {seed} --trials {trials}",
+        f"# python experiments/straightness.py --seed {seed} --trials {trials} --out {out}",
         f"# {trials} trials per grid point, both strategies pooled per prey mass; time, efficiency, "
         "line distance, wall share and stopped share over the successful trials",
         f"# aim (issue 9, thesis Fig. 4.1): wall share < {WALL_SHARE_MAX:.0%}, median line distance "
@@ -182,7 +184,12 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--seed", type=int, default=2001)
     ap.add_argument("--trials", type=int, default=50)
-    ap.add_argument("--out", type=Path, default=Path("experiments/studies/straightness"))
+    ap.add_argument(
+        "--out",
+        type=Path,
+        default=Path("results") / "straightness",
+        help="default: results/straightness; the committed study: --out experiments/studies/straightness",
+    )
     a = ap.parse_args(argv)
     rows = []
     for label, ov in SETTINGS:
@@ -191,7 +198,7 @@ def main(argv=None) -> int:
         print(f"# {label}: {time.time() - t0:.0f} s", file=sys.stderr, flush=True)
     df = pd.DataFrame(rows)
     a.out.mkdir(parents=True, exist_ok=True)
-    text = table(df, a.trials, a.seed)
+    text = table(df, a.trials, a.seed, a.out)
     io.write_text(text + "\n", a.out / "straightness.txt")
     df.to_csv(a.out / "straightness.csv", index=False)
     figure(df, a.out / "straightness.png")

@@ -64,3 +64,28 @@ def test_each_scripts_help_describes_it_in_whole_sentences(path):
             f"{path.name}: --help description stops mid-sentence: {textwrap.shorten(text, 200)}"
         )
         assert len(text) > 20
+
+
+def _out_defaults(path: Path) -> list[str]:
+    """The source text of the default of each `--out` option the script `path` declares."""
+    src = path.read_text(encoding="utf-8")
+    found = []
+    for node in ast.walk(ast.parse(src)):
+        if (
+            isinstance(node, ast.Call)
+            and isinstance(node.func, ast.Attribute)
+            and node.func.attr == "add_argument"
+            and any(isinstance(a, ast.Constant) and a.value == "--out" for a in node.args)
+        ):
+            found += [ast.get_source_segment(src, k.value) for k in node.keywords if k.arg == "default"]
+    return found
+
+
+def test_no_script_writes_into_a_committed_study_by_default():
+    """A committed study (experiments/studies/...) is rewritten only when --out names it:
+    a run with the defaults must not overwrite the data the README's tables come from."""
+    defaults = {p.name: _out_defaults(p) for p in SCRIPTS}
+    assert defaults["straightness.py"] and defaults["compare_strategies.py"]  # the check sees them
+    for name, texts in defaults.items():
+        for text in texts:
+            assert "studies" not in text, f"{name}: --out defaults to {text}"

@@ -55,7 +55,8 @@ def test_the_committed_table_is_its_data(st):
     df = pd.read_csv(STUDY / "straightness.csv")
     assert [s for s, _ in st.SETTINGS] == list(dict.fromkeys(df.setting))
     seed, trials = 2001, int(df.trials.iloc[0]) // 2
-    assert st.table(df, trials, seed) + "\n" == (STUDY / "straightness.txt").read_text()
+    committed = Path("experiments/studies/straightness")  # the --out that writes the study
+    assert st.table(df, trials, seed, committed) + "\n" == (STUDY / "straightness.txt").read_text()
     # the finding the README states: no setting gives straight paths and the band's efficiency
     straight = (df.wall_share < 0.10) & (df.line_dev_median_m < 1.0)
     assert not (straight & (df.efficiency >= 1.10)).any()
