@@ -490,9 +490,9 @@ def test_stagnation_realigns_then_repositions_when_the_prey_does_not_move():
     b = scene("stagnation", "behind", 3.0, "controller.transport.slide_gain=0")
     names, d = advance(b, 40.0)
     push, realign, again, repos = _entered(names, "push", "realign", "push_again", "reposition")
-    # then it searches again (walk, at once approach: the prey is in view) and comes back
+    # then it turns away, leaves, comes back and pushes again
     left = repos + int(np.argmax(names[repos:] != "reposition"))
-    assert names[left] in ("walk", "approach") and "push" in set(names[left:])
+    assert names[left] == "turn_away" and "push" in set(names[left:])
     ctl = b.params.point[0].controller
     every = 0.1  # s per record
     assert ctl.stagnation.stall_s <= (realign - push) * every <= ctl.stagnation.stall_s + 0.5
@@ -502,6 +502,73 @@ def test_stagnation_realigns_then_repositions_when_the_prey_does_not_move():
     assert ctl.stagnation.stall_s <= (repos - again) * every <= ctl.stagnation.stall_s + 1.5
     assert (left - repos) * every == pytest.approx(ctl.stagnation.reposition_s, abs=0.15)
     assert abs(d - nest_dist0(b)) < 0.05  # the prey never moved
+
+
+def _round_the_prey_deg(b, k):
+    """The robot's angle round the prey's centre at record k (degrees)."""
+    rec = b.rec
+    return np.degrees(
+        np.arctan2(rec.robot_y[0, k, 0] - rec.prey_y[0, k], rec.robot_x[0, k, 0] - rec.prey_x[0, k])
+    )
+
+
+def test_stagnation_repositioning_brings_the_robot_back_somewhere_else():
+    """After repositioning, the robot's next push is at another place round the prey: more
+    than a robot's width (19 deg seen from the prey's centre) from where it left. Backing off
+    alone left the prey in the camera's view and brought it back to the same spot (0.0 deg)."""
+    b = scene("stagnation", "behind", 3.0, "controller.transport.slide_gain=0")
+    names, _ = advance(b, 40.0)
+    (repos,) = _entered(names, "reposition")
+    pushing = np.isin(names, ("push", "push_again"))
+    back = repos + int(np.argmax(pushing[repos:]))
+    assert pushing[back], "never pushed again"
+    moved = abs(np.degrees(wrap(np.radians(_round_the_prey_deg(b, back) - _round_the_prey_deg(b, repos)))))
+    assert moved > 20.0, moved
+    # out of the prey's camera range on the way (1 m from the rim; the robot's centre)
+    p = b.params.point[0]
+    rec = b.rec
+    dist = np.hypot(
+        rec.robot_x[0, repos:back, 0] - rec.prey_x[0, repos:back],
+        rec.robot_y[0, repos:back, 0] - rec.prey_y[0, repos:back],
+    )
+    assert dist.max() - p.prey.radius_m > p.sensors.camera.range_m
+    # turn away, leave along the rim and come back: the states in between, in that order
+    between = [n for i, n in enumerate(names[repos:back]) if i == 0 or names[repos + i - 1] != n]
+    assert between[:3] == ["reposition", "turn_away", "leave"], between
+
+
+def test_stagnation_repositioning_ignores_the_prey_until_it_comes_back():
+    """From reposition until come_back no state reacts to the prey (so a robot that still sees
+    it does not turn straight back to the spot it left), and each has a time limit, so the
+    detour is bounded; come_back approaches the prey once in view, or searches after its own."""
+    prey_events = {
+        V.EV_PREY_SEEN,
+        V.EV_PREY_NEAR,
+        V.EV_PREY_LOST,
+        V.EV_ALIGN_LOST,
+        V.EV_BEHIND_FREE,
+        V.EV_BEHIND_ASSIGNED,
+        V.EV_BEHIND_FREE_DONE,
+        V.EV_BEHIND_PAIR,
+        V.EV_GOAL_OCCLUDED,
+        V.EV_GOAL_VISIBLE,
+    }
+    for recruit in (False, True):
+        st = config.load_strategy("stagnation", recruit)
+        back = st.index("come_back") if "come_back" in st.names else -1
+        detour, todo = set(), [st.index("reposition")]
+        while todo:
+            s = todo.pop()
+            if s in detour or s == back:
+                continue
+            detour.add(s)
+            events = [int(e) for e in st.trans_event[s] if e >= 0]
+            assert not prey_events & set(events), st.names[s]
+            assert st.timeout_key[s] is not None and V.EV_TIMEOUT in events, st.names[s]
+            todo += [int(t) for t in st.trans_next[s] if t >= 0]
+        assert {st.names[s] for s in detour} == {"reposition", "turn_away", "leave", "dodge"}
+        assert st.next_state(back, V.EV_PREY_SEEN) == st.index("approach")
+        assert st.next_state(back, V.EV_TIMEOUT) == st.index("walk")
 
 
 def test_stagnation_leaves_a_robot_alone_while_the_prey_moves():

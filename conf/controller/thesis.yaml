@@ -72,7 +72,8 @@ stagnation:                # stagnation recovery (Kube & Bonabeau 2000; events s
                            # calibrated: a pushed prey that moves goes 5 cm in well under 5 s
   progress_m: 0.05         # odometry displacement that counts as progress
   realign_s: 3.0           # strategy stagnation: circle the rim this long for a new pushing angle
-  reposition_s: 2.0        # and, stalled again, back off this long before searching anew
+  reposition_s: 2.0        # and, stalled again, back off this long before leaving along the rim
+                           # (conf/strategy/stagnation.yaml: turn_away, leave, come_back)
   back_off_speed: 0.5      # reverse speed while backing off
 occlusion:                 # occlusion-based transport (Chen et al. 2015; goal_occluded, goal_visible)
   margin_deg: 5.0          # not in Chen et al. (0 there): a goal within 5 deg of the prey's
