@@ -48,7 +48,9 @@ next validation master seed of stream 1 is taken should one ever collide.
 pycma's settings. The search runs in the keys' own units with pycma's box bounds
 (`bounds`, handled by its default BoundTransform, so every candidate lies in the box) and
 per-key scaling `CMA_stds = high - low`: the initial distribution has standard deviation
-sigma0 (default 0.25) times each key's range around x0 = the config's current values.
+sigma0 (default 0.25) times each key's range around x0 = the config's current values, and
+pycma keeps every standard deviation to at most a third of its key's range (`maxstd`), except
+in a one-key search: pycma cannot apply that cap in 1-D (pycma issue 302), so there is none.
 Integer keys keep integer coordinates (pycma's `integer_variables`: a minimal standard
 deviation and integer centring) and are rounded when set. pycma's termination criteria
 on flat or stagnating f-values are switched off (a noisy objective trips them without
@@ -423,6 +425,13 @@ class _Run:
             "tolflatfitness": 10**9,
             "tolstagnation": 10**9,
         }
+        if sp.dim == 1:
+            # pycma cannot cap a standard deviation in 1-D (CMA-ES/pycma#302, still so in cma
+            # 4.6.0): the first time one passes maxstd (a third of the range unless given),
+            # tell raises in _stds_into_limits. So no cap in 1-D: a maxstd no std reaches,
+            # finite, not inf, so that pycma still moves a CMA_stds above 1e3 into sigma there,
+            # as every 1-D run that worked did (the same runs, bit for bit).
+            opts["maxstd"] = 1e300
         es = cma.CMAEvolutionStrategy(sp.x0.tolist(), s["sigma0"], opts)
         nh = cma.NoiseHandler(sp.dim, maxevals=[1, 1, 1], reevals=self.n_reeval) if self.n_reeval else None
         return es, nh

@@ -558,6 +558,29 @@ def test_one_optimisation_per_out(tmp_path):
     assert len(_run(tmp_path, "b", generations=3).generations["generation"].unique()) == 3
 
 
+@pytest.mark.parametrize("key, box, start, seed", [(A, [20, 60], 58, 3), ("n_robots", [3, 8], 3, 1)])
+def test_a_one_key_search_whose_step_size_grows_runs_and_resumes_identically(tmp_path, key, box, start, seed):
+    """A start far from the optimum: sigma (in units of the range) grows past 1/3, where
+    pycma would cap the standard deviation at a third of the range, which it cannot do in
+    1-D (pycma issue 302: an IndexError in tell with cma 4.6.0). A float and an integer key."""
+    kw = dict(overrides=START + [f"{key}={start}"], search={key: box}, seed=seed, generations=10)
+    kw.update(popsize=4, trials=2, validation_trials=2)
+    whole = _run(tmp_path, "whole", **kw)
+    g = whole.generations
+    assert g.generation.nunique() == 10 and g.sigma.max() > 1 / 3
+    assert box[0] <= whole.best[key] <= box[1]
+
+    def stop(gen):
+        if gen == 5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _run(tmp_path, "cut", on_generation=stop, **kw)
+    _run(tmp_path, "cut", **kw)  # the resume replays the generations past 1/3
+    for f in ("generations.parquet", "best.yaml", "validation.csv"):
+        assert (tmp_path / "cut" / f).read_bytes() == (tmp_path / "whole" / f).read_bytes(), f
+
+
 @pytest.mark.slow
 def test_resume_after_kill_9_is_bit_identical(tmp_path):
     """A real process killed with SIGKILL mid-run, then the same command again, writes the
