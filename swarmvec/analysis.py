@@ -496,11 +496,12 @@ def no_recruitment(manifest: dict) -> dict[int, str]:
     return notes
 
 
-def recruit_label(recruit, note: str | None = None) -> str:
+def recruit_label(recruit, note: str | None = None, short: bool = False) -> str:
     """'with recruitment' / 'without recruitment'; where `recruit` has no effect (`note`:
-    recruitment_note's reason) 'recruit=on (no effect: random_walk has no recruitment)'."""
+    recruitment_note's reason) 'recruit=on (no effect: random_walk has no recruitment)', or
+    with short=True 'recruit=on (no effect)' (a figure's title: the strategy is named beside)."""
     if note:
-        return f"recruit={'on' if bool(recruit) else 'off'} (no effect: {note})"
+        return f"recruit={'on' if bool(recruit) else 'off'} (no effect{'' if short else ': ' + note})"
     return "with recruitment" if bool(recruit) else "without recruitment"
 
 
@@ -514,14 +515,15 @@ def _note(row, no_recruit: dict | None) -> str | None:
 def point_label(row, cols: list[str], no_recruit: dict | None = None) -> str:
     """A grid point in words for figures and lists: '3 kg, with recruitment, n_robots=8';
     at a point of `no_recruit` (no_recruitment of the run's manifest; the row's `point`)
-    '3 kg, recruit=on (no effect: random_walk has no recruitment)'."""
+    '3 kg, recruit=on (no effect), strategy=random_walk' (short: a panel's title; the
+    summary's Strategy column gives the reason)."""
     parts = []
     for c in cols:
         v = row[c]
         if c == "prey_mass":
             parts.append(f"{v:g} kg")
         elif c == "recruit":
-            parts.append(recruit_label(v, _note(row, no_recruit)))
+            parts.append(recruit_label(v, _note(row, no_recruit), short=True))
         else:
             parts.append(_kv(c, v))
     return ", ".join(parts)

@@ -189,9 +189,7 @@ def test_rows_of_a_strategy_without_recruitment_do_not_claim_recruitment(trials)
     assert "recruitment" not in rows[0].replace("no recruitment", "")
     assert "with recruitment" in rows[2] and "without recruitment" in rows[3]
     s = analysis.summary(trials)
-    assert analysis.point_label(s.iloc[0], ["prey_mass", "recruit"], no) == (
-        "3 kg, recruit=on (no effect: random_walk has no recruitment)"
-    )
+    assert analysis.point_label(s.iloc[0], ["prey_mass", "recruit"], no) == ("3 kg, recruit=on (no effect)")
     assert analysis.point_label(s.iloc[2], ["prey_mass", "recruit"], no) == "4.5 kg, with recruitment"
     assert analysis.point_label(s.iloc[0], ["prey_mass", "recruit"]) == "3 kg, with recruitment"
     # no recruitment effect where there is no recruitment: only the 4.5 kg pair is left

@@ -250,7 +250,7 @@ def test_a_strategy_without_recruitment_is_not_labelled_with_recruitment(tmp_pat
     trials, traj = analysis.load(out)
     fig = plots.fig_paths(trials, traj, analysis.load_manifest(out))
     titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
-    assert titles[0].startswith("(a) 3 kg, recruit=on (no effect: random_walk has no recruitment)")
+    assert titles[0].startswith("(a) 3 kg, recruit=on (no effect)")
 
 
 # the end of a probe script: the command, as `python -m swarmvec.sweep` runs it
