@@ -519,6 +519,29 @@ def _io_error(e: OSError, shown: str, saved: int, total: int, kept: bool) -> Out
     return OutputError(msg, e.errno, Path(shown), saved, total)
 
 
+def finished_here(plan: Plan, settings: dict) -> tuple[pd.DataFrame, dict] | None:
+    """(trials, manifest) of the finished run in settings["out"] when it is this plan's run
+    (its manifest's fingerprint is this run's: the same configs, grid, trials, seed, record
+    and code), else None. For a -m sweep run again on its out: a job that finished is done,
+    and only the others run (a plain run's out that holds results stays refused)."""
+    import copy
+
+    out = Path(os.path.expanduser(str(settings["out"])))
+    try:
+        man = io.read_json(out / io.MANIFEST)
+    except (ResultsError, OSError):
+        return None
+    plan = copy.deepcopy(plan)
+    for p in plan.points:  # as execute records them
+        p.config.update({k: settings[k] for k in RUN_KEYS})
+    if man.get("fingerprint") != F.digest(fingerprint(plan, settings)):
+        return None
+    try:
+        return io.read_table(io.table_path(out, "trials"), "trials"), man
+    except (ResultsError, OSError):
+        return None
+
+
 def fingerprint(plan: Plan, settings: dict) -> dict:
     """What must match for an out's interrupted run to be resumed by this one: every
     point's config and grid values, the trials, seed and record, the swarmvec version, and

@@ -533,7 +533,7 @@ def _hydra_main():
         from hydra.types import RunMode
 
         from . import analysis
-        from .api import execute, settle
+        from .api import Interrupted, execute, finished_here, settle
         from .config import plan_of_job
         from .errors import ConfigError, OutInUse, OutputError
 
@@ -552,7 +552,25 @@ def _hydra_main():
         try:
             plan = plan_of_job(cfg, task, swept)
             settings = settle(plan, {"out": str(out)})
+            done = finished_here(plan, settings) if hc.mode == RunMode.MULTIRUN else None
+            if done is not None:  # the same sweep run again on its out: this job had finished
+                trials, manifest = done
+                print(analysis.format_summary(analysis.summary(trials), analysis.no_recruitment(manifest)))
+                print(f"results in {out} (finished before)")
+                return
             res = execute(plan, settings, argv=[PROG, *sys.argv[1:]], allow_files=allow, read_back="trials")
+        except Interrupted as e:  # the job's own words: main's would say nothing was written
+            name = "SIGTERM" if e.signum == signal.SIGTERM else "interrupted"
+            if e.complete:
+                _say(f"{name} after job {hc.job.num} had finished: all {e.total} trials are in {e.out}")
+            elif e.out is None:
+                _say(f"{name}; nothing written")
+            else:
+                _say(
+                    f"{name}; {e.done} of {e.total} trials of job {hc.job.num} are saved in {e.out}; "
+                    f"run the same command to resume the sweep (the jobs that finished are kept)"
+                )
+            sys.exit(128 + int(e.signum))
         except ConfigError as e:
             sys.exit(fail(str(e)))
         except OutputError as e:

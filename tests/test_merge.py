@@ -134,6 +134,39 @@ def test_a_multiruns_single_valued_overrides_are_its_config_not_grid_columns(tmp
     assert r.returncode == 0, r.stderr
 
 
+@pytest.mark.slow
+def test_an_interrupted_multirun_resumes_keeping_the_jobs_that_finished(tmp_path):
+    """Ctrl-C during job 1 of `-m prey_mass=3,4.5`: one line saying how many of job 1's
+    trials are saved; the same command again keeps job 0 as it is (it had finished; it used
+    to be refused as a finished run, which stopped the sweep) and resumes job 1 from its parts."""
+    import signal
+    import time
+
+    out = tmp_path / "m"
+    args = ["-m", "prey_mass=3,4.5", "trials=120", "quiet=true", f"out={out}"]
+    p = runs.command(*args)
+    parts = out / "1" / "trials.parts"
+    deadline = time.monotonic() + 600
+    while not any(parts.glob("part-*.parquet")) and p.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    p.send_signal(signal.SIGINT)
+    _, err = p.communicate(timeout=600)
+    assert p.returncode == 130, err[-3000:]
+    line = one_line(err)
+    assert "trials of job 1 are saved in" in line and "run the same command to resume" in line, line
+    assert "nothing written" not in err
+    before = {f: (out / "0" / f).read_bytes() for f in ("manifest.json", "trials.parquet")}
+    p = runs.command(*args)
+    got, err = p.communicate(timeout=900)
+    assert p.returncode == 0, err[-3000:]
+    assert f"results in {out / '0'} (finished before)" in got
+    assert {f: (out / "0" / f).read_bytes() for f in before} == before
+    man = json.loads((out / "1" / "manifest.json").read_text())
+    assert man["resumed_trials"] > 0 and man["resumed_trials"] + man["computed_trials"] == 120
+    t = pd.read_parquet(out / "1" / "trials.parquet")
+    assert sorted(t["trial"]) == list(range(120)) and set(t["prey_mass"]) == {4.5}
+
+
 # ------------------------------------------------------------------ seeds
 
 
