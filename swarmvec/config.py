@@ -345,6 +345,13 @@ def multirun_grid_keys(overrides: list[str]) -> list[str]:
         return keys
 
 
+def sweeper_grid_keys(params) -> list[str]:
+    """The keys a sweeper's config (`hydra.sweeper.params`: key -> override value) varies:
+    those whose value sweeps ("3,4.5", range(...)); a key given one value is every job's
+    config, as on the command line (multirun_grid_keys)."""
+    return multirun_grid_keys([f"{k}={v}" for k, v in params.items()])
+
+
 def plan_of_job(cfg, overrides: list[str], swept: list[str] | None = None) -> Plan:
     """The one-point Plan of a Hydra job (-m), from the config Hydra composed for it and
     the job's overrides. Its grid columns are the overridden simulation keys the sweep

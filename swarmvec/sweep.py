@@ -534,14 +534,14 @@ def _hydra_main():
 
         from . import analysis
         from .api import Interrupted, execute, finished_here, settle
-        from .config import plan_of_job
+        from .config import plan_of_job, sweeper_grid_keys
         from .errors import ConfigError, OutInUse, OutputError
 
         hc = HydraConfig.get()
         task = [o for o in hc.overrides.task if o.partition("=")[0].lstrip("+~") != "out"]
         swept = hc.job.env_set.get(GRID_ENV)  # the keys the sweep varies (_multirun)
-        if swept is not None:
-            swept = swept.split() + [str(k) for k in (hc.sweeper.get("params") or {})]
+        if swept is not None:  # and those a sweeper's config varies (params: {key: "a,b"})
+            swept = swept.split() + sweeper_grid_keys(hc.sweeper.get("params") or {})
         out = Path(hc.runtime.output_dir)
         # Hydra's job directory holds its records (.hydra/) and the job's log before the job
         # starts: the results go there beside them (any other entry, hidden or not, is refused)

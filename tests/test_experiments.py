@@ -67,17 +67,35 @@ def test_each_scripts_help_describes_it_in_whole_sentences(path):
 
 
 def _out_defaults(path: Path) -> list[str]:
-    """The source text of the default of each `--out` option the script `path` declares."""
+    """The source text of the default of each `--out` option the script `path` declares,
+    with that of the module-level assignments of the names it uses (DEFAULT_OUT = ...),
+    theirs in turn."""
     src = path.read_text(encoding="utf-8")
+    tree = ast.parse(src)
+    assigned = {
+        t.id: ast.get_source_segment(src, node.value)
+        for node in tree.body
+        if isinstance(node, ast.Assign)
+        for t in node.targets
+        if isinstance(t, ast.Name)
+    }
+
+    def resolved(text: str, seen: frozenset = frozenset()) -> str:
+        names = {n.id for n in ast.walk(ast.parse(text, mode="eval")) if isinstance(n, ast.Name)}
+        more = [resolved(assigned[n], seen | {n}) for n in sorted(names - seen) if n in assigned]
+        return " ".join([text, *more])
+
     found = []
-    for node in ast.walk(ast.parse(src)):
+    for node in ast.walk(tree):
         if (
             isinstance(node, ast.Call)
             and isinstance(node.func, ast.Attribute)
             and node.func.attr == "add_argument"
             and any(isinstance(a, ast.Constant) and a.value == "--out" for a in node.args)
         ):
-            found += [ast.get_source_segment(src, k.value) for k in node.keywords if k.arg == "default"]
+            found += [
+                resolved(ast.get_source_segment(src, k.value)) for k in node.keywords if k.arg == "default"
+            ]
     return found
 
 
@@ -86,6 +104,7 @@ def test_no_script_writes_into_a_committed_study_by_default():
     a run with the defaults must not overwrite the data the README's tables come from."""
     defaults = {p.name: _out_defaults(p) for p in SCRIPTS}
     assert defaults["straightness.py"] and defaults["compare_strategies.py"]  # the check sees them
+    assert "results" in defaults["compare_strategies.py"][0]  # through DEFAULT_OUT
     for name, texts in defaults.items():
         for text in texts:
             assert "studies" not in text, f"{name}: --out defaults to {text}"

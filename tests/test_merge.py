@@ -89,7 +89,7 @@ def test_multirun_jobs_run_and_merge_into_one_row_per_point(batch, tmp_path, lau
 
 
 def test_a_multirun_sweeps_grid_keys_are_the_keys_it_varies():
-    from swarmvec.config import multirun_grid_keys
+    from swarmvec.config import multirun_grid_keys, sweeper_grid_keys
 
     assert multirun_grid_keys(["prey_mass=3,4.5", "sim.max_steps=500"]) == ["prey_mass"]
     assert multirun_grid_keys(
@@ -105,6 +105,11 @@ def test_a_multirun_sweeps_grid_keys_are_the_keys_it_varies():
             "hydra.sweeper.params.prey_mass=3,4.5",
         ]
     ) == ["robot.motor.gear_ratio", "strategy", "prey_mass"]
+    # a sweeper's own config (hydra/sweeper=mine: params: {...}): a single value is config too
+    assert sweeper_grid_keys({"prey_mass": "3,4.5", "sim.max_steps": 400, "n_robots": "range(4,6)"}) == [
+        "prey_mass",
+        "n_robots",
+    ]
 
 
 @pytest.mark.slow
