@@ -325,31 +325,37 @@ def multirun_grid_keys(overrides: list[str]) -> list[str]:
     a grid column; run settings and Hydra's own keys never are."""
     with _hydra():
         loader = GlobalHydra.instance().hydra.config_loader
-        parser = OverridesParser.create(config_loader=loader)
-        keys: list[str] = []
-        for text in overrides:
-            ov = _parse(parser, text)
-            name = ov.key_or_group
-            if name.startswith(SWEEPER_PARAMS):  # the sweeper sweeps it in every job
-                name, swept = name[len(SWEEPER_PARAMS) :], True
-            elif name == SEARCHPATH or ov.is_hydra_override() or name.startswith("hydra/"):
-                continue
-            else:
-                swept = ov.is_sweep_override()
-            if name in RUN_KEYS:
-                continue
-            if swept and name not in keys:
-                keys.append(name)
-            elif not swept and name in keys:  # a later single value replaces an earlier sweep
-                keys.remove(name)
-        return keys
+        return _swept_keys(OverridesParser.create(config_loader=loader), overrides)
+
+
+def _swept_keys(parser, overrides: list[str]) -> list[str]:
+    """multirun_grid_keys with an override parser."""
+    keys: list[str] = []
+    for text in overrides:
+        ov = _parse(parser, text)
+        name = ov.key_or_group
+        if name.startswith(SWEEPER_PARAMS):  # the sweeper sweeps it in every job
+            name, swept = name[len(SWEEPER_PARAMS) :], True
+        elif name == SEARCHPATH or ov.is_hydra_override() or name.startswith("hydra/"):
+            continue
+        else:
+            swept = ov.is_sweep_override()
+        if name in RUN_KEYS:
+            continue
+        if swept and name not in keys:
+            keys.append(name)
+        elif not swept and name in keys:  # a later single value replaces an earlier sweep
+            keys.remove(name)
+    return keys
 
 
 def sweeper_grid_keys(params) -> list[str]:
     """The keys a sweeper's config (`hydra.sweeper.params`: key -> override value) varies:
     those whose value sweeps ("3,4.5", range(...)); a key given one value is every job's
     config, as on the command line (multirun_grid_keys)."""
-    return multirun_grid_keys([f"{k}={v}" for k, v in params.items()])
+    # parsed without initialising Hydra's compose API: inside a job, that would reset the
+    # logging of the jobs after it (no sweep.log in their directories)
+    return _swept_keys(OverridesParser.create(), [f"{k}={v}" for k, v in params.items()]) if params else []
 
 
 def plan_of_job(cfg, overrides: list[str], swept: list[str] | None = None) -> Plan:

@@ -558,7 +558,9 @@ def _hydra_main():
                 print(analysis.format_summary(analysis.summary(trials), analysis.no_recruitment(manifest)))
                 print(f"results in {out} (finished before)")
                 return
-            res = execute(plan, settings, argv=[PROG, *sys.argv[1:]], allow_files=allow, read_back="trials")
+            # the command as the user gave it: _multirun's note to the jobs is not theirs
+            argv = [PROG, *(a for a in sys.argv[1:] if not a.startswith(f"++hydra.job.env_set.{GRID_ENV}="))]
+            res = execute(plan, settings, argv=argv, allow_files=allow, read_back="trials")
         except Interrupted as e:  # the job's own words: main's would say nothing was written
             name = "SIGTERM" if e.signum == signal.SIGTERM else "interrupted"
             if e.complete:

@@ -88,7 +88,7 @@ states:
                             # prey to heading along its rim
     transitions:
       - timeout: leave
-  leave:                    # walk straight on along the tangent, ignoring the prey
+  leave:                    # walk on (the random walk, from its heading along the tangent), ignoring the prey
     action: walk
     led: off
     timeout: 3.0            # 1.3 m at the walk's 0.43 m/s: from 1.62 m from the prey's centre to
