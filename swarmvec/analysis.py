@@ -757,7 +757,9 @@ def _label(row, cols) -> str:
     return ", ".join(_kv(c, row[c]) for c in cols) or "all trials"
 
 
-def adequacy(trials: pd.DataFrame, confidence: float = stats.CONFIDENCE) -> dict:
+def adequacy(
+    trials: pd.DataFrame, confidence: float = stats.CONFIDENCE, no_recruit: dict | None = None
+) -> dict:
     """Whether more trials would change the answer. Trial k's seed depends only on the
     master seed and k, so a run's first n trials of each point are exactly the run with
     trials=n: the estimates on nested subsets n = 5, 10, 20, ... show how the intervals
@@ -774,6 +776,9 @@ def adequacy(trials: pd.DataFrame, confidence: float = stats.CONFIDENCE) -> dict
       swept        the swept grid columns (the labels of the points)
       merged       whether the trials hold several master seeds (a merged dataset: its
                    first n trials are trial 0 of every seed, then trial 1, ...)
+    The points of `no_recruit` (no_recruitment: strategies without recruitment) are left
+    out of the recruit comparisons, as of recruit_effect: recruit=on and off run the same
+    controller there, so there is no difference to resolve.
     """
     grid = grid_columns(trials)
     swept = varying_columns(trials)
@@ -830,10 +835,14 @@ def adequacy(trials: pd.DataFrame, confidence: float = stats.CONFIDENCE) -> dict
         ranked.groupby("point").cumcount() < ranked.groupby("point")["trial"].transform("count") // 2
     ]
     for key in varying_columns(trials):
-        full = paired_effect(trials, key, confidence=confidence)
+        of, of_half = trials, half
+        if key == "recruit" and no_recruit:
+            of = trials[~trials["point"].isin(list(no_recruit))]
+            of_half = half[~half["point"].isin(list(no_recruit))]
+        full = paired_effect(of, key, confidence=confidence)
         if full.empty:
             continue
-        part = paired_effect(half, key, confidence=confidence) if len(half) else pd.DataFrame()
+        part = paired_effect(of_half, key, confidence=confidence) if len(of_half) else pd.DataFrame()
         where = [c for c in full.columns if c not in PAIRED_COLUMNS]
         halves = {tuple(h[c] for c in [*where, "from", "to"]): h for _, h in part.iterrows()}
         for _, r in full.iterrows():
@@ -989,7 +998,7 @@ def main(argv: list[str] | None = None) -> int:
                 )
             )
         if args.adequacy:
-            rep = adequacy(trials)
+            rep = adequacy(trials, no_recruit=no_recruit)
             print("\n" + format_adequacy(rep))
             print(plots.save(plots.fig_adequacy(rep, no_recruit), dest, "adequacy", args.format, args.dpi))
     except OSError as e:

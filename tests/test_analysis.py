@@ -192,6 +192,11 @@ def test_rows_of_a_strategy_without_recruitment_do_not_claim_recruitment(trials)
     assert analysis.point_label(s.iloc[0], ["prey_mass", "recruit"], no) == ("3 kg, recruit=on (no effect)")
     assert analysis.point_label(s.iloc[2], ["prey_mass", "recruit"], no) == "4.5 kg, with recruitment"
     assert analysis.point_label(s.iloc[0], ["prey_mass", "recruit"]) == "3 kg, with recruitment"
+    # --adequacy: no recruit comparison where recruit changes nothing (it would read 0)
+    comps = analysis.adequacy(trials)["comparisons"]
+    assert set(comps.loc[comps["key"] == "recruit", "prey_mass"]) == {3.0, 4.5}
+    comps = analysis.adequacy(trials, no_recruit=no)["comparisons"]
+    assert set(comps.loc[comps["key"] == "recruit", "prey_mass"]) == {4.5}
     # no recruitment effect where there is no recruitment: only the 4.5 kg pair is left
     e = analysis.recruit_effect(trials, no_recruit=no)
     assert e["prey_mass"].tolist() == [4.5]
