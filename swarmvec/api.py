@@ -354,8 +354,7 @@ def execute(
     t0 = time.perf_counter()
     cfgs = [p.config for p in plan.points]
     limits.check(cfgs, settings["trials"], settings["record"], len(plan.columns))
-    for p in plan.points:  # the configs say what actually ran
-        p.config.update({k: settings[k] for k in RUN_KEYS})
+    _record_run(plan, settings)
     n_total = settings["trials"] * len(cfgs)
     ids = np.stack(
         [
@@ -519,6 +518,12 @@ def _io_error(e: OSError, shown: str, saved: int, total: int, kept: bool) -> Out
     return OutputError(msg, e.errno, Path(shown), saved, total)
 
 
+def _record_run(plan: Plan, settings: dict) -> None:
+    """The run settings into every point's config: the configs say what actually ran."""
+    for p in plan.points:
+        p.config.update({k: settings[k] for k in RUN_KEYS})
+
+
 def finished_here(plan: Plan, settings: dict) -> tuple[pd.DataFrame, dict] | None:
     """(trials, manifest) of the finished run in settings["out"] when it is this plan's run
     (its manifest's fingerprint is this run's: the same configs, grid, trials, seed, record
@@ -532,8 +537,7 @@ def finished_here(plan: Plan, settings: dict) -> tuple[pd.DataFrame, dict] | Non
     except (ResultsError, OSError):
         return None
     plan = copy.deepcopy(plan)
-    for p in plan.points:  # as execute records them
-        p.config.update({k: settings[k] for k in RUN_KEYS})
+    _record_run(plan, settings)  # as execute does before its fingerprint
     if man.get("fingerprint") != F.digest(fingerprint(plan, settings)):
         return None
     try:

@@ -167,6 +167,17 @@ def default_out(root: Path | str = "results") -> Path:
     return Path(root) / datetime.now().strftime("sweep-%Y%m%d-%H%M%S")
 
 
+def _interrupted_line(e, what: str, of: str, resume: str) -> str:
+    """What a stopped run (api.Interrupted `e`) leaves: `what` had finished, or nothing, or
+    e.done of its trials (`of`: whose) saved, then `resume`."""
+    name = "SIGTERM" if e.signum == signal.SIGTERM else "interrupted"
+    if e.complete:
+        return f"{name} after {what} had finished: all {e.total} trials are in {e.out}"
+    if e.out is None:
+        return f"{name}; nothing written"
+    return f"{name}; {e.done} of {e.total} trials{of} are saved in {e.out}; {resume}"
+
+
 def _say(msg: str) -> None:
     try:
         print(f"{NAME}: {' '.join(str(msg).split())}", file=sys.stderr, flush=True)
@@ -367,15 +378,8 @@ def _run(argv: list[str], show_cfg: bool, state: dict, dirs: list[str]) -> int:
     except OutInUse as e:
         return fail(str(e), EXIT_BUSY)
     except Interrupted as e:
-        name = "SIGTERM" if e.signum == signal.SIGTERM else "interrupted"
-        if e.complete:
-            msg = f"{name} after the run had finished: all {e.total} trials are in {e.out}"
-        elif e.out is None:
-            msg = f"{name}; nothing written"
-        else:
-            again = "the same command" if not unique else f"the same command with out={e.out}"
-            msg = f"{name}; {e.done} of {e.total} trials are saved in {e.out}; run {again} to resume"
-        _say(msg)
+        again = "the same command" if not unique else f"the same command with out={e.out}"
+        _say(_interrupted_line(e, "the run", "", f"run {again} to resume"))
         return 128 + int(e.signum)
     except MemoryError:
         return fail(
@@ -562,16 +566,8 @@ def _hydra_main():
             argv = [PROG, *(a for a in sys.argv[1:] if not a.startswith(f"++hydra.job.env_set.{GRID_ENV}="))]
             res = execute(plan, settings, argv=argv, allow_files=allow, read_back="trials")
         except Interrupted as e:  # the job's own words: main's would say nothing was written
-            name = "SIGTERM" if e.signum == signal.SIGTERM else "interrupted"
-            if e.complete:
-                _say(f"{name} after job {hc.job.num} had finished: all {e.total} trials are in {e.out}")
-            elif e.out is None:
-                _say(f"{name}; nothing written")
-            else:
-                _say(
-                    f"{name}; {e.done} of {e.total} trials of job {hc.job.num} are saved in {e.out}; "
-                    f"run the same command to resume the sweep (the jobs that finished are kept)"
-                )
+            resume = "run the same command to resume the sweep (the jobs that finished are kept)"
+            _say(_interrupted_line(e, f"job {hc.job.num}", f" of job {hc.job.num}", resume))
             sys.exit(128 + int(e.signum))
         except ConfigError as e:
             sys.exit(fail(str(e)))
