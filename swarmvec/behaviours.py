@@ -56,7 +56,7 @@ def act(s, n, keys, rb, rd, tb, p, u_l, u_r):
         u_l[i], u_r[i] = voltages(fwd, turn, u_max)
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def command(
     action,
     cam,

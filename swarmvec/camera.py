@@ -112,7 +112,7 @@ def look(
     )
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def look_nb(
     out,
     i,

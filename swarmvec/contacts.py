@@ -115,7 +115,7 @@ def _target(gap, dt, slop, beta):
     return beta * max(-gap - slop, 0.0) / dt  # push out what overlaps beyond slop
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def _gather(
     px,
     py,
@@ -340,7 +340,7 @@ def _floor_pass(vx, vy, prey, m_prey, inv_m_prey, budget, fx, fy):
     return gx, gy, moved
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def solve(
     px,
     py,

@@ -133,7 +133,7 @@ def goal_bearing(key, step, x, y, phi, nest_x, nest_y, sigma):
     return wrap(np.arctan2(nest_y - y, nest_x - x) - phi + sigma * n_b)
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def events(
     cam,
     ir_left,

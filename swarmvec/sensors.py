@@ -135,7 +135,7 @@ def proximity(dist, range_m):
     return 1.0 - dist / range_m
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def ir_pair(i, s, key, gap, x, y, phi, nb, n_nb, robot_r, w, offset, opening, range_m, sigma):
     """Noisy proximities (left, right) of robot i's two IR sensors at +-offset; `gap` is its
     clearance (nothing within range: both 0, no rays cast)."""
@@ -160,7 +160,7 @@ def ir_distance(i, sensor_angle, n_rays, opening, x, y, phi, n_robots, robot_r, 
     return ir_distance_nb(i, sensor_angle, n_rays, opening, x, y, phi, nb, nb.shape[0], robot_r, w, range_m)
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def ir_distance_nb(i, sensor_angle, n_rays, opening, x, y, phi, nb, n_nb, robot_r, w, range_m):
     """ir_distance over the robots nb[:n_nb] only (neighbours.py).
 
@@ -231,7 +231,7 @@ def bumpers(i, n_bump, span, size, x, y, phi, n_robots, robot_r, w):
     return bumpers_nb(i, n_bump, span, size, x, y, phi, nb, nb.shape[0], robot_r, w)
 
 
-@njit(cache=True)
+@njit(cache=True, forceinline=True)
 def bumpers_nb(i, n_bump, span, size, x, y, phi, nb, n_nb, robot_r, w):
     """bumpers over the robots nb[:n_nb] only. The squares lie within robot_r + 1.5 size of
     the centre: shapes farther than that are left out (a cull, not an approximation)."""
