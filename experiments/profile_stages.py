@@ -101,19 +101,27 @@ def main(argv=None) -> int:
     ap.add_argument("--trials", type=int, default=50)
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--rounds", type=int, default=7, help="interleaved runs of the mix and the search phase")
+    ap.add_argument("--no-stages", action="store_true", help="only the mix / search ratio")
     a = ap.parse_args(argv)
     numba.set_num_threads(a.threads)
-    rate = cycles_per_ns()
     cfgs = sweep_configs()
+    if not a.no_stages:
+        stages(cfgs, a.trials, a.threads)
+    ratio(cfgs, a.trials, a.rounds)
+    return 0
+
+
+def stages(cfgs, trials: int, threads: int) -> None:
+    rate = cycles_per_ns()
     profile(cfgs, 1)  # compile / load, untimed
-    prof, b = profile(cfgs, a.trials)
+    prof, b = profile(cfgs, trials)
     n_rob = b.state.n_active.astype(np.int64)
     robot_steps = (prof[:, :, -1] * n_rob[:, None]).sum(axis=0)  # per phase
     cyc = (prof[:, :, :-1]).sum(axis=0)  # (phase, stage)
     total = robot_steps.sum()
     print(
         f"default sweep, {len(b.point)} trials, {total / 1e6:.1f} M robot-steps; ns per robot-step "
-        f"(cycle counter {rate:.2f} GHz), {a.threads} thread(s)"
+        f"(cycle counter {rate:.2f} GHz), {threads} thread(s)"
     )
     print(f"{'phase':>10} {'share':>6} " + " ".join(f"{s:>10}" for s in engine.STAGES) + f" {'total':>8}")
     for k, ph in enumerate(engine.PHASES):
@@ -128,21 +136,22 @@ def main(argv=None) -> int:
     per = cyc.sum(axis=0) / total / rate
     print(f"{'all':>10} {1:6.0%} " + " ".join(f"{v:10.1f}" for v in per) + f" {per.sum():8.1f}")
 
+
+def ratio(cfgs, trials: int, rounds: int) -> None:
     bench_cfg = bench.scenario_configs(2000)
     cpu_per_robot_step(bench_cfg, 4, 10)  # compile / load
     ratios, searches, mixes = [], [], []
-    for _ in range(a.rounds):
-        s, m = interleaved(cfgs, a.trials, bench_cfg)
+    for _ in range(rounds):
+        s, m = interleaved(cfgs, trials, bench_cfg)
         searches.append(s)
         mixes.append(m)
         ratios.append(m / s)
     print(
-        f"\nplain runs in turns of 50 steps, CPU time per robot-step, {a.rounds} rounds (medians): bench "
+        f"\nplain runs in turns of 50 steps, CPU time per robot-step, {rounds} rounds (medians): bench "
         f"search phase {np.median(searches) * 1e9:.0f} ns, "
         f"default sweep's mix {np.median(mixes) * 1e9:.0f} ns: "
         f"mix / search = {np.median(ratios):.2f} (rounds {min(ratios):.2f}-{max(ratios):.2f})"
     )
-    return 0
 
 
 if __name__ == "__main__":
