@@ -98,11 +98,15 @@ Outputs in out/ (each written atomically: temp file, fsync, rename):
   convergence.png      scores per generation (samples, best, median, the mean) and the mean's
                        path through the box.
   optimize.json        settings, points, space, seeds, status, per-generation wall time,
-                       the infeasible candidates (counts by rule), the result.
+                       the infeasible candidates (counts by rule), the result. status:
+                       running (or killed), done, failed (error: the one-line reason the
+                       run ended with), interrupted (signal: SIGINT or SIGTERM); only
+                       status and its reason change when a run ends early.
 Progress: one line per generation on stderr (quiet=true: none).
 
 Resume. After each generation generations.parquet and then optimize.json are replaced.
-The same command with the same out resumes an interrupted or killed run: pycma is rebuilt
+The same command with the same out resumes an interrupted, failed or killed run (one that
+gave up on infeasible draws gives up again, with the same error): pycma is rebuilt
 from the settings (the same seeded sampler) and the saved generations are replayed into it
 (ask, check that it proposes the saved candidates and rejected draws bit for bit, tell the
 saved scores), so
@@ -148,6 +152,7 @@ FIGURE = "convergence.png"
 VALIDATION, VALIDATION_TEXT = "validation.csv", "validation.txt"
 VALIDATION_TRIALS = "validation_trials.parquet"
 _STREAM_SEARCH, _STREAM_VALIDATION, _STREAM_CMA = 0, 1, 2
+_SIGNALS = {2: "SIGINT", 15: "SIGTERM"}  # optimize.json's name of what interrupted a run
 _BOOTSTRAP = 2000
 # draws in a row that all break a rule before a generation gives up (a share of feasible
 # candidates this small means the distribution sits where the simulator refuses to run)
@@ -589,13 +594,23 @@ class _Run:
                 target.discard()
             from .api import Interrupted
 
+            signum = getattr(e, "signum", 2)
+            if out is not None and target is None:
+                self._mark("interrupted", signal=_SIGNALS.get(signum, f"signal {signum}"))
             saved = len({r["generation"] for r in self.rows}) if out is not None else 0
             raise Interrupted(
-                getattr(e, "signum", 2),
+                signum,
                 saved,
                 self.s["generations"],
                 out if out is not None and target is None else None,
             ) from None
+        except Exception as e:
+            if target is not None:
+                target.discard()
+            elif out is not None:
+                why = str(e) if isinstance(e, ConfigError) else f"{type(e).__name__}: {e}"
+                self._mark("failed", error=" ".join(why.split()))
+            raise
         except BaseException:
             if target is not None:
                 target.discard()
@@ -727,6 +742,23 @@ class _Run:
         df = self.generations_frame()
         io.write_table(df, self.out / GENERATIONS, "generations")
         io.write_json(self._state(status, extra), self.out / STATE)
+
+    def _mark(self, status: str, **why) -> None:
+        """optimize.json as saved, with the run's end: a live run's "running" would
+        otherwise stay on a run that failed or was stopped. Only its status and why change
+        (no timestamp: a resume that fails the same way writes the same file): the file
+        keeps describing the generations on disk, generations.parquet is not rewritten, and
+        a resume treats these statuses as "running". A "done" file stays: what is on disk is
+        a finished run (a continuation that saved nothing, or a stop after the last write).
+        Best effort: a failure to write keeps the error that ended the run."""
+        try:
+            state = io.read_json(self.out / STATE)
+            if state.get("status") == "done":
+                return
+            state = {k: v for k, v in state.items() if k not in ("error", "signal")}
+            io.write_json({**state, "status": status, **why}, self.out / STATE)
+        except (OSError, ResultsError):
+            pass
 
     def _progress(self, g: int, rows: list[dict], es) -> None:
         if self.quiet:

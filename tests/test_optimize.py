@@ -450,7 +450,8 @@ def test_resume_after_interruption_continues_identically(tmp_path):
     with pytest.raises(KeyboardInterrupt) as e:
         _run(tmp_path, "cut", generations=6, on_generation=stop)
     assert e.value.done == 3 and e.value.out == tmp_path / "cut"
-    assert json.loads((tmp_path / "cut" / "optimize.json").read_text())["status"] == "running"
+    state = json.loads((tmp_path / "cut" / "optimize.json").read_text())
+    assert (state["status"], state["signal"], state["generations_done"]) == ("interrupted", "SIGINT", 3)
     again = _run(tmp_path, "cut", generations=6)
     for f in ("generations.parquet", "best.yaml", "validation.csv"):
         assert (tmp_path / "cut" / f).read_bytes() == (tmp_path / "whole" / f).read_bytes(), f
@@ -762,11 +763,61 @@ def test_a_generation_that_gives_up_leaves_the_saved_ones_whole(tmp_path, monkey
     before = {p.name: p.read_bytes() for p in out.iterdir() if p.name != LOCK}
     assert set(before) == {"generations.parquet", "optimize.json"}  # no best.yaml, no temp file
     state = json.loads(before["optimize.json"])
-    assert state["status"] == "running" and state["generations_done"] == 2
+    # not "running": a reader tells a run that gave up from a live one, and why
+    assert state["status"] == "failed" and state["generations_done"] == 2
+    assert state["error"].startswith("search: generation 3: 1 candidates in a row broke a rule")
     assert set(pd.read_parquet(out / "generations.parquet").generation) == {0, 1}
-    with pytest.raises(ConfigError, match="generation 3"):
+    with pytest.raises(ConfigError, match="generation 3") as again:
         _run(tmp_path, "o", generations=4, **kw)
+    assert str(again.value) == state["error"]
     assert {p.name: p.read_bytes() for p in out.iterdir() if p.name != LOCK} == before
+
+
+def test_a_run_that_fails_or_is_stopped_records_it_and_resumes_identically(tmp_path):
+    """An error after generations were saved (here the validation's runner fails) marks
+    optimize.json failed with the one-line reason, SIGTERM marks it interrupted; only the
+    status changes (generations.parquet byte for byte as saved), and the same command then
+    finishes the run as an uninterrupted one would. A finished run whose continuation
+    fails before saving anything stays done (what is on disk is that finished run)."""
+    from swarmvec.sweep import _Terminated
+
+    whole = _run(tmp_path, "whole", generations=3)
+
+    def broken(cfgs, ids, master):
+        if len(cfgs) == 3:  # the validation's batch: start, recommended, best sample
+            raise RuntimeError("worker lost\nsecond line")
+        return syn.runner(cfgs, ids, master)
+
+    with pytest.raises(RuntimeError, match="worker lost"):
+        _run(tmp_path, "cut", generations=3, runner=broken)
+    out = tmp_path / "cut"
+    saved = (out / "generations.parquet").read_bytes()
+    state = json.loads((out / "optimize.json").read_text())
+    assert state["status"] == "failed" and state["error"] == "RuntimeError: worker lost second line"
+    assert state["generations_done"] == 3 and "result" not in state
+    _run(tmp_path, "cut", generations=3)
+    assert json.loads((out / "optimize.json").read_text())["status"] == "done"
+    for f in ("generations.parquet", "best.yaml", "validation.csv"):
+        assert (out / f).read_bytes() == (tmp_path / "whole" / f).read_bytes(), f
+    assert saved == (tmp_path / "whole" / "generations.parquet").read_bytes()  # all 3, as saved
+    assert whole.best == opt.load(out).best
+
+    def term(g):
+        raise _Terminated(15)
+
+    with pytest.raises(KeyboardInterrupt) as e:
+        _run(tmp_path, "term", generations=3, on_generation=term)
+    assert e.value.signum == 15
+    state = json.loads((tmp_path / "term" / "optimize.json").read_text())
+    assert (state["status"], state["signal"], state["generations_done"]) == ("interrupted", "SIGTERM", 1)
+
+    def boom(cfgs, ids, master):
+        raise RuntimeError("no engine")
+
+    done_state = (out / "optimize.json").read_bytes()
+    with pytest.raises(RuntimeError, match="no engine"):
+        _run(tmp_path, "cut", generations=5, runner=boom)
+    assert (out / "optimize.json").read_bytes() == done_state and opt.finished(out)
 
 
 # ---- the command: bad input -------------------------------------------------------------
