@@ -358,12 +358,15 @@ def sweeper_grid_keys(params) -> list[str]:
     return _swept_keys(OverridesParser.create(), [f"{k}={v}" for k, v in params.items()]) if params else []
 
 
-def plan_of_job(cfg, overrides: list[str], swept: list[str] | None = None) -> Plan:
+def plan_of_job(
+    cfg, overrides: list[str], swept: list[str] | None = None, config_dirs: list[str] = ()
+) -> Plan:
     """The one-point Plan of a Hydra job (-m), from the config Hydra composed for it and
     the job's overrides. Its grid columns are the overridden simulation keys the sweep
     varies, `swept` (multirun_grid_keys of the sweep's overrides); the keys it gives one
     value are the job's config, like any default. swept=None: every overridden simulation
-    key (a job whose sweep is unknown)."""
+    key (a job whose sweep is unknown). `config_dirs`: the users' config directories Hydra
+    composed it with (for its re-run command)."""
     d = _checked(cfg, overrides)
     keys = []
     for item in overrides:
@@ -375,7 +378,8 @@ def plan_of_job(cfg, overrides: list[str], swept: list[str] | None = None) -> Pl
     point = Point(0, list(overrides), {k: _grid_value(d, k, overrides) for k in keys}, d)
     run = {k: d[k] for k in RUN_KEYS}
     check_run(run)
-    return Plan([point], keys, run, {_parse_key(t) for t in overrides} & set(RUN_KEYS), list(overrides))
+    given = {_parse_key(t) for t in overrides} & set(RUN_KEYS)
+    return Plan([point], keys, run, given, list(overrides), [str(c) for c in config_dirs])
 
 
 def check_run(run: dict) -> None:

@@ -159,19 +159,44 @@ def config_yaml(plan: Plan, settings: dict) -> str:
 
 
 def rerun_command(plan: Plan, settings: dict) -> str:
-    """A command line that repeats this run (into a new directory). An override holding an
-    interpolation (`${oc.env:MASS}`, `${sim.dt_s}`) is written with the values it resolved
-    to, so the line repeats this run, not whatever the environment says next time."""
+    """A command line that repeats this run (into a new directory; with out= the run's own
+    directory added, it resumes the run there if it was interrupted). An override holding
+    an interpolation (`${oc.env:MASS}`, `${sim.dt_s}`) is written with the values it
+    resolved to, so the line repeats this run, not whatever the environment says next time.
+
+    A grid key given one value - an -m job's point (Hydra hands each job its own values of
+    the sweep's keys) - is written as a sweep over that one value, KEY=choice(V): a plain
+    KEY=V is a run without that grid key, whose fingerprint the job's directory refuses as
+    another config's, and whose tables lack the job's grid column. choice(V) is Hydra's own
+    grammar, needs no -m (whose out= is a sweep's, not a job's directory) and no
+    environment (SWARMVEC_MULTIRUN_GRID is read only by -m's jobs)."""
     items = [f for d in plan.config_dirs for f in ("--config-dir", d)]
-    for o in plan.overrides:
+    last = {o.partition("=")[0].lstrip("+~"): i for i, o in enumerate(plan.overrides)}
+    for i, o in enumerate(plan.overrides):
         key = o.partition("=")[0].lstrip("+~")
         if key in RUN_KEYS:
             continue
-        items.append(_resolved(plan, o) if "${" in o else o)
+        item = _resolved(plan, o) if "${" in o else o
+        if key in plan.grid_keys and last[key] == i:
+            item = _one_value_sweep(item)
+        items.append(item)
     items += [f"trials={settings['trials']}", f"seed={settings['seed']}"]
     if settings["record"] != "prey":
         items.append(f"record={settings['record']}")
     return "python -m swarmvec.sweep " + " ".join(shlex.quote(o) for o in items)
+
+
+def _one_value_sweep(override: str) -> str:
+    """`key=v` as `key=choice(v)`; a sweep (a plain run's grid key) as it is."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    try:
+        if OverridesParser.create().parse_overrides([override])[0].is_sweep_override():
+            return override
+    except Exception:  # noqa: BLE001  (it composed, so it parses; if not, it repeats as written)
+        return override
+    head, _, value = override.partition("=")
+    return f"{head}=choice({value or repr('')})"
 
 
 def _resolved(plan: Plan, override: str) -> str:

@@ -553,8 +553,15 @@ def _hydra_main():
         if cfg.out is not None:  # a shared out= would make every job write the same files
             out = Path(cfg.out) / str(hc.job.num) if hc.mode == RunMode.MULTIRUN else Path(cfg.out)
             allow = ()
+        # the users' config directories (--config-dir, hydra.searchpath=): not in the
+        # job's overrides, and its re-run command needs them
+        dirs = [
+            str(Path(c.path).resolve())
+            for c in hc.runtime.config_sources
+            if c.schema == "file" and c.provider in ("command-line", "hydra.searchpath in command-line")
+        ]
         try:
-            plan = plan_of_job(cfg, task, swept)
+            plan = plan_of_job(cfg, task, swept, dirs)
             settings = settle(plan, {"out": str(out)})
             done = finished_here(plan, settings) if hc.mode == RunMode.MULTIRUN else None
             if done is not None:  # the same sweep run again on its out: this job had finished

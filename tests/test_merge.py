@@ -172,6 +172,68 @@ def test_an_interrupted_multirun_resumes_keeping_the_jobs_that_finished(tmp_path
     assert sorted(t["trial"]) == list(range(120)) and set(t["prey_mass"]) == {4.5}
 
 
+# job 1 of this sweep (sim.max_steps=8000) ends its trials in two chunks: some succeed
+# before step 7500, the rest after it (a resume that has work left)
+RERUN_SWEEP = ["-m", "sim.max_steps=2500,8000", "prey.x_m=4.0", "prey.y_m=3.0", "trials=8", "quiet=true"]
+STOP_JOB_1 = """
+import sys
+import swarmvec.api as api
+from swarmvec import sweep
+real = api.execute
+def execute(plan, settings, **kw):
+    if plan.points[0].config["sim"]["max_steps"] == 8000:
+        def stop(info):
+            if info["new"]:
+                raise KeyboardInterrupt
+        kw["on_chunk"] = stop
+    return real(plan, settings, **kw)
+api.execute = execute
+sys.exit(sweep.main(sys.argv[1:]))
+"""
+
+
+@pytest.mark.slow
+def test_a_multirun_jobs_rerun_line_repeats_the_job_and_resumes_its_directory(tmp_path):
+    """A job's recorded re-run line (manifest.json's rerun, config.yaml's) is that job's run:
+    with out= the job's interrupted directory it resumes it, bit for bit as the job, and the
+    sweep's own command then finds the job finished. It wrote the job's value of a swept key
+    as a single value (a run without that grid key), which the directory refused as another
+    config's run."""
+    import shlex
+
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    p = runs.command(*RERUN_SWEEP, f"out={whole}")
+    _, err = p.communicate(timeout=600)
+    assert p.returncode == 0, err[-3000:]
+    r = runs.python(STOP_JOB_1, *RERUN_SWEEP, f"out={cut}", timeout=600)
+    assert r.returncode == 130 and "trials of job 1 are saved in" in r.stderr, r.stderr[-3000:]
+    assert (cut / "1" / io.RUN_STATE).is_file() and not (cut / "1" / io.MANIFEST).exists()
+    man = json.loads((whole / "1" / io.MANIFEST).read_text())
+    rerun = man["rerun"]
+    assert f"# re-run: {rerun}\n" in (whole / "1" / "config.yaml").read_text()
+    args = shlex.split(rerun)[3:]
+    assert shlex.split(rerun)[:3] == ["python", "-m", "swarmvec.sweep"]
+
+    p = runs.command(*args, "quiet=true", f"out={cut / '1'}")  # the user's resume of job 1
+    got, err = p.communicate(timeout=600)
+    assert p.returncode == 0, err[-3000:]
+    assert "found already done in out (resumed)" in got
+    assert "sim.max_steps=choice(8000)" in args  # the job's point of the sweep's grid
+    again = json.loads((cut / "1" / io.MANIFEST).read_text())
+    assert again["resumed_trials"] > 0 and again["computed_trials"] > 0
+    assert again["fingerprint"] == man["fingerprint"] and again["grid_keys"] == ["sim.max_steps"]
+    for t in ("trials", "trajectories"):
+        pd.testing.assert_frame_equal(
+            pd.read_parquet(cut / "1" / f"{t}.parquet"),
+            pd.read_parquet(whole / "1" / f"{t}.parquet"),
+            check_exact=True,
+        )
+    p = runs.command(*RERUN_SWEEP, f"out={cut}")  # the sweep: both jobs are done
+    got, err = p.communicate(timeout=600)
+    assert p.returncode == 0, err[-3000:]
+    assert got.count("(finished before)") == 2, got
+
+
 # ------------------------------------------------------------------ seeds
 
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import copy
 import hashlib
+import json
+import shlex
 import subprocess
 import sys
 from pathlib import Path
@@ -275,6 +277,17 @@ def test_multirun_takes_the_config_dir_too(user_dir, tmp_path):
     assert r.returncode == 0, r.stderr
     occ = [c for c in pd.read_parquet(out / "0" / "trials.parquet").columns if c.startswith("occ_")]
     assert occ == ["occ_search", "occ_dodge", "occ_go", "occ_shove"]
+    # the job's re-run line composes with the directory too (it was left out: strategy=mine
+    # was then no such file) and repeats the job
+    rerun = json.loads((out / "0" / "manifest.json").read_text())["rerun"]
+    head = f"python -m swarmvec.sweep --config-dir {user_dir.resolve()} 'strategy=choice(mine)' "
+    assert rerun.startswith(head), rerun
+    again = tmp_path / "again"
+    cmd = [sys.executable, "-m", "swarmvec.sweep", *shlex.split(rerun)[3:], "quiet=true", f"out={again}"]
+    r = subprocess.run(cmd, capture_output=True, text=True, cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    job = pd.read_parquet(out / "0" / "trials.parquet")
+    pd.testing.assert_frame_equal(pd.read_parquet(again / "trials.parquet"), job, check_exact=True)
 
 
 def test_a_bad_user_strategy_exits_2_with_one_line(user_dir, tmp_path):
