@@ -44,6 +44,7 @@ from hydra.core.global_hydra import GlobalHydra
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.singleton import Singleton
 from hydra.errors import HydraException, MissingConfigException, OverrideParseException
+from hydra.types import RunMode
 from omegaconf import OmegaConf
 from omegaconf.errors import (
     ConfigAttributeError,
@@ -347,6 +348,83 @@ def _swept_keys(parser, overrides: list[str]) -> list[str]:
         elif not swept and name in keys:  # a later single value replaces an earlier sweep
             keys.remove(name)
     return keys
+
+
+def sweeper_params(overrides: list[str]) -> list[tuple[str, str]]:
+    """The -m command line's hydra.sweeper.params overrides as the sweeper will hand them to
+    its jobs: (the override, "KEY=VALUES"; the caller checks that as a sweep of KEY). Each
+    form Hydra cannot take is a one-line ConfigError here, before Hydra starts: otherwise a
+    traceback (the basic sweeper's params are null: OmegaConf cannot set a key in them), a
+    multi-line Hydra error (an unquoted sweep, a param not there), or a bad value found only
+    after Hydra wrote its records into out."""
+    if not any(_is_sweeper_param(t) for t in overrides):
+        return []
+    with _hydra():
+        loader = GlobalHydra.instance().hydra.config_loader
+        parser = OverridesParser.create(config_loader=loader)
+        parsed = [(t, _parse(parser, t)) for t in overrides]
+        # the sweeper's own config: Hydra's choices (hydra/sweeper=...) and config directories
+        where = [t for t, o in parsed if o.key_or_group.startswith("hydra/") or o.key_or_group == SEARCHPATH]
+        try:
+            with held():
+                cfg = loader.load_configuration("config", where + _searchpath(), RunMode.MULTIRUN)
+        except Exception as e:  # noqa: BLE001  (Hydra's errors are of many types)
+            raise ConfigError(f"{' '.join(where) or 'hydra/sweeper=basic'}: {_first_line(e)}") from None
+        sweeper = f"the {cfg.hydra.runtime.choices.get('hydra/sweeper') or 'basic'} sweeper"
+        touched: dict[str, tuple[str, str]] = {}
+        for text, ov in parsed:
+            if not _is_sweeper_param(text):
+                continue
+            key = ov.key_or_group[len(SWEEPER_PARAMS) :]
+            bad = _sweeper_param_error(text, ov, key, cfg.hydra.sweeper.get("params"), sweeper)
+            if bad:
+                raise ConfigError(f"{text}: {bad}")
+            try:
+                with held():
+                    ConfigLoaderImpl._apply_overrides_to_config([ov], cfg)
+            except Exception as e:  # noqa: BLE001  (what Hydra would say, in one line)
+                raise ConfigError(f"{text}: {' '.join(str(e).split())[:300]}") from None
+            if ov.is_delete():
+                touched.pop(key, None)
+                continue
+            v = cfg.hydra.sweeper.params.get(key)
+            if v is None or not str(v).strip():
+                raise ConfigError(f"{text}: no values; give them quoted: {text.partition('=')[0]}='A,B'")
+            touched[key] = (text, f"{key}={v}")  # as the basic sweeper writes its params
+    return list(touched.values())
+
+
+def _is_sweeper_param(text: str) -> bool:
+    k = _parse_key(text)
+    return k == SWEEPER_PARAMS[:-1] or k.startswith(SWEEPER_PARAMS)
+
+
+def _sweeper_param_error(text: str, ov, key: str, params, sweeper: str) -> str | None:
+    """What is wrong with the sweeper param override `ov` (of `key`) given the sweeper's
+    params (None: it has none), or None."""
+    head, _, value = text.partition("=")
+    if params is None:
+        return (
+            f"{sweeper} has no params to set (hydra.sweeper.params is null; a sweeper config of "
+            f"its own has them: hydra/sweeper=NAME); sweep the key itself: {key or 'KEY'}=A,B"
+        )
+    have = ", ".join(params) or "none"
+    if not key:
+        return "name the param: hydra.sweeper.params.KEY='A,B' (KEY a config key)"
+    if "." in key:  # Hydra nests it (params.sim: {max_steps: ...}), which no sweeper sweeps
+        return (
+            f"{key} is a nested key, which Hydra sets as a group of params, not one; sweep it "
+            f"on the command line ({key}=A,B) or in the sweeper's config file"
+        )
+    if ov.is_sweep_override():  # Hydra: "Sweeping over Hydra's configuration is not supported"
+        return f"a param's values are one string: quote them, {head}='{value}'"
+    if ov.is_delete():
+        return None if key in params else f"{sweeper} has no param {key} (its params: {have})"
+    if not ov.is_add() and key not in params:
+        return f"{key} is not a param of {sweeper} (its params: {have}); add it: +{text}"
+    if ov.is_add() and not ov.is_force_add() and key in params:
+        return f"{key} is a param of {sweeper} already: set it without +"
+    return None
 
 
 def sweeper_grid_keys(params) -> list[str]:

@@ -470,10 +470,15 @@ def _multirun(argv: list[str]) -> int:
     _, dirs = _config_dir_flags(flags)
     try:  # the same one-line errors as without -m, before Hydra starts any job
         with interrupts.held():
-            from .config import config_dirs, multirun_grid_keys
+            from .config import config_dirs, multirun_grid_keys, sweeper_params
 
         with config_dirs(dirs):  # Hydra takes the same flag for its jobs
             plan = plan_of(overrides, multirun=True)
+            for text, swept in sweeper_params(overrides):
+                try:  # as the basic sweeper gives it to the jobs: before the command line's
+                    plan_of([swept, *overrides], multirun=True)
+                except ConfigError as e:
+                    raise ConfigError(f"{text}: {e}") from None
             grid = multirun_grid_keys(overrides)
     except ConfigError as e:
         return fail(str(e))

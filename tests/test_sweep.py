@@ -440,6 +440,101 @@ def test_an_empty_out_and_an_m_sweep_into_a_run_are_refused_writing_nothing(tmp_
     assert sorted(os.listdir(run)) == before
 
 
+# a sweeper config of the user's own, with params (Hydra's basic sweeper has none: null)
+MINE_SWEEPER = """_target_: hydra._internal.core_plugins.basic_sweeper.BasicSweeper
+max_batch_size: null
+params:
+  recruit: on,off
+"""
+NO_PARAMS = "the basic sweeper has no params to set (hydra.sweeper.params is null"
+P = "hydra.sweeper.params"
+
+
+@pytest.fixture()
+def sweeper_dir(tmp_path):
+    d = tmp_path / "conf"
+    (d / "hydra" / "sweeper").mkdir(parents=True)
+    (d / "hydra" / "sweeper" / "mine.yaml").write_text(MINE_SWEEPER)
+    return d
+
+
+@pytest.mark.parametrize(
+    "mine, arg, words",
+    [
+        # Hydra's basic sweeper: a traceback (OmegaConf cannot set a key in null params)
+        (False, f"{P}.prey_mass=", NO_PARAMS),
+        (
+            False,
+            f"{P}.prey_mass='3,4.5'",
+            f"{NO_PARAMS}; a sweeper config of its own has them: hydra/sweeper=NAME)",
+        ),
+        (False, f"{P}.prey_mass=3", "sweep the key itself: prey_mass=A,B"),
+        (False, f"{P}.prey_mass=3,4.5", NO_PARAMS),  # Hydra: "Sweeping over Hydra's configuration"
+        (False, f"~{P}.prey_mass", NO_PARAMS),
+        (False, f"{P}=", "sweep the key itself: KEY=A,B"),
+        (False, f"{P}.prey_mass=3,,4", "cannot parse this override"),
+        (False, f"{P}.=3", "cannot parse this override"),
+        # a sweeper config with params: Hydra's multi-line errors, or a bad value found after
+        # Hydra wrote its records into out
+        (True, f"+{P}.prey_mass=", f"no values; give them quoted: +{P}.prey_mass='A,B'"),
+        (True, f"+{P}.prey_mass=''", "no values"),
+        (True, f"+{P}.prey_mass=null", "no values"),
+        (
+            True,
+            f"+{P}.prey_mass=3,4.5",
+            f"a param's values are one string: quote them, +{P}.prey_mass='3,4.5'",
+        ),
+        (True, f"+{P}.prey_mass=range(1,3)", f"quote them, +{P}.prey_mass='range(1,3)'"),
+        (True, f"+{P}.prey_mass='3,,4'", "prey_mass=3,,4: cannot parse this override"),
+        (True, f"+{P}.prey_mass='abc,4'", "prey_mass=abc: must be a number"),
+        (True, f"+{P}.prey_mass=[3,4]", "prey_mass=[3,4]: must be a number"),
+        (True, f"+{P}.prey_mass='3,3'", "prey_mass lists 3 twice"),
+        (True, f"+{P}.prey_mas='3,4.5'", "prey_mas: unknown key; did you mean prey_mass?"),
+        (True, f"+{P}.strategy='thesis,nosuch'", "strategy=nosuch: no such option"),
+        (True, f"+{P}.sim.max_steps='50,60'", "sim.max_steps is a nested key"),
+        (
+            True,
+            f"{P}.prey_mass='3,4.5'",
+            f"not a param of the mine sweeper (its params: recruit); add it: +{P}",
+        ),
+        (True, f"+{P}.recruit=on", "recruit is a param of the mine sweeper already: set it without +"),
+        (True, f"{P}.recruit='maybe,on'", "recruit=maybe: must be true/false"),
+        (True, f"~{P}.prey_mass", "the mine sweeper has no param prey_mass (its params: recruit)"),
+        (True, f"{P}={{prey_mass:'3,4.5'}}", f"name the param: {P}.KEY='A,B'"),
+    ],
+)
+def test_a_malformed_sweeper_param_is_one_line_exit_2_nothing_written(
+    tmp_path, sweeper_dir, capsys, monkeypatch, mine, arg, words
+):
+    """-m's hydra.sweeper.params.KEY=VALUES is checked before Hydra starts: one line naming
+    the override and what it takes, exit 2, no out and nothing in the working directory."""
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    out = tmp_path / "out"
+    sweeper = ["--config-dir", str(sweeper_dir), "hydra/sweeper=mine"] if mine else []
+    rc = sweep_cli.main(["-m", *sweeper, arg, *FAST, "trials=1", "quiet=true", f"out={out}"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1, err
+    assert err[0].startswith(f"swarmvec.sweep: error: {arg}: ") and words in err[0], err[0]
+    assert not out.exists() and os.listdir(work) == []
+
+
+def test_a_sweeper_param_is_given_to_the_jobs_as_the_sweeper_writes_it(sweeper_dir):
+    """The forms Hydra takes pass, each as the sweep its jobs get (a deleted one: none)."""
+    from swarmvec.config import config_dirs, sweeper_params
+
+    with config_dirs([sweeper_dir]):
+        got = sweeper_params(
+            ["hydra/sweeper=mine", f"+{P}.prey_mass='3,4.5'", f"{P}.recruit=on", "trials=1", f"~{P}.recruit"]
+        )
+        assert got == [(f"+{P}.prey_mass='3,4.5'", "prey_mass=3,4.5")]
+        assert sweeper_params(["hydra/sweeper=mine", f"++{P}.recruit='on'"]) == [
+            (f"++{P}.recruit='on'", "recruit=on")
+        ]
+    assert sweeper_params(["prey_mass=3,4.5", "hydra/launcher=basic"]) == []
+
+
 def check_rejected(rc, stdout, stderr, out, fragment):
     assert rc == 2, stderr
     lines = stderr.strip().splitlines()
