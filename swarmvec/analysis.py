@@ -219,8 +219,44 @@ def _sd(x: pd.Series) -> float:
     return float(x.std(ddof=1)) if len(x) > 1 else math.nan
 
 
-def _thesis_row(row: dict) -> dict | None:
-    """The thesis's numbers when the point is the thesis set-up at 3 or 4.5 kg."""
+# the config keys a point may set and still be the thesis set-up: the two the thesis varies,
+# when the trials stop (sim.max_steps: a cap below the time limit shows as fewer successes) and
+# what is recorded; the neighbour grid changes nothing but speed. Run settings (trials, seed,
+# record, ...) are not among a manifest's differs_from_default at all.
+THESIS_NEUTRAL_KEYS = frozenset(
+    {"prey_mass", "recruit", "sim.max_steps", "record_every_s", "sim.grid_min_robots"}
+)
+
+
+def thesis_setup(point: dict) -> bool | None:
+    """Whether a manifest's point is the thesis set-up: its config is the default config (no
+    overrides: the thesis's strategy, scenario, arena, robots, prey and its start, and the
+    calibrated constants) but for THESIS_NEUTRAL_KEYS. Read from the point's
+    `differs_from_default` (manifest.differs_from_default, written since this was added);
+    None where the manifest does not say (an older one)."""
+    keys = point.get("differs_from_default")
+    if not isinstance(keys, list):
+        return None
+    return all(k in THESIS_NEUTRAL_KEYS for k in keys)
+
+
+def _thesis_setups(manifest: dict | None) -> dict[int, bool]:
+    """thesis_setup of each point of a manifest that says (point -> bool)."""
+    setups = {}
+    for q in (manifest or {}).get("points") or []:
+        known = thesis_setup(q)
+        if known is not None:
+            setups[int(q["point"])] = known
+    return setups
+
+
+def _thesis_row(row: dict, setup: bool | None = None) -> dict | None:
+    """The thesis's numbers when the point is the thesis set-up (`setup`: thesis_setup of its
+    manifest's point) at 3 or 4.5 kg and 5 robots. setup=None (no manifest, or an older one):
+    decided by the grid columns alone (strategy, controller), so what was given one value
+    (not a grid column) is taken for the thesis's."""
+    if setup is False:
+        return None
     m = float(row["prey_mass"])
     mass = next((k for k in THESIS_SUCCESS if math.isclose(m, k)), None)
     if mass is None or int(row.get("n_robots", 5)) != 5:
@@ -261,21 +297,27 @@ def _point_stats(g: pd.DataFrame, confidence: float) -> dict:
     return row
 
 
-def summary(trials: pd.DataFrame, confidence: float = stats.CONFIDENCE) -> pd.DataFrame:
+def summary(
+    trials: pd.DataFrame, confidence: float = stats.CONFIDENCE, manifest: dict | None = None
+) -> pd.DataFrame:
     """One row per grid point: success count/total and rate with its Wilson interval; over
     the successful trials, path length mean and sd, path efficiency (mean), transport time
     mean, sd, min and max (thesis Tables 4.3, 4.4), each mean with its Student t interval
     (`*_ci_lo*`, `*_ci_hi*`, at `confidence`); `thesis_*` columns hold the thesis's numbers
-    where the point matches its set-up (3 or 4.5 kg, recruitment on or off, 5 robots),
-    else NaN (`thesis_success`: "48/50" or missing). A merged dataset (swarmvec.merge: a
-    `master_seed` column) is pooled over the master seeds of each point, and SEED_COLUMNS
-    give the spread between seeds: n_seeds, the least, most and sd of the seeds' success
-    rates and of their mean transport times (summary_by_seed: one row per point and seed)."""
+    where the point is its set-up (3 or 4.5 kg, recruitment on or off, 5 robots, and with
+    the run's `manifest` every other key as the default config has it: thesis_setup), else
+    NaN (`thesis_success`: "48/50" or missing). Without a manifest (or with one older than
+    differs_from_default) only the grid columns are looked at. A merged dataset
+    (swarmvec.merge: a `master_seed` column) is pooled over the master seeds of each point,
+    and SEED_COLUMNS give the spread between seeds: n_seeds, the least, most and sd of the
+    seeds' success rates and of their mean transport times (summary_by_seed: one row per
+    point and seed)."""
     grid = grid_columns(trials)
+    setups = _thesis_setups(manifest)
     rows = []
     for point, g in trials.groupby("point", sort=True):
         row = {"point": int(point), **{c: g[c].iloc[0] for c in grid}, **_point_stats(g, confidence)}
-        ref = _thesis_row(row)
+        ref = _thesis_row(row, setups.get(int(point)))
         row["thesis_success"] = ref["success"] if ref else None
         for c in STAT_COLUMNS[2:] + ["success_ci_lo", "success_ci_hi"]:
             row[f"thesis_{c}"] = ref[c] if ref and c in ref else math.nan
@@ -710,12 +752,15 @@ def check_key(trials: pd.DataFrame, key: str) -> None:
         )
 
 
-def by_key(trials: pd.DataFrame, key: str, confidence: float = stats.CONFIDENCE) -> pd.DataFrame:
-    """The summary ordered along `key`: the other swept keys first (one series each), then
-    `key`; ResultsError when `key` is not a grid column."""
+def by_key(
+    trials: pd.DataFrame, key: str, confidence: float = stats.CONFIDENCE, manifest: dict | None = None
+) -> pd.DataFrame:
+    """The summary (with the run's `manifest`, as summary's) ordered along `key`: the other
+    swept keys first (one series each), then `key`; ResultsError when `key` is not a grid column."""
     check_key(trials, key)
     series = [c for c in varying_columns(trials) if c != key]
-    return summary(trials, confidence).sort_values([*series, key], kind="stable").reset_index(drop=True)
+    s = summary(trials, confidence, manifest)
+    return s.sort_values([*series, key], kind="stable").reset_index(drop=True)
 
 
 def format_by_key(s: pd.DataFrame, key: str) -> str:
@@ -976,10 +1021,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"swarmvec.analysis: error: {e}", file=sys.stderr)
         return 2
     try:
-        no_recruit = no_recruitment(load_manifest(args.out))
-    except ResultsError:  # tables without a (readable) manifest: the labels of recruit alone
-        no_recruit = {}
-    print(format_summary(summary(trials), no_recruit))
+        manifest = load_manifest(args.out)
+    except ResultsError:  # tables without a (readable) manifest: the grid columns alone
+        manifest = None
+    no_recruit = no_recruitment(manifest or {})
+    print(format_summary(summary(trials, manifest=manifest), no_recruit))
     effect = format_recruit_effect(recruit_effect(trials, no_recruit=no_recruit))
     if effect:
         print("\n" + effect)
@@ -990,7 +1036,7 @@ def main(argv: list[str] | None = None) -> int:
     dest = Path(args.dest) if args.dest else Path(args.out) / "figures"
     try:
         if args.by is not None:
-            s = by_key(trials, args.by)
+            s = by_key(trials, args.by, manifest=manifest)
             print("\n" + format_by_key(s, args.by))
             print(
                 plots.save(

@@ -98,6 +98,9 @@ class Plan:
     given: set[str] = field(default_factory=set)  # run keys set in the overrides
     overrides: list[str] = field(default_factory=list)  # as the user gave them
     config_dirs: list[str] = field(default_factory=list)  # the users' own, composed with
+    # the config of no overrides (the thesis set-up), composed by this code: what each point's
+    # config is compared with (manifest.differs_from_default); None: not known
+    default: dict | None = None
 
     @property
     def columns(self) -> list[str]:
@@ -215,11 +218,12 @@ def expand(overrides: list[str] | None = None, multirun: bool = False, progress=
             points.append(Point(i, list(combo), grid, cfg))
             if progress is not None:
                 progress(i + 1, n)
+        default = composer([])  # a copy of a base the grid composed already, unless it set groups
     run = {k: points[0].config[k] for k in RUN_KEYS}
     given = {_parse_key(t) for t in overrides} & set(RUN_KEYS)
     for p in points:
         check_run({k: p.config[k] for k in RUN_KEYS})
-    return Plan(points, grid_keys, run, given, overrides, [str(d) for d in _config_dirs])
+    return Plan(points, grid_keys, run, given, overrides, [str(d) for d in _config_dirs], default)
 
 
 def _axes(parser, overrides: list[str], multirun: bool) -> tuple[dict[str, list[str]], list[str]]:
@@ -457,7 +461,25 @@ def plan_of_job(
     run = {k: d[k] for k in RUN_KEYS}
     check_run(run)
     given = {_parse_key(t) for t in overrides} & set(RUN_KEYS)
-    return Plan([point], keys, run, given, list(overrides), [str(c) for c in config_dirs])
+    return Plan(
+        [point], keys, run, given, list(overrides), [str(c) for c in config_dirs], default=_job_default()
+    )
+
+
+_JOB_DEFAULT: list[dict] = []
+
+
+def _job_default() -> dict | None:
+    """The config of no overrides in a Hydra job, composed once by the job's own Hydra (the
+    app's, on conf/): initialising the compose API there would reset the logging of the jobs
+    after it (sweeper_grid_keys). None outside a Hydra app."""
+    if not _JOB_DEFAULT:
+        if not GlobalHydra.instance().is_initialized():
+            return None
+        with held():
+            cfg = compose(config_name="config", overrides=[])
+        _JOB_DEFAULT.append(_checked(cfg, []))
+    return _JOB_DEFAULT[0]
 
 
 def check_run(run: dict) -> None:

@@ -116,6 +116,8 @@ def manifest(
                 "seeds": seeds,
                 "config_id": F.config_id(p.config),
                 "config": p.config,
+                # what sets it apart from the thesis set-up (analysis.summary's reference)
+                "differs_from_default": differs_from_default(p.config, plan.default),
             }
             for p in plan.points
         ],
@@ -142,6 +144,25 @@ def manifest(
             if name != "robots" or settings["record"] == "robots"
         },
     }
+
+
+def differs_from_default(config: dict, default: dict | None, prefix: str = "") -> list[str] | None:
+    """The dotted keys whose value in `config` is not the one in `default` (the config of no
+    overrides), run settings (RUN_KEYS) left out; a strategy (its whole file) is one key.
+    None when there is no default to compare with."""
+    if default is None:
+        return None
+    keys = []
+    for k in dict.fromkeys([*config, *default]):
+        name = prefix + str(k)
+        if not prefix and k in RUN_KEYS:
+            continue
+        a, b = config.get(k), default.get(k)
+        if isinstance(a, dict) and isinstance(b, dict) and name != "strategy":
+            keys += differs_from_default(a, b, name + ".")
+        elif k not in config or k not in default or a != b:
+            keys.append(name)
+    return keys
 
 
 def config_yaml(plan: Plan, settings: dict) -> str:

@@ -372,6 +372,18 @@ def merge(
     return man
 
 
+def _differs(sources, mp) -> list[str] | None:
+    """A merged point's differs_from_default: every source's keys (their defaults may differ
+    if conf/ changed between them), or None if a source's manifest does not say."""
+    keys: list[str] = []
+    for si, q in mp.sources:
+        own = sources[si].manifest["points"][q].get("differs_from_default")
+        if own is None:
+            return None
+        keys += [k for k in own if k not in keys]
+    return keys
+
+
 def _manifest(sources, cols, points, names, n_rows, argv, started, wall, fp) -> dict:
     seeds = sorted({s for mp in points for s in mp.seeds})
     per_point = {}
@@ -411,6 +423,7 @@ def _manifest(sources, cols, points, names, n_rows, argv, started, wall, fp) -> 
                 "grid": mp.grid,
                 "overrides": mp.overrides,
                 "config": mp.config,
+                "differs_from_default": _differs(sources, mp),
                 "master_seeds": sorted(mp.seeds),
                 "trials_per_seed": per_point[mp.index],
                 "sources": [{"run": sources[si].name, "point": q} for si, q in mp.sources],
@@ -480,7 +493,7 @@ def main(argv: list[str] | None = None) -> int:
     from . import analysis
 
     trials, _ = analysis.load(args.into)
-    print(analysis.format_summary(analysis.summary(trials), analysis.no_recruitment(man)))
+    print(analysis.format_summary(analysis.summary(trials, manifest=man), analysis.no_recruitment(man)))
     print(
         f"\n{len(man['runs'])} runs, {man['n_points']} grid points, {man['n_trials']} trials, "
         f"master seeds {', '.join(map(str, man['master_seeds']))}; merged into {args.into}"

@@ -404,7 +404,7 @@ def _report(res) -> str:
         from . import analysis
 
     no_recruit = analysis.no_recruitment(res.manifest)
-    lines = [analysis.format_summary(analysis.summary(res.trials), no_recruit)]
+    lines = [analysis.format_summary(analysis.summary(res.trials, manifest=res.manifest), no_recruit)]
     effect = analysis.format_recruit_effect(analysis.recruit_effect(res.trials, no_recruit=no_recruit))
     if effect:
         lines.append("\n" + effect)
@@ -571,7 +571,8 @@ def _hydra_main():
             done = finished_here(plan, settings) if hc.mode == RunMode.MULTIRUN else None
             if done is not None:  # the same sweep run again on its out: this job had finished
                 trials, manifest = done
-                print(analysis.format_summary(analysis.summary(trials), analysis.no_recruitment(manifest)))
+                s = analysis.summary(trials, manifest=manifest)
+                print(analysis.format_summary(s, analysis.no_recruitment(manifest)))
                 print(f"results in {out} (finished before)")
                 return
             # the command as the user gave it: _multirun's note to the jobs is not theirs
@@ -587,7 +588,8 @@ def _hydra_main():
             sys.exit(fail(str(e), EXIT_IO))
         except OutInUse as e:
             sys.exit(fail(str(e), EXIT_BUSY))
-        print(analysis.format_summary(analysis.summary(res.trials), analysis.no_recruitment(res.manifest)))
+        s = analysis.summary(res.trials, manifest=res.manifest)
+        print(analysis.format_summary(s, analysis.no_recruitment(res.manifest)))
         print(f"results in {res.out}")
 
     return job

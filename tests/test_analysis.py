@@ -104,6 +104,27 @@ def test_no_thesis_numbers_where_the_set_up_differs():
     assert s["thesis_success"].isna().all() and s["thesis_transport_time_mean_s"].isna().all()
 
 
+def test_the_thesis_numbers_follow_each_points_config_in_the_manifest(trials):
+    """A strategy or robot given one value is no grid column, yet not the thesis set-up: the
+    manifest's differs_from_default decides; a point it says nothing of (an older manifest)
+    keeps the grid-column rule."""
+    man = {
+        "points": [
+            {"point": 0, "differs_from_default": ["sim.max_steps", "strategy"]},
+            {"point": 1, "differs_from_default": ["prey_mass", "recruit", "sim.max_steps"]},
+            {"point": 2, "differs_from_default": ["robot.motor.gear_ratio"]},
+            {"point": 3},
+        ]
+    }
+    s = analysis.summary(trials, manifest=man)
+    assert s["thesis_success"].notna().tolist() == [False, True, False, True]
+    assert s.at[1, "thesis_success"] == "48/50" and s.at[3, "thesis_success"] == "44/50"
+    lines = analysis.format_summary(s).splitlines()
+    assert lines[3].startswith("m = 3 kg") and "thesis" not in lines[4] and "thesis" in lines[5]
+    assert analysis.summary(trials, manifest={"points": [{"point": 0}]})["thesis_success"].notna().all()
+    assert analysis.by_key(trials, "prey_mass", manifest=man)["thesis_success"].isna().sum() == 2
+
+
 def test_grid_columns_are_what_is_neither_id_nor_metric():
     t = make_trials([{**THESIS_GRID[0], "robot.motor.gear_ratio": 25.0}], [[1.0]])
     assert analysis.grid_columns(t) == ["prey_mass", "recruit", "n_robots", "robot.motor.gear_ratio"]

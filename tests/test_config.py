@@ -183,3 +183,30 @@ def test_keys_help_lists_every_key_with_its_type():
     keys = dict(C.keys_help())
     assert set(keys) == schema_paths()
     assert keys["recruit"].startswith("true/false") and keys["record"] == "one of prey, robots"
+
+
+@pytest.mark.parametrize(
+    "overrides,thesis",
+    [
+        (["prey_mass=4.5", "recruit=off", "trials=3", "seed=7", "record=robots", "sim.max_steps=300"], True),
+        (["strategy=thesis", "scenario=thesis", "n_robots=5", "robot.motor.gear_ratio=20"], True),
+        (["record_every_s=0.5", "sim.grid_min_robots=3", "out=/tmp/x", "quiet=true"], True),
+        (["strategy=random_walk"], False),
+        (["scenario=obstacles"], False),
+        (["robot.motor.gear_ratio=40"], False),
+        (["arena.width_m=20"], False),
+        (["prey.radius_m=0.8"], False),
+        (["arena.start_x_m=[2.0,7.0]"], False),
+        (["controller.walk.turn_rate_hz=0.1"], False),
+        (["sim.time_limit_s_per_kg=50"], False),
+    ],
+)
+def test_the_thesis_set_up_is_the_default_config_but_for_mass_recruit_and_run_settings(overrides, thesis):
+    """What the summary's thesis reference asks of a point (analysis.thesis_setup), from the
+    config the run composed and records (manifest.differs_from_default)."""
+    from swarmvec import analysis, manifest
+
+    plan = C.expand(overrides)
+    keys = manifest.differs_from_default(plan.points[0].config, plan.default)
+    assert analysis.thesis_setup({"differs_from_default": keys}) is thesis
+    assert not {"trials", "seed", "record", "out", "quiet"} & set(keys)

@@ -140,6 +140,30 @@ def test_a_multiruns_single_valued_overrides_are_its_config_not_grid_columns(tmp
 
 
 @pytest.mark.slow
+def test_a_multirun_jobs_thesis_numbers_follow_its_config(tmp_path, capsys):
+    """-m: each job's manifest says how its point differs from the default config, so the
+    job at gear ratio 40 prints no thesis line and the one at the default's 20 does; their
+    merge keeps it."""
+    out = tmp_path / "m"
+    args = ["prey_mass=3", "robot.motor.gear_ratio=20,40", "trials=1", "sim.max_steps=300", "quiet=true"]
+    p = runs.command("-m", *args, f"out={out}")
+    stdout, err = p.communicate(timeout=600)
+    assert p.returncode == 0, err[-3000:]
+    assert stdout.count("48/50") == 1, stdout
+    mans = [json.loads((out / j / "manifest.json").read_text()) for j in "01"]
+    keys = [m["points"][0]["differs_from_default"] for m in mans]
+    assert keys == [["sim.max_steps"], ["sim.max_steps", "robot.motor.gear_ratio"]]
+    for job, shown in (("0", True), ("1", False)):
+        assert analysis.main([str(out / job)]) == 0
+        assert ("48/50" in capsys.readouterr().out) is shown
+    r = merge_cli(out, "--into", tmp_path / "merged")
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.count("48/50") == 1, r.stdout
+    man = json.loads((tmp_path / "merged" / "manifest.json").read_text())
+    assert [q["differs_from_default"] for q in man["points"]] == keys
+
+
+@pytest.mark.slow
 def test_an_interrupted_multirun_resumes_keeping_the_jobs_that_finished(tmp_path):
     """Ctrl-C during job 1 of `-m prey_mass=3,4.5`: one line saying how many of job 1's
     trials are saved; the same command again keeps job 0 as it is (it had finished; it used

@@ -253,6 +253,31 @@ def test_a_strategy_without_recruitment_is_not_labelled_with_recruitment(tmp_pat
     assert titles[0].startswith("(a) 3 kg, recruit=on (no effect)")
 
 
+def test_the_thesis_numbers_stand_beside_the_thesis_set_up_alone(tmp_path, capsys):
+    """A strategy or a robot given one value (no grid column) is not the thesis set-up: the
+    sweep's and analysis's summaries put no thesis line beside its points; the step cap and
+    run settings leave it the thesis set-up. A manifest older than differs_from_default
+    keeps the grid-column rule."""
+    base = ["prey_mass=3,4.5", "trials=1", "sim.max_steps=300", "quiet=true"]
+    for name, extra, shown in (
+        ("rw", ["strategy=random_walk"], False),
+        ("gear", ["robot.motor.gear_ratio=40"], False),
+        ("thesis", ["record=robots"], True),
+    ):
+        out = tmp_path / name
+        assert sweep_cli.main([*base, *extra, f"out={out}"]) == 0
+        printed = capsys.readouterr().out
+        assert analysis.main([str(out)]) == 0
+        for text in (printed, capsys.readouterr().out):
+            assert ("48/50" in text and "44/50" in text) is shown, (name, text)
+    man = json.loads((tmp_path / "rw" / "manifest.json").read_text())
+    for q in man["points"]:
+        del q["differs_from_default"]
+    (tmp_path / "rw" / "manifest.json").write_text(json.dumps(man))
+    assert analysis.main([str(tmp_path / "rw")]) == 0
+    assert "48/50" in capsys.readouterr().out
+
+
 # the end of a probe script: the command, as `python -m swarmvec.sweep` runs it
 AS_COMMAND = """
 import runpy, sys
