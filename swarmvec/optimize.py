@@ -890,14 +890,25 @@ def require_cma():
 
 
 def convergence_figure(gens: pd.DataFrame, space: S.Space, path: Path, objective: str) -> None:
+    """convergence_fig written to `path` (PNG)."""
+    import matplotlib.pyplot as plt
+
+    fig = convergence_fig(gens, space, objective)
+    io.atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110))
+    plt.close(fig)
+
+
+def convergence_fig(gens: pd.DataFrame, space: S.Space, objective: str):
     """Top: every sample's score per generation, the best and median, and the mean's.
     Bottom: the mean's value of each key, as a fraction of its range."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
 
     fig, (a, b) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True, constrained_layout=True)
+    b.xaxis.set_major_locator(MaxNLocator(integer=True))  # generations are whole (shared with a)
     smp = gens[gens["role"] == "sample"]
     a.scatter(smp["generation"] + 1, smp["score"], s=8, color="0.7", label="samples")
     per = smp.groupby("generation")["score"]
@@ -915,8 +926,7 @@ def convergence_figure(gens: pd.DataFrame, space: S.Space, path: Path, objective
     b.set_xlabel("generation")
     b.set_ylabel("mean, fraction of [low, high]")
     b.legend(fontsize=7)
-    io.atomic(path, lambda tmp: fig.savefig(tmp, format="png", dpi=110))
-    plt.close(fig)
+    return fig
 
 
 def rule_key(rule: str) -> str:

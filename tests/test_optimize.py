@@ -959,3 +959,17 @@ def test_a_candidate_is_the_config_hydra_composes(cfg):
     x = [40.95369753467481, 6.3, 21.000000000000004]
     mine = sp.configure(cfg, x)
     assert mine == compose(*[f"{k}={opt._text(v)}" for k, v in sp.values(x).items()])
+
+
+@pytest.mark.parametrize("generations", [2, 3])
+def test_the_convergence_figure_ticks_whole_generations(generations):
+    """A short run's generation axis had ticks at 0.8, 1.2, ... (matplotlib's default
+    locator); generations are whole numbers."""
+    res = _run(search={"n_robots": [3, 8]}, popsize=4, trials=2, generations=generations, validation_trials=2)
+    fig = opt.convergence_fig(res.generations, S.parse({"n_robots": [3, 8]}, [compose()]), "time")
+    fig.canvas.draw()
+    for ax in fig.axes:  # the axis is shared: the top panel's ticks, unlabelled, too
+        ticks = ax.get_xticks()
+        assert len(ticks) >= 2 and np.all(ticks == np.round(ticks)), ticks
+    labels = [t.get_text() for t in fig.axes[1].get_xticklabels()]
+    assert labels and all(t.lstrip("−-").isdigit() for t in labels), labels
