@@ -52,10 +52,11 @@ sigma0 (default 0.25) times each key's range around x0 = the config's current va
 pycma keeps every standard deviation to at most a third of its key's range (`maxstd`), except
 in a one-key search: pycma cannot apply that cap in 1-D (pycma issue 302), so there is none.
 Integer keys keep integer coordinates (pycma's `integer_variables`: a minimal standard
-deviation and integer centring) and are rounded when set. pycma's termination criteria
-on flat or stagnating f-values are switched off (a noisy objective trips them without
-meaning anything); its other criteria (e.g. a vanished step size) stop the run early,
-and the reason is recorded.
+deviation and integer centring) and are rounded when set; in a one-key integer search the
+minimal standard deviation (0.2) is applied here, through sigma, as pycma cannot there.
+pycma's termination criteria on flat or stagnating f-values are switched off (a noisy
+objective trips them without meaning anything); its other criteria (e.g. a vanished step
+size) stop the run early, and the reason is recorded.
 
 Noise. The recommendation (best.yaml) is the final distribution mean, not the best
 sample: under noise the best-scored sample is the luckiest one (pycma's own advice for
@@ -159,6 +160,11 @@ _BOOTSTRAP = 2000
 MAX_RESAMPLES = 100
 # pycma's warning (with integer keys) of solutions ask gave and tell was not given
 _UNTOLD = r"\s*tell: \d+ solution\(s\) of round int archive have not been consumed"
+# pycma's least standard deviation of an integer key (integer_std_lower_bound: the least of
+# 0.2, mueff / N >= 1 and a normal-quantile term) is 0.2 in a one-key search, where pycma
+# computes -inf instead: the quantile at p = 1/2 is +0.0, and 1/3 / -0.0 (numpy: a "divide by
+# zero" RuntimeWarning at the constructor). The floor is then applied here (_int_floor).
+_DIV0 = "divide by zero encountered in (scalar )?divide"
 
 # runner(cfgs, trial_ids, master_seed) -> trials: the engine by default (engine_runner);
 # trial_ids[:, 0] indexes cfgs, trial_ids[:, 1] is the trial index k (seed derived from
@@ -376,6 +382,10 @@ class _Run:
         self.n_reeval = (
             min(settings["popsize"], int(2 + settings["popsize"] / 20)) if settings["noise"] else 0
         )
+        # pycma's least std of an integer key in a one-key integer search (_DIV0), else 0
+        one_int = sp.dim == 1 and bool(sp.integer[0])
+        floor = require_cma().options_parameters.integer_std_lower_bound_limit
+        self.int_floor = float(floor) if one_int else 0.0
         self.fingerprint = json.loads(
             json.dumps(
                 {
@@ -396,6 +406,8 @@ class _Run:
                         )
                     },
                     "targets": problem.targets,
+                    # a one-key integer search drew otherwise before its floor (_int_floor)
+                    **({"int_floor": self.int_floor} if self.int_floor else {}),
                     # what the candidates run on: each point's composed config (conf/ edited
                     # between a kill and its resume is another simulator) and the code that
                     # makes the numbers (engine source, numeric libraries), as a sweep's
@@ -437,9 +449,22 @@ class _Run:
             # finite, not inf, so that pycma still moves a CMA_stds above 1e3 into sigma there,
             # as every 1-D run that worked did (the same runs, bit for bit).
             opts["maxstd"] = 1e300
-        es = cma.CMAEvolutionStrategy(sp.x0.tolist(), s["sigma0"], opts)
+        with warnings.catch_warnings():
+            if self.int_floor:  # the -inf bound, replaced by _int_floor
+                warnings.filterwarnings("ignore", _DIV0, RuntimeWarning, r"cma\.options_parameters")
+            es = cma.CMAEvolutionStrategy(sp.x0.tolist(), s["sigma0"], opts)
+        self._int_floor(es)
         nh = cma.NoiseHandler(sp.dim, maxevals=[1, 1, 1], reevals=self.n_reeval) if self.n_reeval else None
         return es, nh
+
+    def _int_floor(self, es) -> None:
+        """A one-key integer search: its standard deviation raised to pycma's least one for
+        an integer key, which pycma cannot apply in 1-D (its bound is -inf there, and
+        applying one raises, pycma#302); without it the search collapses onto one value and
+        every later candidate is the same."""
+        std = float(es.stds[0]) if self.int_floor else 0.0
+        if 0.0 < std < self.int_floor:
+            es.sigma *= self.int_floor / std
 
     def _propose(self, es, g: int) -> tuple[list[np.ndarray], np.ndarray, float, list[tuple]]:
         """The generation's samples (each one the simulator accepts), the distribution mean
@@ -490,6 +515,7 @@ class _Run:
             nh.idx = np.arange(len(refit))
             nh.update_measure()
             es.sigma *= nh.treat()
+        self._int_floor(es)
         stop = {k: v for k, v in es.stop().items() if k != "maxiter"}
         return stop
 

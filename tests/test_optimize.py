@@ -973,3 +973,34 @@ def test_the_convergence_figure_ticks_whole_generations(generations):
         assert len(ticks) >= 2 and np.all(ticks == np.round(ticks)), ticks
     labels = [t.get_text() for t in fig.axes[1].get_xticklabels()]
     assert labels and all(t.lstrip("−-").isdigit() for t in labels), labels
+
+
+@pytest.mark.slow
+def test_a_one_key_integer_search_prints_no_pycma_warning(tmp_path):
+    """pycma computes the least standard deviation of the one integer key of a 1-D search as
+    1/3 / -0.0: a 'divide by zero' RuntimeWarning on the terminal (and a bound of -inf,
+    which test_a_one_key_integer_search_keeps_sampling_more_than_one_value is about)."""
+    args = ["search={n_robots:[3,8]}", "popsize=4", "trials=2", "generations=3", "validation_trials=2"]
+    args += ["sim.max_steps=300", "seed=1", f"out={tmp_path / 'o'}"]
+    p = subprocess.run(
+        [sys.executable, "-m", "swarmvec.optimize", *args],
+        capture_output=True,
+        text=True,
+        env={**os.environ, "PYTHONPATH": str(ROOT)},
+        timeout=600,
+    )
+    assert p.returncode == 0, p.stderr
+    assert "Warning" not in p.stderr and "divide by zero" not in p.stderr, p.stderr
+    assert p.stderr.count("optimize: generation") == 3
+
+
+def test_a_one_key_integer_search_keeps_sampling_more_than_one_value():
+    """pycma's integer handling keeps an integer key's standard deviation at least 0.2 so that
+    candidates still differ; in a one-key search its bound came out -inf (1/3 / -0.0), the
+    distribution shrank onto one value and from generation 8 on all four candidates of every
+    generation were n_robots=6. The floor is now applied in optimize (_Run._int_floor)."""
+    res = _run(search={"n_robots": [3, 8]}, popsize=4, trials=2, generations=30, validation_trials=2, seed=1)
+    s = res.generations[res.generations.role == "sample"]
+    distinct = s.groupby("generation")["n_robots"].nunique()
+    assert distinct.iloc[8:].max() > 1 and (distinct.iloc[8:] > 1).sum() >= 5, distinct.tolist()
+    assert res.best["n_robots"] == 6
