@@ -85,7 +85,8 @@ Outputs in out/ (each written atomically: temp file, fsync, rename):
                        (pJ.METRIC, J = the grid point, names in optimize.json), master_seed,
                        trial_first, trial_count (trial k's seed is
                        rng.derive_trial_seed(master_seed, k)), sigma (pycma's step size
-                       when the generation was proposed), noise_measure (NoiseHandler's
+                       when the generation was proposed, in sigma0's unit, a fraction of
+                       each key's range, whatever the ranges), noise_measure (NoiseHandler's
                        noiseS after it, > 0: noise dominates; NaN with noise=false).
   best.yaml            the recommended values as `key: value` lines, no comments:
                            python -m swarmvec.sweep $(sed 's/: /=/' OUT/best.yaml) prey_mass=4.5
@@ -470,7 +471,7 @@ class _Run:
         """The generation's samples (each one the simulator accepts), the distribution mean
         (in the box; it may break a rule), sigma, and the draws rejected on the way as
         (sample index, x, rule), in draw order."""
-        sigma = float(es.sigma)
+        sigma = _sigma(es)
         # A candidate that breaks a rule (one inside a box whose corners passed) is drawn
         # again from the same distribution, es.ask(1), as pycma's ask_and_eval does for an
         # infeasible solution. Resampling rather than a fitness worse than every feasible
@@ -797,7 +798,7 @@ class _Run:
         print(
             f"optimize: generation {g + 1}/{self.s['generations']}  best {min(samples):.4g}  "
             f"median {float(np.median(samples)):.4g}  mean-point {at_mean}  "
-            f"sigma {float(es.sigma):.3g}  [{vals}]  {self.wall[-1]:.1f} s, "
+            f"sigma {_sigma(es):.3g}  [{vals}]  {self.wall[-1]:.1f} s, "
             f"ETA {left / 60:.1f} min",
             file=sys.stderr,
             flush=True,
@@ -899,6 +900,14 @@ class _Run:
         t.insert(0, "candidate", [names[i // P] for i in t["point"]])
         t.insert(1, "grid_point", (t["point"] % P).astype(np.int64))
         return t.drop(columns="point")
+
+
+def _sigma(es) -> float:
+    """pycma's step size in sigma0's unit (fractions of each key's range): es.sigma less the
+    scales pycma moves into it and out (it records them in _sigma_rescaled_by, as its own
+    tolupsigma reads it): every range over 1000 puts min(range) into sigma, so es.sigma read
+    500 where a like search over ranges below 1000 read 0.25."""
+    return float(es.sigma / es._sigma_rescaled_by)
 
 
 def require_cma():

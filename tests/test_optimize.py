@@ -1004,3 +1004,72 @@ def test_a_one_key_integer_search_keeps_sampling_more_than_one_value():
     distinct = s.groupby("generation")["n_robots"].nunique()
     assert distinct.iloc[8:].max() > 1 and (distinct.iloc[8:] > 1).sum() >= 5, distinct.tolist()
     assert res.best["n_robots"] == 6
+
+
+K1, K2 = "controller.recruitment.wait_timeout_s", "controller.recruitment.out_timeout_s"
+
+
+def _scaled_runner(scale: float):
+    """Transport time from the searched keys' places in their boxes [5, 5 + 60 scale]: the
+    same objective whatever the scale."""
+
+    def runner(cfgs, trial_ids, master_seed):
+        rows = []
+        for c, k in np.asarray(trial_ids).tolist():
+            u = [
+                (cfgs[c]["controller"]["recruitment"][key.rsplit(".", 1)[1]] - 5) / (60 * scale)
+                for key in (K1, K2)
+            ]
+            seed = derive_trial_seed(master_seed, k)
+            t = (
+                150
+                + 100 * (u[0] - 0.3) ** 2
+                + 100 * (u[1] - 0.6) ** 2
+                + 5 * np.random.default_rng(seed).normal()
+            )
+            rows.append(
+                {"point": c, "trial": k, "seed": seed, "success": True, "transport_time_s": t}
+                | {"time_limit_s": 300.0, "path_length_m": 11.27, "path_efficiency": 1.0}
+                | {"wall_touched": False, "line_dev_max_m": 0.5}
+            )
+        return pd.DataFrame(rows)
+
+    return runner
+
+
+@pytest.mark.parametrize("keys", [(K1, K2), (K1,)])
+def test_sigma_is_in_units_of_the_ranges_whatever_the_ranges(keys, capsys):
+    """The same search over boxes 60 wide and 60,000 wide (a linear rescale): pycma moves
+    min(range) into its sigma when every range is over 1000, so the sigma column and the
+    progress line read 6000 where the narrow search read 0.1. Both now read sigma0's unit.
+    (The candidates stay clear of the bounds, where pycma's bound handling is not scale-free.)"""
+    sigmas, places, printed = [], [], []
+    for scale in (1, 1000):
+        starts = {K1: 5 + 30 * scale, K2: 5 + 27 * scale}
+        res = opt.optimize(
+            ["prey_mass=3", *(f"{k}={starts[k]}" for k in keys)],
+            search={k: [5, 5 + 60 * scale] for k in keys},
+            popsize=6,
+            trials=2,
+            generations=6,
+            validation_trials=2,
+            seed=2,
+            sigma0=0.1,
+            runner=_scaled_runner(scale),
+            quiet=False,
+        )
+        g = res.generations[res.generations.role == "sample"]
+        sigmas.append(g.groupby("generation")["sigma"].first().to_numpy())
+        places.append(((g[[f"raw.{k}" for k in keys]] - 5) / (60 * scale)).to_numpy())
+        printed.append(
+            [
+                ln.split("sigma ")[1].split()[0]
+                for ln in capsys.readouterr().err.splitlines()
+                if "sigma " in ln
+            ]
+        )
+    assert 0.01 < places[0].min() and places[0].max() < 0.94  # off the bounds' transition zones
+    np.testing.assert_allclose(places[1], places[0], rtol=1e-9, atol=1e-12)  # the same search
+    assert sigmas[0][0] == 0.1
+    np.testing.assert_allclose(sigmas[1], sigmas[0], rtol=1e-9)
+    assert printed[1] == printed[0] and len(printed[0]) == 6
