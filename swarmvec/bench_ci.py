@@ -60,7 +60,10 @@ from pathlib import Path
 # read 1.24-1.40 in CI, so a job 20 % slower than the engine of then would have passed.
 # 11a1f51: the thesis world re-calibrated (issue 9), so the default sweep does other work
 # (27,962,795 robot-steps, was 25,551,450); its engine is 3ea5127's and later's.
-PIN_REV = "11a1f51"
+# f32be9e: the kernels the engine calls every step inlined by LLVM, the same work; against
+# 11a1f51 it read 1.059 (9 pairs 1.037-1.093, 2026-12-16), so 11a1f51 would pass a job up to
+# 17 % slower than this one.
+PIN_REV = "f32be9e"
 PIN_FLOOR = 0.88
 PAIRS = 9
 # the job's floor against the reference kernel: unchanged code read 0.83 x (see above) and
