@@ -89,7 +89,9 @@ def test_a_value_grid_is_composed_once(monkeypatch):
     assert len(plan.points) == 60 and len(calls) == 1
     calls.clear()
     config.expand(["arena=glob(*)", "prey_mass=range(1,11)"])
-    assert len(calls) == 1  # one group option here; one base per option
+    # one base per group option (one here), and the config of no overrides, which each point
+    # is compared with for the thesis's reference (manifest.differs_from_default)
+    assert sorted(map(tuple, calls)) == [(), ("arena=thesis",)]
 
 
 def test_progress_is_reported_point_by_point():
