@@ -211,10 +211,9 @@ def _one_value_sweep(override: str) -> str:
     """`key=v` as `key=choice(v)`; a sweep (a plain run's grid key) as it is."""
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
-    try:
-        if OverridesParser.create().parse_overrides([override])[0].is_sweep_override():
-            return override
-    except Exception:  # noqa: BLE001  (it composed, so it parses; if not, it repeats as written)
+    from .config import _parse  # it composed, so it parses
+
+    if _parse(OverridesParser.create(), override).is_sweep_override():
         return override
     head, _, value = override.partition("=")
     return f"{head}=choice({value or repr('')})"
