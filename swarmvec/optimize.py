@@ -580,20 +580,22 @@ class _Run:
         es, nh = self._es()
         target = lock = None
         done = 0
-        if out is not None:
-            out = Path(out)
-            if not unique_out and (out / STATE).is_file():
-                lock = outdir.hold(out)  # one run per out, for the whole run
-                try:
-                    done = self._resume(out, es, nh)
-                except BaseException:
-                    lock.release()
-                    raise
-            else:
-                target = lock = outdir.claim(out, unique=unique_out)
-                out = target.path
-        self.out = out
+        # the out whose optimize.json is this run's (None until then: an interrupt or error
+        # leaves a directory that holds another run, or none, as it was)
+        self.out = None
+        self.saved = 0  # generations on disk
+        replaying = False
         try:
+            if out is not None:
+                out = Path(out)
+                if not unique_out and (out / STATE).is_file():
+                    lock = outdir.hold(out)  # one run per out, for the whole run
+                    replaying = True
+                    done = self._resume(out, es, nh)
+                    replaying = False
+                else:
+                    target = lock = outdir.claim(out, unique=unique_out)
+                    self.out = target.path
             for g in range(done, self.s["generations"]):
                 if self.stop_reason:
                     break
@@ -607,7 +609,7 @@ class _Run:
                     r["noise_measure"] = float(nh.noiseS) if nh is not None else math.nan
                 self.rows.extend(rows)
                 self.wall.append(time.perf_counter() - t0)
-                if out is not None:
+                if self.out is not None:
                     self._save(status="running")
                     target = None  # a generation is saved: the directory is kept
                 self._report_infeasible(g, rows)
@@ -622,19 +624,15 @@ class _Run:
             from .api import Interrupted
 
             signum = getattr(e, "signum", 2)
-            if out is not None and target is None:
+            # saved generations (this run's or, cut short in their replay, the resumed ones)
+            kept = self.out if self.out is not None and target is None else None
+            if kept is not None:
                 self._mark("interrupted", signal=_SIGNALS.get(signum, f"signal {signum}"))
-            saved = len({r["generation"] for r in self.rows}) if out is not None else 0
-            raise Interrupted(
-                signum,
-                saved,
-                self.s["generations"],
-                out if out is not None and target is None else None,
-            ) from None
+            raise Interrupted(signum, self.saved if kept else 0, self.s["generations"], kept) from None
         except Exception as e:
             if target is not None:
                 target.discard()
-            elif out is not None:
+            elif self.out is not None and not replaying:  # a resume that cannot replay keeps the file
                 why = str(e) if isinstance(e, ConfigError) else f"{type(e).__name__}: {e}"
                 self._mark("failed", error=" ".join(why.split()))
             raise
@@ -680,6 +678,8 @@ class _Run:
                 f"out={out}: already holds a finished optimisation; give more generations to "
                 f"continue it, or a new directory"
             )
+        # out holds this run: from here an interrupt marks it (execute)
+        self.out, self.saved = out, done
         if done == 0:
             return 0
         try:
@@ -769,6 +769,7 @@ class _Run:
         df = self.generations_frame()
         io.write_table(df, self.out / GENERATIONS, "generations")
         io.write_json(self._state(status, extra), self.out / STATE)
+        self.saved = df["generation"].nunique()
 
     def _mark(self, status: str, **why) -> None:
         """optimize.json as saved, with the run's end: a live run's "running" would
@@ -935,14 +936,15 @@ def convergence_figure(gens: pd.DataFrame, space: S.Space, path: Path, objective
 
 def convergence_fig(gens: pd.DataFrame, space: S.Space, objective: str):
     """Top: every sample's score per generation, the best and median, and the mean's.
-    Bottom: the mean's value of each key, as a fraction of its range."""
+    Bottom: the mean's value of each key, as a fraction of its range. Each panel's legend
+    is outside it (above the figure, below it): a run's lines can reach any part of a panel."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.ticker import MaxNLocator
 
-    fig, (a, b) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True, constrained_layout=True)
+    fig, (a, b) = plt.subplots(2, 1, figsize=(7, 6.5), sharex=True, layout="constrained")
     b.xaxis.set_major_locator(MaxNLocator(integer=True))  # generations are whole (shared with a)
     smp = gens[gens["role"] == "sample"]
     a.scatter(smp["generation"] + 1, smp["score"], s=8, color="0.7", label="samples")
@@ -952,7 +954,6 @@ def convergence_fig(gens: pd.DataFrame, space: S.Space, objective: str):
     mean = gens[gens["role"] == "mean"].sort_values("generation")
     a.plot(mean["generation"] + 1, mean["score"], "o-", color="C3", ms=3, label="distribution mean")
     a.set_ylabel(f"score ({objective}, lower is better)")
-    a.legend(fontsize=8)
     a.set_title("each generation on its own seeds (common to its candidates)", fontsize=9)
     for j, k in enumerate(space.keys):
         frac = (mean[k].to_numpy(dtype=np.float64) - space.lo[j]) / (space.hi[j] - space.lo[j])
@@ -960,7 +961,18 @@ def convergence_fig(gens: pd.DataFrame, space: S.Space, objective: str):
     b.set_ylim(-0.02, 1.02)
     b.set_xlabel("generation")
     b.set_ylabel("mean, fraction of [low, high]")
-    b.legend(fontsize=7)
+    fig.legend(*a.get_legend_handles_labels(), loc="outside upper center", ncol=4, fontsize=8)
+    # the keys in as many columns as fit the figure's width, the figure taller by their rows
+    # (so that the panels keep their height)
+    handles, labels = b.get_legend_handles_labels()
+    renderer = fig.canvas.get_renderer()
+    for ncol in range(len(labels), 0, -1):
+        leg = fig.legend(handles, labels, loc="outside lower center", ncol=ncol, fontsize=7)
+        if ncol == 1 or leg.get_window_extent(renderer).width < 0.97 * fig.bbox.width:
+            break
+        leg.remove()
+    rows = -(-len(labels) // ncol)
+    fig.set_figheight(6.5 + 0.15 * rows)
     return fig
 
 

@@ -458,6 +458,63 @@ def test_resume_after_interruption_continues_identically(tmp_path):
     assert again.best == whole.best
 
 
+@pytest.mark.parametrize("signum, before", [(signal.SIGINT, "running"), (signal.SIGTERM, "failed")])
+def test_an_interrupt_while_a_resume_replays_marks_the_run_and_it_resumes_identically(
+    tmp_path, monkeypatch, capsys, signum, before
+):
+    """A signal while a resume replays the saved generations into pycma (here in the second
+    generation's tell) ends as one during new generations does: optimize.json interrupted with
+    the signal, the rest of it and generations.parquet as saved; the line names the saved
+    generations, and the same command then finishes as an uninterrupted run. The earlier
+    status is the one a kill (running) or a failure (failed, with its error) left."""
+    whole = _run(tmp_path, "whole", generations=5)
+
+    def stop(g):
+        if g == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _run(tmp_path, "cut", generations=5, on_generation=stop)
+    out = tmp_path / "cut"
+    state = json.loads((out / "optimize.json").read_text())
+    state = {k: v for k, v in state.items() if k != "signal"}
+    state.update({"status": before, **({"error": "RuntimeError: worker lost"} if before == "failed" else {})})
+    (out / "optimize.json").write_text(json.dumps(state))
+    saved = (out / "generations.parquet").read_bytes()
+
+    learn, calls = opt._Run._learn, []
+
+    def signalled(self, *args):
+        calls.append(1)
+        if len(calls) == 2:  # the replay of generation 2 (of the 3 saved)
+            os.kill(os.getpid(), signum)
+        return learn(self, *args)
+
+    monkeypatch.setattr(opt._Run, "_learn", signalled)
+    monkeypatch.setattr(opt, "engine_runner", syn.runner)  # never reached: the replay runs nothing
+    args = ["prey_mass=3", f"search={syn.SEARCH}", "popsize=8", "trials=4", "seed=3"]
+    rc = opt.main(args + ["validation_trials=10", "generations=5", "quiet=true", f"out={out}"])
+    err = capsys.readouterr().err
+    assert rc == 128 + signum and len(calls) == 2
+    name = "SIGTERM" if signum == signal.SIGTERM else "interrupted"
+    assert err == f"optimize: {name}; 3 of 5 generations are saved in {out}; run the same command to resume\n"
+    after = json.loads((out / "optimize.json").read_text())
+    sig = "SIGTERM" if signum == signal.SIGTERM else "SIGINT"
+    assert after == {
+        **{k: v for k, v in state.items() if k != "error"},
+        "status": "interrupted",
+        "signal": sig,
+    }
+    assert (out / "generations.parquet").read_bytes() == saved
+    assert sorted(p.name for p in out.iterdir()) == ["generations.parquet", "optimize.json"]
+
+    monkeypatch.setattr(opt._Run, "_learn", learn)
+    again = _run(tmp_path, "cut", generations=5)
+    for f in ("generations.parquet", "best.yaml", "validation.csv"):
+        assert (out / f).read_bytes() == (tmp_path / "whole" / f).read_bytes(), f
+    assert again.best == whole.best
+
+
 def test_a_finished_run_continued_equals_a_longer_run(tmp_path):
     _run(tmp_path, "long", generations=5)
     _run(tmp_path, "grown", generations=3)
@@ -973,6 +1030,61 @@ def test_the_convergence_figure_ticks_whole_generations(generations):
         assert len(ticks) >= 2 and np.all(ticks == np.round(ticks)), ticks
     labels = [t.get_text() for t in fig.axes[1].get_xticklabels()]
     assert labels and all(t.lstrip("−-").isdigit() for t in labels), labels
+
+
+def _zigzag_generations(generations: int, keys: int, popsize: int = 6) -> tuple[pd.DataFrame, S.Space]:
+    """A generations frame whose lines cross every part of both panels: each key's mean
+    swings over its whole range, the scores over theirs, each at its own pace."""
+    names = tuple(f"controller.group_{j}.a_rather_long_key_name_{j}_m" for j in range(keys))
+    lo, hi = np.arange(keys, dtype=float), np.arange(keys, dtype=float) + 10.0
+    rows = []
+    for g in range(generations):
+        for i in range(popsize):
+            rows.append({"generation": g, "role": "sample", "score": 150 + 100 * abs(math.sin(0.9 * g + i))})
+        frac = [0.5 + 0.5 * math.sin((0.6 + 0.1 * j) * g + j) for j in range(keys)]
+        mean = {k: lo[j] + 10.0 * frac[j] for j, k in enumerate(names)}
+        rows.append({"generation": g, "role": "mean", "score": 150 + 100 * abs(math.cos(0.7 * g)), **mean})
+    space = S.Space(names, lo, hi, np.zeros(keys, dtype=bool), (lo + hi) / 2)
+    return pd.DataFrame(rows), space
+
+
+@pytest.mark.parametrize("generations, keys", [(1, 1), (3, 1), (25, 3), (60, 8), (120, 20)])
+def test_the_convergence_figure_legends_cover_no_data(generations, keys):
+    """The lower panel's legend sat in the axes over the lines of the keys' means (matplotlib's
+    default place, the best of poor ones when lines fill the panel). Now every legend, drawn
+    as saved, covers no point or segment of a line and no sample of either panel, lies inside
+    the figure (nothing cut off) and clear of the other legend, and names every series."""
+    gens, space = _zigzag_generations(generations, keys)
+    fig = opt.convergence_fig(gens, space, "time")
+    fig.set_dpi(110)  # convergence_figure's
+    fig.canvas.draw()
+    legends = fig.legends + [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None]
+    assert sorted(len(leg.get_texts()) for leg in legends) == sorted([4, keys])
+    boxes = [leg.get_window_extent() for leg in legends]
+    fig_box = fig.bbox
+    for box in boxes:
+        assert fig_box.x0 <= box.x0 and box.x1 <= fig_box.x1 and fig_box.y0 <= box.y0 and box.y1 <= fig_box.y1
+    assert not boxes[0].overlaps(boxes[1])
+
+    def covered(box, pts):
+        (x, y), (x0, y0, x1, y1) = pts.T, box.extents
+        return (x0 <= x) & (x <= x1) & (y0 <= y) & (y <= y1)
+
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            xy = ax.transData.transform(line.get_xydata())
+            # each segment as 50 points: a segment can cross a box between its ends
+            t = np.linspace(0, 1, 50)[:, None, None]
+            pts = (xy[:-1] + t * (xy[1:] - xy[:-1])).reshape(-1, 2) if len(xy) > 1 else xy
+            for box in boxes:
+                assert not covered(box, pts).any(), (line.get_label(), box)
+        for coll in ax.collections:
+            pts = ax.transData.transform(coll.get_offsets())
+            for box in boxes:
+                assert not covered(box, pts).any(), ("samples", box)
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
 
 
 @pytest.mark.slow
