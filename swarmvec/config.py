@@ -45,7 +45,7 @@ from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra.core.singleton import Singleton
 from hydra.errors import HydraException, MissingConfigException, OverrideParseException
 from hydra.types import RunMode
-from omegaconf import OmegaConf
+from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import (
     ConfigAttributeError,
     ConfigKeyError,
@@ -322,15 +322,17 @@ class _GridComposer:
 SWEEPER_PARAMS = "hydra.sweeper.params."
 
 
-def multirun_grid_keys(overrides: list[str]) -> list[str]:
-    """The grid keys of a -m sweep's jobs: the simulation keys its overrides sweep (a,b,
-    range(), choice(), glob(), a sweeper's interval(), or hydra.sweeper.params.KEY=...), in
-    the user's order - as a plain sweep's grid keys are its swept keys. A key given one
-    value is part of every job's shared config (the config_id swarmvec.merge compares), not
-    a grid column; run settings and Hydra's own keys never are."""
+def multirun_grid_keys(overrides: list[str], params: list[str] = ()) -> list[str]:
+    """The grid keys of a -m sweep's jobs: the simulation keys that vary (a,b, range(),
+    choice(), glob(), a sweeper's interval()) in the order each job gets them - `params`, the
+    sweeper's params as it hands them to every job ("KEY=VALUES", sweeper_params), then the
+    overrides - as a plain sweep's grid keys are its swept keys. A key given one value is part
+    of every job's shared config (the config_id swarmvec.merge compares), not a grid column,
+    whether given on the command line or as a param; run settings and Hydra's own keys never
+    are."""
     with _hydra():
         loader = GlobalHydra.instance().hydra.config_loader
-        return _swept_keys(OverridesParser.create(config_loader=loader), overrides)
+        return _swept_keys(OverridesParser.create(config_loader=loader), [*params, *overrides])
 
 
 def _swept_keys(parser, overrides: list[str]) -> list[str]:
@@ -339,14 +341,10 @@ def _swept_keys(parser, overrides: list[str]) -> list[str]:
     for text in overrides:
         ov = _parse(parser, text)
         name = ov.key_or_group
-        if name.startswith(SWEEPER_PARAMS):  # the sweeper sweeps it in every job
-            name, swept = name[len(SWEEPER_PARAMS) :], True
-        elif name == SEARCHPATH or ov.is_hydra_override() or name.startswith("hydra/"):
+        # hydra.sweeper.params.KEY=... too: its values reach the jobs as params (sweeper_params)
+        if name == SEARCHPATH or ov.is_hydra_override() or name.startswith("hydra/") or name in RUN_KEYS:
             continue
-        else:
-            swept = ov.is_sweep_override()
-        if name in RUN_KEYS:
-            continue
+        swept = ov.is_sweep_override()
         if swept and name not in keys:
             keys.append(name)
         elif not swept and name in keys:  # a later single value replaces an earlier sweep
@@ -355,14 +353,16 @@ def _swept_keys(parser, overrides: list[str]) -> list[str]:
 
 
 def sweeper_params(overrides: list[str]) -> list[tuple[str, str]]:
-    """The -m command line's hydra.sweeper.params overrides as the sweeper will hand them to
-    its jobs: (the override, "KEY=VALUES"; the caller checks that as a sweep of KEY). Each
-    form Hydra cannot take is a one-line ConfigError here, before Hydra starts: otherwise a
-    traceback (the basic sweeper's params are null: OmegaConf cannot set a key in them), a
-    multi-line Hydra error (an unquoted sweep, a param not there), or a bad value found only
-    after Hydra wrote its records into out."""
-    if not any(_is_sweeper_param(t) for t in overrides):
-        return []
+    """The params the -m sweep's sweeper will hand its jobs, in its order: its config's
+    (hydra/sweeper=NAME, e.g. a user's DIR/hydra/sweeper/NAME.yaml) with the command line's
+    hydra.sweeper.params overrides applied, each as (where it came from: the override, or the
+    param and its file; "KEY=VALUES", as the basic sweeper writes it; the caller checks that
+    as a sweep of KEY). Each form Hydra cannot take is a one-line ConfigError here, before
+    Hydra starts: otherwise a traceback (the basic sweeper's params are null: OmegaConf cannot
+    set a key in them), a multi-line Hydra error (an unquoted sweep, a param not there), or a
+    bad value found only after Hydra wrote its records into out."""
+    if not any(_parse_key(t).startswith(("hydra.sweeper", "hydra/sweeper")) for t in overrides):
+        return []  # Hydra's basic sweeper (conf/ chooses no other), whose params are null
     with _hydra():
         loader = GlobalHydra.instance().hydra.config_loader
         parser = OverridesParser.create(config_loader=loader)
@@ -374,8 +374,9 @@ def sweeper_params(overrides: list[str]) -> list[tuple[str, str]]:
                 cfg = loader.load_configuration("config", where + _searchpath(), RunMode.MULTIRUN)
         except Exception as e:  # noqa: BLE001  (Hydra's errors are of many types)
             raise ConfigError(f"{' '.join(where) or 'hydra/sweeper=basic'}: {_first_line(e)}") from None
-        sweeper = f"the {cfg.hydra.runtime.choices.get('hydra/sweeper') or 'basic'} sweeper"
-        touched: dict[str, tuple[str, str]] = {}
+        name = cfg.hydra.runtime.choices.get("hydra/sweeper") or "basic"
+        sweeper = f"the {name} sweeper"
+        touched: dict[str, str] = {}  # param -> the command line's override that set it last
         for text, ov in parsed:
             if not _is_sweeper_param(text):
                 continue
@@ -394,8 +395,38 @@ def sweeper_params(overrides: list[str]) -> list[tuple[str, str]]:
             v = cfg.hydra.sweeper.params.get(key)
             if v is None or not str(v).strip():
                 raise ConfigError(f"{text}: no values; give them quoted: {text.partition('=')[0]}='A,B'")
-            touched[key] = (text, f"{key}={v}")  # as the basic sweeper writes its params
-    return list(touched.values())
+            touched[key] = text
+        params = cfg.hydra.sweeper.get("params") or {}
+        source = f"in {_sweeper_file(cfg, name)}, {sweeper}'s config"
+        out = []
+        for key in params:
+            text = touched.get(str(key))
+            try:  # an interpolation resolves here as in the sweeper
+                v = params[key]
+            except Exception as e:  # noqa: BLE001
+                raise ConfigError(f"{SWEEPER_PARAMS}{key} ({source}): {_first_line(e)}") from None
+            if text is None:  # the file's: named by its param, its value and the file
+                shown = "null" if v is None else str(v) if str(v).strip() else repr(str(v))
+                text = f"{SWEEPER_PARAMS}{key}: {shown} ({source})"
+                if v is None or not str(v).strip():
+                    raise ConfigError(f"{text}: no values; give them quoted, e.g. {key}: 'A,B'")
+                if isinstance(v, DictConfig):  # the sweeper would write its repr: no override
+                    raise ConfigError(
+                        f"{text}: a group of keys; give each its own param by its path, "
+                        f"e.g. {key}.{next(iter(v), 'KEY')}: 'A,B'"
+                    )
+            out.append((text, f"{key}={v}"))  # as the basic sweeper writes its params
+    return out
+
+
+def _sweeper_file(cfg, name: str) -> str:
+    """The file hydra/sweeper=NAME was read from: the first file source of the search path
+    that has it (a plugin's config is in no file: the choice, then)."""
+    for src in cfg.hydra.runtime.config_sources:
+        path = Path(src.path) / "hydra" / "sweeper" / f"{name}.yaml"
+        if src.schema == "file" and path.is_file():
+            return str(path)
+    return f"hydra/sweeper={name}"
 
 
 def _is_sweeper_param(text: str) -> bool:
@@ -429,15 +460,6 @@ def _sweeper_param_error(text: str, ov, key: str, params, sweeper: str) -> str |
     if ov.is_add() and not ov.is_force_add() and key in params:
         return f"{key} is a param of {sweeper} already: set it without +"
     return None
-
-
-def sweeper_grid_keys(params) -> list[str]:
-    """The keys a sweeper's config (`hydra.sweeper.params`: key -> override value) varies:
-    those whose value sweeps ("3,4.5", range(...)); a key given one value is every job's
-    config, as on the command line (multirun_grid_keys)."""
-    # parsed without initialising Hydra's compose API: inside a job, that would reset the
-    # logging of the jobs after it (no sweep.log in their directories)
-    return _swept_keys(OverridesParser.create(), [f"{k}={v}" for k, v in params.items()]) if params else []
 
 
 def plan_of_job(

@@ -474,12 +474,13 @@ def _multirun(argv: list[str]) -> int:
 
         with config_dirs(dirs):  # Hydra takes the same flag for its jobs
             plan = plan_of(overrides, multirun=True)
-            for text, swept in sweeper_params(overrides):
+            params = sweeper_params(overrides)  # its config file's and the command line's
+            for text, swept in params:
                 try:  # as the basic sweeper gives it to the jobs: before the command line's
                     plan_of([swept, *overrides], multirun=True)
                 except ConfigError as e:
                     raise ConfigError(f"{text}: {e}") from None
-            grid = multirun_grid_keys(overrides)
+            grid = multirun_grid_keys(overrides, [swept for _, swept in params])
     except ConfigError as e:
         return fail(str(e))
     if plan.run.get("cluster") is not None:
@@ -543,14 +544,15 @@ def _hydra_main():
 
         from . import analysis
         from .api import Interrupted, execute, finished_here, settle
-        from .config import plan_of_job, sweeper_grid_keys
+        from .config import plan_of_job
         from .errors import ConfigError, OutInUse, OutputError
 
         hc = HydraConfig.get()
         task = [o for o in hc.overrides.task if o.partition("=")[0].lstrip("+~") != "out"]
-        swept = hc.job.env_set.get(GRID_ENV)  # the keys the sweep varies (_multirun)
-        if swept is not None:  # and those a sweeper's config varies (params: {key: "a,b"})
-            swept = swept.split() + sweeper_grid_keys(hc.sweeper.get("params") or {})
+        # the keys the sweep varies, its sweeper's params' among them (_multirun)
+        swept = hc.job.env_set.get(GRID_ENV)
+        if swept is not None:
+            swept = swept.split()
         out = Path(hc.runtime.output_dir)
         # Hydra's job directory holds its records (.hydra/) and the job's log before the job
         # starts: the results go there beside them (any other entry, hidden or not, is refused)

@@ -89,7 +89,7 @@ def test_multirun_jobs_run_and_merge_into_one_row_per_point(batch, tmp_path, lau
 
 
 def test_a_multirun_sweeps_grid_keys_are_the_keys_it_varies():
-    from swarmvec.config import multirun_grid_keys, sweeper_grid_keys
+    from swarmvec.config import multirun_grid_keys
 
     assert multirun_grid_keys(["prey_mass=3,4.5", "sim.max_steps=500"]) == ["prey_mass"]
     assert multirun_grid_keys(
@@ -102,14 +102,99 @@ def test_a_multirun_sweeps_grid_keys_are_the_keys_it_varies():
             "strategy=thesis,random_walk",
             "hydra/launcher=joblib",
             "hydra.sweep.dir=/tmp/x",
-            "hydra.sweeper.params.prey_mass=3,4.5",
+            "+hydra.sweeper.params.prey_mass='3,4.5'",  # a param: given as one (below)
         ]
-    ) == ["robot.motor.gear_ratio", "strategy", "prey_mass"]
-    # a sweeper's own config (hydra/sweeper=mine: params: {...}): a single value is config too
-    assert sweeper_grid_keys({"prey_mass": "3,4.5", "sim.max_steps": 400, "n_robots": "range(4,6)"}) == [
-        "prey_mass",
-        "n_robots",
-    ]
+    ) == ["robot.motor.gear_ratio", "strategy"]
+    # a sweeper's params (sweeper_params), which every job gets before the command line's:
+    # those that sweep are grid keys, a single value is config too
+    params = ["prey_mass=3,4.5", "sim.max_steps=400", "n_robots=range(4,6)", "recruit=on"]
+    assert multirun_grid_keys(["recruit=on,off", "n_robots=5"], params) == ["prey_mass", "recruit"]
+
+
+SWEEPER = "_target_: hydra._internal.core_plugins.basic_sweeper.BasicSweeper\nmax_batch_size: null\n"
+PARAMS = "+hydra.sweeper.params"
+
+
+def sweeper_files(conf: Path, params: str) -> Path:
+    """conf/hydra/sweeper/file.yaml with `params` (YAML) and empty.yaml with none (set on
+    the command line, +hydra.sweeper.params.KEY=...)."""
+    d = conf / "hydra" / "sweeper"
+    d.mkdir(parents=True)
+    (d / "file.yaml").write_text(f"{SWEEPER}params:\n{params}")
+    (d / "empty.yaml").write_text(f"{SWEEPER}params: {{}}\n")
+    return conf
+
+
+def test_a_sweepers_params_give_the_same_grid_keys_from_its_file_or_the_command_line(tmp_path):
+    """The same params in a sweeper's config file or as +hydra.sweeper.params.KEY=... on the
+    command line: the same params for the jobs and the same grid keys, those that sweep, in
+    the order the jobs get them. A single value was a grid key from the command line alone."""
+    from swarmvec.config import config_dirs, multirun_grid_keys, sweeper_params
+
+    conf = sweeper_files(
+        tmp_path / "conf",
+        "  prey_mass: 3,4.5\n  recruit: 'off'\n  n_robots: range(4,6)\n  record_every_s: 0.2\n",
+    )
+    rest = ["strategy=thesis,random_walk", "sim.max_steps=500"]
+    ways = {
+        "file": ["hydra/sweeper=file", *rest],
+        "command line": [
+            "hydra/sweeper=empty",
+            f"{PARAMS}.prey_mass='3,4.5'",
+            f"{PARAMS}.recruit=off",
+            f"{PARAMS}.n_robots='range(4,6)'",
+            f"{PARAMS}.record_every_s=0.2",
+            *rest,
+        ],
+    }
+    with config_dirs([conf]):
+        for way, overrides in ways.items():
+            params = [swept for _, swept in sweeper_params(overrides)]
+            assert params == [
+                "prey_mass=3,4.5",
+                "recruit=off",
+                "n_robots=range(4,6)",
+                "record_every_s=0.2",
+            ], way
+            assert multirun_grid_keys(overrides, params) == ["prey_mass", "n_robots", "strategy"], way
+
+
+@pytest.mark.slow
+def test_a_sweepers_single_valued_param_is_config_from_its_file_or_the_command_line(tmp_path):
+    """-m with params {prey_mass: '3,4.5', record_every_s: 0.2}, in the sweeper's config file
+    or on the command line: the same jobs, the same manifests (but for the command and the
+    times) and tables; record_every_s, given one value, is their config, not a grid column,
+    as record_every_s=0.2 on the command line is (it was a column from the command line)."""
+    conf = sweeper_files(tmp_path / "conf", "  prey_mass: 3,4.5\n  record_every_s: 0.2\n")
+    rest = ["sim.max_steps=300", "trials=1", "quiet=true"]
+    ways = {
+        "file": ["hydra/sweeper=file"],
+        "cli": ["hydra/sweeper=empty", f"{PARAMS}.prey_mass='3,4.5'", f"{PARAMS}.record_every_s=0.2"],
+    }
+    procs = {
+        way: runs.command("-m", "--config-dir", str(conf), *a, *rest, f"out={tmp_path / way}")
+        for way, a in ways.items()
+    }
+    for p in procs.values():
+        _, err = p.communicate(timeout=600)
+        assert p.returncode == 0, err[-3000:]
+
+    def job(way: str, n: str):
+        man = json.loads((tmp_path / way / n / "manifest.json").read_text())
+        for k in ("command", "out", "started_utc", "wall_time_s"):
+            man.pop(k)
+        for point in man["points"]:
+            point["config"].pop("out")
+        return man, pd.read_parquet(tmp_path / way / n / "trials.parquet")
+
+    for n, mass in (("0", 3.0), ("1", 4.5)):
+        (man, trials), (cli_man, cli_trials) = job("file", n), job("cli", n)
+        assert man == cli_man
+        assert man["grid_keys"] == ["prey_mass"] and man["grid_columns"] == list(merge.ALWAYS)
+        assert man["points"][0]["grid"] == {"prey_mass": mass}
+        assert man["points"][0]["config"]["record_every_s"] == 0.2
+        pd.testing.assert_frame_equal(trials, cli_trials, check_exact=True)
+        assert "record_every_s" not in trials
 
 
 @pytest.mark.slow

@@ -545,6 +545,48 @@ def test_a_malformed_sweeper_param_is_one_line_exit_2_nothing_written(
     assert not out.exists() and os.listdir(work) == []
 
 
+@pytest.mark.parametrize(
+    "param, words",
+    [
+        ("prey_mas: 3,4.5", "prey_mas: unknown key; did you mean prey_mass?"),
+        ("prey_mass: 3,,4", "prey_mass=3,,4: cannot parse this override"),
+        ("prey_mass: ''", "no values; give them quoted, e.g. prey_mass: 'A,B'"),
+        ("prey_mass:", "no values; give them quoted"),
+        ("prey_mass: abc,4", "prey_mass=abc: must be a number"),
+        ("prey_mass: [3, 4.5]", "prey_mass=[3,4.5]: must be a number"),
+        ("prey_mass: 3,3", "prey_mass lists 3 twice"),
+        ("prey_mass: -1", "prey_mass=-1.0: must be > 0"),
+        ("recruit: maybe", "recruit=maybe: must be true/false"),
+        ("strategy: thesis,nosuch", "strategy=nosuch: no such option; available: "),
+        ("sim: {max_steps: 50}", "a group of keys; give each its own param by its path, e.g. sim.max_steps"),
+    ],
+)
+def test_a_bad_param_in_a_sweeper_config_file_is_one_line_exit_2_nothing_written(
+    tmp_path, capsys, monkeypatch, param, words
+):
+    """The params of a user's sweeper config file (--config-dir DIR with DIR/hydra/sweeper/
+    bad.yaml), with the command line's hydra.sweeper.params applied, are checked before Hydra
+    starts as the command line's are: one line naming the param, its file and what it takes,
+    exit 2, no out and nothing in the working directory (Hydra wrote out/.hydra, then failed
+    in several lines with exit 1)."""
+    path = tmp_path / "conf" / "hydra" / "sweeper" / "bad.yaml"
+    path.parent.mkdir(parents=True)
+    path.write_text(MINE_SWEEPER.replace("recruit: on,off", f"n_robots: 4,5\n  {param}"))
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    out = tmp_path / "out"
+    args = ["--config-dir", str(tmp_path / "conf"), "hydra/sweeper=bad", f"{P}.n_robots='5'"]
+    rc = sweep_cli.main(["-m", *args, *FAST, "trials=1", "quiet=true", f"out={out}"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1, err
+    key = param.partition(":")[0]
+    head = f"swarmvec.sweep: error: {P}.{key}: "
+    assert err[0].startswith(head) and f" (in {path}, the bad sweeper's config): " in err[0], err[0]
+    assert words in err[0], err[0]
+    assert not out.exists() and os.listdir(work) == []
+
+
 def test_a_sweeper_param_is_given_to_the_jobs_as_the_sweeper_writes_it(sweeper_dir):
     """The forms Hydra takes pass, each as the sweep its jobs get (a deleted one: none)."""
     from swarmvec.config import config_dirs, sweeper_params
@@ -557,7 +599,31 @@ def test_a_sweeper_param_is_given_to_the_jobs_as_the_sweeper_writes_it(sweeper_d
         assert sweeper_params(["hydra/sweeper=mine", f"++{P}.recruit='on'"]) == [
             (f"++{P}.recruit='on'", "recruit=on")
         ]
+        # the file's params too, named by their file (the caller checks each)
+        here = f"(in {sweeper_dir / 'hydra' / 'sweeper' / 'mine.yaml'}, the mine sweeper's config)"
+        assert sweeper_params(["hydra/sweeper=mine", "trials=1"]) == [
+            (f"{P}.recruit: on,off {here}", "recruit=on,off")
+        ]
+        assert sweeper_params(["hydra/sweeper=mine", f"+{P}.prey_mass='3'"]) == [
+            (f"{P}.recruit: on,off {here}", "recruit=on,off"),
+            (f"+{P}.prey_mass='3'", "prey_mass=3"),
+        ]
     assert sweeper_params(["prey_mass=3,4.5", "hydra/launcher=basic"]) == []
+
+
+def test_a_bad_param_of_a_sweeper_file_that_the_command_line_replaces_is_not_checked(tmp_path):
+    """The jobs get the file's params with the command line's applied: a bad value the
+    command line replaces or deletes never reaches them."""
+    from swarmvec.config import config_dirs, sweeper_params
+
+    path = tmp_path / "hydra" / "sweeper" / "bad.yaml"
+    path.parent.mkdir(parents=True)
+    path.write_text(MINE_SWEEPER.replace("recruit: on,off", "recruit: maybe"))
+    with config_dirs([tmp_path]):
+        assert sweeper_params(["hydra/sweeper=bad", f"{P}.recruit='on,off'"]) == [
+            (f"{P}.recruit='on,off'", "recruit=on,off")
+        ]
+        assert sweeper_params(["hydra/sweeper=bad", f"~{P}.recruit"]) == []
 
 
 def check_rejected(rc, stdout, stderr, out, fragment):
