@@ -1,6 +1,6 @@
 # swarmvec's front door. `make help` lists the targets.
 #   make sweep   the thesis's experiment: prey_mass 3, 4.5 x recruitment on, off
-#   make test    the whole test suite (slow end-to-end tests included; a few minutes)
+#   make test    the whole test suite (slow end-to-end tests included; one worker per CPU)
 
 PYTHON ?= python3
 VENV   ?= .venv
@@ -9,6 +9,10 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.swarmvec-installed
 PYTEST_ARGS ?=
 SWEEP_ARGS ?=
+# the suite's pytest-xdist workers: one per usable CPU, at most 4 (each test may run the
+# engine on 2 threads; 0: no workers, all in this process). A serial run took 1357 s where
+# 2 workers took 835 s (2 cores, 2026-12-16)
+TEST_WORKERS ?= $(shell $(PYTHON) -c 'import os; n = min(4, len(os.sched_getaffinity(0))); print(n if n > 1 else 0)')
 
 .DEFAULT_GOAL := help
 .PHONY: help venv warm browser test test-fast test-nojit sweep bench lint format clean-cache check-install
@@ -16,7 +20,7 @@ SWEEP_ARGS ?=
 help:
 	@echo "make venv         create $(VENV), install swarmvec editable with the dev extras, compile the engine"
 	@echo "make warm         compile the engine into Numba's cache (make venv does it)"
-	@echo "make test         run the whole test suite (slow tests included), then test-nojit"
+	@echo "make test         run the whole test suite (slow tests included; TEST_WORKERS=N processes), then test-nojit"
 	@echo "make browser      install Debian's chromium + chromium-driver if missing (the viewer's tests)"
 	@echo "make test-fast    run the tests not marked slow"
 	@echo "make test-nojit   the kernel and physics tests as plain Python (NUMBA_DISABLE_JIT=1)"
@@ -55,11 +59,11 @@ browser:
 	@bash .ci/browser
 
 test: venv browser
-	$(call run_pytest,-q)
+	$(call run_pytest,-q -n $(TEST_WORKERS))
 	$(MAKE) --no-print-directory test-nojit
 
 test-fast: venv browser
-	$(call run_pytest,-q -m "not slow")
+	$(call run_pytest,-q -n $(TEST_WORKERS) -m "not slow")
 
 # the kernels' Python source, run uncompiled: coverage tools see it, and a kernel that only
 # works by accident of Numba's typing shows up
