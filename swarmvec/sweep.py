@@ -47,21 +47,25 @@ EXIT_BUG = 70  # sysexits.h EX_SOFTWARE: an error swarmvec did not expect (a bug
 EXIT_CLUSTER = 69  # sysexits.h EX_UNAVAILABLE: the cluster cannot be reached or has no usable worker
 # -m: the keys the sweep varies, in every job's Hydra config (hydra.job.env_set): its grid columns
 GRID_ENV = "SWARMVEC_MULTIRUN_GRID"
-# Hydra's flags that take a value (so it is not taken for an override when checking a -m grid)
-_HYDRA_VALUE_FLAGS = {
-    "-cp",
-    "--config-path",
-    "-cn",
-    "--config-name",
-    "-cd",
-    "--config-dir",
-    "--experimental-rerun",
-    "-c",
-    "--cfg",
-    "-p",
-    "--package",
-    "-i",
-    "--info",
+# Hydra's command-line options (hydra/_internal/utils.py, get_args_parser; a test checks
+# it): name -> (its short spelling, its value: "" none, "1" any one, or the choices it takes)
+_CFG_CHOICES = ("job", "hydra", "all")
+_INFO_CHOICES = ("all", "config", "defaults", "defaults-tree", "plugins", "searchpath")
+_HYDRA_OPTIONS = {
+    "--help": ("-h", ""),
+    "--hydra-help": (None, ""),
+    "--version": (None, ""),
+    "--cfg": ("-c", _CFG_CHOICES),
+    "--resolve": (None, ""),
+    "--package": ("-p", "1"),
+    "--run": ("-r", ""),
+    "--multirun": ("-m", ""),
+    "--shell-completion": ("-sc", ""),
+    "--config-path": ("-cp", "1"),
+    "--config-name": ("-cn", "1"),
+    "--config-dir": ("-cd", "1"),
+    "--experimental-rerun": (None, "1"),
+    "--info": ("-i", _INFO_CHOICES),
 }
 
 _MAIN_KEYS = [
@@ -89,7 +93,7 @@ def help_text() -> str:
     cfg = compose_one([])
     types = dict(keys_help())
     lines = [
-        f"usage: {PROG} [KEY=VALUE | KEY=A,B,... ...] [--config-dir DIR] [-m] [--cfg] [-h]",
+        f"usage: {PROG} [KEY=VALUE | KEY=A,B,... ...] [--config-dir DIR] [-m] [--cfg] [-h] [--hydra-help]",
         "",
         "Runs every trial of every grid point in one engine batch, writes trials.parquet,",
         "trajectories.parquet, manifest.json and config.yaml to out/, and prints the",
@@ -115,13 +119,15 @@ def help_text() -> str:
         "",
         "options:",
         "  -h, --help        this text",
-        "  --cfg             print the composed config of each grid point and exit",
+        "  --cfg [job]       print the composed config of each grid point and exit",
         "  --config-dir DIR  also look for config options in DIR, e.g. DIR/strategy/mine.yaml",
         "                    or DIR/scenario/mine.yaml (repeatable; docs/strategies.md,",
         "                    docs/scenarios.md)",
         "  -m, --multirun    hand the grid to Hydra's sweeper/launcher: one job (one batch)",
         "                    per grid point, each writing to its Hydra job directory",
-        "                    (with out=DIR: DIR/0, DIR/1, ...)",
+        "                    (with out=DIR: DIR/0, DIR/1, ...); it takes one --config-dir,",
+        "                    and none of Hydra's --cfg, --info, --run, --shell-completion",
+        "  --hydra-help      Hydra's own help",
         "",
         "out=DIR: finished trials are saved as they complete; if the run stops (Ctrl-C, kill,",
         "power cut, full disk), the same command resumes it. One run at a time per DIR.",
@@ -263,13 +269,16 @@ def _main(argv: list[str], state: dict) -> int:
     if bad:
         return fail(f"{bad[0]!r}: contains a NUL character")
     if "-h" in argv or "--help" in argv:
-        with interrupts.held():  # it imports Hydra and composes the defaults
-            text = help_text()
-        return _print(lambda: text)
+        return _help()
     if "-m" in argv or "--multirun" in argv:
         return _multirun(argv)
-    show_cfg = "--cfg" in argv
-    argv = [a for a in argv if a != "--cfg"]
+    if "--hydra-help" in argv:
+        argv, dirs = _config_dir_flags(argv)
+        return fail(argv) if isinstance(argv, str) else _hydra_help(dirs)
+    shown = _cfg_flag(argv)
+    if isinstance(shown, str):
+        return fail(shown)
+    show_cfg, argv = shown
     argv, dirs = _config_dir_flags(argv)
     if isinstance(argv, str):
         return fail(argv)
@@ -288,6 +297,64 @@ def _main(argv: list[str], state: dict) -> int:
             return _run(argv, show_cfg, state, dirs)
     except ConfigError as e:
         return fail(str(e))
+
+
+def _help() -> int:
+    with interrupts.held():  # it imports Hydra and composes the defaults
+        text = help_text()
+    return _print(lambda: text)
+
+
+def _hydra_help(dirs: list[str]) -> int:
+    """Hydra's own --hydra-help, with the users' config directories. Without the overrides:
+    Hydra composes its help as one run, which a sweep's a=1,2 cannot be."""
+    with interrupts.held():
+        from .config import config_dirs
+        from .errors import ConfigError
+
+    try:
+        with config_dirs(dirs):  # a missing one: the one line, not Hydra's error
+            pass
+    except ConfigError as e:
+        return fail(str(e))
+    path = ",".join(_quoted("file://" + str(Path(d).expanduser().resolve()), always=True) for d in dirs)
+    sys.argv = [sys.argv[0], "--hydra-help", *([f"hydra.searchpath=[{path}]"] if dirs else [])]
+    try:
+        _hydra_main()()
+    except SystemExit as e:  # Hydra exits after its help
+        return e.code if isinstance(e.code, int) else 1
+    return 0
+
+
+def _cfg_flag(argv: list[str]):
+    """Without -m: (whether --cfg was given, argv without it), or an error line. Hydra's
+    --cfg job / -c job is --cfg: every grid point's config; such a run has no Hydra config."""
+    rest, show, i = [], False, 0
+    while i < len(argv):
+        a = argv[i]
+        i += 1
+        given, eq, value = a.partition("=")
+        if given not in ("--cfg", "-c"):
+            rest.append(a)
+            continue
+        if not eq:
+            if i < len(argv) and argv[i] in _CFG_CHOICES:
+                value = argv[i]
+                i += 1
+            elif given == "-c":  # Hydra's -c needs its value: an unknown option here
+                rest.append(a)
+                continue
+            else:
+                value = "job"
+        if value in ("hydra", "all"):
+            return (
+                f"{given} {value}: a run without -m has no Hydra config to show; --cfg (or --cfg job) "
+                f"prints every grid point's config"
+            )
+        if value != "job":
+            return f"{a}: {given} takes job or no value (--cfg prints every grid point's config)"
+        show = True
+    return show, rest
 
 
 def _config_dir_flags(argv: list[str]):
@@ -455,19 +522,31 @@ def _multirun(argv: list[str]) -> int:
 
         _imported()
 
-    flags, overrides, skip = [], [], False
-    for a in argv:
-        if skip:
-            flags.append(a)
-            skip = False
-        elif a in _HYDRA_VALUE_FLAGS:
-            flags.append(a)
-            skip = True
-        elif a.startswith("-"):
-            flags.append(a)
-        else:
-            overrides.append(a)
-    _, dirs = _config_dir_flags(flags)
+    args = _hydra_args(argv)
+    if isinstance(args, str):
+        return fail(args)
+    options, overrides = args
+    given = {name: " ".join(tokens) for name, tokens, _ in reversed(options)}  # as first given
+    if "--help" in given:  # an abbreviation of --help (main takes -h and --help)
+        return _help()
+    if "--version" in given:  # Hydra's argparse prints it before it looks at anything else
+        import hydra
+
+        return _print(lambda: f"Hydra {hydra.__version__}")
+    dirs = [value for name, _, value in options if name == "--config-dir"]
+    if None in dirs:
+        return fail(f"{given['--config-dir']}: needs a directory")
+    if len(dirs) > 1:  # Hydra's argparse keeps the last: the jobs would not see the others
+        return fail(
+            f"--config-dir given {len(dirs)} times: -m takes one (Hydra's --config-dir); "
+            f"put the config options in one directory"
+        )
+    if "--hydra-help" in given:
+        return _hydra_help(dirs)
+    refused = _refused(given, {v for n, _, v in options if n == "--config-name"})
+    if refused:
+        return fail(refused)
+    flags = [t for name, tokens, _ in options for t in tokens]
     try:  # the same one-line errors as without -m, before Hydra starts any job
         with interrupts.held():
             from .config import config_dirs, multirun_grid_keys, sweeper_params
@@ -522,6 +601,73 @@ def _multirun(argv: list[str]) -> int:
     sys.argv = [sys.argv[0], *flags, *overrides]
     _hydra_main()()
     return 0
+
+
+def _hydra_args(argv: list[str]):
+    """-m's command line as Hydra's argparse reads it (--name=value, unique prefixes of the
+    long names): ([(option, its tokens, its value or None)], the overrides), or an error line."""
+    names = {a: name for name, (short, _) in _HYDRA_OPTIONS.items() for a in (name, short) if a}
+    options, overrides, i = [], [], 0
+    while i < len(argv):
+        a = argv[i]
+        i += 1
+        if not a.startswith("-"):
+            overrides.append(a)
+            continue
+        given, eq, value = a.partition("=")
+        name = names.get(given)
+        if name is None and given.startswith("--"):
+            hits = [n for n in _HYDRA_OPTIONS if n.startswith(given)]
+            name = hits[0] if len(hits) == 1 else None
+        if name is None:
+            return (
+                f"{given}: unknown option; with -m the options are -h/--help, --hydra-help, --version, "
+                f"--config-dir DIR (settings are KEY=VALUE, e.g. trials=10)"
+            )
+        kind, tokens = _HYDRA_OPTIONS[name][1], [a]
+        if eq and not kind:
+            return f"{a}: {name} takes no value"
+        if not eq:
+            value = None
+            # a value of its choices, or for a free one any next word that is not an option
+            nxt = argv[i] if i < len(argv) else None
+            free = not isinstance(kind, tuple)
+            if kind and nxt is not None and (not nxt.startswith("-") if free else nxt in kind):
+                value = nxt
+                tokens.append(nxt)
+                i += 1
+        options.append((name, tokens, value))
+    return options, overrides
+
+
+def _refused(given: dict, config_names: set) -> str | None:
+    """The line refusing a Hydra option that -m does not go with (given: option -> as given;
+    the --config-name values), or None. Hydra itself takes one of -m, --cfg, --info, --run
+    and --shell-completion."""
+    m = given["--multirun"]
+    drop = f"to print every grid point's config without running anything, drop {m}: {PROG} --cfg KEY=V ..."
+    one = "Hydra takes one of -m, --cfg, --info, --run, --shell-completion"
+    for name in ("--cfg", "--run", "--info", "--shell-completion"):
+        if name in given:
+            what = {
+                "--cfg": drop,
+                "--run": f"{m} runs one Hydra job per grid point; without it the grid runs in one batch",
+            }.get(name, f"{NAME} takes no {name} either; {drop}")
+            return f"{given[name]} and {m}: {one}; {what}"
+    for name in ("--resolve", "--package"):
+        if name in given:
+            return f"{given[name]}: only with Hydra's --cfg, which {m} does not go with; {drop}"
+    own = "add config options of your own with --config-dir DIR (e.g. DIR/strategy/mine.yaml)"
+    if config_names - {"config"}:  # --config-name config, the one it is, runs as before
+        return f"{given['--config-name']}: {NAME}'s config is config (conf/config.yaml); {own}"
+    if "--config-path" in given:
+        return f"{given['--config-path']}: {NAME} composes its own conf/; {own}"
+    if "--experimental-rerun" in given:
+        return (
+            f"{given['--experimental-rerun']}: not with {NAME}; every job's manifest.json records "
+            f"the command that runs it again (rerun)"
+        )
+    return None
 
 
 def _quoted(path: str, always: bool = False) -> str:

@@ -663,3 +663,92 @@ def bad_runs(tmp_path_factory):
 @pytest.mark.parametrize("case", CASES)
 def test_bad_command_exits_2_with_one_stderr_line_and_no_output(bad_runs, case):
     check_rejected(*bad_runs[case])
+
+
+# Hydra's command-line flags with and without -m: (arguments, exit code, words in the one
+# stderr line for 2, or at the start of stdout for 0). "before" notes the forms that ended
+# otherwise before the fix: a Hydra traceback (tb), Hydra's multi-line argparse or other
+# error (hydra), a sweep that ran, ignoring the flag (ran), or a misleading line (line).
+CFG_DROP = "drop -m: python -m swarmvec.sweep --cfg KEY=V"
+ONE = "Hydra takes one of -m, --cfg, --info, --run, --shell-completion"
+HYDRA_FLAG_CASES = {
+    "-m --cfg job": (["-m", "--cfg", "job"], 2, f"--cfg job and -m: {ONE}; to print"),  # tb
+    "-m --cfg hydra": (["-m", "--cfg", "hydra"], 2, "--cfg hydra and -m"),  # tb
+    "-m --cfg all": (["-m", "--cfg", "all"], 2, "--cfg all and -m"),  # tb
+    "-m -c job": (["-m", "-c", "job"], 2, "-c job and -m"),  # tb
+    "--multirun --cfg=job": (["--multirun", "--cfg=job"], 2, "--cfg=job and --multirun"),  # tb
+    "-m --cfg": (["-m", "--cfg"], 2, CFG_DROP),  # hydra
+    "-m --cfg job --resolve": (["-m", "--cfg", "job", "--resolve"], 2, "--cfg job and -m"),  # tb
+    "-m --resolve": (["-m", "--resolve"], 2, "--resolve: only with Hydra's --cfg"),  # tb
+    "-m --package sim": (["-m", "--package", "sim"], 2, "--package sim: only with Hydra's --cfg"),  # ran
+    "-m -p sim": (["-m", "-p", "sim"], 2, "-p sim: only with Hydra's --cfg"),  # ran
+    "-m --info": (["-m", "--info"], 2, "--info and -m: " + ONE),  # hydra
+    "-m -i config": (["-m", "-i", "config"], 2, "-i config and -m"),  # tb
+    "-m --run": (["-m", "--run"], 2, "without it the grid runs in one batch"),  # tb
+    "-m -r": (["-m", "-r"], 2, "-r and -m"),  # tb
+    "-m --shell-completion": (["-m", "--shell-completion"], 2, "--shell-completion and -m"),  # tb
+    "-m -sc": (["-m", "-sc"], 2, "-sc and -m"),  # tb
+    "-m --mul --cfg job": (["-m", "--mul", "--cfg", "job"], 2, "--cfg job and -m"),  # tb
+    "-m -cn other": (["-m", "-cn", "other"], 2, "-cn other: swarmvec.sweep's config is config"),  # hydra
+    "-m --config-path /tmp": (["-m", "--config-path", "/tmp"], 2, "--config-path /tmp: swarmvec"),  # hydra
+    "-m --experimental-rerun": (["-m", "--experimental-rerun", "x.pickle"], 2, "records the command"),  # tb
+    "-m --frobnicate": (["-m", "--frobnicate"], 2, "--frobnicate: unknown option; with -m"),  # hydra
+    "-m --run=x": (["-m", "--run=x"], 2, "--run=x: --run takes no value"),  # hydra
+    "-m two --config-dir": (["-m", "-cd", "CD", "-cd", "CD"], 2, "--config-dir given 2 times"),  # hydra
+    "-m --hydra-help": (["-m", "--hydra-help"], 0, "Hydra ("),  # tb
+    "-m --hydra-help -cd": (["-m", "--hydra-help", "-cd", "CD"], 0, "Hydra ("),  # tb
+    "-m --version": (["-m", "--version"], 0, "Hydra 1.3"),
+    "-m --help": (["-m", "--help"], 0, "usage: python -m swarmvec.sweep"),
+    "-m -h": (["-m", "-h"], 0, "usage: python -m swarmvec.sweep"),
+    "--hydra-help": (["--hydra-help"], 0, "Hydra ("),  # line: unknown option
+    "--cfg": (["--cfg"], 0, "# point 0: prey_mass=3"),
+    "--cfg job": (["--cfg", "job"], 0, "# point 0: prey_mass=3"),  # line: cannot parse 'job'
+    "-c job": (["-c", "job"], 0, "# point 0: prey_mass=3"),  # line: -c unknown option
+    "--cfg=job": (["--cfg=job"], 0, "# point 0: prey_mass=3"),  # line: unknown option
+    "--cfg hydra": (["--cfg", "hydra"], 2, "--cfg hydra: a run without -m has no Hydra config"),  # line
+    "--cfg all": (["--cfg", "all"], 2, "--cfg all: a run without -m has no Hydra config"),  # line
+    "--cfg=x": (["--cfg=x"], 2, "--cfg=x: --cfg takes job or no value"),
+    "--info": (["--info"], 2, "--info: unknown option"),
+    "--run": (["--run"], 2, "--run: unknown option"),
+    "--resolve": (["--cfg", "--resolve"], 2, "--resolve: unknown option"),
+    "--version": (["--version"], 2, "--version: unknown option"),
+}
+
+
+@pytest.mark.parametrize("case", list(HYDRA_FLAG_CASES))
+def test_hydra_flags_with_and_without_m_work_or_are_one_line(case, tmp_path, capsys, monkeypatch):
+    """Hydra takes one of -m, --cfg, --info, --run, --shell-completion: with -m the others are
+    one line naming the flag and -m and saying what works, exit 2, nothing written (not a
+    Hydra traceback); --hydra-help is Hydra's help; --cfg job (-c job) without -m is --cfg."""
+    flags, code, words = HYDRA_FLAG_CASES[case]
+    (tmp_path / "cd").mkdir()
+    work = tmp_path / "work"
+    work.mkdir()
+    monkeypatch.chdir(work)
+    monkeypatch.setattr(sys, "argv", ["swarmvec.sweep"])  # -m hands Hydra its argv
+    argv = [str(tmp_path / "cd") if a == "CD" else a for a in flags]
+    rc = sweep_cli.main([*argv, "prey_mass=3,4.5", "sim.max_steps=10", "trials=1", "quiet=true", "out=o"])
+    out, err = capsys.readouterr()
+    assert rc == code, (rc, err)
+    if code == 2:
+        lines = err.strip().splitlines()
+        assert len(lines) == 1 and lines[0].startswith("swarmvec.sweep: error: "), err
+        assert words in lines[0], lines[0]
+        assert out == ""
+    else:
+        assert out.lstrip().startswith(words) or words in out.splitlines()[0], out[:300]
+    assert os.listdir(work) == [] and os.listdir(tmp_path / "cd") == []
+
+
+def test_the_flag_table_is_hydras():
+    """-m reads its command line as Hydra's argparse does: the same options and spellings."""
+    from hydra._internal.utils import get_args_parser
+
+    theirs = {
+        tuple(sorted(a.option_strings)): a.choices for a in get_args_parser()._actions if a.option_strings
+    }
+    ours = {tuple(sorted(o for o in (n, s) if o)): k for n, (s, k) in sweep_cli._HYDRA_OPTIONS.items()}
+    assert set(ours) == set(theirs)
+    for opts, choices in theirs.items():
+        if choices is not None:
+            assert tuple(choices) == ours[opts], opts
