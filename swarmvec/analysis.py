@@ -119,10 +119,14 @@ CI_COLUMNS = [
 # ---- loading ----------------------------------------------------------------------------
 
 
-def _check_dir(out: Path) -> None:
+def _check_dir(out: Path, partial: bool = False) -> None:
     if not out.is_dir():
         raise ResultsError(f"{out}: no such results directory")
+    io.check_complete(out, partial)
     if not io.has_table(out, "trials") and not (out / "trials.parts").is_dir():
+        # run.json and no trial saved yet (a run compiling or on its first chunk): that run, not a foreign dir
+        if io.run_progress(out) is not None:
+            raise ResultsError(f"{out}: an incomplete run with no trial saved yet; nothing to read")
         raise ResultsError(
             f"{out}: no trials.parquet here (nor a trials/ dataset); not a swarmvec results directory"
         )
@@ -146,8 +150,7 @@ def load(out: str | Path, partial: bool = False) -> tuple[pd.DataFrame, pd.DataF
     many trials are done: its finished trials are a biased sample (the short ones finish
     first). partial=True reads them anyway, with a warning."""
     out = Path(out)
-    _check_dir(out)
-    io.check_complete(out, partial)
+    _check_dir(out, partial)
     trials = _require(_read(out, "trials"), REQUIRED_TRIALS, out / "trials")
     traj = _require(_read(out, "trajectories"), REQUIRED_TRAJ, out / "trajectories")
     return trials, traj
@@ -166,7 +169,6 @@ def load_robots(out: str | Path) -> pd.DataFrame:
     out = Path(out)
     # a missing, foreign or interrupted directory is said as load() says it, not as "no robots"
     _check_dir(out)
-    io.check_complete(out)
     if not io.has_table(out, "robots"):
         try:
             hint = io.read_json(out / io.MANIFEST).get("rerun", "python -m swarmvec.sweep ...")

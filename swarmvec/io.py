@@ -725,11 +725,19 @@ def check_complete(out: Path | str, partial: bool = False) -> None:
     done, total = prog
     of = f"{done} of {total}" if total else f"{done}"
     if not partial:
+        from .outdir import _held_by  # outdir imports io
+
+        # a live run is not to be started again (it would be refused as in use): wait for it
+        holder = _held_by(Path(out))
+        todo = (
+            f"still being written by a live run{holder}: wait for it to finish"
+            if holder is not None
+            else "run the same sweep command again to finish it"
+        )
         raise ResultsError(
-            f"{out}: an incomplete run ({of} trials done, no manifest.json); its "
-            f"finished trials are a biased sample (short trials finish first): run "
-            f"the same sweep command again to finish it, or read it with "
-            f"load(out, partial=True)"
+            f"{out}: an incomplete run ({of} trials done, no manifest.json), {todo}; its "
+            f"finished trials are a biased sample (short trials finish first): read them "
+            f"with load(out, partial=True)"
         )
     import warnings
 

@@ -117,9 +117,10 @@ def one_line(err: str) -> str:
 
 
 def not_runs(run: Path, tmp_path: Path) -> list[tuple[Path, str]]:
-    """(directory, what analysis says of it) for three that a reading command must refuse
-    as analysis does: none there, an empty one, and an interrupted copy of `run` (run.json,
-    no manifest, robots not merged)."""
+    """(directory, what analysis says of it) for four that a reading command must refuse
+    as analysis does: none there, an empty one, an interrupted copy of `run` (run.json,
+    no manifest, robots not merged), and a run stopped before its first saved trial
+    (run.json alone: what a run compiling the engine has)."""
     import shutil
 
     (tmp_path / "empty").mkdir()
@@ -128,8 +129,12 @@ def not_runs(run: Path, tmp_path: Path) -> list[tuple[Path, str]]:
     (stopped / "manifest.json").unlink()
     (stopped / "robots.parquet").unlink()
     (stopped / "run.json").write_text('{"n_trials": 8}')
+    started = tmp_path / "started"
+    started.mkdir()
+    (started / "run.json").write_text('{"n_trials": 8}')
     return [
         (tmp_path / "nope", "no such results directory"),
         (tmp_path / "empty", "not a swarmvec results directory"),
         (stopped, "an incomplete run ("),
+        (started, "an incomplete run (0 of 8 trials done"),
     ]

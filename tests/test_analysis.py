@@ -10,7 +10,7 @@ import pandas as pd
 import pytest
 import thesis_states as TS
 
-from swarmvec import analysis, io, stats
+from swarmvec import analysis, io, outdir, stats
 
 
 def make_trials(points: list[dict], times: list[list[float]], limit_per_kg=100.0) -> pd.DataFrame:
@@ -269,6 +269,30 @@ def test_load_explains_what_is_wrong(tmp_path, trials, damage, fragment):
 def test_load_of_a_missing_directory(tmp_path):
     with pytest.raises(io.ResultsError, match="no such results directory"):
         analysis.load(tmp_path / "nope")
+
+
+def test_a_run_before_its_first_saved_trial_is_an_incomplete_run_and_a_live_one_says_so(tmp_path, capsys):
+    """A sweep compiling the engine or on its first chunk has run.json and its lock, no
+    table yet: analysis says it is that run (and, while it is live, to wait for it), not
+    "not a swarmvec results directory"."""
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / io.RUN_STATE).write_text('{"n_trials": 600}')
+    assert analysis.main([str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "not a swarmvec" not in err, err
+    assert "an incomplete run (0 of 600 trials done, no manifest.json), run the same sweep command" in err
+    live = outdir.hold(out)  # the sweep's own lock, as a live run holds it
+    try:
+        assert analysis.main([str(out)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and "still being written by a live run (pid " in err, err
+        assert "wait for it to finish" in err and "run the same sweep command" not in err
+    finally:
+        live.release()
+    with pytest.warns(UserWarning), pytest.raises(io.ResultsError, match="no trial saved yet; nothing"):
+        analysis.load(out, partial=True)
+    assert sorted(p.name for p in out.iterdir()) == [io.RUN_STATE]  # nothing written
 
 
 def test_analysis_command_prints_the_table(tmp_path, trials, capsys):
