@@ -375,6 +375,17 @@ def summary_by_seed(trials: pd.DataFrame, confidence: float = stats.CONFIDENCE) 
 # ---- effects of a swept key, paired by trial seed ----------------------------------------
 
 
+def numeric_metrics(trials: pd.DataFrame) -> list[str]:
+    """The metrics of `trials` that a difference can be taken of: numbers, not flags or words."""
+    return [
+        c
+        for c in trials.columns
+        if (c in TRIAL_METRICS or c.startswith(OCC_PREFIX))
+        and pd.api.types.is_numeric_dtype(trials[c])
+        and not pd.api.types.is_bool_dtype(trials[c])
+    ]
+
+
 def _longest(t: pd.Series) -> np.ndarray:
     """Transport times with never-transported trials as +inf (slower than any that was)."""
     return np.where(np.isnan(t.to_numpy(np.float64)), np.inf, t.to_numpy(np.float64))
@@ -396,8 +407,16 @@ def paired_effect(
                                at `from`), never-transported trials counted as slowest
       a_magnitude              negligible | small | medium | large (Vargha and Delaney)
 
-    Empty when `key` takes fewer than two values."""
-    if key not in trials or trials[key].nunique() < 2:
+    Empty when `key` takes fewer than two values; ResultsError, naming what there is, when
+    `key` is not a grid column or `metric` not a numeric metric of `trials`."""
+    # a typo is said, not answered with the empty frame of a one-valued key
+    check_key(trials, key, "key")
+    metrics = numeric_metrics(trials)
+    if metric not in metrics:
+        raise ResultsError(
+            f"metric {metric}: not a numeric metric of the trials; one of {', '.join(metrics)}"
+        )
+    if trials[key].nunique() < 2:
         return pd.DataFrame()
     others = [c for c in grid_columns(trials) if c != key]
     # trial k under one master seed starts alike at every point (a merged dataset's seeds)
@@ -743,13 +762,14 @@ def format_summary(s: pd.DataFrame, no_recruit: dict | None = None) -> str:
 # ---- one swept key -------------------------------------------------------------------------
 
 
-def check_key(trials: pd.DataFrame, key: str) -> None:
-    """ResultsError unless `key` is a grid column of `trials`, naming the ones it has."""
+def check_key(trials: pd.DataFrame, key: str, label: str = "--by") -> None:
+    """ResultsError unless `key` is a grid column of `trials`, naming the ones it has
+    (the message names `key` after `label`: the option or argument it came as)."""
     grid = grid_columns(trials)
     if key not in grid:
         swept = varying_columns(trials)
         raise ResultsError(
-            f"--by {key}: not a grid column of this run; its grid columns are "
+            f"{label} {key}: not a grid column of this run; its grid columns are "
             f"{', '.join(grid)}" + (f" (swept: {', '.join(swept)})" if swept else "")
         )
 

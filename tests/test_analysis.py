@@ -422,6 +422,31 @@ def test_paired_effect_of_a_numeric_key_pairs_neighbouring_values():
     assert analysis.paired_effect(pd.DataFrame(rows), "prey_mass").empty  # one value only
 
 
+@pytest.mark.parametrize(
+    "key,metric,fragment",
+    [
+        # a typo was an empty frame, as if the key had one value
+        ("n_robot", "transport_time_s", "key n_robot: not a grid column of this run; its grid columns are "),
+        # a metric is no key: an "effect of success" was computed
+        ("success", "transport_time_s", "key success: not a grid column"),
+        ("n_robots", "transport_tim", "metric transport_tim: not a numeric metric of the trials; one of "),
+        ("n_robots", "success", "metric success: not a numeric metric"),  # bool: a TypeError
+    ],
+)
+def test_paired_effect_of_a_key_or_metric_the_run_lacks_names_it_and_what_there_is(key, metric, fragment):
+    rows = [
+        dict(point=g, trial=k, prey_mass=3.0, recruit=True, n_robots=n, transport_time_s=t, success=True)
+        for g, n in enumerate((3, 5))
+        for k, t in enumerate((200.0, 210.0))
+    ]
+    with pytest.raises(io.ResultsError) as e:
+        analysis.paired_effect(pd.DataFrame(rows), key, metric=metric)
+    msg = str(e.value)
+    assert fragment in msg and len(msg.splitlines()) == 1, msg
+    # what is allowed: the grid columns for a key, the numeric metrics for a metric
+    assert ("prey_mass, recruit, n_robots" if metric == "transport_time_s" else "transport_time_s") in msg
+
+
 # ------------------------------------------------------------------ --by KEY and adequacy
 
 N_GRID = [{"prey_mass": 3.0, "recruit": r, "n_robots": n} for r in (True, False) for n in (4, 6, 8)]
