@@ -499,13 +499,35 @@ def pick_frame(robots: pd.DataFrame) -> float:
     return float(at.idxmax()) if at.max() > 0 else float(at.index[len(at) // 2])
 
 
-def check_trial(manifest: dict, point: int, trial: int) -> None:
-    """ResultsError unless the run has grid point `point` and trial `trial`."""
+def check_trial(manifest: dict, point: int, trial: int, trials: pd.DataFrame | None = None) -> None:
+    """ResultsError unless the run has grid point `point` and trial `trial`: among `trials`
+    when given (of a merged dataset, the one master seed shown: analysis.one_seed), else as
+    the manifest's trials_per_point says."""
     n_points = len(manifest["points"])
     if not 0 <= point < n_points:
         raise ResultsError(f"--point {point}: the run has grid points 0..{n_points - 1}")
-    if not 0 <= trial < manifest["trials_per_point"]:
-        raise ResultsError(f"--trial {trial}: the run has trials 0..{manifest['trials_per_point'] - 1}")
+    if trials is None:
+        if not 0 <= trial < manifest["trials_per_point"]:
+            raise ResultsError(f"--trial {trial}: the run has trials 0..{manifest['trials_per_point'] - 1}")
+        return
+    have = sorted(int(k) for k in trials.loc[trials["point"] == point, "trial"].unique())
+    if trial in have:
+        return
+    raise ResultsError(
+        f"--trial {trial}: no such trial at point {point}; the run has "
+        + (f"trials {have[0]}..{have[-1]}" if have else "no trials there")
+        + seed_shown(manifest)
+    )
+
+
+def seed_shown(manifest: dict) -> str:
+    """The words naming the master seed shown, for a merged dataset's manifest with that seed
+    set (write_all, replay): another seed may have run more trials than it; else ""."""
+    if not manifest.get("master_seeds") or manifest.get("master_seed") is None:
+        return ""
+    return (
+        f" under master seed {manifest['master_seed']} (the one a merged dataset's figures and replays show)"
+    )
 
 
 def snapshot_data(
@@ -826,7 +848,7 @@ def write_all(
     seed, trials, traj = one_seed(trials, traj)
     if seed is not None:
         manifest = {**manifest, "master_seed": seed}
-    check_trial(manifest, point, trial)  # before any figure is written
+    check_trial(manifest, point, trial, trials)  # before any figure is written
     dest = Path(dest) if dest is not None else out / "figures"
     written = []
     for name, make in (

@@ -30,7 +30,16 @@ from matplotlib.patches import Circle
 from . import cli, style
 from .analysis import load, load_manifest, load_robots, one_seed, recruit_label, recruitment_note
 from .errors import ResultsError
-from .plots import arena_handles, draw_arena, draw_prey, figure, led_handles, move_prey, prey_angle
+from .plots import (
+    arena_handles,
+    check_trial,
+    draw_arena,
+    draw_prey,
+    figure,
+    led_handles,
+    move_prey,
+    prey_angle,
+)
 from .progress import Frames
 
 PROG = "python -m swarmvec.replay"
@@ -59,13 +68,12 @@ def _trial_data(out: Path, point: int, trial: int):
         raise ResultsError(f"--point {point}: the run has grid points 0..{n_points - 1}")
     trials, traj = load(out)
     # a merged dataset of several master seeds: its first seed's trials (trial k is one trial)
-    _, trials, traj, rob = one_seed(trials, traj, rob)
+    seed, trials, traj, rob = one_seed(trials, traj, rob)
+    # among the shown seed's trials: another seed of a merged dataset may have run more
+    check_trial(manifest if seed is None else {**manifest, "master_seed": seed}, point, trial, trials)
     rob = rob[(rob["point"] == point) & (rob["trial"] == trial)]
     if rob.empty:
-        raise ResultsError(
-            f"--trial {trial}: no such trial at point {point}; the run has "
-            f"trials 0..{manifest['trials_per_point'] - 1}"
-        )
+        raise ResultsError(f"--trial {trial}: no robot records of it at point {point} in robots.parquet")
     prey = traj[(traj["point"] == point) & (traj["trial"] == trial)].sort_values("t_s")
     row = trials[(trials["point"] == point) & (trials["trial"] == trial)].iloc[0]
     return manifest, rob, prey, row

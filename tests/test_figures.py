@@ -347,6 +347,28 @@ def test_replay_of_a_directory_that_is_not_a_run_is_said_as_analysis_says_it(out
         assert not dest.exists()
 
 
+def test_a_trial_the_shown_seed_of_a_merged_dataset_lacks_is_one_line_and_nothing_written(tmp_path, capsys):
+    """A merged dataset's figures and replay show its first master seed; a trial that seed
+    lacks (it ran fewer trials than another) is refused in one line naming the trials it has,
+    before any figure is written: plots had written paths and speed, then an IndexError."""
+    from swarmvec import merge
+
+    for seed, n in ((0, 1), (1, 2)):
+        swarmvec.run(["sim.max_steps=300"], trials=n, seed=seed, out=tmp_path / f"s{seed}", record="robots")
+    merge.merge([tmp_path / "s0", tmp_path / "s1"], tmp_path / "m")
+    fragment = "--trial 1: no such trial at point 0; the run has trials 0..0 under master seed 0 (the one"
+    assert plots.main([str(tmp_path / "m"), "--trial", "1", "--dest", str(tmp_path / "figs")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and fragment in err, err
+    assert not (tmp_path / "figs").exists()
+    dest = tmp_path / "x.gif"
+    assert replay.main([str(tmp_path / "m"), "--trial", "1", "--format", "gif", "--out", str(dest)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "--trial 1: no such trial at point 0" in err, err
+    assert "trials 0..0 under master seed 0" in err and not dest.exists()
+    assert plots.main([str(tmp_path / "m"), "--trial", "0", "--dest", str(tmp_path / "figs")]) == 0
+
+
 @pytest.mark.parametrize(
     "args,fragment",
     [
