@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import copy
 import functools
-import signal
 
 import numpy as np
 import pytest
@@ -13,19 +12,6 @@ import pytest
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "slow: takes more than ~15 s (end-to-end runs, subprocesses)")
-
-
-@pytest.fixture(autouse=True)
-def _signal_handlers():
-    """Each test starts with the handlers of SIGINT and SIGTERM the one before it found: a
-    test that leaves one changed (ignored, or a handler of its own) would make the signal tests
-    that a pytest-xdist worker runs after it fail (they send themselves SIGINT and expect
-    KeyboardInterrupt), and which tests those are depends on the workers' order."""
-    before = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-    yield
-    for s, h in before.items():
-        if h is not None and signal.getsignal(s) is not h:
-            signal.signal(s, h)
 
 
 @functools.lru_cache(maxsize=None)
