@@ -725,10 +725,10 @@ def check_complete(out: Path | str, partial: bool = False) -> None:
     done, total = prog
     of = f"{done} of {total}" if total else f"{done}"
     if not partial:
-        from .outdir import _held_by  # outdir imports io
+        from .outdir import held_by  # outdir imports io
 
         # a live run is not to be started again (it would be refused as in use): wait for it
-        holder = _held_by(Path(out))
+        holder = held_by(Path(out))
         todo = (
             f"still being written by a live run{holder}: wait for it to finish"
             if holder is not None

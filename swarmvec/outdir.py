@@ -223,7 +223,7 @@ def enclosing_run(path: Path | str) -> tuple[Path, str, str | None] | None:
         except (OSError, ValueError):
             continue
         seen.add(d)
-        holder = _held_by(d)
+        holder = held_by(d)
         if holder is not None:
             return named, "held", holder
         what = _holds_run(d)
@@ -232,7 +232,7 @@ def enclosing_run(path: Path | str) -> tuple[Path, str, str | None] | None:
     return None
 
 
-def _held_by(d: Path) -> str | None:
+def held_by(d: Path) -> str | None:
     """The holder, as " (pid N since ...)" ("" if it wrote none), when a live run holds d's
     lock; else None."""
     try:

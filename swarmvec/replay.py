@@ -63,13 +63,10 @@ class VideoError(ValueError):
 def _trial_data(out: Path, point: int, trial: int):
     rob = load_robots(out)
     manifest = load_manifest(out)
-    n_points = len(manifest["points"])
-    if not 0 <= point < n_points:
-        raise ResultsError(f"--point {point}: the run has grid points 0..{n_points - 1}")
     trials, traj = load(out)
     # a merged dataset of several master seeds: its first seed's trials (trial k is one trial)
     seed, trials, traj, rob = one_seed(trials, traj, rob)
-    # among the shown seed's trials: another seed of a merged dataset may have run more
+    # --point, and --trial among the shown seed's trials: another seed may have run more
     check_trial(manifest if seed is None else {**manifest, "master_seed": seed}, point, trial, trials)
     rob = rob[(rob["point"] == point) & (rob["trial"] == trial)]
     if rob.empty:
