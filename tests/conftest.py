@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import copy
 import functools
+import signal
+import threading
 
 import numpy as np
 import pytest
@@ -38,6 +40,38 @@ def phys(cfg):
     from swarmvec.params import build_point
 
     return build_point(cfg)
+
+
+_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+@pytest.fixture
+def fresh_signals():
+    """SIGINT and SIGTERM as a fresh interpreter has them, for a test that sends itself one.
+    Set, not restored to what the test before found: under pytest-xdist a worker's order
+    varies, and a Ctrl-C such tests sent was twice not delivered there (2026-12-16; which
+    state was off is not known). signal.signal also re-installs Python's C-level handler,
+    and both are unblocked."""
+    before = {s: signal.getsignal(s) for s in _SIGNALS}
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    mask = signal.pthread_sigmask(signal.SIG_UNBLOCK, _SIGNALS)
+    yield
+    signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+    for s, h in before.items():
+        signal.signal(s, signal.SIG_DFL if h is None else h)
+
+
+def signal_state() -> str:
+    """What decides whether a signal this process sends itself arrives: for an assertion's
+    message, should one not."""
+    handlers = {signal.Signals(s).name: signal.getsignal(s) for s in _SIGNALS}
+    blocked = sorted(signal.Signals(s).name for s in signal.pthread_sigmask(signal.SIG_BLOCK, []))
+    main = threading.current_thread() is threading.main_thread()
+    return (
+        f"handlers {handlers}, blocked {blocked or 'none'}, in the main thread: {main}, "
+        f"threads {[t.name for t in threading.enumerate()]}"
+    )
 
 
 @pytest.fixture

@@ -5,24 +5,28 @@ SIGTERM during a run's last write ended it as "unexpected ConfigKeyError", exit 
 
 from __future__ import annotations
 
-import os
 import signal
 import sys
 
 import pytest
+from conftest import signal_state
 
 from swarmvec import config, interrupts, manifest
 from swarmvec.api import settle
 
+# each test sends this process signals: they start from a fresh interpreter's handlers
+pytestmark = pytest.mark.usefixtures("fresh_signals")
+
 
 def test_a_signal_within_the_block_is_delivered_when_it_ends():
-    ran = []
+    ran, state = [], signal_state()
     with pytest.raises(KeyboardInterrupt):
         with interrupts.held():
-            os.kill(os.getpid(), signal.SIGINT)
+            signal.raise_signal(signal.SIGINT)
             for _ in range(1000):  # Python runs handlers between bytecodes: many chances
                 pass
             ran.append(1)
+        pytest.fail(f"the SIGINT was not delivered; at the start: {state}; now: {signal_state()}")
     assert ran == [1]
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
 
@@ -33,10 +37,10 @@ def test_the_first_signal_goes_to_the_handler_in_place_and_nesting_keeps_it():
     try:
         with interrupts.held():
             with interrupts.held():
-                os.kill(os.getpid(), signal.SIGTERM)
+                signal.raise_signal(signal.SIGTERM)
                 sum(range(1000))
             assert got == []  # still held by the outer block
-            os.kill(os.getpid(), signal.SIGTERM)
+            signal.raise_signal(signal.SIGTERM)
             sum(range(1000))
         assert got == [signal.SIGTERM]  # one delivery: the first noted
     finally:
@@ -47,7 +51,7 @@ def test_an_ignored_signal_stays_ignored():
     before = signal.signal(signal.SIGTERM, signal.SIG_IGN)
     try:
         with interrupts.held():
-            os.kill(os.getpid(), signal.SIGTERM)
+            signal.raise_signal(signal.SIGTERM)
             sum(range(1000))
         assert signal.getsignal(signal.SIGTERM) == signal.SIG_IGN
     finally:
@@ -64,7 +68,7 @@ def _interrupt_inside(filename: str, name: str, nth: int):
         if event == "call" and code.co_name == name and code.co_filename.endswith(filename):
             seen[0] += 1
             if seen[0] == nth:
-                os.kill(os.getpid(), signal.SIGINT)
+                signal.raise_signal(signal.SIGINT)
         return None
 
     return tracer, seen
@@ -94,7 +98,7 @@ def test_ctrl_c_inside_omegaconf_while_writing_config_yaml_is_a_keyboard_interru
         )
         for n in range(1, 60, 3)
     ]
-    assert got == ["KeyboardInterrupt"] * len(got)
+    assert got == ["KeyboardInterrupt"] * len(got), signal_state()
 
 
 def test_ctrl_c_inside_omegaconf_while_composing_a_grid_stops_it():
@@ -105,5 +109,5 @@ def test_ctrl_c_inside_omegaconf_while_composing_a_grid_stops_it():
     grid = ["prey_mass=3,4.5", "recruit=on,off"]
     where = ("omegaconf/basecontainer.py", "_set_item_impl")
     got = [_outcome(lambda: config.expand(grid), *where, n) for n in range(1, 60, 3)]
-    assert got == ["KeyboardInterrupt"] * len(got)
+    assert got == ["KeyboardInterrupt"] * len(got), signal_state()
     assert len(config.expand(grid).points) == 4  # and Hydra works after

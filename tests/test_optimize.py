@@ -460,7 +460,7 @@ def test_resume_after_interruption_continues_identically(tmp_path):
 
 @pytest.mark.parametrize("signum, before", [(signal.SIGINT, "running"), (signal.SIGTERM, "failed")])
 def test_an_interrupt_while_a_resume_replays_marks_the_run_and_it_resumes_identically(
-    tmp_path, monkeypatch, capsys, signum, before
+    tmp_path, monkeypatch, capsys, signum, before, fresh_signals
 ):
     """A signal while a resume replays the saved generations into pycma (here in the second
     generation's tell) ends as one during new generations does: optimize.json interrupted with
@@ -487,7 +487,7 @@ def test_an_interrupt_while_a_resume_replays_marks_the_run_and_it_resumes_identi
     def signalled(self, *args):
         calls.append(1)
         if len(calls) == 2:  # the replay of generation 2 (of the 3 saved)
-            os.kill(os.getpid(), signum)
+            signal.raise_signal(signum)
         return learn(self, *args)
 
     monkeypatch.setattr(opt._Run, "_learn", signalled)

@@ -142,7 +142,7 @@ def _slow_parts(monkeypatch, then):
     return threads
 
 
-def test_ctrl_c_while_a_part_is_written_saves_that_part(reference, tmp_path, monkeypatch):
+def test_ctrl_c_while_a_part_is_written_saves_that_part(reference, tmp_path, monkeypatch, fresh_signals):
     """The parts are written on a thread of their own while the next chunk runs: a Ctrl-C
     that reaches the main thread meanwhile still saves the part in flight, the count is
     what is on disk, and the same command finishes the run bit for bit."""
@@ -165,7 +165,9 @@ def test_ctrl_c_while_a_part_is_written_saves_that_part(reference, tmp_path, mon
     assert_same_tables(out, reference[0])
 
 
-def test_ctrl_c_while_a_part_is_handed_to_the_writer_still_saves_it(reference, tmp_path, monkeypatch):
+def test_ctrl_c_while_a_part_is_handed_to_the_writer_still_saves_it(
+    reference, tmp_path, monkeypatch, fresh_signals
+):
     """A Ctrl-C that arrives while a chunk's part is handed to the writer's thread is held
     off until the hand-over is complete: the part is then written and waited for before the
     run counts what it saved and lets go of its out, never after."""
