@@ -104,6 +104,10 @@ def _local(dask, distributed, workers: int | None) -> Cluster:
                 threads_per_worker=1,
                 processes=True,
                 dashboard_address=None,
+                # the scheduler's HTTP server (health, metrics) starts without a dashboard
+                # too, on 8787 unless told: a second run's took another port and warned so
+                # on stderr, 4 lines in front of the run's own
+                scheduler_kwargs={"dashboard_address": ":0"},
                 silence_logs=logging.CRITICAL,
                 env=env,
                 death_timeout=LOCAL_DEATH_TIMEOUT_S,

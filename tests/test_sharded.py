@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import socket
 
 import cluster_faults
 import numpy as np
@@ -326,6 +327,27 @@ def test_bad_cluster_settings_are_one_line(tmp_path, args, code, fragment, monke
     assert p.returncode == code, err
     assert fragment in one_line(err)
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_a_local_cluster_beside_another_says_nothing_on_stderr(tmp_path):
+    """Dask's scheduler starts an HTTP server (health, metrics) even without a dashboard, on
+    8787 unless told: a run beside another cluster (here: the port held) took another port
+    and printed Dask's 4-line warning in front of the run's own output."""
+    held = socket.socket()
+    try:
+        held.bind(("127.0.0.1", 8787))
+        held.listen()
+    except OSError:
+        pass  # something else has it: the port is taken either way
+    try:
+        out = tmp_path / "run"
+        p = runs.command(*runs.ARGS, "cluster=local", "workers=2", f"out={out}")
+        _, err = p.communicate(timeout=300)
+    finally:
+        held.close()
+    assert p.returncode == 0 and err == "", err
+    assert io.count_saved(out) == len(runs.expand(runs.OVERRIDES).points) * runs.TRIALS
 
 
 def test_the_grid_schema_keeps_a_points_types():

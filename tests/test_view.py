@@ -121,13 +121,13 @@ def test_max_frames_keeps_every_kth_sample_and_the_last(run, tmp_path):
             assert 2 <= len(t["t"]) <= m and t["t"][0] == 0.0, (m, t["t"])
 
 
-def test_all_points_includes_every_trial(run, tmp_path, capsys):
+def test_all_points_includes_every_trial(run, page, tmp_path, capsys):
     assert view.main([str(run), "--all-points", "--out", str(tmp_path / "all.html")]) == 0
     assert capsys.readouterr().out.strip() == str(tmp_path / "all.html")
     data = embedded(tmp_path / "all.html")
     assert [(t["point"], t["trial"]) for t in data["trials"]] == [(0, 0), (0, 1), (1, 0), (1, 1)]
     assert [p["label"] for p in data["points"]] == ["3 kg", "4.5 kg"]
-    assert embedded(run / "view-point0.html")["points"][1]["label"] == "4.5 kg"
+    assert embedded(page)["points"][1]["label"] == "4.5 kg"  # a one-point page names them all too
 
 
 def test_all_points_opens_on_the_given_point_and_trial(run, tmp_path, capsys):
