@@ -120,8 +120,7 @@ CI_COLUMNS = [
 
 
 def _check_dir(out: Path, partial: bool = False) -> None:
-    if not out.is_dir():
-        raise ResultsError(f"{out}: no such results directory")
+    io.check_dir(out)
     io.check_complete(out, partial)
     if not io.has_table(out, "trials") and not (out / "trials.parts").is_dir():
         # run.json and no trial saved yet (a run compiling or on its first chunk): that run, not a foreign dir

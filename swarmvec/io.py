@@ -716,6 +716,21 @@ def run_progress(out: Path | str) -> tuple[int, int] | None:
     return count_saved(out), total
 
 
+def check_dir(out: Path | str) -> None:
+    """ResultsError unless `out` is a directory: a file given for one (OUT/trials.parquet)
+    is said to be a file, naming the results directory it lies in where there is one."""
+    out = Path(out)
+    if out.is_dir():
+        return
+    if not out.exists():
+        raise ResultsError(f"{out}: no such results directory")
+    # the nearest directory above that a run wrote (a dataset's part lies two levels down)
+    run = next((d for d in out.parents if (d / MANIFEST).is_file() or (d / RUN_STATE).is_file()), None)
+    if run is None:
+        raise ResultsError(f"{out}: a file, not a results directory; give the directory a sweep wrote")
+    raise ResultsError(f"{out}: a file; give the results directory ({run})")
+
+
 def check_complete(out: Path | str, partial: bool = False) -> None:
     """ResultsError if `out` holds an interrupted run (run.json, no manifest), naming how
     many trials are done; with `partial`, a warning instead."""
@@ -775,6 +790,7 @@ __all__ = [
     "read_table",
     "read_json",
     "run_progress",
+    "check_dir",
     "check_complete",
     "table_path",
     "fsync_dir",

@@ -115,7 +115,7 @@ def find_runs(paths: list[str | Path], into: str | Path | None = None) -> list[P
             subs.sort(key=lambda d: (0, int(d.name), "") if d.name.isdigit() else (1, 0, d.name))
             found += find_runs(subs, into)
         else:
-            raise ResultsError(f"{p}: no such results directory")
+            io.check_dir(p)  # not a directory: raises, naming what it is (missing, or a file)
     seen: dict = {}
     for p in found:
         r = p.resolve()

@@ -117,10 +117,11 @@ def one_line(err: str) -> str:
 
 
 def not_runs(run: Path, tmp_path: Path) -> list[tuple[Path, str]]:
-    """(directory, what analysis says of it) for four that a reading command must refuse
+    """(directory, what analysis says of it) for five that a reading command must refuse
     as analysis does: none there, an empty one, an interrupted copy of `run` (run.json,
-    no manifest, robots not merged), and a run stopped before its first saved trial
-    (run.json alone: what a run compiling the engine has)."""
+    no manifest, robots not merged), a run stopped before its first saved trial
+    (run.json alone: what a run compiling the engine has), and a table of `run` given for
+    the directory."""
     import shutil
 
     (tmp_path / "empty").mkdir()
@@ -137,4 +138,5 @@ def not_runs(run: Path, tmp_path: Path) -> list[tuple[Path, str]]:
         (tmp_path / "empty", "not a swarmvec results directory"),
         (stopped, "an incomplete run ("),
         (started, "an incomplete run (0 of 8 trials done"),
+        (run / "trials.parquet", f"{run / 'trials.parquet'}: a file; give the results directory ({run})"),
     ]

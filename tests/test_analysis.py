@@ -4,6 +4,7 @@ text form, and loading results directories (foreign or corrupt files give clear 
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pandas as pd
@@ -269,6 +270,39 @@ def test_load_explains_what_is_wrong(tmp_path, trials, damage, fragment):
 def test_load_of_a_missing_directory(tmp_path):
     with pytest.raises(io.ResultsError, match="no such results directory"):
         analysis.load(tmp_path / "nope")
+
+
+def test_a_file_given_for_the_results_directory_is_said_to_be_one_by_every_reading_command(
+    tmp_path, trials, capsys
+):
+    """OUT/trials.parquet given for OUT: every command reading a results directory says it is
+    a file and names OUT (it had said "no such results directory")."""
+    from swarmvec import merge, plots, replay, view
+
+    out = tmp_path / "r"
+    write_dir(out, trials)
+    part = out / "trials" / "point=0" / "part-0.parquet"  # a dataset's part: the run two levels up
+    part.parent.mkdir(parents=True)
+    part.write_bytes(b"")
+    (tmp_path / "loose.parquet").write_bytes(b"")
+    for f, want in (
+        (out / "trials.parquet", f"{out / 'trials.parquet'}: a file; give the results directory ({out})"),
+        (part, f"{part}: a file; give the results directory ({out})"),
+        (tmp_path / "loose.parquet", f"{tmp_path / 'loose.parquet'}: a file, not a results directory"),
+    ):
+        with pytest.raises(io.ResultsError, match="^" + re.escape(want)):
+            analysis.load(f)
+        for main, rest in (
+            (analysis.main, []),
+            (plots.main, ["--dest", str(tmp_path / "figs")]),
+            (replay.main, ["--trial", "0", "--quiet"]),
+            (view.main, ["--out", str(tmp_path / "v.html")]),
+            (merge.main, ["--into", str(tmp_path / "m")]),
+        ):
+            assert main([str(f), *rest]) == 2
+            err = capsys.readouterr().err.strip()
+            assert len(err.splitlines()) == 1 and f": error: {want}" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["loose.parquet", "r"]  # nothing written
 
 
 def test_a_run_before_its_first_saved_trial_is_an_incomplete_run_and_a_live_one_says_so(tmp_path, capsys):
