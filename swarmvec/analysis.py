@@ -761,9 +761,10 @@ def format_summary(s: pd.DataFrame, no_recruit: dict | None = None) -> str:
 # ---- one swept key -------------------------------------------------------------------------
 
 
-def check_key(trials: pd.DataFrame, key: str, label: str = "--by") -> None:
+def check_key(trials: pd.DataFrame, key: str, label: str = "key") -> None:
     """ResultsError unless `key` is a grid column of `trials`, naming the ones it has
-    (the message names `key` after `label`: the option or argument it came as)."""
+    (the message names `key` after `label`: the option or argument it came as; the
+    command passes "--by")."""
     grid = grid_columns(trials)
     if key not in grid:
         swept = varying_columns(trials)
@@ -777,8 +778,9 @@ def by_key(
     trials: pd.DataFrame, key: str, confidence: float = stats.CONFIDENCE, manifest: dict | None = None
 ) -> pd.DataFrame:
     """The summary (with the run's `manifest`, as summary's) ordered along `key`: the other
-    swept keys first (one series each), then `key`; ResultsError when `key` is not a grid column."""
-    check_key(trials, key)
+    swept keys first (one series each), then `key`; ResultsError when `key` is not a grid column
+    (naming the argument `key`: the command checks --by itself, before it prints)."""
+    check_key(trials, key, "key")
     series = [c for c in varying_columns(trials) if c != key]
     s = summary(trials, confidence, manifest)
     return s.sort_values([*series, key], kind="stable").reset_index(drop=True)
@@ -1037,7 +1039,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         trials, _ = load(args.out)
         if args.by is not None:
-            check_key(trials, args.by)
+            check_key(trials, args.by, "--by")
     except ResultsError as e:
         print(f"swarmvec.analysis: error: {e}", file=sys.stderr)
         return 2

@@ -509,8 +509,11 @@ def test_by_key_orders_the_summary_along_the_key(swept):
     pd.testing.assert_frame_equal(s.sort_values("point").reset_index(drop=True), analysis.summary(swept))
     text = analysis.format_by_key(s, "n_robots")
     assert text.splitlines()[1].split()[:3] == ["recruit", "n_robots", "Success"]
-    with pytest.raises(io.ResultsError, match="--by gear: not a grid column.*swept: recruit, n_robots"):
+    # from Python the argument is named, not the command's --by (which the command test sees)
+    with pytest.raises(io.ResultsError, match="^key gear: not a grid column.*swept: recruit, n_robots"):
         analysis.by_key(swept, "gear")
+    with pytest.raises(io.ResultsError, match="^key gear: not a grid column"):
+        analysis.check_key(swept, "gear")
 
 
 def test_adequacy_on_nested_subsets_is_the_summary_of_the_first_n_trials(swept):
