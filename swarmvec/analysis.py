@@ -1040,6 +1040,10 @@ def main(argv: list[str] | None = None) -> int:
         trials, _ = load(args.out)
         if args.by is not None:
             check_key(trials, args.by, "--by")
+        dest = Path(args.dest) if args.dest else Path(args.out) / "figures"
+        # before the tables are printed: a failure after them reads as a finished report
+        if args.dest or args.by is not None or args.adequacy:
+            cli.check_dest(dest, f"--dest {dest}" if args.dest else str(dest))
     except ResultsError as e:
         print(f"swarmvec.analysis: error: {e}", file=sys.stderr)
         return 2
@@ -1056,7 +1060,6 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     from . import plots  # matplotlib only when a figure is asked for
 
-    dest = Path(args.dest) if args.dest else Path(args.out) / "figures"
     try:
         if args.by is not None:
             s = by_key(trials, args.by, manifest=manifest)

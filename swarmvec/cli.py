@@ -1,11 +1,16 @@
 """The reading commands' argument parser (analysis, plots, merge, replay, view): argparse's,
 with its errors on one line, as the sweep's (a usage block above the error is argparse's
-default; a script reading stderr sees one line naming the argument and where to look)."""
+default; a script reading stderr sees one line naming the argument and where to look); and
+the check of a figure directory they make before printing anything."""
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+from pathlib import Path
+
+from .errors import ResultsError
 
 
 class Parser(argparse.ArgumentParser):
@@ -23,3 +28,17 @@ def dpi(text: str) -> int:
     if not 20 <= v <= 1200:
         raise argparse.ArgumentTypeError(f"{v}: must be in 20..1200")
     return v
+
+
+def check_dest(dest: Path, shown: str) -> None:
+    """ResultsError unless figures can be written in the directory `dest` (made when missing),
+    said as `shown` (the option, or the default path): before a command prints or draws."""
+    d = Path(dest)
+    while not d.exists() and d.parent != d:
+        d = d.parent
+    if d == Path(dest) and not d.is_dir():
+        raise ResultsError(f"{shown}: exists and is not a directory; give a directory for the figures")
+    if not d.is_dir():
+        raise ResultsError(f"{shown}: cannot write the figures ({d} is a file, not a directory)")
+    if not os.access(d, os.W_OK | os.X_OK):
+        raise ResultsError(f"{shown}: cannot write the figures (no permission to write in {d})")

@@ -569,13 +569,28 @@ def test_the_analysis_command_by_key_and_adequacy_writes_the_figures(tmp_path, s
         assert (tmp_path / "figs" / name).read_bytes()[:5] == b"%PDF-"
 
 
-def test_a_dest_that_cannot_be_written_is_named_in_one_line(tmp_path, swept, capsys):
+@pytest.mark.parametrize(
+    "where,asked,fragment",
+    [
+        ("afile/figs", ["--by", "n_robots"], "cannot write the figures ({afile} is a file, not a directory)"),
+        ("afile", ["--by", "n_robots"], "exists and is not a directory; give a directory for the figures"),
+        ("afile", ["--adequacy"], "exists and is not a directory"),
+        ("afile", [], "exists and is not a directory"),  # given, if unused: said, not ignored
+    ],
+)
+def test_a_dest_that_cannot_be_written_is_named_in_one_line_before_anything_is_printed(
+    tmp_path, swept, capsys, where, asked, fragment
+):
     write_dir(tmp_path / "r", swept)
-    (tmp_path / "afile").write_text("")
-    dest = tmp_path / "afile" / "figs"  # under a file: Not a directory
-    assert analysis.main([str(tmp_path / "r"), "--by", "n_robots", "--dest", str(dest)]) == 2
-    err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and f"--dest {dest}: cannot write the figure" in err, err
+    afile = tmp_path / "afile"
+    afile.write_text("")
+    dest = tmp_path / where
+    assert analysis.main([str(tmp_path / "r"), *asked, "--dest", str(dest)]) == 2
+    cap = capsys.readouterr()
+    err = cap.err.strip()
+    assert len(err.splitlines()) == 1 and f"--dest {dest}: {fragment.format(afile=afile)}" in err, err
+    assert cap.out == ""  # not the tables and then the failure
+    assert afile.read_text() == "" and sorted(p.name for p in tmp_path.iterdir()) == ["afile", "r"]
 
 
 def _bars(ax) -> set[tuple[float, float, float]]:
