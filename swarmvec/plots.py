@@ -446,7 +446,8 @@ def fig_speed(trials: pd.DataFrame, traj: pd.DataFrame, no_recruit: dict | None 
     """Thesis Fig. 4.2: the prey's speed over time in one sample trial per grid point (its
     first transported in time), the number of robots pushing behind it, and the moment it
     reached the nest; every panel on the same axes. no_recruit: analysis.no_recruitment of
-    the run's manifest (the panels of strategies without recruitment say so)."""
+    the run's manifest (the panels of strategies without recruitment say so). A trial of
+    fewer than two samples (a run of a few steps) has a note saying so in its panel."""
     pts, cols = _points(trials)
     fig, axes = _panels(len(pts), size=(6.0, 3.2), sharex=True, sharey=True)
     n_max = max(1, int(trials["n_robots"].max()))
@@ -463,6 +464,8 @@ def fig_speed(trials: pd.DataFrame, traj: pd.DataFrame, no_recruit: dict | None 
         ax.set_zorder(ax2.get_zorder() + 1)
         ax.patch.set_visible(False)
         ax.plot(p["t_s"], p["prey_speed"], lw=0.8, color=style.SPEED)
+        if len(p) < 2:  # a line needs two samples: a blank panel would read as a prey that never moved
+            _too_few_samples(ax, p, row)
         if row["transported"]:
             ax.axvline(row["transport_time_s"], color=style.NEST, ls="--", lw=1)
         ax.set_title(f"{point_label(pt, cols, no_recruit)}, trial {k}", fontsize=9)
@@ -488,6 +491,27 @@ def fig_speed(trials: pd.DataFrame, traj: pd.DataFrame, no_recruit: dict | None 
     )
     fig.suptitle("Prey speed during transport (thesis Fig. 4.2)")
     return fig
+
+
+def _too_few_samples(ax, p: pd.DataFrame, row) -> None:
+    """The note of a speed panel whose trial has fewer than two samples (a run of a few steps,
+    or record_every_s longer than the trial), with its one sample as a dot."""
+    steps = int(row["steps"])
+    ran = f"the trial ran {steps} step{'s' if steps != 1 else ''}"
+    if len(p):
+        ax.plot(p["t_s"], p["prey_speed"], "o", ms=3, color=style.SPEED)
+        what = f"one sample (t = {float(p['t_s'].iloc[0]):g} s; {ran})"
+    else:
+        what = f"no sample recorded ({ran})"
+    ax.text(
+        0.5,
+        0.5,
+        f"{what}:\nno speed over time to draw",
+        transform=ax.transAxes,
+        ha="center",
+        va="center",
+        color="0.4",
+    )
 
 
 # ---- Fig. 2.4: snapshot -----------------------------------------------------------------

@@ -146,6 +146,30 @@ def test_speed_panels_share_axes_and_mark_the_arrival(loaded):
             assert not arrivals
 
 
+def test_a_speed_panel_of_a_trial_with_one_sample_says_so(loaded, tmp_path, capsys):
+    """A run of one step records one sample a trial: its speed panel had no line and no
+    pushers, blank axes with nothing said; it now says so, with the sample as a dot."""
+    out = tmp_path / "one"
+    swarmvec.run(["sim.max_steps=1"], trials=1, seed=0, out=out)
+    trials, traj = analysis.load(out)
+    assert len(traj) == 1
+    (ax,) = _panels(plots.fig_speed(trials, traj))
+    assert [t.get_text() for t in ax.texts] == [
+        "one sample (t = 0 s; the trial ran 1 step):\nno speed over time to draw"
+    ]
+    (dot,) = [ln for ln in ax.get_lines() if ln.get_marker() == "o"]
+    assert list(dot.get_xdata()) == [0.0]
+    (ax,) = _panels(plots.fig_speed(trials, traj.iloc[:0]))
+    assert [t.get_text() for t in ax.texts] == [
+        "no sample recorded (the trial ran 1 step):\nno speed over time to draw"
+    ]
+    assert plots.main([str(out), "--dest", str(tmp_path / "figs")]) == 0  # the three figures still
+    written = [Path(p).name for p in capsys.readouterr().out.split()]
+    assert written == ["paths.png", "speed.png", "snapshot.png"]
+    many, many_traj, _ = loaded  # trials of many samples: no note
+    assert not [t for ax in _panels(plots.fig_speed(many, many_traj)) for t in ax.texts]
+
+
 def _shown(labels) -> list[str]:
     return [t.get_text() for t in labels if t.get_visible() and t.get_text()]
 
