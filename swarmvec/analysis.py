@@ -198,6 +198,52 @@ def one_seed(trials: pd.DataFrame, *frames: pd.DataFrame, seed=None) -> tuple:
     return (seed, at_seed(trials, seed), *(at_seed(f, seed) for f in frames))
 
 
+def master_seeds(manifest: dict) -> list[int]:
+    """The master seeds of a run's manifest: a merged dataset's `master_seeds`, else its one
+    (none for a manifest that names none)."""
+    if manifest.get("master_seeds"):
+        return [int(s) for s in manifest["master_seeds"]]
+    return [] if manifest.get("master_seed") is None else [int(manifest["master_seed"])]
+
+
+def check_master_seed(manifest: dict, seed: int | None) -> None:
+    """ResultsError, one line naming `seed` and the seeds there are, unless `seed` is None or
+    one of the run's master seeds (the --master-seed of plots, replay and view)."""
+    have = master_seeds(manifest)
+    if seed is None or seed in have:
+        return
+    if manifest.get("master_seeds"):
+        raise ResultsError(
+            f"--master-seed {seed}: not a master seed of this merged dataset; "
+            f"its master seeds are {', '.join(map(str, have))}"
+        )
+    raise ResultsError(
+        f"--master-seed {seed}: this run is not a merged dataset; "
+        + (f"its one master seed is {have[0]}" if have else "its manifest names no master seed")
+    )
+
+
+def show_seed(manifest: dict, trials: pd.DataFrame, *frames: pd.DataFrame, seed: int | None = None) -> tuple:
+    """(manifest, trials, *frames) of the one master seed that figures, replays and the viewer
+    show, where (point, trial) must name one trial: `seed` (check_master_seed), else the
+    manifest's own master_seed, else a merged dataset's first; the manifest with its
+    master_seed set to the seed shown (a single run's as it is)."""
+    check_master_seed(manifest, seed)
+    shown, trials, *frames = one_seed(
+        trials, *frames, seed=manifest.get("master_seed") if seed is None else seed
+    )
+    if shown is not None:
+        manifest = {**manifest, "master_seed": shown}
+    return (manifest, trials, *frames)
+
+
+def points_without_trials(manifest: dict, trials: pd.DataFrame) -> list[int]:
+    """The grid points of `manifest` with no row in `trials` (of a merged dataset's seed shown:
+    the points only its other seeds ran)."""
+    have = set(trials["point"].astype(int))
+    return [int(q["point"]) for q in manifest["points"] if int(q["point"]) not in have]
+
+
 def load_manifest(out: str | Path) -> dict:
     return io.read_json(Path(out) / io.MANIFEST)
 

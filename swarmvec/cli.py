@@ -12,6 +12,9 @@ from pathlib import Path
 
 from .errors import ResultsError
 
+# plots', replay's and view's --master-seed
+MASTER_SEED_HELP = "of a merged dataset, the master seed whose trials to show (default: its first)"
+
 
 class Parser(argparse.ArgumentParser):
     def error(self, message: str):

@@ -12,6 +12,7 @@ display needed), each with a legend that says what every colour and line means:
 
     python -m swarmvec.plots OUT [--format png|pdf|svg] [--dpi 200] [--dest DIR]
                                  [--point P --trial K]      # the snapshot's trial
+                                 [--master-seed S]          # of a merged dataset (default its first)
 
 The snapshot draws a recorded frame of robots.parquet when the run had record=robots;
 otherwise it re-simulates that one trial (bit-identical to the sweep's; this needs the
@@ -42,9 +43,12 @@ from .analysis import (
     load,
     load_manifest,
     load_robots,
+    master_seeds,
     no_recruitment,
     one_seed,
     point_label,
+    points_without_trials,
+    show_seed,
     summary_grid_columns,
 )
 from .errors import ResultsError
@@ -344,7 +348,14 @@ def _draw_sensors(ax, cfg: dict, frame: pd.DataFrame) -> list:
     return out
 
 
+def _of_seed(seed) -> str:
+    """A merged dataset's figure title names the one master seed it shows."""
+    return "" if seed is None else f", master seed {seed}"
+
+
 def _points(trials: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
+    if trials.empty:  # no panel to draw: said, not an empty figure
+        raise ResultsError("no trials to draw")
     grid = grid_columns(trials)
     varying = [c for c in grid if trials[c].nunique() > 1]
     cols = ["prey_mass", "recruit"] + [c for c in varying if c not in ("prey_mass", "recruit")]
@@ -367,7 +378,10 @@ def _bottom_legend(fig: Figure, handles: list, ncol: int | None = None) -> None:
 def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_paths: int = 25):
     """Thesis Fig. 4.1: the prey's centroid path of up to `max_paths` trials per grid
     point, panels on shared axes. Colour: transport time (one colour scale for every
-    panel); solid: transported within the time limit, dashed: later, dotted grey: never."""
+    panel); solid: transported within the time limit, dashed: later, dotted grey: never. Of
+    a merged dataset, the trials of the master seed the manifest sets, else of its first."""
+    # a merged dataset's trials of every seed (a notebook's): one seed's, where trial k is one trial
+    seed, trials, traj = one_seed(trials, traj, seed=manifest.get("master_seed"))
     pts, cols = _points(trials)
     fig, axes = _panels(len(pts), sharex=True, sharey=True)
     shown = trials.groupby("point").head(max_paths)
@@ -428,7 +442,7 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
     if any(is_polygon(p["config"]) for p in manifest["points"]):
         lines.append(Patch(fill=False, ec="0.2", lw=0.6, label="prey at the end (colour: time)"))
     _bottom_legend(fig, lines + arena_handles(cfg0), ncol=3)
-    fig.suptitle("Prey paths (thesis Fig. 4.1)")
+    fig.suptitle("Prey paths (thesis Fig. 4.1)" + _of_seed(seed))
     return fig
 
 
@@ -447,7 +461,9 @@ def fig_speed(trials: pd.DataFrame, traj: pd.DataFrame, no_recruit: dict | None 
     first transported in time), the number of robots pushing behind it, and the moment it
     reached the nest; every panel on the same axes. no_recruit: analysis.no_recruitment of
     the run's manifest (the panels of strategies without recruitment say so). A trial of
-    fewer than two samples (a run of a few steps) has a note saying so in its panel."""
+    fewer than two samples (a run of a few steps) has a note saying so in its panel. Of a
+    merged dataset, the trials of its first master seed (write_all passes the seed it shows)."""
+    seed, trials, traj = one_seed(trials, traj)  # as fig_paths: trial k must be one trial
     pts, cols = _points(trials)
     fig, axes = _panels(len(pts), size=(6.0, 3.2), sharex=True, sharey=True)
     n_max = max(1, int(trials["n_robots"].max()))
@@ -489,7 +505,7 @@ def fig_speed(trials: pd.DataFrame, traj: pd.DataFrame, no_recruit: dict | None 
             Line2D([], [], color=style.NEST, ls="--", label="prey reaches the nest"),
         ],
     )
-    fig.suptitle("Prey speed during transport (thesis Fig. 4.2)")
+    fig.suptitle("Prey speed during transport (thesis Fig. 4.2)" + _of_seed(seed))
     return fig
 
 
@@ -544,6 +560,19 @@ def check_trial(manifest: dict, point: int, trial: int, trials: pd.DataFrame | N
     )
 
 
+def missing_points_note(manifest: dict, missing: list[int]) -> str:
+    """One line naming the grid points of a merged dataset that the paths and speed figures
+    leave out (none of their trials ran under the master seed shown) and the seeds that ran them."""
+    seeds = sorted({int(s) for q in missing for s in manifest["points"][q].get("master_seeds") or []})
+    many = len(missing) > 1
+    return (
+        f"grid point{'s' if many else ''} {', '.join(map(str, missing))}: no trials under master "
+        f"seed {manifest['master_seed']}, so the paths and speed figures leave {'them' if many else 'it'} "
+        f"out (run under master seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))}: "
+        f"see --master-seed)"
+    )
+
+
 def seed_shown(manifest: dict) -> str:
     """The words naming the master seed shown, for a merged dataset's manifest with that seed
     set (write_all, replay): another seed may have run more trials than it; else ""."""
@@ -559,11 +588,20 @@ def snapshot_data(
 ) -> pd.DataFrame:
     """The robots of one frame of (point, trial), with prey_x, prey_y, prey_th, t_s, point
     and trial in `.attrs`: from robots.parquet, or by re-running that one trial with robot
-    records (with progress on stderr unless `quiet`)."""
+    records (with progress on stderr unless `quiet`). Of a merged dataset, the trial of the
+    master seed the manifest sets (write_all's), else of its first seed."""
     out = Path(out)
-    check_trial(manifest, point, trial)
+    if manifest.get("master_seeds"):
+        if (
+            manifest.get("master_seed") is None
+        ):  # a merged dataset's own manifest: its first seed, as write_all
+            manifest = {**manifest, "master_seed": master_seeds(manifest)[0]}
+        # among the trials of that seed: another may have run more (trials_per_point is the most)
+        check_trial(manifest, point, trial, at_seed(load(out)[0], manifest["master_seed"]))
+    else:
+        check_trial(manifest, point, trial)
+    seed = manifest.get("master_seed")
     if io.has_table(out, "robots"):
-        seed = manifest.get("master_seed")  # one seed of a merged dataset (write_all)
         rob = at_seed(load_robots(out), seed)
         rob = rob[(rob["point"] == point) & (rob["trial"] == trial)]
         traj = at_seed(load(out)[1], seed)
@@ -862,18 +900,28 @@ def write_all(
     trial: int = 0,
     log=None,
     quiet: bool = True,
+    master_seed: int | None = None,
+    note=None,
 ) -> list[Path]:
     """The paths, speed and snapshot figures of a results directory as dest/NAME.fmt
-    (default dest: OUT/figures); `log(path)` after each is written."""
+    (default dest: OUT/figures); `log(path)` after each is written. Of a merged dataset, the
+    trials of `master_seed` (default its first); grid points with no trials under it are
+    named in one line, `note(line)` (default: a warning)."""
     out = Path(out)
     trials, traj = load(out)
-    manifest = load_manifest(out)
-    # a merged dataset of several master seeds: the figures show its first seed's trials
-    seed, trials, traj = one_seed(trials, traj)
-    if seed is not None:
-        manifest = {**manifest, "master_seed": seed}
+    # a merged dataset of several master seeds: the figures show one seed's trials
+    manifest, trials, traj = show_seed(load_manifest(out), trials, traj, seed=master_seed)
     check_trial(manifest, point, trial, trials)  # before any figure is written
-    dest = Path(dest) if dest is not None else out / "figures"
+    missing = points_without_trials(manifest, trials)
+    if missing:  # their panels would be absent without a word
+        line = missing_points_note(manifest, missing)
+        if note is None:
+            import warnings
+
+            warnings.warn(line, stacklevel=2)
+        else:
+            note(line)
+    dest = Path(dest) if dest is not None else out / figures_dir(manifest, master_seed)
     written = []
     for name, make in (
         ("paths", lambda: fig_paths(trials, traj, manifest)),
@@ -892,14 +940,32 @@ def write_all(
     return written
 
 
+def figures_dir(manifest: dict | None, master_seed: int | None) -> str:
+    """The default --dest under OUT: figures, or figures-seed{S} for a merged dataset's seed
+    asked for by name (another seed's figures are not replaced)."""
+    merged = bool((manifest or {}).get("master_seeds"))
+    return "figures" if master_seed is None or not merged else f"figures-seed{master_seed}"
+
+
+def _manifest_or_none(out) -> dict | None:
+    try:
+        return load_manifest(out)
+    except (ResultsError, OSError):
+        return None
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = cli.Parser(prog="python -m swarmvec.plots", description="Write the thesis-style figures of a sweep.")
     ap.add_argument("out", help="results directory of a sweep")
-    ap.add_argument("--dest", help="where to write the figures (default OUT/figures)")
+    ap.add_argument(
+        "--dest",
+        help="where to write the figures (default OUT/figures; OUT/figures-seed{S} with --master-seed)",
+    )
     ap.add_argument("--format", default="png", choices=FORMATS)
     ap.add_argument("--dpi", type=cli.dpi, default=DPI, help=f"raster resolution (default {DPI})")
     ap.add_argument("--point", type=int, default=0, help="grid point of the snapshot (default 0)")
     ap.add_argument("--trial", type=int, default=0, help="trial of the snapshot (default 0)")
+    ap.add_argument("--master-seed", type=int, help=cli.MASTER_SEED_HELP)
     try:
         args = ap.parse_args(argv)
     except SystemExit as e:  # a usage error (one line, cli.Parser) or --help
@@ -914,12 +980,15 @@ def main(argv: list[str] | None = None) -> int:
             args.trial,
             log=lambda p: print(p, flush=True),
             quiet=False,
+            master_seed=args.master_seed,
+            note=lambda line: print(f"swarmvec.plots: note: {line}", file=sys.stderr, flush=True),
         )
     except ResultsError as e:
         print(f"swarmvec.plots: error: {e}", file=sys.stderr)
         return 2
     except OSError as e:
-        dest = Path(args.dest if args.dest else Path(args.out) / "figures").absolute()
+        dest = Path(args.dest or Path(args.out) / figures_dir(_manifest_or_none(args.out), args.master_seed))
+        dest = dest.absolute()
         failed = Path(e.filename).absolute() if e.filename else None
         if failed is not None and (failed == dest or dest in failed.parents):  # writing: name --dest
             where = f"--dest {args.dest}" if args.dest else str(dest)

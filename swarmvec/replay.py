@@ -2,6 +2,7 @@
 
     python -m swarmvec.replay OUT --trial K [--point P] [--format mp4|gif] [--fps N]
                               [--speedup X | --max-frames N] [--size 1280x720] [--out PATH]
+                              [--master-seed S]
 
 writes OUT/replay-point{P}-trial{K}.mp4 (or .gif). Each frame shows the arena with the
 robots in their LED colours, the prey and the path it has come so far; beside it a legend
@@ -28,7 +29,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 
 from . import cli, style
-from .analysis import load, load_manifest, load_robots, one_seed, recruit_label, recruitment_note
+from .analysis import load, load_manifest, load_robots, recruit_label, recruitment_note, show_seed
 from .errors import ResultsError
 from .plots import (
     arena_handles,
@@ -60,20 +61,20 @@ class VideoError(ValueError):
     """A replay that cannot be written as asked (a missing extra, a bad size)."""
 
 
-def _trial_data(out: Path, point: int, trial: int):
+def _trial_data(out: Path, point: int, trial: int, master_seed: int | None = None):
     rob = load_robots(out)
     manifest = load_manifest(out)
     trials, traj = load(out)
-    # a merged dataset of several master seeds: its first seed's trials (trial k is one trial)
-    seed, trials, traj, rob = one_seed(trials, traj, rob)
+    # a merged dataset of several master seeds: one seed's trials (trial k is one trial)
+    shown, trials, traj, rob = show_seed(manifest, trials, traj, rob, seed=master_seed)
     # --point, and --trial among the shown seed's trials: another seed may have run more
-    check_trial(manifest if seed is None else {**manifest, "master_seed": seed}, point, trial, trials)
+    check_trial(shown, point, trial, trials)
     rob = rob[(rob["point"] == point) & (rob["trial"] == trial)]
     if rob.empty:
         raise ResultsError(f"--trial {trial}: no robot records of it at point {point} in robots.parquet")
     prey = traj[(traj["point"] == point) & (traj["trial"] == trial)].sort_values("t_s")
     row = trials[(trials["point"] == point) & (trials["trial"] == trial)].iloc[0]
-    return manifest, rob, prey, row
+    return shown, rob, prey, row
 
 
 def frame_times(times: np.ndarray, fps: int, max_frames: int, speedup: float | None):
@@ -118,6 +119,7 @@ class _Scene:
         size: tuple[int, int],
         speedup: float,
         recruit_note: str | None = None,
+        seed: int | None = None,
     ):
         # laid out for 12.8 in wide and scaled by the dpi: the same picture at any size
         w, h = size
@@ -141,7 +143,8 @@ class _Scene:
             ax.add_patch(Circle((0, 0), r, lw=1.2, ec=style.ROBOT_EDGE, zorder=4)) for _ in range(n)
         ]
         self.ticks = [ax.plot([], [], color=style.ROBOT_EDGE, lw=1.4, zorder=5)[0] for _ in range(n)]
-        ax.set_title(f"point {point}, trial {trial}: {self._where()}", fontsize=11)
+        of = "" if seed is None else f" of master seed {seed}"  # a merged dataset's: trial k is one per seed
+        ax.set_title(f"point {point}, trial {trial}{of}: {self._where()}", fontsize=11)
         # beside the arena: the legend, the clock and the numbers, the speed over the trial
         leg = self.fig.add_axes((0.68, 0.50, 0.31, 0.46))
         leg.axis("off")
@@ -291,8 +294,10 @@ def replay(
     size: tuple[int, int] | None = None,
     dest: str | Path | None = None,
     quiet: bool = True,
+    master_seed: int | None = None,
 ) -> Path:
-    """Write the video of trial `trial` of grid point `point`; returns its path."""
+    """Write the video of trial `trial` of grid point `point` (of a merged dataset, under
+    `master_seed`, default its first); returns its path."""
     out = Path(out)
     if fmt not in FORMATS:
         raise VideoError(f"--format {fmt}: one of {', '.join(FORMATS)}")
@@ -314,10 +319,12 @@ def replay(
         fps = gif_fps(fps)
     size = size or DEFAULTS[fmt]["size"]
     max_frames = max_frames or DEFAULTS[fmt]["max_frames"]
-    manifest, rob, prey, row = _trial_data(out, point, trial)
+    manifest, rob, prey, row = _trial_data(out, point, trial, master_seed)
     cfg = manifest["points"][point]["config"]
     times, speed = frame_times(np.sort(rob["t_s"].unique()), fps, max_frames, speedup)
-    dest = dest if dest is not None else out / f"replay-point{point}-trial{trial}.{fmt}"
+    # a seed asked for by name has a name of its own: another seed's video is not replaced
+    tag = "" if master_seed is None or not manifest.get("master_seeds") else f"-seed{master_seed}"
+    dest = dest if dest is not None else out / f"replay-point{point}-trial{trial}{tag}.{fmt}"
     tmp = dest.with_name(f".{dest.stem}.tmp-{os.getpid()}{dest.suffix}")
     try:  # before rendering: a destination that cannot be written is said at once
         tmp.touch()
@@ -327,7 +334,16 @@ def replay(
     gif: list = []
     try:
         scene = _Scene(
-            cfg, rob, prey, row, point, trial, size, speed, recruitment_note(manifest["points"][point])
+            cfg,
+            rob,
+            prey,
+            row,
+            point,
+            trial,
+            size,
+            speed,
+            recruitment_note(manifest["points"][point]),
+            manifest["master_seed"] if manifest.get("master_seeds") else None,
         )
         writer = _mp4_writer(tmp, size, round(fps)) if fmt == "mp4" else None
         with Frames(len(times), f"rendering {dest.name}", quiet=quiet) as bar:
@@ -362,6 +378,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("out", help="results directory of a sweep")
     ap.add_argument("--trial", type=int, required=True, help="trial index within its grid point")
     ap.add_argument("--point", type=int, default=0, help="grid point (default 0)")
+    ap.add_argument("--master-seed", type=int, help=cli.MASTER_SEED_HELP)
     ap.add_argument(
         "--format", default="mp4", choices=FORMATS, help="mp4 (needs the video extra) or gif (default mp4)"
     )
@@ -379,7 +396,12 @@ def main(argv: list[str] | None = None) -> int:
         "--max-frames", type=int, help="at most this many frames (default 900 for mp4, 300 for gif)"
     )
     ap.add_argument("--size", help="WIDTHxHEIGHT in pixels (default 1280x720 for mp4, 800x450 for gif)")
-    ap.add_argument("--out", dest="dest", help="output file (default OUT/replay-point{P}-trial{K}.{mp4,gif})")
+    ap.add_argument(
+        "--out",
+        dest="dest",
+        help="output file (default OUT/replay-point{P}-trial{K}.{mp4,gif}; "
+        "-seed{S} before the dot with --master-seed)",
+    )
     ap.add_argument("--quiet", action="store_true", help="no progress on stderr")
     args = ap.parse_args(argv)
     try:
@@ -395,6 +417,7 @@ def main(argv: list[str] | None = None) -> int:
             size,
             args.dest,
             quiet=args.quiet,
+            master_seed=args.master_seed,
         )
     except (ResultsError, VideoError, OSError) as e:
         print(f"swarmvec.replay: error: {e}", file=sys.stderr)

@@ -2,7 +2,7 @@
 inline; no server, no internet, no library) that plays, pauses and scrubs recorded trials.
 
     python -m swarmvec.view OUT [--point P] [--trial K] [--all-points] [--max-frames N]
-                                [--out PATH]
+                                [--out PATH] [--master-seed S]
 
 needs a sweep run with record=robots; writes OUT/view-point{P}.html (OUT/view.html with
 --all-points, where --point and --trial pick the trial it opens on) and prints its path.
@@ -32,7 +32,7 @@ import numpy as np
 import pandas as pd
 
 from . import cli, io, obstacles, shapes, style
-from .analysis import grid_columns, load, load_manifest, load_robots, no_recruitment, one_seed, point_label
+from .analysis import grid_columns, load, load_manifest, load_robots, no_recruitment, point_label, show_seed
 from .errors import ResultsError
 
 PROG = "python -m swarmvec.view"
@@ -114,17 +114,20 @@ def trial_data(
     }
 
 
-def page_data(out: Path, point: int | None, max_frames: int = MAX_FRAMES) -> dict:
+def page_data(
+    out: Path, point: int | None, max_frames: int = MAX_FRAMES, master_seed: int | None = None
+) -> dict:
     """Everything the page shows: the run, its points' geometry and labels, every trial of
-    `point` (of every point when None)."""
+    `point` (of every point when None); of a merged dataset, under `master_seed` (default
+    its first)."""
     rob = load_robots(out)
     manifest = load_manifest(out)
     n_points = len(manifest["points"])
     if point is not None and not 0 <= point < n_points:
         raise ResultsError(f"--point {point}: the run has grid points 0..{n_points - 1}")
     all_trials, traj = load(out)
-    # a merged dataset of several master seeds: its first seed's trials (trial k is one trial)
-    _, all_trials, traj, rob = one_seed(all_trials, traj, rob)
+    # a merged dataset of several master seeds: one seed's trials (trial k is one trial)
+    shown, all_trials, traj, rob = show_seed(manifest, all_trials, traj, rob, seed=master_seed)
     trials = all_trials
     if point is not None:
         trials, traj, rob = (d[d["point"] == point] for d in (all_trials, traj, rob))
@@ -152,6 +155,8 @@ def page_data(out: Path, point: int | None, max_frames: int = MAX_FRAMES) -> dic
     return {
         "format": FORMAT,
         "out": str(out),
+        # the seed shown, of a merged dataset (its header says it); None for a single run
+        "master_seed": shown["master_seed"] if manifest.get("master_seeds") else None,
         "rerun": manifest.get("rerun", ""),
         "record_every_s": manifest["points"][0]["config"].get("record_every_s"),
         "states": states,
@@ -198,17 +203,21 @@ def write(
     max_frames: int = MAX_FRAMES,
     dest: str | Path | None = None,
     all_points: bool = False,
+    master_seed: int | None = None,
 ) -> Path:
     """Write the viewer of `point`'s trials (every point's when None or `all_points`),
-    opening on `trial` of `point` (default: its first); returns the file's path."""
+    opening on `trial` of `point` (default: its first), of a merged dataset under
+    `master_seed` (default its first); returns the file's path."""
     out = Path(out)
     if max_frames < 2:
         raise ResultsError(f"--max-frames {max_frames}: must be at least 2")
     all_points = all_points or point is None
-    name = "view.html" if all_points else f"view-point{point}.html"
+    data = page_data(out, None if all_points else point, max_frames, master_seed)
+    # a seed asked for by name has a name of its own: another seed's page is not replaced
+    tag = "" if master_seed is None or data["master_seed"] is None else f"-seed{master_seed}"
+    name = f"view{tag}.html" if all_points else f"view-point{point}{tag}.html"
     what = "--out " if dest is not None else ""
     dest = Path(dest) if dest is not None else out / name
-    data = page_data(out, None if all_points else point, max_frames)
     n_points = len(data["points"])
     if point is not None and not 0 <= point < n_points:
         raise ResultsError(f"--point {point}: the run has grid points 0..{n_points - 1}")
@@ -256,6 +265,7 @@ def main(argv: list[str] | None = None) -> int:
         help="grid point whose trials to include; with --all-points, the one to open on (default 0)",
     )
     ap.add_argument("--trial", type=int, help="the trial to open on (default: the first)")
+    ap.add_argument("--master-seed", type=int, help=cli.MASTER_SEED_HELP)
     ap.add_argument(
         "--all-points", action="store_true", help="include the trials of every grid point (a larger file)"
     )
@@ -268,11 +278,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--out",
         dest="dest",
-        help="output file (default OUT/view-point{P}.html; OUT/view.html with --all-points)",
+        help="output file (default OUT/view-point{P}.html; OUT/view.html with --all-points; "
+        "-seed{S} before the dot with --master-seed)",
     )
     args = ap.parse_args(argv)
     try:
-        path = write(args.out, args.point, args.trial, args.max_frames, args.dest, args.all_points)
+        path = write(
+            args.out, args.point, args.trial, args.max_frames, args.dest, args.all_points, args.master_seed
+        )
     except (ResultsError, OSError) as e:
         print(f"swarmvec.view: error: {e}", file=sys.stderr)
         return 2
@@ -610,7 +623,8 @@ function hover(ev) {
 }
 
 function init() {
-  $("run").textContent = DATA.out;
+  const seed = DATA.master_seed === null ? "" : " (master seed " + DATA.master_seed + ")";
+  $("run").textContent = DATA.out + seed;
   const list = $("trials");
   DATA.trials.forEach((t, k) => {
     const o = document.createElement("option");

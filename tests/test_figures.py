@@ -371,26 +371,106 @@ def test_replay_of_a_directory_that_is_not_a_run_is_said_as_analysis_says_it(out
         assert not dest.exists()
 
 
-def test_a_trial_the_shown_seed_of_a_merged_dataset_lacks_is_one_line_and_nothing_written(tmp_path, capsys):
+# ------------------------------------------------------------------ a merged dataset
+
+
+@pytest.fixture(scope="module")
+def merged(tmp_path_factory) -> Path:
+    """Master seed 0 ran recruit=on,off with 1 trial, seed 1 recruit=on with 2 (record=robots),
+    merged: point 0 (recruit on) has both seeds, point 1 (recruit off) seed 0 only."""
+    from swarmvec import merge
+
+    root = tmp_path_factory.mktemp("merged")
+    swarmvec.run(["sim.max_steps=300", "recruit=on,off"], trials=1, seed=0, out=root / "s0", record="robots")
+    swarmvec.run(["sim.max_steps=300"], trials=2, seed=1, out=root / "s1", record="robots")
+    merge.merge([root / "s0", root / "s1"], root / "m")
+    return root / "m"
+
+
+def test_a_trial_the_shown_seed_of_a_merged_dataset_lacks_is_one_line_and_nothing_written(
+    merged, tmp_path, capsys
+):
     """A merged dataset's figures and replay show its first master seed; a trial that seed
     lacks (it ran fewer trials than another) is refused in one line naming the trials it has,
     before any figure is written: plots had written paths and speed, then an IndexError."""
-    from swarmvec import merge
-
-    for seed, n in ((0, 1), (1, 2)):
-        swarmvec.run(["sim.max_steps=300"], trials=n, seed=seed, out=tmp_path / f"s{seed}", record="robots")
-    merge.merge([tmp_path / "s0", tmp_path / "s1"], tmp_path / "m")
     fragment = "--trial 1: no such trial at point 0; the run has trials 0..0 under master seed 0 (the one"
-    assert plots.main([str(tmp_path / "m"), "--trial", "1", "--dest", str(tmp_path / "figs")]) == 2
+    assert plots.main([str(merged), "--trial", "1", "--dest", str(tmp_path / "figs")]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and fragment in err, err
     assert not (tmp_path / "figs").exists()
     dest = tmp_path / "x.gif"
-    assert replay.main([str(tmp_path / "m"), "--trial", "1", "--format", "gif", "--out", str(dest)]) == 2
+    assert replay.main([str(merged), "--trial", "1", "--format", "gif", "--out", str(dest)]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "--trial 1: no such trial at point 0" in err, err
     assert "trials 0..0 under master seed 0" in err and not dest.exists()
-    assert plots.main([str(tmp_path / "m"), "--trial", "0", "--dest", str(tmp_path / "figs")]) == 0
+    assert plots.main([str(merged), "--trial", "0", "--dest", str(tmp_path / "figs")]) == 0
+
+
+def test_master_seed_picks_the_seed_plots_replay_and_view_show(merged, capsys):
+    """--master-seed S shows S's trials (trial 1 is seed 1's: seed 0 has none), in files of
+    their own beside the first seed's; a point S never ran is named on stderr, not dropped
+    from paths and speed without a word."""
+    from swarmvec import view
+
+    assert plots.main([str(merged), "--master-seed", "1", "--trial", "1"]) == 0
+    got = capsys.readouterr()
+    assert [Path(p).parent.name for p in got.out.split()] == ["figures-seed1"] * 3
+    note = runs.one_line(got.err)
+    assert note.startswith("swarmvec.plots: note: grid point 1: no trials under master seed 1, so the paths")
+    assert "run under master seed 0: see --master-seed" in note
+    assert replay.main([str(merged), "--master-seed", "1", "--trial", "1", "--format", "gif"]) == 0
+    assert Path(capsys.readouterr().out.strip()) == merged / "replay-point0-trial1-seed1.gif"
+    assert view.main([str(merged), "--master-seed", "1", "--trial", "1"]) == 0
+    assert Path(capsys.readouterr().out.strip()) == merged / "view-point0-seed1.html"
+    data = view.page_data(merged, 0, master_seed=1)
+    assert data["master_seed"] == 1 and [t["trial"] for t in data["trials"]] == [0, 1]
+    trials, traj = analysis.load(merged)
+    mine = traj[(traj["master_seed"] == 1) & (traj["point"] == 0) & (traj["trial"] == 1)]
+    _, _, prey, _ = replay._trial_data(merged, 0, 1, master_seed=1)
+    np.testing.assert_array_equal(prey["prey_x"].to_numpy(), mine.sort_values("t_s")["prey_x"].to_numpy())
+    # the default stays the first seed, in the names it had
+    assert view.page_data(merged, 0)["master_seed"] == 0
+    assert [t["trial"] for t in view.page_data(merged, 0)["trials"]] == [0]
+
+
+@pytest.mark.parametrize("command", ["plots", "replay", "view"])
+def test_a_master_seed_the_run_has_not_is_one_line_naming_the_seeds_and_nothing_written(
+    merged, out, tmp_path, capsys, command
+):
+    from swarmvec import view
+
+    main = {"plots": plots.main, "replay": replay.main, "view": view.main}[command]
+    dest = {
+        "plots": ["--dest", str(tmp_path / "f")],
+        "replay": ["--format", "gif", "--out", str(tmp_path / "r.gif")],
+    }
+    extra = ["--trial", "0", *dest.get(command, ["--out", str(tmp_path / "v.html")])]
+    assert main([str(merged), "--master-seed", "7", *extra]) == 2
+    line = runs.one_line(capsys.readouterr().err)
+    assert f"swarmvec.{command}: error: --master-seed 7: not a master seed of this merged dataset; " in line
+    assert line.endswith("its master seeds are 0, 1")
+    # a run that is not merged has one seed (`out` ran under 2): another is refused, its own shown
+    assert main([str(out), "--master-seed", "0", *extra]) == 2
+    line = runs.one_line(capsys.readouterr().err)
+    assert line.endswith("--master-seed 0: this run is not a merged dataset; its one master seed is 2")
+    assert list(tmp_path.iterdir()) == []
+    if command == "view":
+        assert main([str(out), "--master-seed", "2", *extra]) == 0
+
+
+def test_a_snapshot_of_a_merged_dataset_from_its_own_manifest_is_one_seeds(merged):
+    """snapshot_data with the merged manifest (master_seed None) mixed the seeds' robots:
+    10 robots of a 5-robot swarm; it takes the first seed's trial, as plots does."""
+    manifest = analysis.load_manifest(merged)
+    assert manifest["master_seed"] is None
+    frame = plots.snapshot_data(merged, manifest, 0, 0)
+    assert len(frame) == 5
+    first = plots.snapshot_data(merged, {**manifest, "master_seed": 0}, 0, 0)
+    pd.testing.assert_frame_equal(frame, first)
+    other = plots.snapshot_data(merged, {**manifest, "master_seed": 1}, 0, 0)
+    assert len(other) == 5 and not frame[["x_m", "y_m"]].equals(other[["x_m", "y_m"]])
+    with pytest.raises(analysis.ResultsError, match="--trial 1: no such trial at point 0"):
+        plots.snapshot_data(merged, manifest, 0, 1)  # seed 0 ran one trial
 
 
 @pytest.mark.parametrize(
@@ -444,7 +524,9 @@ def test_mp4_without_the_video_extra_says_how_to_get_it(out, capsys, monkeypatch
 # ------------------------------------------------------------------ the notebook
 
 
-def test_the_notebook_runs_on_a_sweep(out, monkeypatch):
+def _executed_notebook(out: Path, monkeypatch) -> str:
+    """The text the notebook prints and shows on run `out` (asserting no cell failed and at
+    least four figures)."""
     import nbclient
     import nbformat
 
@@ -456,11 +538,15 @@ def test_the_notebook_runs_on_a_sweep(out, monkeypatch):
     ).execute()
     outputs = [o for c in nb.cells if c.cell_type == "code" for o in c.outputs]
     assert not [o for o in outputs if o.output_type == "error"]
-    text = "".join(o.get("text", "") for o in outputs) + "".join(
+    assert sum("image/png" in o.get("data", {}) for o in outputs) >= 4  # incl. metric vs key
+    return "".join(o.get("text", "") for o in outputs) + "".join(
         o.get("data", {}).get("text/plain", "") for o in outputs
     )
+
+
+def test_the_notebook_runs_on_a_sweep(out, monkeypatch):
+    text = _executed_notebook(out, monkeypatch)
     assert str(out) in text and "with recruitment" in text
     assert "95 % CI" in text and "Wilson" in text  # the intervals
     assert "Along prey_mass" in text  # the table along a swept key
     assert "Have I run enough trials?" in text
-    assert sum("image/png" in o.get("data", {}) for o in outputs) >= 4  # incl. metric vs key
