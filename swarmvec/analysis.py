@@ -248,6 +248,51 @@ def load_manifest(out: str | Path) -> dict:
     return io.read_json(Path(out) / io.MANIFEST)
 
 
+MERGE_PROG = "python -m swarmvec.merge"  # merge.PROG; merge imports the engine's fingerprints
+
+
+def describe_run(out: str | Path, manifest: dict) -> str:
+    """What a run is and how to make it again, in a few lines (the notebook's header): its
+    grid, master seed and `rerun`; of a merged dataset its master seeds (and the one the
+    figures show), the merge command and each merged run's own command."""
+    v, wall = manifest["versions"]["swarmvec"], manifest.get("wall_time_s")
+    if not manifest.get("master_seeds"):
+        return (
+            f"{out}: {manifest['n_points']} grid points x {manifest['trials_per_point']} trials, "
+            f"master seed {manifest['master_seed']}, swarmvec {v}, wall time {wall} s\n"
+            f"re-run with: {manifest.get('rerun') or '(not recorded)'}"
+        )
+    seeds = master_seeds(manifest)
+    runs = manifest.get("runs") or []
+    lines = [
+        f"{out}: a merge of {len(runs)} runs, {manifest['n_points']} grid points, "
+        f"{manifest['n_trials']} trials, master seeds {', '.join(map(str, seeds))} (the figures "
+        f"show master seed {seeds[0]}), swarmvec {v}"
+    ]
+    if manifest.get("command"):
+        lines.append(f"merged with: {' '.join(_quoted(a) for a in manifest['command'])}")
+    else:  # merged from Python: the command that makes the same dataset
+        paths = " ".join(_quoted(r["path"]) for r in runs)
+        lines.append(f"merged with: {MERGE_PROG} {paths} --into {_quoted(str(out))}")
+    for r in runs:
+        try:  # the merge keeps each run's manifest under runs/<R>/
+            own = io.read_json(Path(out) / r["manifest"])
+        except (KeyError, ResultsError):
+            own = {}
+        of = ", ".join(map(str, master_seeds(own))) or str(r.get("master_seed"))
+        how = own.get("rerun") or (
+            " ".join(_quoted(a) for a in own["command"]) if own.get("command") else "(not recorded)"
+        )
+        lines.append(f"  {r['run']} (master seed{'s' if ',' in of else ''} {of}): {how}")
+    return "\n".join(lines)
+
+
+def _quoted(arg: str) -> str:
+    import shlex
+
+    return shlex.quote(str(arg))
+
+
 # ---- the summary ------------------------------------------------------------------------
 
 
@@ -516,6 +561,21 @@ PAIRED_COLUMNS = [
     "a_slower",
     "a_magnitude",
 ]
+
+
+def paired_effects(
+    trials: pd.DataFrame,
+    keys: list[str] | None = None,
+    metric: str = "transport_time_s",
+    confidence: float = stats.CONFIDENCE,
+) -> pd.DataFrame:
+    """paired_effect of each of `keys` (default: the swept keys) in one frame, empty when
+    none has two values. `from` and `to` keep each key's own values: concatenated as they
+    are, a number's and a flag's make one float column (recruit as 0.0/1.0)."""
+    keys = varying_columns(trials) if keys is None else list(keys)
+    parts = [paired_effect(trials, k, metric, confidence) for k in keys]
+    parts = [e.astype({"from": object, "to": object}) for e in parts if not e.empty]
+    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
 
 
 def recruit_effect(
@@ -787,8 +847,17 @@ def format_summary(s: pd.DataFrame, no_recruit: dict | None = None) -> str:
         ]
         label_cols = [c for c in summary_grid_columns(s) if s[c].nunique() > 1] or ["prey_mass"]
         for _, r in s.iterrows():
+            label = point_label(r, label_cols, no_recruit)
+            if int(r["n_seeds"]) == 1:  # an sd of one value is nan: say what it is
+                notes.append(f"  {label}: one seed, so no spread; success {100 * r['success_rate']:.0f}%")
+                continue
             if math.isnan(r["seed_transport_time_mean_min_s"]):
                 time = "no successful trial"
+            elif math.isnan(r["seed_transport_time_mean_sd_s"]):
+                time = (
+                    f"mean transport time {r['seed_transport_time_mean_min_s']:.1f} s "
+                    f"(one seed with a successful trial: no spread)"
+                )
             else:
                 time = (
                     f"mean transport time {r['seed_transport_time_mean_min_s']:.1f}-"
@@ -796,7 +865,7 @@ def format_summary(s: pd.DataFrame, no_recruit: dict | None = None) -> str:
                     f"{_f(r['seed_transport_time_mean_sd_s'], '.1f')} s)"
                 )
             notes.append(
-                f"  {point_label(r, label_cols, no_recruit)}: {int(r['n_seeds'])} seeds; success "
+                f"  {label}: {int(r['n_seeds'])} seeds; success "
                 f"{100 * r['seed_success_rate_min']:.0f}-"
                 f"{100 * r['seed_success_rate_max']:.0f}% (sd "
                 f"{100 * r['seed_success_rate_sd']:.1f} pp); {time}"

@@ -473,6 +473,14 @@ def test_a_snapshot_of_a_merged_dataset_from_its_own_manifest_is_one_seeds(merge
         plots.snapshot_data(merged, manifest, 0, 1)  # seed 0 ran one trial
 
 
+def test_the_between_seed_lines_of_a_point_of_one_seed_say_so(merged):
+    s = analysis.summary(analysis.load(merged)[0])
+    text = analysis.format_summary(s)
+    assert "with recruitment: 2 seeds; success" in text
+    assert "without recruitment: one seed, so no spread; success 0%" in text
+    assert "nan" not in text
+
+
 @pytest.mark.parametrize(
     "args,fragment",
     [
@@ -550,3 +558,32 @@ def test_the_notebook_runs_on_a_sweep(out, monkeypatch):
     assert "95 % CI" in text and "Wilson" in text  # the intervals
     assert "Along prey_mass" in text  # the table along a swept key
     assert "Have I run enough trials?" in text
+
+
+def test_the_notebook_runs_on_a_merged_dataset(merged, monkeypatch):
+    """Its header printed "master seed None" and "re-run with: None"; it names the seeds,
+    the merge and each seed's own command. The paired effects keep recruit's values (a
+    concat with prey_mass's turned them into 0.0/1.0)."""
+    text = _executed_notebook(merged, monkeypatch)
+    assert "None" not in text.split("swept keys:")[0]
+    assert "master seeds 0, 1 (the figures show master seed 0)" in text
+    assert (
+        f"merged with: python -m swarmvec.merge {merged.parent / 's0'} {merged.parent / 's1'} --into {merged}"
+        in text
+    )
+    assert (
+        "run000 (master seed 0): python -m swarmvec.sweep sim.max_steps=300 recruit=on,off trials=1 seed=0"
+        in text
+    )
+    assert "run001 (master seed 1): python -m swarmvec.sweep sim.max_steps=300 trials=2 seed=1" in text
+    assert "one seed, so no spread" in text
+
+
+def test_paired_effects_keep_each_keys_values(loaded):
+    trials = loaded[0]
+    e = analysis.paired_effects(trials)
+    assert e["key"].tolist() == ["prey_mass", "prey_mass", "recruit", "recruit"]
+    flags = e[e["key"] == "recruit"]
+    assert [type(v) for v in flags["from"]] == [bool, bool] and flags["to"].tolist() == [True, True]
+    assert e.loc[e["key"] == "prey_mass", "to"].tolist() == [4.5, 4.5]
+    assert analysis.paired_effects(trials, ["n_robots"]).empty
