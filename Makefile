@@ -9,11 +9,10 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.swarmvec-installed
 PYTEST_ARGS ?=
 SWEEP_ARGS ?=
-# pytest-xdist workers for the suite (0: all in this process, the default). TEST_WORKERS=2
-# took 835 s where one process took 1357 s (2 cores, 2026-12-16), but in two of three runs
-# 3-5 of the signal tests (test_interrupts.py, test_resume.py's Ctrl-C tests) failed in it:
-# their Ctrl-C was not delivered; the cause is not found yet
-TEST_WORKERS ?= 0
+# the suite's pytest-xdist workers: one per usable CPU, at most 4 (each test may run the
+# engine on 2 threads; 0: all in this process). On 2 cores 2 workers took 835-1420 s where one
+# process took 1357-1444 s (2026-12-16)
+TEST_WORKERS ?= $(shell $(PYTHON) -c 'import os; n = min(4, len(os.sched_getaffinity(0))); print(n if n > 1 else 0)')
 
 .DEFAULT_GOAL := help
 .PHONY: help venv warm browser test test-fast test-nojit sweep bench lint format clean-cache check-install
@@ -21,7 +20,7 @@ TEST_WORKERS ?= 0
 help:
 	@echo "make venv         create $(VENV), install swarmvec editable with the dev extras, compile the engine"
 	@echo "make warm         compile the engine into Numba's cache (make venv does it)"
-	@echo "make test         run the whole test suite (slow tests included), then test-nojit"
+	@echo "make test         run the whole test suite (slow tests included; TEST_WORKERS=N processes), then test-nojit"
 	@echo "make browser      install Debian's chromium + chromium-driver if missing (the viewer's tests)"
 	@echo "make test-fast    run the tests not marked slow"
 	@echo "make test-nojit   the kernel and physics tests as plain Python (NUMBA_DISABLE_JIT=1)"

@@ -592,9 +592,8 @@ def snapshot_data(
     master seed the manifest sets (write_all's), else of its first seed."""
     out = Path(out)
     if manifest.get("master_seeds"):
-        if (
-            manifest.get("master_seed") is None
-        ):  # a merged dataset's own manifest: its first seed, as write_all
+        # a merged dataset's own manifest: its first seed, as write_all
+        if manifest.get("master_seed") is None:
             manifest = {**manifest, "master_seed": master_seeds(manifest)[0]}
         # among the trials of that seed: another may have run more (trials_per_point is the most)
         check_trial(manifest, point, trial, at_seed(load(out)[0], manifest["master_seed"]))
