@@ -222,21 +222,41 @@ def _signals(restore: bool = True):
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    fired = []
+    fired, raised = [], []
 
     def handler(signum, frame):
         if fired:
             return
         fired.append(signum)
-        if signum == signal.SIGINT:
-            raise KeyboardInterrupt
-        raise _Terminated(signum)
+        raised.append(KeyboardInterrupt() if signum == signal.SIGINT else _Terminated(signum))
+        raise raised[-1]
+
+    # Python runs the handler wherever the main thread is, also inside a __del__ (llvmlite's
+    # ObjectRef, while Numba compiles): there the exception is printed as "Exception ignored"
+    # with a traceback and dropped, and the run went on. Such a one is sent again from another
+    # thread, so that it lands once the finalizer has returned (again, should it not have)
+    unraisable, resend = sys.unraisablehook, []
+
+    def hook(u):
+        if raised and u.exc_value is raised[-1] and fired and fired[-1] is not None:
+            import _thread
+
+            signum = getattr(u.exc_value, "signum", signal.SIGINT)  # _Terminated is a KeyboardInterrupt
+            fired.clear()
+            resend.append(threading.Timer(0.001, _thread.interrupt_main, (signum,)))
+            resend[-1].start()
+            return
+        unraisable(u)
 
     before = {s: signal.signal(s, handler) for s in (signal.SIGINT, signal.SIGTERM)}
+    sys.unraisablehook = hook
     try:
         yield
     finally:
         fired.append(None)
+        sys.unraisablehook = unraisable
+        for t in resend:  # the run is over: nothing left to stop
+            t.cancel()
         for s, h in before.items():
             # SIG_IGN, not a Python handler: the interpreter resets those to the default
             # while it shuts down, and SIG_IGN it keeps

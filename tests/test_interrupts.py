@@ -7,12 +7,14 @@ from __future__ import annotations
 
 import signal
 import sys
+import time
 
 import pytest
 from conftest import signal_state
 
-from swarmvec import config, interrupts, manifest
+from swarmvec import config, interrupts, manifest, sweep
 from swarmvec.api import settle
+from swarmvec.sweep import _Terminated
 
 # each test sends this process signals: they start from a fresh interpreter's handlers
 pytestmark = pytest.mark.usefixtures("fresh_signals")
@@ -111,3 +113,33 @@ def test_ctrl_c_inside_omegaconf_while_composing_a_grid_stops_it():
     got = [_outcome(lambda: config.expand(grid), *where, n) for n in range(1, 60, 3)]
     assert got == ["KeyboardInterrupt"] * len(got), signal_state()
     assert len(config.expand(grid).points) == 4  # and Hydra works after
+
+
+class _SignalledInFinalizer:
+    """Sends this process `signum` from its __del__ and runs Python there: the handler then
+    runs inside the finalizer (as in llvmlite's ObjectRef.__del__ while Numba compiles)."""
+
+    def __init__(self, signum):
+        self.signum = signum
+
+    def __del__(self):
+        signal.raise_signal(self.signum)
+        sum(range(1000))
+
+
+@pytest.mark.parametrize("signum, stops", [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, _Terminated)])
+def test_a_signal_handled_inside_a_finalizer_still_stops_the_run(signum, stops, capsys):
+    """CI, 2026-12-17: a SIGTERM whose handler ran inside llvmlite's __del__ was printed as
+    "Exception ignored in ... Traceback ... _Terminated: 15" and dropped, and the run went on.
+    Now it is sent again and stops the run where the main thread goes next."""
+    ran = []
+    with pytest.raises(stops):
+        with sweep._signals():
+            _SignalledInFinalizer(signum)  # dropped at once: its __del__ runs here
+            end = time.monotonic() + 10
+            while time.monotonic() < end:  # the run goes on: the signal arrives meanwhile
+                pass
+            ran.append(1)
+    assert ran == []
+    assert capsys.readouterr().err == ""
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
