@@ -126,6 +126,11 @@ def _check_dir(out: Path, partial: bool = False) -> None:
         # run.json and no trial saved yet (a run compiling or on its first chunk): that run, not a foreign dir
         if io.run_progress(out) is not None:
             raise ResultsError(f"{out}: an incomplete run with no trial saved yet; nothing to read")
+        run = io.run_above(out)
+        if run is not None:  # OUT/trials/, OUT/figures/: a directory of a run, given for the run
+            raise ResultsError(
+                f"{out}: a directory inside a results directory; give the results directory ({run})"
+            )
         raise ResultsError(
             f"{out}: no trials.parquet here (nor a trials/ dataset); not a swarmvec results directory"
         )

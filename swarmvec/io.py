@@ -716,6 +716,14 @@ def run_progress(out: Path | str) -> tuple[int, int] | None:
     return count_saved(out), total
 
 
+def run_above(path: Path | str) -> Path | None:
+    """The nearest directory above `path` that a run wrote (manifest.json or run.json; a
+    dataset's part lies two levels down), or None."""
+    return next(
+        (d for d in Path(path).parents if (d / MANIFEST).is_file() or (d / RUN_STATE).is_file()), None
+    )
+
+
 def check_dir(out: Path | str) -> None:
     """ResultsError unless `out` is a directory: a file given for one (OUT/trials.parquet)
     is said to be a file, naming the results directory it lies in where there is one."""
@@ -724,8 +732,7 @@ def check_dir(out: Path | str) -> None:
         return
     if not out.exists():
         raise ResultsError(f"{out}: no such results directory")
-    # the nearest directory above that a run wrote (a dataset's part lies two levels down)
-    run = next((d for d in out.parents if (d / MANIFEST).is_file() or (d / RUN_STATE).is_file()), None)
+    run = run_above(out)
     if run is None:
         raise ResultsError(f"{out}: a file, not a results directory; give the directory a sweep wrote")
     raise ResultsError(f"{out}: a file; give the results directory ({run})")
@@ -791,6 +798,7 @@ __all__ = [
     "read_json",
     "run_progress",
     "check_dir",
+    "run_above",
     "check_complete",
     "table_path",
     "fsync_dir",

@@ -117,11 +117,11 @@ def one_line(err: str) -> str:
 
 
 def not_runs(run: Path, tmp_path: Path) -> list[tuple[Path, str]]:
-    """(directory, what analysis says of it) for five that a reading command must refuse
+    """(directory, what analysis says of it) for six that a reading command must refuse
     as analysis does: none there, an empty one, an interrupted copy of `run` (run.json,
     no manifest, robots not merged), a run stopped before its first saved trial
-    (run.json alone: what a run compiling the engine has), and a table of `run` given for
-    the directory."""
+    (run.json alone: what a run compiling the engine has), a table of `run` given for the
+    directory, and a directory inside a copy of `run` given for it."""
     import shutil
 
     (tmp_path / "empty").mkdir()
@@ -133,10 +133,18 @@ def not_runs(run: Path, tmp_path: Path) -> list[tuple[Path, str]]:
     started = tmp_path / "started"
     started.mkdir()
     (started / "run.json").write_text('{"n_trials": 8}')
+    whole = tmp_path / "whole"
+    shutil.copytree(run, whole)
+    (whole / "figures").mkdir(exist_ok=True)
     return [
         (tmp_path / "nope", "no such results directory"),
         (tmp_path / "empty", "not a swarmvec results directory"),
         (stopped, "an incomplete run ("),
         (started, "an incomplete run (0 of 8 trials done"),
         (run / "trials.parquet", f"{run / 'trials.parquet'}: a file; give the results directory ({run})"),
+        (
+            whole / "figures",
+            f"{whole / 'figures'}: a directory inside a results directory; "
+            f"give the results directory ({whole})",
+        ),
     ]

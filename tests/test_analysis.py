@@ -303,6 +303,22 @@ def test_a_file_given_for_the_results_directory_is_said_to_be_one_by_every_readi
             err = capsys.readouterr().err.strip()
             assert len(err.splitlines()) == 1 and f": error: {want}" in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["loose.parquet", "r"]  # nothing written
+    # a directory of the run given for it: said so, naming the run (it had said "not a swarmvec
+    # results directory")
+    for d in (out / "trials", part.parent):
+        want = f"{d}: a directory inside a results directory; give the results directory ({out})"
+        with pytest.raises(io.ResultsError, match="^" + re.escape(want)):
+            analysis.load(d)
+        for main, rest in (
+            (analysis.main, []),
+            (plots.main, ["--dest", str(tmp_path / "figs")]),
+            (replay.main, ["--trial", "0", "--quiet"]),
+            (view.main, ["--out", str(tmp_path / "v.html")]),
+        ):
+            assert main([str(d), *rest]) == 2
+            err = capsys.readouterr().err.strip()
+            assert len(err.splitlines()) == 1 and f": error: {want}" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["loose.parquet", "r"]
 
 
 def test_a_run_before_its_first_saved_trial_is_an_incomplete_run_and_a_live_one_says_so(tmp_path, capsys):
