@@ -23,6 +23,7 @@ machine without the engine's compiler reads results quickly.
 from __future__ import annotations
 
 import math
+import shlex
 import sys
 from pathlib import Path
 
@@ -275,10 +276,10 @@ def describe_run(out: str | Path, manifest: dict) -> str:
         f"show master seed {seeds[0]}), swarmvec {v}"
     ]
     if manifest.get("command"):
-        lines.append(f"merged with: {' '.join(_quoted(a) for a in manifest['command'])}")
+        lines.append(f"merged with: {' '.join(shlex.quote(str(a)) for a in manifest['command'])}")
     else:  # merged from Python: the command that makes the same dataset
-        paths = " ".join(_quoted(r["path"]) for r in runs)
-        lines.append(f"merged with: {MERGE_PROG} {paths} --into {_quoted(str(out))}")
+        paths = " ".join(shlex.quote(str(r["path"])) for r in runs)
+        lines.append(f"merged with: {MERGE_PROG} {paths} --into {shlex.quote(str(out))}")
     for r in runs:
         try:  # the merge keeps each run's manifest under runs/<R>/
             own = io.read_json(Path(out) / r["manifest"])
@@ -286,16 +287,10 @@ def describe_run(out: str | Path, manifest: dict) -> str:
             own = {}
         of = ", ".join(map(str, master_seeds(own))) or str(r.get("master_seed"))
         how = own.get("rerun") or (
-            " ".join(_quoted(a) for a in own["command"]) if own.get("command") else "(not recorded)"
+            " ".join(shlex.quote(str(a)) for a in own["command"]) if own.get("command") else "(not recorded)"
         )
         lines.append(f"  {r['run']} (master seed{'s' if ',' in of else ''} {of}): {how}")
     return "\n".join(lines)
-
-
-def _quoted(arg: str) -> str:
-    import shlex
-
-    return shlex.quote(str(arg))
 
 
 # ---- the summary ------------------------------------------------------------------------

@@ -519,9 +519,9 @@ def _too_few_samples(ax, p: pd.DataFrame, row) -> None:
         what = f"one sample (t = {float(p['t_s'].iloc[0]):g} s; {ran})"
     else:
         what = f"no sample recorded ({ran})"
-    ax.text(
+    ax.text(  # above the axes' middle, where a one-sample dot (speed 0 at t 0) sits
         0.5,
-        0.5,
+        0.75,
         f"{what}:\nno speed over time to draw",
         transform=ax.transAxes,
         ha="center",

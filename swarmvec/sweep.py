@@ -25,6 +25,7 @@ an AttributeError with a traceback, or in a __del__ that swallowed it and the ru
 
 from __future__ import annotations
 
+import _thread
 import gc
 import os
 import signal
@@ -239,8 +240,6 @@ def _signals(restore: bool = True):
 
     def hook(u):
         if raised and u.exc_value is raised[-1] and fired and fired[-1] is not None:
-            import _thread
-
             signum = getattr(u.exc_value, "signum", signal.SIGINT)  # _Terminated is a KeyboardInterrupt
             fired.clear()
             resend.append(threading.Timer(0.001, _thread.interrupt_main, (signum,)))

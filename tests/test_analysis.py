@@ -285,39 +285,34 @@ def test_a_file_given_for_the_results_directory_is_said_to_be_one_by_every_readi
     part.parent.mkdir(parents=True)
     part.write_bytes(b"")
     (tmp_path / "loose.parquet").write_bytes(b"")
+    readers = [
+        (analysis.main, []),
+        (plots.main, ["--dest", str(tmp_path / "figs")]),
+        (replay.main, ["--trial", "0", "--quiet"]),
+        (view.main, ["--out", str(tmp_path / "v.html")]),
+    ]
+
+    def every_reader_says(path, want, readers):
+        with pytest.raises(io.ResultsError, match="^" + re.escape(want)):
+            analysis.load(path)
+        for main, rest in readers:
+            assert main([str(path), *rest]) == 2
+            err = capsys.readouterr().err.strip()
+            assert len(err.splitlines()) == 1 and f": error: {want}" in err, err
+
     for f, want in (
         (out / "trials.parquet", f"{out / 'trials.parquet'}: a file; give the results directory ({out})"),
         (part, f"{part}: a file; give the results directory ({out})"),
         (tmp_path / "loose.parquet", f"{tmp_path / 'loose.parquet'}: a file, not a results directory"),
     ):
-        with pytest.raises(io.ResultsError, match="^" + re.escape(want)):
-            analysis.load(f)
-        for main, rest in (
-            (analysis.main, []),
-            (plots.main, ["--dest", str(tmp_path / "figs")]),
-            (replay.main, ["--trial", "0", "--quiet"]),
-            (view.main, ["--out", str(tmp_path / "v.html")]),
-            (merge.main, ["--into", str(tmp_path / "m")]),
-        ):
-            assert main([str(f), *rest]) == 2
-            err = capsys.readouterr().err.strip()
-            assert len(err.splitlines()) == 1 and f": error: {want}" in err, err
+        every_reader_says(f, want, [*readers, (merge.main, ["--into", str(tmp_path / "m")])])
     assert sorted(p.name for p in tmp_path.iterdir()) == ["loose.parquet", "r"]  # nothing written
     # a directory of the run given for it: said so, naming the run (it had said "not a swarmvec
     # results directory")
     for d in (out / "trials", part.parent):
-        want = f"{d}: a directory inside a results directory; give the results directory ({out})"
-        with pytest.raises(io.ResultsError, match="^" + re.escape(want)):
-            analysis.load(d)
-        for main, rest in (
-            (analysis.main, []),
-            (plots.main, ["--dest", str(tmp_path / "figs")]),
-            (replay.main, ["--trial", "0", "--quiet"]),
-            (view.main, ["--out", str(tmp_path / "v.html")]),
-        ):
-            assert main([str(d), *rest]) == 2
-            err = capsys.readouterr().err.strip()
-            assert len(err.splitlines()) == 1 and f": error: {want}" in err, err
+        every_reader_says(
+            d, f"{d}: a directory inside a results directory; give the results directory ({out})", readers
+        )
     assert sorted(p.name for p in tmp_path.iterdir()) == ["loose.parquet", "r"]
 
 
