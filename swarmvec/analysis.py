@@ -250,6 +250,35 @@ def points_without_trials(manifest: dict, trials: pd.DataFrame) -> list[int]:
     return [int(q["point"]) for q in manifest["points"] if int(q["point"]) not in have]
 
 
+def check_point_shown(manifest: dict, point: int, trials: pd.DataFrame) -> None:
+    """ResultsError, one line naming the grid points the master seed shown ran, when `point` is
+    not among them (`trials` and `manifest` as show_seed returns them): a merged dataset's seed
+    that ran only other points, where --point's default 0 would fail as 'no trials there'."""
+    seed = manifest.get("master_seed")
+    if not manifest.get("master_seeds") or seed is None or (trials["point"] == point).any():
+        return
+    ran = sorted(set(trials["point"].astype(int)))
+    if not ran:
+        return  # no trial of this seed at all: the caller's own error
+    others = [int(s) for s in manifest["points"][point].get("master_seeds") or []]
+    did = f" (master seed{'s' if len(others) > 1 else ''} {spans(others)} did)" if others else ""
+    raise ResultsError(
+        f"--point {point}: master seed {seed} ran no trials at grid point {point}{did}; it ran grid "
+        f"point{'s' if len(ran) > 1 else ''} {spans(ran)}: choose one with --point"
+    )
+
+
+def spans(values: list[int]) -> str:
+    """Sorted whole numbers as runs, '0..3, 7, 9..10': a long grid in a short line."""
+    runs = []
+    for v in values:
+        if runs and v == runs[-1][1] + 1:
+            runs[-1][1] = v
+        else:
+            runs.append([v, v])
+    return ", ".join(str(a) if a == b else f"{a}..{b}" for a, b in runs)
+
+
 def load_manifest(out: str | Path) -> dict:
     return io.read_json(Path(out) / io.MANIFEST)
 

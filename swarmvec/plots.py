@@ -39,6 +39,7 @@ from matplotlib.ticker import LogLocator, MaxNLocator, NullFormatter, ScalarForm
 from . import cli, io, obstacles, shapes, style
 from .analysis import (
     at_seed,
+    check_point_shown,
     grid_columns,
     load,
     load_manifest,
@@ -553,6 +554,7 @@ def check_trial(manifest: dict, point: int, trial: int, trials: pd.DataFrame | N
     have = sorted(int(k) for k in trials.loc[trials["point"] == point, "trial"].unique())
     if trial in have:
         return
+    check_point_shown(manifest, point, trials)  # a seed that never ran the point: the points it ran
     raise ResultsError(
         f"--trial {trial}: no such trial at point {point}; the run has "
         + (f"trials {have[0]}..{have[-1]}" if have else "no trials there")

@@ -32,7 +32,16 @@ import numpy as np
 import pandas as pd
 
 from . import cli, io, obstacles, shapes, style
-from .analysis import grid_columns, load, load_manifest, load_robots, no_recruitment, point_label, show_seed
+from .analysis import (
+    check_point_shown,
+    grid_columns,
+    load,
+    load_manifest,
+    load_robots,
+    no_recruitment,
+    point_label,
+    show_seed,
+)
 from .errors import ResultsError
 
 PROG = "python -m swarmvec.view"
@@ -115,19 +124,28 @@ def trial_data(
 
 
 def page_data(
-    out: Path, point: int | None, max_frames: int = MAX_FRAMES, master_seed: int | None = None
+    out: Path,
+    point: int | None,
+    max_frames: int = MAX_FRAMES,
+    master_seed: int | None = None,
+    opening: int | None = None,
 ) -> dict:
     """Everything the page shows: the run, its points' geometry and labels, every trial of
     `point` (of every point when None); of a merged dataset, under `master_seed` (default
-    its first)."""
+    its first). `opening` (default `point`): the point the page opens on, which that seed
+    must have run (analysis.check_point_shown)."""
     rob = load_robots(out)
     manifest = load_manifest(out)
     n_points = len(manifest["points"])
-    if point is not None and not 0 <= point < n_points:
-        raise ResultsError(f"--point {point}: the run has grid points 0..{n_points - 1}")
+    opening = point if opening is None else opening
+    for p in dict.fromkeys((point, opening)):
+        if p is not None and not 0 <= p < n_points:
+            raise ResultsError(f"--point {p}: the run has grid points 0..{n_points - 1}")
     all_trials, traj = load(out)
     # a merged dataset of several master seeds: one seed's trials (trial k is one trial)
     shown, all_trials, traj, rob = show_seed(manifest, all_trials, traj, rob, seed=master_seed)
+    if opening is not None:
+        check_point_shown(shown, opening, all_trials)
     trials = all_trials
     if point is not None:
         trials, traj, rob = (d[d["point"] == point] for d in (all_trials, traj, rob))
@@ -212,15 +230,12 @@ def write(
     if max_frames < 2:
         raise ResultsError(f"--max-frames {max_frames}: must be at least 2")
     all_points = all_points or point is None
-    data = page_data(out, None if all_points else point, max_frames, master_seed)
+    data = page_data(out, None if all_points else point, max_frames, master_seed, opening=point)
     # a seed asked for by name has a name of its own: another seed's page is not replaced
     tag = "" if master_seed is None or data["master_seed"] is None else f"-seed{master_seed}"
     name = f"view{tag}.html" if all_points else f"view-point{point}{tag}.html"
     what = "--out " if dest is not None else ""
     dest = Path(dest) if dest is not None else out / name
-    n_points = len(data["points"])
-    if point is not None and not 0 <= point < n_points:
-        raise ResultsError(f"--point {point}: the run has grid points 0..{n_points - 1}")
     keys = [(t["point"], t["trial"]) for t in data["trials"]]
     if not keys:
         raise ResultsError(f"{out}: no recorded trials" + ("" if all_points else f" at point {point}"))

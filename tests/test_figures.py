@@ -458,6 +458,48 @@ def test_a_master_seed_the_run_has_not_is_one_line_naming_the_seeds_and_nothing_
         assert main([str(out), "--master-seed", "2", *extra]) == 0
 
 
+@pytest.fixture(scope="module")
+def merged_late(merged) -> Path:
+    """merged's seed-0 run (recruit=on,off) with a run of recruit=off alone under master seed 2:
+    seed 2 ran grid point 1 only, not point 0 (the --point all three commands default to)."""
+    from swarmvec import merge
+
+    root = merged.parent
+    swarmvec.run(["sim.max_steps=300", "recruit=off"], trials=1, seed=2, out=root / "s2", record="robots")
+    merge.merge([root / "s0", root / "s2"], root / "late")
+    return root / "late"
+
+
+@pytest.mark.parametrize("command", ["plots", "replay", "view"])
+def test_a_master_seed_that_never_ran_point_0_is_one_line_naming_the_points_it_ran(
+    merged_late, tmp_path, capsys, command
+):
+    """--master-seed 2 with the default --point 0, which seed 2 never ran: plots and replay said
+    "no such trial at point 0 ... no trials there" and view "no recorded trials at point 0",
+    neither naming the points it did run; now one line names them and --point, nothing written."""
+    from swarmvec import view
+
+    main = {"plots": plots.main, "replay": replay.main, "view": view.main}[command]
+    dest = {
+        "plots": ["--dest", str(tmp_path / "f")],
+        "replay": ["--format", "gif", "--out", str(tmp_path / "r.gif")],
+        "view": ["--out", str(tmp_path / "v.html")],
+    }[command]
+    extra = ["--master-seed", "2", "--trial", "0", *dest]
+    want = (
+        f"swarmvec.{command}: error: --point 0: master seed 2 ran no trials at grid point 0 (master "
+        "seed 0 did); it ran grid point 1: choose one with --point"
+    )
+    assert main([str(merged_late), *extra]) == 2
+    assert runs.one_line(capsys.readouterr().err) == want
+    if command == "view":  # the point it opens on, of every point's page
+        assert main([str(merged_late), "--all-points", *extra]) == 2
+        assert runs.one_line(capsys.readouterr().err) == want
+    assert list(tmp_path.iterdir()) == []
+    assert main([str(merged_late), "--point", "1", *extra]) == 0
+    capsys.readouterr()
+
+
 def test_a_snapshot_of_a_merged_dataset_from_its_own_manifest_is_one_seeds(merged):
     """snapshot_data with the merged manifest (master_seed None) mixed the seeds' robots:
     10 robots of a 5-robot swarm; it takes the first seed's trial, as plots does."""
