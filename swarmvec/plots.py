@@ -913,6 +913,9 @@ def write_all(
     # a merged dataset of several master seeds: the figures show one seed's trials
     manifest, trials, traj = show_seed(load_manifest(out), trials, traj, seed=master_seed)
     check_trial(manifest, point, trial, trials)  # before any figure is written
+    given = dest is not None
+    dest = Path(dest) if given else out / figures_dir(manifest, master_seed)
+    cli.check_dest(dest, f"--dest {dest}" if given else str(dest))  # as analysis: before a note or a figure
     missing = points_without_trials(manifest, trials)
     if missing:  # their panels would be absent without a word
         line = missing_points_note(manifest, missing)
@@ -922,7 +925,6 @@ def write_all(
             warnings.warn(line, stacklevel=2)
         else:
             note(line)
-    dest = Path(dest) if dest is not None else out / figures_dir(manifest, master_seed)
     written = []
     for name, make in (
         ("paths", lambda: fig_paths(trials, traj, manifest)),

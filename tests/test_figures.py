@@ -248,6 +248,23 @@ def test_a_dest_that_cannot_be_written_is_named_in_one_line(out, tmp_path, capsy
     assert len(err.splitlines()) == 1 and f"--dest {dest}: cannot write the figures" in err, err
 
 
+def test_a_dest_that_is_a_file_is_said_as_analysis_says_it_before_any_figure(
+    out, tmp_path, capsys, monkeypatch
+):
+    """--dest FILE said "(File exists)", mkdir's words, after the paths figure was drawn; it is
+    now cli.check_dest's line (as analysis's), before anything is drawn, the file untouched."""
+    drawn = []
+    monkeypatch.setattr(plots, "fig_paths", lambda *a, **kw: drawn.append(a))
+    dest = tmp_path / "afile"
+    dest.write_text("mine")
+    assert plots.main([str(out), "--dest", str(dest)]) == 2
+    assert runs.one_line(capsys.readouterr().err) == (
+        f"swarmvec.plots: error: --dest {dest}: exists and is not a directory; "
+        "give a directory for the figures"
+    )
+    assert drawn == [] and dest.read_text() == "mine" and list(tmp_path.iterdir()) == [dest]
+
+
 # ------------------------------------------------------------------ the video
 
 
