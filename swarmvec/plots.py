@@ -364,13 +364,22 @@ def _points(trials: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
 
 
 def _bottom_legend(fig: Figure, handles: list, ncol: int | None = None) -> None:
-    fig.legend(
-        handles=handles,
-        loc="outside lower center",
-        ncol=ncol or min(len(handles), 4),
-        fontsize=8,
-        frameon=False,
-    )
+    """The legend below the panels, in `ncol` columns or as many fewer as fit the figure's
+    width: one panel (5.2 in) cannot hold the columns a grid of them can, and the figure is
+    saved at its own size, so a wider legend is cut at both edges. The figure grows by the
+    rows that adds, so that the panels and titles keep their room."""
+    ncol = ncol or min(len(handles), 4)
+    renderer = fig.canvas.get_renderer()
+    first = None
+    while True:
+        leg = fig.legend(handles=handles, loc="outside lower center", ncol=ncol, fontsize=8, frameon=False)
+        box = leg.get_window_extent(renderer)
+        first = box if first is None else first
+        if ncol == 1 or box.width <= 0.98 * fig.bbox.width:
+            break
+        leg.remove()
+        ncol -= 1
+    fig.set_figheight(fig.get_figheight() + (box.height - first.height) / fig.dpi)
 
 
 # ---- Fig. 4.1: paths ----------------------------------------------------------------------

@@ -146,11 +146,18 @@ def test_speed_panels_share_axes_and_mark_the_arrival(loaded):
             assert not arrivals
 
 
-def test_a_speed_panel_of_a_trial_with_one_sample_says_so(loaded, tmp_path, capsys):
+@pytest.fixture(scope="module")
+def one_sample(tmp_path_factory) -> Path:
+    """A run of one step, one grid point and one trial: one trajectory sample."""
+    out = tmp_path_factory.mktemp("one") / "run"
+    swarmvec.run(["sim.max_steps=1"], trials=1, seed=0, out=out)
+    return out
+
+
+def test_a_speed_panel_of_a_trial_with_one_sample_says_so(one_sample, loaded, tmp_path, capsys):
     """A run of one step records one sample a trial: its speed panel had no line and no
     pushers, blank axes with nothing said; it now says so, with the sample as a dot."""
-    out = tmp_path / "one"
-    swarmvec.run(["sim.max_steps=1"], trials=1, seed=0, out=out)
+    out = one_sample
     trials, traj = analysis.load(out)
     assert len(traj) == 1
     (ax,) = _panels(plots.fig_speed(trials, traj))
@@ -168,6 +175,36 @@ def test_a_speed_panel_of_a_trial_with_one_sample_says_so(loaded, tmp_path, caps
     assert written == ["paths.png", "speed.png", "snapshot.png"]
     many, many_traj, _ = loaded  # trials of many samples: no note
     assert not [t for ax in _panels(plots.fig_speed(many, many_traj)) for t in ax.texts]
+
+
+def assert_legends_inside(fig) -> None:
+    fig.canvas.draw()
+    box = fig.bbox
+    for leg in fig.legends:
+        e = leg.get_window_extent()
+        assert box.x0 <= e.x0 and e.x1 <= box.x1 and box.y0 <= e.y0 and e.y1 <= box.y1, (e, box)
+
+
+def test_the_legends_of_a_one_panel_figure_lie_inside_it(one_sample, loaded):
+    """The paths figure of one grid point (one panel, 5.2 in wide) set its legend's six
+    entries in three columns, wider than the figure: clipped at both edges of the PNG. Its
+    columns are now as many as fit; every entry is still there."""
+    trials, traj = analysis.load(one_sample)
+    manifest = analysis.load_manifest(one_sample)
+    paths = plots.fig_paths(trials, traj, manifest)
+    assert_legends_inside(paths)
+    assert len(legend_texts(paths)) == 6
+    # the rows it takes more are the figure's: nothing squeezed onto anything else
+    (ax,) = _panels(paths)
+    (sup,) = [t for t in paths.texts if t.get_text().startswith("Prey paths")]
+    panel = ax.get_tightbbox()
+    assert sup.get_window_extent().y0 >= panel.y1 and panel.y0 >= paths.legends[0].get_window_extent().y1
+    assert_legends_inside(plots.fig_speed(trials, traj))
+    many, many_traj, many_manifest = loaded  # four panels: three columns, as before
+    paths = plots.fig_paths(many, many_traj, many_manifest)
+    assert_legends_inside(paths)
+    (leg,) = paths.legends
+    assert len({round(t.get_window_extent().x0) for t in leg.get_texts()}) == 3  # columns
 
 
 def _shown(labels) -> list[str]:
