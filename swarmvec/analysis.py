@@ -15,6 +15,7 @@
     print(format_summary(summary(trials)))
 
     python -m swarmvec.analysis OUT [--by KEY] [--adequacy] [--format png|pdf|svg] [--dpi N]
+                                    [--master-seed S]   # of a merged dataset (default: pooled)
 
 Light by design: pandas, NumPy and pyarrow only (no Numba, no Hydra), so a notebook or a
 machine without the engine's compiler reads results quickly.
@@ -241,6 +242,38 @@ def show_seed(manifest: dict, trials: pd.DataFrame, *frames: pd.DataFrame, seed:
     if shown is not None:
         manifest = {**manifest, "master_seed": shown}
     return (manifest, trials, *frames)
+
+
+def figures_dir(manifest: dict | None, master_seed: int | None) -> str:
+    """The default --dest under OUT: figures, or figures-seed{S} for a merged dataset's seed
+    asked for by name (another seed's figures are not replaced)."""
+    merged = bool((manifest or {}).get("master_seeds"))
+    return "figures" if master_seed is None or not merged else f"figures-seed{master_seed}"
+
+
+def pooled_seeds(trials: pd.DataFrame) -> str:
+    """The header line of a table or report on a merged dataset's trials of several master
+    seeds (analysis --by, --adequacy): the seeds pooled and the points that have fewer of
+    them, in the words of format_summary's between-seed lines; '' for one seed's trials."""
+    if MASTER_SEED not in trials or trials[MASTER_SEED].nunique() < 2:
+        return ""
+    seeds = sorted(int(s) for s in trials[MASTER_SEED].unique())
+    fewer: dict[tuple, list[int]] = {}
+    for point, g in trials.groupby("point", sort=True):
+        have = tuple(sorted(int(s) for s in g[MASTER_SEED].unique()))
+        if list(have) != seeds:
+            fewer.setdefault(have, []).append(int(point))
+    where = "".join(
+        f"; point{'s' if len(p) > 1 else ''} {_listed(p)}: {_listed(h)} only" for h, p in fewer.items()
+    )
+    return (
+        f"Merged runs: each row pools its point's master seeds ({_listed(seeds)}{where}); "
+        f"--master-seed S reads one seed's trials"
+    )
+
+
+def _listed(xs) -> str:
+    return ", ".join(map(str, xs))
 
 
 def points_without_trials(manifest: dict, trials: pd.DataFrame) -> list[int]:
@@ -1153,6 +1186,27 @@ def format_adequacy(rep: dict) -> str:
 # ---- the command -----------------------------------------------------------------------
 
 
+def _one_seed_head(manifest: dict | None, trials: pd.DataFrame, seed: int) -> str:
+    """The line above what analysis prints of one master seed of a merged dataset (naming the
+    grid points it has no trials at: they have no row); '' for a run that is not merged."""
+    if not (manifest or {}).get("master_seeds"):
+        return ""
+    missing = points_without_trials(manifest, at_seed(trials, seed))
+    lacks = (
+        f"; grid point{'s' if len(missing) > 1 else ''} {_listed(missing)}: no trials under it, so no row"
+        if missing
+        else ""
+    )
+    return (
+        f"Master seed {seed} only (--master-seed), of this merged dataset's master seeds "
+        f"{_listed(master_seeds(manifest))}{lacks}"
+    )
+
+
+def _headed(head: str, text: str) -> str:
+    return f"{head}\n{text}" if head else text
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = cli.Parser(
         prog=PROG,
@@ -1173,29 +1227,45 @@ def main(argv: list[str] | None = None) -> int:
         help="report whether more trials would "
         "change the answer, and plot the interval widths against the trials",
     )
-    ap.add_argument("--dest", help="where to write figures (default OUT/figures)")
+    ap.add_argument(
+        "--dest", help="where to write figures (default OUT/figures; OUT/figures-seed{S} with --master-seed)"
+    )
     ap.add_argument("--format", default="png", choices=("png", "pdf", "svg"))
     ap.add_argument("--dpi", type=cli.dpi, default=200, help="raster resolution (default 200)")
+    ap.add_argument(
+        "--master-seed",
+        type=int,
+        metavar="S",
+        help="of a merged dataset, read only master seed S's trials (default: every seed's, pooled)",
+    )
     try:
         args = ap.parse_args(argv)
     except SystemExit as e:
         return int(e.code or 0)
     try:
         trials, _ = load(args.out)
+        try:
+            manifest = load_manifest(args.out)
+        except ResultsError:  # tables without a (readable) manifest: the grid columns alone
+            manifest = None
+        head = ""
+        if args.master_seed is not None:
+            check_master_seed(manifest or {}, args.master_seed)
+            head = _one_seed_head(manifest, trials, args.master_seed)
+            # without the column the seed's trials read as its own run's (one seed: no spread)
+            trials = at_seed(trials, args.master_seed).drop(columns=MASTER_SEED, errors="ignore")
         if args.by is not None:
             check_key(trials, args.by, "--by")
-        dest = Path(args.dest) if args.dest else Path(args.out) / "figures"
+        dest = Path(args.dest) if args.dest else Path(args.out) / figures_dir(manifest, args.master_seed)
         # before the tables are printed: a failure after them reads as a finished report
         if args.dest or args.by is not None or args.adequacy:
             cli.check_dest(dest, f"--dest {dest}" if args.dest else str(dest))
     except ResultsError as e:
         print(f"swarmvec.analysis: error: {e}", file=sys.stderr)
         return 2
-    try:
-        manifest = load_manifest(args.out)
-    except ResultsError:  # tables without a (readable) manifest: the grid columns alone
-        manifest = None
     no_recruit = no_recruitment(manifest or {})
+    if head:
+        print(head + "\n")
     print(format_summary(summary(trials, manifest=manifest), no_recruit))
     effect = format_recruit_effect(recruit_effect(trials, no_recruit=no_recruit))
     if effect:
@@ -1204,10 +1274,11 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     from . import plots  # matplotlib only when a figure is asked for
 
+    pooled = pooled_seeds(trials)  # a merged dataset's seeds pooled: said above each
     try:
         if args.by is not None:
             s = by_key(trials, args.by, manifest=manifest)
-            print("\n" + format_by_key(s, args.by))
+            print("\n" + _headed(pooled, format_by_key(s, args.by)))
             print(
                 plots.save(
                     plots.fig_by_key(s, args.by, no_recruit), dest, f"by-{args.by}", args.format, args.dpi
@@ -1215,7 +1286,7 @@ def main(argv: list[str] | None = None) -> int:
             )
         if args.adequacy:
             rep = adequacy(trials, no_recruit=no_recruit)
-            print("\n" + format_adequacy(rep))
+            print("\n" + _headed(pooled, format_adequacy(rep)))
             print(plots.save(plots.fig_adequacy(rep, no_recruit), dest, "adequacy", args.format, args.dpi))
     except OSError as e:
         where = f"--dest {dest}" if args.dest else str(dest)

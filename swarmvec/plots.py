@@ -40,6 +40,7 @@ from . import cli, io, obstacles, shapes, style
 from .analysis import (
     at_seed,
     check_point_shown,
+    figures_dir,
     grid_columns,
     load,
     load_manifest,
@@ -950,13 +951,6 @@ def write_all(
         if log is not None:
             log(path)
     return written
-
-
-def figures_dir(manifest: dict | None, master_seed: int | None) -> str:
-    """The default --dest under OUT: figures, or figures-seed{S} for a merged dataset's seed
-    asked for by name (another seed's figures are not replaced)."""
-    merged = bool((manifest or {}).get("master_seeds"))
-    return "figures" if master_seed is None or not merged else f"figures-seed{master_seed}"
 
 
 def _manifest_or_none(out) -> dict | None:

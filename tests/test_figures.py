@@ -487,27 +487,30 @@ def test_master_seed_picks_the_seed_plots_replay_and_view_show(merged, capsys):
     assert [t["trial"] for t in view.page_data(merged, 0)["trials"]] == [0]
 
 
-@pytest.mark.parametrize("command", ["plots", "replay", "view"])
+@pytest.mark.parametrize("command", ["plots", "replay", "view", "analysis"])
 def test_a_master_seed_the_run_has_not_is_one_line_naming_the_seeds_and_nothing_written(
     merged, out, tmp_path, capsys, command
 ):
     from swarmvec import view
 
-    main = {"plots": plots.main, "replay": replay.main, "view": view.main}[command]
-    dest = {
-        "plots": ["--dest", str(tmp_path / "f")],
-        "replay": ["--format", "gif", "--out", str(tmp_path / "r.gif")],
-    }
-    extra = ["--trial", "0", *dest.get(command, ["--out", str(tmp_path / "v.html")])]
+    main = {"plots": plots.main, "replay": replay.main, "view": view.main, "analysis": analysis.main}[command]
+    extra = {
+        "plots": ["--trial", "0", "--dest", str(tmp_path / "f")],
+        "replay": ["--trial", "0", "--format", "gif", "--out", str(tmp_path / "r.gif")],
+        "view": ["--trial", "0", "--out", str(tmp_path / "v.html")],
+        "analysis": ["--by", "recruit", "--adequacy", "--dest", str(tmp_path / "f")],
+    }[command]
     assert main([str(merged), "--master-seed", "7", *extra]) == 2
-    line = runs.one_line(capsys.readouterr().err)
+    got = capsys.readouterr()
+    line = runs.one_line(got.err)
     assert f"swarmvec.{command}: error: --master-seed 7: not a master seed of this merged dataset; " in line
-    assert line.endswith("its master seeds are 0, 1")
+    assert line.endswith("its master seeds are 0, 1") and got.out == ""
     # a run that is not merged has one seed (`out` ran under 2): another is refused, its own shown
     assert main([str(out), "--master-seed", "0", *extra]) == 2
-    line = runs.one_line(capsys.readouterr().err)
+    got = capsys.readouterr()
+    line = runs.one_line(got.err)
     assert line.endswith("--master-seed 0: this run is not a merged dataset; its one master seed is 2")
-    assert list(tmp_path.iterdir()) == []
+    assert got.out == "" and list(tmp_path.iterdir()) == []
     if command == "view":
         assert main([str(out), "--master-seed", "2", *extra]) == 0
 
@@ -552,6 +555,37 @@ def test_a_master_seed_that_never_ran_point_0_is_one_line_naming_the_points_it_r
     assert list(tmp_path.iterdir()) == []
     assert main([str(merged_late), "--point", "1", *extra]) == 0
     capsys.readouterr()
+
+
+def test_analysis_master_seed_reads_one_seed_as_that_seeds_own_run(merged, tmp_path, capsys):
+    """analysis --master-seed 1 --by --adequacy of the merge prints what the same command on
+    seed 1's own run prints (but for the line naming the seed, and the figures' paths), its
+    figures by default in OUT/figures-seed1; it pooled both seeds without a word."""
+    args = ["--by", "recruit", "--adequacy", "--dest"]
+    assert analysis.main([str(merged), "--master-seed", "1", *args, str(tmp_path / "m")]) == 0
+    mine = capsys.readouterr().out.replace(str(tmp_path / "m"), "DEST").splitlines()
+    assert analysis.main([str(merged.parent / "s1"), *args, str(tmp_path / "s1")]) == 0
+    own = capsys.readouterr().out.replace(str(tmp_path / "s1"), "DEST").splitlines()
+    assert mine[0] == (
+        "Master seed 1 only (--master-seed), of this merged dataset's master seeds 0, 1; "
+        "grid point 1: no trials under it, so no row"
+    )
+    assert mine[1] == "" and mine[2:] == own
+    assert analysis.main([str(merged), "--master-seed", "1", "--adequacy"]) == 0
+    assert Path(capsys.readouterr().out.splitlines()[-1]) == merged / "figures-seed1" / "adequacy.png"
+
+
+def test_analysis_by_and_adequacy_name_the_master_seeds_they_pool(merged, tmp_path, capsys):
+    """Without --master-seed, the table along a key and the trial-count report of a merged
+    dataset each start with a line naming the seeds pooled (point 1 ran under seed 0 alone)."""
+    assert analysis.main([str(merged), "--by", "recruit", "--adequacy", "--dest", str(tmp_path)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    pooled = (
+        "Merged runs: each row pools its point's master seeds (0, 1; point 1: 0 only); "
+        "--master-seed S reads one seed's trials"
+    )
+    heads = [lines[i + 1].split(" (")[0].split("?")[0] for i, ln in enumerate(lines) if ln == pooled]
+    assert heads == ["Along recruit", "Have I run enough trials"]
 
 
 def test_a_snapshot_of_a_merged_dataset_from_its_own_manifest_is_one_seeds(merged):
