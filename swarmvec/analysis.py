@@ -322,7 +322,8 @@ MERGE_PROG = "python -m swarmvec.merge"  # merge.PROG; merge imports the engine'
 def describe_run(out: str | Path, manifest: dict) -> str:
     """What a run is and how to make it again, in a few lines (the notebook's header): its
     grid, master seed and `rerun`; of a merged dataset its master seeds (and the one the
-    figures show), the merge command and each merged run's own command."""
+    figures show), its trials per point under each seed, the merge command and each merged
+    run's own command."""
     v, wall = manifest["versions"]["swarmvec"], manifest.get("wall_time_s")
     if not manifest.get("master_seeds"):
         return (
@@ -337,6 +338,9 @@ def describe_run(out: str | Path, manifest: dict) -> str:
         f"{manifest['n_trials']} trials, master seeds {', '.join(map(str, seeds))} (the figures "
         f"show master seed {seeds[0]}), swarmvec {v}"
     ]
+    per_point = _trials_per_point(manifest)
+    if per_point:
+        lines.append(per_point)
     if manifest.get("command"):
         lines.append(f"merged with: {' '.join(shlex.quote(str(a)) for a in manifest['command'])}")
     else:  # merged from Python: the command that makes the same dataset
@@ -353,6 +357,44 @@ def describe_run(out: str | Path, manifest: dict) -> str:
         )
         lines.append(f"  {r['run']} (master seed{'s' if ',' in of else ''} {of}): {how}")
     return "\n".join(lines)
+
+
+def _trials_per_point(manifest: dict) -> str | None:
+    """A merged dataset's trials per grid point, in all and under each master seed, from its
+    points' trials_per_seed (its trials_per_point is only the most any merged run ran), points
+    alike said once: 'trials per point: point 0: 3 = 1 + 2 under master seeds 0, 1; point 1: 1
+    under master seed 0'; None where a point does not say."""
+    groups: dict[tuple, list[int]] = {}
+    for q in manifest.get("points") or []:
+        if not q.get("trials_per_seed"):
+            return None
+        counts = tuple(sorted((int(s), int(n)) for s, n in q["trials_per_seed"].items()))
+        groups.setdefault(counts, []).append(int(q["point"]))
+
+    def said(counts: tuple) -> str:
+        seeds, ns = [s for s, _ in counts], [n for _, n in counts]
+        if len(counts) == 1:
+            return f"{ns[0]} under master seed {seeds[0]}"
+        if len(set(ns)) == 1:
+            return f"{sum(ns)} = {ns[0]} under each of master seeds {_listed(seeds)}"
+        return f"{sum(ns)} = {' + '.join(map(str, ns))} under master seeds {_listed(seeds)}"
+
+    if len(groups) == 1:
+        return f"trials per point: {said(next(iter(groups)))} (every grid point)"
+    return "trials per point: " + "; ".join(
+        f"point{'s' if len(pts) > 1 else ''} {_spans(pts)}: {said(c)}" for c, pts in groups.items()
+    )
+
+
+def _spans(xs: list[int]) -> str:
+    """Whole numbers with runs as ranges: '0-3, 7'."""
+    runs: list[list[int]] = []
+    for x in sorted(xs):
+        if runs and x == runs[-1][1] + 1:
+            runs[-1][1] = x
+        else:
+            runs.append([x, x])
+    return ", ".join(str(a) if a == b else f"{a}-{b}" for a, b in runs)
 
 
 # ---- the summary ------------------------------------------------------------------------

@@ -392,8 +392,10 @@ def _manifest(sources, cols, points, names, n_rows, argv, started, wall, fp) -> 
         for si, q in mp.sources:
             src = sources[si]
             qq = src.manifest["points"][q]
+            # a merged source's trials_per_point is the most of its runs: each seed's own count
+            own = qq.get("trials_per_seed") or {}
             for s in src.seeds_of(qq):
-                counts[str(s)] = int(src.manifest["trials_per_point"])
+                counts[str(s)] = int(own.get(str(s), src.manifest["trials_per_point"]))
         per_point[mp.index] = counts
     base = sources[0].manifest
     return {

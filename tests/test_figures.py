@@ -706,7 +706,38 @@ def test_the_notebook_runs_on_a_merged_dataset(merged, monkeypatch):
         in text
     )
     assert "run001 (master seed 1): python -m swarmvec.sweep sim.max_steps=300 trials=2 seed=1" in text
+    assert "trials per point: point 0: 3 = 1 + 2 under master seeds 0, 1; point 1: 1 under" in text
     assert "one seed, so no spread" in text
+
+
+def test_a_merged_datasets_header_gives_its_trials_per_point_under_each_seed(merged, tmp_path):
+    """The manifest's trials_per_point of a merge is the most any run ran (2: seed 1's); the
+    header says each point's trials in all and under each seed, as the trials table holds them,
+    also for a merged dataset merged again (whose seeds each took that most, 2, before)."""
+    from swarmvec import merge
+
+    assert analysis.load_manifest(merged)["trials_per_point"] == 2
+    header = analysis.describe_run(merged, analysis.load_manifest(merged)).splitlines()
+    assert (
+        header[1]
+        == "trials per point: point 0: 3 = 1 + 2 under master seeds 0, 1; point 1: 1 under master seed 0"
+    )
+    swarmvec.run(
+        ["sim.max_steps=300", "recruit=on,off"], trials=1, seed=2, out=tmp_path / "s2", record="robots"
+    )
+    again = merge.merge([merged, tmp_path / "s2"], tmp_path / "m2")
+    held = analysis.load(tmp_path / "m2")[0].groupby(["point", "master_seed"]).size()
+    assert [q["trials_per_seed"] for q in again["points"]] == [
+        {str(s): int(n) for s, n in held[p].items()} for p in (0, 1)
+    ]
+    assert analysis.describe_run(tmp_path / "m2", again).splitlines()[1] == (
+        "trials per point: point 0: 4 = 1 + 2 + 1 under master seeds 0, 1, 2; "
+        "point 1: 2 = 1 under each of master seeds 0, 2"
+    )
+    alike = {**again, "points": [{**q, "trials_per_seed": {"0": 3, "2": 3}} for q in again["points"]]}
+    assert analysis.describe_run(tmp_path / "m2", alike).splitlines()[1] == (
+        "trials per point: 6 = 3 under each of master seeds 0, 2 (every grid point)"
+    )
 
 
 def test_paired_effects_keep_each_keys_values(loaded):
