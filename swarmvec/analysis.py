@@ -264,7 +264,7 @@ def pooled_seeds(trials: pd.DataFrame) -> str:
         if list(have) != seeds:
             fewer.setdefault(have, []).append(int(point))
     where = "".join(
-        f"; point{'s' if len(p) > 1 else ''} {_listed(p)}: {_listed(h)} only" for h, p in fewer.items()
+        f"; point{'s' if len(p) > 1 else ''} {spans(p)}: {_listed(h)} only" for h, p in fewer.items()
     )
     return (
         f"Merged runs: each row pools its point's master seeds ({_listed(seeds)}{where}); "
@@ -382,19 +382,8 @@ def _trials_per_point(manifest: dict) -> str | None:
     if len(groups) == 1:
         return f"trials per point: {said(next(iter(groups)))} (every grid point)"
     return "trials per point: " + "; ".join(
-        f"point{'s' if len(pts) > 1 else ''} {_spans(pts)}: {said(c)}" for c, pts in groups.items()
+        f"point{'s' if len(pts) > 1 else ''} {spans(pts)}: {said(c)}" for c, pts in groups.items()
     )
-
-
-def _spans(xs: list[int]) -> str:
-    """Whole numbers with runs as ranges: '0-3, 7'."""
-    runs: list[list[int]] = []
-    for x in sorted(xs):
-        if runs and x == runs[-1][1] + 1:
-            runs[-1][1] = x
-        else:
-            runs.append([x, x])
-    return ", ".join(str(a) if a == b else f"{a}-{b}" for a, b in runs)
 
 
 # ---- the summary ------------------------------------------------------------------------
@@ -1235,7 +1224,7 @@ def _one_seed_head(manifest: dict | None, trials: pd.DataFrame, seed: int) -> st
         return ""
     missing = points_without_trials(manifest, at_seed(trials, seed))
     lacks = (
-        f"; grid point{'s' if len(missing) > 1 else ''} {_listed(missing)}: no trials under it, so no row"
+        f"; grid point{'s' if len(missing) > 1 else ''} {spans(missing)}: no trials under it, so no row"
         if missing
         else ""
     )
