@@ -812,7 +812,7 @@ def format_recruit_effect(e: pd.DataFrame) -> str:
             f"  {where}: {_f(r['time_diff_mean_s'], '+.1f')} s "
             f"[95 % CI {_f(r['time_diff_ci95_lo_s'], '+.1f')}, "
             f"{_f(r['time_diff_ci95_hi_s'], '+.1f')}] over {int(r['n_pairs'])} pairs; "
-            f"A = {_f(r['a_slower'], '.2f')} ({r['a_magnitude']}); "
+            f"{_a(r['a_slower'], r['a_magnitude'])}; "
             f"success {int(r['success_on'])}/{int(r['n_trials'])} with, "
             f"{int(r['success_off'])}/{int(r['n_trials'])} without"
         )
@@ -828,6 +828,14 @@ def _missing(x) -> bool:
 
 def _f(x, fmt: str) -> str:
     return "-" if _missing(x) else format(x, fmt)
+
+
+NO_PAIRS = "no pairs to compare"
+
+
+def _a(a, magnitude) -> str:
+    """'A = 0.62 (small)'; in words when there is no A (a NaN read as '- (nan)')."""
+    return f"A: {NO_PAIRS}" if _missing(a) else f"A = {a:.2f} ({magnitude})"
 
 
 def _pm(mean, sd, fmt: str) -> str:
@@ -1204,12 +1212,17 @@ def format_adequacy(rep: dict) -> str:
             else:
                 verdict = "resolved, but not with half the trials: more trials may change it"
             at = f" at {r['where']}" if r["where"] != "all trials" else ""
+            # no row of the half (e.g. one trial a point: the half has none): its A is NaN
+            half = (
+                NO_PAIRS
+                if _missing(r["half_a_slower"])
+                else f"{_f(r['half_diff_mean'], '+.1f')} s, {_a(r['half_a_slower'], r['half_a_magnitude'])}"
+            )
             lines.append(
                 f"  {r['key']} {r['from']} -> {r['to']}{at}: "
                 f"{_f(r['diff_mean'], '+.1f')} s {_ci(r['diff_ci_lo'], r['diff_ci_hi'], '+.1f')}"
-                f" over {r['n_pairs']} pairs, A = {_f(r['a_slower'], '.2f')} ({r['a_magnitude']});"
-                f" half: {_f(r['half_diff_mean'], '+.1f')} s, A = {_f(r['half_a_slower'], '.2f')}"
-                f" ({r['half_a_magnitude']}) -> {verdict}"
+                f" over {r['n_pairs']} pairs, {_a(r['a_slower'], r['a_magnitude'])}; half: {half}"
+                f" -> {verdict}"
             )
     return "\n".join(lines)
 

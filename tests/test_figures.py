@@ -588,6 +588,27 @@ def test_analysis_by_and_adequacy_name_the_master_seeds_they_pool(merged, tmp_pa
     assert heads == ["Along recruit", "Have I run enough trials"]
 
 
+@pytest.fixture(scope="module")
+def one_trial_each(tmp_path_factory) -> Path:
+    """recruit=on,off for one step, one trial a point: the first half of the trials is none."""
+    out = tmp_path_factory.mktemp("one_each") / "run"
+    swarmvec.run(["sim.max_steps=1", "recruit=on,off"], trials=1, seed=0, out=out)
+    return out
+
+
+def test_an_a_with_no_pairs_to_compare_is_said_in_words(one_trial_each, tmp_path, capsys):
+    """The half of one trial a point has no pairs: --adequacy printed its A as "A = - (nan)";
+    it now says there are no pairs to compare, as the recruitment effect would of a NaN A."""
+    assert analysis.main([str(one_trial_each), "--adequacy", "--dest", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    (line,) = [ln for ln in text.splitlines() if ln.startswith("  recruit False -> True: ")]
+    assert "over 0 pairs, A = 0.50 (negligible); half: no pairs to compare -> not resolved" in line
+    assert "nan" not in text and "A = -" not in text
+    trials, _ = analysis.load(one_trial_each)
+    e = analysis.recruit_effect(trials).assign(a_slower=math.nan, a_magnitude="-")
+    assert "over 0 pairs; A: no pairs to compare; success 0/1 with" in analysis.format_recruit_effect(e)
+
+
 def test_a_snapshot_of_a_merged_dataset_from_its_own_manifest_is_one_seeds(merged):
     """snapshot_data with the merged manifest (master_seed None) mixed the seeds' robots:
     10 robots of a 5-robot swarm; it takes the first seed's trial, as plots does."""
