@@ -389,8 +389,9 @@ def _bottom_legend(fig: Figure, handles: list, ncol: int | None = None) -> None:
 def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_paths: int = 25):
     """Thesis Fig. 4.1: the prey's centroid path of up to `max_paths` trials per grid
     point, panels on shared axes. Colour: transport time (one colour scale for every
-    panel); solid: transported within the time limit, dashed: later, dotted grey: never. Of
-    a merged dataset, the trials of the master seed the manifest sets, else of its first."""
+    panel); solid: transported within the time limit, dashed: later, dotted grey: never; a
+    trial of one sample, a dot. Of a merged dataset, the trials of the master seed the
+    manifest sets, else of its first."""
     # a merged dataset's trials of every seed (a notebook's): one seed's, where trial k is one trial
     seed, trials, traj = one_seed(trials, traj, seed=manifest.get("master_seed"))
     pts, cols = _points(trials)
@@ -401,6 +402,7 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
     cmap = ScalarMappable(norm=norm, cmap=TIME_CMAP)
     cfg0 = manifest["points"][0]["config"]
     no_recruit = no_recruitment(manifest)
+    dots = False
     for k, (ax, (_, pt)) in enumerate(zip(axes, pts.iterrows())):
         g = int(pt["point"])
         cfg = manifest["points"][g]["config"]
@@ -411,7 +413,11 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
             p = by_trial.get(t.trial)
             if p is None:
                 continue
-            if t.transported:
+            colour = cmap.to_rgba(t.transport_time_s) if t.transported else "0.45"
+            if len(p) < 2:  # a one-point line is invisible (sim.max_steps=1, say): its sample as a dot
+                ax.plot(p["prey_x"], p["prey_y"], "o", ms=3, color=colour, zorder=2)
+                dots = True
+            elif t.transported:
                 ax.plot(
                     p["prey_x"],
                     p["prey_y"],
@@ -424,7 +430,6 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
                 ax.plot(p["prey_x"], p["prey_y"], lw=1.0, color="0.45", ls=":", zorder=2)
             if is_polygon(cfg):  # how it ended up turned (its start: draw_arena's)
                 end = p.sort_values("t_s").iloc[-1]
-                colour = cmap.to_rgba(t.transport_time_s) if t.transported else "0.45"
                 ax.add_patch(
                     prey_patch(
                         cfg,
@@ -450,6 +455,10 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
         Line2D([], [], color="0.2", ls="--", label="transported later (colour: time)"),
         Line2D([], [], color="0.45", ls=":", label="not transported"),
     ]
+    if dots:
+        lines.append(
+            Line2D([], [], marker="o", ms=3, ls="", color="0.45", label="a trial of one sample: its position")
+        )
     if any(is_polygon(p["config"]) for p in manifest["points"]):
         lines.append(Patch(fill=False, ec="0.2", lw=0.6, label="prey at the end (colour: time)"))
     _bottom_legend(fig, lines + arena_handles(cfg0), ncol=3)

@@ -177,6 +177,27 @@ def test_a_speed_panel_of_a_trial_with_one_sample_says_so(one_sample, loaded, tm
     assert not [t for ax in _panels(plots.fig_speed(many, many_traj)) for t in ax.texts]
 
 
+def test_a_path_of_one_sample_is_drawn_as_a_dot(one_sample, loaded):
+    """A trial of one trajectory sample (a run of one step) was a one-point line, which draws
+    nothing: its panel showed no trial at all. Its sample is now a dot, named in the legend."""
+    trials, traj = analysis.load(one_sample)
+    fig = plots.fig_paths(trials, traj, analysis.load_manifest(one_sample))
+    (ax,) = _panels(fig)
+    (dot,) = ax.get_lines()
+    assert dot.get_marker() == "o" and dot.get_markersize() >= 3 and dot.get_linestyle() == "None"
+    assert (list(dot.get_xdata()), list(dot.get_ydata())) == (list(traj["prey_x"]), list(traj["prey_y"]))
+    assert "a trial of one sample: its position" in legend_texts(fig)
+    fig.canvas.draw()  # the pixel there is the dot's grey, not the floor's
+    x, y = ax.transData.transform((traj["prey_x"].iloc[0], traj["prey_y"].iloc[0]))
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    pixel = rgba[round(rgba.shape[0] - y), round(x), :3] / 255
+    assert pixel == pytest.approx(to_rgba("0.45")[:3], abs=0.05), pixel
+    many, many_traj, manifest = loaded  # paths of many samples: lines, no dot
+    fig = plots.fig_paths(many, many_traj, manifest)
+    assert not [ln for ax in _panels(fig) for ln in ax.get_lines() if ln.get_marker() == "o"]
+    assert "a trial of one sample: its position" not in legend_texts(fig)
+
+
 def assert_legends_inside(fig) -> None:
     fig.canvas.draw()
     box = fig.bbox
@@ -193,7 +214,7 @@ def test_the_legends_of_a_one_panel_figure_lie_inside_it(one_sample, loaded):
     manifest = analysis.load_manifest(one_sample)
     paths = plots.fig_paths(trials, traj, manifest)
     assert_legends_inside(paths)
-    assert len(legend_texts(paths)) == 6
+    assert len(legend_texts(paths)) == 7  # the one-sample dot's entry too
     # the rows it takes more are the figure's: nothing squeezed onto anything else
     (ax,) = _panels(paths)
     (sup,) = [t for t in paths.texts if t.get_text().startswith("Prey paths")]
