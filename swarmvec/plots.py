@@ -389,16 +389,18 @@ def _bottom_legend(fig: Figure, handles: list, ncol: int | None = None) -> None:
 def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_paths: int = 25):
     """Thesis Fig. 4.1: the prey's centroid path of up to `max_paths` trials per grid
     point, panels on shared axes. Colour: transport time (one colour scale for every
-    panel); solid: transported within the time limit, dashed: later, dotted grey: never; a
-    trial of one sample, a dot. Of a merged dataset, the trials of the master seed the
-    manifest sets, else of its first."""
+    panel; where no trial shown was transported, no scale, and the bar's place says so);
+    solid: transported within the time limit, dashed: later, dotted grey: never; a trial of
+    one sample, a dot. Of a merged dataset, the trials of the master seed the manifest sets,
+    else of its first."""
     # a merged dataset's trials of every seed (a notebook's): one seed's, where trial k is one trial
     seed, trials, traj = one_seed(trials, traj, seed=manifest.get("master_seed"))
     pts, cols = _points(trials)
     fig, axes = _panels(len(pts), sharex=True, sharey=True)
     shown = trials.groupby("point").head(max_paths)
     times = shown.loc[shown["transported"].astype(bool), "transport_time_s"]
-    norm = Normalize(float(times.min()) if len(times) else 0.0, float(times.max()) if len(times) else 1.0)
+    timed = len(times) > 0  # else no time to colour by: a 0-1 s colour bar would mean nothing
+    norm = Normalize(float(times.min()) if timed else 0.0, float(times.max()) if timed else 1.0)
     cmap = ScalarMappable(norm=norm, cmap=TIME_CMAP)
     cfg0 = manifest["points"][0]["config"]
     no_recruit = no_recruitment(manifest)
@@ -449,18 +451,23 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
             fontsize=9,
         )
     _label_outer(axes)
-    fig.colorbar(cmap, ax=axes, label="transport time (s)", shrink=0.8)
+    bar = fig.colorbar(cmap, ax=axes, label="transport time (s)", shrink=0.8)
+    if not timed:  # no scale; its label says why (the bar kept: the panels keep their layout)
+        bar.solids.set_visible(False)
+        bar.outline.set_visible(False)
+        bar.set_ticks([])
+        bar.set_label("no trial shown reached the nest:\nno transport time to colour a path by")
     lines = [
         Line2D([], [], color="0.2", label="transported within the time limit (colour: time)"),
         Line2D([], [], color="0.2", ls="--", label="transported later (colour: time)"),
-        Line2D([], [], color="0.45", ls=":", label="not transported"),
-    ]
+    ] * timed + [Line2D([], [], color="0.45", ls=":", label="not transported")]
     if dots:
         lines.append(
             Line2D([], [], marker="o", ms=3, ls="", color="0.45", label="a trial of one sample: its position")
         )
     if any(is_polygon(p["config"]) for p in manifest["points"]):
-        lines.append(Patch(fill=False, ec="0.2", lw=0.6, label="prey at the end (colour: time)"))
+        end = "prey at the end" + (" (colour: time)" if timed else "")
+        lines.append(Patch(fill=False, ec="0.2" if timed else "0.45", lw=0.6, label=end))
     _bottom_legend(fig, lines + arena_handles(cfg0), ncol=3)
     fig.suptitle("Prey paths (thesis Fig. 4.1)" + _of_seed(seed))
     return fig

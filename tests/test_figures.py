@@ -22,6 +22,7 @@ from swarmvec import analysis, plots, replay, style
 
 ROOT = Path(__file__).resolve().parent.parent
 OVERRIDES = ["prey_mass=3,4.5", "recruit=on,off", "sim.max_steps=3000"]
+REACHED = [*OVERRIDES[:2], "sim.max_steps=6000", "prey.x_m=3.0", "prey.y_m=2.5", "sim.time_limit_s_per_kg=15"]
 
 
 @pytest.fixture(scope="module")
@@ -67,8 +68,19 @@ def _panels(fig):
     return [ax for ax in fig.axes if ax.get_visible() and ax.get_title()]
 
 
-def test_paths_panels_share_axes_and_colour_means_transport_time(loaded):
-    trials, traj, manifest = loaded
+@pytest.fixture(scope="module")
+def reached(tmp_path_factory) -> tuple:
+    """The prey 2.1 m from the nest for 60 s: at 3 kg trial 0 is transported, without
+    recruitment within the 45 s limit and with it later (the sweep of `out` transports none)."""
+    out = tmp_path_factory.mktemp("reached") / "run"
+    swarmvec.run(REACHED, trials=2, seed=2, out=out)
+    trials, traj = analysis.load(out)
+    return trials, traj, analysis.load_manifest(out)
+
+
+def test_paths_panels_share_axes_and_colour_means_transport_time(reached):
+    trials, traj, manifest = reached
+    assert trials["transported"].any() and not trials["transported"].all()
     fig = plots.fig_paths(trials, traj, manifest)
     axes = _panels(fig)
     assert [ax.get_title().split("\n")[0] for ax in axes] == [
@@ -198,6 +210,42 @@ def test_a_path_of_one_sample_is_drawn_as_a_dot(one_sample, loaded):
     assert "a trial of one sample: its position" not in legend_texts(fig)
 
 
+NO_TIME = "no trial shown reached the nest:\nno transport time to colour a path by"
+
+
+def test_paths_where_no_trial_reached_the_nest_have_no_time_scale_and_say_why(one_sample, reached):
+    """No trial of the one-step run was transported: the figure still drew a colour bar of
+    "transport time (s)" from 0 to 1 s, and legend entries of transported paths it never drew.
+    The bar's place now says no trial reached the nest, with no scale, and those entries are gone."""
+    trials, traj = analysis.load(one_sample)
+    assert not trials["transported"].any()
+    fig = plots.fig_paths(trials, traj, analysis.load_manifest(one_sample))
+    assert not [ax for ax in fig.axes if ax.get_ylabel() == "transport time (s)"]
+    (bar,) = [ax for ax in fig.axes if ax.get_ylabel() == NO_TIME]
+    assert not bar.get_yticks().size
+    assert legend_texts(fig) == [
+        "not transported",
+        "a trial of one sample: its position",
+        "nest",
+        "success ring (prey centre within 0.8 m)",
+        "prey start",
+    ]
+    fig.canvas.draw()  # nothing but the figure's white where the bar was, its label inside the figure
+    box = bar.get_window_extent()
+    rgba = np.asarray(fig.canvas.buffer_rgba())
+    h = rgba.shape[0]
+    cells = rgba[round(h - box.y1) + 1 : round(h - box.y0) - 1, round(box.x0) + 1 : round(box.x1) - 1, :3]
+    assert cells.size and (cells == 255).all()
+    label = bar.yaxis.label.get_window_extent()
+    assert fig.bbox.x0 <= label.x0 and label.x1 <= fig.bbox.x1 and label.y0 >= fig.bbox.y0
+    # trials that were (points 0 and 1; 2 and 3 none): the scale, as before
+    many, many_traj, manifest = reached
+    fig = plots.fig_paths(many, many_traj, manifest)
+    assert [ax.get_ylabel() for ax in fig.axes if ax.get_ylabel() in ("transport time (s)", NO_TIME)] == [
+        "transport time (s)"
+    ]
+
+
 def assert_legends_inside(fig) -> None:
     fig.canvas.draw()
     box = fig.bbox
@@ -214,7 +262,7 @@ def test_the_legends_of_a_one_panel_figure_lie_inside_it(one_sample, loaded):
     manifest = analysis.load_manifest(one_sample)
     paths = plots.fig_paths(trials, traj, manifest)
     assert_legends_inside(paths)
-    assert len(legend_texts(paths)) == 7  # the one-sample dot's entry too
+    assert len(legend_texts(paths)) == 5  # none transported: no such entries; the one-sample dot's
     # the rows it takes more are the figure's: nothing squeezed onto anything else
     (ax,) = _panels(paths)
     (sup,) = [t for t in paths.texts if t.get_text().startswith("Prey paths")]

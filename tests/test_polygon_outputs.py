@@ -111,7 +111,9 @@ def test_paths_show_the_outline_at_the_start_and_turned_at_the_end(out):
         assert _has(polys, shapes.outline(cfg, e.prey_x, e.prey_y, e.prey_th_rad))
     # no disc of prey.radius_m (not read for a polygon prey)
     assert not [p for p in ax.patches if isinstance(p, Circle) and p.radius == cfg["prey"]["radius_m"]]
-    assert "prey at the end (colour: time)" in [t.get_text() for leg in fig.legends for t in leg.get_texts()]
+    # none of these trials reached the nest: the outlines are grey, not in a colour of time
+    assert not trials["transported"].any()
+    assert "prey at the end" in [t.get_text() for leg in fig.legends for t in leg.get_texts()]
 
 
 def test_the_snapshot_draws_the_outline_at_the_frames_pose_and_rays_stop_at_it(out):
