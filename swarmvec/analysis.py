@@ -1292,10 +1292,12 @@ def main(argv: list[str] | None = None) -> int:
             manifest = load_manifest(args.out)
         except ResultsError:  # tables without a (readable) manifest: the grid columns alone
             manifest = None
-        head = ""
+        head, shown = "", None
         if args.master_seed is not None:
             check_master_seed(manifest or {}, args.master_seed)
             head = _one_seed_head(manifest, trials, args.master_seed)
+            # one seed of a merged dataset: its figures' titles name it, as plots' do
+            shown = args.master_seed if (manifest or {}).get("master_seeds") else None
             # without the column the seed's trials read as its own run's (one seed: no spread)
             trials = at_seed(trials, args.master_seed).drop(columns=MASTER_SEED, errors="ignore")
         if args.by is not None:
@@ -1323,15 +1325,13 @@ def main(argv: list[str] | None = None) -> int:
         if args.by is not None:
             s = by_key(trials, args.by, manifest=manifest)
             print("\n" + _headed(pooled, format_by_key(s, args.by)))
-            print(
-                plots.save(
-                    plots.fig_by_key(s, args.by, no_recruit), dest, f"by-{args.by}", args.format, args.dpi
-                )
-            )
+            fig = plots.fig_by_key(s, args.by, no_recruit, seed=shown)
+            print(plots.save(fig, dest, f"by-{args.by}", args.format, args.dpi))
         if args.adequacy:
             rep = adequacy(trials, no_recruit=no_recruit)
             print("\n" + _headed(pooled, format_adequacy(rep)))
-            print(plots.save(plots.fig_adequacy(rep, no_recruit), dest, "adequacy", args.format, args.dpi))
+            fig = plots.fig_adequacy(rep, no_recruit, seed=shown)
+            print(plots.save(fig, dest, "adequacy", args.format, args.dpi))
     except OSError as e:
         where = f"--dest {dest}" if args.dest else str(dest)
         msg = f"{where}: cannot write the figure ({e.strerror or e})"

@@ -738,14 +738,15 @@ def key_label(key: str) -> str:
     return key
 
 
-def fig_by_key(s: pd.DataFrame, key: str, no_recruit: dict | None = None):
+def fig_by_key(s: pd.DataFrame, key: str, no_recruit: dict | None = None, seed: int | None = None):
     """analysis.by_key's table as three panels against `key` on a shared x axis: success
     rate with its Wilson interval, mean transport time and mean path efficiency (over the
     successful trials) with their Student t intervals, as error bars wherever an interval
     exists; one line per setting of the other swept keys; the thesis's numbers as crosses
     in the colour of their series where the set-up matches. no_recruit:
     analysis.no_recruitment of the run's manifest (a series whose points all have a
-    strategy without recruitment is labelled so)."""
+    strategy without recruitment is labelled so). seed: the one master seed of a merged
+    dataset the table is of (analysis --master-seed), named in the title."""
     series = [c for c in summary_grid_columns(s) if c != key and s[c].nunique() > 1]
     fixed = [c for c in summary_grid_columns(s) if c != key and c not in series]
     fig = figure(figsize=(13, 4.4))
@@ -855,14 +856,17 @@ def fig_by_key(s: pd.DataFrame, key: str, no_recruit: dict | None = None):
             )
         )
     _bottom_legend(fig, handles, ncol=min(len(handles), 3))
-    fig.suptitle(f"Against {key}: success over all trials, means over the successful ones; 95 % intervals")
+    fig.suptitle(
+        f"Against {key}: success over all trials, means over the successful ones; 95 % intervals"
+        + _of_seed(seed)
+    )
     return fig
 
 
-def fig_adequacy(rep: dict, no_recruit: dict | None = None):
+def fig_adequacy(rep: dict, no_recruit: dict | None = None, seed: int | None = None):
     """analysis.adequacy's growth table: the half-widths of the success-rate and mean-time
     intervals against the number of trials (log-log), one line per grid point, with the
-    1/sqrt(n) slope that more trials would follow. no_recruit: as fig_by_key's."""
+    1/sqrt(n) slope that more trials would follow. no_recruit, seed: as fig_by_key's."""
     growth, swept = rep["growth"], rep["swept"]
     fig = figure(figsize=(11, 4.4))
     axes = fig.subplots(1, 2, sharex=True)
@@ -911,7 +915,9 @@ def fig_adequacy(rep: dict, no_recruit: dict | None = None):
     if slope:
         handles.append(Line2D([], [], ls="--", color="0.4", label="∝ 1/√n (what more trials give)"))
     _bottom_legend(fig, handles, ncol=min(len(handles), 3))
-    fig.suptitle("Have I run enough trials? 95 % interval half-widths on nested subsets of the trials")
+    fig.suptitle(
+        "Have I run enough trials? 95 % interval half-widths on nested subsets of the trials" + _of_seed(seed)
+    )
     return fig
 
 

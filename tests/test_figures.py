@@ -644,6 +644,31 @@ def test_analysis_master_seed_reads_one_seed_as_that_seeds_own_run(merged, tmp_p
     assert Path(capsys.readouterr().out.splitlines()[-1]) == merged / "figures-seed1" / "adequacy.png"
 
 
+def test_analysis_figures_of_one_master_seed_name_it_in_their_titles(merged, tmp_path, capsys, monkeypatch):
+    """analysis --master-seed S of a merged dataset drew by-KEY and adequacy under titles that
+    did not say which seed: only the directory figures-seedS did. The titles now end with
+    ", master seed S", as plots' do; pooled seeds, or a run not merged, name none."""
+    titles = {}
+    save = plots.save
+
+    def saving(fig, dest, name, *args):
+        titles[name] = fig.get_suptitle()
+        return save(fig, dest, name, *args)
+
+    monkeypatch.setattr(plots, "save", saving)
+    args = ["--by", "recruit", "--adequacy", "--dest", str(tmp_path)]
+    for seed, named in ((["--master-seed", "1"], True), ([], False)):
+        titles.clear()
+        assert analysis.main([str(merged), *seed, *args]) == 0
+        assert sorted(titles) == ["adequacy", "by-recruit"]
+        for title in titles.values():
+            assert title.endswith(", master seed 1") == named and ("master seed" in title) == named, title
+    titles.clear()  # seed 1's own run: one seed, nothing to tell apart
+    assert analysis.main([str(merged.parent / "s1"), "--master-seed", "1", *args]) == 0
+    assert len(titles) == 2 and not [t for t in titles.values() if "master seed" in t]
+    capsys.readouterr()
+
+
 def test_analysis_by_and_adequacy_name_the_master_seeds_they_pool(merged, tmp_path, capsys):
     """Without --master-seed, the table along a key and the trial-count report of a merged
     dataset each start with a line naming the seeds pooled (point 1 ran under seed 0 alone)."""
