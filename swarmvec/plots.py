@@ -457,10 +457,12 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
         bar.outline.set_visible(False)
         bar.set_ticks([])
         bar.set_label("no trial shown reached the nest:\nno transport time to colour a path by")
-    lines = [
-        Line2D([], [], color="0.2", label="transported within the time limit (colour: time)"),
-        Line2D([], [], color="0.2", ls="--", label="transported later (colour: time)"),
-    ] * timed + [Line2D([], [], color="0.45", ls=":", label="not transported")]
+    lines = [Line2D([], [], color="0.45", ls=":", label="not transported")]
+    if timed:  # the transported entries only where a path has a time to be coloured by
+        lines[:0] = [
+            Line2D([], [], color="0.2", label="transported within the time limit (colour: time)"),
+            Line2D([], [], color="0.2", ls="--", label="transported later (colour: time)"),
+        ]
     if dots:
         lines.append(
             Line2D([], [], marker="o", ms=3, ls="", color="0.45", label="a trial of one sample: its position")
