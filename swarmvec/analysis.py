@@ -808,10 +808,15 @@ def format_recruit_effect(e: pd.DataFrame) -> str:
     ]
     for _, r in e.iterrows():
         where = _where(r, [c for c in e.columns if c not in RECRUIT_EFFECT_COLUMNS])
+        diff = _diff(
+            r["time_diff_mean_s"],
+            r["time_diff_ci95_lo_s"],
+            r["time_diff_ci95_hi_s"],
+            r["n_pairs"],
+            "95 % CI ",
+        )
         lines.append(
-            f"  {where}: {_f(r['time_diff_mean_s'], '+.1f')} s "
-            f"[95 % CI {_f(r['time_diff_ci95_lo_s'], '+.1f')}, "
-            f"{_f(r['time_diff_ci95_hi_s'], '+.1f')}] over {int(r['n_pairs'])} pairs; "
+            f"  {where}: {diff}; "
             f"{_a(r['a_slower'], r['a_magnitude'])}; "
             f"success {int(r['success_on'])}/{int(r['n_trials'])} with, "
             f"{int(r['success_off'])}/{int(r['n_trials'])} without"
@@ -838,10 +843,27 @@ def _a(a, magnitude) -> str:
     return f"A: {NO_PAIRS}" if _missing(a) else f"A = {a:.2f} ({magnitude})"
 
 
+NO_TRANSPORTED = "no transported pairs"
+
+
+def _diff(mean, lo, hi, n_pairs, ci: str = "") -> str:
+    """'+3.1 s [CI -1.0, +7.2] over 4 pairs' (ci names the interval); in words when no pair
+    was transported at both or one pair gives no interval (a NaN read as '- s -')."""
+    n = int(n_pairs)
+    if _missing(mean) or n == 0:
+        return NO_TRANSPORTED
+    pairs = f"over {n} pair{'s' if n != 1 else ''}"
+    if _missing(lo) or _missing(hi):
+        return f"{mean:+.1f} s {pairs}, too few for an interval"
+    return f"{mean:+.1f} s [{ci}{lo:+.1f}, {hi:+.1f}] {pairs}"
+
+
 def _pm(mean, sd, fmt: str) -> str:
     if _missing(mean):
         return "-"
-    return f"{mean:{fmt}} ± {_f(sd, fmt)}"
+    if _missing(sd):  # one value has no sd: '± -' read as a dash in the cell
+        return f"{mean:{fmt}} (one trial)"
+    return f"{mean:{fmt}} ± {sd:{fmt}}"
 
 
 def _ci(lo, hi, fmt: str, scale: float = 1.0, unit: str = "") -> str:
@@ -1107,6 +1129,7 @@ def adequacy(
             {
                 **base,
                 "n_trials": n,
+                "n_success": k,
                 "success_halfwidth": (st["success_ci_hi"] - st["success_ci_lo"]) / 2,
                 "time_halfwidth_s": (st["transport_time_ci_hi_s"] - st["transport_time_ci_lo_s"]) / 2,
                 "trials_for_success_target": n_success,
@@ -1188,11 +1211,24 @@ def format_adequacy(rep: dict) -> str:
         f"a mean-time interval of ±{100 * TIME_TARGET:.0f} % (from what this run saw):",
     ]
     for _, r in needed.iterrows():
+        k = int(r["n_success"])
+        # a mean time's interval needs two transported trials ('±- s' and '~-' before)
+        time_now = (
+            f"±{r['time_halfwidth_s']:.1f} s"
+            if not _missing(r["time_halfwidth_s"])
+            else f"no mean-time interval ({'one transported trial' if k == 1 else 'no transported trials'})"
+        )
+        time_for = (
+            f"~{r['trials_for_time_target']:.0f} for ±{100 * TIME_TARGET:.0f} %"
+            if not _missing(r["trials_for_time_target"])
+            else f"too few transported trials to estimate how many for ±{100 * TIME_TARGET:.0f} %"
+            if k < 2
+            else f"no spread in the transport times to estimate how many for ±{100 * TIME_TARGET:.0f} %"
+        )
         lines.append(
             f"  point {r['point']} ({_label(r, swept)}): now ±{100 * r['success_halfwidth']:.0f} pp "
-            f"and ±{_f(r['time_halfwidth_s'], '.1f')} s with {r['n_trials']}; "
-            f"~{r['trials_for_success_target']} for ±{100 * SUCCESS_TARGET:.0f} pp, "
-            f"~{_f(r['trials_for_time_target'], '.0f')} for ±{100 * TIME_TARGET:.0f} %"
+            f"and {time_now} with {r['n_trials']}; "
+            f"~{r['trials_for_success_target']} for ±{100 * SUCCESS_TARGET:.0f} pp, {time_for}"
         )
     if len(comps):
         lines += [
@@ -1202,10 +1238,16 @@ def format_adequacy(rep: dict) -> str:
             "value), never transported = slowest):",
         ]
         for _, r in comps.iterrows():
-            if not r["resolved"]:
+            if not r["resolved"] and not _missing(r["pairs_to_resolve"]):
                 verdict = (
-                    f"not resolved: ~{_f(r['pairs_to_resolve'], '.0f')} pairs would resolve "
+                    f"not resolved: ~{r['pairs_to_resolve']:.0f} pairs would resolve "
                     f"a true difference of this size 8 times in 10"
+                )
+            elif not r["resolved"]:  # NaN: fewer than 2 pairs, or a mean difference of 0
+                verdict = (
+                    "not resolved: too few pairs to estimate how many would resolve it"
+                    if r["n_pairs"] < 2
+                    else "not resolved: no difference seen, so no number of pairs to resolve one"
                 )
             elif r["settled"]:
                 verdict = "resolved, as with half the trials: more trials are unlikely to change it"
@@ -1213,15 +1255,16 @@ def format_adequacy(rep: dict) -> str:
                 verdict = "resolved, but not with half the trials: more trials may change it"
             at = f" at {r['where']}" if r["where"] != "all trials" else ""
             # no row of the half (e.g. one trial a point: the half has none): its A is NaN
+            half_diff = NO_TRANSPORTED if _missing(r["half_diff_mean"]) else f"{r['half_diff_mean']:+.1f} s"
             half = (
                 NO_PAIRS
                 if _missing(r["half_a_slower"])
-                else f"{_f(r['half_diff_mean'], '+.1f')} s, {_a(r['half_a_slower'], r['half_a_magnitude'])}"
+                else f"{half_diff}, {_a(r['half_a_slower'], r['half_a_magnitude'])}"
             )
             lines.append(
                 f"  {r['key']} {r['from']} -> {r['to']}{at}: "
-                f"{_f(r['diff_mean'], '+.1f')} s {_ci(r['diff_ci_lo'], r['diff_ci_hi'], '+.1f')}"
-                f" over {r['n_pairs']} pairs, {_a(r['a_slower'], r['a_magnitude'])}; half: {half}"
+                f"{_diff(r['diff_mean'], r['diff_ci_lo'], r['diff_ci_hi'], r['n_pairs'])}, "
+                f"{_a(r['a_slower'], r['a_magnitude'])}; half: {half}"
                 f" -> {verdict}"
             )
     return "\n".join(lines)

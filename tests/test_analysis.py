@@ -373,6 +373,30 @@ def test_recruit_effect_pairs_trials_by_index():
     assert analysis.recruit_effect(pd.DataFrame(rows[:3])).empty  # one arm only
 
 
+def test_one_transported_trial_or_pair_is_said_in_words_not_as_a_dash():
+    """One trial transported at recruit=on, one pair in all (none in the first half): the
+    reports printed "± -", "±- s", "~-", "- s," and "[95 % CI -, -]"; they say what is missing."""
+    grid = [{"prey_mass": 3.0, "recruit": r, "n_robots": 5} for r in (True, False)]
+    trials = make_trials(grid, [[math.nan, math.nan, 50.0, math.nan], [math.nan, 60.0, 70.0, math.nan]])
+    summary = analysis.format_summary(analysis.summary(trials))
+    effect = analysis.format_recruit_effect(analysis.recruit_effect(trials))
+    adequacy = analysis.format_adequacy(analysis.adequacy(trials))
+    for text in (summary, effect, adequacy):
+        for bit in (" ± - ", "~-", "±-", "nan", "- s", "CI -,"):
+            assert bit not in text, (bit, text)
+    (on,) = [ln for ln in summary.splitlines() if "with recruitment" in ln]
+    assert "50.0 (one trial)" in on and "11.77 (one trial)" in on
+    assert "  prey_mass=3, n_robots=5: -20.0 s over 1 pair, too few for an interval; A = " in effect
+    assert (
+        "now ±33 pp and no mean-time interval (one transported trial) with 4; ~286 for ±5 pp, "
+        "too few transported trials to estimate how many for ±5 %"
+    ) in adequacy
+    (comp,) = [ln for ln in adequacy.splitlines() if ln.startswith("  recruit False -> True: ")]
+    assert comp.startswith("  recruit False -> True: -20.0 s over 1 pair, too few for an interval, A = ")
+    assert "; half: no transported pairs, A = " in comp
+    assert comp.endswith("-> not resolved: too few pairs to estimate how many would resolve it")
+
+
 # ------------------------------------------------------------------ pandas 3 and missing strings
 
 

@@ -696,11 +696,37 @@ def test_an_a_with_no_pairs_to_compare_is_said_in_words(one_trial_each, tmp_path
     assert analysis.main([str(one_trial_each), "--adequacy", "--dest", str(tmp_path)]) == 0
     text = capsys.readouterr().out
     (line,) = [ln for ln in text.splitlines() if ln.startswith("  recruit False -> True: ")]
-    assert "over 0 pairs, A = 0.50 (negligible); half: no pairs to compare -> not resolved" in line
+    assert "no transported pairs, A = 0.50 (negligible); half: no pairs to compare -> not resolved" in line
     assert "nan" not in text and "A = -" not in text
     trials, _ = analysis.load(one_trial_each)
     e = analysis.recruit_effect(trials).assign(a_slower=math.nan, a_magnitude="-")
-    assert "over 0 pairs; A: no pairs to compare; success 0/1 with" in analysis.format_recruit_effect(e)
+    text = analysis.format_recruit_effect(e)
+    assert "no transported pairs; A: no pairs to compare; success 0/1 with" in text
+
+
+def _sentences(text: str) -> list[str]:
+    """The lines of a report that are sentences, not cells of its tables."""
+    return [ln for ln in text.splitlines() if ln.startswith("  ") and ln[2] != " "]
+
+
+def test_what_adequacy_cannot_estimate_is_said_in_words(one_trial_each, tmp_path, capsys):
+    """No trial transported: --adequacy printed "±- s", "~- for ±5 %", "- s - over 0 pairs" and
+    "~- pairs would resolve"; each now says what is missing."""
+    assert analysis.main([str(one_trial_each), "--adequacy", "--dest", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    lines = _sentences(text)
+    assert lines
+    for ln in lines:
+        assert not any(bit in ln for bit in (" - ", "~-", "±-", "nan")), ln
+    point = [ln for ln in lines if ln.startswith("  point 0 ")]
+    assert point == [
+        "  point 0 (recruit=True): now ±40 pp and no mean-time interval (no transported trials) with 1; "
+        "~35 for ±5 pp, too few transported trials to estimate how many for ±5 %"
+    ]
+    (effect,) = [ln for ln in lines if ln.startswith("  prey_mass=3, n_robots=5: ")]
+    assert effect.startswith("  prey_mass=3, n_robots=5: no transported pairs; A = 0.50")
+    (comp,) = [ln for ln in lines if ln.startswith("  recruit False -> True: ")]
+    assert comp.endswith("-> not resolved: too few pairs to estimate how many would resolve it")
 
 
 def test_a_snapshot_of_a_merged_dataset_from_its_own_manifest_is_one_seeds(merged):
