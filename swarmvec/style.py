@@ -35,6 +35,7 @@ BUMPER = "#000000"
 CAMERA = "#1f77b4"
 SPEED = "#1f77b4"
 PUSHERS = "#bbbbbb"
+TIME_LIMIT = "#555555"  # the speed figure's time-limit line
 
 # the FSM states in which a robot is at the prey (plots.pick_frame)
 PREY_STATES = ("circle", "wait", "push", "push_flagged")

@@ -158,6 +158,58 @@ def test_speed_panels_share_axes_and_mark_the_arrival(loaded):
             assert not arrivals
 
 
+REACHES = "prey reaches the nest"
+REACHES_LATE = "prey reaches the nest after the time limit"
+TIME_LIMIT = "time limit (sim.time_limit_s_per_kg x prey mass)"
+
+
+def test_speed_marks_a_transport_in_time_and_one_after_the_time_limit_apart(reached, tmp_path):
+    """The speed figure drew a trial transported after its time limit (no success) with the
+    same dashed "prey reaches the nest" line as one in time; it is dotted, with the time limit
+    drawn and both in the legend. The marks stand at the trial's transport time and limit."""
+    trials, traj, _ = reached
+    fig = plots.fig_speed(trials, traj)
+    axes = [ax for ax in _panels(fig) if ax.get_ylabel() == "prey speed (m/s)" or ax.get_lines()]
+    assert len(axes) == 4
+    kinds = []
+    for g, ax in enumerate(axes):
+        k = plots.sample_trial(trials, g)
+        row = trials[(trials["point"] == g) & (trials["trial"] == k)].iloc[0]
+        assert ax.get_title().endswith(f"trial {k}")
+        marks = {ln.get_label(): ln for ln in ax.get_lines() if ln.get_linestyle() in ("--", ":", "-.")}
+        p = traj[(traj["point"] == g) & (traj["trial"] == k)]
+        if row["success"]:
+            kinds.append("in time")
+            assert list(marks) == [REACHES] and marks[REACHES].get_linestyle() == "--"
+        elif row["transported"]:
+            kinds.append("late")
+            late = marks[REACHES_LATE]
+            assert late.get_linestyle() == ":" and REACHES not in marks
+            assert late.get_xdata()[0] == pytest.approx(row["transport_time_s"])
+            assert row["time_limit_s"] < row["transport_time_s"] <= p["t_s"].max() + 0.1
+        else:
+            kinds.append("never")
+            assert REACHES not in marks and REACHES_LATE not in marks
+        reach = marks.get(REACHES) or marks.get(REACHES_LATE)
+        if reach is not None:  # at the trial's transport time, the end of its samples
+            assert reach.get_xdata()[0] == pytest.approx(row["transport_time_s"])
+            assert row["transport_time_s"] - p["t_s"].max() < 0.1
+        if row["time_limit_s"] <= p["t_s"].max():
+            assert marks[TIME_LIMIT].get_xdata()[0] == pytest.approx(row["time_limit_s"])
+        else:
+            assert TIME_LIMIT not in marks
+    assert set(kinds) == {"in time", "late", "never"}  # the fixture shows each kind
+    assert legend_texts(fig) == [
+        "prey speed (left axis)",
+        "robots pushing (right axis)",
+        REACHES,
+        REACHES_LATE,
+        TIME_LIMIT,
+    ]
+    fig.savefig(tmp_path / "speed.png")
+    assert_legends_inside(fig)
+
+
 @pytest.fixture(scope="module")
 def one_sample(tmp_path_factory) -> Path:
     """A run of one step, one grid point and one trial: one trajectory sample."""
