@@ -308,6 +308,11 @@ def replay(
         raise VideoError(f"--max-frames {max_frames}: must be at least 1")
     if speedup is not None and not 0 < speedup < math.inf:
         raise VideoError(f"--speedup {speedup:g}: must be a positive number")
+    if speedup is not None and max_frames is not None:  # the speed-up sets the frames: one or the other
+        raise VideoError(
+            f"--speedup {speedup:g} and --max-frames {max_frames}: give one of them "
+            "(a speed-up sets the number of frames, --max-frames the speed-up)"
+        )
     if dest is not None:
         dest = Path(dest)
         # a video's own name only: a typo must not replace a run's tables or manifest
@@ -393,7 +398,9 @@ def main(argv: list[str] | None = None) -> int:
         help="simulated seconds per second of video (default: the smallest that fits --max-frames)",
     )
     ap.add_argument(
-        "--max-frames", type=int, help="at most this many frames (default 900 for mp4, 300 for gif)"
+        "--max-frames",
+        type=int,
+        help="at most this many frames (default 900 for mp4, 300 for gif; not with --speedup)",
     )
     ap.add_argument("--size", help="WIDTHxHEIGHT in pixels (default 1280x720 for mp4, 800x450 for gif)")
     ap.add_argument(

@@ -814,6 +814,7 @@ def test_the_between_seed_lines_of_a_point_of_one_seed_say_so(merged):
         (["--trial", "0", "--max-frames", "0"], "--max-frames 0: must be at least 1"),
         (["--trial", "0", "--speedup", "-2"], "--speedup -2: must be a positive number"),
         (["--trial", "0", "--speedup", "inf"], "--speedup inf: must be a positive number"),
+        (["--trial", "0", "--speedup", "5", "--max-frames", "5"], "--speedup 5 and --max-frames 5: give one"),
         (["--trial", "0", "--format", "gif", "--out", "/proc/x.gif"], "cannot write in /proc"),
         (["--trial", "0", "--format", "gif", "--out", "clip.mp4"], "--out clip.mp4: must end in .gif"),
     ],
