@@ -229,6 +229,9 @@ def write(
     out = Path(out)
     if max_frames < 2:
         raise ResultsError(f"--max-frames {max_frames}: must be at least 2")
+    # a page's own name only: a typo must not replace a run's tables or manifest
+    if dest is not None and Path(dest).suffix.lower() != ".html":
+        raise ResultsError(f"--out {dest}: must end in .html")
     all_points = all_points or point is None
     data = page_data(out, None if all_points else point, max_frames, master_seed, opening=point)
     # a seed asked for by name has a name of its own: another seed's page is not replaced
@@ -293,7 +296,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--out",
         dest="dest",
-        help="output file (default OUT/view-point{P}.html; OUT/view.html with --all-points; "
+        help="output file, ending in .html (default OUT/view-point{P}.html; OUT/view.html with --all-points; "
         "-seed{S} before the dot with --master-seed)",
     )
     args = ap.parse_args(argv)

@@ -153,7 +153,7 @@ def test_all_points_opens_on_the_given_point_and_trial(run, tmp_path, capsys):
             ["--out", "/missing/dir/v.html"],
             "--out /missing/dir/v.html: cannot write in /missing/dir (No such file or directory)",
         ),
-        (["--out", "/"], "--out /: exists and is not a file"),
+        (["--out", "/"], "--out /: must end in .html"),
     ],
 )
 def test_bad_arguments_are_one_line_exit_2(run, args, fragment, capsys):
@@ -162,6 +162,23 @@ def test_bad_arguments_are_one_line_exit_2(run, args, fragment, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and fragment in err
     assert sorted(p.name for p in run.iterdir()) == before  # nothing written, no temporary left
+
+
+def test_the_page_never_writes_over_a_runs_own_files(run, tmp_path, capsys):
+    """--out names a page: a typo naming the run's tables or manifest is refused before
+    anything is read or rendered, and the file is left as it was (as replay's --out)."""
+    mine = tmp_path / "run"
+    shutil.copytree(run, mine)
+    for name in ("trials.parquet", "robots.parquet", "manifest.json", "notes.txt"):
+        (mine / "notes.txt").write_text("mine\n")
+        before = (mine / name).read_bytes()
+        assert view.main([str(mine), "--out", str(mine / name)]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and f"--out {mine / name}: must end in .html" in err, err
+        assert (mine / name).read_bytes() == before
+    (mine / "d.html").mkdir()  # a page's name, but a directory
+    assert view.main([str(mine), "--out", str(mine / "d.html")]) == 2
+    assert "d.html: exists and is not a file" in capsys.readouterr().err
 
 
 def test_a_directory_that_is_not_a_run_is_said_as_analysis_says_it(run, tmp_path, capsys):
