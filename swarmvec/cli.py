@@ -45,3 +45,25 @@ def check_dest(dest: Path, shown: str) -> None:
         raise ResultsError(f"{shown}: cannot write the figures ({d} is a file, not a directory)")
     if not os.access(d, os.W_OK | os.X_OK):
         raise ResultsError(f"{shown}: cannot write the figures (no permission to write in {d})")
+    # os.access says yes to root anywhere, and nothing of /proc or a read-only mount: try it,
+    # making the missing directories and a probe file, then removing all of them again
+    missing, p = [], Path(dest)
+    while not p.exists() and p.parent != p:
+        missing.append(p)
+        p = p.parent
+    made = []
+    try:
+        for m in reversed(missing):
+            m.mkdir()
+            made.append(m)
+        probe = Path(dest) / f".probe-{os.getpid()}"
+        probe.touch()
+        probe.unlink()
+    except OSError as e:
+        raise ResultsError(f"{shown}: cannot write the figures ({e.strerror or e})") from None
+    finally:
+        for m in reversed(made):
+            try:
+                m.rmdir()
+            except OSError:
+                pass

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import math
 import re
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -626,6 +627,22 @@ def test_a_dest_that_cannot_be_written_is_named_in_one_line_before_anything_is_p
     assert len(err.splitlines()) == 1 and f"--dest {dest}: {fragment.format(afile=afile)}" in err, err
     assert cap.out == ""  # not the tables and then the failure
     assert afile.read_text() == "" and sorted(p.name for p in tmp_path.iterdir()) == ["afile", "r"]
+
+
+@pytest.mark.skipif(not Path("/proc/self").is_dir(), reason="needs Linux's /proc")
+def test_a_dest_nobody_can_write_is_named_before_anything_is_printed(tmp_path, swept, capsys):
+    # /proc takes no new directory, not even root's, though os.access says root may write there
+    write_dir(tmp_path / "r", swept)
+    dest = "/proc/swarmvec-figures"
+    assert analysis.main([str(tmp_path / "r"), "--by", "n_robots", "--dest", dest]) == 2
+    cap = capsys.readouterr()
+    err = cap.err.strip()
+    assert len(err.splitlines()) == 1 and f"--dest {dest}: cannot write the figures" in err, err
+    assert cap.out == ""  # not the tables and then the failure
+    # a directory that can be written is left as it was: the probe makes nothing that stays
+    figs = tmp_path / "new" / "figs"
+    analysis_dest_ok = analysis.main([str(tmp_path / "r"), "--dest", str(figs)])
+    assert analysis_dest_ok == 0 and not (tmp_path / "new").exists()
 
 
 def _bars(ax) -> set[tuple[float, float, float]]:
