@@ -1315,7 +1315,9 @@ def main(argv: list[str] | None = None) -> int:
         "change the answer, and plot the interval widths against the trials",
     )
     ap.add_argument(
-        "--dest", help="where to write figures (default OUT/figures; OUT/figures-seed{S} with --master-seed)"
+        "--dest",
+        type=cli.path,
+        help="where to write figures (default OUT/figures; OUT/figures-seed{S} with --master-seed)",
     )
     ap.add_argument("--format", default="png", choices=("png", "pdf", "svg"))
     ap.add_argument("--dpi", type=cli.dpi, default=200, help="raster resolution (default 200)")

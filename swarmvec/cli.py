@@ -33,6 +33,14 @@ def dpi(text: str) -> int:
     return v
 
 
+def path(text: str) -> str:
+    """A path option (--dest, --out, --into): an empty one would be the working directory
+    (Path("") is "."), or read as not given at all; it is refused instead."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: empty; give a path")
+    return text
+
+
 def check_dest(dest: Path, shown: str) -> None:
     """ResultsError unless figures can be written in the directory `dest` (made when missing),
     said as `shown` (the option, or the default path): before a command prints or draws."""

@@ -466,7 +466,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "runs", nargs="+", metavar="OUT", help="a finished run, or a directory of runs (an -m sweep's)"
     )
-    ap.add_argument("--into", required=True, metavar="DIR", help="a new directory for the dataset")
+    ap.add_argument(
+        "--into", required=True, type=cli.path, metavar="DIR", help="a new directory for the dataset"
+    )
     ap.add_argument(
         "--grid",
         action="append",

@@ -1009,6 +1009,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("out", help="results directory of a sweep")
     ap.add_argument(
         "--dest",
+        type=cli.path,
         help="where to write the figures (default OUT/figures; OUT/figures-seed{S} with --master-seed)",
     )
     ap.add_argument("--format", default="png", choices=FORMATS)

@@ -405,6 +405,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--size", help="WIDTHxHEIGHT in pixels (default 1280x720 for mp4, 800x450 for gif)")
     ap.add_argument(
         "--out",
+        type=cli.path,
         dest="dest",
         help="output file (default OUT/replay-point{P}-trial{K}.{mp4,gif}; "
         "-seed{S} before the dot with --master-seed)",

@@ -295,6 +295,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument(
         "--out",
+        type=cli.path,
         dest="dest",
         help="output file, ending in .html (default OUT/view-point{P}.html; OUT/view.html with --all-points; "
         "-seed{S} before the dot with --master-seed)",

@@ -942,3 +942,32 @@ def test_paired_effects_keep_each_keys_values(loaded):
     assert [type(v) for v in flags["from"]] == [bool, bool] and flags["to"].tolist() == [True, True]
     assert e.loc[e["key"] == "prey_mass", "to"].tolist() == [4.5, 4.5]
     assert analysis.paired_effects(trials, ["n_robots"]).empty
+
+
+@pytest.mark.parametrize(
+    "command,args,option",
+    [
+        ("analysis", ["--by", "n_robots", "--dest", ""], "--dest"),
+        ("plots", ["--dest", ""], "--dest"),
+        ("view", ["--out", ""], "--out"),
+        ("replay", ["--trial", "0", "--format", "gif", "--out", ""], "--out"),
+        ("merge", ["--into", ""], "--into"),
+    ],
+)
+def test_an_empty_path_option_is_refused_in_one_line(
+    out, tmp_path, monkeypatch, capsys, command, args, option
+):
+    """An empty --dest, --out or --into is Path("") - the working directory - or read as not
+    given (analysis's default OUT/figures): refused, naming it, with nothing written anywhere."""
+    import importlib
+
+    monkeypatch.chdir(tmp_path)
+    before = sorted(p.name for p in out.iterdir())
+    try:  # argparse's exit, or the command's own return code
+        rc = importlib.import_module(f"swarmvec.{command}").main([str(out), *args])
+    except SystemExit as e:
+        rc = e.code
+    assert rc == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and f"argument {option}: '': empty; give a path" in err, err
+    assert list(tmp_path.iterdir()) == [] and sorted(p.name for p in out.iterdir()) == before
