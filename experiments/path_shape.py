@@ -1,12 +1,15 @@
 """The shape of the prey's path: one smooth bow, or a straight path made long by wiggle?
 
-    python experiments/path_shape.py [--trials 50] [--seed 2001] [--rev REV ...] [--out FILE]
+    python experiments/path_shape.py [--trials 50] [--seed 2001] [--rev REV ...] [--set KEY=V ...]
+                                     [--out FILE]
 
 Runs the default sweep (`python -m swarmvec.sweep prey_mass=3,4.5 recruit=on,off`) as a
 command from this checkout and from each git revision REV (extracted with
 swarmvec.revision.tree; e.g. 3003117, the engine before issue 9's contact solver, with the
 thesis's impulse passes: restitution 0.5, five passes, eq. 2.7 after them), and for each
-grid point's successful trials prints:
+grid point's successful trials prints (with --set, this checkout once more with those
+overrides, e.g. `--set sim.restitution_threshold_mps=0`: robots rebound from the prey at
+any approach speed, as the thesis's literal impulse rule):
 
   path       the prey's path summed every step (trials.parquet: the thesis's measure, which
              saves the centroid "at each time step", thesis 4.3.3)
@@ -40,13 +43,14 @@ GRID = ["prey_mass=3,4.5", "recruit=on,off"]
 WALL_TOUCH_M = 0.01  # as columns.WALL_TOUCH_M
 
 
-def sweep(root: Path, out: Path, trials: int, seed: int) -> None:
-    """The default sweep as a command with `root` (a checkout or a revision tree) on the path."""
+def sweep(root: Path, out: Path, trials: int, seed: int, extra: tuple = ()) -> None:
+    """The default sweep (and the overrides `extra`) as a command with `root` (a checkout or a
+    revision tree) on the path."""
     import numba
 
     from swarmvec.bench_job import _command
 
-    args = [*GRID, f"trials={trials}", f"seed={seed}", "quiet=true"]
+    args = [*GRID, *extra, f"trials={trials}", f"seed={seed}", "quiet=true"]
     _command(args, out, numba.config.NUMBA_NUM_THREADS, root, "path_shape")
 
 
@@ -109,22 +113,32 @@ def main(argv=None) -> int:
     ap.add_argument("--trials", type=int, default=50)
     ap.add_argument("--seed", type=int, default=2001)
     ap.add_argument("--rev", action="append", default=[], help="a git revision to run beside this checkout")
+    ap.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="KEY=V",
+        help="run this checkout once more with these overrides (repeatable: all in one run)",
+    )
     ap.add_argument("--out", type=Path, help="also write the tables to this file")
     a = ap.parse_args(argv)
     sys.path.insert(0, str(ROOT))
     from swarmvec import revision
 
-    roots = [(f"this checkout ({revision.resolve('HEAD')[:10]})", ROOT)]
+    here = f"this checkout ({revision.resolve('HEAD')[:10]})"
+    roots = [(here, ROOT, ())]
+    if a.set:
+        roots.append((f"{here} with {' '.join(a.set)}", ROOT, tuple(a.set)))
     for rev in a.rev:
-        roots.append((f"{rev} ({revision.resolve(rev)[:10]})", revision.tree(rev)))
+        roots.append((f"{rev} ({revision.resolve(rev)[:10]})", revision.tree(rev), ()))
     cmd = f"python experiments/path_shape.py --trials {a.trials} --seed {a.seed}" + "".join(
-        f" --rev {r}" for r in a.rev
+        [f" --rev {r}" for r in a.rev] + [f" --set {o}" for o in a.set]
     )
     parts = [f"# {cmd}", f"# {' '.join(GRID)}, {a.trials} trials per point, master seed {a.seed}"]
     with tempfile.TemporaryDirectory(prefix="swarmvec-path-shape-") as tmp:
-        for i, (label, root) in enumerate(roots):
+        for i, (label, root, extra) in enumerate(roots):
             out = Path(tmp) / f"run{i}"
-            sweep(root, out, a.trials, a.seed)
+            sweep(root, out, a.trials, a.seed, extra)
             parts.append(table(label, shape(out)))
     text = "\n\n".join(parts) + "\n"
     print(text, end="")
