@@ -301,6 +301,11 @@ def check_point_shown(manifest: dict, point: int, trials: pd.DataFrame) -> None:
     )
 
 
+def counted(n: int, what: str) -> str:
+    """'1 run', '2 runs': a count and its noun, in the plural but for one."""
+    return f"{n} {what}{'' if n == 1 else 's'}"
+
+
 def spans(values: list[int]) -> str:
     """Sorted whole numbers as runs, '0..3, 7, 9..10': a long grid in a short line."""
     runs = []
@@ -334,8 +339,8 @@ def describe_run(out: str | Path, manifest: dict) -> str:
     seeds = master_seeds(manifest)
     runs = manifest.get("runs") or []
     lines = [
-        f"{out}: a merge of {len(runs)} runs, {manifest['n_points']} grid points, "
-        f"{manifest['n_trials']} trials, master seeds {', '.join(map(str, seeds))} (the figures "
+        f"{out}: a merge of {counted(len(runs), 'run')}, {counted(manifest['n_points'], 'grid point')}, "
+        f"{counted(manifest['n_trials'], 'trial')}, master seeds {', '.join(map(str, seeds))} (the figures "
         f"show master seed {seeds[0]}), swarmvec {v}"
     ]
     per_point = _trials_per_point(manifest)

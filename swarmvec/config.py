@@ -119,7 +119,8 @@ def config_dirs(dirs):
     dirs = [Path(d).expanduser().resolve() for d in dirs]
     for d in dirs:
         if not d.is_dir():
-            raise ConfigError(f"--config-dir {d}: no such directory")
+            what = "a file, not a directory" if d.exists() else "no such directory"
+            raise ConfigError(f"--config-dir {d}: {what}")
     with _HYDRA_LOCK:
         saved = list(_config_dirs)
         _config_dirs[:] = dirs + saved

@@ -499,7 +499,8 @@ def main(argv: list[str] | None = None) -> int:
     trials, _ = analysis.load(args.into)
     print(analysis.format_summary(analysis.summary(trials, manifest=man), analysis.no_recruitment(man)))
     print(
-        f"\n{len(man['runs'])} runs, {man['n_points']} grid points, {man['n_trials']} trials, "
+        f"\n{analysis.counted(len(man['runs']), 'run')}, {analysis.counted(man['n_points'], 'grid point')}, "
+        f"{analysis.counted(man['n_trials'], 'trial')}, "
         f"master seeds {', '.join(map(str, man['master_seeds']))}; merged into {args.into}"
     )
     return 0

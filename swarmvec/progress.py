@@ -173,7 +173,9 @@ class Progress(_Reporter):
         if self._t0 is None:
             self._t0, self._step0 = now, step_limit
         n = self.already + int(b.state.done.sum())
-        sim = f"sim {step_limit * self.dt:.0f}/{self.cap_steps * self.dt:.0f} s"
+        # whole seconds, but a run capped under 10 s keeps two decimals (0/0 s said nothing)
+        d = 0 if self.cap_steps * self.dt >= 10 else 2
+        sim = f"sim {step_limit * self.dt:.{d}f}/{self.cap_steps * self.dt:.{d}f} s"
         eta = ""
         if step_limit > self._step0 and n < self.total:
             rate = (step_limit - self._step0) / (now - self._t0)  # steps per wall second

@@ -607,3 +607,13 @@ def test_a_merge_into_an_interrupted_sweep_speaks_of_into(tmp_path, capsys):
     )
     assert "out=" not in line and "cluster=" not in line
     assert sorted(str(p.relative_to(pr)) for p in pr.rglob("*")) == before
+
+
+def test_a_merge_of_one_run_counts_in_the_singular(tmp_path, capsys):
+    """merge's last line read "1 runs, 1 grid points, 1 trials"."""
+    from swarmvec import merge
+
+    swarmvec.run([*SMALL, "prey_mass=3"], trials=1, seed=0, out=tmp_path / "one")
+    assert merge.main([str(tmp_path / "one"), "--into", str(tmp_path / "m")]) == 0
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    assert last.startswith("1 run, 1 grid point, 1 trial, master seeds 0;"), last

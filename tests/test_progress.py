@@ -61,6 +61,15 @@ def test_the_bar_shows_trials_done_simulated_time_and_eta(warm):
     assert "1/4 trials" in last and "sim 20/500 s" in last and "ETA <" in last
 
 
+def test_a_run_capped_under_10_s_shows_its_simulated_time_in_hundredths(warm):
+    """sim.max_steps=10 read "sim 0/0 s": whole seconds of a 0.1 s cap."""
+    tty = FakeFile(True)
+    with Progress(2, phys(10), quiet=False, file=tty) as prog:
+        prog(fake_batch([False, False]), 5)
+    last = tty.text.replace("\r", "\n").strip().splitlines()[-1]
+    assert "sim 0.05/0.10 s" in last, last
+
+
 def test_the_bar_keeps_ticking_while_no_chunk_has_finished(warm):
     """Before the first callback (the compile), the heartbeat refreshes the elapsed time."""
     tty = FakeFile(True)

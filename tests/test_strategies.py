@@ -319,6 +319,14 @@ def test_a_missing_config_dir_is_a_usage_error(tmp_path):
             pass
 
 
+def test_a_config_dir_that_is_a_file_is_said_to_be_one(tmp_path):
+    """It said "no such directory" of a path that exists, as a file."""
+    (tmp_path / "trials.parquet").write_text("x")
+    with pytest.raises(ConfigError, match=r"--config-dir .*trials\.parquet: a file, not a directory$"):
+        with config.config_dirs([tmp_path / "trials.parquet"]):
+            pass
+
+
 # ---- the thesis strategy's results are those of the engine before strategy files ----
 
 
