@@ -251,6 +251,15 @@ def figures_dir(manifest: dict | None, master_seed: int | None) -> str:
     return "figures" if master_seed is None or not merged else f"figures-seed{master_seed}"
 
 
+def figure_dest(out, dest, manifest: dict | None, master_seed: int | None) -> tuple[Path, str]:
+    """The figure directory (`dest` as given, else OUT/figures_dir) and how a message names it:
+    "--dest DIR" when given, else the default's path (cli.check_dest's `shown`)."""
+    if dest is not None:
+        return Path(dest), f"--dest {Path(dest)}"
+    d = Path(out) / figures_dir(manifest, master_seed)
+    return d, str(d)
+
+
 def pooled_seeds(trials: pd.DataFrame) -> str:
     """The header line of a table or report on a merged dataset's trials of several master
     seeds (analysis --by, --adequacy): the seeds pooled and the points that have fewer of
@@ -1352,10 +1361,10 @@ def main(argv: list[str] | None = None) -> int:
             trials = at_seed(trials, args.master_seed).drop(columns=MASTER_SEED, errors="ignore")
         if args.by is not None:
             check_key(trials, args.by, "--by")
-        dest = Path(args.dest) if args.dest else Path(args.out) / figures_dir(manifest, args.master_seed)
+        dest, where = figure_dest(args.out, args.dest, manifest, args.master_seed)
         # before the tables are printed: a failure after them reads as a finished report
         if args.dest or args.by is not None or args.adequacy:
-            cli.check_dest(dest, f"--dest {dest}" if args.dest else str(dest))
+            cli.check_dest(dest, where)
     except ResultsError as e:
         print(f"swarmvec.analysis: error: {e}", file=sys.stderr)
         return 2
@@ -1383,7 +1392,6 @@ def main(argv: list[str] | None = None) -> int:
             fig = plots.fig_adequacy(rep, no_recruit, seed=shown)
             print(plots.save(fig, dest, "adequacy", args.format, args.dpi))
     except OSError as e:
-        where = f"--dest {dest}" if args.dest else str(dest)
         msg = f"{where}: cannot write the figure ({e.strerror or e})"
         print(f"swarmvec.analysis: error: {msg}", file=sys.stderr)
         return 2

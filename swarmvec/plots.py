@@ -40,6 +40,7 @@ from . import cli, io, obstacles, shapes, style
 from .analysis import (
     at_seed,
     check_point_shown,
+    figure_dest,
     figures_dir,
     grid_columns,
     load,
@@ -967,9 +968,8 @@ def write_all(
     # a merged dataset of several master seeds: the figures show one seed's trials
     manifest, trials, traj = show_seed(load_manifest(out), trials, traj, seed=master_seed)
     check_trial(manifest, point, trial, trials)  # before any figure is written
-    given = dest is not None
-    dest = Path(dest) if given else out / figures_dir(manifest, master_seed)
-    cli.check_dest(dest, f"--dest {dest}" if given else str(dest))  # as analysis: before a note or a figure
+    dest, where = figure_dest(out, dest, manifest, master_seed)
+    cli.check_dest(dest, where)  # as analysis: before a note or a figure
     missing = points_without_trials(manifest, trials)
     if missing:  # their panels would be absent without a word
         line = missing_points_note(manifest, missing)
