@@ -260,10 +260,12 @@ def figure_dest(out, dest, manifest: dict | None, master_seed: int | None) -> tu
     return d, str(d)
 
 
-def pooled_seeds(trials: pd.DataFrame) -> str:
+def pooled_seeds(trials: pd.DataFrame, one_seed: str = "--master-seed S") -> str:
     """The header line of a table or report on a merged dataset's trials of several master
-    seeds (analysis --by, --adequacy): the seeds pooled and the points that have fewer of
-    them, in the words of format_summary's between-seed lines; '' for one seed's trials."""
+    seeds (analysis --by, --adequacy, and the notebook's): the seeds pooled and the points that
+    have fewer of them, in the words of format_summary's between-seed lines, and how to read
+    one seed's trials instead (`one_seed`: the command's option, the notebook's call); '' for
+    one seed's trials."""
     if MASTER_SEED not in trials or trials[MASTER_SEED].nunique() < 2:
         return ""
     seeds = sorted(int(s) for s in trials[MASTER_SEED].unique())
@@ -277,7 +279,7 @@ def pooled_seeds(trials: pd.DataFrame) -> str:
     )
     return (
         f"Merged runs: each row pools its point's master seeds ({_listed(seeds)}{where}); "
-        f"--master-seed S reads one seed's trials"
+        f"{one_seed} reads one seed's trials"
     )
 
 
@@ -1304,7 +1306,8 @@ def _one_seed_head(manifest: dict | None, trials: pd.DataFrame, seed: int) -> st
     )
 
 
-def _headed(head: str, text: str) -> str:
+def headed(head: str, text: str) -> str:
+    """`text` under the line `head` (pooled_seeds: the command's and the notebook's), alone when ''."""
     return f"{head}\n{text}" if head else text
 
 
@@ -1383,12 +1386,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.by is not None:
             s = by_key(trials, args.by, manifest=manifest)
-            print("\n" + _headed(pooled, format_by_key(s, args.by)))
+            print("\n" + headed(pooled, format_by_key(s, args.by)))
             fig = plots.fig_by_key(s, args.by, no_recruit, seed=shown)
             print(plots.save(fig, dest, f"by-{args.by}", args.format, args.dpi))
         if args.adequacy:
             rep = adequacy(trials, no_recruit=no_recruit)
-            print("\n" + _headed(pooled, format_adequacy(rep)))
+            print("\n" + headed(pooled, format_adequacy(rep)))
             fig = plots.fig_adequacy(rep, no_recruit, seed=shown)
             print(plots.save(fig, dest, "adequacy", args.format, args.dpi))
     except OSError as e:

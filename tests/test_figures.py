@@ -887,7 +887,8 @@ def test_the_notebook_runs_on_a_sweep(out, monkeypatch):
 def test_the_notebook_runs_on_a_merged_dataset(merged, monkeypatch):
     """Its header printed "master seed None" and "re-run with: None"; it names the seeds,
     the merge and each seed's own command. The paired effects keep recruit's values (a
-    concat with prey_mass's turned them into 0.0/1.0)."""
+    concat with prey_mass's turned them into 0.0/1.0). Its by-key and adequacy tables named no
+    pooled seeds, where the command's do; they now start with the same line."""
     text = _executed_notebook(merged, monkeypatch)
     assert "None" not in text.split("swept keys:")[0]
     assert "master seeds 0, 1 (the figures show master seed 0)" in text
@@ -902,6 +903,13 @@ def test_the_notebook_runs_on_a_merged_dataset(merged, monkeypatch):
     assert "run001 (master seed 1): python -m swarmvec.sweep sim.max_steps=300 trials=2 seed=1" in text
     assert "trials per point: point 0: 3 = 1 + 2 under master seeds 0, 1; point 1: 1 under" in text
     assert "one seed, so no spread" in text
+    # the table along a key and the trial-count report say the seeds they pool, as the command's
+    # do (analysis.pooled_seeds), naming the notebook's way to one seed's trials
+    pooled = (
+        "Merged runs: each row pools its point's master seeds (0, 1; point 1: 0 only); "
+        "analysis.at_seed(trials, S) reads one seed's trials\n"
+    )
+    assert f"{pooled}Along recruit (" in text and f"{pooled}Have I run enough trials?" in text
 
 
 def test_a_merged_datasets_header_gives_its_trials_per_point_under_each_seed(merged, tmp_path):
