@@ -1040,9 +1040,16 @@ def by_key(
     return s.sort_values([*series, key], kind="stable").reset_index(drop=True)
 
 
-def format_by_key(s: pd.DataFrame, key: str) -> str:
+def _grid_cell(r, c: str, no_recruit: dict | None) -> str:
+    """A grid value in a table's cell: recruit as the summary's Strategy column says it
+    (recruit_label), any other as it is."""
+    return recruit_label(r[c], _note(r, no_recruit)) if c == "recruit" else str(r[c])
+
+
+def format_by_key(s: pd.DataFrame, key: str, no_recruit: dict | None = None) -> str:
     """by_key's table as text: success with its Wilson interval, mean transport time and
-    path efficiency with their t intervals, per value of `key`."""
+    path efficiency with their t intervals, per value of `key`; recruit in the summary's words
+    (recruit_label, with no_recruit as format_summary's)."""
     series = [c for c in summary_grid_columns(s) if c != key and s[c].nunique() > 1]
     rows = [
         [*series, key, "Success", "95 % CI", "Transport time (s)", "95 % CI", "Path efficiency", "95 % CI"],
@@ -1051,8 +1058,7 @@ def format_by_key(s: pd.DataFrame, key: str) -> str:
     for _, r in s.iterrows():
         rows.append(
             [
-                *[str(r[c]) for c in series],
-                f"{r[key]}",
+                *[_grid_cell(r, c, no_recruit) for c in [*series, key]],
                 f"{r['n_success']}/{r['n_trials']} ({100 * r['success_rate']:.0f}%)",
                 _ci(r["success_ci_lo"], r["success_ci_hi"], ".0f", 100, "%"),
                 _f(r["transport_time_mean_s"], ".1f"),
@@ -1386,7 +1392,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.by is not None:
             s = by_key(trials, args.by, manifest=manifest)
-            print("\n" + headed(pooled, format_by_key(s, args.by)))
+            print("\n" + headed(pooled, format_by_key(s, args.by, no_recruit)))
             fig = plots.fig_by_key(s, args.by, no_recruit, seed=shown)
             print(plots.save(fig, dest, f"by-{args.by}", args.format, args.dpi))
         if args.adequacy:

@@ -584,6 +584,27 @@ def test_adequacy_on_nested_subsets_is_the_summary_of_the_first_n_trials(swept):
     assert "trial 0 of every seed, then trial 1" in text2 and "(the run with trials=n" not in text2
 
 
+def test_the_table_along_a_key_names_recruitment_as_the_summary_does(tmp_path, swept, capsys):
+    """--by's table showed recruit as True/False, where the summary's Strategy column says
+    "with recruitment" / "without recruitment" (and of a strategy without recruitment what
+    recruit=on/off does): the same words now, as a series and as the key itself."""
+    s = analysis.by_key(swept, "n_robots")
+    rows = analysis.format_by_key(s, "n_robots").splitlines()[4:]
+    assert [r.split("  ")[0] for r in rows] == ["without recruitment"] * 3 + ["with recruitment"] * 3
+    along = analysis.format_by_key(analysis.by_key(swept, "recruit"), "recruit").splitlines()[4:]
+    assert [r.split()[1:3] for r in along] == [["without", "recruitment"], ["with", "recruitment"]] * 3
+    note = "random_walk has no recruitment"
+    noted = analysis.format_by_key(s, "n_robots", {3: note, 0: note}).splitlines()[4:]
+    assert re.split(r"\s{2,}", noted[0])[:2] == [f"recruit=off (no effect: {note})", "4"]
+    assert re.split(r"\s{2,}", noted[3])[:2] == [f"recruit=on (no effect: {note})", "4"]
+    write_dir(tmp_path / "r", swept)
+    assert analysis.main([str(tmp_path / "r"), "--by", "recruit", "--dest", str(tmp_path / "f")]) == 0
+    summary, table = capsys.readouterr().out.split("Along recruit")
+    cells = {re.split(r"\s{2,}", ln)[1] for ln in table.splitlines()[4:10]}  # its six rows
+    assert len(cells) == 2 and "True" not in table and "False" not in table
+    assert cells == {re.split(r"\s{2,}", ln)[1] for ln in summary.splitlines() if ln.startswith("m = ")}
+
+
 def test_the_analysis_command_by_key_and_adequacy_writes_the_figures(tmp_path, swept, capsys):
     write_dir(tmp_path / "r", swept)
     rc = analysis.main(
