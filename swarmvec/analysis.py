@@ -1217,9 +1217,9 @@ def format_adequacy(rep: dict) -> str:
     for _, r in growth.iterrows():
         rows.append(
             [
-                str(r["point"]),
+                str(int(r["point"])),
                 _label(r, swept),
-                str(r["n"]),
+                str(int(r["n"])),
                 f"{100 * r['success_rate']:.0f}%",
                 _ci(r["success_ci_lo"], r["success_ci_hi"], ".0f", 100, "%"),
                 _f(r["transport_time_mean_s"], ".1f"),
@@ -1248,9 +1248,9 @@ def format_adequacy(rep: dict) -> str:
             else f"no spread in the transport times to estimate how many for ±{100 * TIME_TARGET:.0f} %"
         )
         lines.append(
-            f"  point {r['point']} ({_label(r, swept)}): now ±{100 * r['success_halfwidth']:.0f} pp "
-            f"and {time_now} with {r['n_trials']}; "
-            f"~{r['trials_for_success_target']} for ±{100 * SUCCESS_TARGET:.0f} pp, {time_for}"
+            f"  point {int(r['point'])} ({_label(r, swept)}): now ±{100 * r['success_halfwidth']:.0f} pp "
+            f"and {time_now} with {int(r['n_trials'])}; "
+            f"~{r['trials_for_success_target']:.0f} for ±{100 * SUCCESS_TARGET:.0f} pp, {time_for}"
         )
     if len(comps):
         lines += [

@@ -605,6 +605,24 @@ def test_the_table_along_a_key_names_recruitment_as_the_summary_does(tmp_path, s
     assert cells == {re.split(r"\s{2,}", ln)[1] for ln in summary.splitlines() if ln.startswith("m = ")}
 
 
+def test_the_trials_a_target_needs_are_whole_numbers_like_the_figures_beside_them(swept):
+    """The trials a +-5 pp success interval needs were printed as they came: of trials whose
+    grid columns are all numbers (recruit as 0/1) pandas hands each row over as floats, and the
+    report read "point 0.0 ... with 20.0; ~141.0 for ±5 pp, ~5 for ±5 %" (its table's point and
+    n likewise). They are whole numbers now, as the figures beside them."""
+    rep = analysis.adequacy(swept.astype({"recruit": int}))
+    text = analysis.format_adequacy(rep)
+    need = rep["needed"]
+    lines = [ln for ln in text.splitlines() if ln.startswith("  point ")]
+    assert len(lines) == len(need) == 6
+    for ln, (_, r) in zip(lines, need.iterrows()):
+        assert ln.startswith(f"  point {int(r['point'])} (recruit=")
+        assert f" with {int(r['n_trials'])}; ~{int(r['trials_for_success_target'])} for ±5 pp, " in ln, ln
+    table = [ln.split() for ln in text.splitlines()[4 : 4 + len(rep["growth"])]]
+    growth = rep["growth"][["point", "n"]].values
+    assert [(t[0], t[3]) for t in table] == [(str(p), str(n)) for p, n in growth]
+
+
 def test_the_analysis_command_by_key_and_adequacy_writes_the_figures(tmp_path, swept, capsys):
     write_dir(tmp_path / "r", swept)
     rc = analysis.main(
