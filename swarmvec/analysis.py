@@ -694,10 +694,11 @@ def recruit_effect(
     with - without), one row per setting of the other grid keys, in the columns
     n_pairs, time_diff_mean_s, time_diff_sd_s, time_diff_ci95_lo_s, time_diff_ci95_hi_s
     (Student t), success_on, success_off, n_trials, a_slower, a_magnitude. The points of
-    `no_recruit` (no_recruitment of the run's manifest: strategies without recruitment) are
-    left out: recruit=on and off run the same controller there, there is no effect to show."""
+    `no_recruit` (no_recruitment of the run's manifest) with strategies without recruitment are
+    left out: recruit=on and off run the same controller there, there is no effect to show
+    (those whose strategy is unknown stay)."""
     if no_recruit:
-        trials = trials[~trials["point"].isin(list(no_recruit))]
+        trials = trials[~trials["point"].isin(_no_effect(no_recruit))]
     e = paired_effect(trials, "recruit", confidence=confidence)
     if e.empty:
         return e
@@ -731,15 +732,22 @@ RECRUIT_EFFECT_COLUMNS = [
 # ---- what `recruit` means at a grid point ------------------------------------------------
 
 
+# the start of the note of a point whose strategy is not known (recruitment_note, no_recruitment):
+# its label says what recruit was set to, not what it did (recruit_label)
+RECRUITMENT_UNKNOWN = "recruitment unknown"
+
+
 def recruitment_note(point: dict) -> str | None:
     """Why `recruit` changes nothing at a grid point (a manifest's point: its config, grid
     and overrides), e.g. 'random_walk has no recruitment'; None where it may change
     something. `recruit` acts only through the strategy's transitions marked `recruit:
     true/false` (strategies.py): a strategy without them runs the same controller with
-    recruit=on and off. Read from the strategy file in the config (no Numba)."""
+    recruit=on and off. Read from the strategy file in the config (no Numba). A point whose
+    config (or its strategy's states) the manifest does not record (an older or a foreign
+    manifest): 'recruitment unknown: ...', not a guess either way (recruitment_unknown)."""
     spec = (point.get("config") or {}).get("strategy")
     if not isinstance(spec, dict) or not isinstance(spec.get("states"), dict):
-        return None
+        return f"{RECRUITMENT_UNKNOWN}: its manifest records no strategy of this point"
     states = [d for d in spec["states"].values() if isinstance(d, dict)]
     if any(isinstance(t, dict) and "recruit" in t for d in states for t in d.get("transitions") or []):
         return None
@@ -761,22 +769,41 @@ def _strategy_name(point: dict) -> str:
     return "its strategy"
 
 
-def no_recruitment(manifest: dict) -> dict[int, str]:
-    """The grid points of a run (its manifest) where `recruit` has no effect, each with
-    recruitment_note's reason: their rows and labels say so (recruit_label) and
-    recruit_effect leaves them out. Empty for a manifest without configs."""
-    notes = {}
+def no_recruitment(manifest: dict, trials: pd.DataFrame | None = None) -> dict[int, str]:
+    """The grid points of a run (its manifest) where `recruit` has no effect or where that is
+    not known, each with recruitment_note's words: their rows and labels say so (recruit_label),
+    and recruit_effect and adequacy leave out the ones without an effect (not the unknown: a
+    difference there is measured, not assumed away). With `trials`, their points that no point
+    of the manifest describes (a manifest listing none; none readable, as {}) are unknown too."""
+    notes, listed = {}, set()
     for q in manifest.get("points") or []:
+        listed.add(int(q["point"]))
         note = recruitment_note(q)
         if note is not None:
             notes[int(q["point"])] = note
+    for g in [] if trials is None else sorted(set(trials["point"].astype(int)) - listed):
+        notes[g] = f"{RECRUITMENT_UNKNOWN}: no manifest describes this point"
     return notes
+
+
+def recruitment_unknown(note: str | None) -> bool:
+    """Whether a recruitment_note says the point's strategy is not known (not: has no effect)."""
+    return bool(note) and note.startswith(RECRUITMENT_UNKNOWN)
+
+
+def _no_effect(no_recruit: dict | None) -> list[int]:
+    """The points of `no_recruit` where recruit is known to have no effect."""
+    return [g for g, note in (no_recruit or {}).items() if not recruitment_unknown(note)]
 
 
 def recruit_label(recruit, note: str | None = None, short: bool = False) -> str:
     """'with recruitment' / 'without recruitment'; where `recruit` has no effect (`note`:
     recruitment_note's reason) 'recruit=on (no effect: random_walk has no recruitment)', or
-    with short=True 'recruit=on (no effect)' (a figure's title: the strategy is named beside)."""
+    with short=True 'recruit=on (no effect)' (a figure's title: the strategy is named beside);
+    where the point's strategy is not known 'recruit=on (recruitment unknown: ...)', short
+    'recruit=on (recruitment unknown)': what it was set to, not what it did."""
+    if recruitment_unknown(note):
+        return f"recruit={'on' if bool(recruit) else 'off'} ({RECRUITMENT_UNKNOWN if short else note})"
     if note:
         return f"recruit={'on' if bool(recruit) else 'off'} (no effect{'' if short else ': ' + note})"
     return "with recruitment" if bool(recruit) else "without recruitment"
@@ -1104,9 +1131,9 @@ def adequacy(
       swept        the swept grid columns (the labels of the points)
       merged       whether the trials hold several master seeds (a merged dataset: its
                    first n trials are trial 0 of every seed, then trial 1, ...)
-    The points of `no_recruit` (no_recruitment: strategies without recruitment) are left
+    The points of `no_recruit` (no_recruitment) with strategies without recruitment are left
     out of the recruit comparisons, as of recruit_effect: recruit=on and off run the same
-    controller there, so there is no difference to resolve.
+    controller there, so there is no difference to resolve (an unknown strategy's stay).
     """
     grid = grid_columns(trials)
     swept = varying_columns(trials)
@@ -1166,8 +1193,8 @@ def adequacy(
     for key in varying_columns(trials):
         of, of_half = trials, half
         if key == "recruit" and no_recruit:
-            of = trials[~trials["point"].isin(list(no_recruit))]
-            of_half = half[~half["point"].isin(list(no_recruit))]
+            of = trials[~trials["point"].isin(_no_effect(no_recruit))]
+            of_half = half[~half["point"].isin(_no_effect(no_recruit))]
         full = paired_effect(of, key, confidence=confidence)
         if full.empty:
             continue
@@ -1377,7 +1404,7 @@ def main(argv: list[str] | None = None) -> int:
     except ResultsError as e:
         print(f"swarmvec.analysis: error: {e}", file=sys.stderr)
         return 2
-    no_recruit = no_recruitment(manifest or {})
+    no_recruit = no_recruitment(manifest or {}, trials)
     if head:
         print(head + "\n")
     print(format_summary(summary(trials, manifest=manifest), no_recruit))

@@ -227,6 +227,53 @@ def test_rows_of_a_strategy_without_recruitment_do_not_claim_recruitment(trials)
     assert analysis.recruit_effect(trials)["prey_mass"].tolist() == [3.0, 4.5]
 
 
+def test_a_point_whose_strategy_is_not_recorded_says_recruitment_unknown(tmp_path, trials, capsys):
+    """A manifest without configs (an older or a foreign one; a directory of tables without a
+    readable one) gave no_recruitment nothing, so every point read "with recruitment" /
+    "without recruitment": what recruit did, guessed from what it was set to. Such a point now
+    says what is known, recruit=on/off, and that its recruitment is unknown; its trials stay
+    in the recruitment effect and the comparisons (a difference there is measured, not assumed
+    away, as it is for a strategy known to have no recruitment)."""
+    unknown = "recruitment unknown: its manifest records no strategy of this point"
+    man = {
+        "points": [{"point": g, "grid": dict(grid), "overrides": []} for g, grid in enumerate(THESIS_GRID)]
+    }
+    no = analysis.no_recruitment(man)
+    assert no == {g: unknown for g in range(4)}
+    assert analysis.recruitment_note({"point": 0, "config": {"n_robots": 5}}) == unknown
+    text = analysis.format_summary(analysis.summary(trials), no)
+    rows = [ln for ln in text.splitlines() if ln.startswith("m = ")]
+    assert [re.split(r"\s{2,}", ln)[1] for ln in rows] == [
+        f"recruit={v} ({unknown})" for v in ("on", "off") * 2
+    ]
+    assert "with recruitment" not in text and "without recruitment" not in text
+    s = analysis.summary(trials)
+    assert (
+        analysis.point_label(s.iloc[1], ["prey_mass", "recruit"], no)
+        == "3 kg, recruit=off (recruitment unknown)"
+    )
+    pd.testing.assert_frame_equal(
+        analysis.recruit_effect(trials, no_recruit=no), analysis.recruit_effect(trials)
+    )
+    comps = analysis.adequacy(trials, no_recruit=no)["comparisons"]
+    assert set(comps.loc[comps["key"] == "recruit", "prey_mass"]) == {3.0, 4.5}
+    # the trials' points no manifest lists (write_dir's lists none; an unreadable one: none)
+    absent = "recruitment unknown: no manifest describes this point"
+    assert analysis.no_recruitment({"points": []}, trials) == {g: absent for g in range(4)}
+    assert analysis.no_recruitment(_manifest_of([None, "random_walk"]), trials) == {
+        1: "random_walk has no recruitment",
+        2: absent,
+        3: absent,
+    }
+    write_dir(tmp_path, trials)
+    for _ in range(2):
+        assert analysis.main([str(tmp_path)]) == 0
+        out = capsys.readouterr().out
+        cells = [re.split(r"\s{2,}", ln)[1] for ln in out.splitlines() if ln.startswith("m = ")]
+        assert cells == [f"recruit={v} ({absent})" for v in ("on", "off") * 2], out
+        (tmp_path / io.MANIFEST).write_text("{")  # unreadable: the tables alone
+
+
 # ------------------------------------------------------------------ loading
 
 
@@ -344,7 +391,7 @@ def test_a_run_before_its_first_saved_trial_is_an_incomplete_run_and_a_live_one_
 def test_analysis_command_prints_the_table(tmp_path, trials, capsys):
     write_dir(tmp_path, trials)
     assert analysis.main([str(tmp_path)]) == 0
-    assert "with recruitment" in capsys.readouterr().out
+    assert re.search(r"^m = 3 kg +recruit=on \(", capsys.readouterr().out, re.M)  # the table
     assert analysis.main([str(tmp_path / "nope")]) == 2
 
 

@@ -884,6 +884,29 @@ def test_the_notebook_runs_on_a_sweep(out, monkeypatch):
     assert "Have I run enough trials?" in text
 
 
+def test_the_notebook_says_what_recruit_did_as_the_command_does(out, tmp_path, monkeypatch):
+    """The notebook passed no recruitment notes (analysis.no_recruitment) to its tables, so
+    each of its points read "with recruitment" / "without recruitment" whatever its strategy
+    did, and so did the command where the manifest records no strategy. A copy of the sweep
+    whose manifest has its points' configs without their strategy: its summary and its table
+    along recruit say recruit=on/off and that recruitment is unknown, as the command does."""
+    import json
+
+    copy = tmp_path / "run"
+    shutil.copytree(out, copy)
+    man = json.loads((copy / "manifest.json").read_text())
+    for q in man["points"]:
+        del q["config"]["strategy"]
+    (copy / "manifest.json").write_text(json.dumps(man))
+    monkeypatch.setenv("SWARMVEC_BY", "recruit")
+    text = _executed_notebook(copy, monkeypatch)
+    unknown = "recruitment unknown: its manifest records no strategy of this point"
+    rows = [ln for ln in text.splitlines() if ln.startswith("m = ")]
+    assert len(rows) == 4 and all(f"recruit={v} ({unknown})" in r for r, v in zip(rows, ["on", "off"] * 2))
+    along = text.split("Along recruit")[1].splitlines()[4:8]
+    assert all(f"recruit={v} ({unknown})" in r for r, v in zip(along, ["off", "on"] * 2)), along
+
+
 def test_the_notebook_runs_on_a_merged_dataset(merged, monkeypatch):
     """Its header printed "master seed None" and "re-run with: None"; it names the seeds,
     the merge and each seed's own command. The paired effects keep recruit's values (a
