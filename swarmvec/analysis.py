@@ -294,22 +294,59 @@ def points_without_trials(manifest: dict, trials: pd.DataFrame) -> list[int]:
     return [int(q["point"]) for q in manifest["points"] if int(q["point"]) not in have]
 
 
-def check_point_shown(manifest: dict, point: int, trials: pd.DataFrame) -> None:
-    """ResultsError, one line naming the grid points the master seed shown ran, when `point` is
-    not among them (`trials` and `manifest` as show_seed returns them): a merged dataset's seed
-    that ran only other points, where --point's default 0 would fail as 'no trials there'."""
+def _points_ran(manifest: dict, point: int, trials: pd.DataFrame) -> list[int] | None:
+    """The grid points the master seed shown ran (`trials` and `manifest` as show_seed returns
+    them) when it is a merged dataset's seed that ran none at `point` but some elsewhere; else
+    None (a single run, or a seed with no trial at all: the caller's own error)."""
     seed = manifest.get("master_seed")
     if not manifest.get("master_seeds") or seed is None or (trials["point"] == point).any():
+        return None
+    return sorted(set(trials["point"].astype(int))) or None
+
+
+def check_point_shown(manifest: dict, point: int, trials: pd.DataFrame) -> None:
+    """ResultsError, one line naming the grid points the master seed shown ran, when `point`
+    (a --point given) is not among them (`trials` and `manifest` as show_seed returns them): a
+    merged dataset's seed that ran only other points would fail as 'no trials there'."""
+    ran = _points_ran(manifest, point, trials)
+    if ran is None:
         return
-    ran = sorted(set(trials["point"].astype(int)))
-    if not ran:
-        return  # no trial of this seed at all: the caller's own error
+    seed = manifest["master_seed"]
     others = [int(s) for s in manifest["points"][point].get("master_seeds") or []]
     did = f" (master seed{'s' if len(others) > 1 else ''} {spans(others)} did)" if others else ""
     raise ResultsError(
         f"--point {point}: master seed {seed} ran no trials at grid point {point}{did}; it ran grid "
         f"point{'s' if len(ran) > 1 else ''} {spans(ran)}: choose one with --point"
     )
+
+
+def point_shown(manifest: dict, trials: pd.DataFrame, point: int | None, what: str, note=None) -> int:
+    """The grid point plots' snapshot, a replay or a viewer page is of: `point` when given
+    (--point; check_point_shown checks it), else 0, or, where the master seed shown of a merged
+    dataset ran no trials at point 0, the first it ran, said in one line, `note(line)` (default:
+    a warning), with `what` naming what is of it ("the snapshot is of")."""
+    if point is not None:
+        return point
+    ran = _points_ran(manifest, 0, trials)
+    if ran is None:
+        return 0
+    tell(
+        f"no --point given: master seed {manifest['master_seed']} ran no trials at grid point 0, so "
+        f"{what} grid point {ran[0]}, the first it ran (choose another with --point)",
+        note,
+    )
+    return ran[0]
+
+
+def tell(line: str, note=None) -> None:
+    """A reading command's note: `note(line)` (its one line on stderr), or from Python, where
+    no `note` is given, a warning."""
+    if note is None:
+        import warnings
+
+        warnings.warn(line, stacklevel=3)
+    else:
+        note(line)
 
 
 def counted(n: int, what: str) -> str:

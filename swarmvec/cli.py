@@ -14,6 +14,8 @@ from .errors import ResultsError
 
 # plots', replay's and view's --master-seed
 MASTER_SEED_HELP = "of a merged dataset, the master seed whose trials to show (default: its first)"
+# what plots', replay's and view's --point is when not given (analysis.point_shown)
+POINT_DEFAULT = "(default 0; of a merged dataset's master seed that ran none there, its first)"
 
 
 class Parser(argparse.ArgumentParser):

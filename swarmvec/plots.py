@@ -50,9 +50,11 @@ from .analysis import (
     no_recruitment,
     one_seed,
     point_label,
+    point_shown,
     points_without_trials,
     show_seed,
     summary_grid_columns,
+    tell,
 )
 from .errors import ResultsError
 
@@ -952,7 +954,7 @@ def write_all(
     dest: str | Path | None = None,
     fmt: str = "png",
     dpi: int = DPI,
-    point: int = 0,
+    point: int | None = None,
     trial: int = 0,
     log=None,
     quiet: bool = True,
@@ -960,25 +962,25 @@ def write_all(
     note=None,
 ) -> list[Path]:
     """The paths, speed and snapshot figures of a results directory as dest/NAME.fmt
-    (default dest: OUT/figures); `log(path)` after each is written. Of a merged dataset, the
-    trials of `master_seed` (default its first); grid points with no trials under it are
-    named in one line, `note(line)` (default: a warning)."""
+    (default dest: OUT/figures); `log(path)` after each is written. The snapshot is of trial
+    `trial` of grid point `point` (default 0: analysis.point_shown). Of a merged dataset, the
+    trials of `master_seed` (default its first); grid points with no trials under it, and a
+    snapshot's point other than 0 not asked for, are each named in one line, `note(line)`
+    (default: a warning)."""
     out = Path(out)
     trials, traj = load(out)
     # a merged dataset of several master seeds: the figures show one seed's trials
     manifest, trials, traj = show_seed(load_manifest(out), trials, traj, seed=master_seed)
+    notes: list[str] = []  # said once the figures can be written
+    point = point_shown(manifest, trials, point, "the snapshot is of", notes.append)
     check_trial(manifest, point, trial, trials)  # before any figure is written
     dest, where = figure_dest(out, dest, manifest, master_seed)
     cli.check_dest(dest, where)  # as analysis: before a note or a figure
     missing = points_without_trials(manifest, trials)
     if missing:  # their panels would be absent without a word
-        line = missing_points_note(manifest, missing)
-        if note is None:
-            import warnings
-
-            warnings.warn(line, stacklevel=2)
-        else:
-            note(line)
+        notes.append(missing_points_note(manifest, missing))
+    for line in notes:
+        tell(line, note)
     written = []
     for name, make in (
         ("paths", lambda: fig_paths(trials, traj, manifest)),
@@ -1014,7 +1016,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("--format", default="png", choices=FORMATS)
     ap.add_argument("--dpi", type=cli.dpi, default=DPI, help=f"raster resolution (default {DPI})")
-    ap.add_argument("--point", type=int, default=0, help="grid point of the snapshot (default 0)")
+    ap.add_argument("--point", type=int, help=f"grid point of the snapshot {cli.POINT_DEFAULT}")
     ap.add_argument("--trial", type=int, default=0, help="trial of the snapshot (default 0)")
     ap.add_argument("--master-seed", type=int, help=cli.MASTER_SEED_HELP)
     try:

@@ -29,7 +29,16 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 
 from . import cli, style
-from .analysis import load, load_manifest, load_robots, recruit_label, recruitment_note, show_seed
+from .analysis import (
+    load,
+    load_manifest,
+    load_robots,
+    point_shown,
+    recruit_label,
+    recruitment_note,
+    show_seed,
+    tell,
+)
 from .errors import ResultsError
 from .plots import (
     arena_handles,
@@ -61,12 +70,15 @@ class VideoError(ValueError):
     """A replay that cannot be written as asked (a missing extra, a bad size)."""
 
 
-def _trial_data(out: Path, point: int, trial: int, master_seed: int | None = None):
+def _trial_data(out: Path, point: int | None, trial: int, master_seed: int | None = None, note=None):
+    """(manifest shown, robots, prey, trials row) of the trial; the row's point is the one
+    shown (analysis.point_shown: `point`, else 0 or the seed's first, said by `note`)."""
     rob = load_robots(out)
     manifest = load_manifest(out)
     trials, traj = load(out)
     # a merged dataset of several master seeds: one seed's trials (trial k is one trial)
     shown, trials, traj, rob = show_seed(manifest, trials, traj, rob, seed=master_seed)
+    point = point_shown(shown, trials, point, "the replay is of", note)
     # --point, and --trial among the shown seed's trials: another seed may have run more
     check_trial(shown, point, trial, trials)
     rob = rob[(rob["point"] == point) & (rob["trial"] == trial)]
@@ -286,7 +298,7 @@ def _mp4_writer(path: Path, size: tuple[int, int], fps: int):
 def replay(
     out: str | Path,
     trial: int,
-    point: int = 0,
+    point: int | None = None,
     fmt: str = "mp4",
     fps: float | None = None,
     max_frames: int | None = None,
@@ -295,9 +307,11 @@ def replay(
     dest: str | Path | None = None,
     quiet: bool = True,
     master_seed: int | None = None,
+    note=None,
 ) -> Path:
-    """Write the video of trial `trial` of grid point `point` (of a merged dataset, under
-    `master_seed`, default its first); returns its path."""
+    """Write the video of trial `trial` of grid point `point` (default 0: analysis.point_shown,
+    whose line goes to `note`), of a merged dataset under `master_seed` (default its first);
+    returns its path."""
     out = Path(out)
     if fmt not in FORMATS:
         raise VideoError(f"--format {fmt}: one of {', '.join(FORMATS)}")
@@ -324,7 +338,9 @@ def replay(
         fps = gif_fps(fps)
     size = size or DEFAULTS[fmt]["size"]
     max_frames = max_frames or DEFAULTS[fmt]["max_frames"]
-    manifest, rob, prey, row = _trial_data(out, point, trial, master_seed)
+    notes: list[str] = []  # said once the video can be written
+    manifest, rob, prey, row = _trial_data(out, point, trial, master_seed, notes.append)
+    point = int(row["point"])
     cfg = manifest["points"][point]["config"]
     times, speed = frame_times(np.sort(rob["t_s"].unique()), fps, max_frames, speedup)
     # a seed asked for by name has a name of its own: another seed's video is not replaced
@@ -338,6 +354,8 @@ def replay(
     writer = None
     gif: list = []
     try:
+        for line in notes:
+            tell(line, note)
         scene = _Scene(
             cfg,
             rob,
@@ -382,7 +400,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     ap.add_argument("out", help="results directory of a sweep")
     ap.add_argument("--trial", type=int, required=True, help="trial index within its grid point")
-    ap.add_argument("--point", type=int, default=0, help="grid point (default 0)")
+    ap.add_argument("--point", type=int, help=f"grid point {cli.POINT_DEFAULT}")
     ap.add_argument("--master-seed", type=int, help=cli.MASTER_SEED_HELP)
     ap.add_argument(
         "--format", default="mp4", choices=FORMATS, help="mp4 (needs the video extra) or gif (default mp4)"
@@ -426,6 +444,7 @@ def main(argv: list[str] | None = None) -> int:
             args.dest,
             quiet=args.quiet,
             master_seed=args.master_seed,
+            note=lambda line: print(f"swarmvec.replay: note: {line}", file=sys.stderr, flush=True),
         )
     except (ResultsError, VideoError, OSError) as e:
         print(f"swarmvec.replay: error: {e}", file=sys.stderr)

@@ -40,7 +40,9 @@ from .analysis import (
     load_robots,
     no_recruitment,
     point_label,
+    point_shown,
     show_seed,
+    tell,
 )
 from .errors import ResultsError
 
@@ -125,29 +127,31 @@ def trial_data(
 
 def page_data(
     out: Path,
-    point: int | None,
+    point: int | None = None,
     max_frames: int = MAX_FRAMES,
     master_seed: int | None = None,
-    opening: int | None = None,
+    all_points: bool = False,
+    note=None,
 ) -> dict:
     """Everything the page shows: the run, its points' geometry and labels, every trial of
-    `point` (of every point when None); of a merged dataset, under `master_seed` (default
-    its first). `opening` (default `point`): the point the page opens on, which that seed
-    must have run (analysis.check_point_shown)."""
+    grid point `point` (of every point with `all_points`, the page opening on `point`); of a
+    merged dataset, under `master_seed` (default its first), which must have run a `point`
+    given (analysis.check_point_shown). `point` None: 0, or the first that seed ran where it
+    ran none at 0, said in one line by `note` (analysis.point_shown); "opens_on": the point."""
     rob = load_robots(out)
     manifest = load_manifest(out)
     n_points = len(manifest["points"])
-    opening = point if opening is None else opening
-    for p in dict.fromkeys((point, opening)):
-        if p is not None and not 0 <= p < n_points:
-            raise ResultsError(f"--point {p}: the run has grid points 0..{n_points - 1}")
+    if point is not None and not 0 <= point < n_points:
+        raise ResultsError(f"--point {point}: the run has grid points 0..{n_points - 1}")
     all_trials, traj = load(out)
     # a merged dataset of several master seeds: one seed's trials (trial k is one trial)
     shown, all_trials, traj, rob = show_seed(manifest, all_trials, traj, rob, seed=master_seed)
-    if opening is not None:
-        check_point_shown(shown, opening, all_trials)
+    point = point_shown(
+        shown, all_trials, point, "the page opens on" if all_points else "the page is of", note
+    )
+    check_point_shown(shown, point, all_trials)
     trials = all_trials
-    if point is not None:
+    if not all_points:
         trials, traj, rob = (d[d["point"] == point] for d in (all_trials, traj, rob))
     cols = [c for c in grid_columns(all_trials) if all_trials[c].nunique() > 1] or ["prey_mass"]
     states = list(dict.fromkeys(rob["state"].tolist()))
@@ -175,6 +179,7 @@ def page_data(
         "out": str(out),
         # the seed shown, of a merged dataset (its header says it); None for a single run
         "master_seed": shown["master_seed"] if manifest.get("master_seeds") else None,
+        "opens_on": point,  # the grid point the page opens on (of every point's: --point's)
         "rerun": manifest.get("rerun", ""),
         "record_every_s": manifest["points"][0]["config"].get("record_every_s"),
         "states": states,
@@ -216,24 +221,27 @@ def render(data: dict, initial: int = 0) -> str:
 
 def write(
     out: str | Path,
-    point: int | None = 0,
+    point: int | None = None,
     trial: int | None = None,
     max_frames: int = MAX_FRAMES,
     dest: str | Path | None = None,
     all_points: bool = False,
     master_seed: int | None = None,
+    note=None,
 ) -> Path:
-    """Write the viewer of `point`'s trials (every point's when None or `all_points`),
-    opening on `trial` of `point` (default: its first), of a merged dataset under
-    `master_seed` (default its first); returns the file's path."""
+    """Write the viewer of `point`'s trials (every point's with `all_points`), opening on
+    `trial` of `point` (default: its first), of a merged dataset under `master_seed` (default
+    its first); `point` None: 0, or that seed's first where it ran none at 0, said in one line
+    by `note` (page_data). Returns the file's path."""
     out = Path(out)
     if max_frames < 2:
         raise ResultsError(f"--max-frames {max_frames}: must be at least 2")
     # a page's own name only: a typo must not replace a run's tables or manifest
     if dest is not None and Path(dest).suffix.lower() != ".html":
         raise ResultsError(f"--out {dest}: must end in .html")
-    all_points = all_points or point is None
-    data = page_data(out, None if all_points else point, max_frames, master_seed, opening=point)
+    notes: list[str] = []  # said once the page can be written
+    data = page_data(out, point, max_frames, master_seed, all_points, notes.append)
+    point = data["opens_on"]
     # a seed asked for by name has a name of its own: another seed's page is not replaced
     tag = "" if master_seed is None or data["master_seed"] is None else f"-seed{master_seed}"
     name = f"view{tag}.html" if all_points else f"view-point{point}{tag}.html"
@@ -242,17 +250,18 @@ def write(
     keys = [(t["point"], t["trial"]) for t in data["trials"]]
     if not keys:
         raise ResultsError(f"{out}: no recorded trials" + ("" if all_points else f" at point {point}"))
-    first = keys[0][0] if point is None else point
-    have = sorted(k for p, k in keys if p == first)
+    have = sorted(k for p, k in keys if p == point)
     if not have:
         raise ResultsError(f"--point {point}: no recorded trials at point {point}")
     if trial is not None and trial not in have:
         raise ResultsError(
-            f"--trial {trial}: no recorded trial {trial} at point {first}; it has "
+            f"--trial {trial}: no recorded trial {trial} at point {point}; it has "
             f"trials {have[0]}..{have[-1]}"
         )
-    initial = keys.index((first, have[0] if trial is None else trial))
+    initial = keys.index((point, have[0] if trial is None else trial))
     _check_writable(dest, what + str(dest))
+    for line in notes:
+        tell(line, note)
     io.write_text(render(data, initial), dest)
     return dest
 
@@ -279,8 +288,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--point",
         type=int,
-        default=0,
-        help="grid point whose trials to include; with --all-points, the one to open on (default 0)",
+        help=f"grid point whose trials to include; with --all-points, the one to open on {cli.POINT_DEFAULT}",
     )
     ap.add_argument("--trial", type=int, help="the trial to open on (default: the first)")
     ap.add_argument("--master-seed", type=int, help=cli.MASTER_SEED_HELP)
@@ -303,7 +311,14 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     try:
         path = write(
-            args.out, args.point, args.trial, args.max_frames, args.dest, args.all_points, args.master_seed
+            args.out,
+            args.point,
+            args.trial,
+            args.max_frames,
+            args.dest,
+            args.all_points,
+            args.master_seed,
+            note=lambda line: print(f"swarmvec.view: note: {line}", file=sys.stderr, flush=True),
         )
     except (ResultsError, OSError) as e:
         print(f"swarmvec.view: error: {e}", file=sys.stderr)

@@ -4,8 +4,10 @@ artists or from the pixels), formats and resolutions, legends, and errors."""
 
 from __future__ import annotations
 
+import json
 import math
 import os
+import re
 import shutil
 from pathlib import Path
 
@@ -549,6 +551,20 @@ def test_replay_of_a_directory_that_is_not_a_run_is_said_as_analysis_says_it(out
 # ------------------------------------------------------------------ a merged dataset
 
 
+@pytest.fixture
+def titles(monkeypatch) -> dict:
+    """The title of each figure plots.save writes during the test, by its name."""
+    got = {}
+    save = plots.save
+
+    def saving(fig, dest, name, *args):
+        got[name] = fig.get_suptitle()
+        return save(fig, dest, name, *args)
+
+    monkeypatch.setattr(plots, "save", saving)
+    return got
+
+
 @pytest.fixture(scope="module")
 def merged(tmp_path_factory) -> Path:
     """Master seed 0 ran recruit=on,off with 1 trial, seed 1 recruit=on with 2 (record=robots),
@@ -649,33 +665,64 @@ def merged_late(merged) -> Path:
 
 
 @pytest.mark.parametrize("command", ["plots", "replay", "view"])
-def test_a_master_seed_that_never_ran_point_0_is_one_line_naming_the_points_it_ran(
-    merged_late, tmp_path, capsys, command
+def test_a_master_seed_that_never_ran_point_0_shows_its_first_point_unless_point_0_is_asked_for(
+    merged_late, tmp_path, capsys, titles, command
 ):
-    """--master-seed 2 with the default --point 0, which seed 2 never ran: plots and replay said
-    "no such trial at point 0 ... no trials there" and view "no recorded trials at point 0",
-    neither naming the points it did run; now one line names them and --point, nothing written."""
+    """--master-seed 2, which never ran grid point 0: --point 0 given is one line naming the
+    points it ran, nothing written (plots and replay had said "no such trial at point 0 ... no
+    trials there", view "no recorded trials at point 0"). Without --point, which meant 0, all three
+    failed the same way, view --all-points too, where the point is only where the page opens;
+    they now take seed 2's first grid point, 1, and say so in one line on stderr."""
     from swarmvec import view
 
     main = {"plots": plots.main, "replay": replay.main, "view": view.main}[command]
     dest = {
         "plots": ["--dest", str(tmp_path / "f")],
-        "replay": ["--format", "gif", "--out", str(tmp_path / "r.gif")],
+        "replay": ["--out", str(tmp_path / "r.gif")],
         "view": ["--out", str(tmp_path / "v.html")],
     }[command]
-    extra = ["--master-seed", "2", "--trial", "0", *dest]
+    gif = ["--format", "gif", "--quiet"] if command == "replay" else []
+    base = ["--master-seed", "2", "--trial", "0", *gif]
+    extra = [*base, *dest]
     want = (
         f"swarmvec.{command}: error: --point 0: master seed 2 ran no trials at grid point 0 (master "
         "seed 0 did); it ran grid point 1: choose one with --point"
     )
-    assert main([str(merged_late), *extra]) == 2
+    assert main([str(merged_late), "--point", "0", *extra]) == 2
     assert runs.one_line(capsys.readouterr().err) == want
     if command == "view":  # the point it opens on, of every point's page
-        assert main([str(merged_late), "--all-points", *extra]) == 2
+        assert main([str(merged_late), "--all-points", "--point", "0", *extra]) == 2
         assert runs.one_line(capsys.readouterr().err) == want
     assert list(tmp_path.iterdir()) == []
+    what = {"plots": ["the snapshot is of"], "replay": ["the replay is of"], "view": ["the page is of"]}
+    pages = {"plots": [[]], "replay": [[]], "view": [[], ["--all-points"]]}[command]
+    for more, of in zip(pages, what[command] + ["the page opens on"]):
+        # no --point, and the default names of what is written: they say the point
+        assert main([str(merged_late), *more, *base]) == 0
+        got = capsys.readouterr()
+        note = (
+            f"swarmvec.{command}: note: no --point given: master seed 2 ran no trials at grid point 0, "
+            f"so {of} grid point 1, the first it ran (choose another with --point)"
+        )
+        lines = got.err.splitlines()
+        assert lines[0] == note and "Traceback" not in got.err, got.err
+        if command == "plots":  # and the points the paths and speed figures leave out, as before
+            assert len(lines) == 2 and lines[1].startswith("swarmvec.plots: note: grid point 0: no trials")
+            assert [Path(p).name for p in got.out.split()] == ["paths.png", "speed.png", "snapshot.png"]
+            assert ", point 1, trial 0 (" in titles["snapshot"]
+        else:
+            assert len(lines) == 1
+            name = {"replay": "replay-point1-trial0-seed2.gif", "view": "view-point1-seed2.html"}[command]
+            assert Path(got.out.strip()) == merged_late / (name if not more else "view-seed2.html")
+        if more:  # every point's page, open on seed 2's trial 0 of point 1
+            data = json.loads(
+                re.search(
+                    r'id="swarmvec-data">(.*?)</script>', Path(got.out.strip()).read_text(), re.S
+                ).group(1)
+            )
+            assert data["trials"][data["initial"]]["point"] == 1 and data["opens_on"] == 1
     assert main([str(merged_late), "--point", "1", *extra]) == 0
-    capsys.readouterr()
+    assert "--point" not in capsys.readouterr().err  # a point given: nothing to say of it
 
 
 def test_analysis_master_seed_reads_one_seed_as_that_seeds_own_run(merged, tmp_path, capsys):
