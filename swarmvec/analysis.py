@@ -260,15 +260,20 @@ def figure_dest(out, dest, manifest: dict | None, master_seed: int | None) -> tu
     return d, str(d)
 
 
+def seeds_in(trials: pd.DataFrame) -> list[int]:
+    """The master seeds a merged dataset's table holds, sorted ([] for a single run's)."""
+    return sorted(int(s) for s in trials[MASTER_SEED].unique()) if MASTER_SEED in trials else []
+
+
 def pooled_seeds(trials: pd.DataFrame, one_seed: str = "--master-seed S") -> str:
     """The header line of a table or report on a merged dataset's trials of several master
     seeds (analysis --by, --adequacy, and the notebook's): the seeds pooled and the points that
     have fewer of them, in the words of format_summary's between-seed lines, and how to read
     one seed's trials instead (`one_seed`: the command's option, the notebook's call); '' for
     one seed's trials."""
-    if MASTER_SEED not in trials or trials[MASTER_SEED].nunique() < 2:
+    seeds = seeds_in(trials)
+    if len(seeds) < 2:
         return ""
-    seeds = sorted(int(s) for s in trials[MASTER_SEED].unique())
     fewer: dict[tuple, list[int]] = {}
     for point, g in trials.groupby("point", sort=True):
         have = tuple(sorted(int(s) for s in g[MASTER_SEED].unique()))
@@ -549,7 +554,7 @@ def summary(
     (swarmvec.merge: a `master_seed` column) is pooled over the master seeds of each point,
     and SEED_COLUMNS give the spread between seeds: n_seeds, the least, most and sd of the
     seeds' success rates and of their mean transport times (summary_by_seed: one row per
-    point and seed)."""
+    point and seed); its `attrs["master_seeds"]` are the seeds pooled (a figure's title says them)."""
     grid = grid_columns(trials)
     setups = _thesis_setups(manifest)
     rows = []
@@ -565,6 +570,8 @@ def summary(
     df = pd.DataFrame(rows)
     for c in ("n_trials", "n_success"):
         df[c] = df[c].astype(np.int64)
+    if MASTER_SEED in trials:  # the seeds pooled, for a figure's title (plots.fig_by_key)
+        df.attrs["master_seeds"] = seeds_in(trials)
     return df
 
 
@@ -1168,6 +1175,7 @@ def adequacy(
       swept        the swept grid columns (the labels of the points)
       merged       whether the trials hold several master seeds (a merged dataset: its
                    first n trials are trial 0 of every seed, then trial 1, ...)
+      master_seeds those seeds, sorted ([] for a single run's trials)
     The points of `no_recruit` (no_recruitment) with strategies without recruitment are left
     out of the recruit comparisons, as of recruit_effect: recruit=on and off run the same
     controller there, so there is no difference to resolve (an unknown strategy's stay).
@@ -1260,6 +1268,7 @@ def adequacy(
     return {
         "swept": swept,
         "merged": MASTER_SEED in trials,
+        "master_seeds": seeds_in(trials),
         "growth": pd.DataFrame(growth),
         "needed": pd.DataFrame(needed),
         "comparisons": pd.DataFrame(comps),

@@ -53,6 +53,7 @@ from .analysis import (
     point_shown,
     points_without_trials,
     show_seed,
+    spans,
     summary_grid_columns,
     tell,
 )
@@ -354,8 +355,14 @@ def _draw_sensors(ax, cfg: dict, frame: pd.DataFrame) -> list:
 
 
 def _of_seed(seed) -> str:
-    """A merged dataset's figure title names the one master seed it shows."""
-    return "" if seed is None else f", master seed {seed}"
+    """How a merged dataset's figure title ends: naming the one master seed it shows (`seed`,
+    or a list of one), or saying that it pools several (a list), by name where a few: ", 2 master
+    seeds pooled (0, 1)"; "" for a single run's (None, [])."""
+    seeds = [] if seed is None else sorted(seed) if isinstance(seed, (list, tuple)) else [seed]
+    if len(seeds) < 2:
+        return "".join(f", master seed {s}" for s in seeds)
+    names = ", ".join(map(str, seeds)) if len(seeds) <= 6 else spans(seeds)  # a long run: 0..11
+    return f", {len(seeds)} master seeds pooled" + (f" ({names})" if len(names) <= 18 else "")
 
 
 def _points(trials: pd.DataFrame) -> tuple[pd.DataFrame, list[str]]:
@@ -771,7 +778,8 @@ def fig_by_key(s: pd.DataFrame, key: str, no_recruit: dict | None = None, seed: 
     in the colour of their series where the set-up matches. no_recruit:
     analysis.no_recruitment of the run's manifest (a series whose points all have a
     strategy without recruitment is labelled so). seed: the one master seed of a merged
-    dataset the table is of (analysis --master-seed), named in the title."""
+    dataset the table is of (analysis --master-seed), named in the title; else the seeds the
+    table pools (analysis.summary's attrs), said there."""
     series = [c for c in summary_grid_columns(s) if c != key and s[c].nunique() > 1]
     fixed = [c for c in summary_grid_columns(s) if c != key and c not in series]
     fig = figure(figsize=(13, 4.4))
@@ -883,7 +891,7 @@ def fig_by_key(s: pd.DataFrame, key: str, no_recruit: dict | None = None, seed: 
     _bottom_legend(fig, handles, ncol=min(len(handles), 3))
     fig.suptitle(
         f"Against {key}: success over all trials, means over the successful ones; 95 % intervals"
-        + _of_seed(seed)
+        + _of_seed(s.attrs.get("master_seeds") if seed is None else seed)
     )
     return fig
 
@@ -891,7 +899,8 @@ def fig_by_key(s: pd.DataFrame, key: str, no_recruit: dict | None = None, seed: 
 def fig_adequacy(rep: dict, no_recruit: dict | None = None, seed: int | None = None):
     """analysis.adequacy's growth table: the half-widths of the success-rate and mean-time
     intervals against the number of trials (log-log), one line per grid point, with the
-    1/sqrt(n) slope that more trials would follow. no_recruit, seed: as fig_by_key's."""
+    1/sqrt(n) slope that more trials would follow. no_recruit, seed: as fig_by_key's (the seeds
+    pooled: the report's master_seeds)."""
     growth, swept = rep["growth"], rep["swept"]
     fig = figure(figsize=(11, 4.4))
     axes = fig.subplots(1, 2, sharex=True)
@@ -941,7 +950,8 @@ def fig_adequacy(rep: dict, no_recruit: dict | None = None, seed: int | None = N
         handles.append(Line2D([], [], ls="--", color="0.4", label="∝ 1/√n (what more trials give)"))
     _bottom_legend(fig, handles, ncol=min(len(handles), 3))
     fig.suptitle(
-        "Have I run enough trials? 95 % interval half-widths on nested subsets of the trials" + _of_seed(seed)
+        "Have I run enough trials? 95 % interval half-widths on nested subsets of the trials"
+        + _of_seed(rep.get("master_seeds") if seed is None else seed)
     )
     return fig
 

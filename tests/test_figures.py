@@ -743,29 +743,55 @@ def test_analysis_master_seed_reads_one_seed_as_that_seeds_own_run(merged, tmp_p
     assert Path(capsys.readouterr().out.splitlines()[-1]) == merged / "figures-seed1" / "adequacy.png"
 
 
-def test_analysis_figures_of_one_master_seed_name_it_in_their_titles(merged, tmp_path, capsys, monkeypatch):
+def test_analysis_figures_of_one_master_seed_name_it_in_their_titles(merged, tmp_path, capsys, titles):
     """analysis --master-seed S of a merged dataset drew by-KEY and adequacy under titles that
     did not say which seed: only the directory figures-seedS did. The titles now end with
-    ", master seed S", as plots' do; pooled seeds, or a run not merged, name none."""
-    titles = {}
-    save = plots.save
-
-    def saving(fig, dest, name, *args):
-        titles[name] = fig.get_suptitle()
-        return save(fig, dest, name, *args)
-
-    monkeypatch.setattr(plots, "save", saving)
+    ", master seed S", as plots' do; without --master-seed, where they pool the seeds' trials,
+    they said nothing of it and now end with ", 2 master seeds pooled (0, 1)"; a run not merged
+    names none."""
     args = ["--by", "recruit", "--adequacy", "--dest", str(tmp_path)]
-    for seed, named in ((["--master-seed", "1"], True), ([], False)):
+    for seed, end in ((["--master-seed", "1"], ", master seed 1"), ([], ", 2 master seeds pooled (0, 1)")):
         titles.clear()
         assert analysis.main([str(merged), *seed, *args]) == 0
         assert sorted(titles) == ["adequacy", "by-recruit"]
         for title in titles.values():
-            assert title.endswith(", master seed 1") == named and ("master seed" in title) == named, title
+            assert title.endswith(end) and title.count("master seed") == 1, title
     titles.clear()  # seed 1's own run: one seed, nothing to tell apart
     assert analysis.main([str(merged.parent / "s1"), "--master-seed", "1", *args]) == 0
     assert len(titles) == 2 and not [t for t in titles.values() if "master seed" in t]
     capsys.readouterr()
+
+
+def test_figures_drawn_from_python_of_pooled_seeds_say_so_in_their_titles(merged):
+    """plots.fig_by_key and fig_adequacy of a merged dataset's trials (the notebook's calls, no
+    seed given) pool every seed, and their titles said nothing of it; they say how many seeds
+    they pool, naming them where that is short, as analysis's figures do. One seed's trials (the
+    master_seed column kept) name that seed; paths and speed show one seed and name it."""
+    trials, traj = analysis.load(merged)
+    manifest = analysis.load_manifest(merged)
+    pooled = ", 2 master seeds pooled (0, 1)"
+    assert plots.fig_by_key(analysis.by_key(trials, "recruit"), "recruit").get_suptitle().endswith(pooled)
+    assert plots.fig_adequacy(analysis.adequacy(trials)).get_suptitle().endswith(pooled)
+    one = analysis.at_seed(trials, 1)
+    assert (
+        plots.fig_by_key(analysis.by_key(one, "recruit"), "recruit")
+        .get_suptitle()
+        .endswith(", master seed 1")
+    )
+    assert plots.fig_paths(trials, traj, manifest).get_suptitle().endswith(", master seed 0")
+    assert plots.fig_speed(trials, traj).get_suptitle().endswith(", master seed 0")
+    assert plots._of_seed(list(range(12))) == ", 12 master seeds pooled (0..11)"
+    assert plots._of_seed(list(range(0, 40, 2))) == ", 20 master seeds pooled"  # too many to name
+    assert plots._of_seed(None) == plots._of_seed([]) == ""
+    rep = {**analysis.adequacy(trials), "master_seeds": list(range(10, 16))}  # the longest named
+    fig = plots.fig_adequacy(rep)
+    assert fig.get_suptitle().endswith(", 6 master seeds pooled")
+    rep["master_seeds"] = [0, 1, 2, 3, 4, 5]
+    fig = plots.fig_adequacy(rep)
+    assert fig.get_suptitle().endswith(", 6 master seeds pooled (0, 1, 2, 3, 4, 5)")
+    fig.canvas.draw()  # within the figure, the narrower of the two
+    title = fig._suptitle.get_window_extent()
+    assert fig.bbox.x0 <= title.x0 and title.x1 <= fig.bbox.x1
 
 
 def test_analysis_by_and_adequacy_name_the_master_seeds_they_pool(merged, tmp_path, capsys):
