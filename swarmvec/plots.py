@@ -40,6 +40,7 @@ from . import cli, io, obstacles, shapes, style
 from .analysis import (
     at_seed,
     check_point_shown,
+    counted,
     figure_dest,
     figures_dir,
     grid_columns,
@@ -401,8 +402,8 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
     point, panels on shared axes. Colour: transport time (one colour scale for every
     panel; where no trial shown was transported, no scale, and the bar's place says so);
     solid: transported within the time limit, dashed: later, dotted grey: never; a trial of
-    one sample, a dot. Of a merged dataset, the trials of the master seed the manifest sets,
-    else of its first."""
+    one sample, a dot; trials with no sample, counted in their panel's title. Of a merged
+    dataset, the trials of the master seed the manifest sets, else of its first."""
     # a merged dataset's trials of every seed (a notebook's): one seed's, where trial k is one trial
     seed, trials, traj = one_seed(trials, traj, seed=manifest.get("master_seed"))
     pts, cols = _points(trials)
@@ -421,9 +422,11 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
         draw_arena(ax, cfg)
         tr = shown[shown["point"] == g]
         by_trial = {t: p for t, p in traj[traj["point"] == g].groupby("trial")}
+        unsampled = 0  # trials without a trajectory sample: nothing to draw, said in the title
         for t in tr.itertuples():
             p = by_trial.get(t.trial)
             if p is None:
+                unsampled += 1
                 continue
             colour = cmap.to_rgba(t.transport_time_s) if t.transported else "0.45"
             if len(p) < 2:  # a one-point line is invisible (sim.max_steps=1, say): its sample as a dot
@@ -457,7 +460,8 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
         n_ok = int(tr["success"].sum())
         ax.set_title(
             f"({chr(ord('a') + k)}) {point_label(pt, cols, no_recruit)}\n"
-            f"{n_ok}/{len(tr)} shown transported in time",
+            f"{n_ok}/{len(tr)} shown transported in time"
+            + (f"\n{counted(unsampled, 'trial')} with no trajectory samples not drawn" if unsampled else ""),
             fontsize=9,
         )
     _label_outer(axes)

@@ -212,6 +212,24 @@ def test_speed_marks_a_transport_in_time_and_one_after_the_time_limit_apart(reac
     assert_legends_inside(fig)
 
 
+def test_a_trial_with_no_trajectory_sample_is_said_in_its_paths_panel(reached, tmp_path):
+    """fig_paths passed over a trial with no trajectory sample without a word: its panel read
+    as one trial fewer. The panel's title now counts it as not drawn; other panels say nothing."""
+    trials, traj, manifest = reached
+    gone = (traj["point"] == 1) & (traj["trial"] == 0)
+    fig = plots.fig_paths(trials, traj[~gone], manifest)
+    heads = [ax.get_title() for ax in _panels(fig)]
+    note = "1 trial with no trajectory samples not drawn"
+    assert [t.endswith("\n" + note) for t in heads] == [False, True, False, False], heads
+    assert len(_panels(fig)[1].get_lines()) == (trials["point"] == 1).sum() - 1
+    gone |= (traj["point"] == 1) & (traj["trial"] == 1)
+    both = _panels(plots.fig_paths(trials, traj[~gone], manifest))[1]
+    assert both.get_title().endswith("\n2 trials with no trajectory samples not drawn")
+    assert not both.get_lines()
+    fig.savefig(tmp_path / "paths.png")
+    assert_legends_inside(fig)
+
+
 @pytest.fixture(scope="module")
 def one_sample(tmp_path_factory) -> Path:
     """A run of one step, one grid point and one trial: one trajectory sample."""
