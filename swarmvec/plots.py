@@ -508,16 +508,16 @@ def fig_speed(trials: pd.DataFrame, traj: pd.DataFrame, no_recruit: dict | None 
     """Thesis Fig. 4.2: the prey's speed over time in one sample trial per grid point (its
     first transported in time), the number of robots pushing behind it, and the moment it
     reached the nest (dashed; dotted when after the time limit: no success), and the time
-    limit (grey dash-dot) where it falls within the trial's samples; every panel on the same
-    axes. no_recruit: analysis.no_recruitment of the run's manifest (the panels of strategies
-    without recruitment say so). A trial of
+    limit (grey dash-dot) where it falls within the trial's samples, each in the legend only
+    where a panel draws it; every panel on the same axes. no_recruit: analysis.no_recruitment
+    of the run's manifest (the panels of strategies without recruitment say so). A trial of
     fewer than two samples (a run of a few steps) has a note saying so in its panel. Of a
     merged dataset, the trials of its first master seed (write_all passes the seed it shows)."""
     seed, trials, traj = one_seed(trials, traj)  # as fig_paths: trial k must be one trial
     pts, cols = _points(trials)
     fig, axes = _panels(len(pts), size=(6.0, 3.2), sharex=True, sharey=True)
     n_max = max(1, int(trials["n_robots"].max()))
-    twins, late, limits = [], False, False
+    twins, in_time, late, limits = [], False, False, False
     for ax, (_, pt) in zip(axes, pts.iterrows()):
         g = int(pt["point"])
         k = sample_trial(trials, g)
@@ -533,14 +533,15 @@ def fig_speed(trials: pd.DataFrame, traj: pd.DataFrame, no_recruit: dict | None 
         if len(p) < 2:  # a line needs two samples: a blank panel would read as a prey that never moved
             _too_few_samples(ax, p, row)
         if row["transported"]:  # a transport after the time limit is no success: not marked as one
-            in_time = bool(row["success"])
-            late |= not in_time
+            ok = bool(row["success"])
+            in_time |= ok
+            late |= not ok
             ax.axvline(
                 row["transport_time_s"],
                 color=style.NEST,
-                ls="--" if in_time else ":",
+                ls="--" if ok else ":",
                 lw=1,
-                label=REACHES if in_time else REACHES_LATE,
+                label=REACHES if ok else REACHES_LATE,
             )
         if len(p) and row["time_limit_s"] <= p["t_s"].max():
             limits = True
@@ -561,9 +562,10 @@ def fig_speed(trials: pd.DataFrame, traj: pd.DataFrame, no_recruit: dict | None 
     entries = [
         Line2D([], [], color=style.SPEED, label="prey speed (left axis)"),
         Patch(color=style.PUSHERS, alpha=0.6, label="robots pushing (right axis)"),
-        Line2D([], [], color=style.NEST, ls="--", label=REACHES),
     ]
-    if late:  # the late arrival and the time limit only where a panel draws them
+    if in_time:  # the arrivals and the time limit only where a panel draws them
+        entries.append(Line2D([], [], color=style.NEST, ls="--", label=REACHES))
+    if late:
         entries.append(Line2D([], [], color=style.NEST, ls=":", label=REACHES_LATE))
     if limits:
         entries.append(Line2D([], [], color=style.TIME_LIMIT, ls="-.", lw=0.8, label=TIME_LIMIT))

@@ -145,11 +145,8 @@ def test_speed_panels_share_axes_and_mark_the_arrival(loaded):
     assert len(axes) == 4
     assert all(axes[0].get_shared_x_axes().joined(axes[0], ax) for ax in axes)
     assert all(axes[0].get_shared_y_axes().joined(axes[0], ax) for ax in axes)
-    assert set(legend_texts(fig)) == {
-        "prey speed (left axis)",
-        "robots pushing (right axis)",
-        "prey reaches the nest",
-    }
+    assert not trials["transported"].any()  # no arrival drawn: none in the legend (it listed one)
+    assert legend_texts(fig) == ["prey speed (left axis)", "robots pushing (right axis)"]
     for g, ax in enumerate(axes):
         k = plots.sample_trial(trials, g)
         row = trials[(trials["point"] == g) & (trials["trial"] == k)].iloc[0]
@@ -210,6 +207,23 @@ def test_speed_marks_a_transport_in_time_and_one_after_the_time_limit_apart(reac
     ]
     fig.savefig(tmp_path / "speed.png")
     assert_legends_inside(fig)
+
+
+def test_the_speed_legend_lists_an_arrival_only_where_a_panel_draws_one(reached):
+    """The legend listed "prey reaches the nest" whatever the panels drew: also where no sample
+    trial reached the nest in time (only after the time limit, or never). It lists only the
+    marks drawn: point 0's trial 0 arrives late (50.8 s of a 45 s limit), points 2 and 3 never."""
+    trials, traj, _ = reached
+    for points, want in (
+        ([0], [REACHES_LATE, TIME_LIMIT]),
+        ([2, 3], []),
+        ([0, 1], [REACHES, REACHES_LATE, TIME_LIMIT]),
+    ):
+        t, p = trials[trials["point"].isin(points)], traj[traj["point"].isin(points)]
+        fig = plots.fig_speed(t, p)
+        drawn = {ln.get_label() for ax in _panels(fig) for ln in ax.get_lines()}
+        assert drawn & {REACHES, REACHES_LATE, TIME_LIMIT} == set(want)
+        assert legend_texts(fig) == ["prey speed (left axis)", "robots pushing (right axis)", *want]
 
 
 def test_a_trial_with_no_trajectory_sample_is_said_in_its_paths_panel(reached, tmp_path):
