@@ -388,7 +388,7 @@ def execute(
     try:
         if target.partial:
             checkpoint.check_layout(target, "parts", shown)
-            run_tag, scan = checkpoint.resume(target, fp, shown, names, ids)
+            run_tag, scan = checkpoint.resume(target, fp, shown, names, ids, plan=plan)
             done_before, k_next, rejected = scan.done, scan.next_k, scan.rejected
             finished = np.array([(int(g), int(k)) in done_before for g, k in ids], dtype=bool)
             todo = ids[~finished]

@@ -89,11 +89,18 @@ def check_layout(target: Target, layout: str, shown: str) -> None:
 
 
 def resume(
-    target: Target, fp: dict, shown: str, tables_: list[str], ids: np.ndarray, scan=io.scan_parts
+    target: Target,
+    fp: dict,
+    shown: str,
+    tables_: list[str],
+    ids: np.ndarray,
+    scan=io.scan_parts,
+    plan=None,
 ) -> tuple[dict, io.Scan]:
     """The tag of the interrupted run in `target` and what its parts (`scan`: or shards,
     io.scan_shards) hold; ConfigError if it is not this run (another config, other code,
-    an unreadable run.json)."""
+    an unreadable run.json). With the run's `plan` (config.Plan), a run of the same grid in
+    another order is said so, with the order that resumes it (grid_order)."""
     out = target.path
     try:
         prev = io.read_json(out / io.RUN_STATE)
@@ -111,6 +118,12 @@ def resume(
     mine = {k: v for k, v in fp.items() if k != "code"}
     other = {k: v for k, v in theirs.items() if k != "code"}
     if mine != other:
+        order = grid_order(plan, mine, other) if plan is not None else None
+        if order is not None:
+            raise ConfigError(
+                f"out={shown}: holds an interrupted run of the same grid in another order: the "
+                f"points are numbered in the order given; give a new directory, or resume with {order}"
+            )
         where = first_difference(mine, other)
         raise ConfigError(
             f"out={shown}: holds an interrupted run of a different config (it "
@@ -132,6 +145,62 @@ def resume(
         )
     valid = set(zip(ids[:, 0].tolist(), ids[:, 1].tolist()))
     return run, scan(out, tables_, run, valid)
+
+
+def grid_order(plan, mine: dict, theirs: dict) -> str | None:
+    """When an interrupted run's fingerprint `theirs` is this run's, `mine` (both without
+    the code), with the same grid points numbered in another order (the grid keys, or a
+    key's values, given in another order): the grid overrides in the order that numbers
+    them as that run did, from this run's `plan` (the user's own override of a key whose
+    values are in that order, else the key's values as this run spelled them); else None."""
+    import itertools
+    import shlex
+
+    from .config import ALWAYS_COLUMNS, _parse_key, _value_of
+
+    def rest(fp: dict) -> dict:
+        return {k: v for k, v in fp.items() if k not in ("grid_columns", "points")}
+
+    def axes(fp: dict):
+        """[(key, its values)], the slowest key first, when the points are their product
+        (Hydra's sweeper numbers them so, in the order of the keys given), else None."""
+        grids = [p["grid"] for p in fp["points"]]
+        found = {k: [] for k in grids[0]}
+        for g in grids:
+            for k, values in found.items():
+                if g.get(k) not in values:
+                    values.append(g.get(k))
+        # a key's stride: the first point where its value changes
+        stride = {k: next((i for i, g in enumerate(grids) if g.get(k) != grids[0][k]), 0) for k in found}
+        keys = sorted(found, key=lambda k: -stride[k])
+        product = [dict(zip(keys, c)) for c in itertools.product(*(found[k] for k in keys))]
+        return [(k, found[k]) for k in keys] if product == grids else None
+
+    try:
+        canon = [sorted(json.dumps(p, sort_keys=True) for p in fp["points"]) for fp in (mine, theirs)]
+        if rest(mine) != rest(theirs) or canon[0] != canon[1] or not mine["points"]:
+            return None
+        order, ours = axes(theirs), dict(axes(mine) or [])
+        # the grid columns of a run given the keys in that order: that run's too
+        if order is None or theirs["grid_columns"] != list(ALWAYS_COLUMNS) + [
+            k for k, _ in order if k not in ALWAYS_COLUMNS
+        ]:
+            return None
+    except (KeyError, TypeError, AttributeError, IndexError):  # a run.json of another shape
+        return None
+    items = []
+    for key, values in order:
+        given = [o for o in plan.overrides if _parse_key(o) == key]
+        if given and ours.get(key) == values:
+            items.append(given[-1])
+            continue
+        at = [next(i for i, p in enumerate(mine["points"]) if p["grid"][key] == v) for v in values]
+        spelled = [_value_of(key, plan.points[i].overrides) for i in at]
+        if None in spelled:
+            return None
+        head = given[-1].partition("=")[0] if given else key
+        items.append(f"{head}={','.join(spelled)}")
+    return " ".join(shlex.quote(o) for o in items)
 
 
 def first_difference(a, b, path: str = "") -> str:

@@ -134,7 +134,7 @@ def execute(
         fp["code"]["canary"] = want
         if target.partial:
             checkpoint.check_layout(target, "dataset", shown)
-            run_tag, scan = checkpoint.resume(target, fp, shown, names, ids, scan=io.scan_shards)
+            run_tag, scan = checkpoint.resume(target, fp, shown, names, ids, scan=io.scan_shards, plan=plan)
             done_before, rejected = scan.done, scan.rejected
         else:
             run_tag = checkpoint.start(target, fp, n_total, started, layout="dataset")

@@ -8,6 +8,7 @@ import _thread
 import errno
 import json
 import os
+import shlex
 import signal
 import subprocess
 import sys
@@ -286,6 +287,42 @@ def test_resuming_with_another_config_is_a_one_line_error(tmp_path, change, wher
     err = capsys.readouterr().err
     assert rc == 2 and len(err.strip().splitlines()) == 1 and "different config" in err
     assert sorted(p.name for p in out.rglob("*")) == before
+
+
+@pytest.mark.parametrize(
+    "first,again",
+    [
+        (
+            ["prey_mass=3,4.5", "recruit=on,off"],
+            [["recruit=on,off", "prey_mass=3,4.5"], ["prey_mass=4.5,3", "recruit=on,off"]],
+        ),
+        (["recruit=off,on", "n_robots=range(3,5)"], [["n_robots=range(3,5)", "recruit=on,off"]]),
+    ],
+)
+def test_resuming_with_the_grid_in_another_order_says_so_and_the_order_that_resumes(
+    tmp_path, capsys, first, again
+):
+    """The grid points are numbered in the order the keys (and each key's values) are given:
+    the same grid in another order is refused, in one line saying that the order is the only
+    difference and giving the order that resumes, exit 2, nothing written; that order resumes."""
+    out = tmp_path / "run"
+    fast = ["sim.max_steps=10", "trials=1", "quiet=true", f"out={out}", f"seed={SEED}"]
+    with pytest.raises(api.Interrupted):
+        execute(out, on_chunk=interrupt_after(1), overrides=[*first, fast[0]], trials=1)
+    before = sorted(p.name for p in out.rglob("*"))
+    hint = f" or resume with {shlex.join(first)}"
+    for grid in again:
+        rc = sweep_cli.main([*grid, *fast])
+        err = capsys.readouterr().err
+        assert rc == 2 and len(err.strip().splitlines()) == 1, err
+        assert "the same grid in another order" in err and err.rstrip().endswith(hint), err
+        assert sorted(p.name for p in out.rglob("*")) == before
+    # another seed as well: not only the order differs
+    rc = sweep_cli.main([*again[0], *fast[:-1], f"seed={SEED + 1}"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "different config (it differs in seed" in err and "another order" not in err, err
+    assert sweep_cli.main([*first, *fast]) == 0
+    assert "4 found already done in out (resumed)" in capsys.readouterr().out
 
 
 def test_quiet_may_differ_on_resume(reference, tmp_path):
