@@ -291,16 +291,16 @@ def _main(argv: list[str], state: dict) -> int:
         return _help()
     if "-m" in argv or "--multirun" in argv:
         return _multirun(argv)
+    # the directories first: --config-dir --cfg is a flag without its directory
+    argv, dirs = _config_dir_flags(argv)
+    if isinstance(argv, str):
+        return fail(argv)
     if "--hydra-help" in argv:
-        argv, dirs = _config_dir_flags(argv)
-        return fail(argv) if isinstance(argv, str) else _hydra_help(dirs)
+        return _hydra_help(dirs)
     shown = _cfg_flag(argv)
     if isinstance(shown, str):
         return fail(shown)
     show_cfg, argv = shown
-    argv, dirs = _config_dir_flags(argv)
-    if isinstance(argv, str):
-        return fail(argv)
     flags = [a for a in argv if a.startswith("-")]
     if flags:
         return fail(
@@ -377,22 +377,39 @@ def _cfg_flag(argv: list[str]):
 
 
 def _config_dir_flags(argv: list[str]):
-    """(argv without the --config-dir/-cd DIR flags, the DIRs), or an error line."""
-    rest, dirs = [], []
-    it = iter(argv)
-    for a in it:
-        if a in ("--config-dir", "-cd"):
-            d = next(it, None)
-            if d is None:
-                return f"{a}: needs a directory", []
-            dirs.append(d)
-        elif a.startswith("--config-dir="):
-            dirs.append(a.split("=", 1)[1])
-        else:
+    """(argv without the --config-dir/-cd DIR flags, the DIRs), or an error line. The
+    directory is the next word unless that is an option (as -m's, _hydra_args), or the
+    flag's own =DIR."""
+    rest, dirs, i = [], [], 0
+    while i < len(argv):
+        a = argv[i]
+        i += 1
+        flag, eq, d = a.partition("=")
+        if flag not in ("--config-dir", "-cd"):
             rest.append(a)
+            continue
+        tokens = [a]
+        if not eq:
+            d = argv[i] if i < len(argv) and not argv[i].startswith("-") else None
+            if d is not None:
+                tokens.append(d)
+                i += 1
+        bad = _no_directory(tokens, d)
+        if bad:
+            return bad, []
+        dirs.append(d)
     if dirs and any(a.startswith("hydra.searchpath=") for a in rest):
         return "--config-dir and hydra.searchpath=: give the directories one way", []
     return rest, dirs
+
+
+def _no_directory(tokens: list[str], value: str | None) -> str | None:
+    """The error line of a --config-dir/-cd flag (its `tokens` as given) without a directory:
+    none, an empty one (Hydra's abspath("") would be the working directory) or an option
+    for one; else None."""
+    if value is not None and value.strip() and not value.startswith("-"):
+        return None
+    return f"{' '.join(t or repr(t) for t in tokens)}: needs a directory"
 
 
 # As a command, the cyclic garbage collector is off while the run's modules are imported
@@ -553,8 +570,9 @@ def _multirun(argv: list[str]) -> int:
 
         return _print(lambda: f"Hydra {hydra.__version__}")
     dirs = [value for name, _, value in options if name == "--config-dir"]
-    if None in dirs:
-        return fail(f"{given['--config-dir']}: needs a directory")
+    bad = next(filter(None, (_no_directory(t, v) for n, t, v in options if n == "--config-dir")), None)
+    if bad:
+        return fail(bad)
     if len(dirs) > 1:  # Hydra's argparse keeps the last: the jobs would not see the others
         return fail(
             f"--config-dir given {len(dirs)} times: -m takes one (Hydra's --config-dir); "

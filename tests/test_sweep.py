@@ -695,6 +695,18 @@ HYDRA_FLAG_CASES = {
     "-m --frobnicate": (["-m", "--frobnicate"], 2, "--frobnicate: unknown option; with -m"),  # hydra
     "-m --run=x": (["-m", "--run=x"], 2, "--run=x: --run takes no value"),  # hydra
     "-m two --config-dir": (["-m", "-cd", "CD", "-cd", "CD"], 2, "--config-dir given 2 times"),  # hydra
+    # a directory flag with no directory, or an empty one (Hydra's abspath("") is the working
+    # directory) or another flag for one: ran with the working directory (cwd), took the flag or
+    # the word after a --cfg as its directory (took), or said the flag is unknown (line)
+    "-m -cd=": (["-m", "-cd="], 2, "-cd=: needs a directory"),  # cwd
+    "-m --config-dir ''": (["-m", "--config-dir", ""], 2, "--config-dir '': needs a directory"),  # cwd
+    "--config-dir=": (["--config-dir="], 2, "--config-dir=: needs a directory"),  # cwd
+    "-cd ''": (["-cd", ""], 2, "-cd '': needs a directory"),  # cwd
+    "-cd=": (["-cd="], 2, "-cd=: needs a directory"),  # line
+    "-cd --cfg": (["-cd", "--cfg"], 2, "-cd: needs a directory"),  # took
+    "--config-dir --hydra-help": (["--config-dir", "--hydra-help"], 2, "--config-dir: needs a"),  # took
+    "-cd --frobnicate": (["-cd", "--frobnicate"], 2, "-cd: needs a directory"),  # took
+    "-cd=CD --cfg": (["-cd=CD", "--cfg"], 0, "# point 0: prey_mass=3"),  # line: unknown option
     "-m --hydra-help": (["-m", "--hydra-help"], 0, "Hydra ("),  # tb
     "-m --hydra-help -cd": (["-m", "--hydra-help", "-cd", "CD"], 0, "Hydra ("),  # tb
     "-m --version": (["-m", "--version"], 0, "Hydra 1.3"),
@@ -726,7 +738,7 @@ def test_hydra_flags_with_and_without_m_work_or_are_one_line(case, tmp_path, cap
     work.mkdir()
     monkeypatch.chdir(work)
     monkeypatch.setattr(sys, "argv", ["swarmvec.sweep"])  # -m hands Hydra its argv
-    argv = [str(tmp_path / "cd") if a == "CD" else a for a in flags]
+    argv = [str(tmp_path / "cd") if a == "CD" else a.replace("=CD", f"={tmp_path / 'cd'}") for a in flags]
     rc = sweep_cli.main([*argv, "prey_mass=3,4.5", "sim.max_steps=10", "trials=1", "quiet=true", "out=o"])
     out, err = capsys.readouterr()
     assert rc == code, (rc, err)
