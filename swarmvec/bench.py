@@ -50,11 +50,13 @@ import numpy as np
 from numba import njit
 
 from . import jitflags  # noqa: F401  (Numba's cache saved under a lock: cachelock.py)
+from .errors import error_line
 
 ROBOTS = 5
 FULL_TRIAL_STEPS = 50_000
 BASELINE = Path(__file__).resolve().parent.parent / "experiments" / "bench_baseline.json"
 REF_ITERS = 20_000_000
+PROG = "python -m swarmvec.bench"
 USAGE = (
     "usage: python -m swarmvec.bench [trials=256] [steps=2000] [threads=N] [reps=5] "
     "[seed=0] [--out FILE] [--ci] [--baseline FILE] [--write-baseline FILE]"
@@ -147,7 +149,7 @@ def run_bench(
             done = b.state.step - start
             if not (done == steps).all() or b.state.done.any():
                 raise RuntimeError(
-                    f"bench: trials made {sorted(set(done.tolist()))} steps "
+                    f"trials made {sorted(set(done.tolist()))} steps "
                     f"(done={int(b.state.done.sum())}), expected exactly {steps}"
                 )
         layer = numba.threading_layer()
@@ -217,7 +219,7 @@ def _parse(argv: list[str]) -> dict:
             try:
                 opts[a[2:].replace("-", "_")] = next(it)
             except StopIteration:
-                raise SystemExit(f"bench: {a} needs a file\n{USAGE}") from None
+                raise SystemExit(f"{error_line(PROG, f'{a} needs a file')}\n{USAGE}") from None
         elif a in ("-h", "--help"):
             print(__doc__)
             raise SystemExit(0)
@@ -226,9 +228,9 @@ def _parse(argv: list[str]) -> dict:
             try:
                 opts[k] = int(v)
             except ValueError:
-                raise SystemExit(f"bench: {k}={v}: not an integer\n{USAGE}") from None
+                raise SystemExit(f"{error_line(PROG, f'{k}={v}: not an integer')}\n{USAGE}") from None
         else:
-            raise SystemExit(f"bench: unknown argument {a!r}\n{USAGE}")
+            raise SystemExit(f"{error_line(PROG, f'unknown argument {a!r}')}\n{USAGE}")
     ci = opts["ci"] or opts["write_baseline"]
     defaults = (64, 1000, 1, 3) if ci else (256, 2000, None, 5)
     for k, d in zip(("trials", "steps", "threads", "reps"), defaults):
@@ -255,7 +257,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         res = run_bench(o["trials"], o["steps"], o["threads"], o["reps"], o["seed"], start=o["start"])
     except (ValueError, RuntimeError) as e:
-        print(f"bench: {e}", file=sys.stderr)
+        print(error_line(PROG, e), file=sys.stderr)
         return 2
     rc = 0
     line = json.dumps(res)

@@ -54,6 +54,9 @@ import tempfile
 import time
 from pathlib import Path
 
+from .bench import PROG as BENCH
+from .errors import error_line
+
 # The job's speed as of this commit (the same physics as now). Move it to a newer commit
 # when the work changes (the check refuses a pin whose job does other work), when a
 # deliberate slowdown is accepted, or after a speed-up: the pin before this one (0e6a499)
@@ -64,6 +67,7 @@ from pathlib import Path
 # 11a1f51 it read 1.059 (9 pairs 1.037-1.093, 2026-12-16), so 11a1f51 would pass a job up to
 # 17 % slower than this one.
 PIN_REV = "f32be9e"
+PROG = f"{BENCH} --ci"
 PIN_FLOOR = 0.88
 PAIRS = 9
 # the job's floor against the reference kernel: unchanged code read 0.83 x (see above) and
@@ -117,7 +121,7 @@ def _sweep(root: Path, out: Path) -> tuple[float, int]:
     as a command with `root` (a checkout or a revision.tree) first on the path."""
     from .bench_job import GRID, _command
 
-    r = _command([*GRID, f"trials={JOB_TRIALS}", "seed=0", "quiet=true"], out, 1, root, "bench --ci")
+    r = _command([*GRID, f"trials={JOB_TRIALS}", "seed=0", "quiet=true"], out, 1, root)
     return r["cpu_s"], r["robot_steps"]
 
 
@@ -138,7 +142,7 @@ def paired(rev: str = PIN_REV, pairs: int = PAIRS, run=_sweep, verbose: bool = T
                 got[name] = run(root, tmp / f"{name}-{i}")
             if got["this"][1] != got["pin"][1]:
                 raise RuntimeError(
-                    f"bench --ci: the pinned revision {sha[:10]} did other work than this checkout "
+                    f"the pinned revision {sha[:10]} did other work than this checkout "
                     f"({got['pin'][1]} vs {got['this'][1]} robot-steps): the physics changed since; "
                     "pin a commit with this physics (bench_ci.PIN_REV)"
                 )
@@ -240,8 +244,7 @@ def main(baseline: str, write: str | None, out: str | None) -> int:
     from .revision import RevisionError, resolve
 
     def failed(e: Exception) -> int:  # no git checkout, an unknown pin, a sweep that failed
-        msg = str(e)
-        print(msg if msg.startswith("bench --ci") else f"bench --ci: {msg}", file=sys.stderr)
+        print(error_line(PROG, e), file=sys.stderr)
         return 2
 
     if not write:

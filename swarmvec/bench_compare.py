@@ -33,7 +33,11 @@ import numpy as np
 
 from . import batch as B
 from . import revision
+from .bench import PROG as BENCH
 from .bench import ROBOTS, scenario_configs
+from .errors import error_line
+
+PROG = f"{BENCH} sidebyside"
 
 USAGE = (
     "usage: python -m swarmvec.bench sidebyside [rev=REV] [trials=64] [steps=1000] "
@@ -101,7 +105,7 @@ def compare(
                     done[name] = b
                 if not same_state(done["old"], done["new"]):
                     raise RuntimeError(
-                        f"sidebyside: the engines' states differ at start={start}, "
+                        f"the engines' states differ at start={start}, "
                         f"repetition {r}: they do not compute the same trials"
                     )
             # the ratio of CPU time: on a shared machine wall time also counts the waits for
@@ -169,11 +173,11 @@ def main(argv: list[str]) -> int:
             else:
                 raise ValueError(f"unknown argument {a!r}")
         except (ValueError, StopIteration) as e:
-            print(f"bench sidebyside: {e if str(e) else a + ' needs a value'}\n{USAGE}", file=sys.stderr)
+            print(f"{error_line(PROG, e if str(e) else a + ' needs a value')}\n{USAGE}", file=sys.stderr)
             return 2
     if not 1 <= opts["threads"] <= numba.config.NUMBA_NUM_THREADS:
         print(
-            f"bench sidebyside: threads={opts['threads']}: must be in 1..{numba.config.NUMBA_NUM_THREADS}",
+            error_line(PROG, f"threads={opts['threads']}: must be in 1..{numba.config.NUMBA_NUM_THREADS}"),
             file=sys.stderr,
         )
         return 2
@@ -192,7 +196,7 @@ def main(argv: list[str]) -> int:
             opts["seed"],
         )
     except (revision.RevisionError, RuntimeError) as e:
-        print(f"bench sidebyside: {e}", file=sys.stderr)
+        print(error_line(PROG, e), file=sys.stderr)
         return 2
     ok = res["ratio"] >= min_ratio
     res.update(min_ratio=min_ratio, passed=ok)

@@ -54,8 +54,12 @@ from pathlib import Path
 
 import numba
 
+from .bench import PROG as BENCH
+from .errors import error_line
+
 GRID = ["prey_mass=3,4.5", "recruit=on,off"]
 STAGES = ("compose", "setup", "engine", "tables", "write", "summary", "other")
+PROG = f"{BENCH} job"
 USAGE = (
     "usage: python -m swarmvec.bench job [trials=50] [threads=1,2] [reps=3] [seed=0] "
     "[--no-command] [--out FILE]"
@@ -174,7 +178,7 @@ def _in_process(args: list[str], out: Path) -> dict:
         rc = sweep.main(args + [f"out={out}"])
         wall, cpu = time.perf_counter() - t0, _cpu() - c0
     if rc != 0:
-        raise RuntimeError(f"bench job: the sweep exited {rc}")
+        raise RuntimeError(f"the sweep exited {rc}")
     stages = dict(tm.wall)
     stages["other"] = max(wall - sum(v for k, v in stages.items() if k != "other"), 0.0)
     rs = _robot_steps(out)
@@ -198,10 +202,11 @@ def _in_process(args: list[str], out: Path) -> dict:
 
 
 def _command(
-    args: list[str], out: Path, threads: int, root: Path | None = None, who: str = "bench job"
+    args: list[str], out: Path, threads: int, root: Path | None = None, who: str | None = None
 ) -> dict:
     """The sweep as a new process on `threads` threads; with `root` (a checkout or a
-    revision.tree), that one's swarmvec, first on the path (bench_ci's pinned job)."""
+    revision.tree), that one's swarmvec, first on the path (bench_ci's pinned job). `who`:
+    the caller's name to begin its error with (bench's commands print theirs before it)."""
     env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
     if root is not None:
         env["PYTHONPATH"] = os.pathsep.join(
@@ -221,7 +226,8 @@ def _command(
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         where = f" from {root}" if root is not None else ""
-        raise RuntimeError(f"{who}: the command{where} exited {proc.returncode}: {proc.stderr[-500:]}")
+        head = f"{who}: " if who else ""
+        raise RuntimeError(f"{head}the command{where} exited {proc.returncode}: {proc.stderr[-500:]}")
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     rs = _robot_steps(out)
     return {
@@ -507,10 +513,10 @@ def main(argv: list[str]) -> int:
         )
         res = job(opts["trials"], opts["threads"], opts["reps"], opts["seed"], opts["command"])
     except (ValueError, StopIteration) as e:
-        print(f"bench job: {e if str(e) else '--out needs a file'}\n{USAGE}", file=sys.stderr)
+        print(f"{error_line(PROG, e if str(e) else '--out needs a file')}\n{USAGE}", file=sys.stderr)
         return 2
     except RuntimeError as e:
-        print(str(e), file=sys.stderr)
+        print(error_line(PROG, e), file=sys.stderr)
         return 2
     line = json.dumps(res)
     print(line)

@@ -1,6 +1,7 @@
 """The reading commands' argument parser (analysis, plots, merge, replay, view): argparse's,
 with its errors on one line, as the sweep's (a usage block above the error is argparse's
-default; a script reading stderr sees one line naming the argument and where to look); and
+default; a script reading stderr sees one line naming the argument and where to look),
+beginning as every command's own errors do (errors.error_line: swarmvec.X: error:); and
 the check of a figure directory they make before printing anything."""
 
 from __future__ import annotations
@@ -10,7 +11,7 @@ import os
 import sys
 from pathlib import Path
 
-from .errors import ResultsError
+from .errors import ResultsError, error_line
 
 # plots', replay's and view's --master-seed
 MASTER_SEED_HELP = "of a merged dataset, the master seed whose trials to show (default: its first)"
@@ -20,7 +21,7 @@ POINT_DEFAULT = "(default 0; of a merged dataset's master seed that ran none the
 
 class Parser(argparse.ArgumentParser):
     def error(self, message: str):
-        sys.stderr.write(f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+        sys.stderr.write(error_line(self.prog, f"{message} (see {self.prog} --help)") + "\n")
         sys.exit(2)
 
 

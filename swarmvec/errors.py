@@ -17,6 +17,18 @@ def shown(path, limit: int = 160) -> str:
     return text if len(text) <= limit else f"{text[:100]}...{text[-40:]} ({len(text)} characters)"
 
 
+def command_name(prog: str) -> str:
+    """How a command names itself at the start of its lines on stderr: swarmvec.X, for its
+    prog python -m swarmvec.X (the command to type, as its usage line and --help show it)."""
+    return prog.removeprefix("python -m ")
+
+
+def error_line(prog: str, message) -> str:
+    """A command's one-line error, argparse's (cli.Parser) and its own alike:
+    "swarmvec.X: error: MESSAGE" for the command `prog` (python -m swarmvec.X)."""
+    return f"{command_name(prog)}: error: {message}"
+
+
 class ConfigError(ValueError):
     """A user's mistake in the overrides or run settings; str() is one line naming the key."""
 

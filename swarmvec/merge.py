@@ -48,7 +48,7 @@ import pyarrow.compute as pc
 from . import __version__, cli, io
 from . import fingerprint as F
 from .columns import MASTER_SEED
-from .errors import ConfigError, OutInUse, OutputError, ResultsError, shown
+from .errors import ConfigError, OutInUse, OutputError, ResultsError, error_line, shown
 
 PROG = "python -m swarmvec.merge"
 ALWAYS = ("prey_mass", "recruit", "n_robots")  # config.ALWAYS_COLUMNS, without Hydra
@@ -507,7 +507,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _fail(msg: str, code: int = EXIT_USAGE) -> int:
-    print(f"swarmvec.merge: error: {' '.join(msg.split())}", file=sys.stderr)
+    print(error_line(PROG, " ".join(msg.split())), file=sys.stderr)
     return code
 
 

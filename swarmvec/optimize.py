@@ -141,7 +141,7 @@ from . import __version__, io, outdir
 from . import fingerprint as F
 from . import objectives as O
 from . import search as S
-from .errors import ConfigError, ResultsError
+from .errors import ConfigError, ResultsError, error_line
 from .rng import derive_trial_seed
 from .schema import RUN_KEYS
 
@@ -1129,10 +1129,10 @@ def main(argv: list[str] | None = None) -> int:
         with _signals():
             res = optimize(overrides, quiet=quiet, out=out, unique_out=unique, argv=[PROG, *argv], **given)
     except ConfigError as e:
-        print(f"optimize: error: {e}", file=sys.stderr)
+        print(error_line(PROG, e), file=sys.stderr)
         return 2
     except ImportError as e:
-        print(f"optimize: error: {e}", file=sys.stderr)
+        print(error_line(PROG, e), file=sys.stderr)
         return 1
     except KeyboardInterrupt as e:
         signum = int(getattr(e, "signum", 2))

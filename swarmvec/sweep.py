@@ -37,9 +37,10 @@ from datetime import datetime
 from pathlib import Path
 
 from . import interrupts  # the standard library only: light
+from .errors import command_name, error_line  # light too
 
 PROG = "python -m swarmvec.sweep"
-NAME = "swarmvec.sweep"
+NAME = command_name(PROG)
 EXIT_USAGE = 2
 EXIT_IO = 74  # sysexits.h EX_IOERR
 EXIT_BUSY = 75  # sysexits.h EX_TEMPFAIL: try again later
@@ -186,8 +187,12 @@ def _interrupted_line(e, what: str, of: str, resume: str) -> str:
 
 
 def _say(msg: str) -> None:
+    _line(f"{NAME}: {msg}")
+
+
+def _line(text: str) -> None:
     try:
-        print(f"{NAME}: {' '.join(str(msg).split())}", file=sys.stderr, flush=True)
+        print(" ".join(str(text).split()), file=sys.stderr, flush=True)
     except (OSError, ValueError):
         pass
 
@@ -203,7 +208,7 @@ def _yaml(d: dict) -> str:
 
 
 def fail(msg: str, code: int = EXIT_USAGE) -> int:
-    _say(f"error: {msg}")
+    _line(error_line(PROG, msg))
     return code
 
 

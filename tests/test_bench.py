@@ -243,7 +243,11 @@ def test_ci_with_a_pin_that_is_not_a_commit_fails_at_once_in_one_line(monkeypatc
     monkeypatch.setattr(bench_ci, "measure", lambda: pytest.fail("measured before checking the pin"))
     assert bench_ci.main(str(bench.BASELINE), None, None) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("bench --ci: git rev-parse") and "no-such-commit" in err[0]
+    assert (
+        len(err) == 1
+        and err[0].startswith("swarmvec.bench --ci: error: git rev-parse")
+        and "no-such-commit" in err[0]
+    )
 
 
 def test_vcpu_probe_times_the_kernels_and_the_engine_in_every_case(capsys):

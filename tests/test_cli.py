@@ -30,3 +30,39 @@ def test_a_usage_error_is_one_line_naming_the_argument(module, args, words, caps
     err = capsys.readouterr().err
     assert len(err.strip().splitlines()) == 1, err
     assert words in err and f"python -m swarmvec.{module}" in err and "--help" in err
+
+
+@pytest.mark.parametrize(
+    "command,args",
+    [
+        ("sweep", ["--frobnicate"]),
+        ("analysis", ["NOPE"]),
+        ("analysis", ["OUT", "--format", "jpg"]),
+        ("plots", ["NOPE"]),
+        ("plots", ["OUT", "--point", "x"]),
+        ("merge", ["--into", "D", "NOPE"]),
+        ("merge", ["--into", "D", "OUT", "--bogus"]),
+        ("replay", ["NOPE", "--trial", "0"]),
+        ("replay", ["OUT"]),
+        ("view", ["NOPE"]),
+        ("view", ["OUT", "--point", "many"]),
+        ("optimize", ["bogus"]),
+        ("bench", ["bogus"]),
+        ("bench sidebyside", ["bogus"]),
+        ("bench job", ["bogus"]),
+    ],
+)
+def test_every_commands_errors_start_alike(command, args, capsys, tmp_path):
+    """argparse's usage errors and each command's own start the same way: the command's module
+    (errors.error_line), not the command that runs it, which the --help hint names."""
+    module, *sub = command.split()
+    mod = importlib.import_module(f"swarmvec.{module}")
+    paths = {"OUT": tmp_path, "NOPE": tmp_path / "NOPE", "D": tmp_path / "D"}  # D: merge's --into
+    argv = [*sub, *(str(paths.get(a, a)) for a in args)]
+    try:
+        rc = mod.main(argv)
+    except SystemExit as e:  # argparse's, or bench's SystemExit(message)
+        rc = e.code
+    err = capsys.readouterr().err or (rc if isinstance(rc, str) else "")
+    assert err.startswith(f"swarmvec.{command}: error: "), err
+    assert not (tmp_path / "D").exists()

@@ -798,7 +798,8 @@ def test_every_candidate_breaking_a_rule_is_one_line_exit_2_nothing_written(tmp_
     err = capsys.readouterr().err
     assert rc == 2 and err.count("\n") == 1, err
     assert err.startswith(
-        f"optimize: error: search: generation 1: {opt.MAX_RESAMPLES} candidates in a row broke a rule"
+        f"swarmvec.optimize: error: search: generation 1: {opt.MAX_RESAMPLES} candidates in a row "
+        f"broke a rule"
     )
     assert "the rule on sim.success_dist_m" in err and "narrow the search box prey.x_m:[6.4343, " in err
     assert not out.exists()
@@ -907,7 +908,7 @@ def test_cli_bad_input_one_line_exit_2_nothing_written(tmp_path, capsys, args, w
     rc = opt.main(args + [f"out={out}"])
     err = capsys.readouterr().err
     assert rc == 2
-    assert err.count("\n") == 1 and err.startswith("optimize: error: ") and words in err, err
+    assert err.count("\n") == 1 and err.startswith("swarmvec.optimize: error: ") and words in err, err
     assert not out.exists()
 
 
