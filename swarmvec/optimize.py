@@ -247,7 +247,20 @@ class _Problem:
     targets: list[dict] | None  # per point (objective=fit)
 
 
+def _plain(v):
+    """A NumPy scalar as the Python bool, int or float it holds (anything else as it is):
+    the settings are checked, and written to optimize.json, as plain numbers."""
+    if isinstance(v, np.bool_):
+        return bool(v)
+    if isinstance(v, np.integer):
+        return int(v)
+    if isinstance(v, np.floating):
+        return float(v)
+    return v
+
+
 def _check_settings(s: dict) -> dict:
+    s = {k: _plain(v) for k, v in s.items()}
     if s["objective"] not in O.OBJECTIVES:
         raise ConfigError(f"objective={s['objective']}: unknown; one of {', '.join(O.OBJECTIVES)}")
     for key, low in (("trials", 1), ("generations", 1), ("validation_trials", 2)):

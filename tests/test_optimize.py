@@ -1186,3 +1186,36 @@ def test_sigma_is_in_units_of_the_ranges_whatever_the_ranges(keys, capsys):
     assert sigmas[0][0] == 0.1
     np.testing.assert_allclose(sigmas[1], sigmas[0], rtol=1e-9)
     assert printed[1] == printed[0] and len(printed[0]) == 6
+
+
+def test_numpy_numbers_are_accepted_as_the_settings_they_hold(tmp_path):
+    """optimize(...) takes NumPy scalars (a loop over np.arange, a value read from a frame)
+    as the numbers they hold, as swarmvec.run does: it refused them with a message that
+    contradicted itself ("trials=4: must be a whole number >= 1"); the run and its
+    optimize.json are those of the plain numbers."""
+    kw = dict(generations=2, validation_trials=4, search=syn.SEARCH, popsize=8, trials=4, seed=3)
+    plain = opt.optimize(["prey_mass=3"], runner=syn.runner, out=tmp_path / "plain", sigma0=0.25, **kw)
+    numpy = opt.optimize(
+        ["prey_mass=3"],
+        runner=syn.runner,
+        out=tmp_path / "numpy",
+        search=syn.SEARCH,
+        generations=np.int64(2),
+        validation_trials=np.int32(4),
+        popsize=np.int64(8),
+        trials=np.uint8(4),
+        seed=np.uint64(3),
+        sigma0=np.float64(0.25),
+        noise=np.bool_(False),
+    )
+    pd.testing.assert_frame_equal(numpy.generations, plain.generations)
+    assert numpy.manifest["fingerprint"] == plain.manifest["fingerprint"]
+    assert numpy.manifest["fingerprint"]["trials"] == 4  # a number, not the text "4"
+    for bad, words in [
+        (dict(trials=np.float64(4.0)), "trials=4.0: must be a whole number >= 1"),
+        (dict(trials=np.bool_(True)), "trials=True: must be a whole number >= 1"),
+        (dict(noise=np.int64(1)), "noise=1: must be true or false"),
+    ]:
+        with pytest.raises(ConfigError) as e:
+            opt.optimize(["prey_mass=3"], runner=syn.runner, **{**kw, **bad})
+        assert str(e.value) == words
