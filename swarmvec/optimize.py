@@ -104,7 +104,8 @@ Outputs in out/ (each written atomically: temp file, fsync, rename):
                        running (or killed), done, failed (error: the one-line reason the
                        run ended with), interrupted (signal: SIGINT or SIGTERM); only
                        status and its reason change when a run ends early.
-Progress: one line per generation on stderr (quiet=true: none).
+Progress: one line per generation on stderr, as its rows of generations.parquet read (the
+samples' best and median, the mean's score and values, sigma); quiet=true: none.
 
 Resume. After each generation generations.parquet and then optimize.json are replaced.
 The same command with the same out resumes an interrupted, failed or killed run (one that
@@ -626,7 +627,7 @@ class _Run:
                     self._save(status="running")
                     target = None  # a generation is saved: the directory is kept
                 self._report_infeasible(g, rows)
-                self._progress(g, rows, es)
+                self._progress(g, rows)
                 if self.on_generation is not None:
                     self.on_generation(g)
             recommended = np.asarray(es.result.xfavorite, dtype=np.float64)
@@ -801,7 +802,9 @@ class _Run:
         except (OSError, ResultsError):
             pass
 
-    def _progress(self, g: int, rows: list[dict], es) -> None:
+    def _progress(self, g: int, rows: list[dict]) -> None:
+        """The generation's line: its samples' best and median, its mean (values and score)
+        and the sigma it was proposed with, as its rows of generations.parquet hold them."""
         if self.quiet:
             return
         samples = [r["score"] for r in rows if r["role"] == "sample"]
@@ -812,7 +815,7 @@ class _Run:
         print(
             f"optimize: generation {g + 1}/{self.s['generations']}  best {min(samples):.4g}  "
             f"median {float(np.median(samples)):.4g}  mean-point {at_mean}  "
-            f"sigma {_sigma(es):.3g}  [{vals}]  {self.wall[-1]:.1f} s, "
+            f"sigma {mean_row['sigma']:.3g}  [{vals}]  {self.wall[-1]:.1f} s, "
             f"ETA {left / 60:.1f} min",
             file=sys.stderr,
             flush=True,

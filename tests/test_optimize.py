@@ -1219,3 +1219,24 @@ def test_numpy_numbers_are_accepted_as_the_settings_they_hold(tmp_path):
         with pytest.raises(ConfigError) as e:
             opt.optimize(["prey_mass=3"], runner=syn.runner, **{**kw, **bad})
         assert str(e.value) == words
+
+
+def test_each_progress_line_reads_its_generation_as_generations_parquet_does(capsys):
+    """A generation's progress line gives its samples' best and median score, its mean's
+    score and values, and its sigma: all as that generation's rows of generations.parquet
+    hold them. The sigma used to be pycma's after the generation was told (the next
+    generation's), beside the mean that had been evaluated with the one before."""
+    res = _run(overrides=START, popsize=6, trials=3, generations=4, validation_trials=2, quiet=False)
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if " generation " in ln and "/4 " in ln]
+    assert len(lines) == 4
+    g = res.generations
+    assert g.groupby("generation")["sigma"].nunique().eq(1).all() and g["sigma"].nunique() > 1
+    for gen, ln in enumerate(lines):
+        rows = g[g.generation == gen]
+        smp, mean = rows[rows.role == "sample"], rows[rows.role == "mean"].iloc[0]
+        words = ln.split()
+        assert words[words.index("best") + 1] == f"{smp.score.min():.4g}", ln
+        assert words[words.index("median") + 1] == f"{smp.score.median():.4g}", ln
+        assert words[words.index("mean-point") + 1] == f"{mean.score:.4g}", ln
+        assert f"alpha_behind_deg={mean[A]:.4g}" in ln, ln
+        assert words[words.index("sigma") + 1] == f"{mean.sigma:.3g}", ln
