@@ -32,6 +32,7 @@ committed study by default. The committed study is regenerated with
 from __future__ import annotations
 
 import argparse
+import math
 import sys
 import time
 from pathlib import Path
@@ -42,6 +43,7 @@ import pandas as pd
 import swarmvec
 from swarmvec import stats
 from swarmvec.config import conf_dir
+from swarmvec.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
 # where a run writes without --out (as the study scripts': results/NAME); the committed study,
@@ -243,6 +245,20 @@ def figure(s: pd.DataFrame, ref: str, dest: Path) -> None:
     plt.close(fig)
 
 
+def parse_masses(text: str) -> tuple[list[float], str | None]:
+    """The prey masses of --masses ("3,4.5"), and what is wrong with the text (None: nothing)."""
+    masses = []
+    for item in text.split(","):
+        try:
+            m = float(item)
+        except ValueError:
+            m = math.nan
+        if not (math.isfinite(m) and m > 0):
+            return [], f"{item.strip() or repr(item)} is not a prey mass in kg"
+        masses.append(m)
+    return masses, None
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--trials", type=int, default=40)
@@ -263,6 +279,17 @@ def main(argv=None) -> int:
     if bad:
         print(f"--arms {bad[0]}: unknown; arms: {', '.join(ARMS)}", file=sys.stderr)
         return 2
+    masses, why = parse_masses(a.masses)
+    twice = next((x for i, x in enumerate(arms) if x in arms[:i]), None)
+    for wrong, text in [
+        (a.trials < 1, f"--trials {a.trials}: must be a whole number >= 1"),
+        (not 0 <= a.seed < 2**63, f"--seed {a.seed}: must be a whole number in [0, 2**63)"),
+        (why is not None, f"--masses {a.masses}: {why}"),
+        (twice is not None, f"--arms {a.arms}: {twice} is given twice"),
+    ]:
+        if wrong:  # one line, before anything runs or is written
+            print(text, file=sys.stderr)
+            return 2
     scenarios: list[tuple[str | None, int]] = [(None, a.trials)]
     if a.scenarios:
         if not (conf_dir() / "scenario").is_dir():
@@ -279,10 +306,13 @@ def main(argv=None) -> int:
                 print(f"--scenarios {item}: trials must be a whole number > 0 (NAME:TRIALS)", file=sys.stderr)
                 return 2
             scenarios.append((name, int(n) if n else a.trials))
-    masses = [float(m) for m in a.masses.split(",")]
     out = Path(a.out)
+    try:
+        t = run_arms(arms, masses, a.trials, a.seed, scenarios)
+    except ConfigError as e:  # what the simulator refuses (one line, as the sweep's)
+        print(f"compare_strategies: error: {e}", file=sys.stderr)
+        return 2
     out.mkdir(parents=True, exist_ok=True)
-    t = run_arms(arms, masses, a.trials, a.seed, scenarios)
     s = summarise(t, arms[0])
     t.to_parquet(out / "trials.parquet", index=False)
     s.to_csv(out / "summary.csv", index=False)

@@ -800,3 +800,52 @@ def test_the_comparison_figure_draws_a_single_pair_without_an_interval(monkeypat
         n_bars = sum(len(c.lines[0].get_xdata()) for c in bars)
         assert n_bars == int((pairs >= 2).sum())
     assert (tmp_path / "f.png").stat().st_size > 10_000
+
+
+def _refused(monkeypatch, capsys, tmp_path, args, run) -> str:
+    """compare_strategies.main(args) with swarmvec.run replaced by `run`: its stderr, once
+    it has returned 2 and made no OUT."""
+    monkeypatch.syspath_prepend(str(ROOT / "experiments"))
+    import compare_strategies as cs
+
+    monkeypatch.setattr(cs.swarmvec, "run", run)
+    out = tmp_path / "out"
+    capsys.readouterr()
+    assert cs.main([*args, "--out", str(out)]) == 2
+    assert not out.exists()
+    return capsys.readouterr().err
+
+
+@pytest.mark.parametrize(
+    "args, msg",
+    [
+        (["--trials", "0"], "--trials 0: must be a whole number >= 1"),
+        (["--seed", "-1"], "--seed -1: must be a whole number in [0, 2**63)"),
+        (["--masses", "abc"], "--masses abc: abc is not a prey mass in kg"),
+        (["--masses", "3,-1"], "--masses 3,-1: -1 is not a prey mass in kg"),
+        (["--masses", "3,nan"], "--masses 3,nan: nan is not a prey mass in kg"),
+        (["--arms", "thesis,occlusion,thesis"], "--arms thesis,occlusion,thesis: thesis is given twice"),
+    ],
+)
+def test_the_comparison_refuses_bad_arguments_in_one_line_before_writing(
+    monkeypatch, capsys, tmp_path, args, msg
+):
+    """A bad --trials, --seed or --masses, or an arm given twice, is one line on stderr and
+    exit 2 before anything runs or is written. They were a traceback (exit 1) after OUT was
+    made, or, for a repeated arm, an IndexError once every arm had run (its trials lost)."""
+
+    def never(*a, **k):
+        raise AssertionError("ran")
+
+    assert _refused(monkeypatch, capsys, tmp_path, args, never) == msg + "\n"
+
+
+def test_the_comparison_says_what_the_simulator_refuses_in_one_line(monkeypatch, capsys, tmp_path):
+    """A value the simulator refuses (swarmvec's ConfigError) is one line, exit 2, no OUT."""
+    from swarmvec.errors import ConfigError
+
+    def refuse(*a, **k):
+        raise ConfigError("prey_mass=0.001: too light")
+
+    err = _refused(monkeypatch, capsys, tmp_path, ["--masses", "0.001"], refuse)
+    assert err == "compare_strategies: error: prey_mass=0.001: too light\n"
