@@ -21,6 +21,9 @@ of the table), each optionally with its own number of trials, NAME:TRIALS (a lar
 trials cost far more); without it only the thesis arena runs. A scenario whose file sets its
 own `prey_mass` (`large`: 9 kg, a prey that needs more pushers) runs at that mass, the
 others at --masses.
+While it runs, each arm's trials are saved as they finish under OUT/runs/SCENARIO/ARM: a
+comparison stopped midway (Ctrl-C, a kill) and run again with the same arguments resumes
+where it stopped, losing nothing computed; OUT/runs is deleted once the tables are written.
 Writes OUT/trials.parquet (every trial of every arm), OUT/summary.csv, OUT/table.md and
 OUT/figure.png; OUT is results/compare_strategies unless --out says otherwise, never the
 committed study by default. The committed study is regenerated with
@@ -33,6 +36,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -49,6 +53,9 @@ ROOT = Path(__file__).resolve().parent.parent
 # where a run writes without --out (as the study scripts': results/NAME); the committed study,
 # experiments/studies/compare_strategies, only when --out names it
 DEFAULT_OUT = Path("results") / "compare_strategies"
+# OUT/runs/SCENARIO/ARM: each arm's run while the comparison runs (an interrupted comparison
+# resumes from them); deleted once OUT's tables are written
+RUNS = "runs"
 # label -> overrides; the first arm is the reference
 ARMS = {
     "thesis": ["strategy=thesis", "recruit=on"],
@@ -73,11 +80,38 @@ def own_mass(scenario: str) -> float | None:
     return OmegaConf.load(conf_dir() / "scenario" / f"{scenario}.yaml").get("prey_mass")
 
 
+def run_arm(
+    overrides: list[str], trials: int, seed: int, keep: Path | None = None
+) -> tuple[pd.DataFrame, bool]:
+    """One arm's trials (one batch), and whether they were found saved. With `keep`, its
+    run's directory: the trials are saved there as they finish, so a comparison stopped
+    midway and run again with the same arguments resumes the arm (swarmvec's resume), and
+    an arm that finished there is read back, not run again (when its run is this one: the
+    same configs, trials, seed and code, api.finished_here; another is refused in one
+    line)."""
+    if keep is None:
+        return swarmvec.run(overrides, trials=trials, seed=seed)[0], False
+    from swarmvec import api
+
+    plan = api.plan_of(overrides)
+    settings = api.settle(plan, {"trials": trials, "seed": seed, "out": str(keep)}, defaults={"quiet": True})
+    done = api.finished_here(plan, settings)
+    if done is not None:
+        return done[0], True
+    return api.execute(plan, settings, read_back="trials").trials, False
+
+
 def run_arms(
-    arms: list[str], masses: list[float], trials: int, seed: int, scenarios: list[tuple[str | None, int]]
+    arms: list[str],
+    masses: list[float],
+    trials: int,
+    seed: int,
+    scenarios: list[tuple[str | None, int]],
+    keep: Path | None = None,
 ) -> pd.DataFrame:
     """Every trial of every arm, scenario and mass (one batch per arm and scenario);
-    scenarios: (name or None for the thesis arena, trials per cell)."""
+    scenarios: (name or None for the thesis arena, trials per cell); keep: a directory for
+    each arm's run (keep/SCENARIO/ARM, run_arm), None to keep nothing."""
     frames = []
     for sc, n in scenarios:
         own = own_mass(sc) if sc is not None else None
@@ -88,11 +122,9 @@ def run_arms(
             if sc is not None:
                 ov.append(f"scenario={sc}")
             t0 = time.perf_counter()
-            tr, _ = swarmvec.run(ov, trials=n, seed=seed)
-            print(
-                f"  {sc or 'thesis arena'} / {arm}: {len(tr)} trials in {time.perf_counter() - t0:.0f} s",
-                file=sys.stderr,
-            )
+            tr, kept = run_arm(ov, n, seed, None if keep is None else keep / (sc or "thesis") / arm)
+            took = "saved by an earlier run" if kept else f"in {time.perf_counter() - t0:.0f} s"
+            print(f"  {sc or 'thesis arena'} / {arm}: {len(tr)} trials {took}", file=sys.stderr)
             tr = tr.drop(columns=[c for c in tr.columns if c.startswith("occ_")])
             tr.insert(0, "arm", arm)
             tr.insert(1, "scenario", sc or "thesis")
@@ -307,19 +339,26 @@ def main(argv=None) -> int:
                 return 2
             scenarios.append((name, int(n) if n else a.trials))
     out = Path(a.out)
+    keep = out / RUNS
     try:
-        t = run_arms(arms, masses, a.trials, a.seed, scenarios)
+        t = run_arms(arms, masses, a.trials, a.seed, scenarios, keep)
+        out.mkdir(parents=True, exist_ok=True)
+        s = summarise(t, arms[0])
+        t.to_parquet(out / "trials.parquet", index=False)
+        s.to_csv(out / "summary.csv", index=False)
+        text = markdown(s, arms[0], a.trials, a.seed)
+        given = argv if argv is not None else sys.argv[1:]
+        cmd = "python experiments/compare_strategies.py " + " ".join(given)
+        (out / "table.md").write_text(f"<!-- {cmd.strip()} -->\n" + text + "\n")
+        figure(s, arms[0], out / "figure.png")
     except ConfigError as e:  # what the simulator refuses (one line, as the sweep's)
         print(f"compare_strategies: error: {e}", file=sys.stderr)
         return 2
-    out.mkdir(parents=True, exist_ok=True)
-    s = summarise(t, arms[0])
-    t.to_parquet(out / "trials.parquet", index=False)
-    s.to_csv(out / "summary.csv", index=False)
-    text = markdown(s, arms[0], a.trials, a.seed)
-    cmd = "python experiments/compare_strategies.py " + " ".join(argv if argv is not None else sys.argv[1:])
-    (out / "table.md").write_text(f"<!-- {cmd.strip()} -->\n" + text + "\n")
-    figure(s, arms[0], out / "figure.png")
+    except KeyboardInterrupt:  # Ctrl-C: every trial finished so far is kept under OUT/runs
+        saved = f"the finished trials are kept in {keep}" if keep.exists() else "nothing saved"
+        print(f"compare_strategies: interrupted; {saved}; run the same command to resume", file=sys.stderr)
+        return 130
+    shutil.rmtree(keep, ignore_errors=True)  # trials.parquet holds them all now
     print(text)
     return 0
 

@@ -693,11 +693,11 @@ def test_the_comparison_runs_each_scenario_at_its_own_size_and_mass(monkeypatch,
     assert cs.own_mass("large") == 9.0 and cs.own_mass("polygon") is None
     calls = []
 
-    def fake_run(ov, trials, seed):
+    def fake_run(ov, trials, seed, keep=None):
         calls.append((tuple(ov), trials))
         raise SystemExit(0)  # the overrides are all this test needs
 
-    monkeypatch.setattr(cs.swarmvec, "run", fake_run)
+    monkeypatch.setattr(cs, "run_arm", fake_run)
     for item, want in [("large:3", 3), ("polygon", 40)]:
         calls.clear()
         with pytest.raises(SystemExit):
@@ -803,12 +803,12 @@ def test_the_comparison_figure_draws_a_single_pair_without_an_interval(monkeypat
 
 
 def _refused(monkeypatch, capsys, tmp_path, args, run) -> str:
-    """compare_strategies.main(args) with swarmvec.run replaced by `run`: its stderr, once
-    it has returned 2 and made no OUT."""
+    """compare_strategies.main(args) with its run of an arm replaced by `run`: its stderr,
+    once it has returned 2 and made no OUT."""
     monkeypatch.syspath_prepend(str(ROOT / "experiments"))
     import compare_strategies as cs
 
-    monkeypatch.setattr(cs.swarmvec, "run", run)
+    monkeypatch.setattr(cs, "run_arm", run)
     out = tmp_path / "out"
     capsys.readouterr()
     assert cs.main([*args, "--out", str(out)]) == 2
@@ -849,3 +849,48 @@ def test_the_comparison_says_what_the_simulator_refuses_in_one_line(monkeypatch,
 
     err = _refused(monkeypatch, capsys, tmp_path, ["--masses", "0.001"], refuse)
     assert err == "compare_strategies: error: prey_mass=0.001: too light\n"
+
+
+def test_an_interrupted_comparison_resumes_and_loses_nothing_computed(monkeypatch, capsys, tmp_path):
+    """Ctrl-C after the first arm: one line, exit 130, and that arm's trials kept under
+    OUT/runs; the same command then reads that arm back (it does not run it again), runs the
+    other, and writes the tables an uninterrupted comparison writes, and OUT/runs is gone.
+    Before, every trial was held in memory until the end: a Ctrl-C, or any failure, lost
+    every arm already run."""
+    monkeypatch.syspath_prepend(str(ROOT / "experiments"))
+    import compare_strategies as cs
+
+    args = ["--arms", "thesis,thesis_off", "--trials", "2", "--masses", "3"]
+    real, found = cs.run_arm, []
+
+    def first_only(ov, n, seed, keep=None):
+        if found:
+            raise KeyboardInterrupt
+        return spy(ov, n, seed, keep)
+
+    def spy(ov, n, seed, keep=None):
+        got = real(ov, n, seed, keep)
+        found.append(got[1])
+        return got
+
+    out = tmp_path / "cut"
+    monkeypatch.setattr(cs, "run_arm", first_only)
+    assert cs.main([*args, "--out", str(out)]) == 130
+    err = capsys.readouterr().err.splitlines()
+    assert err[-1] == (
+        f"compare_strategies: interrupted; the finished trials are kept in {out / 'runs'}; "
+        "run the same command to resume"
+    )
+    assert (out / "runs" / "thesis" / "thesis" / "manifest.json").is_file()
+    assert not (out / "trials.parquet").exists()
+
+    found.clear()
+    monkeypatch.setattr(cs, "run_arm", spy)
+    assert cs.main([*args, "--out", str(out)]) == 0
+    assert found == [True, False]  # the first arm read back, the second run
+    assert "thesis arena / thesis: 2 trials saved by an earlier run" in capsys.readouterr().err
+    assert not (out / "runs").exists()
+    assert cs.main([*args, "--out", str(tmp_path / "whole")]) == 0
+    for name in ("trials.parquet", "summary.csv"):
+        read = pd.read_parquet if name.endswith("parquet") else pd.read_csv
+        pd.testing.assert_frame_equal(read(out / name), read(tmp_path / "whole" / name))
