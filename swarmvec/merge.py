@@ -483,6 +483,8 @@ def main(argv: list[str] | None = None) -> int:
         return int(e.code or 0)
     try:
         man = merge(args.runs, args.into, args.grid, argv=[PROG, *args_in])
+    except KeyboardInterrupt:
+        return _interrupted(Path(args.into))
     except (ResultsError, ConfigError) as e:
         return _fail(str(e))
     except OutInUse as e:
@@ -494,16 +496,31 @@ def main(argv: list[str] | None = None) -> int:
             else str(e),
             EXIT_IO,
         )
-    from . import analysis
+    try:
+        from . import analysis
 
-    trials, _ = analysis.load(args.into)
-    print(analysis.format_summary(analysis.summary(trials, manifest=man), analysis.no_recruitment(man)))
+        trials, _ = analysis.load(args.into)
+        print(analysis.format_summary(analysis.summary(trials, manifest=man), analysis.no_recruitment(man)))
+    except KeyboardInterrupt:
+        return _interrupted(Path(args.into))
     print(
         f"\n{analysis.counted(len(man['runs']), 'run')}, {analysis.counted(man['n_points'], 'grid point')}, "
         f"{analysis.counted(man['n_trials'], 'trial')}, "
         f"master seeds {', '.join(map(str, man['master_seeds']))}; merged into {args.into}"
     )
     return 0
+
+
+def _interrupted(into: Path) -> int:
+    """Ctrl-C: one line saying what `into` holds now, exit 130."""
+    if (into / io.MANIFEST).is_file() and not (into / io.RUN_STATE).exists():
+        left = f"the merge is complete in {into}"
+    elif (into / io.RUN_STATE).exists():
+        left = f"the merge is unfinished in {into}: run the same command to finish it"
+    else:
+        left = "nothing written"
+    print(f"swarmvec.merge: interrupted; {left}", file=sys.stderr)
+    return 130
 
 
 def _fail(msg: str, code: int = EXIT_USAGE) -> int:

@@ -617,3 +617,28 @@ def test_a_merge_of_one_run_counts_in_the_singular(tmp_path, capsys):
     assert merge.main([str(tmp_path / "one"), "--into", str(tmp_path / "m")]) == 0
     last = capsys.readouterr().out.strip().splitlines()[-1]
     assert last.startswith("1 run, 1 grid point, 1 trial, master seeds 0;"), last
+
+
+def test_the_command_stopped_by_ctrl_c_says_so_in_one_line(tmp_path, monkeypatch, capsys):
+    """python -m swarmvec.merge stopped by Ctrl-C: one line, exit 130, never a traceback (it
+    ended in a KeyboardInterrupt traceback). Its words say what is left: nothing when the
+    merge removed what it wrote; when a merge stopped earlier without cleanup is held there,
+    that the same command finishes it."""
+    a = _run(tmp_path, "a", [*GRID, "sim.max_steps=300"], trials=2)
+    b = _run(tmp_path, "b", [*GRID, "sim.max_steps=300"], seed=1, trials=2)
+    into = tmp_path / "m"
+    calls = _interrupt_at_fifth_write(monkeypatch)
+    capsys.readouterr()
+    assert merge.main([str(a), str(b), "--into", str(into)]) == 130
+    assert capsys.readouterr().err == "swarmvec.merge: interrupted; nothing written\n"
+    assert not into.exists()
+    from swarmvec import outdir
+
+    monkeypatch.setattr(outdir.Target, "discard", lambda self: None)  # killed: no cleanup
+    calls.clear()
+    assert merge.main([str(a), str(b), "--into", str(into)]) == 130
+    assert capsys.readouterr().err == (
+        f"swarmvec.merge: interrupted; the merge is unfinished in {into}: run the same command to finish it\n"
+    )
+    monkeypatch.undo()
+    assert merge.main([str(a), str(b), "--into", str(into)]) == 0
