@@ -1126,7 +1126,12 @@ def _setting(key: str, v: str):
             raise ConfigError(f"{key}={v}: must be true or false")
         return words[w.lower()]
     if key in ("out", "targets"):
-        return None if w.lower() in ("", "null", "none") else w
+        if not w:  # an unset shell variable, say: not the default, which null asks for
+            what = "a directory, or out=null for a new one under results/"
+            if key == "targets":
+                what = "a YAML file, or targets=null for the thesis's tables"
+            raise ConfigError(f"{key}={v}: empty; give {what}")
+        return None if w.lower() in ("null", "none") else w
     return w
 
 

@@ -901,6 +901,12 @@ GOOD = ["prey_mass=3", "search={controller.prepare.alpha_behind_deg:[20,60]}"]
         (GOOD + ["targets=t.yaml"], "used only with objective=fit"),
         (GOOD + ["--fast"], "unknown option"),
         (["prey_mass=3"], "search: missing"),
+        # empty (an unset shell variable): not the default, which out=null / targets=null ask for
+        (GOOD + ["out="], "out=: empty; give a directory, or out=null for a new one under results/"),
+        (
+            GOOD + ["objective=fit", "targets= "],
+            "targets= : empty; give a YAML file, or targets=null for the thesis's tables",
+        ),
     ],
 )
 def test_cli_bad_input_one_line_exit_2_nothing_written(tmp_path, capsys, args, words):
