@@ -5,9 +5,23 @@ python experiments/study_NAME.py [--size full|reduced|timing] [--seed S] [--out 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from swarmvec import io
+from swarmvec import optimize as opt
+from swarmvec.errors import ConfigError
+
+
+def optimize_or_load(overrides: list[str], out: Path, **kw) -> opt.OptimizeResult:
+    """swarmvec.optimize into `out`, or, when `out` holds this very optimisation finished
+    (the same settings, configs and code), what it found: a rerun after an interruption
+    keeps what is done. A finished optimisation of other settings there is refused (a
+    ConfigError naming what differs), never read back as this one."""
+    try:
+        return opt.optimize(overrides, out=out, **kw)
+    except opt.Finished:
+        return opt.load(out)
 
 
 def main(name: str, doc: str, sizes: dict, run, argv=None) -> int:
@@ -20,7 +34,11 @@ def main(name: str, doc: str, sizes: dict, run, argv=None) -> int:
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args(argv)
     out = a.out or Path("results") / (name + ("" if a.size == "full" else f"-{a.size}"))
-    text = run(out, a.size, a.seed, a.quiet)
+    try:
+        text = run(out, a.size, a.seed, a.quiet)
+    except ConfigError as e:  # one line, as swarmvec's commands say it
+        print(f"{name}: error: {e}", file=sys.stderr)
+        return 2
     io.write_text(text + "\n", out / "summary.txt")
     print(text)
     return 0

@@ -46,7 +46,6 @@ import time
 from pathlib import Path
 
 from swarmvec import objectives as O
-from swarmvec import optimize as opt
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import calibrate  # noqa: E402  (experiments/calibrate.py: the acceptance bands)
@@ -123,19 +122,16 @@ def bands(res) -> list[str]:
 
 def run(out: Path, size: str, seed: int, quiet: bool) -> str:
     t0 = time.perf_counter()
-    if opt.finished(out):
-        res = opt.load(out)
-    else:
-        res = opt.optimize(
-            GRID + START,
-            search=SEARCH,
-            objective="fit",
-            seed=seed,
-            out=out,
-            quiet=quiet,
-            targets=targets(SIZES[size]["trials"]),
-            **SIZES[size],
-        )
+    res = studies.optimize_or_load(  # a rerun after an interruption: keeps what is done
+        GRID + START,
+        out,
+        search=SEARCH,
+        objective="fit",
+        seed=seed,
+        quiet=quiet,
+        targets=targets(SIZES[size]["trials"]),
+        **SIZES[size],
+    )
     wall = res.manifest["generation_wall_s"]
     lines = [
         f"study_calibrate: size={size} seed={seed} ({SIZES[size]})",

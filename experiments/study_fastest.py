@@ -35,7 +35,6 @@ from pathlib import Path
 import studies
 
 from swarmvec import objectives as O
-from swarmvec import optimize as opt
 
 # behaviour constants of the thesis controller (chapter 3) that set how fast a team forms
 # and pushes; bounds: physically sensible ranges around conf/'s values
@@ -68,18 +67,15 @@ def run(out: Path, size: str, seed: int, quiet: bool) -> str:
         space = {**SEARCH, **(RECRUIT_ONLY if recruit == "on" else {})}
         t0 = time.perf_counter()
         where = out / f"recruit-{recruit}"
-        if opt.finished(where):  # a rerun after an interruption: keep what is done
-            res = opt.load(where)
-        else:
-            res = opt.optimize(
-                ["prey_mass=4.5", f"recruit={recruit}"],
-                search=space,
-                objective="time",
-                seed=seed,
-                out=where,
-                quiet=quiet,
-                **SIZES[size],
-            )
+        res = studies.optimize_or_load(  # a rerun after an interruption: keeps what is done
+            ["prey_mass=4.5", f"recruit={recruit}"],
+            where,
+            search=space,
+            objective="time",
+            seed=seed,
+            quiet=quiet,
+            **SIZES[size],
+        )
         wall = res.manifest["generation_wall_s"]
         median = sorted(wall)[len(wall) // 2]
         lines += [

@@ -174,6 +174,11 @@ _DIV0 = "divide by zero encountered in (scalar )?divide"
 Runner = Callable[[list, np.ndarray, int], pd.DataFrame]
 
 
+class Finished(ConfigError):
+    """out holds this very optimisation (the same settings, configs and code), finished:
+    more generations would continue it, load(out) reads it."""
+
+
 @dataclass
 class OptimizeResult:
     best: dict  # the recommended values (the final distribution mean)
@@ -683,12 +688,12 @@ class _Run:
                 f"{done} to continue it, or a new directory"
             )
         if state.get("status") == "done" and state.get("stop"):
-            raise ConfigError(
+            raise Finished(
                 f"out={out}: already holds a finished optimisation (pycma stopped it: "
                 f"{', '.join(state['stop'])}; more generations would not continue it); give a new directory"
             )
         if state.get("status") == "done" and done == G:
-            raise ConfigError(
+            raise Finished(
                 f"out={out}: already holds a finished optimisation; give more generations to "
                 f"continue it, or a new directory"
             )

@@ -1246,3 +1246,31 @@ def test_each_progress_line_reads_its_generation_as_generations_parquet_does(cap
         assert words[words.index("mean-point") + 1] == f"{mean.score:.4g}", ln
         assert f"alpha_behind_deg={mean[A]:.4g}" in ln, ln
         assert words[words.index("sigma") + 1] == f"{mean.sigma:.3g}", ln
+
+
+@pytest.mark.parametrize("name", ["study_fastest", "study_calibrate"])
+@pytest.mark.parametrize("change", [["--seed", "1"], ["--size", "timing"]], ids=["seed", "size"])
+def test_a_study_rerun_with_other_settings_is_refused(tmp_path, monkeypatch, capsys, name, change):
+    """A study's out holding its finished optimisations is read back only by a rerun of the
+    same settings: another --seed or --size there is one line, exit 2, the directory as it
+    was. It used to load whatever finished optimisation it found and print it as the
+    asked-for study ("size=timing seed=0" over the reduced run's numbers)."""
+    import importlib
+
+    monkeypatch.syspath_prepend(str(ROOT / "experiments"))
+    monkeypatch.setattr(opt, "engine_runner", syn.runner)
+    study = importlib.import_module(name)
+    out = tmp_path / "s"
+
+    def main(*extra):
+        args = ["--size", "reduced", "--out", str(out), "--quiet", *extra]
+        return study.studies.main(name, study.__doc__, study.SIZES, study.run, args)
+
+    assert main() == 0
+    state = sorted(p.read_bytes() for p in out.rglob(opt.STATE))
+    capsys.readouterr()
+    assert main(*change) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"{name}: error: out={out}"), err
+    assert "holds an optimisation with other settings" in err, err
+    assert sorted(p.read_bytes() for p in out.rglob(opt.STATE)) == state
