@@ -760,6 +760,17 @@ def _x_positions(values: pd.Series):
     return np.array([cats.index(v) for v in values], dtype=float), cats
 
 
+def _tick(key: str, value, noted: bool) -> str:
+    """A category's tick on a by-key figure's axis: recruit in the summary's words, "with" /
+    "without" (the axis says "recruitment"), or what it was set to, "recruit=on" / "off", where
+    some point's strategy has no recruitment or is not known (analysis.no_recruitment)."""
+    if key != "recruit":
+        return str(value)
+    if noted:
+        return f"recruit={'on' if bool(value) else 'off'}"
+    return "with" if bool(value) else "without"
+
+
 # axis labels of the usual swept keys; another key is its config path with the unit its
 # name ends in (schema.py's convention: range_m, dt_s, ...)
 KEY_LABELS = {"prey_mass": "prey mass (kg)", "n_robots": "number of robots", "recruit": "recruitment"}
@@ -811,6 +822,7 @@ def fig_by_key(s: pd.DataFrame, key: str, no_recruit: dict | None = None, seed: 
     ]
     x_all, cats = _x_positions(s[key])
     s = s.assign(_x=x_all)
+    noted = any((no_recruit or {}).get(int(q)) for q in s["point"])  # recruit's effect not plain
     groups = s.groupby(series, sort=True) if series else [((), s)]
     thesis_shown = False
     drawn = [False] * len(panels)  # which panels have an interval to show
@@ -849,7 +861,7 @@ def fig_by_key(s: pd.DataFrame, key: str, no_recruit: dict | None = None, seed: 
         ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
         if cats is not None:
-            ax.set_xticks(range(len(cats)), [str(c) for c in cats])
+            ax.set_xticks(range(len(cats)), [_tick(key, c, noted) for c in cats])
         elif pd.api.types.is_integer_dtype(s[key]):  # a count: no 4.5 robots
             ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     if cats is None and s["_x"].nunique() == 1:  # one value: centred, with whole ticks room to show

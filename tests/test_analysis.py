@@ -790,6 +790,30 @@ def test_by_key_figure_draws_every_interval_there_is_and_only_promises_those(swe
     assert plots.key_label("sensors.ir.range_m") == "sensors.ir.range (m)"
 
 
+def test_the_figure_along_recruit_names_its_ticks_as_the_table_does(swept):
+    """The figure along recruit (analysis --by recruit) ticked its axis "False" / "True", where
+    the table beside it says "without recruitment" / "with recruitment": its ticks are "without"
+    / "with" under the axis "recruitment", and what recruit was set to where some point's
+    strategy has no recruitment or is not known."""
+    from swarmvec import plots
+
+    s = analysis.by_key(swept, "recruit")
+    for no_recruit, want in (
+        (None, ["without", "with"]),
+        ({0: "random_walk has no recruitment"}, ["recruit=off", "recruit=on"]),
+        (
+            {1: f"{analysis.RECRUITMENT_UNKNOWN}: no manifest describes this point"},
+            ["recruit=off", "recruit=on"],
+        ),
+    ):
+        fig = plots.fig_by_key(s, "recruit", no_recruit)
+        for ax in fig.axes[:3]:
+            assert ax.get_xlabel() == "recruitment"
+            assert [t.get_text() for t in ax.get_xticklabels()] == want
+    # another category keeps its values
+    assert plots._tick("scenario", "obstacles", True) == "obstacles"
+
+
 def test_adequacy_figure_draws_the_slope_it_names(swept):
     from swarmvec import plots
 
