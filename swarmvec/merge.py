@@ -299,7 +299,14 @@ def merge(
     returns the merged manifest. ResultsError (one line) for runs that cannot be merged,
     ConfigError for an `into` that cannot be used, OutInUse, OutputError."""
     from . import checkpoint, outdir
+    from .columns import RUN_KEYS
 
+    for c in grid or []:
+        if c in RUN_KEYS:  # how a run ran, not what it computed: config_id leaves them out
+            raise ConfigError(
+                f"--grid {c}: a run setting ({', '.join(RUN_KEYS)}), not a config key that "
+                f"tells points apart; each trial's seed and master_seed are columns already"
+            )
     t0 = time.perf_counter()
     started = datetime.now(timezone.utc)
     sources = [_load(i, p) for i, p in enumerate(find_runs(paths, into))]

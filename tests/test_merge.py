@@ -642,3 +642,18 @@ def test_the_command_stopped_by_ctrl_c_says_so_in_one_line(tmp_path, monkeypatch
     )
     monkeypatch.undo()
     assert merge.main([str(a), str(b), "--into", str(into)]) == 0
+
+
+@pytest.mark.parametrize("key", ["seed", "trials", "record"])
+def test_a_run_setting_as_grid_is_refused_before_anything_is_written(tmp_path, capsys, key):
+    """--grid names a config key that tells points apart; a run setting is not one (the
+    config_id leaves them out). --grid seed wrote a dataset with two seed columns, which
+    nothing could read, and the command ended in a traceback; now one line, exit 2."""
+    a = _run(tmp_path, "a", ["prey_mass=3", "sim.max_steps=300"])
+    b = _run(tmp_path, "b", ["prey_mass=3", "sim.max_steps=300"], seed=1)
+    into = tmp_path / "m"
+    capsys.readouterr()
+    assert merge.main([str(a), str(b), "--grid", key, "--into", str(into)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith(f"swarmvec.merge: error: --grid {key}: a run setting"), err
+    assert not into.exists()
