@@ -882,7 +882,15 @@ def _where(r: pd.Series, cols) -> str:
 
 
 def _kv(c: str, v) -> str:
-    return f"{c}={v:g}" if isinstance(v, float) else f"{c}={v}"
+    return f"{c}={_value(c, v)}"
+
+
+def _value(c: str, v) -> str:
+    """A grid value as the command line sets it: recruit on / off (not True / False), a float
+    without trailing zeros."""
+    if c == "recruit":
+        return "on" if bool(v) else "off"
+    return f"{v:g}" if isinstance(v, float) else f"{v}"
 
 
 def format_recruit_effect(e: pd.DataFrame) -> str:
@@ -1357,7 +1365,7 @@ def format_adequacy(rep: dict) -> str:
                 else f"{half_diff}, {_a(r['half_a_slower'], r['half_a_magnitude'])}"
             )
             lines.append(
-                f"  {r['key']} {r['from']} -> {r['to']}{at}: "
+                f"  {r['key']} {_value(r['key'], r['from'])} -> {_value(r['key'], r['to'])}{at}: "
                 f"{_diff(r['diff_mean'], r['diff_ci_lo'], r['diff_ci_hi'], r['n_pairs'])}, "
                 f"{_a(r['a_slower'], r['a_magnitude'])}; half: {half}"
                 f" -> {verdict}"

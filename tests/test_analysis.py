@@ -439,8 +439,8 @@ def test_one_transported_trial_or_pair_is_said_in_words_not_as_a_dash():
         "now ±33 pp and no mean-time interval (one transported trial) with 4; ~286 for ±5 pp, "
         "too few transported trials to estimate how many for ±5 %"
     ) in adequacy
-    (comp,) = [ln for ln in adequacy.splitlines() if ln.startswith("  recruit False -> True: ")]
-    assert comp.startswith("  recruit False -> True: -20.0 s over 1 pair, too few for an interval, A = ")
+    (comp,) = [ln for ln in adequacy.splitlines() if ln.startswith("  recruit off -> on: ")]
+    assert comp.startswith("  recruit off -> on: -20.0 s over 1 pair, too few for an interval, A = ")
     assert "; half: no transported pairs, A = " in comp
     assert comp.endswith("-> not resolved: too few pairs to estimate how many would resolve it")
 
@@ -618,7 +618,7 @@ def test_adequacy_on_nested_subsets_is_the_summary_of_the_first_n_trials(swept):
     assert big["resolved"].all() and (big["diff_mean"] < -100).all() and big["settled"].all()
     assert (big["a_magnitude"] == "large").all()
     text = analysis.format_adequacy(rep)
-    assert "n_robots 4 -> 6 at recruit=False" in text and "more trials are unlikely to change it" in text
+    assert "n_robots 4 -> 6 at recruit=off" in text and "more trials are unlikely to change it" in text
     assert "(the run with trials=n" in text and not rep["merged"]
     # an unresolved comparison's pairs: 80 % power at the difference and spread seen
     open_ = c[~c["resolved"] & (c["n_pairs"] > 1)]

@@ -852,7 +852,7 @@ def test_an_a_with_no_pairs_to_compare_is_said_in_words(one_trial_each, tmp_path
     it now says there are no pairs to compare, as the recruitment effect would of a NaN A."""
     assert analysis.main([str(one_trial_each), "--adequacy", "--dest", str(tmp_path)]) == 0
     text = capsys.readouterr().out
-    (line,) = [ln for ln in text.splitlines() if ln.startswith("  recruit False -> True: ")]
+    (line,) = [ln for ln in text.splitlines() if ln.startswith("  recruit off -> on: ")]
     assert "no transported pairs, A = 0.50 (negligible); half: no pairs to compare -> not resolved" in line
     assert "nan" not in text and "A = -" not in text
     trials, _ = analysis.load(one_trial_each)
@@ -877,12 +877,12 @@ def test_what_adequacy_cannot_estimate_is_said_in_words(one_trial_each, tmp_path
         assert not any(bit in ln for bit in (" - ", "~-", "±-", "nan")), ln
     point = [ln for ln in lines if ln.startswith("  point 0 ")]
     assert point == [
-        "  point 0 (recruit=True): now ±40 pp and no mean-time interval (no transported trials) with 1; "
+        "  point 0 (recruit=on): now ±40 pp and no mean-time interval (no transported trials) with 1; "
         "~35 for ±5 pp, too few transported trials to estimate how many for ±5 %"
     ]
     (effect,) = [ln for ln in lines if ln.startswith("  prey_mass=3, n_robots=5: ")]
     assert effect.startswith("  prey_mass=3, n_robots=5: no transported pairs; A = 0.50")
-    (comp,) = [ln for ln in lines if ln.startswith("  recruit False -> True: ")]
+    (comp,) = [ln for ln in lines if ln.startswith("  recruit off -> on: ")]
     assert comp.endswith("-> not resolved: too few pairs to estimate how many would resolve it")
 
 
