@@ -98,7 +98,16 @@ def run_arm(
     done = api.finished_here(plan, settings)
     if done is not None:
         return done[0], True
-    return api.execute(plan, settings, read_back="trials").trials, False
+    earlier = keep.exists()
+    try:
+        return api.execute(plan, settings, read_back="trials").trials, False
+    except ConfigError as e:
+        if not earlier:
+            raise
+        raise ConfigError(
+            f"{e} (it is an earlier comparison's, of other arguments or code: delete "
+            f"{keep.parent.parent} to start afresh, or give another --out)"
+        ) from None
 
 
 def run_arms(

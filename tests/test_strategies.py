@@ -894,3 +894,20 @@ def test_an_interrupted_comparison_resumes_and_loses_nothing_computed(monkeypatc
     for name in ("trials.parquet", "summary.csv"):
         read = pd.read_parquet if name.endswith("parquet") else pd.read_csv
         pd.testing.assert_frame_equal(read(out / name), read(tmp_path / "whole" / name))
+
+
+def test_a_comparison_over_runs_of_other_arguments_says_how_to_start_afresh(monkeypatch, capsys, tmp_path):
+    """OUT/runs left by an interrupted comparison of other arguments (here 2 trials, now 3)
+    is refused by swarmvec in one line, exit 2; the line says whose runs they are and how
+    to start afresh (it named only the arm's own directory: "give a new directory")."""
+    monkeypatch.syspath_prepend(str(ROOT / "experiments"))
+    import compare_strategies as cs
+
+    out = tmp_path / "out"
+    cs.run_arm(cs.ARMS["thesis"] + ["prey_mass=3"], 2, 0, out / "runs" / "thesis" / "thesis")
+    capsys.readouterr()
+    assert cs.main(["--arms", "thesis", "--masses", "3", "--trials", "3", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("compare_strategies: error: out="), err
+    assert f"delete {out / 'runs'} to start afresh, or give another --out" in err, err
+    assert not (out / "trials.parquet").exists()
