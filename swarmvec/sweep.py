@@ -32,6 +32,7 @@ import signal
 import sys
 import textwrap
 import threading
+import time
 from contextlib import contextmanager
 from datetime import datetime
 from pathlib import Path
@@ -228,9 +229,12 @@ def _signals(restore: bool = True):
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    fired, raised = [], []
+    fired, raised, in_hook, over = [], [], [], []
 
     def handler(signum, frame):
+        if in_hook:  # the resent signal came before the hook returned: raised here it is dropped again
+            _send_later(signum, over)
+            return
         if fired:
             return
         fired.append(signum)
@@ -241,14 +245,17 @@ def _signals(restore: bool = True):
     # ObjectRef, while Numba compiles): there the exception is printed as "Exception ignored"
     # with a traceback and dropped, and the run went on. Such a one is sent again from another
     # thread, so that it lands once the finalizer has returned (again, should it not have)
-    unraisable, resend = sys.unraisablehook, []
+    unraisable = sys.unraisablehook
 
     def hook(u):
         if raised and u.exc_value is raised[-1] and fired and fired[-1] is not None:
             signum = getattr(u.exc_value, "signum", signal.SIGINT)  # _Terminated is a KeyboardInterrupt
             fired.clear()
-            resend.append(threading.Timer(0.001, _thread.interrupt_main, (signum,)))
-            resend[-1].start()
+            in_hook.append(1)
+            try:
+                _send_later(signum, over)
+            finally:
+                in_hook.clear()
             return
         unraisable(u)
 
@@ -258,13 +265,25 @@ def _signals(restore: bool = True):
         yield
     finally:
         fired.append(None)
+        over.append(1)  # the run is over: nothing left to stop
         sys.unraisablehook = unraisable
-        for t in resend:  # the run is over: nothing left to stop
-            t.cancel()
         for s, h in before.items():
             # SIG_IGN, not a Python handler: the interpreter resets those to the default
             # while it shuts down, and SIG_IGN it keeps
             signal.signal(s, h if restore else signal.SIG_IGN)
+
+
+def _send_later(signum: int, over: list) -> None:
+    """Sends the main thread `signum` in 1 ms from a new thread, unless `over` by then. A bare
+    thread, not threading.Timer: Timer.start() waits for its thread to run, and under load the
+    signal came during that wait, inside the hook, where it was dropped (CI, 2026-12-17)."""
+
+    def send():
+        time.sleep(0.001)
+        if not over:
+            _thread.interrupt_main(signum)
+
+    _thread.start_new_thread(send, ())
 
 
 def main(argv: list[str] | None = None, _restore_signals: bool = True) -> int:

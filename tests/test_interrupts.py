@@ -5,6 +5,7 @@ SIGTERM during a run's last write ended it as "unexpected ConfigKeyError", exit 
 
 from __future__ import annotations
 
+import _thread
 import signal
 import sys
 import time
@@ -143,3 +144,33 @@ def test_a_signal_handled_inside_a_finalizer_still_stops_the_run(signum, stops, 
     assert ran == []
     assert capsys.readouterr().err == ""
     assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+
+
+@pytest.mark.parametrize("signum, stops", [(signal.SIGINT, KeyboardInterrupt), (signal.SIGTERM, _Terminated)])
+def test_a_resent_signal_that_comes_before_the_hook_returns_still_stops_the_run(
+    signum, stops, capsys, monkeypatch
+):
+    """CI under load, 2026-12-17: the resent signal came while the hook was still starting its
+    timer; the handler raised inside the hook, where it was dropped again, and the run went on
+    ("DID NOT RAISE"). Here the first resend lands at once, inside the hook."""
+    real, calls = sweep._send_later, []
+
+    def at_once_first(s, over):
+        calls.append(s)
+        if len(calls) > 1:
+            return real(s, over)
+        _thread.interrupt_main(s)
+        for _ in range(100):  # the handler runs here, still inside the hook
+            pass
+
+    monkeypatch.setattr(sweep, "_send_later", at_once_first)
+    ran = []
+    with pytest.raises(stops):
+        with sweep._signals():
+            _SignalledInFinalizer(signum)
+            end = time.monotonic() + 10
+            while time.monotonic() < end:
+                pass
+            ran.append(1)
+    assert ran == [] and calls == [signum, signum]
+    assert capsys.readouterr().err == ""
