@@ -379,9 +379,9 @@ MERGE_PROG = "python -m swarmvec.merge"  # merge.PROG; merge imports the engine'
 
 def describe_run(out: str | Path, manifest: dict) -> str:
     """What a run is and how to make it again, in a few lines (the notebook's header): its
-    grid, master seed and `rerun`; of a merged dataset its master seeds (and the one the
-    figures show), its trials per point under each seed, the merge command and each merged
-    run's own command."""
+    grid, master seed and `rerun`; of a merged dataset its master seeds (the one the paths
+    and speed figures show; the tables, by-key and adequacy figures pool them), its trials
+    per point under each seed, the merge command and each merged run's own command."""
     v, wall = manifest["versions"]["swarmvec"], manifest.get("wall_time_s")
     if not manifest.get("master_seeds"):
         return (
@@ -393,8 +393,9 @@ def describe_run(out: str | Path, manifest: dict) -> str:
     runs = manifest.get("runs") or []
     lines = [
         f"{out}: a merge of {counted(len(runs), 'run')}, {counted(manifest['n_points'], 'grid point')}, "
-        f"{counted(manifest['n_trials'], 'trial')}, master seeds {', '.join(map(str, seeds))} (the figures "
-        f"show master seed {seeds[0]}), swarmvec {v}"
+        f"{counted(manifest['n_trials'], 'trial')}, master seeds {', '.join(map(str, seeds))} (the paths "
+        f"and speed figures show master seed {seeds[0]}; the tables and the other figures pool the seeds), "
+        f"swarmvec {v}"
     ]
     per_point = _trials_per_point(manifest)
     if per_point:

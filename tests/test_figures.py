@@ -1019,7 +1019,11 @@ def test_the_notebook_runs_on_a_merged_dataset(merged, monkeypatch):
     pooled seeds, where the command's do; they now start with the same line."""
     text = _executed_notebook(merged, monkeypatch)
     assert "None" not in text.split("swept keys:")[0]
-    assert "master seeds 0, 1 (the figures show master seed 0)" in text
+    # the paths and speed figures show one seed; the tables, by-key and adequacy figures pool them
+    assert (
+        "master seeds 0, 1 (the paths and speed figures show master seed 0; the tables and the other "
+        "figures pool the seeds)" in text
+    )
     assert (
         f"merged with: python -m swarmvec.merge {merged.parent / 's0'} {merged.parent / 's1'} --into {merged}"
         in text
