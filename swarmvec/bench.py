@@ -1,10 +1,10 @@
 """Throughput benchmark of the batch engine on the full thesis scenario, and its CI check.
 
     python -m swarmvec.bench [trials=256] [steps=2000] [threads=N] [reps=5] [seed=0] [start=0]
+                             [--out FILE] [--ci] [--baseline FILE] [--write-baseline FILE]
 
 start=S first advances every trial S steps untimed (start=6000: 60 s in, most robots at
 the prey and pushing, the costlier phase: contacts, camera LEDs, IR and bumpers all busy).
-                             [--out FILE] [--ci] [--baseline FILE] [--write-baseline FILE]
 
 Scenario: the composed default config (conf/) with prey_mass=3, recruit=true, n_robots=5,
 the thesis controller. `sim.max_steps` is set to steps + 1 so no trial stops on the step
@@ -14,8 +14,9 @@ robots and the nest), so every trial makes exactly `steps` steps. That is checke
 
 Measurement:
   * compile_s: the first `engine.advance` call of the process, on a 1-trial, 2-step batch.
-    It is "cold" (Numba compiles) when the on-disk cache held no `engine.advance` entry
-    before the call, otherwise "warm" (Numba loads the cached machine code).
+    It is "cold" (Numba compiles) when the on-disk cache held no entry of the engine
+    (`engine._work`, which `engine.advance` runs) before the call, otherwise "warm" (Numba
+    loads the cached machine code).
   * then `reps` repetitions, each on a fresh batch (make_batch is not timed); only the
     `engine.advance(...)` call is timed (time.perf_counter).
 
@@ -98,12 +99,14 @@ def scenario_configs(steps: int, start: int = 0) -> list[dict]:
 
 
 def _cache_has_engine() -> bool:
-    """Whether Numba's on-disk cache already holds engine.advance (-> a 'warm' load)."""
+    """Whether Numba's on-disk cache already holds the engine (-> a 'warm' load): an index of
+    the jitted function engine.advance calls, engine._work (`engine._work-<line>.py<ver>.nbi`)."""
     from . import engine
 
     root = os.environ.get("NUMBA_CACHE_DIR")
     dirs = [Path(root)] if root else [Path(engine.__file__).resolve().parent / "__pycache__"]
-    return any(any(d.rglob("engine._advance-*.nbi")) for d in dirs if d.is_dir())
+    index = f"engine.{engine._work.py_func.__qualname__}-*.nbi"
+    return any(any(d.rglob(index)) for d in dirs if d.is_dir())
 
 
 def _advance(b, steps: int) -> float:

@@ -346,3 +346,13 @@ def test_compile_profile_removes_its_temporary_cache_however_it_ends(tmp_path, e
     assert list(temp.iterdir()) == []
     if end == "done":
         assert "functions compiled" in p.stdout
+
+
+def test_bench_calls_the_first_advance_warm_once_the_engine_is_in_numbas_cache(monkeypatch, tmp_path):
+    """`compile` is "warm" when Numba's on-disk cache holds the engine (engine._work, what
+    engine.advance runs), "cold" when the cache holds none; it read "cold" always while it
+    looked for an entry of a function that no longer exists (engine._advance)."""
+    bench.run_bench(trials=1, steps=2, threads=1, reps=1, verbose=False)  # the engine is now cached
+    assert bench.run_bench(trials=1, steps=2, threads=1, reps=1, verbose=False)["compile"] == "warm"
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))  # an empty cache
+    assert not bench._cache_has_engine()
