@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from swarmvec import batch, config, fsm
+from swarmvec import batch, config
 
 trials, seed, extra = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3:]
 pts = [(m, r) for m in (3.0, 4.5) for r in (True, False)]
@@ -16,23 +16,25 @@ b = batch.make_batch(cfgs, trials, seed)
 batch.run(b)
 wall = time.time() - t0
 st = b.state
-dt = 0.01
 for g, (m, r) in enumerate(pts):
     sel = b.point == g
+    dt = cfgs[g]["sim"]["dt_s"]
     ts = np.where(st.transport_step[sel] >= 0, st.transport_step[sel] * dt, np.nan)
-    lim = 100 * m
+    lim = cfgs[g]["sim"]["time_limit_s_per_kg"] * m
     ok = ts <= lim
     path = st.path_m[sel][ok]
     fs = st.first_seen_step[sel] * dt
+    strategy = b.strategies[g]  # the point's own states: their names, which of them recruit
     occ = st.occupancy[sel].sum(0) / st.occupancy[sel].sum()
-    occs = " ".join(f"{fsm.STATE_NAMES[k][:5]}={occ[k]:.2f}" for k in range(fsm.N_STATES) if occ[k] > 0.005)
+    occs = " ".join(f"{name[:5]}={occ[k]:.2f}" for k, name in enumerate(strategy.names) if occ[k] > 0.005)
+    recruitments = (st.entries[sel, : strategy.n_states] * strategy.recruiting).sum(axis=1)
     lo = np.nanmin(ts[ok]) if ok.any() else np.nan
     hi = np.nanmax(ts[ok]) if ok.any() else np.nan
     print(
         f"m={m} rec={r!s:5} succ={ok.sum()}/{sel.sum()} "
         f"time={np.nanmean(ts[ok]):6.1f}±{np.nanstd(ts[ok]):5.1f} [{lo:.0f},{hi:.0f}] "
         f"all-reached={np.isfinite(ts).sum()} eff={np.mean(path) / 11.27:.3f} first={np.mean(fs):.0f}s "
-        f"recr={st.entries[sel, fsm.S_RECRUIT_OUT].mean():.2f}"
+        f"recr={recruitments.mean():.2f}"
     )
     print("    ", occs)
 print(f"wall {wall:.1f}s")

@@ -1,8 +1,10 @@
-"""The experiment scripts' command lines (experiments/*.py), read without running them."""
+"""The experiment scripts' command lines (experiments/*.py), read without running them; quick.py,
+which has no argument parser, run once, tiny."""
 
 from __future__ import annotations
 
 import ast
+import os
 import textwrap
 from pathlib import Path
 
@@ -108,3 +110,21 @@ def test_no_script_writes_into_a_committed_study_by_default():
     for name, texts in defaults.items():
         for text in texts:
             assert "studies" not in text, f"{name}: --out defaults to {text}"
+
+
+def test_quick_runs_and_names_each_points_own_states():
+    """experiments/quick.py (no argparse: TRIALS SEED [override ...]) runs a tiny grid to its
+    end. It named the occupied states from fsm.STATE_NAMES / fsm.N_STATES, which the engine
+    lost when strategies became data (an AttributeError after the batch had run); it takes
+    them from each point's own strategy now."""
+    import subprocess
+    import sys
+
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
+    env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(EXPERIMENTS.parent), env.get("PYTHONPATH")]))
+    cmd = [sys.executable, str(EXPERIMENTS / "quick.py"), "1", "0", "sim.max_steps=3000"]
+    res = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=600)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    assert sum(line.startswith("m=") for line in lines) == 4 and lines[-1].startswith("wall ")
+    assert "walk=" in res.stdout  # 30 s in, every robot has walked
