@@ -77,10 +77,10 @@ bench: venv
 	$(PY) -m swarmvec.bench
 
 lint: venv
-	$(PY) -m ruff check swarmvec tests
+	$(PY) -m ruff check swarmvec tests experiments
 
 format: venv
-	$(PY) -m ruff format swarmvec tests
+	$(PY) -m ruff format swarmvec tests experiments
 
 clean-cache:
 	find . -path ./$(VENV) -prune -o -type f \( -name '*.nbi' -o -name '*.nbc' \) -print -exec rm -f {} +

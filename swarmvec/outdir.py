@@ -8,7 +8,7 @@ whole run (released by the kernel if the process dies, even by kill -9, so a loc
 stale). A second run arriving on a locked `out` - with the same config or another - is
 refused at once with one line naming the holder (OutInUse; the command's exit code 75):
 it does not wait, because a wait of unknown length looks like a hang, and once the first
-run has finished the same command either finds its results ("already holds results") or
+run has finished the same command is refused as finished ("already holds results") or
 resumes what it left. Locks are advisory and work on local file systems (and NFS v4).
 
 What `claim` finds, under the lock:
@@ -409,8 +409,8 @@ def _lock(target: Target, shown: _Label) -> None:
             if isinstance(e, OSError) and e.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
                 raise OutInUse(
                     f"{shown}: another swarmvec run{holder} is writing to it; "
-                    f"wait until it has finished (then the same command finds its "
-                    f"results or resumes it), or give another {shown.option}",
+                    f"wait until it has finished (then the same command resumes it if it "
+                    f"was stopped, or says it is finished), or give another {shown.option}",
                     out=target.path,
                 ) from None
             raise

@@ -28,7 +28,19 @@ def warm() -> float:
     return time.perf_counter() - t0
 
 
-def main() -> int:
+PROG = "python -m swarmvec.warm"
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = sys.argv[1:] if argv is None else argv
+    if args in (["-h"], ["--help"]):
+        print(__doc__.strip())
+        return 0
+    if args:  # it takes none: a typo is not a compile
+        from .errors import error_line
+
+        print(error_line(PROG, f"unexpected argument {args[0]!r}: it takes none (--help)"), file=sys.stderr)
+        return 2
     s = warm()
     print(f"swarmvec: engine compiled or loaded from Numba's cache in {s:.1f} s")
     return 0

@@ -356,3 +356,15 @@ def test_bench_calls_the_first_advance_warm_once_the_engine_is_in_numbas_cache(m
     assert bench.run_bench(trials=1, steps=2, threads=1, reps=1, verbose=False)["compile"] == "warm"
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path))  # an empty cache
     assert not bench._cache_has_engine()
+
+
+def test_warm_help_prints_its_usage_and_an_argument_is_refused_without_compiling(capsys, monkeypatch):
+    """`python -m swarmvec.warm --help` compiled instead of saying what it does."""
+    from swarmvec import warm
+
+    monkeypatch.setattr(warm, "warm", lambda: pytest.fail("compiled"))
+    assert warm.main(["--help"]) == 0
+    assert capsys.readouterr().out.startswith("Compile the engine into Numba's on-disk cache")
+    assert warm.main(["trials=3"]) == 2
+    err = capsys.readouterr().err
+    assert err == "swarmvec.warm: error: unexpected argument 'trials=3': it takes none (--help)\n"

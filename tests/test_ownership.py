@@ -59,7 +59,8 @@ def test_a_second_run_on_a_busy_out_is_refused_at_once_in_one_line(reference, tm
     assert seen["rc"] == sweep_cli.EXIT_BUSY == 75
     line = one_line(seen["err"])
     assert f"out={out}: another swarmvec run (pid {os.getpid()} since" in line
-    assert "wait until it has finished" in line and seen["unchanged"]
+    assert "wait until it has finished (then the same command resumes it if it was stopped, " in line
+    assert "or says it is finished)" in line and seen["unchanged"]  # it does not "find its results"
     assert_same_tables(out, reference)  # the first run was not disturbed
     assert files(out) == finished_files()
 
