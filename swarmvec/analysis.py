@@ -848,9 +848,9 @@ def recruit_label(recruit, note: str | None = None, short: bool = False) -> str:
     where the point's strategy is not known 'recruit=on (recruitment unknown: ...)', short
     'recruit=on (recruitment unknown)': what it was set to, not what it did."""
     if recruitment_unknown(note):
-        return f"recruit={'on' if bool(recruit) else 'off'} ({RECRUITMENT_UNKNOWN if short else note})"
+        return f"{_kv('recruit', recruit)} ({RECRUITMENT_UNKNOWN if short else note})"
     if note:
-        return f"recruit={'on' if bool(recruit) else 'off'} (no effect{'' if short else ': ' + note})"
+        return f"{_kv('recruit', recruit)} (no effect{'' if short else ': ' + note})"
     return "with recruitment" if bool(recruit) else "without recruitment"
 
 

@@ -38,6 +38,7 @@ from matplotlib.ticker import LogLocator, MaxNLocator, NullFormatter, ScalarForm
 
 from . import cli, io, obstacles, shapes, style
 from .analysis import (
+    _kv,
     at_seed,
     check_point_shown,
     counted,
@@ -767,7 +768,7 @@ def _tick(key: str, value, noted: bool) -> str:
     if key != "recruit":
         return str(value)
     if noted:
-        return f"recruit={'on' if bool(value) else 'off'}"
+        return _kv("recruit", value)
     return "with" if bool(value) else "without"
 
 
