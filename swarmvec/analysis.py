@@ -33,7 +33,7 @@ import pandas as pd
 
 from . import cli, io, stats
 from .columns import ID_COLUMNS, MASTER_SEED, OCC_PREFIX, TRIAL_METRICS
-from .errors import ResultsError
+from .errors import ResultsError, error_line
 
 PROG = "python -m swarmvec.analysis"
 
@@ -1457,7 +1457,7 @@ def main(argv: list[str] | None = None) -> int:
         if args.dest or args.by is not None or args.adequacy:
             cli.check_dest(dest, where)
     except ResultsError as e:
-        print(f"swarmvec.analysis: error: {e}", file=sys.stderr)
+        print(error_line(PROG, e), file=sys.stderr)
         return 2
     no_recruit = no_recruitment(manifest or {}, trials)
     if head:
@@ -1483,8 +1483,7 @@ def main(argv: list[str] | None = None) -> int:
             fig = plots.fig_adequacy(rep, no_recruit, seed=shown)
             print(plots.save(fig, dest, "adequacy", args.format, args.dpi))
     except OSError as e:
-        msg = f"{where}: cannot write the figure ({e.strerror or e})"
-        print(f"swarmvec.analysis: error: {msg}", file=sys.stderr)
+        print(error_line(PROG, f"{where}: cannot write the figure ({e.strerror or e})"), file=sys.stderr)
         return 2
     return 0
 

@@ -59,8 +59,9 @@ from .analysis import (
     summary_grid_columns,
     tell,
 )
-from .errors import ResultsError
+from .errors import ResultsError, error_line
 
+PROG = "python -m swarmvec.plots"
 FORMATS = ("png", "pdf", "svg")
 DPI = 200
 TIME_CMAP = "viridis"
@@ -1036,7 +1037,7 @@ def _manifest_or_none(out) -> dict | None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = cli.Parser(prog="python -m swarmvec.plots", description="Write the thesis-style figures of a sweep.")
+    ap = cli.Parser(prog=PROG, description="Write the thesis-style figures of a sweep.")
     ap.add_argument("out", help="results directory of a sweep")
     ap.add_argument(
         "--dest",
@@ -1066,7 +1067,7 @@ def main(argv: list[str] | None = None) -> int:
             note=lambda line: print(f"swarmvec.plots: note: {line}", file=sys.stderr, flush=True),
         )
     except ResultsError as e:
-        print(f"swarmvec.plots: error: {e}", file=sys.stderr)
+        print(error_line(PROG, e), file=sys.stderr)
         return 2
     except OSError as e:
         dest = Path(args.dest or Path(args.out) / figures_dir(_manifest_or_none(args.out), args.master_seed))
@@ -1075,7 +1076,7 @@ def main(argv: list[str] | None = None) -> int:
         if failed is not None and (failed == dest or dest in failed.parents):  # writing: name --dest
             where = f"--dest {args.dest}" if args.dest else str(dest)
             e = f"{where}: cannot write the figures ({e.strerror or e})"
-        print(f"swarmvec.plots: error: {e}", file=sys.stderr)
+        print(error_line(PROG, e), file=sys.stderr)
         return 2
     return 0
 

@@ -39,7 +39,7 @@ from .analysis import (
     show_seed,
     tell,
 )
-from .errors import ResultsError
+from .errors import ResultsError, error_line
 from .plots import (
     arena_handles,
     check_trial,
@@ -447,7 +447,7 @@ def main(argv: list[str] | None = None) -> int:
             note=lambda line: print(f"swarmvec.replay: note: {line}", file=sys.stderr, flush=True),
         )
     except (ResultsError, VideoError, OSError) as e:
-        print(f"swarmvec.replay: error: {e}", file=sys.stderr)
+        print(error_line(PROG, e), file=sys.stderr)
         return 2
     print(path)
     return 0

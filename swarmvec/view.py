@@ -44,7 +44,7 @@ from .analysis import (
     show_seed,
     tell,
 )
-from .errors import ResultsError
+from .errors import ResultsError, error_line
 
 PROG = "python -m swarmvec.view"
 FORMAT = "swarmvec-view/1"
@@ -321,7 +321,7 @@ def main(argv: list[str] | None = None) -> int:
             note=lambda line: print(f"swarmvec.view: note: {line}", file=sys.stderr, flush=True),
         )
     except (ResultsError, OSError) as e:
-        print(f"swarmvec.view: error: {e}", file=sys.stderr)
+        print(error_line(PROG, e), file=sys.stderr)
         return 2
     print(path)
     return 0
