@@ -276,7 +276,7 @@ def pooled_seeds(trials: pd.DataFrame, one_seed: str = "--master-seed S") -> str
         return ""
     fewer: dict[tuple, list[int]] = {}
     for point, g in trials.groupby("point", sort=True):
-        have = tuple(sorted(int(s) for s in g[MASTER_SEED].unique()))
+        have = tuple(seeds_in(g))
         if list(have) != seeds:
             fewer.setdefault(have, []).append(int(point))
     where = "".join(
