@@ -1122,8 +1122,8 @@ def by_key(
 
 def _grid_cell(r, c: str, no_recruit: dict | None) -> str:
     """A grid value in a table's cell: recruit as the summary's Strategy column says it
-    (recruit_label), any other as it is."""
-    return recruit_label(r[c], _note(r, no_recruit)) if c == "recruit" else str(r[c])
+    (recruit_label), any other as the command line sets it (_value: 3, not 3.0)."""
+    return recruit_label(r[c], _note(r, no_recruit)) if c == "recruit" else _value(c, r[c])
 
 
 def format_by_key(s: pd.DataFrame, key: str, no_recruit: dict | None = None) -> str:

@@ -652,6 +652,34 @@ def test_the_table_along_a_key_names_recruitment_as_the_summary_does(tmp_path, s
     assert cells == {re.split(r"\s{2,}", ln)[1] for ln in summary.splitlines() if ln.startswith("m = ")}
 
 
+def test_the_table_along_a_key_writes_grid_values_as_the_summary_does(tmp_path, trials, capsys):
+    """--by's table printed grid values as pandas holds them: prey mass "3.0" where the command
+    line said 3 and the summary above it says "m = 3 kg", a swept float series likewise. They
+    read as the summary's sensors.ir.range_m=1 cells do (3, 4.5, 1), counts as they are."""
+
+    def cells(text: str) -> list[list[str]]:  # the two first cells of each row under the rule
+        return [re.split(r"\s{2,}", ln)[:2] for ln in text.splitlines()[4:]]
+
+    write_dir(tmp_path / "r", trials)
+    assert analysis.main([str(tmp_path / "r"), "--by", "prey_mass", "--dest", str(tmp_path / "f")]) == 0
+    table = "Along prey_mass" + capsys.readouterr().out.split("Along prey_mass")[1]
+    assert [c[1] for c in cells(table)[:4]] == ["3", "4.5", "3", "4.5"], table
+    grid = [
+        {"prey_mass": 3.0, "recruit": True, "n_robots": n, "sensors.ir.range_m": r}
+        for n in (4, 6)
+        for r in (0.5, 1.0)
+    ]
+    s = analysis.by_key(make_trials(grid, [[100.0, 200.0]] * 4), "n_robots")
+    assert cells(analysis.format_by_key(s, "n_robots")) == [
+        ["0.5", "4"],
+        ["0.5", "6"],
+        ["1", "4"],
+        ["1", "6"],
+    ]
+    s = analysis.by_key(make_trials(grid, [[100.0, 200.0]] * 4), "sensors.ir.range_m")
+    assert [c[1] for c in cells(analysis.format_by_key(s, "sensors.ir.range_m"))] == ["0.5", "1"] * 2
+
+
 def test_the_trials_a_target_needs_are_whole_numbers_like_the_figures_beside_them(swept):
     """The trials a +-5 pp success interval needs were printed as they came: of trials whose
     grid columns are all numbers (recruit as 0/1) pandas hands each row over as floats, and the
