@@ -650,6 +650,7 @@ def paired_effect(
       a_slower                 Vargha-Delaney A = P(a trial at `to` takes longer than one
                                at `from`), never-transported trials counted as slowest
       a_magnitude              negligible | small | medium | large (Vargha and Delaney)
+      point_from, point_to     the grid points paired (whose labels say what recruit did there)
 
     Empty when `key` takes fewer than two values; ResultsError, naming what there is, when
     `key` is not a grid column or `metric` not a numeric metric of `trials`."""
@@ -695,6 +696,8 @@ def paired_effect(
                     "success_to": int(gb.loc[both, "success"].sum()),
                     "a_slower": A,
                     "a_magnitude": stats.a_magnitude(A),
+                    "point_from": int(ga["point"].iloc[0]),
+                    "point_to": int(gb["point"].iloc[0]),
                 }
             )
     return pd.DataFrame(rows)
@@ -714,6 +717,8 @@ PAIRED_COLUMNS = [
     "success_to",
     "a_slower",
     "a_magnitude",
+    "point_from",
+    "point_to",
 ]
 
 
@@ -738,7 +743,8 @@ def recruit_effect(
     """The effect of recruitment on the transport time: `paired_effect` of `recruit` (time
     with - without), one row per setting of the other grid keys, in the columns
     n_pairs, time_diff_mean_s, time_diff_sd_s, time_diff_ci95_lo_s, time_diff_ci95_hi_s
-    (Student t), success_on, success_off, n_trials, a_slower, a_magnitude. The points of
+    (Student t), success_on, success_off, n_trials, a_slower, a_magnitude, point_on, point_off
+    (the grid points paired: format_recruit_effect's words follow their notes). The points of
     `no_recruit` (no_recruitment of the run's manifest) with strategies without recruitment are
     left out: recruit=on and off run the same controller there, there is no effect to show
     (those whose strategy is unknown stay)."""
@@ -755,6 +761,8 @@ def recruit_effect(
             "diff_ci_hi": "time_diff_ci95_hi_s",
             "success_from": "success_off",
             "success_to": "success_on",
+            "point_from": "point_off",
+            "point_to": "point_on",
         }
     )
     return e.drop(columns=["key", "from", "to"])
@@ -771,6 +779,8 @@ RECRUIT_EFFECT_COLUMNS = [
     "n_trials",
     "a_slower",
     "a_magnitude",
+    "point_on",
+    "point_off",
 ]
 
 
@@ -894,16 +904,36 @@ def _value(c: str, v) -> str:
     return f"{v:g}" if isinstance(v, float) else f"{v}"
 
 
-def format_recruit_effect(e: pd.DataFrame) -> str:
-    """recruit_effect as text lines ('' when there is nothing to pair)."""
+def _pair_note(r, no_recruit: dict | None, cols=("point_from", "point_to")) -> str | None:
+    """The no_recruitment note of what a row of paired_effect (recruit_effect: `cols` point_on,
+    point_off) compares: recruitment unknown where either of its grid points' is, else the note
+    both share (None where they differ or have none)."""
+    notes = [_note({"point": r.get(c)}, no_recruit) for c in cols]
+    unknown = [n for n in notes if recruitment_unknown(n)]
+    return unknown[0] if unknown else notes[0] if notes[0] == notes[1] else None
+
+
+def format_recruit_effect(e: pd.DataFrame, no_recruit: dict | None = None) -> str:
+    """recruit_effect as text lines ('' when there is nothing to pair). no_recruit: as
+    format_summary's; where some pair's grid point has recruitment unknown, the lines say what
+    recruit was set to (time at recruit=on - at recruit=off), not with / without recruitment,
+    and mark those pairs."""
     if e.empty:
         return ""
+    notes = [_pair_note(r, no_recruit, ("point_on", "point_off")) for _, r in e.iterrows()]
+    unknown = [recruitment_unknown(n) for n in notes]
+    on, off, slower, why = "with", "without", "with recruitment", ""
+    if any(unknown):  # what recruit was set to: what it did is not known there
+        on, off, slower = "at recruit=on", "at recruit=off", "at recruit=on"
+        known = "; ".join(dict.fromkeys(n.partition(": ")[2] for n, u in zip(notes, unknown) if u))
+        why = f"; {RECRUITMENT_UNKNOWN} where marked ({known})"
     lines = [
-        "Recruitment effect, paired by trial seed (time with - without, over trials "
-        "transported in both; 95 % t interval; A = P(slower with recruitment)):"
+        f"Recruitment effect, paired by trial seed (time {on} - {off}, over trials transported in "
+        f"both; 95 % t interval; A = P(slower {slower})){why}:"
     ]
-    for _, r in e.iterrows():
+    for (_, r), u in zip(e.iterrows(), unknown):
         where = _where(r, [c for c in e.columns if c not in RECRUIT_EFFECT_COLUMNS])
+        where += f" ({RECRUITMENT_UNKNOWN})" if u else ""
         diff = _diff(
             r["time_diff_mean_s"],
             r["time_diff_ci95_lo_s"],
@@ -914,8 +944,8 @@ def format_recruit_effect(e: pd.DataFrame) -> str:
         lines.append(
             f"  {where}: {diff}; "
             f"{_a(r['a_slower'], r['a_magnitude'])}; "
-            f"success {int(r['success_on'])}/{int(r['n_trials'])} with, "
-            f"{int(r['success_off'])}/{int(r['n_trials'])} without"
+            f"success {int(r['success_on'])}/{int(r['n_trials'])} {on}, "
+            f"{int(r['success_off'])}/{int(r['n_trials'])} {off}"
         )
     return "\n".join(lines)
 
@@ -1161,8 +1191,16 @@ SUCCESS_TARGET = 0.05  # a success-rate interval of +-5 percentage points
 TIME_TARGET = 0.05  # a mean-time interval of +-5 % of the mean
 
 
-def _label(row, cols) -> str:
-    return ", ".join(_kv(c, row[c]) for c in cols) or "all trials"
+def _label(row, cols, note: str | None = None) -> str:
+    """Grid values as the command line sets them, 'prey_mass=3, recruit=on'; recruit with what is
+    known of it where its point has a no_recruitment `note`: 'recruit=on (recruitment unknown)'."""
+    return (
+        ", ".join(
+            recruit_label(row[c], note, short=True) if c == "recruit" and note else _kv(c, row[c])
+            for c in cols
+        )
+        or "all trials"
+    )
 
 
 def adequacy(
@@ -1185,6 +1223,7 @@ def adequacy(
       merged       whether the trials hold several master seeds (a merged dataset: its
                    first n trials are trial 0 of every seed, then trial 1, ...)
       master_seeds those seeds, sorted ([] for a single run's trials)
+      no_recruit   the notes given (no_recruitment), whose points the report labels so
     The points of `no_recruit` (no_recruitment) with strategies without recruitment are left
     out of the recruit comparisons, as of recruit_effect: recruit=on and off run the same
     controller there, so there is no difference to resolve (an unknown strategy's stay).
@@ -1260,7 +1299,7 @@ def adequacy(
             h = halves.get(tuple(r[c] for c in [*where, "from", "to"]))
             for c in ("n_pairs", "diff_mean", "diff_ci_lo", "diff_ci_hi", "a_slower", "a_magnitude"):
                 row[f"half_{c}"] = h[c] if h is not None else math.nan
-            row["where"] = _label(r, [c for c in where if c in swept])
+            row["where"] = _label(r, [c for c in where if c in swept], _pair_note(r, no_recruit))
             row["resolved"] = bool(r["diff_ci_lo"] > 0 or r["diff_ci_hi"] < 0)
             # settled: half the trials gave the same answer (the sign, resolved or not)
             row["settled"] = bool(
@@ -1281,12 +1320,15 @@ def adequacy(
         "growth": pd.DataFrame(growth),
         "needed": pd.DataFrame(needed),
         "comparisons": pd.DataFrame(comps),
+        "no_recruit": dict(no_recruit or {}),
     }
 
 
 def format_adequacy(rep: dict) -> str:
-    """adequacy's report as text."""
+    """adequacy's report as text; recruit at a point of its no_recruit as the summary's labels
+    say it (recruit_label: 'recruit=on (recruitment unknown)')."""
     growth, needed, comps, swept = rep["growth"], rep["needed"], rep["comparisons"], rep["swept"]
+    no_recruit = rep.get("no_recruit")
     nested = (
         "the first n trials of each point, taken trial by trial across its master seeds "
         "(trial 0 of every seed, then trial 1, ...)"
@@ -1300,7 +1342,7 @@ def format_adequacy(rep: dict) -> str:
         rows.append(
             [
                 str(int(r["point"])),
-                _label(r, swept),
+                _label(r, swept, _note(r, no_recruit)),
                 str(int(r["n"])),
                 f"{100 * r['success_rate']:.0f}%",
                 _ci(r["success_ci_lo"], r["success_ci_hi"], ".0f", 100, "%"),
@@ -1329,8 +1371,9 @@ def format_adequacy(rep: dict) -> str:
             if k < 2
             else f"no spread in the transport times to estimate how many for ±{100 * TIME_TARGET:.0f} %"
         )
+        label = _label(r, swept, _note(r, no_recruit))
         lines.append(
-            f"  point {int(r['point'])} ({_label(r, swept)}): now ±{100 * r['success_halfwidth']:.0f} pp "
+            f"  point {int(r['point'])} ({label}): now ±{100 * r['success_halfwidth']:.0f} pp "
             f"and {time_now} with {int(r['n_trials'])}; "
             f"~{r['trials_for_success_target']:.0f} for ±{100 * SUCCESS_TARGET:.0f} pp, {time_for}"
         )
@@ -1365,8 +1408,11 @@ def format_adequacy(rep: dict) -> str:
                 if _missing(r["half_a_slower"])
                 else f"{half_diff}, {_a(r['half_a_slower'], r['half_a_magnitude'])}"
             )
+            # recruit off -> on where what it did is not known: said, as the points' labels say it
+            unknown = r["key"] == "recruit" and recruitment_unknown(_pair_note(r, no_recruit))
             lines.append(
-                f"  {r['key']} {_value(r['key'], r['from'])} -> {_value(r['key'], r['to'])}{at}: "
+                f"  {r['key']} {_value(r['key'], r['from'])} -> {_value(r['key'], r['to'])}"
+                f"{f' ({RECRUITMENT_UNKNOWN})' if unknown else ''}{at}: "
                 f"{_diff(r['diff_mean'], r['diff_ci_lo'], r['diff_ci_hi'], r['n_pairs'])}, "
                 f"{_a(r['a_slower'], r['a_magnitude'])}; half: {half}"
                 f" -> {verdict}"
@@ -1463,7 +1509,7 @@ def main(argv: list[str] | None = None) -> int:
     if head:
         print(head + "\n")
     print(format_summary(summary(trials, manifest=manifest), no_recruit))
-    effect = format_recruit_effect(recruit_effect(trials, no_recruit=no_recruit))
+    effect = format_recruit_effect(recruit_effect(trials, no_recruit=no_recruit), no_recruit)
     if effect:
         print("\n" + effect)
     if args.by is None and not args.adequacy:

@@ -532,7 +532,9 @@ def _report(res) -> str:
 
     no_recruit = analysis.no_recruitment(res.manifest)
     lines = [analysis.format_summary(analysis.summary(res.trials, manifest=res.manifest), no_recruit)]
-    effect = analysis.format_recruit_effect(analysis.recruit_effect(res.trials, no_recruit=no_recruit))
+    effect = analysis.format_recruit_effect(
+        analysis.recruit_effect(res.trials, no_recruit=no_recruit), no_recruit
+    )
     if effect:
         lines.append("\n" + effect)
     lines.append("\n" + final_line(res.manifest, res.out))

@@ -274,6 +274,51 @@ def test_a_point_whose_strategy_is_not_recorded_says_recruitment_unknown(tmp_pat
         (tmp_path / io.MANIFEST).write_text("{")  # unreadable: the tables alone
 
 
+def test_the_recruitment_effect_and_adequacy_say_where_recruitment_is_unknown(tmp_path, trials, capsys):
+    """Where the summary reads "recruit=on (recruitment unknown: ...)", the recruitment effect
+    below it still said "time with - without", "A = P(slower with recruitment)" and "success 2/4
+    with, 4/4 without", and --adequacy labelled the same points plain "recruit=on": what
+    recruit did, where only what it was set to is known. They now say recruit=on / off and mark
+    the pairs and points whose recruitment is unknown; known strategies read as before."""
+    write_dir(tmp_path / "r", trials)  # a manifest listing no points: every point unknown
+    assert analysis.main([str(tmp_path / "r"), "--adequacy", "--dest", str(tmp_path / "f")]) == 0
+    out = capsys.readouterr().out
+    effect = out.split("Recruitment effect")[1].split("\n\n")[0].splitlines()
+    assert effect[0] == (
+        ", paired by trial seed (time at recruit=on - at recruit=off, over trials transported in both; "
+        "95 % t interval; A = P(slower at recruit=on)); recruitment unknown where marked (no manifest "
+        "describes this point):"
+    )
+    assert effect[1].startswith("  prey_mass=3, n_robots=5 (recruitment unknown): +83.3 s")
+    assert effect[1].endswith("; success 2/4 at recruit=on, 4/4 at recruit=off")
+    assert "with" not in "\n".join(effect), effect
+    rows = out.split("Have I run enough trials?")[1].splitlines()[4:8]
+    assert [re.split(r"\s{2,}", r)[1] for r in rows] == [
+        f"prey_mass={m}, recruit={v} (recruitment unknown)" for m in (3, 4.5) for v in ("on", "off")
+    ]
+    assert "  point 1 (prey_mass=3, recruit=off (recruitment unknown)): now ±" in out
+    assert "  recruit off -> on (recruitment unknown) at prey_mass=4.5: " in out
+    assert "  prey_mass 3 -> 4.5 at recruit=on (recruitment unknown): " in out
+    # points 0 and 1 of a thesis strategy, 2 and 3 in no manifest: only the 4.5 kg pair is unknown
+    no = analysis.no_recruitment(_manifest_of([None, None]), trials)
+    effect = analysis.format_recruit_effect(analysis.recruit_effect(trials, no_recruit=no), no).splitlines()
+    assert effect[1].startswith("  prey_mass=3, n_robots=5: +83.3 s")
+    assert effect[1].endswith("; success 2/4 at recruit=on, 4/4 at recruit=off")
+    assert effect[2].startswith("  prey_mass=4.5, n_robots=5 (recruitment unknown): ")
+    report = analysis.format_adequacy(analysis.adequacy(trials, no_recruit=no))
+    assert "  point 0 (prey_mass=3, recruit=on): now" in report
+    assert "  point 2 (prey_mass=4.5, recruit=on (recruitment unknown)): now" in report
+    assert "  recruit off -> on at prey_mass=3: " in report
+    assert "  recruit off -> on (recruitment unknown) at prey_mass=4.5: " in report
+    # every strategy known: as before
+    known = analysis.no_recruitment(_manifest_of([None] * 4), trials)
+    assert known == {}
+    plain = analysis.format_recruit_effect(analysis.recruit_effect(trials, no_recruit=known), known)
+    assert plain == analysis.format_recruit_effect(analysis.recruit_effect(trials))
+    assert "(time with - without, " in plain and "success 2/4 with, 4/4 without" in plain
+    assert "recruitment unknown" not in analysis.format_adequacy(analysis.adequacy(trials, no_recruit=known))
+
+
 # ------------------------------------------------------------------ loading
 
 
