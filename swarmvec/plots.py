@@ -628,16 +628,22 @@ def check_trial(manifest: dict, point: int, trial: int, trials: pd.DataFrame | N
     )
 
 
-def missing_points_note(manifest: dict, missing: list[int]) -> str:
+def missing_points_note(manifest: dict, missing: list[int], snapshot: int | None = None) -> str:
     """One line naming the grid points of a merged dataset that the paths and speed figures
-    leave out (none of their trials ran under the master seed shown) and the seeds that ran them."""
+    leave out (none of their trials ran under the master seed shown) and the seeds that ran them;
+    with `snapshot`, the point the snapshot is of in place of point 0, one of them (no --point
+    given): the same cause, in the same line."""
     seeds = sorted({int(s) for q in missing for s in manifest["points"][q].get("master_seeds") or []})
     many = len(missing) > 1
+    points = f"grid point{'s' if many else ''} {', '.join(map(str, missing))}"
+    ran = f"master seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))}"
+    out, seed = f"the paths and speed figures leave {'them' if many else 'it'} out", manifest["master_seed"]
+    if snapshot is None:
+        return f"{points}: no trials under master seed {seed}, so {out} (run under {ran}: see --master-seed)"
     return (
-        f"grid point{'s' if many else ''} {', '.join(map(str, missing))}: no trials under master "
-        f"seed {manifest['master_seed']}, so the paths and speed figures leave {'them' if many else 'it'} "
-        f"out (run under master seed{'s' if len(seeds) > 1 else ''} {', '.join(map(str, seeds))}: "
-        f"see --master-seed)"
+        f"master seed {seed} ran no trials at {points} ({ran} did: see --master-seed), "
+        f"so {out} and, no --point given, the snapshot is of grid point {snapshot}, the first it ran "
+        f"(choose another with --point)"
     )
 
 
@@ -994,23 +1000,23 @@ def write_all(
     """The paths, speed and snapshot figures of a results directory as dest/NAME.fmt
     (default dest: OUT/figures); `log(path)` after each is written. The snapshot is of trial
     `trial` of grid point `point` (default 0: analysis.point_shown). Of a merged dataset, the
-    trials of `master_seed` (default its first); grid points with no trials under it, and a
-    snapshot's point other than 0 not asked for, are each named in one line, `note(line)`
-    (default: a warning)."""
+    trials of `master_seed` (default its first); grid points with no trials under it are named
+    in one line, `note(line)` (default: a warning), which also says the snapshot's point where,
+    not asked for, it is not 0 (point 0 being one of those points)."""
     out = Path(out)
     trials, traj = load(out)
     # a merged dataset of several master seeds: the figures show one seed's trials
     manifest, trials, traj = show_seed(load_manifest(out), trials, traj, seed=master_seed)
-    notes: list[str] = []  # said once the figures can be written
-    point = point_shown(manifest, trials, point, "the snapshot is of", notes.append)
+    asked = point
+    # a point other than 0 not asked for: said with the points left out below (0 is one of them)
+    point = point_shown(manifest, trials, point, "the snapshot is of", lambda line: None)
     check_trial(manifest, point, trial, trials)  # before any figure is written
     dest, where = figure_dest(out, dest, manifest, master_seed)
     cli.check_dest(dest, where)  # as analysis: before a note or a figure
     missing = points_without_trials(manifest, trials)
     if missing:  # their panels would be absent without a word
-        notes.append(missing_points_note(manifest, missing))
-    for line in notes:
-        tell(line, note)
+        chosen = point if asked is None and point != 0 else None
+        tell(missing_points_note(manifest, missing, chosen), note)
     written = []
     for name, make in (
         ("paths", lambda: fig_paths(trials, traj, manifest)),

@@ -704,7 +704,9 @@ def test_a_master_seed_that_never_ran_point_0_shows_its_first_point_unless_point
     points it ran, nothing written (plots and replay had said "no such trial at point 0 ... no
     trials there", view "no recorded trials at point 0"). Without --point, which meant 0, all three
     failed the same way, view --all-points too, where the point is only where the page opens;
-    they now take seed 2's first grid point, 1, and say so in one line on stderr."""
+    they now take seed 2's first grid point, 1, and say so in one line on stderr. plots said it
+    in two, the second that the paths and speed figures leave out point 0, which seed 2 never ran
+    either: one line now says both."""
     from swarmvec import view
 
     main = {"plots": plots.main, "replay": replay.main, "view": view.main}[command]
@@ -736,14 +738,17 @@ def test_a_master_seed_that_never_ran_point_0_shows_its_first_point_unless_point
             f"swarmvec.{command}: note: no --point given: master seed 2 ran no trials at grid point 0, "
             f"so {of} grid point 1, the first it ran (choose another with --point)"
         )
-        lines = got.err.splitlines()
-        assert lines[0] == note and "Traceback" not in got.err, got.err
-        if command == "plots":  # and the points the paths and speed figures leave out, as before
-            assert len(lines) == 2 and lines[1].startswith("swarmvec.plots: note: grid point 0: no trials")
+        if command == "plots":  # with the point the paths and speed figures leave out: point 0
+            note = (
+                "swarmvec.plots: note: master seed 2 ran no trials at grid point 0 (master seed 0 did: "
+                "see --master-seed), so the paths and speed figures leave it out and, no --point given, "
+                "the snapshot is of grid point 1, the first it ran (choose another with --point)"
+            )
+        assert got.err.splitlines() == [note], got.err
+        if command == "plots":
             assert [Path(p).name for p in got.out.split()] == ["paths.png", "speed.png", "snapshot.png"]
             assert ", point 1, trial 0 (" in titles["snapshot"]
         else:
-            assert len(lines) == 1
             name = {"replay": "replay-point1-trial0-seed2.gif", "view": "view-point1-seed2.html"}[command]
             assert Path(got.out.strip()) == merged_late / (name if not more else "view-seed2.html")
         if more:  # every point's page, open on seed 2's trial 0 of point 1
@@ -754,7 +759,14 @@ def test_a_master_seed_that_never_ran_point_0_shows_its_first_point_unless_point
             )
             assert data["trials"][data["initial"]]["point"] == 1 and data["opens_on"] == 1
     assert main([str(merged_late), "--point", "1", *extra]) == 0
-    assert "--point" not in capsys.readouterr().err  # a point given: nothing to say of it
+    err = capsys.readouterr().err
+    assert "--point" not in err  # a point given: nothing to say of it; plots: of the point left out
+    assert err == (
+        "swarmvec.plots: note: grid point 0: no trials under master seed 2, so the paths and speed "
+        "figures leave it out (run under master seed 0: see --master-seed)\n"
+        if command == "plots"
+        else ""
+    )
 
 
 def test_analysis_master_seed_reads_one_seed_as_that_seeds_own_run(merged, tmp_path, capsys):
