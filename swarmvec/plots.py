@@ -404,7 +404,8 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
     point, panels on shared axes. Colour: transport time (one colour scale for every
     panel; where no trial shown was transported, no scale, and the bar's place says so);
     solid: transported within the time limit, dashed: later, dotted grey: never; a trial of
-    one sample, a dot; trials with no sample, counted in their panel's title. Of a merged
+    one sample, a dot; trials with no sample, counted apart in their panel's title (its
+    "k/n shown transported in time" is of the trials drawn). Of a merged
     dataset, the trials of the master seed the manifest sets, else of its first."""
     # a merged dataset's trials of every seed (a notebook's): one seed's, where trial k is one trial
     seed, trials, traj = one_seed(trials, traj, seed=manifest.get("master_seed"))
@@ -424,12 +425,14 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
         draw_arena(ax, cfg)
         tr = shown[shown["point"] == g]
         by_trial = {t: p for t, p in traj[traj["point"] == g].groupby("trial")}
-        unsampled = 0  # trials without a trajectory sample: nothing to draw, said in the title
+        # trials without a trajectory sample: nothing to draw, counted in the title apart from those drawn
+        unsampled = drawn = n_ok = 0
         for t in tr.itertuples():
             p = by_trial.get(t.trial)
             if p is None:
                 unsampled += 1
                 continue
+            drawn, n_ok = drawn + 1, n_ok + bool(t.success)
             colour = cmap.to_rgba(t.transport_time_s) if t.transported else "0.45"
             if len(p) < 2:  # a one-point line is invisible (sim.max_steps=1, say): its sample as a dot
                 ax.plot(p["prey_x"], p["prey_y"], "o", ms=3, color=colour, zorder=2)
@@ -459,13 +462,12 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
                         zorder=2,
                     )
                 )
-        n_ok = int(tr["success"].sum())
-        ax.set_title(
-            f"({chr(ord('a') + k)}) {point_label(pt, cols, no_recruit)}\n"
-            f"{n_ok}/{len(tr)} shown transported in time"
-            + (f"\n{counted(unsampled, 'trial')} with no trajectory samples not drawn" if unsampled else ""),
-            fontsize=9,
-        )
+        title = [f"({chr(ord('a') + k)}) {point_label(pt, cols, no_recruit)}"]
+        if drawn:  # of the paths drawn: a trial not drawn is not counted as one shown
+            title.append(f"{n_ok}/{drawn} shown transported in time")
+        if unsampled:
+            title.append(f"{counted(unsampled, 'trial')} with no trajectory samples not drawn")
+        ax.set_title("\n".join(title), fontsize=9)
     _label_outer(axes)
     bar = fig.colorbar(cmap, ax=axes, label="transport time (s)", shrink=0.8)
     if not timed:  # no scale; its label says why (the bar kept: the panels keep their layout)

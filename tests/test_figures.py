@@ -228,17 +228,22 @@ def test_the_speed_legend_lists_an_arrival_only_where_a_panel_draws_one(reached)
 
 def test_a_trial_with_no_trajectory_sample_is_said_in_its_paths_panel(reached, tmp_path):
     """fig_paths passed over a trial with no trajectory sample without a word: its panel read
-    as one trial fewer. The panel's title now counts it as not drawn; other panels say nothing."""
+    as one trial fewer. The panel's title now counts it as not drawn; other panels say nothing.
+    Its "k/n shown transported in time" counted the trials not drawn too ("1/2" over one path):
+    it is of the paths drawn, and where none is, the title says only what is not drawn."""
     trials, traj, manifest = reached
+    assert trials.loc[(trials["point"] == 1), "success"].tolist() == [True, False]  # REACHED's
     gone = (traj["point"] == 1) & (traj["trial"] == 0)
     fig = plots.fig_paths(trials, traj[~gone], manifest)
     heads = [ax.get_title() for ax in _panels(fig)]
     note = "1 trial with no trajectory samples not drawn"
     assert [t.endswith("\n" + note) for t in heads] == [False, True, False, False], heads
     assert len(_panels(fig)[1].get_lines()) == (trials["point"] == 1).sum() - 1
+    # the one path drawn is trial 1's, not transported in time (trial 0's, not drawn, was)
+    assert heads[1] == f"(b) 3 kg, without recruitment\n0/1 shown transported in time\n{note}"
     gone |= (traj["point"] == 1) & (traj["trial"] == 1)
     both = _panels(plots.fig_paths(trials, traj[~gone], manifest))[1]
-    assert both.get_title().endswith("\n2 trials with no trajectory samples not drawn")
+    assert both.get_title() == "(b) 3 kg, without recruitment\n2 trials with no trajectory samples not drawn"
     assert not both.get_lines()
     fig.savefig(tmp_path / "paths.png")
     assert_legends_inside(fig)
