@@ -38,6 +38,7 @@ from matplotlib.ticker import LogLocator, MaxNLocator, NullFormatter, ScalarForm
 
 from . import cli, io, obstacles, shapes, style
 from .analysis import (
+    RECRUITMENT_UNKNOWN,
     _kv,
     at_seed,
     check_point_shown,
@@ -54,6 +55,7 @@ from .analysis import (
     point_label,
     point_shown,
     points_without_trials,
+    recruitment_unknown,
     show_seed,
     spans,
     summary_grid_columns,
@@ -797,6 +799,22 @@ def key_label(key: str) -> str:
     return key
 
 
+def _series_label(setting: dict, cols: list[str], points: pd.Series, no_recruit: dict | None) -> str:
+    """A by-key series' label, its `setting` of `cols` as point_label writes a point's: recruit with
+    the note (analysis.no_recruitment) its `points` share or, where they differ, as it was set and
+    what some of them are: 'recruit=on (recruitment unknown at some points)'."""
+    notes = [(no_recruit or {}).get(int(q)) for q in points]  # in the points' order: a stable label
+    if len(set(notes)) == 1 or "recruit" not in cols:  # one note, or none, at every point: theirs
+        return point_label(pd.Series({**setting, "point": points.iloc[0]}), cols, no_recruit)
+    kinds = dict.fromkeys(RECRUITMENT_UNKNOWN if recruitment_unknown(n) else "no effect" for n in notes if n)
+    return ", ".join(
+        f"{_kv(c, setting[c])} ({' / '.join(kinds)} at some points)"
+        if c == "recruit"
+        else point_label(pd.Series(setting), [c])
+        for c in cols
+    )
+
+
 def fig_by_key(s: pd.DataFrame, key: str, no_recruit: dict | None = None, seed: int | None = None):
     """analysis.by_key's table as three panels against `key` on a shared x axis: success
     rate with its Wilson interval, mean transport time and mean path efficiency (over the
@@ -804,9 +822,9 @@ def fig_by_key(s: pd.DataFrame, key: str, no_recruit: dict | None = None, seed: 
     exists; one line per setting of the other swept keys; the thesis's numbers as crosses
     in the colour of their series where the set-up matches. no_recruit:
     analysis.no_recruitment of the run's manifest (a series whose points all have a
-    strategy without recruitment is labelled so). seed: the one master seed of a merged
-    dataset the table is of (analysis --master-seed), named in the title; else the seeds the
-    table pools (analysis.summary's attrs), said there."""
+    strategy without recruitment is labelled so; one whose points differ, by what some are).
+    seed: the one master seed of a merged dataset the table is of (analysis --master-seed),
+    named in the title; else the seeds the table pools (analysis.summary's attrs), said there."""
     series = [c for c in summary_grid_columns(s) if c != key and s[c].nunique() > 1]
     fixed = [c for c in summary_grid_columns(s) if c != key and c not in series]
     fig = figure(figsize=(13, 4.4))
@@ -839,11 +857,8 @@ def fig_by_key(s: pd.DataFrame, key: str, no_recruit: dict | None = None, seed: 
     for i, (setting, g) in enumerate(groups):
         setting = setting if isinstance(setting, tuple) else (setting,)
         # one series: named by the settings it holds (its means are over successful trials)
-        # the series' note when every point of it has one and the same (else none)
-        notes = {(no_recruit or {}).get(int(q)) for q in g["point"]}
-        one = {"point": g["point"].iloc[0]} if len(notes) == 1 and None not in notes else {}
-        label = point_label(pd.Series({**dict(zip(series, setting)), **one}), series, no_recruit) or (
-            point_label(g.iloc[0], fixed, no_recruit) or "the run"
+        label = _series_label(dict(zip(series, setting)), series, g["point"], no_recruit) or (
+            _series_label({c: g[c].iloc[0] for c in fixed}, fixed, g["point"], no_recruit) or "the run"
         )
         g = g.sort_values("_x")
         colour = f"C{i % 10}"

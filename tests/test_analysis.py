@@ -887,6 +887,41 @@ def test_the_figure_along_recruit_names_its_ticks_as_the_table_does(swept):
     assert plots._tick("scenario", "obstacles", True) == "obstacles"
 
 
+def test_a_by_key_series_whose_points_have_different_notes_says_what_some_are(swept):
+    """A series of the figure along a key took its points' note only where all had one and the
+    same: one point of recruitment unknown among known ones left the series "with recruitment",
+    a claim for a point whose strategy is not known. Such a series now reads recruit as it was
+    set and what some of its points are; a series of one note, or none, reads as before."""
+    from swarmvec import plots
+
+    unknown = f"{analysis.RECRUITMENT_UNKNOWN}: no manifest describes this point"
+    walk = "random_walk has no recruitment"
+    s = analysis.by_key(swept, "n_robots")  # series recruit off (points 3..5) and on (0..2)
+
+    def series(no_recruit) -> list[str]:
+        return [t for t in _legend(plots.fig_by_key(s, "n_robots", no_recruit)) if "95 %" not in t]
+
+    assert series(None) == ["without recruitment", "with recruitment"]
+    assert series({0: unknown, 3: walk}) == [
+        "recruit=off (no effect at some points)",
+        "recruit=on (recruitment unknown at some points)",
+    ]
+    assert series({1: unknown, 2: walk}) == [
+        "without recruitment",
+        "recruit=on (recruitment unknown / no effect at some points)",
+    ]
+    assert series({0: unknown, 1: unknown, 2: unknown}) == [
+        "without recruitment",
+        "recruit=on (recruitment unknown)",
+    ]
+    # no series: the run's one line, named by what every point holds
+    on = swept[swept["recruit"]]
+    one = analysis.by_key(on, "n_robots")
+    (label,) = _legend(plots.fig_by_key(one, "n_robots", {2: unknown}))[:1]
+    assert label == "3 kg, recruit=on (recruitment unknown at some points)"
+    assert _legend(plots.fig_by_key(one, "n_robots"))[0] == "3 kg, with recruitment"
+
+
 def test_adequacy_figure_draws_the_slope_it_names(swept):
     from swarmvec import plots
 
