@@ -33,7 +33,7 @@ import pandas as pd
 
 from . import cli, io, stats
 from .columns import ID_COLUMNS, MASTER_SEED, OCC_PREFIX, TRIAL_METRICS
-from .errors import ResultsError, error_line
+from .errors import ResultsError, error_line, number
 
 PROG = "python -m swarmvec.analysis"
 
@@ -880,7 +880,7 @@ def point_label(row, cols: list[str], no_recruit: dict | None = None) -> str:
     for c in cols:
         v = row[c]
         if c == "prey_mass":
-            parts.append(f"{v:g} kg")
+            parts.append(f"{number(v)} kg")
         elif c == "recruit":
             parts.append(recruit_label(v, _note(row, no_recruit), short=True))
         else:
@@ -901,7 +901,7 @@ def _value(c: str, v) -> str:
     without trailing zeros."""
     if c == "recruit":
         return "on" if bool(v) else "off"
-    return f"{v:g}" if isinstance(v, float) else f"{v}"
+    return number(v)
 
 
 def _pair_note(r, no_recruit: dict | None, cols=("point_from", "point_to")) -> str | None:

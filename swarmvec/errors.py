@@ -11,6 +11,15 @@ def _one_line(msg) -> str:
     return " ".join(str(msg).split())
 
 
+def number(v) -> str:
+    """A value as a user types it: a float in the fewest digits that read back as it (3, 4.5,
+    0.1234561; not :g's six significant digits, which write 0.1234561 and 0.1234562 alike)."""
+    if isinstance(v, float):
+        text = repr(float(v))
+        return text[:-2] if text.endswith(".0") else text
+    return str(v)
+
+
 def shown(path, limit: int = 160) -> str:
     """A path as a message shows it: whole unless very long (a 4,000-character out)."""
     text = str(path)

@@ -39,7 +39,7 @@ from .analysis import (
     show_seed,
     tell,
 )
-from .errors import ResultsError, error_line
+from .errors import ResultsError, error_line, number
 from .plots import (
     arena_handles,
     check_trial,
@@ -196,7 +196,7 @@ class _Scene:
     def _where(self) -> str:
         c = self.cfg
         s = (
-            f"{c['prey_mass']:g} kg prey, {recruit_label(c['recruit'], self.recruit_note)}, "
+            f"{number(c['prey_mass'])} kg prey, {recruit_label(c['recruit'], self.recruit_note)}, "
             f"{c['n_robots']} robots"
         )
         if self.row["transported"]:

@@ -29,7 +29,7 @@ import numpy as np
 
 from . import params as P
 from .config import _schema_node, _unknown_key  # one place that names unknown keys
-from .errors import ConfigError
+from .errors import ConfigError, number
 from .schema import RUN_KEYS
 
 # corners of the box checked against params.validate (2**d configs); above this many keys,
@@ -86,7 +86,7 @@ class Space:
 
     def box(self) -> str:
         """The bounds as text: "key:[low, high], ..." (for messages)."""
-        return ", ".join(f"{k}:[{_fmt(a)}, {_fmt(b)}]" for k, a, b in zip(self.keys, self.lo, self.hi))
+        return ", ".join(f"{k}:[{number(a)}, {number(b)}]" for k, a, b in zip(self.keys, self.lo, self.hi))
 
     def describe(self) -> list[dict]:
         """JSON-ready description (manifests, fingerprints)."""
@@ -124,8 +124,8 @@ def parse(spec, base_cfgs: list[dict], grid_keys: tuple[str, ...] = ()) -> Space
         s = starts.pop()
         if not a <= s <= b:
             raise ConfigError(
-                f"search: {key}:[{_fmt(a)}, {_fmt(b)}] does not hold the start "
-                f"{key}={_fmt(s)} (the config's value); widen the bounds or set "
+                f"search: {key}:[{number(a)}, {number(b)}] does not hold the start "
+                f"{key}={number(s)} (the config's value); widen the bounds or set "
                 f"the start with the override {key}=VALUE"
             )
         keys.append(key)
@@ -239,17 +239,17 @@ def _bounds(key: str, bounds, is_int: bool) -> tuple[float, float]:
         raise ConfigError(f"search: {key}:[{bounds[0]}, {bounds[1]}]: bounds must be finite")
     if a > b:
         raise ConfigError(
-            f"search: {key}:[{_fmt(a)}, {_fmt(b)}]: bounds reversed; give "
-            f"[low, high] = [{_fmt(b)}, {_fmt(a)}]"
+            f"search: {key}:[{number(a)}, {number(b)}]: bounds reversed; give "
+            f"[low, high] = [{number(b)}, {number(a)}]"
         )
     if a == b:
         raise ConfigError(
-            f"search: {key}:[{_fmt(a)}, {_fmt(b)}]: an empty interval; fix the key "
-            f"with the override {key}={_fmt(a)} instead"
+            f"search: {key}:[{number(a)}, {number(b)}]: an empty interval; fix the key "
+            f"with the override {key}={number(a)} instead"
         )
     if is_int and not (a.is_integer() and b.is_integer()):
         raise ConfigError(
-            f"search: {key}:[{_fmt(a)}, {_fmt(b)}]: {key} is a whole number; give whole-number bounds"
+            f"search: {key}:[{number(a)}, {number(b)}]: {key} is a whole number; give whole-number bounds"
         )
     return a, b
 
@@ -291,7 +291,3 @@ def _set(cfg: dict, path: str, value) -> None:
 
 def _num(v, is_int):
     return int(round(float(v))) if is_int else float(v)
-
-
-def _fmt(v) -> str:
-    return f"{v:g}" if isinstance(v, float) else str(v)

@@ -995,3 +995,21 @@ def test_the_light_column_names_are_the_ones_the_engine_writes():
         *occ,
     ]
     assert analysis.grid_columns(t) == ["prey_mass", "recruit", "n_robots"]
+
+
+def test_grid_values_that_six_digits_write_alike_are_told_apart():
+    """Grid values were written with :g, six significant digits: a sweep over
+    sensors.ir.range_m=0.1234561,0.1234562 showed two rows "0.123456" in the summary and --by,
+    and the search bounds [0.1234561, 0.1234562] read "[0.123456, 0.123456]"."""
+    from swarmvec import search
+    from swarmvec.config import compose_one
+    from swarmvec.errors import ConfigError
+
+    grid = [{"prey_mass": 3.0, "recruit": True, "sensors.ir.range_m": r} for r in (0.1234561, 0.1234562)]
+    s = analysis.summary(make_trials(grid, [[100.0, 200.0]] * 2))
+    text = analysis.format_summary(s)
+    assert "sensors.ir.range_m=0.1234561" in text and "sensors.ir.range_m=0.1234562" in text, text
+    assert analysis.point_label({"prey_mass": 1234567.5}, ["prey_mass"]) == "1234567.5 kg"
+    assert analysis._kv("prey_mass", 3.0) == "prey_mass=3"  # whole floats as typed, not 3.0
+    with pytest.raises(ConfigError, match=r"\[0\.1234562, 0\.1234561\]: bounds reversed"):
+        search.parse({"sensors.ir.range_m": [0.1234562, 0.1234561]}, [compose_one([])])
