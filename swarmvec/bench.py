@@ -2,6 +2,7 @@
 
     python -m swarmvec.bench [trials=256] [steps=2000] [threads=N] [reps=5] [seed=0] [start=0]
                              [--out FILE] [--ci] [--baseline FILE] [--write-baseline FILE]
+    python -m swarmvec.bench job ...  |  python -m swarmvec.bench sidebyside ...   (--help: theirs)
 
 start=S first advances every trial S steps untimed (start=6000: 60 s in, most robots at
 the prey and pushing, the costlier phase: contacts, camera LEDs, IR and bumpers all busy).
@@ -38,7 +39,10 @@ and job figures against a reference kernel timed in the same process: bench_ci.p
 
 from __future__ import annotations
 
+import argparse
+import difflib
 import json
+import math
 import os
 import resource
 import statistics
@@ -58,10 +62,6 @@ FULL_TRIAL_STEPS = 50_000
 BASELINE = Path(__file__).resolve().parent.parent / "experiments" / "bench_baseline.json"
 REF_ITERS = 20_000_000
 PROG = "python -m swarmvec.bench"
-USAGE = (
-    "usage: python -m swarmvec.bench [trials=256] [steps=2000] [threads=N] [reps=5] "
-    "[seed=0] [--out FILE] [--ci] [--baseline FILE] [--write-baseline FILE]"
-)
 
 
 @njit(cache=True, nogil=True)
@@ -201,45 +201,173 @@ def run_bench(
     return res
 
 
+class Usage(ValueError):
+    """A bad argument of a bench command: str() is one line naming it and what is allowed."""
+
+
+def usage(prog: str, e) -> int:
+    """Print the usage error `e` of the bench command `prog` as its one line; the exit code."""
+    print(error_line(prog, f"{e} (see {prog} --help)"), file=sys.stderr)
+    return 2
+
+
+def whole(low: int, high: int | None = None, allowed: str | None = None):
+    """A reader of a KEY=VALUE's value: a whole number in low..high (high None: no bound).
+    Its error begins with the value, as argparse's types' do (cli.dpi)."""
+    allowed = allowed or (f"a whole number >= {low}" if high is None else f"a whole number in {low}..{high}")
+
+    def read(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            v = None
+        if v is None or v < low or (high is not None and v > high):
+            raise ValueError(f"{text}: must be {allowed}")
+        return v
+
+    return read
+
+
+def wholes(low: int, high: int | None = None, allowed: str | None = None):
+    """A reader of a comma-separated list of distinct whole numbers in low..high."""
+    allowed = allowed or (f"whole numbers >= {low}" if high is None else f"whole numbers in {low}..{high}")
+    one = whole(low, high)
+
+    def read(text: str) -> tuple[int, ...]:
+        try:
+            vals = tuple(one(t) for t in text.split(","))
+        except ValueError:
+            raise ValueError(f"{text}: must be {allowed}, comma-separated") from None
+        twice = next((v for i, v in enumerate(vals) if v in vals[:i]), None)
+        if twice is not None:
+            raise ValueError(f"{text}: lists {twice} twice")
+        return vals
+
+    return read
+
+
+def number(low: float):
+    """A reader of a finite number >= low."""
+
+    def read(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = math.nan
+        if not (math.isfinite(v) and v >= low):
+            raise ValueError(f"{text}: must be a number >= {low:g}")
+        return v
+
+    return read
+
+
+def cores() -> int:
+    return numba.config.NUMBA_NUM_THREADS
+
+
+def threads(many: bool = False):
+    """The reader of threads=: a count Numba can run (many: a comma-separated list of them)."""
+    allowed = f"in 1..{cores()} (the threads Numba may use: NUMBA_NUM_THREADS)"
+    if many:
+        return wholes(1, cores(), f"whole numbers {allowed}")
+    return whole(1, cores(), f"a whole number {allowed}")
+
+
+SEED = whole(0, 2**63 - 1, "a whole number in [0, 2**63)")
+
+
+def read_args(
+    argv: list[str], keys: dict, options: dict | None = None, switches: tuple = (), modes: tuple = ()
+) -> dict:
+    """A bench command's arguments: KEY=VALUE of the `keys` (name -> reader of the value),
+    the `options` that take the next word (--name -> (reader, what it needs, e.g. "a file"))
+    and the `switches` (--name); `modes`: the bench's, named when a word is none of these.
+    Returns what was given by name (the options' and switches' without their --); Usage for
+    anything else, or a value its reader refuses, before anything has run. A key or option
+    given twice: the last one, as the sweep's keys."""
+    options = options or {}
+    got, it = {}, iter(argv)
+    for a in it:
+        if a in switches:
+            got[a[2:].replace("-", "_")] = True
+        elif a in options:
+            read, what = options[a]
+            v = next(it, None)
+            if v is None or v.startswith("-"):
+                raise Usage(f"{a}: needs {what}")
+            try:
+                got[a[2:].replace("-", "_")] = read(v)
+            except (ValueError, argparse.ArgumentTypeError) as e:
+                raise Usage(f"{a} {e}") from None
+        elif a.startswith("-"):
+            flags = [*switches, *(f"{k} {w.split()[-1].upper()}" for k, (_, w) in options.items())]
+            raise Usage(f"{a}: unknown option; options: {', '.join(['-h/--help', *flags])}")
+        elif "=" in a:
+            k, v = a.split("=", 1)
+            if k not in keys:
+                near = difflib.get_close_matches(k, keys, n=1)
+                hint = f"did you mean {near[0]}? " if near else ""
+                raise Usage(f"{k}: unknown key; {hint}keys: {', '.join(keys)}")
+            try:
+                got[k] = keys[k](v)
+            except ValueError as e:
+                raise Usage(f"{k}={e}") from None
+        else:
+            first = f" or a mode first: {', '.join(modes)}" if modes else ""
+            raise Usage(f"{a!r}: unknown argument; give KEY=VALUE (keys: {', '.join(keys)}){first}")
+    return got
+
+
+MODES = ("job", "sidebyside")
+
+
 def _parse(argv: list[str]) -> dict:
-    opts = {
-        "trials": None,
-        "steps": None,
+    """The bench's own arguments (no mode): its options, the defaults filled in; Usage."""
+    from . import cli
+
+    mode = next((a for a in argv if a in MODES), None)
+    if mode is not None:
+        raise Usage(f"{mode}: a mode comes first: {PROG} {mode} [KEY=VALUE ...]")
+    keys = {
+        "trials": whole(1),
+        "steps": whole(1),
+        "threads": threads(),
+        "reps": whole(1),
+        "seed": SEED,
+        "start": whole(0),
+    }
+    files = {"--out": (cli.out_file, "a file"), "--baseline": (cli.path, "a file")}
+    files["--write-baseline"] = (cli.out_file, "a file")
+    o = read_args(argv, keys, files, ("--ci",), MODES)
+    ci = o.get("ci") or "write_baseline" in o
+    if ci:
+        given = next((k for k in keys if k in o), None)
+        flag = "--write-baseline" if "write_baseline" in o else "--ci"
+        if given:
+            raise Usage(f"{given}={o[given]}: not with {flag}, which runs sizes of its own; drop one of them")
+        if "baseline" in o and "write_baseline" in o:
+            raise Usage("--baseline and --write-baseline: give one (--ci checks against --baseline)")
+        from .bench_ci import baseline_error
+
+        writing = "write_baseline" in o
+        why = baseline_error(o["write_baseline"] if writing else o.get("baseline", str(BASELINE)), writing)
+        if why:
+            raise Usage(f"{'--write-baseline' if writing else '--baseline'} {why}")
+    elif "baseline" in o:
+        raise Usage("--baseline: only with --ci (the file --ci checks against)")
+    return {
+        "trials": 256,
+        "steps": 2000,
         "threads": None,
-        "reps": None,
+        "reps": 5,
         "seed": 0,
         "start": 0,
         "out": None,
         "ci": False,
         "baseline": str(BASELINE),
         "write_baseline": None,
+        **o,
     }
-    it = iter(argv)
-    for a in it:
-        if a == "--ci":
-            opts["ci"] = True
-        elif a in ("--out", "--baseline", "--write-baseline"):
-            try:
-                opts[a[2:].replace("-", "_")] = next(it)
-            except StopIteration:
-                raise SystemExit(f"{error_line(PROG, f'{a} needs a file')}\n{USAGE}") from None
-        elif a in ("-h", "--help"):
-            print(__doc__)
-            raise SystemExit(0)
-        elif "=" in a and a.split("=", 1)[0] in ("trials", "steps", "threads", "reps", "seed", "start"):
-            k, v = a.split("=", 1)
-            try:
-                opts[k] = int(v)
-            except ValueError:
-                raise SystemExit(f"{error_line(PROG, f'{k}={v}: not an integer')}\n{USAGE}") from None
-        else:
-            raise SystemExit(f"{error_line(PROG, f'unknown argument {a!r}')}\n{USAGE}")
-    ci = opts["ci"] or opts["write_baseline"]
-    defaults = (64, 1000, 1, 3) if ci else (256, 2000, None, 5)
-    for k, d in zip(("trials", "steps", "threads", "reps"), defaults):
-        if opts[k] is None:
-            opts[k] = d
-    return opts
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -252,7 +380,13 @@ def main(argv: list[str] | None = None) -> int:
         from . import bench_job
 
         return bench_job.main(argv[1:])
-    o = _parse(argv)
+    if "-h" in argv or "--help" in argv:
+        print(__doc__)
+        return 0
+    try:
+        o = _parse(argv)
+    except Usage as e:
+        return usage(PROG, e)
     if o["ci"] or o["write_baseline"]:
         from . import bench_ci
 
@@ -262,12 +396,11 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, RuntimeError) as e:
         print(error_line(PROG, e), file=sys.stderr)
         return 2
-    rc = 0
     line = json.dumps(res)
     print(line)
     if o["out"]:
         Path(o["out"]).write_text(line + "\n")
-    return rc
+    return 0
 
 
 if __name__ == "__main__":

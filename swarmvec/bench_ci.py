@@ -236,11 +236,29 @@ def check(
     return ok, lines
 
 
+def baseline_error(path: str, writing: bool = False) -> str | None:
+    """Why `path` is not a baseline --ci can check against (or, `writing`, one that
+    --write-baseline may rewrite, keeping its notes: a file that does not exist yet is
+    fine), as "PATH: ..." - or None. Asked before the minutes of measuring."""
+    p = Path(path).expanduser()
+    if writing and not p.exists():
+        return None
+    try:
+        obj = json.loads(p.read_text(encoding="utf-8"))
+        ok = isinstance(obj, dict) and all(float(obj[k]["ratio"]) > 0 for k in ("micro", "job"))
+    except OSError as e:
+        return f"{path}: cannot read it ({e.strerror or e})"
+    except (ValueError, KeyError, TypeError):
+        ok = False
+    if ok:
+        return None
+    what = "not a baseline of swarmvec.bench"
+    if writing:
+        return f"{path}: exists and is {what}; give a new file or an earlier baseline"
+    return f"{path}: {what} (no micro and job ratios); write one with --write-baseline"
+
+
 def main(baseline: str, write: str | None, out: str | None) -> int:
-    print(
-        f"swarmvec bench --ci: the job against {PIN_REV}'s, {PAIRS} pairs; micro and job "
-        f"figures against the reference kernel, {REPS} reps"
-    )
     from .revision import RevisionError, resolve
 
     def failed(e: Exception) -> int:  # no git checkout, an unknown pin, a sweep that failed
@@ -252,6 +270,10 @@ def main(baseline: str, write: str | None, out: str | None) -> int:
             resolve(PIN_REV)  # before the minute of measuring
         except RevisionError as e:
             return failed(e)
+    print(
+        f"swarmvec bench --ci: the job against {PIN_REV}'s, {PAIRS} pairs; micro and job "
+        f"figures against the reference kernel, {REPS} reps"
+    )
     res = measure()
     if not write:
         try:

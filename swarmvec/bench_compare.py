@@ -34,15 +34,17 @@ import numpy as np
 from . import batch as B
 from . import revision
 from .bench import PROG as BENCH
-from .bench import ROBOTS, scenario_configs
+from .bench import ROBOTS, number, scenario_configs
 from .errors import error_line
 
 PROG = f"{BENCH} sidebyside"
 
-USAGE = (
-    "usage: python -m swarmvec.bench sidebyside [rev=REV] [trials=64] [steps=1000] "
-    "[threads=1] [reps=5] [start=0,6000] [seed=0] [--min-ratio 0.95] [--out FILE]"
-)
+
+def revision_name(text: str) -> str:
+    """rev=: a git revision's name (resolved before the run, in main)."""
+    if not text.strip():
+        raise ValueError(f"{text}: empty; give a git revision (a commit, tag or branch)")
+    return text
 
 
 def _timed(adv, b, start: int, steps: int) -> tuple[float, float]:
@@ -141,6 +143,26 @@ def compare(
 
 
 def main(argv: list[str]) -> int:
+    from . import cli
+    from .bench import SEED, Usage, read_args, threads, usage, whole, wholes
+
+    if "-h" in argv or "--help" in argv:
+        print(__doc__)
+        return 0
+    keys = {
+        "rev": revision_name,
+        "trials": whole(1),
+        "steps": whole(1),
+        "threads": threads(),
+        "reps": whole(1),
+        "start": wholes(0),
+        "seed": SEED,
+    }
+    options = {"--min-ratio": (number(0), "a number"), "--out": (cli.out_file, "a file")}
+    try:
+        given = read_args(argv, keys, options)
+    except Usage as e:
+        return usage(PROG, e)
     opts = {
         "rev": revision.BASELINE_REV,
         "trials": 64,
@@ -149,37 +171,15 @@ def main(argv: list[str]) -> int:
         "reps": 5,
         "start": (0, 6000),
         "seed": 0,
+        "min_ratio": 0.95,
+        "out": None,
+        **given,
     }
-    min_ratio, out_file = 0.95, None
-    it = iter(argv)
-    for a in it:
-        k, _, v = a.partition("=")
-        try:
-            if a in ("--min-ratio", "--out"):
-                val = next(it)
-                if a == "--out":
-                    out_file = val
-                else:
-                    min_ratio = float(val)
-            elif k == "rev" and v:
-                opts["rev"] = v
-            elif k == "start" and v:
-                opts["start"] = tuple(int(s) for s in v.split(","))
-            elif k in ("trials", "steps", "threads", "reps", "seed") and v:
-                opts[k] = int(v)
-            elif a in ("-h", "--help"):
-                print(__doc__)
-                return 0
-            else:
-                raise ValueError(f"unknown argument {a!r}")
-        except (ValueError, StopIteration) as e:
-            print(f"{error_line(PROG, e if str(e) else a + ' needs a value')}\n{USAGE}", file=sys.stderr)
-            return 2
-    if not 1 <= opts["threads"] <= numba.config.NUMBA_NUM_THREADS:
-        print(
-            error_line(PROG, f"threads={opts['threads']}: must be in 1..{numba.config.NUMBA_NUM_THREADS}"),
-            file=sys.stderr,
-        )
+    min_ratio, out_file = opts.pop("min_ratio"), opts.pop("out")
+    try:
+        revision.resolve(opts["rev"])  # before anything is printed or compiled
+    except revision.RevisionError as e:
+        print(error_line(PROG, f"rev={opts['rev']}: {e}"), file=sys.stderr)
         return 2
     print(
         f"swarmvec bench sidebyside: this checkout vs {opts['rev']}, {opts['trials']} trials x "

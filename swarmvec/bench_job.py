@@ -60,10 +60,6 @@ from .errors import error_line
 GRID = ["prey_mass=3,4.5", "recruit=on,off"]
 STAGES = ("compose", "setup", "engine", "tables", "write", "summary", "other")
 PROG = f"{BENCH} job"
-USAGE = (
-    "usage: python -m swarmvec.bench job [trials=50] [threads=1,2] [reps=3] [seed=0] "
-    "[--no-command] [--out FILE]"
-)
 
 
 def _cpu() -> float:
@@ -487,35 +483,30 @@ def _print(t: int, e: dict) -> None:
 
 
 def main(argv: list[str]) -> int:
-    opts = {"trials": 50, "threads": (None,), "reps": 3, "seed": 0, "command": True, "out": None}
-    it = iter(argv)
+    from . import cli
+    from .bench import SEED, Usage, read_args, threads, usage, whole
+
+    if "-h" in argv or "--help" in argv:
+        print(__doc__)
+        return 0
+    keys = {
+        "trials": whole(1),
+        "threads": threads(many=True),
+        "reps": whole(1),
+        "seed": SEED,
+    }
     try:
-        for a in it:
-            k, _, v = a.partition("=")
-            if a == "--no-command":
-                opts["command"] = False
-            elif a == "--out":
-                opts["out"] = next(it)
-            elif a in ("-h", "--help"):
-                print(__doc__)
-                return 0
-            elif k == "threads" and v:
-                opts["threads"] = tuple(int(x) for x in v.split(","))
-            elif k in ("trials", "reps", "seed") and v:
-                opts[k] = int(v)
-            else:
-                raise ValueError(f"unknown argument {a!r}")
-        if opts["trials"] < 1 or opts["reps"] < 1:
-            raise ValueError("trials and reps must be >= 1")
-        print(
-            f"swarmvec bench job: python -m swarmvec.sweep {' '.join(GRID)} trials={opts['trials']}, "
-            f"reps={opts['reps']}"
-        )
-        res = job(opts["trials"], opts["threads"], opts["reps"], opts["seed"], opts["command"])
-    except (ValueError, StopIteration) as e:
-        print(f"{error_line(PROG, e if str(e) else '--out needs a file')}\n{USAGE}", file=sys.stderr)
-        return 2
-    except RuntimeError as e:
+        given = read_args(argv, keys, {"--out": (cli.out_file, "a file")}, ("--no-command",))
+    except Usage as e:
+        return usage(PROG, e)
+    opts = {"trials": 50, "threads": (None,), "reps": 3, "seed": 0, "no_command": False, "out": None, **given}
+    print(
+        f"swarmvec bench job: python -m swarmvec.sweep {' '.join(GRID)} trials={opts['trials']}, "
+        f"reps={opts['reps']}"
+    )
+    try:
+        res = job(opts["trials"], opts["threads"], opts["reps"], opts["seed"], not opts["no_command"])
+    except (ValueError, RuntimeError) as e:
         print(error_line(PROG, e), file=sys.stderr)
         return 2
     line = json.dumps(res)

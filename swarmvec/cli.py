@@ -44,6 +44,23 @@ def path(text: str) -> str:
     return text
 
 
+def out_file(text: str) -> str:
+    """A file a command writes when it has finished (--out FILE): refused at once where it
+    could not be written, not after the minutes of work - an empty path, a directory, a
+    directory that does not exist or that this user cannot write in. Nothing is created."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError(f"{text!r}: empty; give a file")
+    p = Path(text).expanduser()
+    d = p.parent
+    if p.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: is a directory; give a file")
+    if not d.is_dir():
+        raise argparse.ArgumentTypeError(f"{text}: {d} is not a directory; give a file in one that exists")
+    if not os.access(d, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
+        raise argparse.ArgumentTypeError(f"{text}: cannot write there (no permission)")
+    return text
+
+
 def check_dest(dest: Path, shown: str) -> None:
     """ResultsError unless figures can be written in the directory `dest` (made when missing),
     said as `shown` (the option, or the default path): before a command prints or draws."""

@@ -97,16 +97,22 @@ def command(*args, cwd=None, **kw) -> subprocess.Popen:
     )
 
 
-def python(code: str, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
-    """`python -c CODE ARGS` as a real process, in the repository, its output captured."""
+def process(*argv: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    """`python ARGV` as a real process (python -m swarmvec.X ..., python experiments/X.py ...),
+    in the repository, its output captured."""
     return subprocess.run(
-        [sys.executable, "-c", code, *args],
+        [sys.executable, *argv],
         cwd=ROOT,
         env=env(),
         capture_output=True,
         text=True,
         timeout=timeout,
     )
+
+
+def python(code: str, *args: str, timeout: float = 300) -> subprocess.CompletedProcess:
+    """`python -c CODE ARGS` as a real process, in the repository, its output captured."""
+    return process("-c", code, *args, timeout=timeout)
 
 
 def one_line(err: str) -> str:

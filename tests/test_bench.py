@@ -368,3 +368,88 @@ def test_warm_help_prints_its_usage_and_an_argument_is_refused_without_compiling
     assert warm.main(["trials=3"]) == 2
     err = capsys.readouterr().err
     assert err == "swarmvec.warm: error: unexpected argument 'trials=3': it takes none (--help)\n"
+
+
+# every bad argument of every bench mode: (arguments, what the one stderr line names)
+BAD_ARGS = {
+    "unknown key": (["trals=5"], "trals: unknown key; did you mean trials?"),
+    "not a number": (["trials=x"], "trials=x: must be a whole number >= 1"),
+    "reps=0": (["reps=0"], "reps=0: must be a whole number >= 1"),
+    "too many threads": (["threads=999"], "threads=999: must be a whole number in 1.."),
+    "negative seed": (["seed=-1"], "seed=-1: must be a whole number in [0, 2**63)"),
+    "negative start": (["start=-1"], "start=-1: must be a whole number >= 0"),
+    "unknown word": (["nosuch"], "'nosuch': unknown argument; give KEY=VALUE"),
+    "mode not first": (["trials=5", "job"], "job: a mode comes first"),
+    "unknown option": (["--frob"], "--frob: unknown option; options: -h/--help, --ci"),
+    "--out without a file": (["--out"], "--out: needs a file"),
+    "--out a directory": (["--out", "DIR"], "is a directory; give a file"),
+    "--out in no directory": (["--out", "DIR/no/such.json"], "is not a directory; give a file in one"),
+    "a key with --ci": (["--ci", "trials=3"], "trials=3: not with --ci"),
+    "--baseline without --ci": (["--baseline", "DIR/b.json"], "--baseline: only with --ci"),
+    "--baseline missing": (["--ci", "--baseline", "DIR/none.json"], "cannot read it"),
+    "--baseline not one": (["--ci", "--baseline", "DIR/other.txt"], "not a baseline of swarmvec.bench"),
+    "--write-baseline over another file": (
+        ["--write-baseline", "DIR/other.txt"],
+        "exists and is not a baseline",
+    ),
+    "job threads=x": (["job", "threads=x"], "threads=x: must be whole numbers in 1.."),
+    "job threads twice": (["job", "threads=1,1"], "threads=1,1: lists 1 twice"),
+    "job reps=0": (["job", "reps=0"], "reps=0: must be a whole number >= 1"),
+    "job unknown word": (["job", "nosuch"], "'nosuch': unknown argument"),
+    "job unknown option": (["job", "--frob"], "--frob: unknown option"),
+    "job --out": (["job", "--out"], "--out: needs a file"),
+    "sidebyside no such rev": (["sidebyside", "rev=nonexistent"], "rev=nonexistent: git rev-parse"),
+    "sidebyside empty rev": (["sidebyside", "rev="], "rev=: empty; give a git revision"),
+    "sidebyside reps=0": (["sidebyside", "reps=0"], "reps=0: must be a whole number >= 1"),
+    "sidebyside start=x": (["sidebyside", "start=0,x"], "start=0,x: must be whole numbers >= 0"),
+    "sidebyside start twice": (["sidebyside", "start=0,0"], "start=0,0: lists 0 twice"),
+    "sidebyside --min-ratio x": (["sidebyside", "--min-ratio", "x"], "--min-ratio x: must be a number >= 0"),
+    "sidebyside --min-ratio missing": (["sidebyside", "--min-ratio"], "--min-ratio: needs a number"),
+    "sidebyside --out then an option": (["sidebyside", "--out", "--min-ratio", "1"], "--out: needs a file"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_ARGS))
+def test_every_bad_argument_of_every_mode_is_one_line_exit_2_before_anything_runs(
+    case, tmp_path, monkeypatch, capsys
+):
+    """A bad key, value, word or option of the bench, its job, its side-by-side or its CI
+    check is one stderr line naming it and what is allowed, exit 2, with nothing printed,
+    measured or written. They were two lines (the error, then a usage line), and the bench's
+    own exited 1 (SystemExit with the text); sidebyside rev=... printed its banner and
+    reps=0 compiled both engines before failing; a --baseline that --ci cannot read failed
+    after the minute of measuring, and --write-baseline overwrote any file."""
+    from swarmvec import bench_ci, bench_compare, bench_job
+
+    for mod, name in (
+        (bench, "run_bench"),
+        (bench_job, "job"),
+        (bench_compare, "compare"),
+        (bench_ci, "measure"),
+    ):
+        monkeypatch.setattr(mod, name, lambda *a, _n=name, **k: pytest.fail(f"{_n} ran"))
+    (tmp_path / "other.txt").write_text("not a baseline\n")
+    argv, words = BAD_ARGS[case]
+    argv = [a.replace("DIR", str(tmp_path)) for a in argv]
+    before = sorted(os.listdir(tmp_path))
+    try:
+        rc = bench.main(argv)
+    except SystemExit as e:
+        rc = e.code
+    out, err = capsys.readouterr()
+    prog = "swarmvec.bench" + (f" {argv[0]}" if argv[0] in ("job", "sidebyside") else "")
+    assert rc == 2, (rc, err)
+    lines = err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"{prog}: error: ") and words in lines[0], err
+    assert out == ""
+    assert sorted(os.listdir(tmp_path)) == before
+    assert (tmp_path / "other.txt").read_text() == "not a baseline\n"
+
+
+def test_the_bench_command_with_a_bad_argument_exits_2_in_one_line():
+    """As a command: exit 2 (it was 1, the exit code of a SystemExit with a message)."""
+    from runs import process
+
+    p = process("-m", "swarmvec.bench", "nosuch", timeout=120)
+    assert p.returncode == 2 and p.stdout == "", p
+    assert p.stderr.count("\n") == 1 and p.stderr.startswith("swarmvec.bench: error: 'nosuch'"), p.stderr
