@@ -142,13 +142,13 @@ from . import __version__, io, outdir
 from . import fingerprint as F
 from . import objectives as O
 from . import search as S
-from .errors import ConfigError, ResultsError, error_line
+from .errors import ConfigError, OutInUse, ResultsError, error_line
 from .rng import derive_trial_seed
 from .schema import RUN_KEYS
 
 PROG = "python -m swarmvec.optimize"
-FORMAT = "swarmvec-optimize/1"
-STATE = "optimize.json"
+FORMAT = f"{outdir.OPTIMIZATION_FORMAT}1"  # "swarmvec-optimize/1"
+STATE = outdir.OPTIMIZATION  # "optimize.json"
 GENERATIONS = "generations.parquet"
 BEST = "best.yaml"
 FIGURE = "convergence.png"
@@ -608,6 +608,7 @@ class _Run:
             if out is not None:
                 out = Path(out)
                 if not unique_out and (out / STATE).is_file():
+                    outdir.refuse_nested(out)  # as claim: never resumed inside another's
                     lock = outdir.hold(out)  # one run per out, for the whole run
                     replaying = True
                     done = self._resume(out, es, nh)
@@ -1145,7 +1146,7 @@ def main(argv: list[str] | None = None) -> int:
     if "-h" in argv or "--help" in argv:
         print(help_text())
         return 0
-    from .sweep import _signals, default_out
+    from .sweep import EXIT_BUSY, _signals, default_out
 
     try:
         overrides, given = parse_args(argv)
@@ -1157,6 +1158,9 @@ def main(argv: list[str] | None = None) -> int:
     except ConfigError as e:
         print(error_line(PROG, e), file=sys.stderr)
         return 2
+    except OutInUse as e:  # another run holds out, or the directory it lies in
+        print(error_line(PROG, e), file=sys.stderr)
+        return EXIT_BUSY
     except ImportError as e:
         print(error_line(PROG, e), file=sys.stderr)
         return 1

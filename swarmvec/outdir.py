@@ -16,10 +16,11 @@ What `claim` finds, under the lock:
   partial  out holds run.json and no manifest.json: an interrupted run to resume;
 and a ConfigError for anything else (a finished run, other people's files - hidden ones
 too: only swarmvec's own lock and temporary files, a .gitkeep or .keep, and the `allow`ed
-names do not count - not a directory). An out that lies inside another run's or merge's directory (one holding
-run.json, manifest.json, a results table, or a lock a live run holds) is refused as well,
-naming that directory (ConfigError, or OutInUse while a live run holds it): results are
-never written among another run's. The check is made before anything is created and again
+names do not count - not a directory). An out that lies inside another run's, merge's or
+optimisation's directory (one holding run.json, manifest.json, a results table,
+optimize.json, or a lock a live run holds) is refused as well, naming that directory
+(ConfigError, or OutInUse while a live run holds it): results are never written among
+another run's. The check is made before anything is created and again
 once out is locked, so a run that claims the enclosing directory at the same moment either
 sees out's directories there ("holds other files") or is seen here by its lock.
 
@@ -48,6 +49,9 @@ from .errors import ConfigError, OutInUse, ResultsError, shown
 from .io import MANIFEST, RUN_STATE
 
 LOCK = ".swarmvec.lock"
+# an optimisation's state file and the start of its format (optimize.py's STATE and FORMAT;
+# it imports this module, tests/test_outdir.py checks they agree)
+OPTIMIZATION, OPTIMIZATION_FORMAT = "optimize.json", "swarmvec-optimize/"
 # the empty files that keep an empty directory in git: a directory holding only one is empty
 PLACEHOLDERS = (".gitkeep", ".keep")
 # the files swarmvec writes atomically (io._atomic: `.<name>.tmp-<pid>` first) in an out of
@@ -59,7 +63,7 @@ _OWN_FILES = (
     *(f"{t}.parquet" for t in io.TABLES),
     # optimize.py's STATE, GENERATIONS, BEST, FIGURE, VALIDATION* (it imports this module;
     # tests/test_outdir.py checks the two agree)
-    "optimize.json",
+    OPTIMIZATION,
     "generations.parquet",
     "best.yaml",
     "convergence.png",
@@ -205,9 +209,10 @@ def hold(out: Path | str) -> Target:
 def enclosing_run(path: Path | str) -> tuple[Path, str, str | None] | None:
     """The nearest directory above `path` that holds a swarmvec run or merge, as (that
     directory, what it holds, the lock holder's line or None), or None. What counts: a lock
-    a live run holds ("held"), run.json or manifest.json of swarmvec's results format, a
-    `<table>.parts/` or `<table>/point=P/` directory, or a results table file with
-    swarmvec's tag. A manifest.json or trials.parquet of another tool does not count."""
+    a live run holds ("held"), run.json or manifest.json of swarmvec's results format, an
+    optimisation's optimize.json, a `<table>.parts/` or `<table>/point=P/` directory, or a
+    results table file with swarmvec's tag. A manifest.json or trials.parquet of another
+    tool does not count."""
     p = Path(path).expanduser()
     try:  # named as given (base for out=base/sub), then the absolute ones above
         given = [q for q in p.parents if str(q) != "."] if not p.is_absolute() else []
@@ -252,23 +257,28 @@ def held_by(d: Path) -> str | None:
         os.close(fd)
 
 
+def _state_file(d: Path, name: str, fmt: str) -> dict | None:
+    """The JSON object in d/name if its "format" begins with `fmt` (swarmvec's), else None."""
+    try:
+        with open(d / name, encoding="utf-8") as f:
+            obj = json.loads(f.read(2**22))
+    except (OSError, ValueError):
+        return None
+    return obj if isinstance(obj, dict) and str(obj.get("format", "")).startswith(fmt) else None
+
+
 def _holds_run(d: Path) -> str | None:
-    """What swarmvec run d holds ("a finished run", "an interrupted run", "a merge", ...)
-    or None."""
-    kinds = {}
-    for name in (MANIFEST, RUN_STATE):
-        try:
-            with open(d / name, encoding="utf-8") as f:
-                obj = json.loads(f.read(2**22))
-        except (OSError, ValueError):
-            continue
-        if isinstance(obj, dict) and str(obj.get("format", "")).startswith("swarmvec-results"):
-            kinds[name] = obj
-    if MANIFEST in kinds:
+    """What swarmvec run d holds ("a finished run", "an interrupted run", "a merge", "a
+    finished optimisation", ...) or None."""
+    kinds = {name: _state_file(d, name, "swarmvec-results") for name in (MANIFEST, RUN_STATE)}
+    if kinds[MANIFEST] is not None:
         return "a finished merge" if kinds[MANIFEST].get("kind") == "merged" else "a finished run"
-    if RUN_STATE in kinds:
+    if kinds[RUN_STATE] is not None:
         merging = kinds[RUN_STATE].get("layout") == "merge"
         return "an interrupted merge" if merging else "an interrupted run"
+    state = _state_file(d, OPTIMIZATION, OPTIMIZATION_FORMAT)
+    if state is not None:  # its status: running (a live one holds its lock), done, failed, ...
+        return "a finished optimisation" if state.get("status") == "done" else "an unfinished optimisation"
     for t in io.TABLES:
         try:
             if (d / f"{t}.parts").is_dir() or any(
@@ -466,9 +476,26 @@ def _classify(path: Path, shown: _Label, allow: tuple[str, ...] = ()) -> str:
     except OSError as e:
         raise ConfigError(f"{shown}: cannot read it ({e.strerror or e}); give a writable directory") from None
     if foreign:
-        # never write results among someone else's files (out=/etc, out=~)
+        # never write results among someone else's files (out=/etc, out=~), nor around
+        # another run's directory (out=DIR where DIR/x is a run): named when one is there
+        runs = ((n, _run_at(path / n)) for n in sorted(foreign))
+        inside = next((f" ({n}/ holds {what})" for n, what in runs if what), "")
         raise ConfigError(
-            f"{shown}: exists and holds other files; give a new or empty "
+            f"{shown}: exists and holds other files{inside}; give a new or empty "
             f"directory (or the out of an interrupted run, to resume it)"
         )
     return "new"
+
+
+def _run_at(d: Path) -> str | None:
+    """What swarmvec run the directory d holds ("a finished run of swarmvec", "a swarmvec
+    run in progress"), or None."""
+    try:
+        if not d.is_dir() or d.is_symlink():
+            return None
+    except OSError:
+        return None
+    if held_by(d) is not None:
+        return "a swarmvec run in progress"
+    what = _holds_run(d)
+    return None if what is None else f"{what} of swarmvec"

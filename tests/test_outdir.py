@@ -8,12 +8,14 @@ from __future__ import annotations
 
 import shutil
 
+import optim_synthetic as syn
 import pandas as pd
 import pytest
 from runs import files, one_line
 
 import swarmvec
 from swarmvec import analysis, io, merge, outdir
+from swarmvec import optimize as opt
 from swarmvec import sweep as sweep_cli
 from swarmvec.errors import ConfigError, OutInUse
 
@@ -225,3 +227,101 @@ def test_the_optimisers_files_are_among_swarmvecs_own():
 
     names = (opt.STATE, opt.GENERATIONS, opt.BEST, opt.FIGURE, opt.VALIDATION, opt.VALIDATION_TEXT)
     assert set(names + (opt.VALIDATION_TRIALS,)) <= set(outdir._OWN_FILES)
+
+
+# ------------------------------------------------------------------ optimisations
+
+
+@pytest.fixture
+def synthetic(monkeypatch):
+    """The optimiser's engine replaced by the synthetic objective (tests/optim_synthetic.py)."""
+    monkeypatch.setattr(opt, "engine_runner", syn.runner)
+
+
+def _optimisation(out, generations=2, **kw):
+    """A small optimisation of the synthetic objective into out."""
+    settings = dict(search=syn.SEARCH, popsize=4, trials=2, seed=3, validation_trials=2, quiet=True)
+    return opt.optimize(
+        ["prey_mass=3"], out=out, generations=generations, runner=syn.runner, **settings, **kw
+    )
+
+
+def _optimize(out) -> list[str]:
+    """python -m swarmvec.optimize ... out=OUT (with the fixture `synthetic`)."""
+    given = ["prey_mass=3", f"search={syn.SEARCH}", "popsize=4", "trials=2", "generations=1"]
+    return [opt.main([*given, "validation_trials=2", "quiet=true", f"out={out}"])]
+
+
+@pytest.mark.parametrize(
+    "command", [_optimize, _sweep, _merge], ids=["optimize out=", "sweep out=", "merge --into"]
+)
+@pytest.mark.parametrize("container", ["optimisation", "run"])
+def test_out_inside_an_optimisation_or_a_run_is_refused_naming_it(
+    finished, synthetic, tmp_path, capsys, command, container
+):
+    """No optimisation, run or merge goes inside an optimisation's directory, nor an
+    optimisation inside a run's: one line naming the directory it lies inside, exit 2, the
+    directory as it was. An optimisation's directory (optimize.json) did not count: an
+    optimisation, a sweep or a merge was written inside it and mixed with its results."""
+    if container == "optimisation":
+        d = tmp_path / "opt"
+        _optimisation(d)
+        kind = "a finished optimisation"
+    else:
+        d, kind = finished["base"], "a finished run"
+    before = {p: p.read_bytes() for p in d.rglob("*") if p.is_file()}
+    out = d / "sub"
+    capsys.readouterr()
+    rc = command(finished["base"], out)[0] if command is _merge else command(out)[0]
+    line = one_line(capsys.readouterr().err)
+    assert rc == 2, line
+    who = f"--into {out}" if command is _merge else f"out={out}"
+    assert f"{who}: lies inside {d}, which holds {kind} of swarmvec" in line, line
+    assert {p: p.read_bytes() for p in d.rglob("*") if p.is_file()} == before
+
+
+def test_an_optimisation_left_inside_another_is_not_resumed_there(tmp_path):
+    """An unfinished optimisation that lies inside another's directory (made there before
+    this was refused, or moved there) is not resumed in it: refused as a new one would be."""
+    inner, outer = tmp_path / "inner", tmp_path / "outer"
+
+    def stop(g):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        _optimisation(inner, generations=3, on_generation=stop)
+    _optimisation(outer)
+    shutil.move(inner, outer / "inner")
+    before = files(outer / "inner")
+    with pytest.raises(ConfigError, match=f"lies inside {outer}, which holds a finished optimisation"):
+        _optimisation(outer / "inner", generations=3)
+    assert files(outer / "inner") == before
+
+
+def test_an_optimisation_inside_a_live_runs_directory_is_one_line_exit_75(synthetic, tmp_path, capsys):
+    """As the sweep's: busy, exit 75, one line naming the holder (it was a traceback)."""
+    live = outdir.claim(tmp_path / "live")
+    try:
+        assert _optimize(tmp_path / "live" / "sub") == [75]
+        line = one_line(capsys.readouterr().err)
+        assert line.startswith(f"swarmvec.optimize: error: out={tmp_path / 'live' / 'sub'}: lies inside ")
+        assert "another swarmvec run (pid" in line
+        assert files(tmp_path / "live") == [".swarmvec.lock"]
+    finally:
+        live.release()
+
+
+@pytest.mark.parametrize("command", [_optimize, _sweep], ids=["optimize out=", "sweep out="])
+def test_an_out_that_holds_a_runs_directory_is_refused_naming_it(
+    finished, synthetic, tmp_path, capsys, command
+):
+    """The reverse: out=DIR where DIR/x is a run's directory is refused as a directory that
+    holds other files (a run takes only a new or empty directory, or its own to resume),
+    and the line names the run it holds."""
+    d = tmp_path / "around"
+    shutil.copytree(finished["base"], d / "x")
+    before = files(d)
+    assert command(d) == [2]
+    line = one_line(capsys.readouterr().err)
+    assert f"out={d}: exists and holds other files (x/ holds a finished run of swarmvec)" in line, line
+    assert files(d) == before
