@@ -142,11 +142,12 @@ from . import __version__, io, outdir
 from . import fingerprint as F
 from . import objectives as O
 from . import search as S
-from .errors import ConfigError, OutInUse, ResultsError, error_line
+from .errors import ConfigError, OutInUse, ResultsError, command_name, error_line
 from .rng import derive_trial_seed
 from .schema import RUN_KEYS
 
 PROG = "python -m swarmvec.optimize"
+NAME = command_name(PROG)  # its lines on stderr begin "swarmvec.optimize:", as the sweep's
 FORMAT = f"{outdir.OPTIMIZATION_FORMAT}1"  # "swarmvec-optimize/1"
 STATE = outdir.OPTIMIZATION  # "optimize.json"
 GENERATIONS = "generations.parquet"
@@ -818,13 +819,11 @@ class _Run:
         vals = " ".join(f"{k.rsplit('.', 1)[-1]}={mean_row[k]:.4g}" for k in self.p.space.keys)
         left = (self.s["generations"] - g - 1) * float(np.median(self.wall))
         at_mean = "infeasible" if mean_row["rule"] else f"{mean_row['score']:.4g}"
-        print(
-            f"optimize: generation {g + 1}/{self.s['generations']}  best {min(samples):.4g}  "
+        _say(
+            f"generation {g + 1}/{self.s['generations']}  best {min(samples):.4g}  "
             f"median {float(np.median(samples)):.4g}  mean-point {at_mean}  "
             f"sigma {mean_row['sigma']:.3g}  [{vals}]  {self.wall[-1]:.1f} s, "
-            f"ETA {left / 60:.1f} min",
-            file=sys.stderr,
-            flush=True,
+            f"ETA {left / 60:.1f} min"
         )
 
     def _report_infeasible(self, g: int, rows: list[dict]) -> None:
@@ -835,11 +834,7 @@ class _Run:
         drawn = sum(r["role"] == "infeasible" for r in bad)
         what = [f"{drawn} candidate{'s' * (drawn != 1)} resampled"] if drawn else []
         what += ["the mean not run"] if any(r["role"] == "mean" for r in bad) else []
-        print(
-            f"optimize: generation {g + 1}: {' and '.join(what)}, breaking a rule: {_rules(bad)}",
-            file=sys.stderr,
-            flush=True,
-        )
+        _say(f"generation {g + 1}: {' and '.join(what)}, breaking a rule: {_rules(bad)}")
 
     def _finish(self, recommended: np.ndarray) -> OptimizeResult:
         sp, s = self.p.space, self.s
@@ -857,7 +852,7 @@ class _Run:
                 recommended, source = sp.x0, "start"
             source += f" (the final mean broke: {final_rule})"
             if not self.quiet:
-                print(f"optimize: recommending the {source}", file=sys.stderr, flush=True)
+                _say(f"recommending the {source}")
         samples = gens[gens["role"] == "sample"]
         best_row = samples.loc[samples["score"].idxmin()]
         cands = {
@@ -870,11 +865,9 @@ class _Run:
             used.update(trial_seeds(int(m), 0, 2 * s["trials"]))
         vseed = validation_seed(s["seed"], used, s["validation_trials"])
         if not self.quiet:
-            print(
-                f"optimize: validating start, recommended and best sample on "
-                f"{s['validation_trials']} held-out trials per point",
-                file=sys.stderr,
-                flush=True,
+            _say(
+                f"validating start, recommended and best sample on "
+                f"{s['validation_trials']} held-out trials per point"
             )
         vtrials = self._validate(cands, vseed)
         table = O.compare(
@@ -923,6 +916,11 @@ class _Run:
         t.insert(0, "candidate", [names[i // P] for i in t["point"]])
         t.insert(1, "grid_point", (t["point"] % P).astype(np.int64))
         return t.drop(columns="point")
+
+
+def _say(msg: str) -> None:
+    """One of the optimiser's progress or info lines on stderr, begun as the command's."""
+    print(f"{NAME}: {msg}", file=sys.stderr, flush=True)
 
 
 def _sigma(es) -> float:
@@ -1173,7 +1171,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             again = "the same command" if not unique else f"the same command with out={where}"
             msg = f"{name}; {e.done} of {e.total} generations are saved in {where}; run {again} to resume"
-        print(f"optimize: {msg}", file=sys.stderr)
+        _say(msg)
         return 128 + signum
     print(O.format_compare(res.validation, res.manifest["objective"]))
     print(f"\nrecommended: {' '.join(res.best_overrides)}\nresults in {res.out}")

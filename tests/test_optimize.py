@@ -434,6 +434,8 @@ def test_callable_module_and_progress_lines(capsys):
     )
     err = capsys.readouterr().err.splitlines()
     assert [ln.split()[2] for ln in err if "generation" in ln and "/2" in ln] == ["1/2", "2/2"]
+    # begun as the sweep's and merge's lines are, "swarmvec.X:" (they began "optimize:")
+    assert len(err) == 3 and all(ln.startswith("swarmvec.optimize: ") for ln in err), err
     assert set(res.best) == {A}
 
 
@@ -497,7 +499,8 @@ def test_an_interrupt_while_a_resume_replays_marks_the_run_and_it_resumes_identi
     err = capsys.readouterr().err
     assert rc == 128 + signum and len(calls) == 2
     name = "SIGTERM" if signum == signal.SIGTERM else "interrupted"
-    assert err == f"optimize: {name}; 3 of 5 generations are saved in {out}; run the same command to resume\n"
+    kept = f"3 of 5 generations are saved in {out}; run the same command to resume"
+    assert err == f"swarmvec.optimize: {name}; {kept}\n"
     after = json.loads((out / "optimize.json").read_text())
     sig = "SIGTERM" if signum == signal.SIGTERM else "SIGINT"
     assert after == {
@@ -740,7 +743,7 @@ def test_a_candidate_breaking_a_rule_is_resampled_recorded_and_never_run(tmp_pat
     assert pd.read_parquet(tmp_path / "o" / "generations.parquet").equals(g)
     lines = [ln for ln in capsys.readouterr().err.splitlines() if "breaking a rule" in ln]
     assert len(lines) == g.loc[g.rule != "", "generation"].nunique()
-    assert all(ln.startswith("optimize: generation ") and PILLAR in ln for ln in lines)
+    assert all(ln.startswith("swarmvec.optimize: generation ") and PILLAR in ln for ln in lines)
     assert any("the mean not run" in ln for ln in lines)
 
 
@@ -1110,7 +1113,7 @@ def test_a_one_key_integer_search_prints_no_pycma_warning(tmp_path):
     )
     assert p.returncode == 0, p.stderr
     assert "Warning" not in p.stderr and "divide by zero" not in p.stderr, p.stderr
-    assert p.stderr.count("optimize: generation") == 3
+    assert sum(ln.startswith("swarmvec.optimize: generation ") for ln in p.stderr.splitlines()) == 3
 
 
 def test_a_one_key_integer_search_keeps_sampling_more_than_one_value():
