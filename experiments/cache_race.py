@@ -13,12 +13,13 @@ the other signature's type (int code run for a float, or the reverse).
 
 from __future__ import annotations
 
-import argparse
 import os
 import subprocess
 import sys
 import tempfile
 import time
+
+from swarmvec import cli
 
 MODULE = """
 from numba import njit
@@ -70,8 +71,8 @@ def pair(src: str, how: str) -> tuple[int, int]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--pairs", type=int, default=150)
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--pairs", type=cli.whole(1), default=150)
     a = ap.parse_args(argv)
     src = tempfile.mkdtemp(prefix="cache-race-src-")
     with open(os.path.join(src, "racemod.py"), "w") as f:

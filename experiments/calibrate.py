@@ -10,11 +10,11 @@ Exits 1 if any band fails for any seed. The constants in conf/ were tuned with t
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 import swarmvec
-from swarmvec import analysis
+from swarmvec import analysis, cli
+from swarmvec.errors import ConfigError
 
 THESIS = analysis.THESIS  # thesis Tables 4.3, 4.4, keyed by (prey mass, recruit)
 BANDS = {3.0: dict(success=0.90, time=(150, 210)), 4.5: dict(success=0.80, time=(280, 380))}
@@ -66,20 +66,23 @@ def table(trials) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
-    ap.add_argument("--trials", type=int, default=50)
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seeds", type=cli.SEED, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--trials", type=cli.whole(1), default=50)
     ap.add_argument("overrides", nargs="*")
     a = ap.parse_args(argv)
     failed = False
     for seed in a.seeds:
-        trials, _ = swarmvec.run(
-            overrides=["prey_mass=3,4.5", "recruit=on,off"] + a.overrides,
-            trials=a.trials,
-            seed=seed,
-            out=None,
-            quiet=True,
-        )
+        try:
+            trials, _ = swarmvec.run(
+                overrides=["prey_mass=3,4.5", "recruit=on,off"] + a.overrides,
+                trials=a.trials,
+                seed=seed,
+                out=None,
+                quiet=True,
+            )
+        except ConfigError as e:  # an override the simulator refuses, before any trial runs
+            return ap.fail(e)
         bad = check(trials)
         print(f"== master seed {seed}: {'all bands hold' if not bad else 'FAILS: ' + '; '.join(bad)}")
         print(table(trials))

@@ -20,7 +20,6 @@ in the JSON (the machine is shared).
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import shutil
@@ -158,14 +157,17 @@ def shards(n: int) -> None:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    sys.path.insert(0, str(ROOT))
+    from swarmvec import cli
+
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="what", required=True)
     s = sub.add_parser("sweeps")
-    s.add_argument("--trials", type=int, nargs="+", default=[50])
-    s.add_argument("--reps", type=int, default=3)
+    s.add_argument("--trials", type=cli.whole(1), nargs="+", default=[50])
+    s.add_argument("--reps", type=cli.whole(1), default=3)
     s.add_argument("--extra", nargs="*", default=[], help="more overrides, e.g. sim.max_steps=3000")
     sh = sub.add_parser("shards")
-    sh.add_argument("--n", type=int, default=200)
+    sh.add_argument("--n", type=cli.whole(1), default=200)
     args = ap.parse_args()
     if args.what == "sweeps":
         sweeps(args.trials, args.reps, args.extra)

@@ -34,7 +34,6 @@ committed study by default. The committed study is regenerated with
 
 from __future__ import annotations
 
-import argparse
 import math
 import shutil
 import sys
@@ -45,7 +44,7 @@ import numpy as np
 import pandas as pd
 
 import swarmvec
-from swarmvec import stats
+from swarmvec import cli, stats
 from swarmvec.config import conf_dir
 from swarmvec.errors import ConfigError
 
@@ -301,7 +300,7 @@ def parse_masses(text: str) -> tuple[list[float], str | None]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
     ap.add_argument("--trials", type=int, default=40)
     ap.add_argument("--masses", default="3,4.5")
     ap.add_argument("--seed", type=int, default=0)
@@ -318,8 +317,7 @@ def main(argv=None) -> int:
     arms = a.arms.split(",")
     bad = [x for x in arms if x not in ARMS]
     if bad:
-        print(f"--arms {bad[0]}: unknown; arms: {', '.join(ARMS)}", file=sys.stderr)
-        return 2
+        return ap.fail(f"--arms {bad[0]}: unknown; arms: {', '.join(ARMS)}")
     masses, why = parse_masses(a.masses)
     twice = next((x for i, x in enumerate(arms) if x in arms[:i]), None)
     for wrong, text in [
@@ -329,23 +327,19 @@ def main(argv=None) -> int:
         (twice is not None, f"--arms {a.arms}: {twice} is given twice"),
     ]:
         if wrong:  # one line, before anything runs or is written
-            print(text, file=sys.stderr)
-            return 2
+            return ap.fail(text)
     scenarios: list[tuple[str | None, int]] = [(None, a.trials)]
     if a.scenarios:
         if not (conf_dir() / "scenario").is_dir():
-            print("--scenarios: this checkout has no scenario config group (conf/scenario/)", file=sys.stderr)
-            return 2
+            return ap.fail("--scenarios: this checkout has no scenario config group (conf/scenario/)")
         known = sorted(f.stem for f in (conf_dir() / "scenario").glob("*.yaml"))
         scenarios = []
         for item in a.scenarios.split(","):
             name, _, n = item.partition(":")
             if name not in known:
-                print(f"--scenarios {name}: unknown scenario; known: {', '.join(known)}", file=sys.stderr)
-                return 2
+                return ap.fail(f"--scenarios {name}: unknown scenario; known: {', '.join(known)}")
             if n and not (n.isdigit() and int(n) > 0):
-                print(f"--scenarios {item}: trials must be a whole number > 0 (NAME:TRIALS)", file=sys.stderr)
-                return 2
+                return ap.fail(f"--scenarios {item}: trials must be a whole number > 0 (NAME:TRIALS)")
             scenarios.append((name, int(n) if n else a.trials))
     out = Path(a.out)
     keep = out / RUNS
@@ -361,8 +355,7 @@ def main(argv=None) -> int:
         (out / "table.md").write_text(f"<!-- {cmd.strip()} -->\n" + text + "\n")
         figure(s, arms[0], out / "figure.png")
     except ConfigError as e:  # what the simulator refuses (one line, as the sweep's)
-        print(f"compare_strategies: error: {e}", file=sys.stderr)
-        return 2
+        return ap.fail(e)
     except KeyboardInterrupt:  # Ctrl-C: every trial finished so far is kept under OUT/runs
         saved = f"the finished trials are kept in {keep}" if keep.exists() else "nothing saved"
         print(f"compare_strategies: interrupted; {saved}; run the same command to resume", file=sys.stderr)

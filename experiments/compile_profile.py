@@ -14,7 +14,6 @@ when it ends, also after an error, Ctrl-C or SIGTERM.
 
 from __future__ import annotations
 
-import argparse
 import os
 import shutil
 import signal
@@ -22,6 +21,8 @@ import sys
 import tempfile
 import time
 from contextlib import contextmanager
+
+from swarmvec import cli
 
 
 def exclusive(events) -> dict[str, float]:
@@ -74,8 +75,8 @@ def cold_cache():
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--top", type=int, default=25, help="functions listed")
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--top", type=cli.whole(0), default=25, help="functions listed")
     a = ap.parse_args(argv)
     if "numba" in sys.modules:
         raise SystemExit("compile_profile: Numba is imported already; run it as a script")

@@ -10,12 +10,11 @@ Prints the median milliseconds per point of each way and their ratio, with the l
 
 from __future__ import annotations
 
-import argparse
 import os
 import statistics
 import time
 
-from swarmvec import config
+from swarmvec import cli, config
 
 
 def per_point_full(overrides: list[str]) -> float:
@@ -40,9 +39,9 @@ def per_point_shared(overrides: list[str]) -> float:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--points", type=int, default=200)
-    ap.add_argument("--reps", type=int, default=5)
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--points", type=cli.whole(1), default=200)
+    ap.add_argument("--reps", type=cli.whole(1), default=5)
     a = ap.parse_args()
     grid = [f"prey_mass=range(1,{a.points + 1})", "recruit=on", "sim.max_steps=1000"]
     config.expand(grid[:1])  # warm: imports, the schema, Hydra's plugins

@@ -12,7 +12,6 @@ Exits 0 whatever the verdicts: it measures; the tests judge.
 
 from __future__ import annotations
 
-import argparse
 import subprocess
 import sys
 from pathlib import Path
@@ -26,6 +25,8 @@ import pymunk  # noqa: E402
 import pymunk_ref  # noqa: E402
 import xcheck_harness as H  # noqa: E402
 import xcheck_scenarios as S  # noqa: E402
+
+from swarmvec import cli  # noqa: E402
 
 # what issue 9 reported for these checks (on the physics of commit 3003117)
 ISSUE = {
@@ -124,13 +125,10 @@ def trial_table(trials: int, seed: int) -> list[str]:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--trials", type=int, default=50, help="whole trials per team (default 50)")
-    ap.add_argument("--seed", type=int, default=0, help="master seed of the whole trials")
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--trials", type=cli.whole(1), default=50, help="whole trials per team (default 50)")
+    ap.add_argument("--seed", type=cli.SEED, default=0, help="master seed of the whole trials")
     a = ap.parse_args(argv)
-    if a.trials < 1:
-        print(f"--trials={a.trials}: must be >= 1", file=sys.stderr)
-        return 2
     try:
         commit = subprocess.run(
             ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],

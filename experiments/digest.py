@@ -11,14 +11,13 @@ column or array with its name, dtype and shape. Equal digests: equal results, bi
 
 from __future__ import annotations
 
-import argparse
 import hashlib
 import sys
 
 import numpy as np
 
 import swarmvec
-from swarmvec import batch, config
+from swarmvec import batch, cli, config
 
 GRID = ["prey_mass=3,4.5", "recruit=on,off"]
 
@@ -58,9 +57,9 @@ def digests(trials: int = 50, seed: int = 0, extra: list[str] | None = None) -> 
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--trials", type=int, default=50)
-    ap.add_argument("--seed", type=int, default=0)
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--trials", type=cli.whole(1), default=50)
+    ap.add_argument("--seed", type=cli.SEED, default=0)
     ap.add_argument("overrides", nargs="*")
     a = ap.parse_args(argv)
     for k, v in digests(a.trials, a.seed, a.overrides).items():

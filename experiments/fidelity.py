@@ -45,8 +45,10 @@ from scipy import stats
 
 import swarmvec
 import swarmvec.config
+from swarmvec import cli
 from swarmvec.analysis import THESIS, THESIS_SUCCESS
 from swarmvec.columns import WALL_TOUCH_M
+from swarmvec.errors import ConfigError
 
 ALPHA = 0.01
 THESIS_N = {3.0: 24, 4.5: 22}  # the thesis's successes per strategy (48/2, 44/2)
@@ -60,10 +62,18 @@ GO_MPS = 0.05  # and as moving again above this (hysteresis: a stop is a real st
 
 
 def seeds_arg(text: str) -> list[int]:
+    """--seeds: master seeds as ranges and single ones, 101-110 or 1,5,9-12."""
     out = []
     for part in text.split(","):
         lo, _, hi = part.partition("-")
-        out += list(range(int(lo), int(hi) + 1)) if hi else [int(lo)]
+        try:
+            a, b = cli.SEED(lo), cli.SEED(hi or lo)
+        except argparse.ArgumentTypeError:
+            a = b = None
+        if a is None or b < a:
+            what = "master seeds >= 0 as LOW-HIGH or single ones, comma-separated"
+            raise argparse.ArgumentTypeError(f"{text}: {what}")
+        out += range(a, b + 1)
     return out
 
 
@@ -428,13 +438,16 @@ def report(
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
     ap.add_argument("--seeds", type=seeds_arg, default=seeds_arg("101-110"))
-    ap.add_argument("--trials", type=int, default=50)
-    ap.add_argument("--out", help="also write the report to this file")
+    ap.add_argument("--trials", type=cli.whole(1), default=50)
+    ap.add_argument("--out", type=cli.out_file, help="also write the report to this file")
     ap.add_argument("overrides", nargs="*")
     a = ap.parse_args(argv)
-    tr, tj = run(a.seeds, a.trials, a.overrides)
+    try:
+        tr, tj = run(a.seeds, a.trials, a.overrides)
+    except ConfigError as e:  # an override the simulator refuses, before any trial runs
+        return ap.fail(e)
     text, ok = report(tr, tj, a.seeds, a.trials, a.overrides)
     print(text)
     if a.out:

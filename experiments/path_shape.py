@@ -28,7 +28,6 @@ The seed is a tuning seed (never one of the fidelity report's 101-110).
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import tempfile
@@ -109,9 +108,13 @@ def table(label: str, df: pd.DataFrame) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--trials", type=int, default=50)
-    ap.add_argument("--seed", type=int, default=2001)
+    sys.path.insert(0, str(ROOT))
+    from swarmvec import api, cli, revision
+    from swarmvec.errors import ConfigError
+
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--trials", type=cli.whole(1), default=50)
+    ap.add_argument("--seed", type=cli.SEED, default=2001)
     ap.add_argument("--rev", action="append", default=[], help="a git revision to run beside this checkout")
     ap.add_argument(
         "--set",
@@ -120,17 +123,21 @@ def main(argv=None) -> int:
         metavar="KEY=V",
         help="run this checkout once more with these overrides (repeatable: all in one run)",
     )
-    ap.add_argument("--out", type=Path, help="also write the tables to this file")
+    ap.add_argument("--out", type=cli.out_file, help="also write the tables to this file")
     a = ap.parse_args(argv)
-    sys.path.insert(0, str(ROOT))
-    from swarmvec import revision
-
-    here = f"this checkout ({revision.resolve('HEAD')[:10]})"
+    try:  # the arguments checked before the first sweep: --set's overrides, the revisions
+        api.plan_of([*GRID, *a.set])
+        shas = {rev: revision.resolve(rev) for rev in ["HEAD", *a.rev]}
+    except ConfigError as e:
+        return ap.fail(f"--set {' '.join(a.set)}: {e}")
+    except revision.RevisionError as e:
+        return ap.fail(f"--rev: {e}")
+    here = f"this checkout ({shas['HEAD'][:10]})"
     roots = [(here, ROOT, ())]
     if a.set:
         roots.append((f"{here} with {' '.join(a.set)}", ROOT, tuple(a.set)))
     for rev in a.rev:
-        roots.append((f"{rev} ({revision.resolve(rev)[:10]})", revision.tree(rev), ()))
+        roots.append((f"{rev} ({shas[rev][:10]})", revision.tree(rev), ()))
     cmd = f"python experiments/path_shape.py --trials {a.trials} --seed {a.seed}" + "".join(
         [f" --rev {r}" for r in a.rev] + [f" --set {o}" for o in a.set]
     )
@@ -143,7 +150,7 @@ def main(argv=None) -> int:
     text = "\n\n".join(parts) + "\n"
     print(text, end="")
     if a.out:
-        a.out.write_text(text)
+        Path(a.out).write_text(text)
     return 0
 
 

@@ -7,18 +7,17 @@ the printed table is experiments/polygon_transport.txt).
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 import numpy as np
 
-from swarmvec import batch, config
+from swarmvec import batch, cli, config
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--trials", type=int, default=50)
-    ap.add_argument("--seed", type=int, default=0)
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--trials", type=cli.whole(1), default=50)
+    ap.add_argument("--seed", type=cli.SEED, default=0)
     a = ap.parse_args(argv)
     plan = config.expand(["scenario=thesis,polygon", "prey_mass=3,4.5"])
     b = batch.make_batch([p.config for p in plan.points], a.trials, a.seed)

@@ -15,14 +15,13 @@ turns of 50 steps (`interleaved`), for `--rounds` rounds: the median of the roun
 
 from __future__ import annotations
 
-import argparse
 import time
 
 import numba
 import numpy as np
 from numba import njit
 
-from swarmvec import batch, bench, config, engine
+from swarmvec import batch, bench, cli, config, engine
 
 
 @njit
@@ -97,10 +96,12 @@ def interleaved(mix_cfgs, trials: int, bench_cfgs, slice_steps: int = 50) -> tup
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--trials", type=int, default=50)
-    ap.add_argument("--threads", type=int, default=1)
-    ap.add_argument("--rounds", type=int, default=7, help="interleaved runs of the mix and the search phase")
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--trials", type=cli.whole(1), default=50)
+    ap.add_argument("--threads", type=cli.threads(), default=1)
+    ap.add_argument(
+        "--rounds", type=cli.whole(1), default=7, help="interleaved runs of the mix and the search phase"
+    )
     ap.add_argument("--no-stages", action="store_true", help="only the mix / search ratio")
     a = ap.parse_args(argv)
     numba.set_num_threads(a.threads)

@@ -17,13 +17,13 @@ point's success and median transport time of the same trials (trials.parquet).
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 import numpy as np
 import pandas as pd
 
 import swarmvec
+from swarmvec import cli
 
 GRID = ["strategy=stagnation", "prey_mass=3,4.5"]
 PUSHING = ("push", "push_again")
@@ -89,9 +89,9 @@ def summary(ep: pd.DataFrame) -> str:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--trials", type=int, default=20)
-    ap.add_argument("--seed", type=int, default=0)
+    ap = cli.ScriptParser(__file__, description=__doc__.splitlines()[0])
+    ap.add_argument("--trials", type=cli.whole(1), default=20)
+    ap.add_argument("--seed", type=cli.SEED, default=0)
     ap.add_argument("overrides", nargs="*")
     a = ap.parse_args(argv)
     res = swarmvec.run(GRID + a.overrides, trials=a.trials, seed=a.seed, record="robots")

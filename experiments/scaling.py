@@ -11,15 +11,15 @@ robots have spread, found the prey and crowd round it) for `steps` steps; robot-
 second (median of `reps`) and the cost per robot-step, in ns of one core, against 5 robots.
 """
 
-import argparse
 import math
 import statistics
 import time
 
 import numba
 
-from swarmvec import batch, config
+from swarmvec import batch, cli, config
 from swarmvec.engine import advance
+from swarmvec.errors import ConfigError
 
 
 def scaled(robots: int) -> list[str]:
@@ -56,15 +56,20 @@ def measure(trials, robots, steps, start, reps):
     return statistics.median(rates), statistics.median(cpus), arena["width_m"], arena["height_m"]
 
 
-def main():
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--robots", type=int, nargs="+", default=[5, 50, 200, 1000])
-    ap.add_argument("--trials", type=int, default=16)
-    ap.add_argument("--steps", type=int, default=1000)
-    ap.add_argument("--start", type=int, default=3000)
-    ap.add_argument("--threads", type=int, default=numba.config.NUMBA_NUM_THREADS)
-    ap.add_argument("--reps", type=int, default=3)
-    a = ap.parse_args()
+def main(argv=None) -> int:
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--robots", type=cli.whole(1), nargs="+", default=[5, 50, 200, 1000])
+    ap.add_argument("--trials", type=cli.whole(1), default=16)
+    ap.add_argument("--steps", type=cli.whole(1), default=1000)
+    ap.add_argument("--start", type=cli.whole(0), default=3000)
+    ap.add_argument("--threads", type=cli.threads(), default=numba.config.NUMBA_NUM_THREADS)
+    ap.add_argument("--reps", type=cli.whole(1), default=3)
+    a = ap.parse_args(argv)
+    try:  # every swarm size's config, before the minutes of timing (n_robots' own limits)
+        for n in a.robots:
+            config.compose_one(["prey_mass=4.5", "recruit=on", *scaled(n)])
+    except ConfigError as e:
+        return ap.fail(e)
     numba.set_num_threads(a.threads)
     measure(1, 5, 2, 0, 1)  # compile / load outside the timing
     print(f"{a.trials} trials, {a.threads} threads, steps {a.start}..{a.start + a.steps}, median of {a.reps}")
@@ -75,7 +80,8 @@ def main():
         rate, cpu, w, h = measure(a.trials, n, a.steps, a.start, a.reps)
         base = base or cpu
         print(f"| {n} | {w:g} x {h:g} | {rate / 1e6:.2f} | {cpu * 1e9:.0f} | {cpu / base:.2f}x |", flush=True)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    raise SystemExit(main())

@@ -25,7 +25,6 @@ The seed is a tuning seed (never one of the fidelity report's 101-110).
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 import time
@@ -35,7 +34,8 @@ import numpy as np
 import pandas as pd
 
 import swarmvec
-from swarmvec import io
+from swarmvec import cli, io
+from swarmvec.errors import ConfigError, ResultsError
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from fidelity import EFFICIENCY, LINE_DEV_MAX_M, WALL_SHARE_MAX, stop_and_go  # noqa: E402
@@ -181,9 +181,9 @@ def figure(df: pd.DataFrame, path: Path) -> None:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--seed", type=int, default=2001)
-    ap.add_argument("--trials", type=int, default=50)
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
+    ap.add_argument("--seed", type=cli.SEED, default=2001)
+    ap.add_argument("--trials", type=cli.whole(1), default=50)
     ap.add_argument(
         "--out",
         type=Path,
@@ -191,10 +191,17 @@ def main(argv=None) -> int:
         help="default: results/straightness; the committed study: --out experiments/studies/straightness",
     )
     a = ap.parse_args(argv)
+    try:  # a directory the tables and the figure can go in, before the runs
+        cli.check_dest(a.out, f"--out {a.out}")
+    except ResultsError as e:
+        return ap.fail(e)
     rows = []
     for label, ov in SETTINGS:
         t0 = time.time()
-        rows += measure(label, ov, a.trials, a.seed)
+        try:
+            rows += measure(label, ov, a.trials, a.seed)
+        except ConfigError as e:  # what the simulator refuses (--trials too many for memory)
+            return ap.fail(e)
         print(f"# {label}: {time.time() - t0:.0f} s", file=sys.stderr, flush=True)
     df = pd.DataFrame(rows)
     a.out.mkdir(parents=True, exist_ok=True)

@@ -4,11 +4,9 @@ python experiments/study_NAME.py [--size full|reduced|timing] [--seed S] [--out 
 
 from __future__ import annotations
 
-import argparse
-import sys
 from pathlib import Path
 
-from swarmvec import io
+from swarmvec import cli, io
 from swarmvec import optimize as opt
 from swarmvec.errors import ConfigError
 
@@ -27,18 +25,17 @@ def optimize_or_load(overrides: list[str], out: Path, **kw) -> opt.OptimizeResul
 def main(name: str, doc: str, sizes: dict, run, argv=None) -> int:
     """Parse the study's arguments, `run(out, size, seed, quiet)` -> its summary text, print it
     and write it to OUT/summary.txt."""
-    ap = argparse.ArgumentParser(description=doc.split("\n\n")[0])
+    ap = cli.ScriptParser(name, description=doc.split("\n\n")[0])
     ap.add_argument("--size", choices=sorted(sizes), default="full")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--out", type=Path, default=None, help=f"default: results/{name}[-SIZE]")
+    ap.add_argument("--seed", type=cli.SEED, default=0)
+    ap.add_argument("--out", type=cli.path, default=None, help=f"default: results/{name}[-SIZE]")
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args(argv)
-    out = a.out or Path("results") / (name + ("" if a.size == "full" else f"-{a.size}"))
+    out = Path(a.out) if a.out else Path("results") / (name + ("" if a.size == "full" else f"-{a.size}"))
     try:
         text = run(out, a.size, a.seed, a.quiet)
     except ConfigError as e:  # one line, as swarmvec's commands say it
-        print(f"{name}: error: {e}", file=sys.stderr)
-        return 2
+        return ap.fail(e)
     io.write_text(text + "\n", out / "summary.txt")
     print(text)
     return 0

@@ -32,7 +32,7 @@ import numba
 import numpy as np
 from numba import njit
 
-from swarmvec import batch, config
+from swarmvec import batch, cli, config
 from swarmvec.bench import _reference_kernel
 from swarmvec.bench_job import alternate, at_once, run_beside
 
@@ -84,9 +84,11 @@ def _engine(cfgs, trials: int, copies: int = 1) -> float:
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--trials", type=int, default=12, help="trials per grid point of the engine's runs")
-    ap.add_argument("--reps", type=int, default=3)
+    ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
+    ap.add_argument(
+        "--trials", type=cli.whole(1), default=12, help="trials per grid point of the engine's runs"
+    )
+    ap.add_argument("--reps", type=cli.whole(1), default=3)
     ap.add_argument("--one", action="store_true", help=argparse.SUPPRESS)  # a child: one timed run
     a = ap.parse_args(argv)
     numba.set_num_threads(1)

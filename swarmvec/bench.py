@@ -42,7 +42,6 @@ from __future__ import annotations
 import argparse
 import difflib
 import json
-import math
 import os
 import resource
 import statistics
@@ -211,75 +210,11 @@ def usage(prog: str, e) -> int:
     return 2
 
 
-def whole(low: int, high: int | None = None, allowed: str | None = None):
-    """A reader of a KEY=VALUE's value: a whole number in low..high (high None: no bound).
-    Its error begins with the value, as argparse's types' do (cli.dpi)."""
-    allowed = allowed or (f"a whole number >= {low}" if high is None else f"a whole number in {low}..{high}")
-
-    def read(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            v = None
-        if v is None or v < low or (high is not None and v > high):
-            raise ValueError(f"{text}: must be {allowed}")
-        return v
-
-    return read
-
-
-def wholes(low: int, high: int | None = None, allowed: str | None = None):
-    """A reader of a comma-separated list of distinct whole numbers in low..high."""
-    allowed = allowed or (f"whole numbers >= {low}" if high is None else f"whole numbers in {low}..{high}")
-    one = whole(low, high)
-
-    def read(text: str) -> tuple[int, ...]:
-        try:
-            vals = tuple(one(t) for t in text.split(","))
-        except ValueError:
-            raise ValueError(f"{text}: must be {allowed}, comma-separated") from None
-        twice = next((v for i, v in enumerate(vals) if v in vals[:i]), None)
-        if twice is not None:
-            raise ValueError(f"{text}: lists {twice} twice")
-        return vals
-
-    return read
-
-
-def number(low: float):
-    """A reader of a finite number >= low."""
-
-    def read(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            v = math.nan
-        if not (math.isfinite(v) and v >= low):
-            raise ValueError(f"{text}: must be a number >= {low:g}")
-        return v
-
-    return read
-
-
-def cores() -> int:
-    return numba.config.NUMBA_NUM_THREADS
-
-
-def threads(many: bool = False):
-    """The reader of threads=: a count Numba can run (many: a comma-separated list of them)."""
-    allowed = f"in 1..{cores()} (the threads Numba may use: NUMBA_NUM_THREADS)"
-    if many:
-        return wholes(1, cores(), f"whole numbers {allowed}")
-    return whole(1, cores(), f"a whole number {allowed}")
-
-
-SEED = whole(0, 2**63 - 1, "a whole number in [0, 2**63)")
-
-
 def read_args(
     argv: list[str], keys: dict, options: dict | None = None, switches: tuple = (), modes: tuple = ()
 ) -> dict:
-    """A bench command's arguments: KEY=VALUE of the `keys` (name -> reader of the value),
+    """A bench command's arguments: KEY=VALUE of the `keys` (name -> reader of the value:
+    an argparse type, e.g. cli.whole, raising ArgumentTypeError),
     the `options` that take the next word (--name -> (reader, what it needs, e.g. "a file"))
     and the `switches` (--name); `modes`: the bench's, named when a word is none of these.
     Returns what was given by name (the options' and switches' without their --); Usage for
@@ -297,7 +232,7 @@ def read_args(
                 raise Usage(f"{a}: needs {what}")
             try:
                 got[a[2:].replace("-", "_")] = read(v)
-            except (ValueError, argparse.ArgumentTypeError) as e:
+            except argparse.ArgumentTypeError as e:
                 raise Usage(f"{a} {e}") from None
         elif a.startswith("-"):
             flags = [*switches, *(f"{k} {w.split()[-1].upper()}" for k, (_, w) in options.items())]
@@ -310,7 +245,7 @@ def read_args(
                 raise Usage(f"{k}: unknown key; {hint}keys: {', '.join(keys)}")
             try:
                 got[k] = keys[k](v)
-            except ValueError as e:
+            except argparse.ArgumentTypeError as e:
                 raise Usage(f"{k}={e}") from None
         else:
             first = f" or a mode first: {', '.join(modes)}" if modes else ""
@@ -329,12 +264,12 @@ def _parse(argv: list[str]) -> dict:
     if mode is not None:
         raise Usage(f"{mode}: a mode comes first: {PROG} {mode} [KEY=VALUE ...]")
     keys = {
-        "trials": whole(1),
-        "steps": whole(1),
-        "threads": threads(),
-        "reps": whole(1),
-        "seed": SEED,
-        "start": whole(0),
+        "trials": cli.whole(1),
+        "steps": cli.whole(1),
+        "threads": cli.threads(),
+        "reps": cli.whole(1),
+        "seed": cli.SEED,
+        "start": cli.whole(0),
     }
     files = {"--out": (cli.out_file, "a file"), "--baseline": (cli.path, "a file")}
     files["--write-baseline"] = (cli.out_file, "a file")

@@ -23,6 +23,7 @@ one hands them out one at a time, so at 2 threads the ratio also measures load b
 
 from __future__ import annotations
 
+import argparse
 import json
 import statistics
 import sys
@@ -34,7 +35,7 @@ import numpy as np
 from . import batch as B
 from . import revision
 from .bench import PROG as BENCH
-from .bench import ROBOTS, number, scenario_configs
+from .bench import ROBOTS, scenario_configs
 from .errors import error_line
 
 PROG = f"{BENCH} sidebyside"
@@ -43,7 +44,7 @@ PROG = f"{BENCH} sidebyside"
 def revision_name(text: str) -> str:
     """rev=: a git revision's name (resolved before the run, in main)."""
     if not text.strip():
-        raise ValueError(f"{text}: empty; give a git revision (a commit, tag or branch)")
+        raise argparse.ArgumentTypeError(f"{text}: empty; give a git revision (a commit, tag or branch)")
     return text
 
 
@@ -144,21 +145,21 @@ def compare(
 
 def main(argv: list[str]) -> int:
     from . import cli
-    from .bench import SEED, Usage, read_args, threads, usage, whole, wholes
+    from .bench import Usage, read_args, usage
 
     if "-h" in argv or "--help" in argv:
         print(__doc__)
         return 0
     keys = {
         "rev": revision_name,
-        "trials": whole(1),
-        "steps": whole(1),
-        "threads": threads(),
-        "reps": whole(1),
-        "start": wholes(0),
-        "seed": SEED,
+        "trials": cli.whole(1),
+        "steps": cli.whole(1),
+        "threads": cli.threads(),
+        "reps": cli.whole(1),
+        "start": cli.wholes(0),
+        "seed": cli.SEED,
     }
-    options = {"--min-ratio": (number(0), "a number"), "--out": (cli.out_file, "a file")}
+    options = {"--min-ratio": (cli.number(0), "a number"), "--out": (cli.out_file, "a file")}
     try:
         given = read_args(argv, keys, options)
     except Usage as e:

@@ -484,16 +484,16 @@ def _print(t: int, e: dict) -> None:
 
 def main(argv: list[str]) -> int:
     from . import cli
-    from .bench import SEED, Usage, read_args, threads, usage, whole
+    from .bench import Usage, read_args, usage
 
     if "-h" in argv or "--help" in argv:
         print(__doc__)
         return 0
     keys = {
-        "trials": whole(1),
-        "threads": threads(many=True),
-        "reps": whole(1),
-        "seed": SEED,
+        "trials": cli.whole(1),
+        "threads": cli.threads(many=True),
+        "reps": cli.whole(1),
+        "seed": cli.SEED,
     }
     try:
         given = read_args(argv, keys, {"--out": (cli.out_file, "a file")}, ("--no-command",))

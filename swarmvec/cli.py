@@ -1,12 +1,15 @@
-"""The reading commands' argument parser (analysis, plots, merge, replay, view): argparse's,
-with its errors on one line, as the sweep's (a usage block above the error is argparse's
-default; a script reading stderr sees one line naming the argument and where to look),
-beginning as every command's own errors do (errors.error_line: swarmvec.X: error:); and
-the check of a figure directory they make before printing anything."""
+"""The commands' argument parser (analysis, plots, merge, replay, view; ScriptParser for the
+scripts under experiments/): argparse's, with its errors on one line, as the sweep's (a
+usage block above the error is argparse's default; a script reading stderr sees one line
+naming the argument and where to look), beginning as every command's own errors do
+(errors.error_line: swarmvec.X: error:); the types of their options (whole numbers, seeds,
+threads, a file to write at the end), shared with the bench's KEY=VALUE reader; and the
+check of a figure directory they make before printing anything."""
 
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from pathlib import Path
@@ -23,6 +26,22 @@ class Parser(argparse.ArgumentParser):
     def error(self, message: str):
         sys.stderr.write(error_line(self.prog, f"{message} (see {self.prog} --help)") + "\n")
         sys.exit(2)
+
+
+class ScriptParser(Parser):
+    """The command line of a script under experiments/ (python experiments/NAME.py): Parser's
+    one-line usage errors, exit 2, begun "NAME: error:" as the scripts' own lines are
+    (errors.command_name); fail() says a script's own refusal of its arguments the same way.
+    `file`: the script's (__file__, or its name)."""
+
+    def __init__(self, file: str | None = None, prog: str | None = None, **kw):
+        # argparse makes a subcommand's parser with prog= (PROG SUB) and no file
+        super().__init__(prog=prog or f"python experiments/{Path(file).stem}.py", **kw)
+
+    def fail(self, message) -> int:
+        """Print `message` as the script's one-line error; its exit code (return it)."""
+        sys.stderr.write(error_line(self.prog, " ".join(str(message).split())) + "\n")
+        return 2
 
 
 def dpi(text: str) -> int:
@@ -42,6 +61,71 @@ def path(text: str) -> str:
     if not text.strip():
         raise argparse.ArgumentTypeError(f"{text!r}: empty; give a path")
     return text
+
+
+def whole(low: int, high: int | None = None, allowed: str | None = None):
+    """A type for an option or KEY=VALUE (argparse's, bench.read_args'): a whole number in
+    low..high (high None: no bound); `allowed` says so in words. Its error begins with the
+    value, as dpi's does."""
+    allowed = allowed or (f"a whole number >= {low}" if high is None else f"a whole number in {low}..{high}")
+
+    def read(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            v = None
+        if v is None or v < low or (high is not None and v > high):
+            raise argparse.ArgumentTypeError(f"{text}: must be {allowed}")
+        return v
+
+    return read
+
+
+def wholes(low: int, high: int | None = None, allowed: str | None = None):
+    """A type: a comma-separated list of distinct whole numbers in low..high."""
+    allowed = allowed or (f"whole numbers >= {low}" if high is None else f"whole numbers in {low}..{high}")
+    one = whole(low, high)
+
+    def read(text: str) -> tuple[int, ...]:
+        try:
+            vals = tuple(one(t) for t in text.split(","))
+        except argparse.ArgumentTypeError:
+            raise argparse.ArgumentTypeError(f"{text}: must be {allowed}, comma-separated") from None
+        twice = next((v for i, v in enumerate(vals) if v in vals[:i]), None)
+        if twice is not None:
+            raise argparse.ArgumentTypeError(f"{text}: lists {twice} twice")
+        return vals
+
+    return read
+
+
+def number(low: float):
+    """A type: a finite number >= low."""
+
+    def read(text: str) -> float:
+        try:
+            v = float(text)
+        except ValueError:
+            v = math.nan
+        if not (math.isfinite(v) and v >= low):
+            raise argparse.ArgumentTypeError(f"{text}: must be a number >= {low:g}")
+        return v
+
+    return read
+
+
+def threads(many: bool = False):
+    """A type: a count of threads Numba can run (many: a comma-separated list of them).
+    It imports Numba, for its NUMBA_NUM_THREADS."""
+    import numba
+
+    n = numba.config.NUMBA_NUM_THREADS
+    allowed = f"in 1..{n} (the threads Numba may use: NUMBA_NUM_THREADS)"
+    return wholes(1, n, f"whole numbers {allowed}") if many else whole(1, n, f"a whole number {allowed}")
+
+
+# a master seed: trial seeds derive from it, and it is an int64 column (config.py's rule)
+SEED = whole(0, 2**63 - 1, "a whole number in [0, 2**63)")
 
 
 def out_file(text: str) -> str:

@@ -28,8 +28,14 @@ def shown(path, limit: int = 160) -> str:
 
 def command_name(prog: str) -> str:
     """How a command names itself at the start of its lines on stderr: swarmvec.X, for its
-    prog python -m swarmvec.X (the command to type, as its usage line and --help show it)."""
-    return prog.removeprefix("python -m ")
+    prog python -m swarmvec.X (the command to type, as its usage line and --help show it);
+    NAME for a script's, python experiments/NAME.py (and its subcommand after it)."""
+    if prog.startswith("python -m "):
+        return prog.removeprefix("python -m ")
+    if prog.startswith("python "):
+        script, _, sub = prog.removeprefix("python ").partition(" ")
+        return " ".join(filter(None, [script.rsplit("/", 1)[-1].removesuffix(".py"), sub]))
+    return prog
 
 
 def error_line(prog: str, message) -> str:

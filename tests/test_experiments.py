@@ -5,10 +5,12 @@ from __future__ import annotations
 
 import ast
 import os
+import importlib
 import textwrap
 from pathlib import Path
 
 import pytest
+from runs import one_line, process
 
 EXPERIMENTS = Path(__file__).resolve().parents[1] / "experiments"
 
@@ -18,11 +20,14 @@ def _parsers(path: Path) -> list[ast.Call]:
     for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
         if isinstance(node, ast.Call):
             f = node.func
-            if (isinstance(f, ast.Attribute) and f.attr == "ArgumentParser") or (
-                isinstance(f, ast.Name) and f.id == "ArgumentParser"
+            if (isinstance(f, ast.Attribute) and f.attr in PARSERS) or (
+                isinstance(f, ast.Name) and f.id in PARSERS
             ):
                 calls.append(node)
     return calls
+
+
+PARSERS = ("ArgumentParser", "ScriptParser")
 
 
 SCRIPTS = sorted(p for p in EXPERIMENTS.glob("*.py") if _parsers(p))
@@ -128,3 +133,93 @@ def test_quick_runs_and_names_each_points_own_states():
     lines = res.stdout.splitlines()
     assert sum(line.startswith("m=") for line in lines) == 4 and lines[-1].startswith("wall ")
     assert "walk=" in res.stdout  # 30 s in, every robot has walked
+
+
+def test_every_scripts_parser_is_the_shared_one():
+    """Every script reads its command line with cli.ScriptParser (one-line errors, exit 2),
+    not argparse's own, whose errors are a usage block and a line "usage: ... error: ..."."""
+    for path in SCRIPTS:
+        for call in _parsers(path):
+            f = call.func
+            assert (f.attr if isinstance(f, ast.Attribute) else f.id) == "ScriptParser", (
+                f"{path.name}:{call.lineno}: argparse.ArgumentParser; use swarmvec.cli.ScriptParser"
+            )
+
+
+# a script and a bad command line: the words its one stderr line must hold
+BAD_COMMANDS = {
+    "fidelity.py": (["--trials", "0"], "argument --trials: 0: must be a whole number >= 1"),
+    "compare_strategies.py": (["--trials", "x"], "argument --trials: invalid int value: 'x'"),
+    "path_shape.py": (["--trials"], "argument --trials: expected one argument"),
+    "straightness.py": (["--frob"], "unrecognized arguments: --frob"),
+    "calibrate.py": (["--seeds", "-1"], "argument --seeds: -1: must be a whole number in [0, 2**63)"),
+    "scaling.py": (["--threads", "999"], "argument --threads: 999: must be a whole number in 1.."),
+    "profile_stages.py": (["--rounds", "0"], "argument --rounds: 0: must be a whole number >= 1"),
+    "compile_profile.py": (["--top", "x"], "argument --top: x: must be a whole number >= 0"),
+    "study_fastest.py": (["--size", "huge"], "argument --size: invalid choice: 'huge'"),
+}
+
+
+@pytest.mark.parametrize("script", list(BAD_COMMANDS))
+def test_a_bad_command_line_of_a_script_is_one_line_naming_it_exit_2(script, tmp_path):
+    """As the commands' (swarmvec.X: error: ...): "NAME: error: WHAT (see python
+    experiments/NAME.py --help)", exit 2, nothing on stdout. It was argparse's usage line
+    and "NAME.py: error: ..." below it."""
+    args, words = BAD_COMMANDS[script]
+    p = process(str(EXPERIMENTS / script), *args, timeout=120)
+    line = one_line(p.stderr)
+    assert p.returncode == 2 and p.stdout == "", p
+    name = script.removesuffix(".py")
+    assert line.startswith(f"{name}: error: {words}"), line
+    assert line.endswith(f"(see python experiments/{script} --help)"), line
+
+
+@pytest.fixture
+def scripts(monkeypatch):
+    """The experiments' modules importable (as their tests import them)."""
+    monkeypatch.syspath_prepend(str(EXPERIMENTS))
+    return lambda name: importlib.import_module(name)
+
+
+def _refused(main, argv, capsys) -> str:
+    """main(argv)'s one stderr line, once it has exited 2 (returned or raised)."""
+    try:
+        rc = main(argv)
+    except SystemExit as e:
+        rc = e.code
+    err = capsys.readouterr().err
+    assert rc == 2, err
+    return one_line(err)
+
+
+def _never(*a, **k):
+    raise AssertionError("ran")
+
+
+def test_a_scripts_own_refusals_are_one_line_before_it_runs(scripts, tmp_path, monkeypatch, capsys):
+    """What a script checks itself is said the same way, before any run: a bad --seeds of
+    fidelity, an --out of straightness that is a file (it failed at the end, after every
+    run), a --rev of path_shape that is no commit (a traceback), an override calibrate's
+    simulator refuses (a traceback), a swarm size scaling's config refuses (after the
+    smaller ones were timed)."""
+    fidelity, straightness, path_shape = scripts("fidelity"), scripts("straightness"), scripts("path_shape")
+    calibrate, scaling = scripts("calibrate"), scripts("scaling")
+    line = _refused(fidelity.main, ["--seeds", "9-3"], capsys)
+    assert line.startswith("fidelity: error: argument --seeds: 9-3: master seeds >= 0 as LOW-HIGH"), line
+    monkeypatch.setattr(straightness, "measure", _never)
+    (tmp_path / "afile").write_text("x")
+    line = _refused(straightness.main, ["--out", str(tmp_path / "afile")], capsys)
+    assert line.startswith(
+        f"straightness: error: --out {tmp_path / 'afile'}: exists and is not a directory"
+    ), line
+    monkeypatch.setattr(path_shape, "sweep", _never)
+    line = _refused(path_shape.main, ["--rev", "no-such-commit"], capsys)
+    assert line.startswith("path_shape: error: --rev: git rev-parse") and "no-such-commit" in line, line
+    line = _refused(path_shape.main, ["--set", "prey_mas=3"], capsys)
+    assert line.startswith("path_shape: error: --set prey_mas=3: prey_mas: unknown key"), line
+    line = _refused(calibrate.main, ["--trials", "1", "prey_mas=3"], capsys)
+    assert line.startswith("calibrate: error: prey_mas: unknown key; did you mean prey_mass?"), line
+    monkeypatch.setattr(scaling, "measure", _never)
+    line = _refused(scaling.main, ["--robots", "5", "100000"], capsys)
+    assert line.startswith("scaling: error: n_robots=100000"), line
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]

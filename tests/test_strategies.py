@@ -712,7 +712,7 @@ def test_the_comparison_runs_each_scenario_at_its_own_size_and_mass(monkeypatch,
         capsys.readouterr()
         assert cs.main(["--scenarios", item, "--out", str(tmp_path)]) == 2
         err = capsys.readouterr().err.strip()
-        assert err.startswith(msg) and "\n" not in err, err
+        assert err.startswith(f"compare_strategies: error: {msg}") and "\n" not in err, err
 
 
 def test_the_comparison_writes_outside_the_committed_study_unless_told(monkeypatch, tmp_path, capsys):
@@ -830,14 +830,14 @@ def _refused(monkeypatch, capsys, tmp_path, args, run) -> str:
 def test_the_comparison_refuses_bad_arguments_in_one_line_before_writing(
     monkeypatch, capsys, tmp_path, args, msg
 ):
-    """A bad --trials, --seed or --masses, or an arm given twice, is one line on stderr and
-    exit 2 before anything runs or is written. They were a traceback (exit 1) after OUT was
+    """A bad --trials, --seed or --masses, or an arm given twice, is one line on stderr naming
+    the script and exit 2 before anything runs or is written. They were a traceback (exit 1) after OUT was
     made, or, for a repeated arm, an IndexError once every arm had run (its trials lost)."""
 
     def never(*a, **k):
         raise AssertionError("ran")
 
-    assert _refused(monkeypatch, capsys, tmp_path, args, never) == msg + "\n"
+    assert _refused(monkeypatch, capsys, tmp_path, args, never) == f"compare_strategies: error: {msg}\n"
 
 
 def test_the_comparison_says_what_the_simulator_refuses_in_one_line(monkeypatch, capsys, tmp_path):
