@@ -131,6 +131,7 @@ def help_text() -> str:
         "                    (with out=DIR: DIR/0, DIR/1, ...); it takes one --config-dir,",
         "                    and none of Hydra's --cfg, --info, --run, --shell-completion",
         "  --hydra-help      Hydra's own help",
+        "  (a long option may be shortened where no other begins the same: --config-d DIR)",
         "",
         "out=DIR: finished trials are saved as they complete; if the run stops (Ctrl-C, kill,",
         "power cut, full disk), the same command resumes it. One run at a time per DIR.",
@@ -311,9 +312,12 @@ def _main(argv: list[str], state: dict) -> int:
     bad = [a for a in argv if "\x00" in a]
     if bad:
         return fail(f"{bad[0]!r}: contains a NUL character")
+    argv = _long_flags(argv)
+    if isinstance(argv, str):
+        return fail(argv)
     if "-h" in argv or "--help" in argv:
         return _help()
-    if "-m" in argv or "--multirun" in argv:
+    if any(a.partition("=")[0] in ("-m", "--multirun") for a in argv):  # --multirun=x too: its line
         return _multirun(argv)
     # the directories first: --config-dir --cfg is a flag without its directory
     argv, dirs = _config_dir_flags(argv)
@@ -340,6 +344,24 @@ def _main(argv: list[str], state: dict) -> int:
             return _run(argv, show_cfg, state, dirs)
     except ConfigError as e:
         return fail(str(e))
+
+
+def _long_flags(argv: list[str]):
+    """argv with each unambiguous abbreviation of one of Hydra's long options spelled out
+    (--config-d DIR -> --config-dir DIR, --mul -> --multirun, --hel -> --help), with and
+    without -m alike, as Hydra's argparse reads -m's command line and cli.Parser the other
+    commands'; or the line refusing an ambiguous one, naming the options it could be."""
+    out = []
+    for a in argv:
+        given, eq, value = a.partition("=")
+        if a.startswith("--") and len(given) > 2 and given not in _HYDRA_OPTIONS:
+            hits = [name for name in _HYDRA_OPTIONS if name.startswith(given)]
+            if len(hits) > 1:
+                return f"{given}: ambiguous option; it could be {', '.join(hits)}: give the whole name"
+            if hits:
+                a = hits[0] + eq + value
+        out.append(a)
+    return out
 
 
 def _help() -> int:
@@ -589,8 +611,6 @@ def _multirun(argv: list[str]) -> int:
         return fail(args)
     options, overrides = args
     given = {name: " ".join(tokens) for name, tokens, _ in reversed(options)}  # as first given
-    if "--help" in given:  # an abbreviation of --help (main takes -h and --help)
-        return _help()
     if "--version" in given:  # Hydra's argparse prints it before it looks at anything else
         import hydra
 
@@ -667,8 +687,9 @@ def _multirun(argv: list[str]) -> int:
 
 
 def _hydra_args(argv: list[str]):
-    """-m's command line as Hydra's argparse reads it (--name=value, unique prefixes of the
-    long names): ([(option, its tokens, its value or None)], the overrides), or an error line."""
+    """-m's command line as Hydra's argparse reads it (--name=value; the unique prefixes of
+    the long names are spelled out before, _long_flags): ([(option, its tokens, its value or
+    None)], the overrides), or an error line."""
     names = {a: name for name, (short, _) in _HYDRA_OPTIONS.items() for a in (name, short) if a}
     options, overrides, i = [], [], 0
     while i < len(argv):
@@ -679,9 +700,6 @@ def _hydra_args(argv: list[str]):
             continue
         given, eq, value = a.partition("=")
         name = names.get(given)
-        if name is None and given.startswith("--"):
-            hits = [n for n in _HYDRA_OPTIONS if n.startswith(given)]
-            name = hits[0] if len(hits) == 1 else None
         if name is None:
             return (
                 f"{given}: unknown option; with -m the options are -h/--help, --hydra-help, --version, "

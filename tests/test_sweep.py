@@ -724,6 +724,24 @@ HYDRA_FLAG_CASES = {
     "--run": (["--run"], 2, "--run: unknown option"),
     "--resolve": (["--cfg", "--resolve"], 2, "--resolve: unknown option"),
     "--version": (["--version"], 2, "--version: unknown option"),
+    # a long option shortened where no other begins the same is that option, with and without
+    # -m alike (Hydra's argparse took them with -m; without it they were "unknown option": line),
+    # an ambiguous one is refused naming what it could be (line; with -m: "unknown option")
+    "--config-d CD --cfg": (["--config-d", "CD", "--cfg"], 0, "# point 0: prey_mass=3"),  # line
+    "--config-d=CD --cf job": (["--config-d=CD", "--cf", "job"], 0, "# point 0: prey_mass=3"),  # line
+    "-m --config-d CD --hel": (["-m", "--config-d", "CD", "--hel"], 0, "usage: python -m swarmvec.sweep"),
+    "--hel": (["--hel"], 0, "usage: python -m swarmvec.sweep"),  # line
+    "--hydra-h": (["--hydra-h"], 0, "Hydra ("),  # line
+    "--mul --cfg job": (["--mul", "--cfg", "job"], 2, "--cfg job and --multirun: " + ONE),  # line
+    "--multirun=x": (["--multirun=x"], 2, "--multirun=x: --multirun takes no value"),  # line
+    "--ver": (["--ver"], 2, "--version: unknown option"),  # line: --ver
+    "--c": (
+        ["--c"],
+        2,
+        "--c: ambiguous option; it could be --cfg, --config-path, --config-name, --config-dir",
+    ),
+    "-m --config CD": (["-m", "--config", "CD"], 2, "--config: ambiguous option; it could be --config-path"),
+    "--config CD": (["--config", "CD"], 2, "--config: ambiguous option; it could be --config-path"),
 }
 
 
