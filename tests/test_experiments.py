@@ -4,8 +4,8 @@ which has no argument parser, run once, tiny."""
 from __future__ import annotations
 
 import ast
-import os
 import importlib
+import os
 import textwrap
 from pathlib import Path
 
