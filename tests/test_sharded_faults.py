@@ -6,8 +6,10 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import time
+from pathlib import Path
 
 import pandas as pd
 import psutil
@@ -160,6 +162,30 @@ SCANCEL = """#!/usr/bin/env bash
 for id in "$@"; do kill -TERM -- "-$id" 2>/dev/null || true; done
 """
 
+# the one kernel left out of the node's cache below: the job compiles it and saves it there
+# (it is called from Python, engine.scratch, so it is loaded or compiled on its own)
+LEFT_OUT = "engine.interaction_radius-"
+
+
+def _node_cache(tmp_path) -> Path:
+    """Where the job's workers keep swarmvec's Numba cache: job_prologue's default under
+    TMPDIR, in the directory Numba gives swarmvec's source there. Seeded with this process's
+    compiled kernels, LEFT_OUT aside, as on a node that has run a shard before: the job's two
+    workers then load the engine instead of each compiling it cold (2 x 60-115 s on this
+    2-core machine, most of this test's time; a cold compile is compile_profile's and
+    test_progress's). Stale or missing entries are compiled by the job as they would be."""
+    from numba.core.caching import UserProvidedCacheLocator
+
+    from swarmvec import engine
+
+    node = tmp_path / f"numba-cache-{os.environ.get('USER', '')}"
+    dest = node / UserProvidedCacheLocator.get_suitable_cache_subpath(engine.__file__)
+    dest.mkdir(parents=True)
+    for f in Path(engine._work.stats.cache_path).glob("*.nb[ic]"):
+        if not f.name.startswith(LEFT_OUT):
+            shutil.copy2(f, dest / f.name)
+    return dest
+
 
 @pytest.mark.slow
 def test_cluster_slurm_runs_its_shards_in_batch_jobs(tmp_path, walk_ref):
@@ -183,6 +209,7 @@ def test_cluster_slurm_runs_its_shards_in_batch_jobs(tmp_path, walk_ref):
     )
     # the job script keeps a NUMBA_CACHE_DIR it is given (a developer's): test its default
     env.pop("NUMBA_CACHE_DIR", None)
+    cache = _node_cache(tmp_path)
     import subprocess
     import sys
 
@@ -216,7 +243,8 @@ def test_cluster_slurm_runs_its_shards_in_batch_jobs(tmp_path, walk_ref):
     # the job's second worker may join after the first has run every shard
     assert m["kind"] == "slurm" and 1 <= len(m["workers"]) <= 2
     assert all(w["numba_threads"] == 1 and not w["hydra_imported"] for w in m["workers"].values())
-    assert list((tmp_path).glob("numba-cache-*"))  # the job's own cache directory
+    # the job's own cache directory: the kernel it compiled is saved there
+    assert list(cache.glob(f"{LEFT_OUT}*.nbi")) and list(cache.glob(f"{LEFT_OUT}*.nbc"))
     # scancel ended the job: none of its processes is left
     jobs = [int(x) for x in (fake / "jobs").read_text().split()]
     deadline = time.monotonic() + 60
