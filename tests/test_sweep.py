@@ -647,22 +647,13 @@ def test_bad_input_is_one_stderr_line_exit_2_and_no_output(case, tmp_path, capsy
     check_rejected(rc, cap.out, cap.err, out, fragment)
 
 
-@pytest.fixture(scope="module")
-def bad_runs(tmp_path_factory):
-    """Every bad command as its own process, as many at a time as there are cores."""
-    cases = bad_cases(tmp_path_factory.mktemp("bad"))
-    done, todo = {}, list(cases)
-    while todo:
-        now, todo = todo[: os.cpu_count() or 1], todo[os.cpu_count() or 1 :]
-        procs = {k: command(*cases[k][0], *FAST, "trials=1", f"out={cases[k][1]}") for k in now}
-        done.update({k: (*finish(p), *cases[k][1:]) for k, p in procs.items()})
-    return done
-
-
 @pytest.mark.slow
 @pytest.mark.parametrize("case", CASES)
-def test_bad_command_exits_2_with_one_stderr_line_and_no_output(bad_runs, case):
-    check_rejected(*bad_runs[case])
+def test_bad_command_exits_2_with_one_stderr_line_and_no_output(case, tmp_path):
+    """Each bad command as its own process (each case its own: a module fixture running
+    them all was built again by every pytest-xdist worker that drew one of the cases)."""
+    args, out, fragment = bad_cases(tmp_path)[case]
+    check_rejected(*finish(command(*args, *FAST, "trials=1", f"out={out}")), out, fragment)
 
 
 # Hydra's command-line flags with and without -m: (arguments, exit code, words in the one
