@@ -231,6 +231,14 @@ def test_polygon_kernels_against_numpy_twins(rng):
                 assert (o - [cx, cy]) @ [nx, ny] == pytest.approx(dist, rel=1e-9)
 
 
+def _inside_each(wv, pts):
+    """_inside of every row of pts at once: the same arithmetic, element by element."""
+    ok = np.ones(len(pts), bool)
+    for a, b in zip(wv, np.roll(wv, -1, 0)):
+        ok &= (b[0] - a[0]) * (pts[:, 1] - a[1]) - (b[1] - a[1]) * (pts[:, 0] - a[0]) >= 0
+    return ok
+
+
 def _naive_square_hits(wv, s, u, half):
     """Do the square and the polygon overlap? Polygon-polygon by dense sampling of both."""
     sq = np.array(
@@ -239,8 +247,9 @@ def _naive_square_hits(wv, s, u, half):
     t = np.linspace(0, 1, 400)[:, None]
     for A, B in ((sq, wv), (wv, sq)):
         for a, b in zip(A, np.roll(A, -1, 0)):
-            for p in a + t * (b - a):
-                if _inside(B, p) and min(abs(_naive_distance(B, p)[0]), 1) > 1e-6:
+            pts = a + t * (b - a)
+            for p in pts[_inside_each(B, pts)]:
+                if min(abs(_naive_distance(B, p)[0]), 1) > 1e-6:
                     return True
     return False
 
