@@ -63,7 +63,9 @@ def test_an_ignored_signal_stays_ignored():
 
 def _interrupt_inside(filename: str, name: str, nth: int):
     """A tracer that sends this process SIGINT the nth time a function `name` of a file
-    ending in `filename` starts: a Ctrl-C landing inside that library's code."""
+    ending in `filename` starts: a Ctrl-C landing inside that library's code. It takes
+    itself out as it sends it: the rest of the call runs at full speed (tracing every call
+    made it 2x slower) and nothing after the nth is counted or sent anyway."""
     seen = [0]
 
     def tracer(frame, event, arg):
@@ -71,6 +73,7 @@ def _interrupt_inside(filename: str, name: str, nth: int):
         if event == "call" and code.co_name == name and code.co_filename.endswith(filename):
             seen[0] += 1
             if seen[0] == nth:
+                sys.settrace(None)
                 signal.raise_signal(signal.SIGINT)
         return None
 
