@@ -250,8 +250,21 @@ def test_ci_with_a_pin_that_is_not_a_commit_fails_at_once_in_one_line(monkeypatc
     )
 
 
-def test_vcpu_probe_times_the_kernels_and_the_engine_in_every_case(capsys):
+def test_vcpu_probe_times_the_kernels_and_the_engine_in_every_case(capsys, monkeypatch):
     probe = _experiment("vcpu_probe")  # experiments/vcpu_probe.py
+    # shorter timed work, every case still timed: each kernel's run is its ~10 ms load unit
+    # (not ~0.4 s), and this process's engine runs stop at 2000 steps (the second process
+    # runs the script as it is)
+    monkeypatch.setattr(probe, "KERNELS", {k: (f, unit, unit) for k, (f, _, unit) in probe.KERNELS.items()})
+    configs = probe._configs
+
+    def short():
+        cfgs = configs()
+        for c in cfgs:
+            c["sim"]["max_steps"] = 2000
+        return cfgs
+
+    monkeypatch.setattr(probe, "_configs", short)
     assert probe.main(["--trials", "1", "--reps", "1"]) == 0
     out = capsys.readouterr().out
     for name in probe.KERNELS:
