@@ -648,7 +648,10 @@ def test_resume_after_kill_9_is_bit_identical(tmp_path):
     generations.parquet of an uninterrupted run, byte for byte."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     script = [sys.executable, str(ROOT / "tests" / "optim_synthetic.py")]
-    subprocess.run(script + [str(tmp_path / "whole"), "8"], env=env, check=True, timeout=300)
+    # the uninterrupted run in this process: it is the reference, not the process under test
+    # (a run's files do not depend on the process: the other resume tests compare in-process
+    # runs), and a process of its own spent most of its time importing cma and Hydra
+    assert syn.main([str(tmp_path / "whole"), "8"]) == 0
     cut = tmp_path / "cut"
     proc = subprocess.Popen(script + [str(cut), "8", "0.4"], env=env)
     deadline = time.monotonic() + 240
