@@ -301,9 +301,9 @@ def parse_masses(text: str) -> tuple[list[float], str | None]:
 
 def main(argv=None) -> int:
     ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
-    ap.add_argument("--trials", type=int, default=40)
+    ap.add_argument("--trials", type=cli.whole(1), default=40)
     ap.add_argument("--masses", default="3,4.5")
-    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--seed", type=cli.SEED, default=0)
     ap.add_argument("--arms", default=",".join(ARMS))
     ap.add_argument(
         "--scenarios", default=None, help="names of the scenario config group (default: the thesis arena)"
@@ -321,8 +321,6 @@ def main(argv=None) -> int:
     masses, why = parse_masses(a.masses)
     twice = next((x for i, x in enumerate(arms) if x in arms[:i]), None)
     for wrong, text in [
-        (a.trials < 1, f"--trials {a.trials}: must be a whole number >= 1"),
-        (not 0 <= a.seed < 2**63, f"--seed {a.seed}: must be a whole number in [0, 2**63)"),
         (why is not None, f"--masses {a.masses}: {why}"),
         (twice is not None, f"--arms {a.arms}: {twice} is given twice"),
     ]:

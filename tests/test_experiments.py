@@ -146,10 +146,28 @@ def test_every_scripts_parser_is_the_shared_one():
             )
 
 
+def test_no_scripts_number_option_is_argparses_own_int_or_float():
+    """A whole-number or seed option is typed with the shared checks (cli.whole, cli.SEED, ...),
+    whose refusal says what is allowed ("x: must be a whole number >= 1"), not type=int's
+    "invalid int value: 'x'" (compare_strategies' --trials and --seed were)."""
+    for path in SCRIPTS:
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.Call) and getattr(node.func, "attr", None) == "add_argument":
+                for k in node.keywords:
+                    bare = isinstance(k.value, ast.Name) and k.value.id in ("int", "float")
+                    assert not (k.arg == "type" and bare), (
+                        f"{path.name}:{node.lineno}: type={k.value.id}; use swarmvec.cli's checks"
+                    )
+
+
 # a script and a bad command line: the words its one stderr line must hold
 BAD_COMMANDS = {
     "fidelity.py": (["--trials", "0"], "argument --trials: 0: must be a whole number >= 1"),
-    "compare_strategies.py": (["--trials", "x"], "argument --trials: invalid int value: 'x'"),
+    "compare_strategies.py": (["--trials", "x"], "argument --trials: x: must be a whole number >= 1"),
+    "compare_strategies.py --seed": (
+        ["--seed", "-1"],
+        "argument --seed: -1: must be a whole number in [0, 2**63)",
+    ),
     "path_shape.py": (["--trials"], "argument --trials: expected one argument"),
     "straightness.py": (["--frob"], "unrecognized arguments: --frob"),
     "calibrate.py": (["--seeds", "-1"], "argument --seeds: -1: must be a whole number in [0, 2**63)"),
@@ -166,6 +184,7 @@ def test_a_bad_command_line_of_a_script_is_one_line_naming_it_exit_2(script, tmp
     experiments/NAME.py --help)", exit 2, nothing on stdout. It was argparse's usage line
     and "NAME.py: error: ..." below it."""
     args, words = BAD_COMMANDS[script]
+    script = script.split()[0]  # "NAME.py --option": another bad command line of NAME.py
     p = process(str(EXPERIMENTS / script), *args, timeout=120)
     line = one_line(p.stderr)
     assert p.returncode == 2 and p.stdout == "", p
