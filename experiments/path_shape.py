@@ -24,11 +24,17 @@ any approach speed, as the thesis's literal impulse rule):
 If the thesis's "almost straight" paths (Fig. 4.1) and its 13 m paths (Table 4.3) were both to
 hold, the wiggle would have to make up the difference; the table says whether it does.
 The seed is a tuning seed (never one of the fidelity report's 101-110).
+
+A run that fails (its sweep, the extraction of a revision, the reading of its results) is one
+line naming the run and what failed, nothing printed or written; the exit code is the sweep's
+own (`python -m swarmvec.sweep --help`: 2 its arguments refused, 74 its results not written,
+128 + N killed by signal N), else 1; interrupted, 130.
 """
 
 from __future__ import annotations
 
 import math
+import subprocess
 import sys
 import tempfile
 from pathlib import Path
@@ -109,8 +115,8 @@ def table(label: str, df: pd.DataFrame) -> str:
 
 def main(argv=None) -> int:
     sys.path.insert(0, str(ROOT))
-    from swarmvec import api, cli, revision
-    from swarmvec.errors import ConfigError
+    from swarmvec import api, cli, io, revision
+    from swarmvec.errors import ConfigError, command_name
 
     ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
     ap.add_argument("--trials", type=cli.whole(1), default=50)
@@ -133,25 +139,55 @@ def main(argv=None) -> int:
     except revision.RevisionError as e:
         return ap.fail(f"--rev: {e}")
     here = f"this checkout ({shas['HEAD'][:10]})"
-    roots = [(here, ROOT, ())]
+    runs = [(here, None, ())]  # (label, revision or None for this checkout, overrides)
     if a.set:
-        roots.append((f"{here} with {' '.join(a.set)}", ROOT, tuple(a.set)))
-    for rev in a.rev:
-        roots.append((f"{rev} ({shas[rev][:10]})", revision.tree(rev), ()))
+        runs.append((f"{here} with {' '.join(a.set)}", None, tuple(a.set)))
+    runs += [(f"{rev} ({shas[rev][:10]})", rev, ()) for rev in a.rev]
     cmd = f"python experiments/path_shape.py --trials {a.trials} --seed {a.seed}" + "".join(
         [f" --rev {r}" for r in a.rev] + [f" --set {o}" for o in a.set]
     )
     parts = [f"# {cmd}", f"# {' '.join(GRID)}, {a.trials} trials per point, master seed {a.seed}"]
-    with tempfile.TemporaryDirectory(prefix="swarmvec-path-shape-") as tmp:
-        for i, (label, root, extra) in enumerate(roots):
-            out = Path(tmp) / f"run{i}"
-            sweep(root, out, a.trials, a.seed, extra)
-            parts.append(table(label, shape(out)))
+    label = "its temporary directory"
+    try:  # a run that fails is one line naming it; nothing is printed or written
+        with tempfile.TemporaryDirectory(prefix="swarmvec-path-shape-") as tmp:
+            for i, (label, rev, extra) in enumerate(runs):
+                out = Path(tmp) / f"run{i}"
+                sweep(ROOT if rev is None else revision.tree(rev), out, a.trials, a.seed, extra)
+                parts.append(table(label, shape(out)))
+    except KeyboardInterrupt:
+        print(f"{command_name(ap.prog)}: interrupted; nothing written", file=sys.stderr)
+        return 130
+    except Exception as e:
+        return ap.fail(*failure(label, e))
     text = "\n\n".join(parts) + "\n"
     print(text, end="")
     if a.out:
-        Path(a.out).write_text(text)
+        try:
+            io.write_text(text, a.out)
+        except OSError as e:
+            return ap.fail(f"--out {a.out}: cannot write it ({e.strerror or e}); the tables are above", 74)
     return 0
+
+
+def failure(label: str, e: Exception) -> tuple[str, int]:
+    """What failed in the run of `label` (this checkout, a revision), said in one line, and
+    the script's exit code: the sweep's own (sweep --help: 2 its arguments refused, 74 its
+    results not written, 70 a bug, ...; 128 + N killed by signal N), else 1."""
+    from swarmvec.bench_job import CommandFailed
+    from swarmvec.revision import RevisionError
+
+    if isinstance(e, CommandFailed):
+        said = [line for line in e.stderr.splitlines() if line.strip()]
+        how = f"exited {e.returncode}" if e.returncode > 0 else f"was killed by signal {-e.returncode}"
+        why = f": {said[-1]}" if said else " and said nothing"
+        return f"the sweep of {label} {how}{why}", e.returncode if e.returncode > 0 else 128 - e.returncode
+    if isinstance(e, subprocess.TimeoutExpired):
+        return f"the sweep of {label} ran longer than {e.timeout:g} s and was stopped", 1
+    if isinstance(e, RevisionError):
+        return f"the run of {label}: {e}", 1
+    if isinstance(e, OSError):
+        return f"the run of {label}: {e.strerror or type(e).__name__}: {e.filename or e}", 1
+    return f"reading the results of {label}: {type(e).__name__}: {e}", 1
 
 
 if __name__ == "__main__":

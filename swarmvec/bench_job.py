@@ -197,6 +197,15 @@ def _in_process(args: list[str], out: Path) -> dict:
     }
 
 
+class CommandFailed(RuntimeError):
+    """The sweep run as a command (_command) exited `returncode` (negative: killed by that
+    signal); `stderr` is what it wrote there, `root` the checkout or revision tree it ran."""
+
+    def __init__(self, msg: str, returncode: int, stderr: str, root: Path | None):
+        super().__init__(msg)
+        self.returncode, self.stderr, self.root = returncode, stderr, root
+
+
 def _command(
     args: list[str], out: Path, threads: int, root: Path | None = None, who: str | None = None
 ) -> dict:
@@ -223,7 +232,12 @@ def _command(
     if proc.returncode != 0:
         where = f" from {root}" if root is not None else ""
         head = f"{who}: " if who else ""
-        raise RuntimeError(f"{head}the command{where} exited {proc.returncode}: {proc.stderr[-500:]}")
+        raise CommandFailed(
+            f"{head}the command{where} exited {proc.returncode}: {proc.stderr[-500:]}",
+            proc.returncode,
+            proc.stderr,
+            root,
+        )
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     rs = _robot_steps(out)
     return {

@@ -38,10 +38,11 @@ class ScriptParser(Parser):
         # argparse makes a subcommand's parser with prog= (PROG SUB) and no file
         super().__init__(prog=prog or f"python experiments/{Path(file).stem}.py", **kw)
 
-    def fail(self, message) -> int:
-        """Print `message` as the script's one-line error; its exit code (return it)."""
+    def fail(self, message, code: int = 2) -> int:
+        """Print `message` as the script's one-line error; its exit code, `code` (return it):
+        2, its arguments refused, unless the script says another."""
         sys.stderr.write(error_line(self.prog, " ".join(str(message).split())) + "\n")
-        return 2
+        return code
 
 
 def dpi(text: str) -> int:

@@ -242,3 +242,80 @@ def test_a_scripts_own_refusals_are_one_line_before_it_runs(scripts, tmp_path, m
     line = _refused(scaling.main, ["--robots", "5", "100000"], capsys)
     assert line.startswith("scaling: error: n_robots=100000"), line
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
+
+
+def _failing_checkout(tmp_path: Path, code: str) -> Path:
+    """A tree whose `python -m swarmvec.sweep` is `code` (what path_shape runs as a command)."""
+    (tmp_path / "tree" / "swarmvec").mkdir(parents=True)
+    (tmp_path / "tree" / "swarmvec" / "__init__.py").write_text("")
+    (tmp_path / "tree" / "swarmvec" / "sweep.py").write_text(textwrap.dedent(code))
+    return tmp_path / "tree"
+
+
+@pytest.mark.parametrize(
+    "code, rc, words",
+    [
+        (  # the sweep's own error, on the last of its lines
+            """
+            import sys
+            print("a warning first", file=sys.stderr)
+            sys.exit("swarmvec.sweep: error: out=X: cannot write the results (No space left on device)")
+            """,
+            1,
+            "exited 1: swarmvec.sweep: error: out=X: cannot write the results (No space left on device)",
+        ),
+        ("import os; os._exit(74)", 74, "exited 74 and said nothing"),
+        ("import os, signal; os.kill(os.getpid(), signal.SIGKILL)", 137, "was killed by signal 9"),
+        ("pass", 1, "FileNotFoundError: /"),  # exits 0 and writes nothing to read
+    ],
+    ids=["its-error", "silent-74", "killed", "no-results"],
+)
+def test_a_sweep_of_path_shape_that_fails_is_one_line_naming_it(
+    code, rc, words, scripts, tmp_path, monkeypatch, capsys
+):
+    """A sweep that fails part-way for another reason than the script's arguments (a full
+    disk, a kill, results it cannot read) is one line naming the run and what failed, the
+    sweep's exit code (128 + N for signal N; 1 when it is no sweep's), nothing on stdout and
+    no --out written. It was a traceback of RuntimeError (or FileNotFoundError)."""
+    import sys
+
+    path_shape = scripts("path_shape")
+    monkeypatch.setattr(sys, "path", list(sys.path))  # main puts its ROOT first
+    monkeypatch.setattr(path_shape, "ROOT", _failing_checkout(tmp_path, code))
+    try:
+        got = path_shape.main(["--trials", "1", "--out", str(tmp_path / "tables.txt")])
+    except BaseException as e:  # noqa: BLE001 - what it was: a traceback
+        got = e
+    out, err = capsys.readouterr()
+    assert got == rc, (got, err)
+    line = one_line(err)
+    assert line.startswith("path_shape: error: ") and "this checkout (" in line and words in line, line
+    assert out == "" and not (tmp_path / "tables.txt").exists()
+
+
+def test_path_shape_interrupted_is_one_line(scripts, tmp_path, monkeypatch, capsys):
+    """Ctrl-C during its sweeps: "path_shape: interrupted; nothing written", exit 130 (it was
+    a traceback of KeyboardInterrupt)."""
+    path_shape = scripts("path_shape")
+
+    def stopped(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(path_shape, "sweep", stopped)
+    try:
+        got = path_shape.main(["--trials", "1", "--out", str(tmp_path / "tables.txt")])
+    except BaseException as e:  # noqa: BLE001
+        got = e
+    out, err = capsys.readouterr()
+    assert got == 130 and one_line(err) == "path_shape: interrupted; nothing written", (got, err)
+    assert out == "" and not (tmp_path / "tables.txt").exists()
+
+
+def test_path_shape_trials_the_sweep_refuses_is_its_line_exit_2():
+    """--trials beyond memory, which only the sweep checks: its refusal, as one line of
+    path_shape's naming the run, exit 2 (a traceback of RuntimeError, exit 1)."""
+    p = process(str(EXPERIMENTS / "path_shape.py"), "--trials", "100000000000", timeout=300)
+    line = one_line(p.stderr)
+    assert p.returncode == 2 and p.stdout == "", p
+    assert line.startswith("path_shape: error: the sweep of this checkout ("), line
+    assert "exited 2: swarmvec.sweep: error: trials=100000000000: " in line, line
