@@ -100,6 +100,8 @@ def table(label: str, df: pd.DataFrame) -> str:
         f"{label}\n{'point':<20}{'n':>4}{'path m':>9}{'0.1 s':>8}{'1 s':>8}{'5 s':>8}"
         f"{'wiggle':>8}{'dev m':>7}{'wall':>6}{'bow m':>7}"
     )
+    if df.empty:  # shape's rows are the successful trials' only
+        return f"{label}\n  no trial succeeded at any point: no path to measure"
     lines = [head]
     for (mass, rec), g in df.groupby(["prey_mass", "recruit"]):
         L, path = g["straight_m"].mean(), g["path"].mean()

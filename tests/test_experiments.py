@@ -319,3 +319,13 @@ def test_path_shape_trials_the_sweep_refuses_is_its_line_exit_2():
     assert p.returncode == 2 and p.stdout == "", p
     assert line.startswith("path_shape: error: the sweep of this checkout ("), line
     assert "exited 2: swarmvec.sweep: error: trials=100000000000: " in line, line
+
+
+def test_path_shape_of_a_run_where_no_trial_succeeded_says_so(scripts):
+    """A run whose trials all failed (--set sim.max_steps=10) has no successful trial to
+    measure: its table says so. It was a KeyError ('prey_mass'), said as "reading the
+    results of ... with sim.max_steps=10: KeyError: 'prey_mass'", exit 1."""
+    path_shape = scripts("path_shape")
+    label = "this checkout with sim.max_steps=10"
+    text = path_shape.table(label, path_shape.pd.DataFrame([]))  # shape's frame: no row
+    assert text == f"{label}\n  no trial succeeded at any point: no path to measure"
