@@ -44,6 +44,12 @@ def error_line(prog: str, message) -> str:
     return f"{command_name(prog)}: error: {message}"
 
 
+def note_line(prog: str, message) -> str:
+    """A command's one-line note on stderr, beside its errors (error_line): something true
+    of what it shows that the user did not ask about, "swarmvec.X: note: MESSAGE"."""
+    return f"{command_name(prog)}: note: {message}"
+
+
 class ConfigError(ValueError):
     """A user's mistake in the overrides or run settings; str() is one line naming the key."""
 

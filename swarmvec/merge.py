@@ -48,7 +48,7 @@ import pyarrow.compute as pc
 from . import __version__, cli, io
 from . import fingerprint as F
 from .columns import MASTER_SEED
-from .errors import ConfigError, OutInUse, OutputError, ResultsError, error_line, shown
+from .errors import ConfigError, OutInUse, OutputError, ResultsError, command_name, error_line, shown
 
 PROG = "python -m swarmvec.merge"
 ALWAYS = ("prey_mass", "recruit", "n_robots")  # config.ALWAYS_COLUMNS, without Hydra
@@ -526,7 +526,7 @@ def _interrupted(into: Path) -> int:
         left = f"the merge is unfinished in {into}: run the same command to finish it"
     else:
         left = "nothing written"
-    print(f"swarmvec.merge: interrupted; {left}", file=sys.stderr)
+    print(f"{command_name(PROG)}: interrupted; {left}", file=sys.stderr)
     return 130
 
 

@@ -61,7 +61,7 @@ from .analysis import (
     summary_grid_columns,
     tell,
 )
-from .errors import ResultsError, error_line
+from .errors import ResultsError, error_line, note_line
 
 PROG = "python -m swarmvec.plots"
 FORMATS = ("png", "pdf", "svg")
@@ -1087,7 +1087,7 @@ def main(argv: list[str] | None = None) -> int:
             log=lambda p: print(p, flush=True),
             quiet=False,
             master_seed=args.master_seed,
-            note=lambda line: print(f"swarmvec.plots: note: {line}", file=sys.stderr, flush=True),
+            note=lambda line: print(note_line(PROG, line), file=sys.stderr, flush=True),
         )
     except ResultsError as e:
         print(error_line(PROG, e), file=sys.stderr)

@@ -39,7 +39,7 @@ from .analysis import (
     show_seed,
     tell,
 )
-from .errors import ResultsError, error_line, number
+from .errors import ResultsError, error_line, note_line, number
 from .plots import (
     arena_handles,
     check_trial,
@@ -444,7 +444,7 @@ def main(argv: list[str] | None = None) -> int:
             args.dest,
             quiet=args.quiet,
             master_seed=args.master_seed,
-            note=lambda line: print(f"swarmvec.replay: note: {line}", file=sys.stderr, flush=True),
+            note=lambda line: print(note_line(PROG, line), file=sys.stderr, flush=True),
         )
     except (ResultsError, VideoError, OSError) as e:
         print(error_line(PROG, e), file=sys.stderr)

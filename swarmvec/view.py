@@ -44,7 +44,7 @@ from .analysis import (
     show_seed,
     tell,
 )
-from .errors import ResultsError, error_line
+from .errors import ResultsError, error_line, note_line
 
 PROG = "python -m swarmvec.view"
 FORMAT = "swarmvec-view/1"
@@ -318,7 +318,7 @@ def main(argv: list[str] | None = None) -> int:
             args.dest,
             args.all_points,
             args.master_seed,
-            note=lambda line: print(f"swarmvec.view: note: {line}", file=sys.stderr, flush=True),
+            note=lambda line: print(note_line(PROG, line), file=sys.stderr, flush=True),
         )
     except (ResultsError, OSError) as e:
         print(error_line(PROG, e), file=sys.stderr)

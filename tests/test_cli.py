@@ -66,3 +66,43 @@ def test_every_commands_errors_start_alike(command, args, capsys, tmp_path):
     err = capsys.readouterr().err or (rc if isinstance(rc, str) else "")
     assert err.startswith(f"swarmvec.{command}: error: "), err
     assert not (tmp_path / "D").exists()
+
+
+def test_a_commands_note_line_is_said_by_errors_note_line():
+    """A command's note begins as its errors do, with its name (errors.command_name): for a
+    command, "swarmvec.X: note: ...", for a script, "NAME: note: ..."."""
+    from swarmvec import errors
+
+    assert (
+        errors.note_line("python -m swarmvec.plots", "no trial shown")
+        == "swarmvec.plots: note: no trial shown"
+    )
+    assert errors.note_line("python experiments/path_shape.py", "x") == "path_shape: note: x"
+    assert errors.error_line("python -m swarmvec.view", "x") == "swarmvec.view: error: x"
+
+
+def test_no_command_spells_its_own_name_by_hand_in_its_lines():
+    """A command's lines on stderr begin with errors.command_name(PROG) (error_line,
+    note_line), never a hand-written "swarmvec.X:" that a renamed PROG would leave behind
+    (merge's "interrupted" line, the notes of plots, view and replay were)."""
+    import ast
+    import re
+    from pathlib import Path
+
+    pkg = Path(importlib.import_module("swarmvec").__file__).parent
+    commands = [p.stem for p in pkg.glob("*.py") if re.search(r"^PROG = ", p.read_text(), re.M)]
+    assert {"merge", "plots", "view", "replay", "sweep", "analysis"} <= set(commands)
+    spelled = re.compile(rf"swarmvec\.({'|'.join(commands)}):")
+    found = []
+    for p in sorted(pkg.glob("*.py")):
+        tree = ast.parse(p.read_text())
+        prose = {id(n.value) for n in ast.walk(tree) if isinstance(n, ast.Expr)}  # docstrings
+        found += [
+            f"{p.name}:{node.lineno}: {node.value!r}"
+            for node in ast.walk(tree)
+            if isinstance(node, ast.Constant)
+            and isinstance(node.value, str)
+            and id(node) not in prose
+            and spelled.search(node.value)
+        ]
+    assert not found, found
