@@ -332,7 +332,7 @@ def _main(argv: list[str], state: dict) -> int:
     flags = [a for a in argv if a.startswith("-")]
     if flags:
         return fail(
-            f"{flags[0]}: unknown option; options are -h/--help, --cfg, --config-dir DIR, "
+            f"{_as_typed(flags[0])}: unknown option; options are -h/--help, --cfg, --config-dir DIR, "
             f"-m/--multirun (settings are KEY=VALUE, e.g. trials=10)"
         )
     with interrupts.held():  # a signal while Hydra is imported: delivered once it is in
@@ -346,11 +346,18 @@ def _main(argv: list[str], state: dict) -> int:
         return fail(str(e))
 
 
+class _Spelled(str):
+    """An option _long_flags spelled out (--version), remembering the word typed (--ver)."""
+
+    typed: str
+
+
 def _long_flags(argv: list[str]):
     """argv with each unambiguous abbreviation of one of Hydra's long options spelled out
     (--config-d DIR -> --config-dir DIR, --mul -> --multirun, --hel -> --help), with and
     without -m alike, as Hydra's argparse reads -m's command line and cli.Parser the other
-    commands'; or the line refusing an ambiguous one, naming the options it could be."""
+    commands'; or the line refusing an ambiguous one, naming the options it could be. A
+    line about a spelled-out one says what was typed (_as_typed)."""
     out = []
     for a in argv:
         given, eq, value = a.partition("=")
@@ -359,9 +366,20 @@ def _long_flags(argv: list[str]):
             if len(hits) > 1:
                 return f"{given}: ambiguous option; it could be {', '.join(hits)}: give the whole name"
             if hits:
-                a = hits[0] + eq + value
+                typed, a = a, _Spelled(hits[0] + eq + value)
+                a.typed = typed
         out.append(a)
     return out
+
+
+def _as_typed(a: str, value: bool = True) -> str:
+    """A word of the command line as the user typed it, for a line about it: a shortened
+    option with the one it stands for, "--ver (--version)", "--mul=x (--multirun)" (value
+    False: without its =value, "--cf (--cfg)" of --cf=x)."""
+    typed = getattr(a, "typed", None)
+    if typed is None:
+        return a if value else a.partition("=")[0]
+    return f"{typed if value else typed.partition('=')[0]} ({a.partition('=')[0]})"
 
 
 def _help() -> int:
@@ -413,11 +431,11 @@ def _cfg_flag(argv: list[str]):
                 value = "job"
         if value in ("hydra", "all"):
             return (
-                f"{given} {value}: a run without -m has no Hydra config to show; --cfg (or --cfg job) "
-                f"prints every grid point's config"
+                f"{_as_typed(a, value=False)} {value}: a run without -m has no Hydra config to show; "
+                f"--cfg (or --cfg job) prints every grid point's config"
             )
         if value != "job":
-            return f"{a}: {given} takes job or no value (--cfg prints every grid point's config)"
+            return f"{_as_typed(a)}: {given} takes job or no value (--cfg prints every grid point's config)"
         show = True
     return show, rest
 
@@ -455,7 +473,7 @@ def _no_directory(tokens: list[str], value: str | None) -> str | None:
     for one; else None."""
     if value is not None and value.strip() and not value.startswith("-"):
         return None
-    return f"{' '.join(t or repr(t) for t in tokens)}: needs a directory"
+    return f"{' '.join(_as_typed(t) if t else repr(t) for t in tokens)}: needs a directory"
 
 
 # As a command, the cyclic garbage collector is off while the run's modules are imported
@@ -610,7 +628,8 @@ def _multirun(argv: list[str]) -> int:
     if isinstance(args, str):
         return fail(args)
     options, overrides = args
-    given = {name: " ".join(tokens) for name, tokens, _ in reversed(options)}  # as first given
+    # each option as it was first typed
+    given = {name: " ".join(map(_as_typed, tokens)) for name, tokens, _ in reversed(options)}
     if "--version" in given:  # Hydra's argparse prints it before it looks at anything else
         import hydra
 
@@ -629,7 +648,7 @@ def _multirun(argv: list[str]) -> int:
     refused = _refused(given, {v for n, _, v in options if n == "--config-name"})
     if refused:
         return fail(refused)
-    flags = [t for name, tokens, _ in options for t in tokens]
+    flags = [str(t) for name, tokens, _ in options for t in tokens]  # spelled out, for Hydra
     try:  # the same one-line errors as without -m, before Hydra starts any job
         with interrupts.held():
             from .config import config_dirs, multirun_grid_keys, sweeper_params
@@ -707,7 +726,7 @@ def _hydra_args(argv: list[str]):
             )
         kind, tokens = _HYDRA_OPTIONS[name][1], [a]
         if eq and not kind:
-            return f"{a}: {name} takes no value"
+            return f"{_as_typed(a)}: {name} takes no value"
         if not eq:
             value = None
             # a value of its choices, or for a free one any next word that is not an option

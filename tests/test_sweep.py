@@ -723,9 +723,20 @@ HYDRA_FLAG_CASES = {
     "-m --config-d CD --hel": (["-m", "--config-d", "CD", "--hel"], 0, "usage: python -m swarmvec.sweep"),
     "--hel": (["--hel"], 0, "usage: python -m swarmvec.sweep"),  # line
     "--hydra-h": (["--hydra-h"], 0, "Hydra ("),  # line
-    "--mul --cfg job": (["--mul", "--cfg", "job"], 2, "--cfg job and --multirun: " + ONE),  # line
+    "--mul --cfg job": (["--mul", "--cfg", "job"], 2, "--cfg job and --mul (--multirun): " + ONE),  # line
     "--multirun=x": (["--multirun=x"], 2, "--multirun=x: --multirun takes no value"),  # line
-    "--ver": (["--ver"], 2, "--version: unknown option"),  # line: --ver
+    # a line about a shortened one says what was typed and what it stands for (it said the
+    # whole name alone: "--version: unknown option" of --ver)
+    "--ver": (["--ver"], 2, "error: --ver (--version): unknown option"),
+    "--ver=3": (["--ver=3"], 2, "error: --ver=3 (--version): unknown option"),
+    "--cf hydra": (["--cf", "hydra"], 2, "error: --cf (--cfg) hydra: a run without -m has no Hydra"),
+    "--cf=x": (["--cf=x"], 2, "error: --cf=x (--cfg): --cfg takes job or no value"),
+    "--mul=x": (["--mul=x"], 2, "error: --mul=x (--multirun): --multirun takes no value"),
+    "--config-d --cfg": (["--config-d", "--cfg"], 2, "error: --config-d (--config-dir): needs a directory"),
+    "-m --config-d=": (["-m", "--config-d="], 2, "error: --config-d= (--config-dir): needs a directory"),
+    "-m --res": (["-m", "--res"], 2, "error: --res (--resolve): only with Hydra's --cfg"),
+    "-m --inf": (["-m", "--inf"], 2, "error: --inf (--info) and -m: " + ONE),
+    "-m --config-n other": (["-m", "--config-n", "other"], 2, "error: --config-n (--config-name) other: "),
     "--c": (
         ["--c"],
         2,
