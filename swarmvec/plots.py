@@ -407,16 +407,22 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
     panel; where no trial shown was transported, no scale, and the bar's place says so);
     solid: transported within the time limit, dashed: later, dotted grey: never; a trial of
     one sample, a dot; trials with no sample, counted apart in their panel's title (its
-    "k/n shown transported in time" is of the trials drawn). Of a merged
+    "k/n shown transported in time", the colour scale and its "no trial shown reached the
+    nest" are of the trials drawn). Of a merged
     dataset, the trials of the master seed the manifest sets, else of its first."""
     # a merged dataset's trials of every seed (a notebook's): one seed's, where trial k is one trial
     seed, trials, traj = one_seed(trials, traj, seed=manifest.get("master_seed"))
     pts, cols = _points(trials)
     fig, axes = _panels(len(pts), sharex=True, sharey=True)
     shown = trials.groupby("point").head(max_paths)
-    times = shown.loc[shown["transported"].astype(bool), "transport_time_s"]
+    # the scale and its "no trial shown reached the nest" are of the paths drawn: not of a trial
+    # with no trajectory sample (its panel's title counts it apart)
+    sampled = pd.MultiIndex.from_frame(traj[["point", "trial"]]).unique()
+    drawn_trials = shown[pd.MultiIndex.from_frame(shown[["point", "trial"]]).isin(sampled)]
+    times = drawn_trials.loc[drawn_trials["transported"].astype(bool), "transport_time_s"]
     timed = len(times) > 0  # else no time to colour by: a 0-1 s colour bar would mean nothing
-    norm = Normalize(float(times.min()) if timed else 0.0, float(times.max()) if timed else 1.0)
+    lo, hi = (float(times.min()), float(times.max())) if timed else (0.0, 1.0)
+    norm = Normalize(lo, hi)
     cmap = ScalarMappable(norm=norm, cmap=TIME_CMAP)
     cfg0 = manifest["points"][0]["config"]
     no_recruit = no_recruitment(manifest)

@@ -337,6 +337,35 @@ def test_paths_where_no_trial_reached_the_nest_have_no_time_scale_and_say_why(on
     ]
 
 
+def _time_bar(fig):
+    """The paths figure's colour bar of transport time (its axes), or None."""
+    bars = [ax for ax in fig.axes if ax.get_ylabel() == "transport time (s)"]
+    assert len(bars) <= 1
+    return bars[0] if bars else None
+
+
+def test_the_time_scale_of_the_paths_is_of_the_trials_drawn(reached, tmp_path):
+    """A trial with no trajectory sample is not drawn (its panel's title counts it apart),
+    but its transport time still set the colour bar's range (35-51 s over one path of
+    50.8 s), and where it was the only one transported, the figure showed a scale and the
+    legend's transported lines for no path coloured by time instead of saying that no trial
+    shown reached the nest. Both are now of the paths drawn."""
+    trials, traj, manifest = reached
+    times = trials.set_index(["point", "trial"])["transport_time_s"]
+    assert times.notna().sum() == 2 and times[(1, 0)] < times[(0, 0)]  # REACHED's: 35.3 s, 50.8 s
+    gone = (traj["point"] == 1) & (traj["trial"] == 0)  # the quicker one not drawn
+    fig = plots.fig_paths(trials, traj[~gone], manifest)
+    lo, hi = _time_bar(fig).get_ylim()
+    assert times[(1, 0)] < lo < times[(0, 0)] < hi
+    fig.savefig(tmp_path / "one.png")
+    gone |= (traj["point"] == 0) & (traj["trial"] == 0)  # neither drawn: no time to colour by
+    fig = plots.fig_paths(trials, traj[~gone], manifest)
+    assert _time_bar(fig) is None
+    assert [ax for ax in fig.axes if ax.get_ylabel() == NO_TIME]
+    assert not [t for t in legend_texts(fig) if t.startswith("transported")]
+    fig.savefig(tmp_path / "none.png")
+
+
 def assert_legends_inside(fig) -> None:
     fig.canvas.draw()
     box = fig.bbox
