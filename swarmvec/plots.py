@@ -422,6 +422,8 @@ def fig_paths(trials: pd.DataFrame, traj: pd.DataFrame, manifest: dict, max_path
     times = drawn_trials.loc[drawn_trials["transported"].astype(bool), "transport_time_s"]
     timed = len(times) > 0  # else no time to colour by: a 0-1 s colour bar would mean nothing
     lo, hi = (float(times.min()), float(times.max())) if timed else (0.0, 1.0)
+    if lo == hi:  # one time: the scale around it (Normalize gives vmin's colour, the bar's centre is t)
+        lo, hi = lo - max(1.0, 0.05 * abs(lo)), hi + max(1.0, 0.05 * abs(hi))
     norm = Normalize(lo, hi)
     cmap = ScalarMappable(norm=norm, cmap=TIME_CMAP)
     cfg0 = manifest["points"][0]["config"]

@@ -11,6 +11,7 @@ import re
 import shutil
 from pathlib import Path
 
+import matplotlib
 import numpy as np
 import pandas as pd
 import pytest
@@ -342,6 +343,23 @@ def _time_bar(fig):
     bars = [ax for ax in fig.axes if ax.get_ylabel() == "transport time (s)"]
     assert len(bars) <= 1
     return bars[0] if bars else None
+
+
+def test_a_single_transport_time_is_coloured_where_the_bar_puts_it(reached):
+    """One transported trial: its scale was vmin = vmax, where Normalize gives every time
+    vmin's colour (the darkest) while the colour bar, widened around the time, puts it at
+    its middle: a 50.8 s path in the bar's 46 s colour. The scale is now around the one time,
+    which is its middle, and the path is in the bar's colour there."""
+    trials, traj, manifest = reached
+    one = trials["point"] == 0
+    assert trials.loc[one, "transported"].sum() == 1  # REACHED's: 50.8 s, after the limit
+    t = float(trials.loc[one & trials["transported"], "transport_time_s"].iloc[0])
+    fig = plots.fig_paths(trials[one], traj[traj["point"] == 0], manifest)
+    lo, hi = _time_bar(fig).get_ylim()
+    assert lo < t < hi and (lo + hi) / 2 == pytest.approx(t)
+    (ax,) = _panels(fig)
+    (path,) = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+    assert path.get_color() == pytest.approx(matplotlib.colormaps[plots.TIME_CMAP](0.5))
 
 
 def test_the_time_scale_of_the_paths_is_of_the_trials_drawn(reached, tmp_path):
