@@ -329,6 +329,9 @@ def _main(argv: list[str], state: dict) -> int:
     if isinstance(shown, str):
         return fail(shown)
     show_cfg, argv = shown
+    argv = _config_name_flags(argv)
+    if isinstance(argv, str):
+        return fail(argv)
     flags = [a for a in argv if a.startswith("-")]
     if flags:
         return fail(
@@ -628,8 +631,7 @@ def _multirun(argv: list[str]) -> int:
     if isinstance(args, str):
         return fail(args)
     options, overrides = args
-    # each option as it was first typed
-    given = {name: " ".join(map(_as_typed, tokens)) for name, tokens, _ in reversed(options)}
+    given = _as_given(options)
     if "--version" in given:  # Hydra's argparse prints it before it looks at anything else
         import hydra
 
@@ -705,11 +707,30 @@ def _multirun(argv: list[str]) -> int:
     return 0
 
 
+# each of Hydra's option words (--config-name, -cn) -> its long name
+_OPTION_NAMES = {a: name for name, (short, _) in _HYDRA_OPTIONS.items() for a in (name, short) if a}
+
+
+def _option(argv: list[str], i: int, kind) -> tuple[list[str], str | None, int]:
+    """The option argv[i - 1], which takes `kind` (_HYDRA_OPTIONS: "" nothing, "1" any word,
+    a tuple of choices), as Hydra's argparse reads it: (its tokens, its value or None, the
+    index of the word after them). Its value is its own =VALUE, or else the next word when
+    that is one of its choices, or for a free one any word that is not an option."""
+    a = argv[i - 1]
+    _, eq, value = a.partition("=")
+    if eq:
+        return [a], value, i
+    nxt = argv[i] if i < len(argv) else None
+    free = not isinstance(kind, tuple)
+    if kind and nxt is not None and (not nxt.startswith("-") if free else nxt in kind):
+        return [a, nxt], nxt, i + 1
+    return [a], None, i
+
+
 def _hydra_args(argv: list[str]):
     """-m's command line as Hydra's argparse reads it (--name=value; the unique prefixes of
     the long names are spelled out before, _long_flags): ([(option, its tokens, its value or
     None)], the overrides), or an error line."""
-    names = {a: name for name, (short, _) in _HYDRA_OPTIONS.items() for a in (name, short) if a}
     options, overrides, i = [], [], 0
     while i < len(argv):
         a = argv[i]
@@ -717,27 +738,42 @@ def _hydra_args(argv: list[str]):
         if not a.startswith("-"):
             overrides.append(a)
             continue
-        given, eq, value = a.partition("=")
-        name = names.get(given)
+        given, eq, _ = a.partition("=")
+        name = _OPTION_NAMES.get(given)
         if name is None:
             return (
                 f"{given}: unknown option; with -m the options are -h/--help, --hydra-help, --version, "
                 f"--config-dir DIR (settings are KEY=VALUE, e.g. trials=10)"
             )
-        kind, tokens = _HYDRA_OPTIONS[name][1], [a]
+        kind = _HYDRA_OPTIONS[name][1]
         if eq and not kind:
             return f"{_as_typed(a)}: {name} takes no value"
-        if not eq:
-            value = None
-            # a value of its choices, or for a free one any next word that is not an option
-            nxt = argv[i] if i < len(argv) else None
-            free = not isinstance(kind, tuple)
-            if kind and nxt is not None and (not nxt.startswith("-") if free else nxt in kind):
-                value = nxt
-                tokens.append(nxt)
-                i += 1
+        tokens, value, i = _option(argv, i, kind)
         options.append((name, tokens, value))
     return options, overrides
+
+
+def _as_given(options: list) -> dict:
+    """Each option of _hydra_args' list -> its words as first typed ("-cn other")."""
+    return {name: " ".join(map(_as_typed, tokens)) for name, tokens, _ in reversed(options)}
+
+
+def _config_name_flags(argv: list[str]):
+    """Without -m: argv without --config-name config (-cn config: the config the sweep
+    composes, which -m takes as well), or the line -m says of another config's name or of
+    --config-path/-cp (_own_config): the same with and without -m."""
+    rest, options, i = [], [], 0
+    while i < len(argv):
+        a = argv[i]
+        i += 1
+        name = _OPTION_NAMES.get(a.partition("=")[0])
+        if name not in ("--config-name", "--config-path"):
+            rest.append(a)
+            continue
+        tokens, value, i = _option(argv, i, _HYDRA_OPTIONS[name][1])
+        options.append((name, tokens, value))
+    refused = _own_config(_as_given(options), {v for n, _, v in options if n == "--config-name"})
+    return refused or rest
 
 
 def _refused(given: dict, config_names: set) -> str | None:
@@ -757,16 +793,25 @@ def _refused(given: dict, config_names: set) -> str | None:
     for name in ("--resolve", "--package"):
         if name in given:
             return f"{given[name]}: only with Hydra's --cfg, which {m} does not go with; {drop}"
-    own = "add config options of your own with --config-dir DIR (e.g. DIR/strategy/mine.yaml)"
-    if config_names - {"config"}:  # --config-name config, the one it is, runs as before
-        return f"{given['--config-name']}: {NAME}'s config is config (conf/config.yaml); {own}"
-    if "--config-path" in given:
-        return f"{given['--config-path']}: {NAME} composes its own conf/; {own}"
+    refused = _own_config(given, config_names)
+    if refused:
+        return refused
     if "--experimental-rerun" in given:
         return (
             f"{given['--experimental-rerun']}: not with {NAME}; every job's manifest.json records "
             f"the command that runs it again (rerun)"
         )
+    return None
+
+
+def _own_config(given: dict, config_names: set) -> str | None:
+    """The line refusing a config of Hydra's other than the sweep's own (given: option -> as
+    typed; the --config-name values), with and without -m, or None."""
+    own = "add config options of your own with --config-dir DIR (e.g. DIR/strategy/mine.yaml)"
+    if config_names - {"config"}:  # --config-name config, the one it is, runs as before
+        return f"{given['--config-name']}: {NAME}'s config is config (conf/config.yaml); {own}"
+    if "--config-path" in given:
+        return f"{given['--config-path']}: {NAME} composes its own conf/; {own}"
     return None
 
 

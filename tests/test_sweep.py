@@ -737,6 +737,17 @@ HYDRA_FLAG_CASES = {
     "-m --res": (["-m", "--res"], 2, "error: --res (--resolve): only with Hydra's --cfg"),
     "-m --inf": (["-m", "--inf"], 2, "error: --inf (--info) and -m: " + ONE),
     "-m --config-n other": (["-m", "--config-n", "other"], 2, "error: --config-n (--config-name) other: "),
+    # Hydra's --config-name/-cn and --config-path/-cp, the same with and without -m (without it
+    # "unknown option", and -cn config, which -m takes, too)
+    "-cn other": (["-cn", "other"], 2, "error: -cn other: swarmvec.sweep's config is config"),
+    "--config-name=other": (["--config-name=other"], 2, "error: --config-name=other: swarmvec.sweep's"),
+    "--config-n other": (["--config-n", "other"], 2, "error: --config-n (--config-name) other: "),
+    "-cp /tmp": (["-cp", "/tmp"], 2, "error: -cp /tmp: swarmvec.sweep composes its own conf/"),
+    "--config-path /tmp": (["--config-path", "/tmp"], 2, "error: --config-path /tmp: swarmvec.sweep"),
+    "-m -cp /tmp": (["-m", "-cp", "/tmp"], 2, "error: -cp /tmp: swarmvec.sweep composes its own conf/"),
+    "-cn config --cfg": (["-cn", "config", "--cfg"], 0, "# point 0: prey_mass=3"),
+    "-cn=config -cd CD --cfg": (["-cn=config", "-cd", "CD", "--cfg"], 0, "# point 0: prey_mass=3"),
+    "--config-name config --cfg": (["--config-name", "config", "--cfg"], 0, "# point 0: prey_mass=3"),
     "--c": (
         ["--c"],
         2,
