@@ -802,6 +802,9 @@ def test_the_comparison_figure_draws_a_single_pair_without_an_interval(monkeypat
     assert (tmp_path / "f.png").stat().st_size > 10_000
 
 
+PROG = "python experiments/compare_strategies.py"
+
+
 def _refused(monkeypatch, capsys, tmp_path, args, run) -> str:
     """compare_strategies.main(args) with its run of an arm replaced by `run`: its stderr,
     once it has returned 2 and made no OUT."""
@@ -811,7 +814,11 @@ def _refused(monkeypatch, capsys, tmp_path, args, run) -> str:
     monkeypatch.setattr(cs, "run_arm", run)
     out = tmp_path / "out"
     capsys.readouterr()
-    assert cs.main([*args, "--out", str(out)]) == 2
+    try:
+        code = cs.main([*args, "--out", str(out)])
+    except SystemExit as e:  # argparse's own refusals (cli.ScriptParser) exit from parse_args
+        code = e.code
+    assert code == 2
     assert not out.exists()
     return capsys.readouterr().err
 
@@ -819,8 +826,8 @@ def _refused(monkeypatch, capsys, tmp_path, args, run) -> str:
 @pytest.mark.parametrize(
     "args, msg",
     [
-        (["--trials", "0"], "--trials 0: must be a whole number >= 1"),
-        (["--seed", "-1"], "--seed -1: must be a whole number in [0, 2**63)"),
+        (["--trials", "0"], f"argument --trials: 0: must be a whole number >= 1 (see {PROG} --help)"),
+        (["--seed", "-1"], f"argument --seed: -1: must be a whole number in [0, 2**63) (see {PROG} --help)"),
         (["--masses", "abc"], "--masses abc: abc is not a prey mass in kg"),
         (["--masses", "3,-1"], "--masses 3,-1: -1 is not a prey mass in kg"),
         (["--masses", "3,nan"], "--masses 3,nan: nan is not a prey mass in kg"),
