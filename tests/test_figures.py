@@ -1045,6 +1045,33 @@ def _executed_notebook(out: Path, monkeypatch) -> str:
     )
 
 
+def test_the_notebooks_first_cell_takes_the_time_it_says(out, monkeypatch):
+    """The notebook said it "starts in about a second"; its first cell (pandas, matplotlib and
+    the run's tables) takes 3-4 s of CPU (4-7 s of wall time on a busy 2-core machine). It
+    says so now, and is held to it: the first cell's CPU time in a fresh kernel within twice
+    the upper end it states (a slower machine), with neither Numba nor Hydra imported."""
+    import nbclient
+    import nbformat
+
+    nb = nbformat.read(ROOT / "notebooks" / "analysis.ipynb", as_version=4)
+    said = re.search(r"(\d+)-(\d+) s of CPU", " ".join(nb.cells[0].source.split()))
+    assert said, "the notebook does not say how long its first cell takes"
+    monkeypatch.setenv("SWARMVEC_OUT", str(out))
+    monkeypatch.setenv("PYTHONPATH", str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    cell = nbformat.v4.new_code_cell
+    nb.cells = [
+        cell("import time as _t\n_c0 = _t.process_time()"),
+        nb.cells[1],
+        cell("import sys\nprint(_t.process_time() - _c0, 'numba' in sys.modules, 'hydra' in sys.modules)"),
+    ]
+    nbclient.NotebookClient(
+        nb, timeout=300, kernel_name="python3", resources={"metadata": {"path": str(ROOT / "notebooks")}}
+    ).execute()
+    cpu, numba, hydra = "".join(o.get("text", "") for o in nb.cells[2].outputs).split()
+    assert (numba, hydra) == ("False", "False")
+    assert float(cpu) <= 2 * float(said[2]), (cpu, said[0])
+
+
 def test_the_notebook_runs_on_a_sweep(out, monkeypatch):
     text = _executed_notebook(out, monkeypatch)
     assert str(out) in text and "with recruitment" in text
