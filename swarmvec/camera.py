@@ -22,11 +22,8 @@ from numba import njit
 from . import jitflags  # noqa: F401  (Numba's cache saved under a lock: cachelock.py)
 from .neighbours import others
 from .rng import STREAM_CAM, normal_pair
+from .vocabulary import LED_FLAGGED, LED_OFF, LED_PURPLE, LED_RECRUITER, LED_WHITE, N_LED  # noqa: F401
 from .world import has_polygon, prey_distance, sight_blocked, wrap
-
-# LED colours (thesis 3.3); OFF robots are invisible to cameras
-LED_OFF, LED_WHITE, LED_PURPLE, LED_RECRUITER, LED_FLAGGED = 0, 1, 2, 3, 4
-N_LED = 5
 
 (
     CF_PREY_SEEN,

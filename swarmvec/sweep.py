@@ -512,11 +512,9 @@ def _imported() -> None:
 
 
 def _run(argv: list[str], show_cfg: bool, state: dict, dirs: list[str]) -> int:
-    with interrupts.held():  # Numba, pandas, pyarrow: see _main
-        from .api import ComposeProgress, Interrupted, execute, grid_size, plan_of, settle
+    with interrupts.held():  # see _main
         from .errors import ClusterError, ConfigError, OutInUse, OutputError, ResultsError, ShardsFailed
-
-        _imported()
+        from .plans import ComposeProgress, Interrupted, grid_size, plan_of, settle
 
     try:
         quiet = any(a.replace(" ", "").lower() in ("quiet=true", "quiet=on", "quiet=yes") for a in argv)
@@ -532,6 +530,12 @@ def _run(argv: list[str], show_cfg: bool, state: dict, dirs: list[str]) -> int:
                 )
             )
         settings = settle(plan, {})
+        # the command is checked: now Numba, pandas, pyarrow and the engine (a refused one
+        # never waited for them)
+        with interrupts.held():
+            from .api import execute
+
+            _imported()
         unique = settings["out"] is None
         if unique:
             settings["out"] = str(default_out())
@@ -621,11 +625,9 @@ def _print(make) -> int:
 
 
 def _multirun(argv: list[str]) -> int:
-    with interrupts.held():  # see _main
-        from .api import plan_of
+    with interrupts.held():  # see _main; the jobs import the engine (Hydra's launcher)
         from .errors import ConfigError, OutInUse
-
-        _imported()
+        from .plans import plan_of
 
     args = _hydra_args(argv)
     if isinstance(args, str):
@@ -833,8 +835,10 @@ def _hydra_main():
         from hydra.core.hydra_config import HydraConfig
         from hydra.types import RunMode
 
-        from . import analysis
         from .api import Interrupted, execute, finished_here, settle
+
+        _imported()  # -m imports the engine here, in its jobs (_multirun checks without it)
+        from . import analysis
         from .config import plan_of_job
         from .errors import ConfigError, OutInUse, OutputError
 

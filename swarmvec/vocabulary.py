@@ -7,7 +7,10 @@ its constant and its branch in behaviours.command. tests/test_strategies.py chec
 the names and the constants agree.
 """
 
-from .camera import LED_FLAGGED, LED_OFF, LED_PURPLE, LED_RECRUITER, LED_WHITE
+# LED colours (thesis 3.3); OFF robots are invisible to cameras. Here, not in camera.py, so
+# that the config (strategies.py reads these) is read without importing Numba
+LED_OFF, LED_WHITE, LED_PURPLE, LED_RECRUITER, LED_FLAGGED = 0, 1, 2, 3, 4
+N_LED = 5
 
 # events, by bit (fsm.events computes them every step); a state's transitions are tried in
 # the order its strategy file lists them

@@ -330,6 +330,41 @@ def test_the_command_imports_without_numbas_blas_probe(tmp_path):
     assert "blas probe: False False scipy.linalg" in p.stderr
 
 
+# what a command had imported when it exited
+IMPORTED_PROBE = (
+    """
+import atexit, sys
+atexit.register(lambda: print("imported:", sorted(m for m in ("numba", "pandas", "pyarrow",
+    "swarmvec.engine", "swarmvec.api") if m in sys.modules), file=sys.stderr))
+"""
+    + AS_COMMAND
+)
+
+
+@pytest.mark.parametrize(
+    "args, line",
+    [
+        (["trials=0"], "trials=0: must be a whole number >= 1"),
+        (["prey_mas=3"], "prey_mas"),
+        (["-m", "trials=0"], "trials=0: must be a whole number >= 1"),
+    ],
+)
+def test_a_refused_command_never_imports_numba_pandas_or_the_engine(args, line):
+    """The command is checked (composed, its settings settled) before the engine's
+    libraries are imported: a refusal takes about 2 s, not 4 (2026-12-17). A run imports them."""
+    p = runs.python(IMPORTED_PROBE, *args)
+    assert p.returncode == 2, p.stderr
+    err, probe = p.stderr.strip().splitlines()
+    assert err.startswith("swarmvec.sweep: error: ") and line in err, err
+    assert probe == "imported: []", probe
+
+
+def test_a_run_imports_the_engine_after_its_checks(tmp_path):
+    p = runs.python(IMPORTED_PROBE, *FAST, "trials=1", f"out={tmp_path / 'run'}", "quiet=true")
+    assert p.returncode == 0, p.stderr
+    assert "imported: ['numba', 'pandas', 'pyarrow', 'swarmvec.api', 'swarmvec.engine']" in p.stderr
+
+
 # the command, sent SIGTERM by itself the nth time OmegaConf's flag_override starts (Hydra
 # builds its configs with it while it is imported): a SIGTERM landing inside that library
 SIGTERM_INSIDE_OMEGACONF = (
