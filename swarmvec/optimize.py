@@ -122,6 +122,7 @@ version).
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import math
 import re
@@ -143,7 +144,6 @@ from . import fingerprint as F
 from . import objectives as O
 from . import search as S
 from .errors import ConfigError, OutInUse, ResultsError, command_name, error_line
-from .rng import derive_trial_seed
 from .schema import RUN_KEYS
 
 PROG = "python -m swarmvec.optimize"
@@ -224,7 +224,8 @@ def optimize(
     (None: the thesis's; a list or a YAML file); noise: pycma's NoiseHandler; runner: what
     evaluates a batch (default: the engine; tests inject a synthetic one).
     Raises ConfigError (one line) for any bad input before anything is written."""
-    require_cma()
+    if importlib.util.find_spec("cma") is None:  # pycma itself (2-6 s) once the input is checked
+        require_cma()
     settings = _check_settings(
         dict(
             objective=objective,
@@ -298,7 +299,7 @@ def _problem(overrides: list[str], search, settings: dict, targets) -> _Problem:
                 f"give it as the {k} argument"
                 + ("" if k != "record" else " (the optimiser records no samples)")
             )
-    from .api import plan_of
+    from .plans import plan_of  # not the engine's imports: the input is checked first
 
     plan = plan_of(overrides)
     bases = [p.config for p in plan.points]
@@ -353,6 +354,8 @@ def finished(out: str | Path) -> bool:
 
 def stream_seed(seed: int, stream: int, index: int) -> int:
     """Master seed `index` of `stream` under the user's seed (module docstring)."""
+    from .rng import derive_trial_seed  # Numba's: once the input is checked
+
     return derive_trial_seed(derive_trial_seed(seed, stream), index)
 
 
@@ -361,6 +364,8 @@ def generation_seed(seed: int, generation: int) -> int:
 
 
 def trial_seeds(master_seed: int, first: int, count: int) -> list[int]:
+    from .rng import derive_trial_seed
+
     return [derive_trial_seed(master_seed, k) for k in range(first, first + count)]
 
 

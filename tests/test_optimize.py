@@ -1280,3 +1280,37 @@ def test_a_study_rerun_with_other_settings_is_refused(tmp_path, monkeypatch, cap
     assert err.count("\n") == 1 and err.startswith(f"{name}: error: out={out}"), err
     assert "holds an optimisation with other settings" in err, err
     assert sorted(p.read_bytes() for p in out.rglob(opt.STATE)) == state
+
+
+# what `python -m swarmvec.optimize ARGS` had imported when it exited
+IMPORTED_PROBE = """
+import atexit, runpy, sys
+atexit.register(lambda: print("imported:", sorted(m for m in ("numba", "cma", "swarmvec.engine",
+    "swarmvec.api") if m in sys.modules), file=sys.stderr))
+sys.argv = ["swarmvec.optimize", *sys.argv[1:]]
+runpy.run_module("swarmvec.optimize", run_name="__main__", alter_sys=True)
+"""
+
+
+@pytest.mark.parametrize(
+    "args, line",
+    [
+        (["keys=x"], "keys: unknown key"),
+        (["trials=0"], "trials=0: must be a whole number >= 1"),
+        (["search={n_robots: [2, 9]}", "prey_mas=3"], "prey_mas"),
+    ],
+)
+def test_a_refused_optimisation_never_imports_numba_pycma_or_the_engine(args, line):
+    """Its input is checked before Numba, pycma (which imports scipy.stats and pyplot) and
+    the engine are imported: a refusal took 6-11 s and takes about 2.5 s (2026-12-17)."""
+    p = subprocess.run(
+        [sys.executable, "-c", IMPORTED_PROBE, *args],
+        cwd=Path(__file__).resolve().parent.parent,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert p.returncode == 2, p.stderr
+    err, probe = p.stderr.strip().splitlines()
+    assert err.startswith("swarmvec.optimize: error: ") and line in err, err
+    assert probe == "imported: []", probe
