@@ -115,6 +115,18 @@ def python(code: str, *args: str, timeout: float = 300) -> subprocess.CompletedP
     return process("-c", code, *args, timeout=timeout)
 
 
+def imported_at_exit(module: str, names: tuple[str, ...]) -> str:
+    """Code for python(): `python -m MODULE ARGS`, printing on stderr at its exit which of
+    the modules `names` it had imported ("imported: [...]", sorted)."""
+    return (
+        "import atexit, runpy, sys\n"
+        f"atexit.register(lambda: print('imported:', sorted(m for m in {names!r} "
+        "if m in sys.modules), file=sys.stderr))\n"
+        f"sys.argv = [{module!r}, *sys.argv[1:]]\n"
+        f"runpy.run_module({module!r}, run_name='__main__', alter_sys=True)\n"
+    )
+
+
 def one_line(err: str) -> str:
     """The single stderr line of a failed command (asserting there is exactly one)."""
     lines = [ln for ln in err.splitlines() if ln.strip()]

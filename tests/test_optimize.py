@@ -19,6 +19,7 @@ import numpy as np
 import optim_synthetic as syn
 import pandas as pd
 import pytest
+import runs
 from conftest import compose
 
 import swarmvec
@@ -1283,13 +1284,9 @@ def test_a_study_rerun_with_other_settings_is_refused(tmp_path, monkeypatch, cap
 
 
 # what `python -m swarmvec.optimize ARGS` had imported when it exited
-IMPORTED_PROBE = """
-import atexit, runpy, sys
-atexit.register(lambda: print("imported:", sorted(m for m in ("numba", "cma", "swarmvec.engine",
-    "swarmvec.api") if m in sys.modules), file=sys.stderr))
-sys.argv = ["swarmvec.optimize", *sys.argv[1:]]
-runpy.run_module("swarmvec.optimize", run_name="__main__", alter_sys=True)
-"""
+IMPORTED_PROBE = runs.imported_at_exit(
+    "swarmvec.optimize", ("numba", "cma", "swarmvec.engine", "swarmvec.api")
+)
 
 
 @pytest.mark.parametrize(
@@ -1303,13 +1300,7 @@ runpy.run_module("swarmvec.optimize", run_name="__main__", alter_sys=True)
 def test_a_refused_optimisation_never_imports_numba_pycma_or_the_engine(args, line):
     """Its input is checked before Numba, pycma (which imports scipy.stats and pyplot) and
     the engine are imported: a refusal took 6-11 s and takes about 2.5 s (2026-12-17)."""
-    p = subprocess.run(
-        [sys.executable, "-c", IMPORTED_PROBE, *args],
-        cwd=Path(__file__).resolve().parent.parent,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    p = runs.python(IMPORTED_PROBE, *args)
     assert p.returncode == 2, p.stderr
     err, probe = p.stderr.strip().splitlines()
     assert err.startswith("swarmvec.optimize: error: ") and line in err, err

@@ -331,13 +331,8 @@ def test_the_command_imports_without_numbas_blas_probe(tmp_path):
 
 
 # what a command had imported when it exited
-IMPORTED_PROBE = (
-    """
-import atexit, sys
-atexit.register(lambda: print("imported:", sorted(m for m in ("numba", "pandas", "pyarrow",
-    "swarmvec.engine", "swarmvec.api") if m in sys.modules), file=sys.stderr))
-"""
-    + AS_COMMAND
+IMPORTED_PROBE = runs.imported_at_exit(
+    "swarmvec.sweep", ("numba", "pandas", "pyarrow", "swarmvec.engine", "swarmvec.api")
 )
 
 
