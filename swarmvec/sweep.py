@@ -506,9 +506,28 @@ def _imported() -> None:
     if _blas_probe_turned_away and sys.modules.get(_BLAS_PROBE, 0) is None:
         del sys.modules[_BLAS_PROBE]
     _blas_probe_turned_away = False
+    _collect_again()
+
+
+def _collect_again() -> None:
+    """Modules are imported: freeze what they made and collect again (the composition of a
+    grid makes cyclic garbage, ~0.2 MB a point: 1 GB for 5,000 points with the collector off)."""
     if _GC_OFF_FOR_IMPORTS and not gc.isenabled():
         gc.freeze()
         gc.enable()
+
+
+@contextmanager
+def _importing():
+    """The collector off while the engine's modules are imported (as a command), then on;
+    the BLAS probe let through again (_imported). Once: a later -m job's imports are in, and
+    freezing again would keep that job's cycles from ever being collected."""
+    first = "swarmvec.api" not in sys.modules
+    if first and _GC_OFF_FOR_IMPORTS:
+        gc.disable()
+    yield
+    if first:
+        _imported()
 
 
 def _run(argv: list[str], show_cfg: bool, state: dict, dirs: list[str]) -> int:
@@ -516,6 +535,7 @@ def _run(argv: list[str], show_cfg: bool, state: dict, dirs: list[str]) -> int:
         from .errors import ClusterError, ConfigError, OutInUse, OutputError, ResultsError, ShardsFailed
         from .plans import ComposeProgress, Interrupted, grid_size, plan_of, settle
 
+        _collect_again()  # before the grid is composed
     try:
         quiet = any(a.replace(" ", "").lower() in ("quiet=true", "quiet=on", "quiet=yes") for a in argv)
         bar = ComposeProgress(grid_size(argv), quiet or show_cfg)
@@ -532,10 +552,8 @@ def _run(argv: list[str], show_cfg: bool, state: dict, dirs: list[str]) -> int:
         settings = settle(plan, {})
         # the command is checked: now Numba, pandas, pyarrow and the engine (a refused one
         # never waited for them)
-        with interrupts.held():
+        with interrupts.held(), _importing():
             from .api import execute
-
-            _imported()
         unique = settings["out"] is None
         if unique:
             settings["out"] = str(default_out())
@@ -628,6 +646,8 @@ def _multirun(argv: list[str]) -> int:
     with interrupts.held():  # see _main; the jobs import the engine (Hydra's launcher)
         from .errors import ConfigError, OutInUse
         from .plans import plan_of
+
+        _collect_again()  # before the grid is composed (the jobs import the engine: _job)
 
     args = _hydra_args(argv)
     if isinstance(args, str):
@@ -835,9 +855,8 @@ def _hydra_main():
         from hydra.core.hydra_config import HydraConfig
         from hydra.types import RunMode
 
-        from .api import Interrupted, execute, finished_here, settle
-
-        _imported()  # -m imports the engine here, in its jobs (_multirun checks without it)
+        with _importing():  # -m imports the engine here, in its jobs (_multirun checks without it)
+            from .api import Interrupted, execute, finished_here, settle
         from . import analysis
         from .config import plan_of_job
         from .errors import ConfigError, OutInUse, OutputError

@@ -330,6 +330,31 @@ def test_the_command_imports_without_numbas_blas_probe(tmp_path):
     assert "blas probe: False False scipy.linalg" in p.stderr
 
 
+# the command with plans.plan_of reporting the collector while the grid is composed
+COMPOSE_GC_PROBE = (
+    """
+import gc, sys
+from swarmvec import plans
+plan_of = plans.plan_of
+def probe(*a, **k):
+    print("collector composing:", gc.isenabled(), "numba" in sys.modules, file=sys.stderr)
+    return plan_of(*a, **k)
+plans.plan_of = probe
+"""
+    + AS_COMMAND
+)
+
+
+@pytest.mark.parametrize("multirun", [[], ["-m"]])
+def test_the_command_composes_its_grid_with_the_collector_on(multirun):
+    """The collector is off while the command imports; the grid is composed after Hydra's
+    imports and before the engine's, with it on: composing makes cyclic garbage (about
+    0.2 MB a point, 1 GB for a grid of 5,000 with it off)."""
+    p = runs.python(COMPOSE_GC_PROBE, *multirun, "n_robots=3,4", "trials=0")
+    assert p.returncode == 2, p.stderr
+    assert "collector composing: True False" in p.stderr, p.stderr
+
+
 # what a command had imported when it exited
 IMPORTED_PROBE = runs.imported_at_exit(
     "swarmvec.sweep", ("numba", "pandas", "pyarrow", "swarmvec.engine", "swarmvec.api")
