@@ -3,6 +3,7 @@
     python -m swarmvec.bench [trials=256] [steps=2000] [threads=N] [reps=5] [seed=0] [start=0]
                              [--out FILE] [--ci] [--baseline FILE] [--write-baseline FILE]
     python -m swarmvec.bench job ...  |  python -m swarmvec.bench sidebyside ...   (--help: theirs)
+    python -m swarmvec.bench --version   (swarmvec's version, git commit and libraries)
 
 start=S first advances every trial S steps untimed (start=6000: 60 s in, most robots at
 the prey and pushing, the costlier phase: contacts, camera LEDs, IR and bumpers all busy).
@@ -307,6 +308,11 @@ def _parse(argv: list[str]) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
+    if "--version" in argv:  # of bench, job and sidebyside alike
+        from .about import text
+
+        print(text())
+        return 0
     if argv and argv[0] == "sidebyside":
         from . import bench_compare
 

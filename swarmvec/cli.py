@@ -22,7 +22,28 @@ MASTER_SEED_HELP = "of a merged dataset, the master seed whose trials to show (d
 POINT_DEFAULT = "(default 0; of a merged dataset's master seed that ran none there, its first)"
 
 
+class _Version(argparse.Action):
+    """--version: about.text(), worked out only when asked for (it runs git)."""
+
+    def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS, help=None):
+        super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        from .about import text
+
+        print(text())
+        parser.exit()
+
+
 class Parser(argparse.ArgumentParser):
+    """argparse's, with its errors on one line, and --version (about.text) as every command's."""
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self.add_argument(
+            "--version", action=_Version, help="print swarmvec's version, git commit and libraries, and exit"
+        )
+
     def error(self, message: str):
         sys.stderr.write(error_line(self.prog, f"{message} (see {self.prog} --help)") + "\n")
         sys.exit(2)

@@ -9,7 +9,6 @@ import math
 import platform
 import re
 import shlex
-import subprocess
 from pathlib import Path
 
 import numpy as np
@@ -17,6 +16,7 @@ import pandas as pd
 from omegaconf import OmegaConf
 
 from . import __version__, io
+from .about import git_commit
 from .config import Plan
 from .interrupts import held
 from .params import get
@@ -40,34 +40,6 @@ def versions() -> dict:
         "hydra-core": hydra.__version__,
         "omegaconf": omegaconf.__version__,
     }
-
-
-def git_commit() -> dict | None:
-    """The commit of the swarmvec source tree, if it is a git checkout."""
-    root = Path(__file__).resolve().parent.parent
-    if not (root / ".git").exists():
-        return None
-    try:
-        sha = subprocess.run(
-            ["git", "-C", str(root), "rev-parse", "HEAD"],
-            capture_output=True,
-            text=True,
-            timeout=10,
-            check=True,
-        ).stdout.strip()
-        dirty = (
-            subprocess.run(
-                ["git", "-C", str(root), "status", "--porcelain", "--untracked-files=no"],
-                capture_output=True,
-                text=True,
-                timeout=10,
-                check=True,
-            ).stdout.strip()
-            != ""
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return {"commit": sha, "dirty": dirty}
 
 
 def manifest(

@@ -757,7 +757,7 @@ class _Run:
 
     def _state(self, status: str, extra: dict | None = None) -> dict:
         s = self.s
-        from .manifest import git_commit
+        from .about import git_commit
 
         cma = require_cma()
         return {
@@ -1044,6 +1044,7 @@ def help_text() -> str:
     return "\n".join(
         [
             f"usage: {PROG} search='{{KEY:[LOW,HIGH], ...}}' [objective=time] [OVERRIDE ...] [SETTING ...]",
+            f"       {PROG} --version",
             "",
             "CMA-ES (pycma) over numeric config keys: one engine batch per generation (every",
             "candidate x grid point x trial, the same trial seeds for every candidate), fresh seeds",
@@ -1090,7 +1091,8 @@ def parse_args(argv: list[str]) -> tuple[list[str], dict]:
     for a in argv:
         if a.startswith("-"):
             raise ConfigError(
-                f"{a}: unknown option; the only option is -h/--help (settings are KEY=VALUE, e.g. popsize=16)"
+                f"{a}: unknown option; the options are -h/--help and --version (settings are KEY=VALUE, "
+                "e.g. popsize=16)"
             )
         key, eq, value = a.partition("=")
         if key in _OPT_KEYS:
@@ -1148,6 +1150,11 @@ def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     if "-h" in argv or "--help" in argv:
         print(help_text())
+        return 0
+    if "--version" in argv:
+        from .about import text
+
+        print(text())
         return 0
     from .sweep import EXIT_BUSY, _signals, default_out
 

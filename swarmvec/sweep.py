@@ -97,6 +97,7 @@ def help_text() -> str:
     types = dict(keys_help())
     lines = [
         f"usage: {PROG} [KEY=VALUE | KEY=A,B,... ...] [--config-dir DIR] [-m] [--cfg] [-h] [--hydra-help]",
+        f"       {PROG} --version",
         "",
         "Runs every trial of every grid point in one engine batch, writes trials.parquet,",
         "trajectories.parquet, manifest.json and config.yaml to out/, and prints the",
@@ -131,6 +132,7 @@ def help_text() -> str:
         "                    (with out=DIR: DIR/0, DIR/1, ...); it takes one --config-dir,",
         "                    and none of Hydra's --cfg, --info, --run, --shell-completion",
         "  --hydra-help      Hydra's own help",
+        "  --version         swarmvec's version, git commit, engine source hash and libraries",
         "  (a long option may be shortened where no other begins the same: --config-d DIR)",
         "",
         "out=DIR: finished trials are saved as they complete; if the run stops (Ctrl-C, kill,",
@@ -317,6 +319,10 @@ def _main(argv: list[str], state: dict) -> int:
         return fail(argv)
     if "-h" in argv or "--help" in argv:
         return _help()
+    if "--version" in argv:  # with or without -m: swarmvec's, with Hydra's among the libraries
+        from .about import text
+
+        return _print(text)
     if any(a.partition("=")[0] in ("-m", "--multirun") for a in argv):  # --multirun=x too: its line
         return _multirun(argv)
     # the directories first: --config-dir --cfg is a flag without its directory
@@ -336,7 +342,7 @@ def _main(argv: list[str], state: dict) -> int:
     if flags:
         return fail(
             f"{_as_typed(flags[0])}: unknown option; options are -h/--help, --cfg, --config-dir DIR, "
-            f"-m/--multirun (settings are KEY=VALUE, e.g. trials=10)"
+            f"--version, -m/--multirun (settings are KEY=VALUE, e.g. trials=10)"
         )
     with interrupts.held():  # a signal while Hydra is imported: delivered once it is in
         from .config import config_dirs
@@ -654,10 +660,6 @@ def _multirun(argv: list[str]) -> int:
         return fail(args)
     options, overrides = args
     given = _as_given(options)
-    if "--version" in given:  # Hydra's argparse prints it before it looks at anything else
-        import hydra
-
-        return _print(lambda: f"Hydra {hydra.__version__}")
     dirs = [value for name, _, value in options if name == "--config-dir"]
     bad = next(filter(None, (_no_directory(t, v) for n, t, v in options if n == "--config-dir")), None)
     if bad:

@@ -1,6 +1,6 @@
 """Compile the engine into Numba's on-disk cache, so that the first run starts at once.
 
-    python -m swarmvec.warm
+    python -m swarmvec.warm [--version]
 
 `make venv` runs it after installing. It runs one trial of the default config for two
 steps (the engine, the start poses, the random numbers: every kernel a sweep calls) and
@@ -35,6 +35,11 @@ def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     if args in (["-h"], ["--help"]):
         print(__doc__.strip())
+        return 0
+    if args == ["--version"]:
+        from .about import text
+
+        print(text())
         return 0
     if args:  # it takes none: a typo is not a compile
         from .errors import error_line

@@ -755,7 +755,8 @@ HYDRA_FLAG_CASES = {
     "-cd=CD --cfg": (["-cd=CD", "--cfg"], 0, "# point 0: prey_mass=3"),  # line: unknown option
     "-m --hydra-help": (["-m", "--hydra-help"], 0, "Hydra ("),  # tb
     "-m --hydra-help -cd": (["-m", "--hydra-help", "-cd", "CD"], 0, "Hydra ("),  # tb
-    "-m --version": (["-m", "--version"], 0, "Hydra 1.3"),
+    # swarmvec's version, with and without -m (-m printed Hydra's alone; without it, refused)
+    "-m --version": (["-m", "--version"], 0, f"swarmvec {swarmvec.__version__} ("),
     "-m --help": (["-m", "--help"], 0, "usage: python -m swarmvec.sweep"),
     "-m -h": (["-m", "-h"], 0, "usage: python -m swarmvec.sweep"),
     "--hydra-help": (["--hydra-help"], 0, "Hydra ("),  # line: unknown option
@@ -769,7 +770,7 @@ HYDRA_FLAG_CASES = {
     "--info": (["--info"], 2, "--info: unknown option"),
     "--run": (["--run"], 2, "--run: unknown option"),
     "--resolve": (["--cfg", "--resolve"], 2, "--resolve: unknown option"),
-    "--version": (["--version"], 2, "--version: unknown option"),
+    "--version": (["--version"], 0, f"swarmvec {swarmvec.__version__} ("),
     # a long option shortened where no other begins the same is that option, with and without
     # -m alike (Hydra's argparse took them with -m; without it they were "unknown option": line),
     # an ambiguous one is refused naming what it could be (line; with -m: "unknown option")
@@ -782,7 +783,7 @@ HYDRA_FLAG_CASES = {
     "--multirun=x": (["--multirun=x"], 2, "--multirun=x: --multirun takes no value"),  # line
     # a line about a shortened one says what was typed and what it stands for (it said the
     # whole name alone: "--version: unknown option" of --ver)
-    "--ver": (["--ver"], 2, "error: --ver (--version): unknown option"),
+    "--ver": (["--ver"], 0, f"swarmvec {swarmvec.__version__} ("),
     "--ver=3": (["--ver=3"], 2, "error: --ver=3 (--version): unknown option"),
     "--cf hydra": (["--cf", "hydra"], 2, "error: --cf (--cfg) hydra: a run without -m has no Hydra"),
     "--cf=x": (["--cf=x"], 2, "error: --cf=x (--cfg): --cfg takes job or no value"),

@@ -1,0 +1,111 @@
+"""`--version`: every command prints the same two lines (swarmvec, its git commit and engine
+source; Python and the libraries), exit 0, without the engine's libraries (about.py)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from importlib import metadata
+
+import pytest
+import runs
+
+import swarmvec
+from swarmvec import about, fingerprint
+
+
+def _git(root, *args):
+    return subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True, check=True).stdout
+
+
+def test_the_text_names_this_checkouts_commit_the_engine_source_and_the_libraries():
+    first, second = about.text().splitlines()
+    head = _git(runs.ROOT, "rev-parse", "HEAD").strip()
+    assert first.startswith(f"swarmvec {swarmvec.__version__} (git {head[:10]}")
+    assert first.endswith(f"; engine source {fingerprint.engine_source_hash()})")
+    import numba
+    import numpy
+    import pandas
+    import pyarrow
+
+    for name, module in (("numpy", numpy), ("numba", numba), ("pandas", pandas), ("pyarrow", pyarrow)):
+        assert f"{name} {module.__version__}" in second  # the installed metadata is the module's
+    assert f"hydra-core {metadata.version('hydra-core')}" in second
+    assert second.startswith(f"python {sys.version.split()[0]}, ")
+
+
+def test_a_checkout_with_changes_says_so_and_a_tree_without_git_says_that(tmp_path):
+    repo = tmp_path / "repo"
+    repo.mkdir()
+    _git(repo, "init", "-q")
+    (repo / "a.py").write_text("x = 1\n")
+    _git(repo, "add", "a.py")
+    _git(repo, "-c", "user.name=t", "-c", "user.email=t@t", "commit", "-q", "-m", "a")
+    sha = _git(repo, "rev-parse", "HEAD").strip()
+    assert about.git_commit(repo) == {"commit": sha, "dirty": False}
+    (repo / "b.py").write_text("untracked\n")  # not part of the tree
+    assert about.git_commit(repo) == {"commit": sha, "dirty": False}
+    (repo / "a.py").write_text("x = 2\n")
+    assert about.git_commit(repo) == {"commit": sha, "dirty": True}
+    assert about.git_commit(tmp_path / "nowhere") is None
+
+
+# every command, as a user types it; each prints about.text() and nothing else
+COMMANDS = {
+    "sweep": ["swarmvec.sweep", "--version"],
+    "sweep -m": ["swarmvec.sweep", "-m", "--version"],
+    "sweep among settings": ["swarmvec.sweep", "trials=3", "--version"],
+    "analysis": ["swarmvec.analysis", "--version"],
+    "merge": ["swarmvec.merge", "--version"],
+    "plots": ["swarmvec.plots", "--version"],
+    "replay": ["swarmvec.replay", "--version"],
+    "view": ["swarmvec.view", "--version"],
+    "bench": ["swarmvec.bench", "--version"],
+    "bench job": ["swarmvec.bench", "job", "--version"],
+    "optimize": ["swarmvec.optimize", "--version"],
+    "warm": ["swarmvec.warm", "--version"],
+}
+
+
+@pytest.mark.parametrize("case", list(COMMANDS))
+def test_every_command_prints_the_version_and_exits_0(case, capsys, monkeypatch):
+    import importlib
+
+    module, *argv = COMMANDS[case]
+    monkeypatch.setattr(sys, "argv", [module])
+    main = importlib.import_module(module).main
+    try:
+        rc = main(argv)
+    except SystemExit as e:  # argparse's exit, where a command lets it through
+        rc = e.code
+    out, err = capsys.readouterr()
+    assert (rc, err) == (0, "")
+    assert out == about.text() + "\n"
+
+
+def test_a_scripts_version_is_the_same():
+    p = subprocess.run(
+        [sys.executable, "experiments/fidelity.py", "--version"],
+        cwd=runs.ROOT,
+        env=runs.env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert (p.returncode, p.stderr) == (0, "")
+    assert p.stdout == about.text() + "\n"
+
+
+def test_the_sweeps_version_imports_none_of_the_engines_libraries():
+    names = ("numba", "pandas", "pyarrow", "hydra", "swarmvec.engine")
+    p = subprocess.run(
+        [sys.executable, "-c", runs.imported_at_exit("swarmvec.sweep", names), "--version"],
+        cwd=runs.ROOT,
+        env=runs.env(),
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert p.returncode == 0, p.stderr
+    assert p.stdout.startswith(f"swarmvec {swarmvec.__version__} (")
+    assert p.stderr.strip() == "imported: []"
