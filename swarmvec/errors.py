@@ -16,8 +16,11 @@ def number(v) -> str:
     0.1234561; not :g's six significant digits, which write 0.1234561 and 0.1234562 alike)."""
     if isinstance(v, float):
         text = repr(float(v))
-        return text[:-2] if text.endswith(".0") else text
-    return str(v)
+    elif getattr(getattr(v, "dtype", None), "kind", "") == "f":  # NumPy's float32, float16
+        text = str(v)  # the fewest digits at its own precision (repr(float(v)): 0.10000000149011612)
+    else:
+        return str(v)
+    return text[:-2] if text.endswith(".0") else text
 
 
 def shown(path, limit: int = 160) -> str:

@@ -106,3 +106,24 @@ def test_no_command_spells_its_own_name_by_hand_in_its_lines():
             and spelled.search(node.value)
         ]
     assert not found, found
+
+
+def test_a_number_in_a_line_is_written_as_typed_whatever_its_float_type():
+    import numpy as np
+
+    from swarmvec.errors import number
+
+    cases = [
+        (3.0, "3"),
+        (4.5, "4.5"),
+        (0.1234561, "0.1234561"),
+        (np.float64(3.0), "3"),
+        (np.float32(3.0), "3"),  # str() of it: "3.0"
+        (np.float32(0.1), "0.1"),  # repr(float()) of it: 0.10000000149011612
+        (np.float16(4.5), "4.5"),
+        (np.int64(7), "7"),
+        (7, "7"),
+        (True, "True"),
+        (float("inf"), "inf"),
+    ]
+    assert [number(v) for v, _ in cases] == [want for _, want in cases]
