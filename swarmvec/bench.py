@@ -5,6 +5,9 @@
     python -m swarmvec.bench job ...  |  python -m swarmvec.bench sidebyside ...   (--help: theirs)
     python -m swarmvec.bench --version   (swarmvec's version, git commit and libraries)
 
+A `trials=` whose batches would not fit in the memory available (limits.check_engine) is
+refused in one line, exit 2, before anything is allocated.
+
 start=S first advances every trial S steps untimed (start=6000: 60 s in, most robots at
 the prey and pushing, the costlier phase: contacts, camera LEDs, IR and bumpers all busy).
 
@@ -127,6 +130,7 @@ def run_bench(
     start: int = 0,
 ) -> dict:
     """Measure; returns the result dict (see the module docstring for the definitions)."""
+    from . import limits
     from .batch import make_batch
 
     if trials < 1 or steps < 1 or reps < 1:
@@ -139,6 +143,7 @@ def run_bench(
     numba.set_num_threads(threads)
     try:
         cfgs = scenario_configs(steps, start)
+        limits.check_engine(cfgs, trials)  # before a batch of 10**8 trials is allocated
         dt = float(cfgs[0]["sim"]["dt_s"])
         cache = "warm" if _cache_has_engine() else "cold"
         tiny = make_batch(cfgs, 1, seed)
@@ -237,7 +242,7 @@ def read_args(
                 raise Usage(f"{a} {e}") from None
         elif a.startswith("-"):
             flags = [*switches, *(f"{k} {w.split()[-1].upper()}" for k, (_, w) in options.items())]
-            raise Usage(f"{a}: unknown option; options: {', '.join(['-h/--help', *flags])}")
+            raise Usage(f"{a}: unknown option; options: {', '.join(['-h/--help', '--version', *flags])}")
         elif "=" in a:
             k, v = a.split("=", 1)
             if k not in keys:

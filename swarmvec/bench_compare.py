@@ -33,10 +33,10 @@ import numba
 import numpy as np
 
 from . import batch as B
-from . import revision
+from . import limits, revision
 from .bench import PROG as BENCH
 from .bench import ROBOTS, scenario_configs
-from .errors import error_line
+from .errors import ConfigError, error_line
 
 PROG = f"{BENCH} sidebyside"
 
@@ -181,6 +181,11 @@ def main(argv: list[str]) -> int:
         revision.resolve(opts["rev"])  # before anything is printed or compiled
     except revision.RevisionError as e:
         print(error_line(PROG, f"rev={opts['rev']}: {e}"), file=sys.stderr)
+        return 2
+    try:  # an old and a new engine's batch, and the repetition before's: 4 at once
+        limits.check_engine(scenario_configs(opts["steps"], max(opts["start"])), opts["trials"], batches=4)
+    except ConfigError as e:
+        print(error_line(PROG, e), file=sys.stderr)
         return 2
     print(
         f"swarmvec bench sidebyside: this checkout vs {opts['rev']}, {opts['trials']} trials x "

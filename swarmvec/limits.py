@@ -74,6 +74,24 @@ def estimate(cfgs: list[dict], trials: int, record: str, n_grid_columns: int) ->
     return Estimate(n_trials, n_rec, n_trials * st, n_trials * n_rec * rec1, n_trials * tables)
 
 
+def check_engine(cfgs: list[dict], trials: int, batches: int = 2, have=None) -> int:
+    """For a benchmark's batches (bench, bench sidebyside), which make no tables: raise
+    ConfigError (one line) if `batches` batches' State and Records at once exceed SHARE of
+    the memory available (the bench: 2, a repetition's batch is built before the one before
+    it is freed; sidebyside: 4, an old and a new engine's); the bytes counted. `have` as
+    check's."""
+    est = estimate(cfgs, trials, "none", 0)
+    need = batches * (est.state + est.records)
+    have = available() if have is None else have
+    if have is not None and need > SHARE * have[0]:
+        raise ConfigError(
+            f"trials={trials}: {batches} batches of {est.n_trials} trials need ~{_gb(need)} (state "
+            f"{_gb(est.state)}, records {_gb(est.records)} each), more than the {_gb(have[0])} "
+            f"available ({have[1]}); lower trials"
+        )
+    return need
+
+
 def _read_int(path: Path) -> int | None:
     try:
         text = path.read_text().strip()

@@ -393,7 +393,7 @@ BAD_ARGS = {
     "negative start": (["start=-1"], "start=-1: must be a whole number >= 0"),
     "unknown word": (["nosuch"], "'nosuch': unknown argument; give KEY=VALUE"),
     "mode not first": (["trials=5", "job"], "job: a mode comes first"),
-    "unknown option": (["--frob"], "--frob: unknown option; options: -h/--help, --ci"),
+    "unknown option": (["--frob"], "--frob: unknown option; options: -h/--help, --version, --ci"),
     "--out without a file": (["--out"], "--out: needs a file"),
     "--out a directory": (["--out", "DIR"], "is a directory; give a file"),
     "--out in no directory": (["--out", "DIR/no/such.json"], "is not a directory; give a file in one"),

@@ -272,6 +272,43 @@ def test_a_hundred_million_tiny_trials_are_refused_before_anything_is_allocated(
     assert "state" in line and "available" in line and not (tmp_path / "o").exists()
 
 
+def test_a_benchmarks_batches_are_counted_without_tables():
+    """bench and bench sidebyside build batches and no tables: State and Records, two or
+    four batches at once."""
+    from swarmvec import bench
+
+    cfgs = bench.scenario_configs(2000)
+    est = limits.estimate(cfgs, 256, "none", 0)
+    assert limits.check_engine(cfgs, 256) == 2 * (est.state + est.records)
+    assert limits.check_engine(cfgs, 256, batches=4, have=(10 * 2**30, "x")) == 4 * (est.state + est.records)
+    need = 2 * (est.state + est.records)
+    limits.check_engine(cfgs, 256, have=(int(need / limits.SHARE) + 1, "MemAvailable"))
+    line = r"^trials=256: 2 batches of 256 trials need ~.* \(state .* each\), "
+    with pytest.raises(ConfigError, match=line):
+        limits.check_engine(cfgs, 256, have=(int(need / limits.SHARE) - 1, "MemAvailable"))
+
+
+@pytest.mark.parametrize("mode", [[], ["sidebyside"]])
+def test_a_bench_too_big_for_memory_is_one_line_before_anything_is_allocated(mode):
+    """Under a capped address space, so that a missed check fails (MemoryError) instead of
+    swapping; sidebyside refuses before it loads (and compiles) the old engine."""
+    code = (
+        "import resource, sys; resource.setrlimit(resource.RLIMIT_AS, (6 * 2**30, 6 * 2**30));"
+        "from swarmvec import bench; sys.exit(bench.main(sys.argv[1:]))"
+    )
+    p = subprocess.run(
+        [sys.executable, "-c", code, *mode, "trials=100000000", "steps=10"],
+        env=runs.env(),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    line = one_line(p.stderr)
+    assert p.returncode == 2, p.stderr
+    assert "trials=100000000: " in line and " batches of 100000000 trials need" in line
+    assert "available" in line and line.endswith("lower trials")
+
+
 def _tree(root: Path, files: dict) -> Path:
     for rel, text in files.items():
         p = root / rel
