@@ -14,8 +14,8 @@ import subprocess
 from importlib import metadata
 from pathlib import Path
 
-# the distributions whose versions a result depends on, in the order the line shows them
 ROOT = Path(__file__).resolve().parent.parent
+# the distributions whose versions a result depends on, in the order the line shows them
 LIBRARIES = ("numpy", "numba", "llvmlite", "pandas", "pyarrow", "hydra-core", "omegaconf")
 
 
