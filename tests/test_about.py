@@ -109,3 +109,71 @@ def test_the_sweeps_version_imports_none_of_the_engines_libraries():
     assert p.returncode == 0, p.stderr
     assert p.stdout.startswith(f"swarmvec {swarmvec.__version__} (")
     assert p.stderr.strip() == "imported: []"
+
+
+def test_python_m_swarmvec_lists_every_command_there_is(capsys):
+    """The index names each module that runs as python -m swarmvec.NAME, and no other."""
+    from swarmvec import __main__ as index
+
+    runnable = {
+        p.stem
+        for p in (runs.ROOT / "swarmvec").glob("*.py")
+        if p.stem != "__main__" and '\nif __name__ == "__main__":' in p.read_text()
+    }
+    assert set(index.COMMANDS) == runnable
+    for argv in ([], ["-h"], ["--help"]):
+        assert index.main(argv) == 0
+        out = capsys.readouterr().out
+        assert out == index.help_text() + "\n"
+        assert all(f"\n  {name} " in out for name in runnable)
+    assert index.main(["--version"]) == 0
+    assert capsys.readouterr().out == about.text() + "\n"
+
+
+def test_an_unknown_command_is_one_line_with_the_nearest(capsys):
+    from swarmvec import __main__ as index
+
+    assert index.main(["swep", "trials=3"]) == 2
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert err.startswith("swarmvec: error: 'swep': unknown command; did you mean sweep? commands: sweep, ")
+    assert err.count("\n") == 1
+
+
+@pytest.mark.parametrize(
+    "argv", [["sweep", "trials=0"], ["analysis", "/nonexistent-results"], ["bench", "trials=x"]]
+)
+def test_python_m_swarmvec_command_is_python_m_swarmvec_dot_command(argv, tmp_path):
+    """The same exit code, output and one-line error, and nothing written in the directory."""
+
+    def run(*cmd):
+        work = tmp_path / str(len(list(tmp_path.iterdir())))
+        work.mkdir()
+        p = subprocess.run(
+            [sys.executable, "-m", *cmd], cwd=work, env=runs.env(), capture_output=True, text=True, timeout=99
+        )
+        assert list(work.iterdir()) == []
+        return p.returncode, p.stdout, p.stderr
+
+    via_index = run("swarmvec", *argv)
+    direct = run(f"swarmvec.{argv[0]}", *argv[1:])
+    assert via_index == direct
+    assert via_index[0] == 2 and runs.one_line(via_index[2]).startswith(f"swarmvec.{argv[0]}: error: ")
+
+
+TINY = ["trials=1", "sim.max_steps=10", "quiet=true"]
+
+
+def test_python_m_swarmvec_sweep_runs_the_sweep(tmp_path):
+    out = tmp_path / "run"
+    p = subprocess.run(
+        [sys.executable, "-m", "swarmvec", "sweep", *TINY, f"out={out}"],
+        cwd=runs.ROOT,
+        env=runs.env(),
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert p.returncode == 0, p.stderr
+    assert (out / "trials.parquet").is_file() and (out / "manifest.json").is_file()
+    assert "python -m swarmvec.sweep " in (out / "config.yaml").read_text()  # its re-run line
