@@ -97,12 +97,12 @@ def command(*args, cwd=None, **kw) -> subprocess.Popen:
     )
 
 
-def process(*argv: str, timeout: float = 300) -> subprocess.CompletedProcess:
+def process(*argv: str, timeout: float = 300, cwd: Path = ROOT) -> subprocess.CompletedProcess:
     """`python ARGV` as a real process (python -m swarmvec.X ..., python experiments/X.py ...),
-    in the repository, its output captured."""
+    in `cwd` (the repository), its output captured."""
     return subprocess.run(
         [sys.executable, *argv],
-        cwd=ROOT,
+        cwd=cwd,
         env=env(),
         capture_output=True,
         text=True,

@@ -84,28 +84,14 @@ def test_every_command_prints_the_version_and_exits_0(case, capsys, monkeypatch)
 
 
 def test_a_scripts_version_is_the_same():
-    p = subprocess.run(
-        [sys.executable, "experiments/fidelity.py", "--version"],
-        cwd=runs.ROOT,
-        env=runs.env(),
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    p = runs.process("experiments/fidelity.py", "--version")
     assert (p.returncode, p.stderr) == (0, "")
     assert p.stdout == about.text() + "\n"
 
 
 def test_the_sweeps_version_imports_none_of_the_engines_libraries():
     names = ("numba", "pandas", "pyarrow", "hydra", "swarmvec.engine")
-    p = subprocess.run(
-        [sys.executable, "-c", runs.imported_at_exit("swarmvec.sweep", names), "--version"],
-        cwd=runs.ROOT,
-        env=runs.env(),
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    p = runs.python(runs.imported_at_exit("swarmvec.sweep", names), "--version")
     assert p.returncode == 0, p.stderr
     assert p.stdout.startswith(f"swarmvec {swarmvec.__version__} (")
     assert p.stderr.strip() == "imported: []"
@@ -149,9 +135,7 @@ def test_python_m_swarmvec_command_is_python_m_swarmvec_dot_command(argv, tmp_pa
     def run(*cmd):
         work = tmp_path / str(len(list(tmp_path.iterdir())))
         work.mkdir()
-        p = subprocess.run(
-            [sys.executable, "-m", *cmd], cwd=work, env=runs.env(), capture_output=True, text=True, timeout=99
-        )
+        p = runs.process("-m", *cmd, cwd=work)
         assert list(work.iterdir()) == []
         return p.returncode, p.stdout, p.stderr
 
@@ -166,14 +150,7 @@ TINY = ["trials=1", "sim.max_steps=10", "quiet=true"]
 
 def test_python_m_swarmvec_sweep_runs_the_sweep(tmp_path):
     out = tmp_path / "run"
-    p = subprocess.run(
-        [sys.executable, "-m", "swarmvec", "sweep", *TINY, f"out={out}"],
-        cwd=runs.ROOT,
-        env=runs.env(),
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    p = runs.process("-m", "swarmvec", "sweep", *TINY, f"out={out}")
     assert p.returncode == 0, p.stderr
     assert (out / "trials.parquet").is_file() and (out / "manifest.json").is_file()
     assert "python -m swarmvec.sweep " in (out / "config.yaml").read_text()  # its re-run line
