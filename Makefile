@@ -94,4 +94,6 @@ check-install:
 	cd / && "$$tmp/venv/bin/python" -c "import swarmvec.config as c; \
 	d = c.conf_dir(); assert 'site-packages' in str(d), d; \
 	cfg = c.compose_one(['prey_mass=4.5']); assert cfg['prey_mass'] == 4.5; \
-	print('check-install: ok, conf at', d)"
+	print('check-install: ok, conf at', d)" && \
+	"$$tmp/venv/bin/python" -m swarmvec --version | grep -q "^swarmvec .*(not a git checkout; engine source " && \
+	echo "check-install: ok, python -m swarmvec --version: an installed package, not a checkout"
