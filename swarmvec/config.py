@@ -15,8 +15,11 @@ choices), then applies the value overrides (`key=value`, `+key`, `~key`) to it i
 `expand` composes that first config once per distinct set of group choices (usually once
 for the whole grid) and applies each point's value overrides to a copy with Hydra's own
 override code (ConfigLoaderImpl._apply_overrides_to_config), so a point costs a copy and
-its overrides (~10 ms) instead of a full composition (~100 ms). A point whose fast path
-raises is composed the full way, so its error is the one Hydra's compose gives.
+its overrides instead of a full composition (~100 ms). The copy is the base, pickled once
+and unpickled per point (4 ms; copy.deepcopy walks OmegaConf's nodes in Python, 19 ms of a
+30 ms point): bytes this process wrote from its own object a moment before, never a file or
+anything from outside. A point whose fast path raises is composed the full way, so its error
+is the one Hydra's compose gives.
 
 Hydra's compose API keeps its state in a process-wide singleton (GlobalHydra): every use
 here goes through `_hydra()`, which serialises it across threads and sets aside (then
@@ -25,11 +28,11 @@ restores) a GlobalHydra the calling application initialised for itself.
 
 from __future__ import annotations
 
-import copy
 import difflib
 import functools
 import itertools
 import math
+import pickle
 import threading
 import typing
 from contextlib import contextmanager
@@ -284,7 +287,7 @@ class _GridComposer:
     def __init__(self, loader, parser):
         self.repo = loader.repository
         self.parser = parser
-        self.bases: dict[tuple[str, ...], object] = {}
+        self.bases: dict[tuple[str, ...], bytes] = {}  # group choices -> the base, pickled
         self.parsed: dict[str, object] = {}
 
     def _override(self, text: str):
@@ -308,11 +311,12 @@ class _GridComposer:
                 ovs = [self._override(t) for t in combo]
                 groups = tuple(o.input_line for o in ovs if self._is_group(o))
                 base = self.bases.get(groups)
-                if base is None:
-                    base = self.bases[groups] = compose(
-                        config_name="config", overrides=list(groups) + _searchpath()
+                if base is None:  # its copy's source: see the module docstring
+                    base = self.bases[groups] = pickle.dumps(
+                        compose(config_name="config", overrides=list(groups) + _searchpath()),
+                        protocol=pickle.HIGHEST_PROTOCOL,
                     )
-                cfg = copy.deepcopy(base)
+                cfg = pickle.loads(base)
                 ConfigLoaderImpl._apply_overrides_to_config([o for o in ovs if not self._is_group(o)], cfg)
                 return _checked(cfg, combo)
             except Exception:

@@ -230,6 +230,14 @@ def test_a_corrupt_manifest_gives_a_clear_error(good, tmp_path, how, capsys):
 
 def test_no_eval_exec_or_pickle_of_user_input():
     src = "\n".join(p.read_text() for p in (ROOT / "swarmvec").rglob("*.py"))
+    # the one pickle: config's grid composer copies the base config it composed a moment
+    # before by loading that object's own pickle (bytes it made in memory, nothing read)
+    own = ["import pickle\n", "pickle.dumps(\n", "pickle.HIGHEST_PROTOCOL", "pickle.loads(base)"]
+    config = (ROOT / "swarmvec" / "config.py").read_text()
+    assert [config.count(t) for t in own] == [1, 1, 1, 1]
+    assert "= pickle.dumps(\n                        compose(" in config
+    for t in own:
+        src = src.replace(t, "")
     for pat in (
         r"\beval\(",
         r"\bexec\(",
