@@ -1,6 +1,6 @@
 # swarmvec's front door. `make help` lists the targets.
 #   make sweep   the thesis's experiment: prey_mass 3, 4.5 x recruitment on, off
-#   make test    the whole test suite (slow end-to-end tests included; 23-30 min on 2 cores, fresh clone)
+#   make test    the whole test suite (slow end-to-end tests included; 16-23 min on 2 cores, fresh clone)
 
 PYTHON ?= python3
 VENV   ?= .venv
