@@ -50,10 +50,9 @@ def main(argv: list[str] | None = None) -> int:
         print(help_text())
         return 0
     if args[0] == "--version":
-        from .about import text
+        from .about import show
 
-        print(text())
-        return 0
+        return show()
     name, rest = args[0], args[1:]
     if name not in COMMANDS:
         import difflib

@@ -60,3 +60,9 @@ def text() -> str:
         f"swarmvec {__version__} ({where}; engine source {engine_source_hash()})\n"
         f"python {platform.python_version()}, {libs}"
     )
+
+
+def show() -> int:
+    """Print text() on stdout, for a command's `--version`; its exit code (0)."""
+    print(text())
+    return 0

@@ -314,10 +314,9 @@ def _parse(argv: list[str]) -> dict:
 def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     if "--version" in argv:  # of bench, job and sidebyside alike
-        from .about import text
+        from .about import show
 
-        print(text())
-        return 0
+        return show()
     if argv and argv[0] == "sidebyside":
         from . import bench_compare
 

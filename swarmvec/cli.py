@@ -29,10 +29,9 @@ class _Version(argparse.Action):
         super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
 
     def __call__(self, parser, namespace, values, option_string=None):
-        from .about import text
+        from .about import show
 
-        print(text())
-        parser.exit()
+        parser.exit(show())
 
 
 class Parser(argparse.ArgumentParser):

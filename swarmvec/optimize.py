@@ -1152,10 +1152,9 @@ def main(argv: list[str] | None = None) -> int:
         print(help_text())
         return 0
     if "--version" in argv:
-        from .about import text
+        from .about import show
 
-        print(text())
-        return 0
+        return show()
     from .sweep import EXIT_BUSY, _signals, default_out
 
     try:

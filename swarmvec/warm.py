@@ -37,10 +37,9 @@ def main(argv: list[str] | None = None) -> int:
         print(__doc__.strip())
         return 0
     if args == ["--version"]:
-        from .about import text
+        from .about import show
 
-        print(text())
-        return 0
+        return show()
     if args:  # it takes none: a typo is not a compile
         from .errors import error_line
 
