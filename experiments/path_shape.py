@@ -175,14 +175,12 @@ def failure(label: str, e: Exception) -> tuple[str, int]:
     """What failed in the run of `label` (this checkout, a revision), said in one line, and
     the script's exit code: the sweep's own (sweep --help: 2 its arguments refused, 74 its
     results not written, 70 a bug, ...; 128 + N killed by signal N), else 1."""
-    from swarmvec.bench_job import CommandFailed
+    from swarmvec.bench_job import CommandFailed, ended
     from swarmvec.revision import RevisionError
 
     if isinstance(e, CommandFailed):
-        said = [line for line in e.stderr.splitlines() if line.strip()]
-        how = f"exited {e.returncode}" if e.returncode > 0 else f"was killed by signal {-e.returncode}"
-        why = f": {said[-1]}" if said else " and said nothing"
-        return f"the sweep of {label} {how}{why}", e.returncode if e.returncode > 0 else 128 - e.returncode
+        rc = e.returncode if e.returncode > 0 else 128 - e.returncode
+        return f"the sweep of {label} {ended(e.returncode, e.stderr)}", rc
     if isinstance(e, subprocess.TimeoutExpired):
         return f"the sweep of {label} ran longer than {e.timeout:g} s and was stopped", 1
     if isinstance(e, RevisionError):

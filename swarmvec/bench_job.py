@@ -206,6 +206,16 @@ class CommandFailed(RuntimeError):
         self.returncode, self.stderr, self.root = returncode, stderr, root
 
 
+def ended(returncode: int, stderr: str) -> str:
+    """How a command ended, in one line: "exited 2: <the last line it wrote on stderr>" (a
+    swarmvec command's one-line error, or a traceback's exception), "exited 74 and said
+    nothing", "was killed by signal 9" (returncode -9)."""
+    if returncode < 0:
+        return f"was killed by signal {-returncode}"
+    said = [line.strip() for line in stderr.splitlines() if line.strip()]
+    return f"exited {returncode}: {said[-1]}" if said else f"exited {returncode} and said nothing"
+
+
 def _command(
     args: list[str], out: Path, threads: int, root: Path | None = None, who: str | None = None
 ) -> dict:
@@ -233,7 +243,7 @@ def _command(
         where = f" from {root}" if root is not None else ""
         head = f"{who}: " if who else ""
         raise CommandFailed(
-            f"{head}the command{where} exited {proc.returncode}: {proc.stderr[-500:]}",
+            f"{head}the command{where} {ended(proc.returncode, proc.stderr)}",
             proc.returncode,
             proc.stderr,
             root,

@@ -466,3 +466,33 @@ def test_the_bench_command_with_a_bad_argument_exits_2_in_one_line():
     p = process("-m", "swarmvec.bench", "nosuch", timeout=120)
     assert p.returncode == 2 and p.stdout == "", p
     assert p.stderr.count("\n") == 1 and p.stderr.startswith("swarmvec.bench: error: 'nosuch'"), p.stderr
+
+
+@pytest.mark.parametrize(
+    "code, words",
+    [
+        ("raise ValueError('bad thing')", "exited 1: ValueError: bad thing"),
+        (
+            "import sys; sys.exit('swarmvec.sweep: error: trials=0: must be >= 1')",
+            "exited 1: swarmvec.sweep: error: trials=0",
+        ),
+        ("import os; os._exit(74)", "exited 74 and said nothing"),
+        ("import os, signal; os.kill(os.getpid(), signal.SIGKILL)", "was killed by signal 9"),
+    ],
+    ids=["traceback", "its-error", "silent", "killed"],
+)
+def test_a_job_command_that_fails_is_said_in_one_line(code, words, tmp_path):
+    """The job's sweep run as a command (bench job, bench --ci's pinned job) that fails: one
+    line with its exit and the last line it wrote (a traceback's exception, or its own
+    error). It was the last 500 characters of its stderr, a traceback's many lines."""
+    from swarmvec import bench_job
+
+    tree = tmp_path / "tree"
+    (tree / "swarmvec").mkdir(parents=True)
+    (tree / "swarmvec" / "__init__.py").write_text("")
+    (tree / "swarmvec" / "sweep.py").write_text(code + "\n")
+    with pytest.raises(bench_job.CommandFailed) as e:
+        bench_job._command([], tmp_path / "out", 1, root=tree, who="swarmvec.bench job")
+    msg = str(e.value)
+    assert "\n" not in msg and msg.startswith(f"swarmvec.bench job: the command from {tree} "), msg
+    assert words in msg, msg
