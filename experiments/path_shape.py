@@ -60,18 +60,20 @@ def sweep(root: Path, out: Path, trials: int, seed: int, extra: tuple = ()) -> N
 
 
 def shape(out: Path) -> pd.DataFrame:
-    """One row per successful trial: the path at each scale, the line deviation, the wall touch."""
+    """One row per trial: whether it succeeded and, if it did, the path at each scale, the line
+    deviation and the wall touch (NaN for a trial that did not: it has no path to the nest)."""
     cfg = yaml.safe_load((out / "config.yaml").read_text())
     arena, radius = cfg["arena"], cfg["prey"]["radius_m"]
     nest = np.array([arena["nest_x_m"], arena["nest_y_m"]])
-    trials = pd.read_parquet(out / "trials.parquet")
-    ok = trials[trials["success"]].set_index(["point", "trial"])
+    trials = pd.read_parquet(out / "trials.parquet").set_index(["point", "trial"])
     traj = pd.read_parquet(out / "trajectories.parquet", columns=["point", "trial", "prey_x", "prey_y"])
     rows = []
     for key, g in traj.groupby(["point", "trial"], sort=True):
-        if key not in ok.index:
+        t = trials.loc[key]
+        point = {"prey_mass": t["prey_mass"], "recruit": bool(t["recruit"]), "success": bool(t["success"])}
+        if not point["success"]:
+            rows.append(point)
             continue
-        t = ok.loc[key]
         xy = g[["prey_x", "prey_y"]].to_numpy()
         line = (nest - xy[0]) / np.linalg.norm(nest - xy[0])
         rel = xy - xy[0]
@@ -80,8 +82,7 @@ def shape(out: Path) -> pd.DataFrame:
         )
         rows.append(
             {
-                "prey_mass": t["prey_mass"],
-                "recruit": bool(t["recruit"]),
+                **point,
                 "straight_m": np.linalg.norm(nest - xy[0]) - cfg["sim"]["success_dist_m"],
                 "path": t["path_length_m"],
                 **{
@@ -100,14 +101,19 @@ def table(label: str, df: pd.DataFrame) -> str:
         f"{label}\n{'point':<20}{'n':>4}{'path m':>9}{'0.1 s':>8}{'1 s':>8}{'5 s':>8}"
         f"{'wiggle':>8}{'dev m':>7}{'wall':>6}{'bow m':>7}"
     )
-    if df.empty:  # shape's rows are the successful trials' only
+    if df.empty or not df["success"].any():
         return f"{label}\n  no trial succeeded at any point: no path to measure"
     lines = [head]
     for (mass, rec), g in df.groupby(["prey_mass", "recruit"]):
+        name = f"{mass:g} kg " + ("recruit" if rec else "no recruit")
+        g = g[g["success"]]  # the path of a trial that never reached the nest is not a path to it
+        if g.empty:
+            lines.append(f"{name:<20}{0:>4}  no trial succeeded: no path to measure")
+            continue
         L, path = g["straight_m"].mean(), g["path"].mean()
         bow = math.sqrt(max(path - L, 0.0) * 3 * L / 8)
         lines.append(
-            f"{f'{mass:g} kg ' + ('recruit' if rec else 'no recruit'):<20}{len(g):>4}{path:>9.2f}"
+            f"{name:<20}{len(g):>4}{path:>9.2f}"
             f"{g['p0.1'].mean():>8.2f}{g['p1'].mean():>8.2f}{g['p5'].mean():>8.2f}"
             f"{(g['path'] - g['p1']).mean() / path:>8.3f}{g['dev'].median():>7.2f}"
             f"{g['wall'].mean():>6.2f}{bow:>7.2f}"

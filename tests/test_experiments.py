@@ -327,5 +327,33 @@ def test_path_shape_of_a_run_where_no_trial_succeeded_says_so(scripts):
     results of ... with sim.max_steps=10: KeyError: 'prey_mass'", exit 1."""
     path_shape = scripts("path_shape")
     label = "this checkout with sim.max_steps=10"
-    text = path_shape.table(label, path_shape.pd.DataFrame([]))  # shape's frame: no row
-    assert text == f"{label}\n  no trial succeeded at any point: no path to measure"
+    none = [{"prey_mass": m, "recruit": r, "success": False} for m in (3.0, 4.5) for r in (True, False)]
+    for df in (path_shape.pd.DataFrame([]), path_shape.pd.DataFrame(none)):
+        text = path_shape.table(label, df)
+        assert text == f"{label}\n  no trial succeeded at any point: no path to measure"
+
+
+def test_path_shape_shows_a_point_where_no_trial_succeeded(scripts, tmp_path):
+    """A point whose trials all failed has its line, saying so (it was left out of the table,
+    which then looked like a grid of fewer points); another point's figures are over its
+    successful trials only. shape() has a row for every trial of a real run, failed ones too."""
+    from swarmvec import api
+
+    path_shape = scripts("path_shape")
+    out = tmp_path / "run"
+    api.run(["prey_mass=3,4.5", "sim.max_steps=10"], trials=1, out=out)
+    df = path_shape.shape(out)
+    assert len(df) == 2 and sorted(df["prey_mass"]) == [3.0, 4.5] and not df["success"].any(), df
+
+    ok = {"success": True, "straight_m": 10.0, "p0.1": 12.0, "p1": 11.5, "p5": 11.0, "dev": 1.0}
+    rows = [
+        {"prey_mass": 3.0, "recruit": True, **ok, "path": 12.0, "wall": False},
+        {"prey_mass": 3.0, "recruit": True, **ok, "path": 14.0, "wall": True},
+        {"prey_mass": 3.0, "recruit": True, "success": False},
+        {"prey_mass": 4.5, "recruit": True, "success": False},
+    ]
+    lines = path_shape.table("run", path_shape.pd.DataFrame(rows)).splitlines()
+    assert len(lines) == 4 and lines[0] == "run", lines
+    assert lines[2].split()[:5] == ["3", "kg", "recruit", "2", "13.00"], lines
+    assert lines[2].split()[-2] == "0.50", lines  # the wall share of the two that arrived
+    assert lines[3].split() == "4.5 kg recruit 0 no trial succeeded: no path to measure".split(), lines
