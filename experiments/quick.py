@@ -1,16 +1,32 @@
-"""Quick calibration look: run a small grid and print the key statistics per point.
-Usage: python experiments/quick.py TRIALS SEED [override ...]"""
+"""Quick calibration look: run a small grid (prey_mass=3,4.5 x recruit=on,off) and print the
+key statistics per point: successes, transport time, path efficiency, first sighting,
+recruitments and the share of robot-steps in each state.
+
+    python experiments/quick.py TRIALS SEED [KEY=VALUE ...]
+"""
 
 import sys
 import time
 
 import numpy as np
 
-from swarmvec import batch, config
+from swarmvec import cli
 
-trials, seed, extra = int(sys.argv[1]), int(sys.argv[2]), sys.argv[3:]
+ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
+ap.add_argument("trials", type=cli.whole(1), help="trials per grid point")
+ap.add_argument("seed", type=cli.SEED, help="master seed")
+ap.add_argument("overrides", nargs="*", default=[], metavar="KEY=VALUE", help="overrides for every point")
+a = ap.parse_args()
+trials, seed, extra = a.trials, a.seed, a.overrides
+
+from swarmvec import batch, config  # noqa: E402  (after the arguments: --help imports no engine)
+from swarmvec.errors import ConfigError  # noqa: E402
+
 pts = [(m, r) for m in (3.0, 4.5) for r in (True, False)]
-cfgs = [config.compose_one([f"prey_mass={m}", f"recruit={r}"] + extra) for m, r in pts]
+try:
+    cfgs = [config.compose_one([f"prey_mass={m}", f"recruit={r}"] + extra) for m, r in pts]
+except ConfigError as e:
+    sys.exit(ap.fail(e))
 t0 = time.time()
 b = batch.make_batch(cfgs, trials, seed)
 batch.run(b)

@@ -1,5 +1,5 @@
-"""The experiment scripts' command lines (experiments/*.py), read without running them; quick.py,
-which has no argument parser, run once, tiny."""
+"""The experiment scripts' command lines (experiments/*.py), read without running them; quick.py
+run once, tiny."""
 
 from __future__ import annotations
 
@@ -118,10 +118,10 @@ def test_no_script_writes_into_a_committed_study_by_default():
 
 
 def test_quick_runs_and_names_each_points_own_states():
-    """experiments/quick.py (no argparse: TRIALS SEED [override ...]) runs a tiny grid to its
-    end. It named the occupied states from fsm.STATE_NAMES / fsm.N_STATES, which the engine
-    lost when strategies became data (an AttributeError after the batch had run); it takes
-    them from each point's own strategy now."""
+    """experiments/quick.py (TRIALS SEED [KEY=VALUE ...]) runs a tiny grid to its end. It
+    named the occupied states from fsm.STATE_NAMES / fsm.N_STATES, which the engine lost when
+    strategies became data (an AttributeError after the batch had run); it takes them from
+    each point's own strategy now."""
     import subprocess
     import sys
 
@@ -175,6 +175,10 @@ BAD_COMMANDS = {
     "profile_stages.py": (["--rounds", "0"], "argument --rounds: 0: must be a whole number >= 1"),
     "compile_profile.py": (["--top", "x"], "argument --top: x: must be a whole number >= 0"),
     "study_fastest.py": (["--size", "huge"], "argument --size: invalid choice: 'huge'"),
+    # these two read sys.argv by hand: --help was a ValueError traceback, or ran the benchmark
+    "quick.py": (["x", "0"], "argument trials: x: must be a whole number >= 1"),
+    "quick.py --seed": (["1"], "the following arguments are required: seed"),
+    "simple_controller_throughput.py": (["--reps", "0"], "argument --reps: 0: must be a whole number >= 1"),
 }
 
 
@@ -357,3 +361,20 @@ def test_path_shape_shows_a_point_where_no_trial_succeeded(scripts, tmp_path):
     assert lines[2].split()[:5] == ["3", "kg", "recruit", "2", "13.00"], lines
     assert lines[2].split()[-2] == "0.50", lines  # the wall share of the two that arrived
     assert lines[3].split() == "4.5 kg recruit 0 no trial succeeded: no path to measure".split(), lines
+
+
+def test_a_key_quick_does_not_know_is_one_line_exit_2():
+    """quick.py's overrides are composed before anything runs: a typo is the config's one
+    line (naming the key and the nearest), exit 2, nothing on stdout."""
+    p = process(str(EXPERIMENTS / "quick.py"), "1", "0", "prey_mas=3", timeout=120)
+    assert p.returncode == 2 and p.stdout == "", p
+    assert one_line(p.stderr).startswith("quick: error: prey_mas: unknown key; did you mean prey_mass?"), p
+
+
+def test_every_script_reads_its_command_line_with_the_shared_parser():
+    """Every script under experiments/ has cli.ScriptParser's --help, --version and one-line
+    refusals, itself or through studies.main. quick.py read sys.argv by hand (--help was a
+    ValueError traceback) and simple_controller_throughput.py read nothing (--help ran it)."""
+    for path in sorted(EXPERIMENTS.glob("*.py")):
+        text = path.read_text(encoding="utf-8")
+        assert _parsers(path) or "studies.main(" in text, f"{path.name}: no cli.ScriptParser"
