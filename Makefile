@@ -1,6 +1,6 @@
 # swarmvec's front door. `make help` lists the targets.
 #   make sweep   the thesis's experiment: prey_mass 3, 4.5 x recruitment on, off
-#   make test    the whole test suite (slow end-to-end tests included; 16-23 min on 2 cores, fresh clone)
+#   make test    the whole test suite (slow end-to-end tests included; 10-23 min on 2 cores, fresh clone)
 
 PYTHON ?= python3
 VENV   ?= .venv
@@ -11,7 +11,7 @@ PYTEST_ARGS ?=
 SWEEP_ARGS ?=
 # the suite's pytest-xdist workers: one per usable CPU, at most 4 (each test may run the
 # engine on 2 threads; 0: all in this process). On 2 cores 2 workers took 835-1420 s where one
-# process took 1357-1444 s (2026-12-16)
+# process took 1357-1444 s (2026-12-16); 2 workers 591-1361 s on 2026-12-17, by the host's load
 TEST_WORKERS ?= $(shell $(PYTHON) -c 'import os; n = min(4, len(os.sched_getaffinity(0))); print(n if n > 1 else 0)')
 
 .DEFAULT_GOAL := help

@@ -1,6 +1,6 @@
 """swarmvec: a vectorised batch-experiment engine for swarm-robot collective transport."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0.dev0"
 
 __all__ = ["run", "Result", "optimize", "__version__"]
 

@@ -102,7 +102,8 @@ def help_text() -> str:
         "Runs every trial of every grid point in one engine batch, writes trials.parquet,",
         "trajectories.parquet, manifest.json and config.yaml to out/, and prints the",
         "thesis's Tables 4.3/4.4 for the grid. Overrides use Hydra's grammar: a=1,2 or",
-        "a=range(1,4) or a=choice(x,y) sweep a key; group=glob(*) sweeps a config group.",
+        "'a=range(1,4)' or 'a=choice(x,y)' sweep a key; 'group=glob(*)' sweeps a config",
+        "group (in quotes: a shell reads the brackets and the star).",
         "",
         "main keys (KEY=default  meaning [type]):",
     ]
@@ -160,7 +161,7 @@ def help_text() -> str:
         "examples:",
         f"  {PROG} prey_mass=3,4.5 recruit=on,off",
         f"  {PROG} prey_mass=3 recruit=off trials=200 seed=7 out=results/my-run",
-        f"  {PROG} n_robots=range(3,8) trials=20 quiet=true",
+        f"  {PROG} 'n_robots=range(3,8)' trials=20 quiet=true",
         f"  {PROG} scenario=thesis,obstacles prey_mass=3",
         "then: python -m swarmvec.plots OUT; python -m swarmvec.replay OUT --trial 0 (record=robots)",
     ]
