@@ -432,6 +432,17 @@ def fingerprint(plan: Plan, settings: dict) -> dict:
     return json.loads(json.dumps(fp, default=str))
 
 
+def preflight(plan: Plan, settings: dict) -> None:
+    """What execute refuses before it writes anything, for each grid point of `plan` as a run
+    of its own (a -m job): a batch too big for the memory, parameters the engine cannot take,
+    a swarm that does not fit in its start box. Raises a one-line ConfigError."""
+    for p in plan.points:
+        cfgs = [p.config]
+        limits.check(cfgs, settings["trials"], settings["record"], len(plan.columns))
+        with physical(cfgs):
+            B.check_start(cfgs, settings["trials"], settings["seed"])
+
+
 def _make(cfgs, settings, ids, record_robots) -> B.Batch:
     with physical(cfgs):
         return B.make_batch(

@@ -63,6 +63,15 @@ def make_batch(
     trial_ids: np.ndarray | None = None,
 ) -> Batch:
     """All trials of all grid points, trial k of every point seeded alike (rng.derive_trial_seed)."""
+    sts, prm, point, trial, seeds, st = _start(cfgs, trials, master_seed, trial_ids)
+    sim = prm.point["sim"]
+    n_rec = int(max(sim["max_steps"] // sim["record_every"])) + 1 if len(cfgs) else 1
+    rec = S.allocate_records(len(point), n_rec, st.x.shape[1], record_robots)
+    return Batch(prm, point, trial, seeds, st, rec, tuple(sts))
+
+
+def _start(cfgs, trials, master_seed, trial_ids=None):
+    """make_batch's strategies, parameters, trial ids and seeds, and the t = 0 state."""
     sts = compile_strategies(cfgs)
     prm = build_params(cfgs, sts)
     if trial_ids is None:
@@ -73,10 +82,13 @@ def make_batch(
     seeds = np.array([derive_trial_seed(master_seed, int(k)) for k in trial], dtype=np.uint64)
     n_active = np.array([int(cfgs[g]["n_robots"]) for g in point], dtype=np.int32)
     st = S.initial(prm.point, point, seeds, n_active, prm.tables.action.shape[1] if len(cfgs) else 1)
-    sim = prm.point["sim"]
-    n_rec = int(max(sim["max_steps"] // sim["record_every"])) + 1 if len(cfgs) else 1
-    rec = S.allocate_records(len(point), n_rec, st.x.shape[1], record_robots)
-    return Batch(prm, point, trial, seeds, st, rec, tuple(sts))
+    return sts, prm, point, trial, seeds, st
+
+
+def check_start(cfgs: list[dict], trials: int, master_seed: int) -> None:
+    """Raise what make_batch would (params.ParamError: a parameter the engine cannot take, a
+    swarm that does not fit in its start box) without allocating the records."""
+    _start(cfgs, trials, master_seed)
 
 
 def run(b: Batch, chunk_steps: int = 2500, progress: Callable[[Batch, int], None] | None = None) -> Batch:

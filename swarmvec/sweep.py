@@ -682,13 +682,21 @@ def _multirun(argv: list[str]) -> int:
 
         with config_dirs(dirs):  # Hydra takes the same flag for its jobs
             plan = plan_of(overrides, multirun=True)
+            plans = [plan]
             params = sweeper_params(overrides)  # its config file's and the command line's
             for text, swept in params:
                 try:  # as the basic sweeper gives it to the jobs: before the command line's
-                    plan_of([swept, *overrides], multirun=True)
+                    plans.append(plan_of([swept, *overrides], multirun=True))
                 except ConfigError as e:
                     raise ConfigError(f"{text}: {e}") from None
             grid = multirun_grid_keys(overrides, [swept for _, swept in params])
+        if plan.run.get("cluster") is None:
+            from .api import preflight
+            from .plans import settle
+
+            # each job's own refusals (memory, start box), before Hydra writes or runs any
+            for p in plans:
+                preflight(p, settle(p, {}))
     except ConfigError as e:
         return fail(str(e))
     if plan.run.get("cluster") is not None:

@@ -520,6 +520,28 @@ def test_an_empty_out_and_an_m_sweep_into_a_run_are_refused_writing_nothing(tmp_
     assert sorted(os.listdir(run)) == before
 
 
+@pytest.mark.parametrize(
+    "args, words",
+    [
+        (["n_robots=3000"], "n_robots=3000: that many robots of radius 0.2 m do not fit"),
+        (["n_robots=5,3000"], "n_robots=3000: that many robots"),  # job 0 ran and was written first
+        (["prey_mass=3,4.5", "trials=99999999999"], "trials=99999999999: 99999999999 trials need"),
+    ],
+    ids=["start-box", "second-job", "memory"],
+)
+def test_an_m_sweep_a_job_would_refuse_is_refused_before_any_job_runs(args, words, tmp_path, capsys):
+    """-m: what a job refuses before it writes (a swarm that does not fit in its start box, a
+    batch too big for the memory) is refused for every job before Hydra starts any: one
+    line, exit 2, nothing written. Hydra wrote out/.hydra and ran the jobs before it, so a
+    grid whose second point was refused left the first one's results behind."""
+    out = tmp_path / "m"
+    rc = sweep_cli.main(["-m", *args, "sim.max_steps=50", "quiet=true", f"out={out}"])
+    cap = capsys.readouterr()
+    err = cap.err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and words in err[0], cap
+    assert "Launching" not in cap.out + cap.err and not out.exists(), cap
+
+
 # a sweeper config of the user's own, with params (Hydra's basic sweeper has none: null)
 MINE_SWEEPER = """_target_: hydra._internal.core_plugins.basic_sweeper.BasicSweeper
 max_batch_size: null
