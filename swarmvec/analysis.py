@@ -33,7 +33,7 @@ import pandas as pd
 
 from . import cli, io, stats
 from .columns import ID_COLUMNS, MASTER_SEED, OCC_PREFIX, TRIAL_METRICS
-from .errors import ResultsError, error_line, number
+from .errors import ResultsError, error_line, note_line, number
 
 PROG = "python -m swarmvec.analysis"
 
@@ -177,9 +177,15 @@ def load_robots(out: str | Path) -> pd.DataFrame:
     _check_dir(out)
     if not io.has_table(out, "robots"):
         try:
-            hint = io.read_json(out / io.MANIFEST).get("rerun", "python -m swarmvec.sweep ...")
+            manifest = io.read_json(out / io.MANIFEST)
         except ResultsError:
-            hint = "python -m swarmvec.sweep ..."
+            manifest = {}
+        if not manifest.get("rerun") and manifest.get("runs"):  # merged: no one command made it
+            raise ResultsError(
+                f"{out}: no robots.parquet (the merged runs did not record robots); re-run each with "
+                f"record=robots (its command: {out}/runs/RUN/{io.MANIFEST}, 'rerun') and merge them again"
+            )
+        hint = manifest.get("rerun") or "python -m swarmvec.sweep ..."
         raise ResultsError(
             f"{out}: no robots.parquet (the run did not record robots); re-run it "
             f"with record=robots, e.g.: {hint} record=robots"
@@ -1486,8 +1492,11 @@ def main(argv: list[str] | None = None) -> int:
         trials, _ = load(args.out)
         try:
             manifest = load_manifest(args.out)
-        except ResultsError:  # tables without a (readable) manifest: the grid columns alone
+        except ResultsError as e:  # tables without a (readable) manifest: the grid columns alone
             manifest = None
+            if (Path(args.out) / io.MANIFEST).exists():  # say so: it was taken for none, silently
+                why = f"{e}; the tables are read on their grid columns alone"
+                print(note_line(PROG, why), file=sys.stderr)
         head, shown = "", None
         if args.master_seed is not None:
             check_master_seed(manifest or {}, args.master_seed)

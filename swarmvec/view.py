@@ -180,7 +180,7 @@ def page_data(
         # the seed shown, of a merged dataset (its header says it); None for a single run
         "master_seed": shown["master_seed"] if manifest.get("master_seeds") else None,
         "opens_on": point,  # the grid point the page opens on (of every point's: --point's)
-        "rerun": manifest.get("rerun", ""),
+        "rerun": manifest.get("rerun") or "",  # a merged dataset's is None
         "record_every_s": manifest["points"][0]["config"].get("record_every_s"),
         "states": states,
         "leds": leds,

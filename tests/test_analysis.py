@@ -331,7 +331,8 @@ def write_dir(out, trials, traj=None):
             {"point": [0], "trial": [0], "t_s": [0.0], "prey_x": [1.0], "prey_y": [2.0], "prey_speed": [0.0]}
         )
     )
-    io.write_results(out, {"trials": trials, "trajectories": traj}, {"points": []}, "a: 1\n")
+    manifest = {"format": io.FORMAT, "points": []}  # a manifest of no grid point
+    io.write_results(out, {"trials": trials, "trajectories": traj}, manifest, "a: 1\n")
 
 
 def test_load_returns_both_tables(tmp_path, trials):
@@ -944,6 +945,24 @@ def test_the_analysis_command_rejects_bad_options_in_one_line(tmp_path, swept, c
     assert analysis.main([str(tmp_path / "r"), *args]) == 2
     cap = capsys.readouterr()
     assert cap.out == "" and len(cap.err.strip().splitlines()) == 1 and fragment in cap.err
+
+
+@pytest.mark.parametrize("text", ["{bad", "[1, 2]", '{"format": "other"}'])
+def test_the_analysis_command_notes_a_manifest_it_cannot_read(tmp_path, swept, capsys, text):
+    """A results directory whose manifest.json is there but unreadable (cut short, edited):
+    its tables are summarised on their grid columns alone, as without one, and a note line
+    names the file and what is wrong with it. It was taken for no manifest at all, silently
+    (every point's recruitment "unknown: no manifest describes this point")."""
+    write_dir(tmp_path / "r", swept)
+    assert analysis.main([str(tmp_path / "r")]) == 0
+    assert capsys.readouterr().err == ""
+    (tmp_path / "r" / "manifest.json").write_text(text)
+    assert analysis.main([str(tmp_path / "r")]) == 0
+    cap = capsys.readouterr()
+    (note,) = cap.err.strip().splitlines()
+    assert note.startswith(f"swarmvec.analysis: note: {tmp_path / 'r' / 'manifest.json'}: "), note
+    assert note.endswith("; the tables are read on their grid columns alone"), note
+    assert "no manifest describes this point" in cap.out
 
 
 # ------------------------------------------------------------------ reading stays light

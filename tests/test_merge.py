@@ -394,6 +394,24 @@ def test_a_seed_sweep_merges_into_one_summary_across_seeds(seeds):
     assert "Merged runs: each row pools its point's master seeds" in text and "3 seeds" in text
 
 
+def test_robots_of_a_merged_dataset_that_recorded_none_say_how_to_get_them(seeds, capsys):
+    """replay and view of a merged dataset without robots.parquet: one line saying to re-run
+    its runs with record=robots and merge again. Its manifest's rerun is None (no one command
+    made it), and the line said "e.g.: None record=robots"."""
+    from swarmvec import replay
+
+    _, merged, _ = seeds
+    with pytest.raises(ResultsError) as e:
+        analysis.load_robots(merged)
+    msg = str(e.value)
+    assert "None" not in msg and "the merged runs did not record robots" in msg, msg
+    assert f"{merged}/runs/RUN/manifest.json" in msg and "merge them again" in msg, msg
+    assert replay.main([str(merged), "--trial", "0", "--out", str(merged.parent / "x.mp4")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "the merged runs did not record robots" in err, err
+    assert not (merged.parent / "x.mp4").exists()
+
+
 def test_the_merge_keeps_every_runs_manifest_and_says_where_each_point_came_from(seeds):
     outs, merged, man = seeds
     assert sorted(p.name for p in (merged / "runs").iterdir()) == ["run000", "run001", "run002"]
