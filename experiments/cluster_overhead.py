@@ -50,8 +50,10 @@ def command(args: list[str], out: Path) -> dict:
         text=True,
     )
     wall = time.perf_counter() - t0
-    if p.returncode != 0:
-        raise SystemExit(p.stderr[-2000:])
+    if p.returncode != 0:  # one line, the script's own: how the sweep ended
+        from swarmvec.bench_job import ended
+
+        raise SystemExit(f"cluster_overhead: error: the sweep {ended(p.returncode, p.stderr)}")
     m = json.loads((out / "manifest.json").read_text())
     return {"wall_s": round(wall, 2), "run_s": m["wall_time_s"], "load": round(la, 2)}
 
@@ -156,9 +158,11 @@ def shards(n: int) -> None:
         c.close()
 
 
-def main() -> None:
+def main(argv=None) -> int:
     sys.path.insert(0, str(ROOT))
     from swarmvec import cli
+    from swarmvec.errors import ConfigError
+    from swarmvec.plans import plan_of
 
     ap = cli.ScriptParser(__file__, description=__doc__.split("\n\n")[0])
     sub = ap.add_subparsers(dest="what", required=True)
@@ -168,12 +172,17 @@ def main() -> None:
     s.add_argument("--extra", nargs="*", default=[], help="more overrides, e.g. sim.max_steps=3000")
     sh = sub.add_parser("shards")
     sh.add_argument("--n", type=cli.whole(1), default=200)
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
     if args.what == "sweeps":
+        try:  # checked here, before the first run: the sweep's refusal was its stderr, exit 1
+            plan_of([*GRID, *args.extra])
+        except ConfigError as e:
+            return s.fail(f"--extra {' '.join(args.extra)}: {e}")
         sweeps(args.trials, args.reps, args.extra)
     else:
         shards(args.n)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -18,6 +18,7 @@ import numpy as np
 
 import swarmvec
 from swarmvec import batch, cli, config
+from swarmvec.errors import ConfigError
 
 GRID = ["prey_mass=3,4.5", "recruit=on,off"]
 
@@ -62,7 +63,11 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=cli.SEED, default=0)
     ap.add_argument("overrides", nargs="*")
     a = ap.parse_args(argv)
-    for k, v in digests(a.trials, a.seed, a.overrides).items():
+    try:
+        found = digests(a.trials, a.seed, a.overrides)
+    except ConfigError as e:  # an override the simulator refuses, before any trial runs
+        return ap.fail(e)
+    for k, v in found.items():
         print(f"{k}: {v}")
     return 0
 

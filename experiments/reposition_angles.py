@@ -24,6 +24,7 @@ import pandas as pd
 
 import swarmvec
 from swarmvec import cli
+from swarmvec.errors import ConfigError
 
 GRID = ["strategy=stagnation", "prey_mass=3,4.5"]
 PUSHING = ("push", "push_again")
@@ -94,7 +95,10 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=cli.SEED, default=0)
     ap.add_argument("overrides", nargs="*")
     a = ap.parse_args(argv)
-    res = swarmvec.run(GRID + a.overrides, trials=a.trials, seed=a.seed, record="robots")
+    try:
+        res = swarmvec.run(GRID + a.overrides, trials=a.trials, seed=a.seed, record="robots")
+    except ConfigError as e:  # an override the simulator refuses, before any trial runs
+        return ap.fail(e)
     cfg = res.plan.points[0].config
     ep = episodes(res.robots, res.trajectories, cfg["prey"]["radius_m"], cfg["robot"]["radius_m"])
     tr = res.trials

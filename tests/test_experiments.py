@@ -248,6 +248,45 @@ def test_a_scripts_own_refusals_are_one_line_before_it_runs(scripts, tmp_path, m
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
 
 
+def test_an_override_digest_reposition_angles_or_cluster_overhead_refuse_is_one_line(
+    scripts, monkeypatch, capsys
+):
+    """An override the simulator refuses is the script's one line naming it, exit 2, nothing
+    on stdout, before any run. digest and reposition_angles printed a traceback of
+    ConfigError; cluster_overhead's sweep said it, as swarmvec.sweep's lines, exit 1."""
+    import sys
+
+    digest, reposition = scripts("digest"), scripts("reposition_angles")
+    overhead = scripts("cluster_overhead")
+    line = _refused(digest.main, ["--trials", "1", "prey_mass=abc"], capsys)
+    assert line == "digest: error: prey_mass=abc: must be a number", line
+    line = _refused(reposition.main, ["--trials", "1", "trails=1"], capsys)
+    assert line.startswith("reposition_angles: error: trails: unknown key; did you mean trials?"), line
+    monkeypatch.setattr(sys, "path", list(sys.path))  # main puts its ROOT first
+    monkeypatch.setattr(overhead, "sweeps", _never)
+    argv = ["sweeps", "--trials", "1", "--reps", "1", "--extra", "prey_mas=3"]
+    line = _refused(overhead.main, argv, capsys)
+    assert line.startswith("cluster_overhead sweeps: error: --extra prey_mas=3: prey_mas: unknown key"), line
+    assert capsys.readouterr().out == ""
+
+
+def test_a_sweep_of_cluster_overhead_that_fails_is_one_line(scripts, tmp_path, monkeypatch):
+    """A sweep failing for another reason (a full disk) is one line of cluster_overhead's
+    with the sweep's last line; it was the sweep's stderr as it was, and a blank line."""
+    import subprocess
+
+    overhead = scripts("cluster_overhead")
+    said = "a warning\nswarmvec.sweep: error: out=X: cannot write the results (No space left on device)\n"
+    failed = subprocess.CompletedProcess([], 74, "", said)
+    monkeypatch.setattr(overhead.subprocess, "run", lambda *a, **k: failed)
+    with pytest.raises(SystemExit) as e:
+        overhead.command(["trials=1"], tmp_path / "out")
+    assert e.value.code == (
+        "cluster_overhead: error: the sweep exited 74: "
+        "swarmvec.sweep: error: out=X: cannot write the results (No space left on device)"
+    )
+
+
 def _failing_checkout(tmp_path: Path, code: str) -> Path:
     """A tree whose `python -m swarmvec.sweep` is `code` (what path_shape runs as a command)."""
     (tmp_path / "tree" / "swarmvec").mkdir(parents=True)
