@@ -261,9 +261,14 @@ def _axes(parser, overrides: list[str], multirun: bool) -> tuple[dict[str, list[
                 raise ConfigError(
                     f"{text}: {kind} sweeps need a sweeper plugin with -m; here use a list a,b,c or range()"
                 )
+            # range(3,8,0): else Python's words (ints) or Hydra's "Invalid range values" (floats)
+            if getattr(ov.value(), "step", None) == 0:
+                raise ConfigError(
+                    f"{text}: the step of range() must not be 0; the form is range(START,STOP,STEP)"
+                )
             try:
                 values = list(ov.sweep_string_iterator())
-            except (HydraException, OmegaConfBaseException) as e:
+            except (HydraException, OmegaConfBaseException, ValueError) as e:
                 raise ConfigError(f"{text}: {_first_line(e)}") from None
             if not values:
                 raise ConfigError(f"{text}: the sweep of {name} is empty; give at least one value")
@@ -277,7 +282,32 @@ def _axes(parser, overrides: list[str], multirun: bool) -> tuple[dict[str, list[
             axes[key] = [f"{key}={ov.get_value_element_as_str()}"]
             if name in grid_keys:  # a later single value replaces an earlier sweep
                 grid_keys.remove(name)
+        if not ov.is_delete():  # a single value as typed; a sweep's, each point's
+            _check_group_values(parser, name, axes[key] if ov.is_sweep_override() else [text])
     return axes, grid_keys
+
+
+def _check_group_values(parser, name: str, items: list[str]) -> None:
+    """ConfigError unless every value of the config group `name` in `items` (key=value, one
+    per grid point) is an option's name: Hydra refuses a number, bool or null there with a
+    ValueError that names no override (strategy=5, scenario=1,2)."""
+    loader = GlobalHydra.instance().hydra.config_loader
+    if not loader.repository.group_exists(name):
+        return
+    for item in items:
+        v = parser.parse_overrides([item])[0].value()
+        if isinstance(v, dict):  # keys set inside the group's config: checked as keys
+            continue
+        bad = [x for x in (v if isinstance(v, list) else [v]) if not isinstance(x, str)]
+        if bad:
+            shown = item.partition("=")[2] if not isinstance(v, list) else _typed(bad[0])
+            opts = ", ".join(loader.get_group_options(name))
+            raise ConfigError(f"{name}={shown}: no such option; available: {opts}")
+
+
+def _typed(v) -> str:
+    """A parsed override value as it is typed (True: true, None: null)."""
+    return "null" if v is None else str(v).lower() if isinstance(v, bool) else str(v)
 
 
 class _GridComposer:

@@ -158,6 +158,18 @@ BAD = [
     (["prey_mass=3,"], "prey_mass=3,: cannot parse"),
     (["hydra.run.dir=x"], "hydra.run.dir=x: Hydra settings apply only with -m"),
     (["~prey_mass"], "prey_mass"),
+    # a config group given a number, bool or null: Hydra's ValueError, with no override named
+    (["strategy=5"], "strategy=5: no such option; available: decide_recruit, "),
+    (["robot=5"], "robot=5: no such option; available: thesis"),
+    (["strategy=true"], "strategy=true: no such option"),
+    (["strategy=null"], "strategy=null: no such option"),
+    (["strategy=[thesis,5]"], "strategy=5: no such option"),
+    (["scenario=1,2"], "scenario=1: no such option; available: large, "),
+    (["scenario=thesis,5"], "scenario=5: no such option"),
+    (["strategy=range(1,3)"], "strategy=1: no such option"),
+    # Python's ValueError (ints) or Hydra's "Invalid range values" (floats)
+    (["n_robots=range(3,8,0)"], "n_robots=range(3,8,0): the step of range() must not be 0"),
+    (["prey_mass=range(1.5,3,0)"], "prey_mass=range(1.5,3,0): the step of range() must not be 0"),
 ]
 
 
@@ -167,6 +179,19 @@ def test_mistakes_are_one_line_config_errors_naming_the_key(overrides, fragment)
         C.expand(overrides)
     msg = str(e.value)
     assert fragment in msg and "\n" not in msg
+
+
+def test_a_group_given_a_number_names_only_that_override():
+    """The message begins with the override itself, not every override of the command."""
+    for bad, head in (("strategy=5", "strategy=5: "), ("n_robots=range(3,8,0)", "n_robots=range(3,8,0): ")):
+        with pytest.raises(C.ConfigError) as e:
+            C.expand(["prey_mass=3,4.5", bad, "sim.max_steps=50"])
+        assert str(e.value).startswith(head) and "max_steps" not in str(e.value), e.value
+
+
+def test_a_group_given_an_option_by_name_or_a_list_of_names_still_composes():
+    plan = C.expand(["scenario=thesis,large", "strategy=[thesis]", "robot=thesis"])
+    assert len(plan.points) == 2
 
 
 def test_a_mistake_in_one_grid_point_stops_the_plan():

@@ -477,7 +477,15 @@ def bad_cases(root: Path) -> dict:
         "prey starts arrived": (["sim.success_dist_m=20"], root / "o10", "sim.success_dist_m=20"),
         "float of 400 digits": (["prey_mass=" + "9" * 400], root / "o11", "too large for a float"),
         "int of 400 digits": (["n_robots=" + "9" * 400], root / "o12", "n_robots=9999"),
+        # the whole command line and Hydra's words (Config group override must be a string)
+        "group given a number": (["strategy=5"], root / "o13", f"error: strategy=5: {STRATEGIES}"),
+        "group swept over numbers": (["scenario=1,2"], root / "o14", "error: scenario=1: no such option"),
+        "range step 0": (["n_robots=range(3,8,0)"], root / "o15", f"error: {STEP_0}"),
     }
+
+
+STRATEGIES = "no such option; available: decide_recruit, occlusion, random_walk, stagnation, thesis"
+STEP_0 = "n_robots=range(3,8,0): the step of range() must not be 0"
 
 
 CASES = [
@@ -495,7 +503,27 @@ CASES = [
     "prey starts arrived",
     "float of 400 digits",
     "int of 400 digits",
+    "group given a number",
+    "group swept over numbers",
+    "range step 0",
 ]
+
+
+@pytest.mark.parametrize(
+    "bad, words",
+    [("strategy=5", f"strategy=5: {STRATEGIES}"), ("robot=5", "robot=5: no such option; available: thesis")]
+    + [("scenario=1,2", "scenario=1: no such option; available: large, obstacles, polygon, thesis")]
+    + [("n_robots=range(3,8,0)", f"{STEP_0}; the form is range(START,STOP,STEP)")],
+)
+def test_the_api_refuses_a_bad_group_value_or_range_step_with_the_commands_line(bad, words, tmp_path, capsys):
+    """swarmvec.run raises ConfigError with the text the command prints after its
+    "swarmvec.sweep: error: ": the one override and what it may be, nothing written."""
+    with pytest.raises(ConfigError) as e:
+        swarmvec.run([bad, *FAST], trials=1, out=tmp_path / "api")
+    assert str(e.value) == words
+    assert sweep_cli.main([bad, *FAST, "trials=1", f"out={tmp_path / 'cli'}"]) == 2
+    assert capsys.readouterr().err == f"swarmvec.sweep: error: {words}\n"
+    assert os.listdir(tmp_path) == []
 
 
 def test_an_empty_out_and_an_m_sweep_into_a_run_are_refused_writing_nothing(tmp_path, capsys, monkeypatch):
