@@ -33,6 +33,7 @@ import functools
 import itertools
 import math
 import pickle
+import re
 import threading
 import typing
 from contextlib import contextmanager
@@ -669,10 +670,37 @@ def _parse(parser, text: str):
     try:
         return parser.parse_overrides([text])[0]
     except OverrideParseException as e:
+        said = _non_ascii(parser, text)
         raise ConfigError(
-            f"{text}: cannot parse this override ({_first_line(e)}); the form is "
+            said
+            or f"{text}: cannot parse this override ({_first_line(e)}); the form is "
             f"key=value or key=a,b,c; see {GRAMMAR_URL}"
         ) from None
+
+
+def _non_ascii(parser, text: str) -> str | None:
+    """What to say of `text`, which Hydra cannot parse, when its non-ASCII characters are
+    the cause (Hydra's lexer takes them only quoted): an unknown key for them in the key, how
+    to quote its value else; None when the override has another fault too."""
+    if text.isascii():
+        return None
+    try:  # the same override in ASCII parses: the characters were its only fault
+        parser.parse_overrides(["".join(c if c.isascii() else "x" for c in text)])
+    except OverrideParseException:
+        return None
+    head, _, value = text.partition("=")
+    if not head.isascii():  # no key is spelled so (schema.py); say which are
+        return _unknown_key(_parse_key(text))
+    odd = next(c for c in value if not c.isascii())
+    if any(c in value for c in ",()[]{}"):  # a list or a function: quote each value in it
+        return f"{text}: a value with non-ASCII characters ({odd}) must be quoted, as in {head}='...'"
+    # Hydra reads a backslash as itself but before a quote or the closing quote
+    quoted = re.sub(r"(\\*)('|$)", lambda m: 2 * m[1] + ("\\'" if m[2] else ""), value)
+    example = f"{head}='{quoted}'"
+    # as typed in a shell: in double quotes, which keep the single ones for Hydra ($ and \
+    # are the unquoted value's only characters a shell reads there)
+    typed = '"' + re.sub(r'([$`"\\])', r"\\\1", example) + '"'
+    return f"{text}: a value with non-ASCII characters ({odd}) must be quoted: {typed}"
 
 
 def _parse_key(text: str) -> str:

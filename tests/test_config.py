@@ -170,6 +170,18 @@ BAD = [
     # Python's ValueError (ints) or Hydra's "Invalid range values" (floats)
     (["n_robots=range(3,8,0)"], "n_robots=range(3,8,0): the step of range() must not be 0"),
     (["prey_mass=range(1.5,3,0)"], "prey_mass=range(1.5,3,0): the step of range() must not be 0"),
+    # non-ASCII, which Hydra's lexer takes only quoted: it was "cannot parse this override"
+    (
+        ["out=/tmp/fb/ünï"],
+        "out=/tmp/fb/ünï: a value with non-ASCII characters (ü) must be quoted: \"out='/tmp/fb/ünï'\"",
+    ),
+    (
+        ["strategy=thésis,thesis"],
+        "strategy=thésis,thesis: a value with non-ASCII characters (é) must be quoted, as in strategy='...'",
+    ),
+    (["prëy_mass=3"], "prëy_mass: unknown key; did you mean prey_mass?"),
+    (["sim.mäx_steps=5"], "sim.mäx_steps: unknown key; did you mean sim.max_steps?"),
+    (["out=/tmp/ü,,"], "out=/tmp/ü,,: cannot parse this override"),  # a fault of its own besides
 ]
 
 
@@ -192,6 +204,20 @@ def test_a_group_given_a_number_names_only_that_override():
 def test_a_group_given_an_option_by_name_or_a_list_of_names_still_composes():
     plan = C.expand(["scenario=thesis,large", "strategy=[thesis]", "robot=thesis"])
     assert len(plan.points) == 2
+
+
+@pytest.mark.parametrize("value", ["/tmp/fb/ünï", "/tmp/ü\\", "a\\b/ü", "/tmp/$HOME/ü", "/tmp/ü\\\\x", "€"])
+def test_the_quoting_a_non_ascii_value_is_told_gives_that_value(value):
+    """The quoted form the message shows, read by a shell (bash) and then Hydra, is the
+    value as typed: backslashes doubled only before the closing quote, $ and \\ escaped for
+    the shell's double quotes."""
+    import subprocess
+
+    with pytest.raises(C.ConfigError) as e:
+        C.expand([f"out={value}"])
+    typed = str(e.value).rpartition(" must be quoted: ")[2]
+    override = subprocess.run(["bash", "-c", f"printf %s {typed}"], capture_output=True, text=True).stdout
+    assert C.expand([override]).points[0].config["out"] == value, typed
 
 
 def test_a_mistake_in_one_grid_point_stops_the_plan():

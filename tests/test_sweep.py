@@ -526,6 +526,30 @@ def test_the_api_refuses_a_bad_group_value_or_range_step_with_the_commands_line(
     assert os.listdir(tmp_path) == []
 
 
+def test_an_out_with_non_ascii_characters_is_told_how_to_quote_it_and_then_runs(tmp_path, capsys):
+    """Hydra's lexer takes non-ASCII characters only quoted: out=DIR/ünï was "cannot parse
+    this override (LexerNoViableAltException ...)", as if a syntax error. Now one line
+    saying to quote it, with the form to type, exit 2, nothing written; that form runs. A
+    key with them is an unknown key (with the nearest), not a lexer error."""
+    import shlex
+
+    out = tmp_path / "ünï"
+    assert sweep_cli.main(["sim.max_steps=10", "trials=1", "quiet=true", f"out={out}"]) == 2
+    err = capsys.readouterr().err
+    said = f"out={out}: a value with non-ASCII characters (ü) must be quoted: \"out='{out}'\""
+    assert err == f"swarmvec.sweep: error: {said}\n"
+    assert os.listdir(tmp_path) == []
+    [quoted] = shlex.split(err.rpartition(" must be quoted: ")[2])
+    assert sweep_cli.main(["sim.max_steps=10", "trials=1", "quiet=true", quoted]) == 0
+    assert (out / "trials.parquet").is_file()
+    capsys.readouterr()
+    assert sweep_cli.main(["prëy_mass=3", "trials=1", f"out={tmp_path / 'o'}"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and err[0].startswith(
+        "swarmvec.sweep: error: prëy_mass: unknown key; did you mean prey_mass?"
+    )
+
+
 def test_an_empty_out_and_an_m_sweep_into_a_run_are_refused_writing_nothing(tmp_path, capsys, monkeypatch):
     """out= (empty) would write the run into the working directory; -m out=RUN would write
     its jobs' directories into another run's own."""
