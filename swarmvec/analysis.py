@@ -133,9 +133,26 @@ def _check_dir(out: Path, partial: bool = False) -> None:
             raise ResultsError(
                 f"{out}: a directory inside a results directory; give the results directory ({run})"
             )
+        jobs = _jobs_in(out)
+        if jobs:  # the out= of a -m sweep: one results directory per Hydra job under it
+            last = jobs[-1] if len(jobs) > 1 else None
+            where = f"{out / jobs[0]}" + (f" .. {out / last}" if last else "")
+            raise ResultsError(
+                f"{out}: the directory of a -m sweep, its jobs' results in {where}; read one of "
+                f"them, or merge them into one dataset: python -m swarmvec.merge {out} --into NEW"
+            )
         raise ResultsError(
             f"{out}: no trials.parquet here (nor a trials/ dataset); not a swarmvec results directory"
         )
+
+
+def _jobs_in(out: Path) -> list[str]:
+    """The numbered subdirectories of `out` that hold results (a -m sweep's jobs), in order."""
+    try:
+        names = [p.name for p in out.iterdir() if p.name.isdigit() and p.is_dir()]
+    except OSError:
+        return []
+    return sorted((n for n in names if io.has_table(out / n, "trials")), key=int)
 
 
 def _require(df: pd.DataFrame, cols: list[str], path: Path) -> pd.DataFrame:

@@ -675,3 +675,33 @@ def test_a_run_setting_as_grid_is_refused_before_anything_is_written(tmp_path, c
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith(f"swarmvec.merge: error: --grid {key}: a run setting"), err
     assert not into.exists()
+
+
+def test_the_out_of_an_m_sweep_given_to_a_reading_command_names_its_jobs_and_merge(tmp_path, capsys):
+    """analysis, plots, replay and view given the out= of a -m sweep (one directory per job
+    under it, as the README's -m example writes): one line naming the jobs' directories and
+    the merge that makes one dataset of them, exit 2. It said "no trials.parquet here ...;
+    not a swarmvec results directory", of a directory swarmvec had just written."""
+    from swarmvec import plots, replay, view
+    from swarmvec import sweep as sweep_cli
+
+    out = tmp_path / "m"
+    assert (
+        sweep_cli.main(["-m", "prey_mass=3,4.5", "trials=1", "sim.max_steps=50", "quiet=true", f"out={out}"])
+        == 0
+    )
+    capsys.readouterr()
+    line = (
+        f"{out}: the directory of a -m sweep, its jobs' results in {out / '0'} .. {out / '1'}; read one "
+        f"of them, or merge them into one dataset: python -m swarmvec.merge {out} --into NEW"
+    )
+    for name, main, extra in (
+        ("analysis", analysis.main, []),
+        ("plots", plots.main, []),
+        ("replay", replay.main, ["--trial", "0"]),
+        ("view", view.main, ["--out", str(tmp_path / "v.html")]),
+    ):
+        assert main([str(out), *extra]) == 2, name
+        cap = capsys.readouterr()
+        assert cap.err == f"swarmvec.{name}: error: {line}\n" and cap.out == "", (name, cap)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m"]
