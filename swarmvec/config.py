@@ -60,7 +60,7 @@ from omegaconf.errors import (
 
 from . import params as P
 from . import schema, strategies
-from .errors import ConfigError
+from .errors import ConfigError, number
 from .interrupts import held
 from .schema import RUN_KEYS
 
@@ -224,6 +224,7 @@ def expand(overrides: list[str] | None = None, multirun: bool = False, progress=
             if progress is not None:
                 progress(i + 1, n)
         default = composer([])  # a copy of a base the grid composed already, unless it set groups
+    _refuse_twice(points, grid_keys)
     run = {k: points[0].config[k] for k in RUN_KEYS}
     given = {_parse_key(t) for t in overrides} & set(RUN_KEYS)
     for p in points:
@@ -283,6 +284,9 @@ def _axes(parser, overrides: list[str], multirun: bool) -> tuple[dict[str, list[
             axes[key] = [f"{key}={ov.get_value_element_as_str()}"]
             if name in grid_keys:  # a later single value replaces an earlier sweep
                 grid_keys.remove(name)
+                for k in axes:  # spelled otherwise (++key=3,4 key=5): its sweep is one point now
+                    if k != key and _parse_key(f"{k}=") == name:
+                        axes[k] = axes[k][:1]
         if not ov.is_delete():  # a single value as typed; a sweep's, each point's
             _check_group_values(parser, name, axes[key] if ov.is_sweep_override() else [text])
     return axes, grid_keys
@@ -705,6 +709,25 @@ def _non_ascii(parser, text: str) -> str | None:
 
 def _parse_key(text: str) -> str:
     return text.split("=", 1)[0].lstrip("+~")
+
+
+def _refuse_twice(points: list, grid_keys: list[str]) -> None:
+    """ConfigError if two grid points have the same value of every grid key: a value spelled
+    two ways (prey_mass=3,3.0, n_robots=5,05, recruit=on,true) is one value, and its points
+    would run the same config under the same trial seeds (_axes refuses the same spelling)."""
+    seen: dict = {}
+    for p in points:
+        key = tuple(repr(p.grid[k]) for k in grid_keys)
+        q = seen.setdefault(key, p)
+        if q is not p:
+            a, b = next((x, y) for x, y in zip(q.overrides, p.overrides, strict=True) if x != y)
+            name = _parse_key(a)  # a grid key: a later single value collapses its own sweep
+            v = p.grid[name]
+            shown = _typed(v) if isinstance(v, bool) or v is None else number(v)
+            raise ConfigError(
+                f"{a} and {b}: the same value of {name} ({shown}) twice, two "
+                f"grid points of the same config and trial seeds; give each value once"
+            )
 
 
 def _grid_value(cfg: dict, key: str, combo) -> object:

@@ -108,3 +108,12 @@ def test_a_big_grid_says_it_is_composing(capsys, tmp_path):
     assert "swarmvec: composing configs: 120/120 grid points" in err
     assert sweep_cli.main([*args, "quiet=true", f"out={tmp_path / 'b'}"]) == 0
     assert "composing" not in capsys.readouterr().err
+
+
+def test_a_sweep_replaced_by_a_later_value_spelled_otherwise_is_one_point():
+    """++prey_mass=3,4 prey_mass=5: the later value replaces the sweep, as prey_mass=3,4
+    prey_mass=5 does. It made two points of the same config (prey_mass=5), which would have
+    run the same trials twice under the same seeds."""
+    plan = config.expand(["++prey_mass=3,4", "prey_mass=5"])
+    assert [p.config["prey_mass"] for p in plan.points] == [5.0]
+    assert [p.config["prey_mass"] for p in config.expand(["prey_mass=3,4", "prey_mass=5"]).points] == [5.0]

@@ -135,6 +135,10 @@ def test_no_overrides_is_one_point():
 BAD = [
     # (overrides, a fragment the one-line message must hold)
     (["prey_mas=3"], "prey_mas: unknown key; did you mean prey_mass?"),
+    # one value spelled two ways: two points of one config and the same trial seeds (they ran)
+    (["prey_mass=3,3.0"], "prey_mass=3 and prey_mass=3.0: the same value of prey_mass (3) twice"),
+    (["n_robots=5,05"], "n_robots=5 and n_robots=05: the same value of n_robots (5) twice"),
+    (["prey_mass=3,4.5", "recruit=on,true"], "the same value of recruit (true) twice"),
     (["robot.motor.gear=20"], "robot.motor.gear: unknown key; did you mean robot.motor.gear_ratio?"),
     (["+foo=1"], "foo: unknown key"),
     (["prey_mass=heavy"], "prey_mass=heavy: must be a number"),
