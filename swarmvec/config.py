@@ -568,10 +568,24 @@ def check_run(run: dict) -> None:
 CLUSTER_KINDS = ("local", "slurm", "pbs")
 
 
+def _host_port(text: str) -> bool:
+    """Whether `text` is HOST:PORT ([IPv6]:PORT), PORT in 1..65535, as Dask reads it."""
+    if text.startswith("["):
+        host, sep, tail = text[1:].partition("]")
+        port = tail[1:] if sep and tail.startswith(":") else ""
+    else:
+        host, _, port = text.rpartition(":")
+        host = "" if ":" in host else host  # IPv6 without brackets
+    return bool(host) and port.isascii() and port.isdigit() and 1 <= int(port) <= 65535
+
+
 def check_placement(run: dict) -> None:
     """cluster, workers and shard_trials (swarmvec.sharded): one-line ConfigErrors. `cluster`
     may also be a dask.distributed Client (from Python)."""
     c = run.get("cluster")
+    if isinstance(c, str) and c.startswith("tcp://") and not _host_port(c[6:]):
+        # Dask's own parse of it is a ValueError (or a 30 s connect to port 99999) after out is claimed
+        raise ConfigError(f"cluster={c}: give tcp://HOST:PORT with PORT in 1..65535")
     if c is not None and isinstance(c, str):
         if (
             c not in CLUSTER_KINDS

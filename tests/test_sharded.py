@@ -21,7 +21,7 @@ from runs import one_line
 
 import swarmvec
 from swarmvec import analysis, api, cluster, io, shard, sharded
-from swarmvec.config import ConfigError, expand
+from swarmvec.config import ConfigError, check_placement, expand
 from swarmvec.errors import ClusterError, ShardsFailed
 
 # three grid points ending at 10, 20 and 30 s; 5 trials each in shards of 2, 2 and 1
@@ -316,6 +316,9 @@ def test_a_different_config_on_resume_is_refused(local2, tmp_path):
         (["cluster=tcp://127.0.0.1:9", "workers=3"], 2, "workers=3: a running scheduler"),
         (["-m", "cluster=local"], 2, "cluster=: -m and cluster= are two ways"),
         (["cluster=tcp://127.0.0.1:9"], 69, "cluster=tcp://127.0.0.1:9: no Dask scheduler answers"),
+        (["cluster=tcp://nohost"], 2, "cluster=tcp://nohost: give tcp://HOST:PORT with PORT in 1..65535"),
+        (["cluster=tcp://127.0.0.1:abc"], 2, "cluster=tcp://127.0.0.1:abc: give tcp://HOST:PORT with PORT"),
+        (["cluster=tcp://127.0.0.1:99999"], 2, "cluster=tcp://127.0.0.1:99999: give tcp://HOST:PORT with"),
     ],
 )
 def test_bad_cluster_settings_are_one_line(tmp_path, args, code, fragment, monkeypatch):
@@ -327,6 +330,22 @@ def test_bad_cluster_settings_are_one_line(tmp_path, args, code, fragment, monke
     assert p.returncode == code, err
     assert fragment in one_line(err)
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "address", ["tcp://nohost", "tcp://:8786", "tcp://h:0", "tcp://::1:8786", "tcp://[::1]"]
+)
+def test_a_malformed_scheduler_address_is_a_config_error_from_python(address, tmp_path):
+    """Dask's parse of it was a ValueError (a bug in swarmvec, the command said), after out was claimed."""
+    out = tmp_path / "o"
+    with pytest.raises(ConfigError, match=r"give tcp://HOST:PORT with PORT in 1\.\.65535"):
+        swarmvec.run(OVERRIDES, trials=1, out=out, cluster=address)
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("address", ["tcp://127.0.0.1:8786", "tcp://sched.example:1", "tcp://[::1]:65535"])
+def test_a_scheduler_address_with_host_and_port_is_taken(address):
+    check_placement({"cluster": address})
 
 
 @pytest.mark.slow
