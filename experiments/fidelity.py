@@ -27,9 +27,10 @@ Runs prey_mass=3,4.5 x recruit=on,off for each master seed (default: the ten see
    minute, for the heavy prey more erratic: more stops per minute, and beside that verdict
    whether it spends a larger share stopped), recruitment no faster (paired by trial seed).
 
-Exit status 0 when every test, band and qualitative target holds, else 1. The behaviour
-constants in conf/ were tuned on master seeds 1000 and up and on the optimiser's own
-seed stream (experiments/study_calibrate.py); seeds 101-110 were never used for tuning.
+Exit status 0 when every test, band and qualitative target holds, else 1 (74: the report
+printed, --out not written). The behaviour constants in conf/ were tuned on master seeds
+1000 and up and on the optimiser's own seed stream (experiments/study_calibrate.py); seeds
+101-110 were never used for tuning.
 """
 
 from __future__ import annotations
@@ -450,9 +451,9 @@ def main(argv=None) -> int:
         return ap.fail(e)
     text, ok = report(tr, tj, a.seeds, a.trials, a.overrides)
     print(text)
-    if a.out:
-        with open(a.out, "w") as f:
-            f.write(text + "\n")
+    why = cli.write_out(text + "\n", a.out) if a.out else None
+    if why:  # 74: sysexits EX_IOERR, as the sweep's
+        return ap.fail(f"{why}; the report is above", 74)
     return 0 if ok else 1
 
 

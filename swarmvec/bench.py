@@ -33,7 +33,8 @@ Definitions (per repetition, wall = seconds of the advance call):
 The printed figures are the median over repetitions, with min/max as the spread; `wall_s`
 in the JSON is the median wall time of one repetition.
 
-The last line printed is one JSON object (also written to --out FILE).
+The last line printed is one JSON object (also written to --out FILE; exit 74, in one line, when
+that write fails).
 
 Modes: `python -m swarmvec.bench job` (the default sweep end to end: bench_job.py),
 `python -m swarmvec.bench sidebyside` (this engine against another git revision's, in one
@@ -343,9 +344,21 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     line = json.dumps(res)
     print(line)
-    if o["out"]:
-        Path(o["out"]).write_text(line + "\n")
-    return 0
+    return wrote(PROG, line, o["out"])
+
+
+def wrote(prog: str, line: str, out: str | None, rc: int = 0, why: str | None = None) -> int:
+    """Write the JSON `line` to --out `out` (if given) once it is printed; the exit code: `rc`,
+    or 74 (sysexits EX_IOERR, as the sweep's) with one line when a write failed: `why`, an
+    earlier one's (cli.write_out), else this one's."""
+    from . import cli
+
+    failed = cli.write_out(line + "\n", out) if out else None
+    why = why or failed
+    if why:
+        print(error_line(prog, f"{why}; the JSON line is above"), file=sys.stderr)
+        return 74
+    return rc
 
 
 if __name__ == "__main__":

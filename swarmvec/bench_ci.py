@@ -55,6 +55,8 @@ import time
 from pathlib import Path
 
 from .bench import PROG as BENCH
+from .bench import wrote
+from .cli import write_out
 from .errors import error_line
 
 # The job's speed as of this commit (the same physics as now). Move it to a newer commit
@@ -241,8 +243,8 @@ def baseline_error(path: str, writing: bool = False) -> str | None:
     --write-baseline may rewrite, keeping its notes: a file that does not exist yet is
     fine), as "PATH: ..." - or None. Asked before the minutes of measuring."""
     p = Path(path).expanduser()
-    if writing and not p.exists():
-        return None
+    if writing and not p.is_file():
+        return None  # none yet, or a device (/dev/full, /dev/zero: read, it never ends)
     try:
         obj = json.loads(p.read_text(encoding="utf-8"))
         ok = isinstance(obj, dict) and all(float(obj[k]["ratio"]) > 0 for k in ("micro", "job"))
@@ -280,12 +282,14 @@ def main(baseline: str, write: str | None, out: str | None) -> int:
             res["pinned"] = paired()
         except (RevisionError, RuntimeError) as e:
             return failed(e)
-    rc = 0
+    rc, why = 0, None
     if write:
         prev = json.loads(Path(write).read_text()) if Path(write).is_file() else {}
         keep = {k: prev[k] for k in ("noise", "note") if k in prev}
-        Path(write).write_text(json.dumps({**res, **keep, "tolerance": TOLERANCE}, indent=1) + "\n")
-        print(f"  wrote {write}")
+        text = json.dumps({**res, **keep, "tolerance": TOLERANCE}, indent=1) + "\n"
+        why = write_out(text, write, "--write-baseline")
+        if not why:
+            print(f"  wrote {write}")
     else:
         ok, lines = check(res, json.loads(Path(baseline).read_text()))
         print("\n".join(lines))
@@ -293,6 +297,4 @@ def main(baseline: str, write: str | None, out: str | None) -> int:
         rc = 0 if ok else 1
     line = json.dumps(res)
     print(line)
-    if out:
-        Path(out).write_text(line + "\n")
-    return rc
+    return wrote(PROG, line, out, rc, why)

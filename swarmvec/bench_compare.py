@@ -145,7 +145,7 @@ def compare(
 
 def main(argv: list[str]) -> int:
     from . import cli
-    from .bench import Usage, read_args, usage
+    from .bench import Usage, read_args, usage, wrote
 
     if "-h" in argv or "--help" in argv:
         print(__doc__)
@@ -211,7 +211,4 @@ def main(argv: list[str]) -> int:
     )
     line = json.dumps(res)
     print(line)
-    if out_file:
-        with open(out_file, "w") as f:
-            f.write(line + "\n")
-    return 0 if ok else 1
+    return wrote(PROG, line, out_file, 0 if ok else 1)

@@ -508,7 +508,7 @@ def _print(t: int, e: dict) -> None:
 
 def main(argv: list[str]) -> int:
     from . import cli
-    from .bench import Usage, read_args, usage
+    from .bench import Usage, read_args, usage, wrote
 
     if "-h" in argv or "--help" in argv:
         print(__doc__)
@@ -535,6 +535,4 @@ def main(argv: list[str]) -> int:
         return 2
     line = json.dumps(res)
     print(line)
-    if opts["out"]:
-        Path(opts["out"]).write_text(line + "\n")
-    return 0
+    return wrote(PROG, line, opts["out"])

@@ -12,6 +12,7 @@ import argparse
 import math
 import os
 import sys
+import tempfile
 from pathlib import Path
 
 from .errors import ResultsError, error_line
@@ -152,7 +153,7 @@ SEED = whole(0, 2**63 - 1, "a whole number in [0, 2**63)")
 def out_file(text: str) -> str:
     """A file a command writes when it has finished (--out FILE): refused at once where it
     could not be written, not after the minutes of work - an empty path, a directory, a
-    directory that does not exist or that this user cannot write in. Nothing is created."""
+    directory that does not exist or where no file can be made (tried). Nothing is left."""
     if not text.strip():
         raise argparse.ArgumentTypeError(f"{text!r}: empty; give a file")
     p = Path(text).expanduser()
@@ -163,7 +164,60 @@ def out_file(text: str) -> str:
         raise argparse.ArgumentTypeError(f"{text}: {d} is not a directory; give a file in one that exists")
     if not os.access(d, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
         raise argparse.ArgumentTypeError(f"{text}: cannot write there (no permission)")
+    # os.access says yes to root anywhere, and nothing of /proc or a read-only mount: try it
+    # (a file opened to append, which changes nothing; none there, a probe file made and
+    # removed; a device or pipe is not opened: a FIFO would wait for its reader)
+    try:
+        if p.is_file():
+            open(p, "a").close()
+        elif not p.exists():
+            fd, probe = tempfile.mkstemp(prefix=f".{p.name}.probe-", dir=d)
+            os.close(fd)
+            os.unlink(probe)
+    except OSError as e:
+        where = "" if p.exists() else f"a new file in {d}: "
+        raise argparse.ArgumentTypeError(f"{text}: cannot write there ({where}{e.strerror or e})") from None
     return text
+
+
+def write_out(text: str, path: str, option: str = "--out") -> str | None:
+    """Write `text` to the file `path` of `option` (out_file's, at a command's end); None, or
+    the one line saying why it could not (a full disk), naming the option. A file is written
+    to a temporary one beside it renamed over it, so a failure leaves no half of it (and an
+    earlier file whole); a device or pipe (/dev/stdout) is written as it is."""
+    p = Path(path).expanduser()
+    tmp = None
+    try:
+        if (p.exists() and not p.is_file()) or (p.is_symlink() and not p.exists()):
+            with open(p, "w") as f:
+                f.write(text)
+            return None
+        p = Path(os.path.realpath(p))  # a link's file replaced, not the link
+        # the mode open(path, "w") leaves (an earlier file's, else the umask's), not mkstemp's 0600
+        mode = p.stat().st_mode & 0o7777 if p.exists() else 0o666 & ~_umask()
+        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.tmp-", dir=p.parent)
+        with open(fd, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())  # a full disk may say so only here
+        os.chmod(tmp, mode)
+        os.replace(tmp, p)
+        tmp = None
+    except OSError as e:
+        return f"{option} {path}: cannot write it ({e.strerror or e})"
+    finally:
+        if tmp is not None:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+    return None
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def check_dest(dest: Path, shown: str) -> None:

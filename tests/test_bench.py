@@ -8,6 +8,7 @@ import time
 from pathlib import Path
 
 import pytest
+from runs import one_line
 
 from swarmvec import bench
 
@@ -496,3 +497,121 @@ def test_a_job_command_that_fails_is_said_in_one_line(code, words, tmp_path):
     msg = str(e.value)
     assert "\n" not in msg and msg.startswith(f"swarmvec.bench job: the command from {tree} "), msg
     assert words in msg, msg
+
+
+# every --out FILE of the bench's modes: (arguments, the option, who refuses it, who writes it)
+OUT_ARGS = {
+    "bench": (["trials=1", "steps=10", "reps=1", "--out"], "--out", "swarmvec.bench", "swarmvec.bench"),
+    "job": (["job", "--out"], "--out", "swarmvec.bench job", "swarmvec.bench job"),
+    "sidebyside": (["sidebyside", "--out"], "--out", *["swarmvec.bench sidebyside"] * 2),
+    "ci": (["--ci", "--out"], "--out", "swarmvec.bench", "swarmvec.bench --ci"),
+    "write-baseline": (["--write-baseline"], "--write-baseline", "swarmvec.bench", "swarmvec.bench --ci"),
+}
+
+
+def _out_case(mode: str, target: str, fidelity):
+    """(main, argv, the option, who refuses it, who writes it) of `mode` with `target`."""
+    if mode == "fidelity":
+        return fidelity.main, ["--out", target], "argument --out:", "fidelity", "fidelity"
+    argv, option, refuses, writes = OUT_ARGS[mode]
+    return bench.main, [*argv, target], option, refuses, writes
+
+
+def _fake_runs(monkeypatch):
+    """Every bench mode's and fidelity's measuring replaced by a small result, no run."""
+    from swarmvec import bench_ci, bench_compare, bench_job, revision
+
+    monkeypatch.setattr(bench, "run_bench", lambda *a, **k: {"robot_steps_per_s": 1.0})
+    monkeypatch.setattr(bench_job, "job", lambda *a, **k: {"wall_s": 1.0})
+    monkeypatch.setattr(bench_compare, "compare", lambda *a, **k: {"ratio": 1.0})
+    monkeypatch.setattr(bench_ci, "measure", lambda *a, **k: {"micro": {"ratio": 1.0}, "job": {"ratio": 1.0}})
+    monkeypatch.setattr(bench_ci, "paired", lambda *a, **k: {})
+    monkeypatch.setattr(bench_ci, "check", lambda *a, **k: (True, []))
+    monkeypatch.setattr(revision, "resolve", lambda rev: "0" * 40)
+    fidelity = _experiment("fidelity")
+    monkeypatch.setattr(fidelity, "run", lambda *a, **k: (None, None))
+    monkeypatch.setattr(fidelity, "report", lambda *a, **k: ("the report", True))
+    return fidelity
+
+
+@pytest.mark.parametrize("mode", [*OUT_ARGS, "fidelity"])
+def test_an_out_where_no_file_can_be_made_is_refused_before_the_run(mode, monkeypatch, capsys):
+    """/proc, where os.access says yes to root: the bench ran, then died with a traceback of
+    FileNotFoundError (exit 1). Now a file is tried there first: one line, exit 2, no run."""
+    from swarmvec import bench_ci, bench_compare, bench_job
+
+    fidelity = _experiment("fidelity")
+    for mod, name in (
+        (bench, "run_bench"),
+        (bench_job, "job"),
+        (bench_compare, "compare"),
+        (bench_ci, "measure"),
+        (fidelity, "run"),
+    ):
+        monkeypatch.setattr(mod, name, lambda *a, _n=name, **k: pytest.fail(f"{_n} ran"))
+    monkeypatch.setattr(os, "access", lambda *a, **k: True)  # as root sees it, whoever runs this
+    target = "/proc/swarmvec-out.json"
+    main, argv, option, prog, _ = _out_case(mode, target, fidelity)
+    try:
+        rc = main(argv)
+    except SystemExit as e:
+        rc = e.code
+    out, err = capsys.readouterr()
+    assert rc == 2, (rc, err)
+    want = f"{prog}: error: {option} {target}: cannot write there (a new file in /proc: "
+    assert one_line(err).startswith(want), err
+    assert "swarmvec bench" not in out  # no banner: nothing ran
+
+
+def test_the_bench_command_refuses_an_out_in_proc_at_once():
+    from runs import process
+
+    p = process(
+        "-m", "swarmvec.bench", "trials=1", "steps=10", "reps=1", "--out", "/proc/x.json", timeout=120
+    )
+    assert p.returncode == 2 and p.stdout == "", p
+    want = "swarmvec.bench: error: --out /proc/x.json: cannot write there"
+    assert one_line(p.stderr).startswith(want), p.stderr
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs Linux's /dev/full")
+@pytest.mark.parametrize("mode", [*OUT_ARGS, "fidelity"])
+def test_an_out_that_fails_at_the_end_is_one_line_exit_74(mode, monkeypatch, capsys):
+    """/dev/full: writable until written, as a disk that fills during the run. It was a
+    traceback of OSError after the results were printed; now one line naming the option."""
+    fidelity = _fake_runs(monkeypatch)
+    main, argv, option, _, prog = _out_case(mode, "/dev/full", fidelity)
+    option = option.removeprefix("argument ").removesuffix(":")
+    rc = main(argv)
+    out, err = capsys.readouterr()
+    assert rc == 74, (rc, err)
+    what = "the report" if mode == "fidelity" else "the JSON line"
+    want = f"{prog}: error: {option} /dev/full: cannot write it (No space left on device); {what} is above"
+    assert one_line(err) == want, err
+    last = out.strip().splitlines()[-1]  # the results, printed before the write
+    if mode == "fidelity":
+        assert last == "the report", out
+    else:
+        assert isinstance(json.loads(last), dict), out
+
+
+def test_write_out_leaves_an_earlier_file_whole_when_the_write_fails(tmp_path, monkeypatch):
+    from swarmvec import cli
+
+    f = tmp_path / "bench.json"
+    f.write_text("earlier\n")
+    f.chmod(0o640)
+
+    def full(fd):
+        raise OSError(28, "No space left on device")
+
+    with monkeypatch.context() as m:
+        m.setattr(os, "fsync", full)
+        assert cli.write_out("new\n", str(f)) == f"--out {f}: cannot write it (No space left on device)"
+    assert f.read_text() == "earlier\n" and sorted(os.listdir(tmp_path)) == ["bench.json"]
+    assert cli.write_out("new\n", str(f)) is None
+    assert f.read_text() == "new\n" and (f.stat().st_mode & 0o777) == 0o640
+    assert sorted(os.listdir(tmp_path)) == ["bench.json"]
+    (tmp_path / "link.json").symlink_to(f)  # written through, the link kept
+    assert cli.write_out("linked\n", str(tmp_path / "link.json")) is None
+    assert (tmp_path / "link.json").is_symlink() and f.read_text() == "linked\n"
