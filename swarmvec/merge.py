@@ -19,7 +19,9 @@ first config key that differs:
     column differs: the summary would pool two experiments in one row; add it with --grid);
   * the same point under the same master seed twice (its trials would count twice);
   * runs made by other engine code (fingerprint's engine_source: other numbers, never mixed);
-  * an incomplete run (no manifest.json).
+  * an incomplete run (no manifest.json);
+  * a DIR that is an OUT, lies inside one or holds one (DIR inside an -m sweep's directory
+    would be read by a later merge of it as one more run: its trials twice).
 
 DIR gets the dataset layout of a sharded run (`<table>/point=P/run<R>.parquet`, the merged
 grid columns typed alike in every file), a `master_seed` column after `seed` (trials are
@@ -87,16 +89,10 @@ class MergedPoint:
     seeds: dict = field(default_factory=dict)  # master seed -> source index
 
 
-def find_runs(paths: list[str | Path], into: str | Path | None = None) -> list[Path]:
-    """The run directories the arguments name (see the module docstring). A directory of
-    runs that holds the merge's own target `into` (`merge DIR --into DIR/merged`) is read
-    without it: a merge stopped midway there is not an incomplete run to refuse, nor a
-    finished one a source of itself."""
-    skip = Path(into).resolve() if into is not None else None
+def find_runs(paths: list[str | Path]) -> list[Path]:
+    """The run directories the arguments name (see the module docstring)."""
     found: list[Path] = []
     for p in map(Path, paths):
-        if skip is not None and p.resolve() == skip:
-            raise ResultsError(f"{p}: the merge's own target (--into) cannot be one of its runs")
         if (p / io.MANIFEST).is_file():
             found.append(p)
         elif (p / io.RUN_STATE).is_file():
@@ -108,12 +104,11 @@ def find_runs(paths: list[str | Path], into: str | Path | None = None) -> list[P
                 if d.is_dir()
                 and not d.name.startswith(".")
                 and ((d / io.MANIFEST).is_file() or (d / io.RUN_STATE).is_file())
-                and d.resolve() != skip
             ]
             if not subs:
                 raise ResultsError(f"{p}: neither a finished run (no manifest.json) nor a directory of runs")
             subs.sort(key=lambda d: (0, int(d.name), "") if d.name.isdigit() else (1, 0, d.name))
-            found += find_runs(subs, into)
+            found += find_runs(subs)
         else:
             io.check_dir(p)  # not a directory: raises, naming what it is (missing, or a file)
     seen: dict = {}
@@ -125,6 +120,24 @@ def find_runs(paths: list[str | Path], into: str | Path | None = None) -> list[P
     if not found:
         raise ResultsError("no runs to merge")
     return found
+
+
+def check_into(paths: list[str | Path], into: str | Path) -> None:
+    """ConfigError if `into` is one of the runs `paths` name, lies inside one or holds one:
+    a dataset inside DIR would be read by a later merge of DIR as one of its runs, its
+    trials counted twice; one holding DIR could not be claimed without DIR among it."""
+    target = Path(into).expanduser().resolve()
+    for p in map(Path, paths):
+        r = p.expanduser().resolve()
+        if r == target:
+            why = f"is {p}, one of the runs to merge"
+        elif target.is_relative_to(r):
+            why = f"lies inside {p}, one of the runs to merge (a later merge of {p} would count it twice)"
+        elif r.is_relative_to(target):
+            why = f"holds {p}, one of the runs to merge"
+        else:
+            continue
+        raise ConfigError(f"--into {shown(into)}: {why}; give a new directory outside the runs")
 
 
 def _load(index: int, path: Path) -> Source:
@@ -309,7 +322,8 @@ def merge(
             )
     t0 = time.perf_counter()
     started = datetime.now(timezone.utc)
-    sources = [_load(i, p) for i, p in enumerate(find_runs(paths, into))]
+    check_into(paths, into)
+    sources = [_load(i, p) for i, p in enumerate(find_runs(paths))]
     cols, points = plan_merge(sources, list(grid or []))
     schema = _grid_schema(cols, points)
     names = [t for t in ("robots", "trajectories", "trials") if all(t in s.tables for s in sources)]
@@ -474,7 +488,11 @@ def main(argv: list[str] | None = None) -> int:
         "runs", nargs="+", metavar="OUT", help="a finished run, or a directory of runs (an -m sweep's)"
     )
     ap.add_argument(
-        "--into", required=True, type=cli.path, metavar="DIR", help="a new directory for the dataset"
+        "--into",
+        required=True,
+        type=cli.path,
+        metavar="DIR",
+        help="a new directory for the dataset, outside the runs",
     )
     ap.add_argument(
         "--grid",

@@ -544,28 +544,59 @@ def test_an_interrupted_merge_is_finished_by_the_same_command(tmp_path, monkeypa
     shutil.rmtree(tmp_path / "whole")
 
 
-def test_a_merge_into_the_directory_of_its_runs_skips_its_target_and_is_finished_again(tmp_path, monkeypatch):
-    """merge DIR --into DIR/merged: the target is not one of DIR's runs, neither while a
-    merge stopped midway holds it (it was refused as an incomplete run) nor once finished."""
-    runs_dir = tmp_path / "runs"
-    _run(runs_dir, "a", [*GRID, "sim.max_steps=300"], trials=2)
-    _run(runs_dir, "b", [*GRID, "sim.max_steps=300"], seed=1, trials=2)
-    into = runs_dir / "merged"
-    from swarmvec import outdir
+@pytest.fixture(scope="module")
+def sweep_of_two(tmp_path_factory):
+    """A directory of runs as an -m sweep's out=DIR: jobs 0/ and 1/ (another seed)."""
+    root = tmp_path_factory.mktemp("sweep") / "m"
+    _run(root, "0", [*GRID, "sim.max_steps=300"], trials=1)
+    _run(root, "1", [*GRID, "sim.max_steps=300"], seed=1, trials=1)
+    return root
 
-    _interrupt_at_fifth_write(monkeypatch)
-    monkeypatch.setattr(outdir.Target, "discard", lambda self: None)  # killed: no cleanup
-    with pytest.raises(KeyboardInterrupt):
-        merge.merge([runs_dir], into)
-    monkeypatch.undo()
-    assert (into / io.RUN_STATE).exists() and not (into / io.MANIFEST).exists()
-    got = merge.merge([runs_dir], into)  # the same command finishes it
-    assert got["n_trials"] == 16
-    # and again: refused as a finished target, not read as a source of itself
-    with pytest.raises(ConfigError, match="already holds results"):
-        merge.merge([runs_dir], into)
-    with pytest.raises(ResultsError, match="the merge's own target"):
-        merge.merge([runs_dir / "a", into], into)
+
+def test_a_merge_into_the_directory_of_its_runs_is_refused_with_nothing_written(sweep_of_two):
+    """merge DIR --into DIR/merged went through (exit 0), and DIR was broken for a later
+    merge: DIR/merged read as a run beside DIR/0, its trials counting twice."""
+    before = runs.files(sweep_of_two)
+    r = merge_cli(sweep_of_two, "--into", sweep_of_two / "merged")
+    assert r.returncode == 2, r.stderr
+    assert one_line(r.stderr) == (
+        f"swarmvec.merge: error: --into {sweep_of_two / 'merged'}: lies inside {sweep_of_two}, one of "
+        f"the runs to merge (a later merge of {sweep_of_two} would count it twice); give a new "
+        f"directory outside the runs"
+    )
+    assert r.stdout == "" and runs.files(sweep_of_two) == before
+
+
+@pytest.mark.parametrize(
+    "sources, into, words",
+    [
+        (["."], ".", "is {D}, one of the runs to merge"),
+        (["0", "1"], "0", "is {D}/0, one of the runs to merge"),
+        (["0", "1"], "1/sub/merged", "lies inside {D}/1, one of the runs to merge"),
+        (["0", "1"], "..", "holds {D}/0, one of the runs to merge"),
+        (["."], "./0/../merged", "lies inside {D}, one of the runs to merge"),
+    ],
+    ids=["is-the-dir", "is-a-run", "inside-a-run", "holds-them", "inside-unnormalised"],
+)
+def test_an_into_that_is_inside_or_holds_a_run_to_merge_is_refused(
+    sweep_of_two, sources, into, words, capsys
+):
+    d = sweep_of_two
+    before = runs.files(d.parent)
+    rc = merge.main([*(str(d / s) for s in sources), "--into", str(d / into)])
+    line = one_line(capsys.readouterr().err)
+    assert rc == 2
+    assert line.startswith(f"swarmvec.merge: error: --into {d / into}: ") and words.format(D=d) in line, line
+    assert line.endswith("; give a new directory outside the runs"), line
+    with pytest.raises(ConfigError, match="--into .*one of the runs to merge"):  # from Python too
+        merge.merge([d / s for s in sources], d / into)
+    assert runs.files(d.parent) == before
+
+
+def test_a_merge_of_a_directory_of_runs_into_a_sibling_is_taken(sweep_of_two):
+    into = sweep_of_two.parent / "m-merged"
+    assert merge.merge([sweep_of_two], into)["n_trials"] == 8
+    shutil.rmtree(into)
 
 
 def test_runs_of_different_strategies_merge_with_every_strategys_states(tmp_path):
