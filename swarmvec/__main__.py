@@ -54,6 +54,13 @@ def main(argv: list[str] | None = None) -> int:
 
         return show()
     name, rest = args[0], args[1:]
+    if name.startswith("-"):  # an option before any command: the index takes -h and --version
+        from .errors import error_line
+
+        line = f"{name}: unknown option; options are -h/--help, --version"
+        line += f"; or a command first: {PROG} COMMAND {name}"
+        print(error_line(PROG, line), file=sys.stderr)
+        return 2
     if name not in COMMANDS:
         import difflib
 

@@ -46,6 +46,7 @@ from hydra import version as hydra_version
 from hydra._internal.config_loader_impl import ConfigLoaderImpl
 from hydra.core.global_hydra import GlobalHydra
 from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra.core.override_parser.types import ValueType
 from hydra.core.singleton import Singleton
 from hydra.errors import HydraException, MissingConfigException, OverrideParseException
 from hydra.types import RunMode
@@ -272,6 +273,15 @@ def _axes(parser, overrides: list[str], multirun: bool) -> tuple[dict[str, list[
                 values = list(ov.sweep_string_iterator())
             except (HydraException, OmegaConfBaseException, ValueError) as e:
                 raise ConfigError(f"{text}: {_first_line(e)}") from None
+            if (
+                not values
+                and ov.value_type == ValueType.GLOB_CHOICE_SWEEP
+                and not GlobalHydra.instance().hydra.config_loader.repository.group_exists(name)
+            ):  # of a plain key: Hydra globs no options there, and says nothing
+                raise ConfigError(
+                    f"{text}: glob() sweeps the options of a config group (strategy, scenario, ...); "
+                    f"{name} is a key: give its values, {name}=a,b or range()"
+                )
             if not values:
                 raise ConfigError(f"{text}: the sweep of {name} is empty; give at least one value")
             twice = next((v for i, v in enumerate(values) if v in values[:i]), None)
@@ -689,6 +699,11 @@ def _parse(parser, text: str):
         return parser.parse_overrides([text])[0]
     except OverrideParseException as e:
         said = _non_ascii(parser, text)
+        if said is None and "=" in text and text.rstrip().endswith(","):  # prey_mass=3, 4.5
+            said = (
+                f"{text}: ends in a comma; a list's values are one word, key=a,b with no spaces "
+                f"(a space after the comma makes its next value a word of its own)"
+            )
         raise ConfigError(
             said
             or f"{text}: cannot parse this override ({_first_line(e)}); the form is "

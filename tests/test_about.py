@@ -124,6 +124,13 @@ def test_an_unknown_command_is_one_line_with_the_nearest(capsys):
     assert out == ""
     assert err.startswith("swarmvec: error: 'swep': unknown command; did you mean sweep? commands: sweep, ")
     assert err.count("\n") == 1
+    # an option before any command is not a command ('--bogus': unknown command)
+    assert index.main(["--bogus"]) == 2
+    out, err = capsys.readouterr()
+    assert out == "" and err == (
+        "swarmvec: error: --bogus: unknown option; options are -h/--help, --version; "
+        "or a command first: python -m swarmvec COMMAND --bogus\n"
+    )
 
 
 @pytest.mark.parametrize(

@@ -135,6 +135,10 @@ def test_no_overrides_is_one_point():
 BAD = [
     # (overrides, a fragment the one-line message must hold)
     (["prey_mas=3"], "prey_mas: unknown key; did you mean prey_mass?"),
+    # a shell-split list (prey_mass=3, 4.5) and glob() of a key: Hydra's token list, "empty"
+    (["prey_mass=3,"], "prey_mass=3,: ends in a comma; a list's values are one word, key=a,b"),
+    (["prey_mass=glob(*)"], "prey_mass=glob(*): glob() sweeps the options of a config group"),
+    (["scenario=glob(nope*)"], "scenario=glob(nope*): the sweep of scenario is empty"),
     # one value spelled two ways: two points of one config and the same trial seeds (they ran)
     (["prey_mass=3,3.0"], "prey_mass=3 and prey_mass=3.0: the same value of prey_mass (3) twice"),
     (["n_robots=5,05"], "n_robots=5 and n_robots=05: the same value of n_robots (5) twice"),
@@ -159,7 +163,6 @@ BAD = [
     (["trials=0"], "trials=0: must be a whole number >= 1"),
     (["seed=-1"], "seed=-1: must be a whole number"),
     (["prey_mass=interval(1,5)"], "prey_mass=interval(1,5): interval sweeps need a sweeper"),
-    (["prey_mass=3,"], "prey_mass=3,: cannot parse"),
     (["hydra.run.dir=x"], "hydra.run.dir=x: Hydra settings apply only with -m"),
     (["~prey_mass"], "prey_mass"),
     # a config group given a number, bool or null: Hydra's ValueError, with no override named
@@ -185,7 +188,7 @@ BAD = [
     ),
     (["prëy_mass=3"], "prëy_mass: unknown key; did you mean prey_mass?"),
     (["sim.mäx_steps=5"], "sim.mäx_steps: unknown key; did you mean sim.max_steps?"),
-    (["out=/tmp/ü,,"], "out=/tmp/ü,,: cannot parse this override"),  # a fault of its own besides
+    (["out=/tmp/ü,,"], "out=/tmp/ü,,: ends in a comma"),  # a fault of its own besides
 ]
 
 
