@@ -235,7 +235,8 @@ def read_args(
         elif a in options:
             read, what = options[a]
             v = next(it, None)
-            if v is None or v.startswith("-"):
+            # a word of an option's own is missing its value; -1 is a value, for the reader to refuse
+            if v is None or (v.startswith("-") and not v[1:2].isdigit() and not v.startswith("-.")):
                 raise Usage(f"{a}: needs {what}")
             try:
                 got[a[2:].replace("-", "_")] = read(v)

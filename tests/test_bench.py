@@ -419,6 +419,11 @@ BAD_ARGS = {
     "sidebyside start twice": (["sidebyside", "start=0,0"], "start=0,0: lists 0 twice"),
     "sidebyside --min-ratio x": (["sidebyside", "--min-ratio", "x"], "--min-ratio x: must be a number >= 0"),
     "sidebyside --min-ratio missing": (["sidebyside", "--min-ratio"], "--min-ratio: needs a number"),
+    # a negative number is the option's value, refused as such (it said "needs a number")
+    "sidebyside --min-ratio -1": (
+        ["sidebyside", "--min-ratio", "-1"],
+        "--min-ratio -1: must be a number >= 0",
+    ),
     "sidebyside --out then an option": (["sidebyside", "--out", "--min-ratio", "1"], "--out: needs a file"),
 }
 
