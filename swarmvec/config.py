@@ -711,6 +711,12 @@ def _parse(parser, text: str):
         ) from None
 
 
+def quote(value: str) -> str:
+    """`value` in single quotes, as Hydra's override grammar reads it back: it takes a
+    backslash as itself but before a quote or the closing quote (there, escaped)."""
+    return "'" + re.sub(r"(\\*)('|$)", lambda m: 2 * m[1] + ("\\'" if m[2] else ""), value) + "'"
+
+
 def _non_ascii(parser, text: str) -> str | None:
     """What to say of `text`, which Hydra cannot parse, when its non-ASCII characters are
     the cause (Hydra's lexer takes them only quoted): an unknown key for them in the key, how
@@ -727,9 +733,7 @@ def _non_ascii(parser, text: str) -> str | None:
     odd = next(c for c in value if not c.isascii())
     if any(c in value for c in ",()[]{}"):  # a list or a function: quote each value in it
         return f"{text}: a value with non-ASCII characters ({odd}) must be quoted, as in {head}='...'"
-    # Hydra reads a backslash as itself but before a quote or the closing quote
-    quoted = re.sub(r"(\\*)('|$)", lambda m: 2 * m[1] + ("\\'" if m[2] else ""), value)
-    example = f"{head}='{quoted}'"
+    example = f"{head}={quote(value)}"
     # as typed in a shell: in double quotes, which keep the single ones for Hydra ($ and \
     # are the unquoted value's only characters a shell reads there)
     typed = '"' + re.sub(r'([$`"\\])', r"\\\1", example) + '"'

@@ -852,7 +852,9 @@ def _quoted(path: str, always: bool = False) -> str:
     """A path (or any text) as a value in Hydra's override grammar."""
     if not always and all(c.isalnum() or c in "/._-" for c in path):
         return path
-    return "'" + path.replace("\\", "\\\\").replace("'", "\\'") + "'"
+    from .config import quote
+
+    return quote(path)
 
 
 def _hydra_main():

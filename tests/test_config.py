@@ -268,3 +268,17 @@ def test_the_thesis_set_up_is_the_default_config_but_for_mass_recruit_and_run_se
     keys = manifest.differs_from_default(plan.points[0].config, plan.default)
     assert analysis.thesis_setup({"differs_from_default": keys}) is thesis
     assert not {"trials", "seed", "record", "out", "quiet"} & set(keys)
+
+
+@pytest.mark.parametrize("value", ["a\\b", "it's", "end\\", "a\\\\'b", "/tmp/x y", "ü", "${x}", "a,b"])
+def test_a_quoted_value_reads_back_as_itself(value):
+    """config.quote (the sweep's -m paths and grid keys, the non-ASCII hint): Hydra reads the
+    quoted text back as the value. The sweep's quoting doubled every backslash, so a path
+    with one (a\\b) was read back with two."""
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    from swarmvec import sweep
+
+    parser = OverridesParser.create()
+    for text in (C.quote(value), sweep._quoted(value, always=True)):
+        assert parser.parse_overrides([f"k={text}"])[0].value() == value, text
