@@ -121,10 +121,12 @@ def config_dirs(dirs):
     """Compose with the users' config directories `dirs` on Hydra's search path (before
     the package's conf/): their own options of any config group, e.g. DIR/strategy/mine.yaml
     for strategy=mine (Hydra's --config-dir). Raises ConfigError for a missing directory."""
-    dirs = [Path(d).expanduser().resolve() for d in dirs]
-    for d in dirs:
+    given, dirs = list(dirs), [Path(d).expanduser().resolve() for d in dirs]
+    for text, d in zip(given, dirs, strict=True):
         if not d.is_dir():
             what = "a file, not a directory" if d.exists() else "no such directory"
+            if not d.exists() and "=" in str(text):  # --config-dir trials=1: its DIR left out
+                what += "; it reads as a KEY=VALUE setting: give the directory after --config-dir"
             raise ConfigError(f"--config-dir {d}: {what}")
     with _HYDRA_LOCK:
         saved = list(_config_dirs)

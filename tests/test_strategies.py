@@ -319,6 +319,19 @@ def test_a_missing_config_dir_is_a_usage_error(tmp_path):
             pass
 
 
+def test_a_config_dir_left_out_before_a_setting_says_so(tmp_path, monkeypatch):
+    """--config-dir trials=1 (the directory left out): the setting taken for a directory
+    was "no such directory" alone; the line says it reads as a setting."""
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ConfigError) as e:
+        with config.config_dirs(["trials=1"]):
+            pass
+    assert str(e.value) == (
+        f"--config-dir {tmp_path / 'trials=1'}: no such directory; it reads as a KEY=VALUE "
+        f"setting: give the directory after --config-dir"
+    )
+
+
 def test_a_config_dir_that_is_a_file_is_said_to_be_one(tmp_path):
     """It said "no such directory" of a path that exists, as a file."""
     (tmp_path / "trials.parquet").write_text("x")
