@@ -729,6 +729,12 @@ def _multirun(argv: list[str]) -> int:
     ):
         # Hydra's own records go under out/.hydra, not into ./multirun of the working directory
         where = os.path.abspath(os.path.join(os.path.expanduser(str(out)), ".hydra"))
+        other = _other_sweep(Path(where), overrides)
+        if other is not None:  # Hydra would write this sweep's records over that one's
+            return fail(
+                f"out={out}: holds the -m sweep {other}; the same command resumes it, another "
+                f"would replace its records ({where}): give a new directory"
+            )
         overrides += [f"hydra.sweep.dir={_quoted(where)}", "hydra.sweep.subdir=${hydra.job.num}"]
     # every job's grid columns are the keys the sweep varies (a job sees its own overrides
     # only): told through Hydra's config of every job, whatever launcher runs it
@@ -846,6 +852,21 @@ def _own_config(given: dict, config_names: set) -> str | None:
     if "--config-path" in given:
         return f"{given['--config-path']}: {NAME} composes its own conf/; {own}"
     return None
+
+
+def _other_sweep(records: Path, overrides: list[str]) -> str | None:
+    """The overrides of the -m sweep whose Hydra records are in `records` (out/.hydra), said
+    as typed, when they are not `overrides`; None when there is none or it is this one."""
+    f = records / "multirun.yaml"
+    if not f.is_file():
+        return None
+    import yaml
+
+    try:
+        task = yaml.safe_load(f.read_text(encoding="utf-8"))["hydra"]["overrides"]["task"]
+    except (OSError, ValueError, yaml.YAMLError, KeyError, TypeError):
+        return f"whose records cannot be read ({f})"
+    return None if list(task) == list(overrides) else repr(" ".join(map(str, task)))
 
 
 def _quoted(path: str, always: bool = False) -> str:
