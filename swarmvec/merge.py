@@ -131,7 +131,9 @@ def check_into(paths: list[str | Path], into: str | Path) -> None:
         r = p.expanduser().resolve()
         if r == target:
             why = f"is {p}, one of the runs to merge"
-        elif target.is_relative_to(r):
+        elif target.is_relative_to(r) and not (r / io.MANIFEST).is_file():
+            # inside a run itself: the claim refuses it as any out inside a run (outdir); inside
+            # a directory of runs (an -m sweep's), nothing else would
             why = f"lies inside {p}, one of the runs to merge (a later merge of {p} would count it twice)"
         elif r.is_relative_to(target):
             why = f"holds {p}, one of the runs to merge"

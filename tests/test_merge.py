@@ -567,19 +567,24 @@ def test_a_merge_into_the_directory_of_its_runs_is_refused_with_nothing_written(
     assert r.stdout == "" and runs.files(sweep_of_two) == before
 
 
+# inside a run itself: refused as any out inside a run is (outdir), with its words
+INSIDE_A_RUN = "which holds a finished run of swarmvec; results never go inside another run's directory"
+OUTSIDE = "; give a new directory outside the runs"
+
+
 @pytest.mark.parametrize(
-    "sources, into, words",
+    "sources, into, words, end",
     [
-        (["."], ".", "is {D}, one of the runs to merge"),
-        (["0", "1"], "0", "is {D}/0, one of the runs to merge"),
-        (["0", "1"], "1/sub/merged", "lies inside {D}/1, one of the runs to merge"),
-        (["0", "1"], "..", "holds {D}/0, one of the runs to merge"),
-        (["."], "./0/../merged", "lies inside {D}, one of the runs to merge"),
+        (["."], ".", "is {D}, one of the runs to merge", OUTSIDE),
+        (["0", "1"], "0", "is {D}/0, one of the runs to merge", OUTSIDE),
+        (["0", "1"], "1/sub/merged", "lies inside {D}/1, " + INSIDE_A_RUN, "give a directory outside {D}/1"),
+        (["0", "1"], "..", "holds {D}/0, one of the runs to merge", OUTSIDE),
+        (["."], "./0/../merged", "lies inside {D}, one of the runs to merge", OUTSIDE),
     ],
     ids=["is-the-dir", "is-a-run", "inside-a-run", "holds-them", "inside-unnormalised"],
 )
 def test_an_into_that_is_inside_or_holds_a_run_to_merge_is_refused(
-    sweep_of_two, sources, into, words, capsys
+    sweep_of_two, sources, into, words, end, capsys
 ):
     d = sweep_of_two
     before = runs.files(d.parent)
@@ -587,8 +592,8 @@ def test_an_into_that_is_inside_or_holds_a_run_to_merge_is_refused(
     line = one_line(capsys.readouterr().err)
     assert rc == 2
     assert line.startswith(f"swarmvec.merge: error: --into {d / into}: ") and words.format(D=d) in line, line
-    assert line.endswith("; give a new directory outside the runs"), line
-    with pytest.raises(ConfigError, match="--into .*one of the runs to merge"):  # from Python too
+    assert line.endswith(end.format(D=d)), line
+    with pytest.raises(ConfigError, match="--into .*" + words.format(D=d)[:30]):  # from Python too
         merge.merge([d / s for s in sources], d / into)
     assert runs.files(d.parent) == before
 
