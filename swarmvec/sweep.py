@@ -861,12 +861,17 @@ def _other_sweep(records: Path, overrides: list[str]) -> str | None:
     if not f.is_file():
         return None
     import yaml
+    from hydra.core.override_parser.overrides_parser import OverridesParser
 
     try:
         task = yaml.safe_load(f.read_text(encoding="utf-8"))["hydra"]["overrides"]["task"]
     except (OSError, ValueError, yaml.YAMLError, KeyError, TypeError):
         return f"whose records cannot be read ({f})"
-    return None if list(task) == list(overrides) else repr(" ".join(map(str, task)))
+    # Hydra records its own overrides (hydra/launcher=joblib, hydra.*) apart from the task's
+    mine = [
+        o.input_line for o in OverridesParser.create().parse_overrides(overrides) if not o.is_hydra_override()
+    ]
+    return None if list(task) == mine else repr(" ".join(map(str, task)))
 
 
 def _quoted(path: str, always: bool = False) -> str:

@@ -594,18 +594,20 @@ def test_an_m_sweep_a_job_would_refuse_is_refused_before_any_job_runs(args, word
     assert "Launching" not in cap.out + cap.err and not out.exists(), cap
 
 
-def test_another_m_sweep_on_an_m_sweeps_out_is_refused_keeping_its_records(tmp_path, capsys):
+@pytest.mark.parametrize("launcher", [[], ["hydra/launcher=joblib"]], ids=["basic", "joblib"])
+def test_another_m_sweep_on_an_m_sweeps_out_is_refused_keeping_its_records(launcher, tmp_path, capsys):
     """-m into the out of another -m sweep: refused in one line before Hydra starts, its
-    records (out/.hydra) and results untouched; the same command resumes it. Hydra wrote
-    the new sweep's records over the old one's, and its first job then refused the old
-    job's directory: the results of prey_mass=3,4.5 were left described as prey_mass=5,6."""
+    records (out/.hydra) and results untouched; the same command resumes it (Hydra's own
+    overrides, such as the launcher, are recorded apart from the sweep's). Hydra wrote the
+    new sweep's records over the old one's, and its first job then refused the old job's
+    directory: the results of prey_mass=3,4.5 were left described as prey_mass=5,6."""
     out = tmp_path / "m"
-    first = ["-m", "prey_mass=3,4.5", "trials=1", "sim.max_steps=50", "quiet=true", f"out={out}"]
+    first = ["-m", *launcher, "prey_mass=3,4.5", "trials=1", "sim.max_steps=50", "quiet=true", f"out={out}"]
     assert sweep_cli.main(first) == 0
     capsys.readouterr()
     files = {p: p.read_bytes() for p in out.rglob("*") if p.is_file()}
     assert (out / ".hydra" / "multirun.yaml") in files
-    rc = sweep_cli.main(["-m", "prey_mass=5,6", *first[2:]])
+    rc = sweep_cli.main(["-m", *launcher, "prey_mass=5,6", *first[2 + len(launcher) :]])
     cap = capsys.readouterr()
     err = cap.err.strip().splitlines()
     assert rc == 2 and len(err) == 1 and "Launching" not in cap.out + cap.err, cap
@@ -615,8 +617,11 @@ def test_another_m_sweep_on_an_m_sweeps_out_is_refused_keeping_its_records(tmp_p
         f"replace its records ({out / '.hydra'}): give a new directory"
     )
     assert {p: p.read_bytes() for p in out.rglob("*") if p.is_file()} == files
-    assert sweep_cli.main(first) == 0
-    assert capsys.readouterr().out.count("(finished before)") == 2
+    assert sweep_cli.main(first) == 0  # the same command: both jobs found finished, untouched
+    if not launcher:  # the basic launcher's jobs print here; joblib's in their own processes
+        assert capsys.readouterr().out.count("(finished before)") == 2
+    results = {p: b for p, b in files.items() if ".hydra" not in p.parts and not p.name.endswith(".log")}
+    assert {p: p.read_bytes() for p in results} == results
 
 
 # a sweeper config of the user's own, with params (Hydra's basic sweeper has none: null)
