@@ -35,10 +35,7 @@ def main(name: str, doc: str, sizes: dict, run, argv=None) -> int:
     try:
         text = run(out, a.size, a.seed, a.quiet)
     except ConfigError as e:  # one line, as swarmvec's commands say it
-        said, head = str(e), f"out={out}"
-        if a.out and said.startswith(head):  # the optimiser names its argument: here it is --out
-            said = f"--out {a.out}" + said[len(head) :]
-        return ap.fail(said)
+        return ap.fail(e)
     io.write_text(text + "\n", out / "summary.txt")
     print(text)
     return 0

@@ -417,14 +417,3 @@ def test_every_script_reads_its_command_line_with_the_shared_parser():
     for path in sorted(EXPERIMENTS.glob("*.py")):
         text = path.read_text(encoding="utf-8")
         assert _parsers(path) or "studies.main(" in text, f"{path.name}: no cli.ScriptParser"
-
-
-def test_a_studys_out_that_is_a_file_is_named_as_its_option(tmp_path):
-    """study_calibrate.py --out FILE: the optimiser's refusal names its argument out=FILE;
-    the script's line names the option the user gave, --out FILE."""
-    f = tmp_path / "afile"
-    f.write_text("")
-    p = process(str(EXPERIMENTS / "study_calibrate.py"), "--out", str(f), timeout=120)
-    assert p.returncode == 2 and p.stdout == "", p
-    said = f"study_calibrate: error: --out {f}: exists and is not a directory; give a directory path"
-    assert one_line(p.stderr) == said, p
