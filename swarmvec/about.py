@@ -63,6 +63,8 @@ def text() -> str:
 
 
 def show() -> int:
-    """Print text() on stdout, for a command's `--version`; its exit code (0)."""
-    print(text())
-    return 0
+    """Print text() on stdout, for a command's `--version`; its exit code (0, or 141 when
+    the reader went away first: `--version | grep -q`)."""
+    from .errors import printed
+
+    return printed(text)

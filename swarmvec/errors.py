@@ -5,6 +5,23 @@ to do; the command maps them to its exit codes (sweep.py: 2, 74, 75)."""
 from __future__ import annotations
 
 import errno as _errno
+import os as _os
+import sys as _sys
+
+EXIT_PIPE = 141  # 128 + SIGPIPE, as a tool killed by the broken pipe would
+
+
+def printed(make) -> int:
+    """Print make()'s text on stdout; a reader that went away (`| head`, `| grep -q`) ends it
+    quietly, EXIT_PIPE (it was a BrokenPipeError traceback). 0 when it was printed."""
+    try:
+        print(make(), flush=True)
+    except BrokenPipeError:
+        # the interpreter flushes stdout again at exit: point it at /dev/null first
+        devnull = _os.open(_os.devnull, _os.O_WRONLY)
+        _os.dup2(devnull, _sys.stdout.fileno())
+        return EXIT_PIPE
+    return 0
 
 
 def _one_line(msg) -> str:

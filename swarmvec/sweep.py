@@ -38,14 +38,14 @@ from datetime import datetime
 from pathlib import Path
 
 from . import interrupts  # the standard library only: light
-from .errors import command_name, error_line  # light too
+from .errors import EXIT_PIPE, command_name, error_line  # light too
+from .errors import printed as _print  # a closed stdout (| head) ends it quietly
 
 PROG = "python -m swarmvec.sweep"
 NAME = command_name(PROG)
 EXIT_USAGE = 2
 EXIT_IO = 74  # sysexits.h EX_IOERR
 EXIT_BUSY = 75  # sysexits.h EX_TEMPFAIL: try again later
-EXIT_PIPE = 141  # 128 + SIGPIPE, as a tool killed by the broken pipe would
 EXIT_BUG = 70  # sysexits.h EX_SOFTWARE: an error swarmvec did not expect (a bug)
 EXIT_CLUSTER = 69  # sysexits.h EX_UNAVAILABLE: the cluster cannot be reached or has no usable worker
 # -m: the keys the sweep varies, in every job's Hydra config (hydra.job.env_set): its grid columns
@@ -632,18 +632,6 @@ def final_line(m: dict, out) -> str:
     else:
         head = f"{trials(n)} in {wall}"
     return f"{head}; results in {out}"
-
-
-def _print(make) -> int:
-    """Print make()'s text on stdout; a reader that went away (`| head`) ends it quietly."""
-    try:
-        print(make(), flush=True)
-    except BrokenPipeError:
-        # the interpreter flushes stdout again at exit: point it at /dev/null first
-        devnull = os.open(os.devnull, os.O_WRONLY)
-        os.dup2(devnull, sys.stdout.fileno())
-        return EXIT_PIPE
-    return 0
 
 
 # ---- -m / --multirun: Hydra's sweeper and launcher, one job per grid point ----------------

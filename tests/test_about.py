@@ -161,3 +161,17 @@ def test_python_m_swarmvec_sweep_runs_the_sweep(tmp_path):
     assert p.returncode == 0, p.stderr
     assert (out / "trials.parquet").is_file() and (out / "manifest.json").is_file()
     assert "python -m swarmvec.sweep " in (out / "config.yaml").read_text()  # its re-run line
+
+
+@pytest.mark.parametrize("command", ["swarmvec", "swarmvec.sweep", "swarmvec.bench", "swarmvec.analysis"])
+def test_the_version_into_a_closed_pipe_is_quiet(command, tmp_path):
+    """`--version | grep -q swarmvec` (make check-install's): the reader has gone before the
+    lines are written. It was a BrokenPipeError traceback on stderr; now nothing, exit 141
+    (or 0 when the lines were out before the reader went)."""
+    import subprocess
+    import sys
+
+    cmd = f"{sys.executable} -m {command} --version 2>{tmp_path}/err | head -c 0; echo ${{PIPESTATUS[0]}}"
+    p = subprocess.run(["bash", "-c", cmd], env=runs.env(), cwd=runs.ROOT, capture_output=True, text=True)
+    assert (tmp_path / "err").read_text() == ""
+    assert p.stdout.strip() in ("0", "141"), p.stdout
