@@ -183,34 +183,28 @@ def out_file(text: str) -> str:
 def write_out(text: str, path: str, option: str = "--out") -> str | None:
     """Write `text` to the file `path` of `option` (out_file's, at a command's end); None, or
     the one line saying why it could not (a full disk), naming the option. A file is written
-    to a temporary one beside it renamed over it, so a failure leaves no half of it (and an
-    earlier file whole); a device or pipe (/dev/stdout) is written as it is."""
+    as io writes every file (a temporary one beside it, fsync'd, renamed over it), so a
+    failure leaves no half of it (and an earlier file whole); a device or pipe (/dev/stdout)
+    is written as it is."""
     p = Path(path).expanduser()
-    tmp = None
     try:
         if (p.exists() and not p.is_file()) or (p.is_symlink() and not p.exists()):
             with open(p, "w") as f:
                 f.write(text)
             return None
+        from . import io  # pandas and pyarrow: only once the command's work is done
+
         p = Path(os.path.realpath(p))  # a link's file replaced, not the link
-        # the mode open(path, "w") leaves (an earlier file's, else the umask's), not mkstemp's 0600
+        # the mode open(path, "w") leaves (an earlier file's, else the umask's)
         mode = p.stat().st_mode & 0o7777 if p.exists() else 0o666 & ~_umask()
-        fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.tmp-", dir=p.parent)
-        with open(fd, "w") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())  # a full disk may say so only here
-        os.chmod(tmp, mode)
-        os.replace(tmp, p)
-        tmp = None
+
+        def write(tmp: Path) -> None:
+            tmp.write_text(text, encoding="utf-8")
+            os.chmod(tmp, mode)
+
+        io.atomic(p, write)
     except OSError as e:
         return f"{option} {path}: cannot write it ({e.strerror or e})"
-    finally:
-        if tmp is not None:
-            try:
-                os.unlink(tmp)
-            except OSError:
-                pass
     return None
 
 
