@@ -7,7 +7,8 @@ Runs prey_mass=3,4.5 x recruit=on,off (`--trials` per point, master seed 0) with
 engine's stage profile (engine.advance(..., profile=...): CPU cycles per stage, per trial
 phase: search, gathering = the prey found but nobody pushing, pushing, near_wall = the
 prey within two robot diameters of a wall), and prints ns per robot-step per stage
-(cycles converted at the measured cycle-counter rate). Then the target of issue 15: the
+(cycles converted at the measured cycle-counter rate) and the contact solve's passes a step
+(its early stop against the cap, sim.contact_iterations). Then the target of issue 15: the
 real mix's cost per robot-step against the bench's (256 trials x 2000 steps from t = 0,
 the search phase), both as CPU time of plain (unprofiled) runs on one thread, advanced in
 turns of 50 steps (`interleaved`), for `--rounds` rounds: the median of the rounds' ratios.
@@ -42,7 +43,8 @@ def sweep_configs():
 
 def profile(cfgs, trials: int) -> tuple[np.ndarray, batch.Batch]:
     b = batch.make_batch(cfgs, trials, 0)
-    prof = np.zeros((len(b.point), len(engine.PHASES), len(engine.STAGES) + 1), np.int64)
+    # each stage's cycles, the steps, the contact passes (engine.advance)
+    prof = np.zeros((len(b.point), len(engine.PHASES), len(engine.STAGES) + 2), np.int64)
     limit = 0
     while not b.state.done.all():
         limit += 1000
@@ -117,14 +119,22 @@ def stages(cfgs, trials: int, threads: int) -> None:
     profile(cfgs, 1)  # compile / load, untimed
     prof, b = profile(cfgs, trials)
     n_rob = b.state.n_active.astype(np.int64)
-    robot_steps = (prof[:, :, -1] * n_rob[:, None]).sum(axis=0)  # per phase
-    cyc = (prof[:, :, :-1]).sum(axis=0)  # (phase, stage)
+    k_steps = len(engine.STAGES)
+    steps = prof[:, :, k_steps].sum(axis=0)  # per phase
+    passes = prof[:, :, k_steps + 1].sum(axis=0)
+    robot_steps = (prof[:, :, k_steps] * n_rob[:, None]).sum(axis=0)
+    cyc = (prof[:, :, :k_steps]).sum(axis=0)  # (phase, stage)
+    cap = int(b.params.point["sim"]["contact_iterations"].max())
     total = robot_steps.sum()
     print(
         f"default sweep, {len(b.point)} trials, {total / 1e6:.1f} M robot-steps; ns per robot-step "
         f"(cycle counter {rate:.2f} GHz), {threads} thread(s)"
     )
-    print(f"{'phase':>10} {'share':>6} " + " ".join(f"{s:>10}" for s in engine.STAGES) + f" {'total':>8}")
+    print(
+        f"{'phase':>10} {'share':>6} "
+        + " ".join(f"{s:>10}" for s in engine.STAGES)
+        + f" {'total':>8}  contact passes a step (at the cap of {cap})"
+    )
     for k, ph in enumerate(engine.PHASES):
         if robot_steps[k] == 0:
             continue
@@ -132,10 +142,14 @@ def stages(cfgs, trials: int, threads: int) -> None:
         print(
             f"{ph:>10} {robot_steps[k] / total:6.1%} "
             + " ".join(f"{v:10.1f}" for v in per)
-            + f" {per.sum():8.1f}"
+            + f" {per.sum():8.1f}  {passes[k] / steps[k]:.2f}"
         )
     per = cyc.sum(axis=0) / total / rate
-    print(f"{'all':>10} {1:6.0%} " + " ".join(f"{v:10.1f}" for v in per) + f" {per.sum():8.1f}")
+    print(
+        f"{'all':>10} {1:6.0%} "
+        + " ".join(f"{v:10.1f}" for v in per)
+        + f" {per.sum():8.1f}  {passes.sum() / steps.sum():.2f}"
+    )
 
 
 def ratio(cfgs, trials: int, rounds: int) -> None:

@@ -235,8 +235,8 @@ def advance(prm, st, rec, point, seeds, step_limit, profile=None):
     point: (n_trials,) grid point of each trial; seeds: (n_trials,) uint64 trial seeds.
     Only the unfinished trials are handed out, on numba.get_num_threads() threads.
     profile: None, or an (n_trials, len(PHASES), len(STAGES) + 1) int64 array that gains
-    each stage's CPU cycles per trial phase (and, last, the steps made in each phase);
-    the results are the same either way.
+    each stage's CPU cycles per trial phase, then the steps made in each phase (and, given a
+    column more, the contact passes the physics made); the results are the same either way.
     """
     order = np.flatnonzero(~st.done).astype(np.int64)
     if not len(order):
@@ -416,7 +416,7 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
             c = _tick(prof, t, ph, 3, c)
             ox = prey[0]
             oy = prey[1]
-            physics_step(
+            passes = physics_step(
                 x,
                 y,
                 phi,
@@ -443,6 +443,7 @@ def _work(prm, st, rec, point, seeds, step_limit, order, counter, sc, prof):
                 obst,
             )
             c = _tick(prof, t, ph, 4, c)
+            _count_passes(prof, t, ph, passes)
             odometry.update(s, n, keys, rb, p)
             c = _tick(prof, t, ph, 5, c)
             s += 1
@@ -496,7 +497,7 @@ if numba.config.DISABLE_JIT:
 
 @njit(cache=True, inline="always", **INTERNAL)
 def _start(prof, t, phase):
-    """Count a step of `phase` (prof[t, phase, -1]); returns the cycle counter."""
+    """Count a step of `phase` (prof[t, phase, len(STAGES)]); returns the cycle counter."""
     if prof is None:
         return 0
     prof[t, phase, len(STAGES)] += 1
@@ -511,6 +512,15 @@ def _tick(prof, t, phase, k, c0):
     c1 = _cycles()
     prof[t, phase, k] += c1 - c0
     return c1
+
+
+@njit(cache=True, inline="always", **INTERNAL)
+def _count_passes(prof, t, phase, passes):
+    """Add the step's contact passes to prof[t, phase, len(STAGES) + 1], if it has that column."""
+    if prof is None:
+        return
+    if prof.shape[2] > len(STAGES) + 1:
+        prof[t, phase, len(STAGES) + 1] += passes
 
 
 @njit(cache=True, inline="always", **INTERNAL)

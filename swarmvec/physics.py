@@ -66,6 +66,7 @@ def step(
     cs: contact scratch (contacts.scratch(n, number of obstacles, a polygon's vertices)); p: the grid point's
     params.POINT record; obst: its obstacles (p.scenario, obstacles.py), or None for a batch
     with none at any point (world.obstacles_of: then compiled without their contacts).
+    Returns the number of contact passes the solve made (the engine's profile counts them).
     """
     dt = p.sim.dt_s
     rr = p.robot.radius_m
@@ -109,15 +110,16 @@ def step(
     bvy[n] = prey[3]
     friction = p.prey.friction_coeff * p.prey.mass_kg * p.sim.gravity_mps2 * dt
     # fmt: off
-    if polygon_step(
+    passes = polygon_step(
         x, y, phi, speed, lat, yaw, n, prey, bx, by, bvx, bvy, hx, hy,
         brad, binv, brest, nb, nb_cnt, grip_budget, grip, cs, p, friction,
-    ):
-        return
+    )
     # fmt: on
+    if passes > 0:  # a polygon prey, solved and moved
+        return passes
     # contacts (eq. 2.8), the prey's floor friction (eq. 2.7) and the wheels' sideways grip,
     # solved together
-    solve(
+    passes = solve(
         bx,
         by,
         bvx,
@@ -158,6 +160,7 @@ def step(
     prey[3] = bvy[n]
     prey[0] = min(max(bx[n], prey_r), width - prey_r)
     prey[1] = min(max(by[n], prey_r), height - prey_r)
+    return passes
 
 
 N_DISC_SCRATCH = 12  # contacts.scratch's arrays a disc's solve reads; the rest are a polygon's
@@ -165,12 +168,12 @@ N_DISC_SCRATCH = 12  # contacts.scratch's arrays a disc's solve reads; the rest 
 
 def polygon_step(*args):
     """`_polygon_step(*args)` when the contact scratch `cs` (args[CS_ARG]) has the polygon's
-    arrays, else False.
+    arrays, else 0.
 
     Compiled by type (below): with a contact scratch of only the disc's arrays
-    (engine.scratch, for a batch with no polygon prey) it is `return False`, so a batch of
+    (engine.scratch, for a batch with no polygon prey) it is `return 0`, so a batch of
     discs never compiles the polygon's solver (about a quarter of the engine's compile)."""
-    return _with_scratch(args) and _polygon_step(*args)
+    return _polygon_step(*args) if _with_scratch(args) else 0
 
 
 CS_ARG = 21  # where the contact scratch stands in _polygon_step's arguments
@@ -183,7 +186,7 @@ def _with_scratch(args):
 
 
 def _no_polygon(*args):
-    return False
+    return 0
 
 
 def _with_polygon(*args):
@@ -203,12 +206,14 @@ def _polygon_step(
 ):
     # fmt: on
     """A polygon prey's solve and the robots' positions (as in `step`), when the grid
-    point's prey is a polygon: returns whether it was."""
+    point's prey is a polygon: returns the solve's contact passes (at least 1), else 0."""
     if p.prey_shape.kind != POLYGON:
-        return False
-    _polygon(bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, hx, hy, grip_budget, cs, p, prey, friction)
+        return 0
+    passes = _polygon(
+        bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, hx, hy, grip_budget, cs, p, prey, friction
+    )
     _move(x, y, phi, speed, lat, yaw, n, bx, by, bvx, bvy, hx, hy, grip, p)
-    return True
+    return passes
 
 
 @njit(cache=True, inline="always")
@@ -231,11 +236,12 @@ def _move(x, y, phi, speed, lat, yaw, n, bx, by, bvx, bvy, hx, hy, grip, p):
 @njit(cache=True, inline="always")
 def _polygon(bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, hx, hy, grip_budget, cs, p, prey, friction):
     """The polygon prey's step: the solve with its rotation, then its pose (eq. 2.6c-g and
-    the angle, th += om dt), clamped so that its outline stays in the arena."""
+    the angle, th += om dt), clamped so that its outline stays in the arena. Returns the
+    solve's contact passes."""
     dt = p.sim.dt_s
     body = p.prey_shape
     spin = friction * body.r_eff_m  # the floor's torque budget, mu m g r_eff dt
-    _, om = solve_polygon(
+    passes, om = solve_polygon(
         bx,
         by,
         bvx,
@@ -285,3 +291,4 @@ def _polygon(bx, by, bvx, bvy, brad, binv, brest, n, nb, nb_cnt, hx, hy, grip_bu
     prey[3] = bvy[n]
     prey[4] = th
     prey[5] = om
+    return passes

@@ -62,6 +62,23 @@ def test_the_profile_changes_no_result_and_counts_every_step():
     assert cycles[engine.STAGES.index("sense")] > cycles[engine.STAGES.index("neighbours")]
 
 
+def test_the_profile_counts_the_contact_passes_of_every_step():
+    """Given a column more, the profile counts the solve's contact passes: at least one a
+    step and at most sim.contact_iterations, more while robots push than while they search."""
+    cfg = compose(*THESIS, "recruit=true")
+    plain = _run(cfg, 4)
+    prof = np.zeros((4, len(engine.PHASES), len(engine.STAGES) + 2), np.int64)
+    profiled = _run(cfg, 4, prof)
+    assert np.array_equal(profiled.state.step, plain.state.step)  # the same trials
+    steps = prof[:, :, len(engine.STAGES)].sum(axis=0)
+    passes = prof[:, :, len(engine.STAGES) + 1].sum(axis=0)
+    assert steps.sum() == profiled.state.step.sum()
+    cap = cfg["sim"]["contact_iterations"]
+    assert (steps <= passes).all() and (passes <= cap * steps).all()
+    search, pushing = engine.PHASES.index("search"), engine.PHASES.index("pushing")
+    assert passes[pushing] / steps[pushing] > passes[search] / steps[search]
+
+
 @pytest.mark.parametrize("strategy", ["thesis", "stagnation"])
 def test_sensing_only_what_a_state_reads_changes_no_result(strategy):
     """fsm.Tables.near: the sense stage skips the IR and bumpers of robots whose state
