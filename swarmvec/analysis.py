@@ -653,9 +653,23 @@ def numeric_metrics(trials: pd.DataFrame) -> list[str]:
     ]
 
 
+# the metrics of a transport (thesis 4.3: over the trials that reached the nest); a trial
+# that did not has a partial path, not a transport's
+TRANSPORT_METRICS = ("transport_time_s", "path_length_m", "path_efficiency")
+
+
 def _longest(t: pd.Series) -> np.ndarray:
-    """Transport times with never-transported trials as +inf (slower than any that was)."""
+    """Values with the missing ones (never transported, never discovered) as +inf: slower,
+    longer and less efficient than any there is."""
     return np.where(np.isnan(t.to_numpy(np.float64)), np.inf, t.to_numpy(np.float64))
+
+
+def _metric_of(g: pd.DataFrame, metric: str) -> pd.Series:
+    """`metric` of each trial of `g`, NaN where it has none: a transport metric of a trial
+    that never reached the nest."""
+    if metric in TRANSPORT_METRICS and "transported" in g:
+        return g[metric].where(g["transported"].astype(bool))
+    return g[metric]
 
 
 def paired_effect(
@@ -666,12 +680,15 @@ def paired_effect(
     start poses and noise draws, rng.derive_trial_seed), so trial k at one value is paired
     with trial k at the next: one row per (setting, neighbouring values) with
 
-      n_trials, n_pairs        trials at both values; pairs where both have a finite `metric`
+      n_trials, n_pairs        trials at both values; pairs where both have `metric` (a
+                               transport's, TRANSPORT_METRICS: where both reached the nest)
       diff_mean, diff_sd       of metric(to) - metric(from) over those pairs
       diff_ci_lo, diff_ci_hi   Student t interval of the mean difference (n_pairs - 1 df)
       success_from, success_to successes (within the time limit) among the n_trials
-      a_slower                 Vargha-Delaney A = P(a trial at `to` takes longer than one
-                               at `from`), never-transported trials counted as slowest
+      a_slower                 Vargha-Delaney A = P(a trial at `to` has the larger metric
+                               (takes longer) than one at `from`) over the n_trials, a trial
+                               without it (never transported, never discovered) counted as
+                               the largest (slowest)
       a_magnitude              negligible | small | medium | large (Vargha and Delaney)
       point_from, point_to     the grid points paired (whose labels say what recruit did there)
 
@@ -700,9 +717,11 @@ def paired_effect(
             both = ga.index.intersection(gb.index)
             if len(both) == 0:
                 continue
-            d = (gb.loc[both, metric] - ga.loc[both, metric]).dropna()
+            va = _metric_of(ga, metric).loc[both]
+            vb = _metric_of(gb, metric).loc[both]
+            d = (vb - va).dropna()
             n, mean, lo, hi = stats.mean_ci(d, confidence)
-            A = stats.vargha_delaney(_longest(gb.loc[both, metric]), _longest(ga.loc[both, metric]))
+            A = stats.vargha_delaney(_longest(vb), _longest(va))
             rows.append(
                 {
                     **dict(zip(others, setting)),
@@ -766,7 +785,8 @@ def recruit_effect(
     """The effect of recruitment on the transport time: `paired_effect` of `recruit` (time
     with - without), one row per setting of the other grid keys, in the columns
     n_pairs, time_diff_mean_s, time_diff_sd_s, time_diff_ci95_lo_s, time_diff_ci95_hi_s
-    (Student t), success_on, success_off, n_trials, a_slower, a_magnitude, point_on, point_off
+    (Student t; ci90 at confidence=0.9, and so on), success_on, success_off, n_trials,
+    a_slower, a_magnitude, point_on, point_off
     (the grid points paired: format_recruit_effect's words follow their notes). The points of
     `no_recruit` (no_recruitment of the run's manifest) with strategies without recruitment are
     left out: recruit=on and off run the same controller there, there is no effect to show
@@ -780,8 +800,8 @@ def recruit_effect(
         columns={
             "diff_mean": "time_diff_mean_s",
             "diff_sd": "time_diff_sd_s",
-            "diff_ci_lo": "time_diff_ci95_lo_s",
-            "diff_ci_hi": "time_diff_ci95_hi_s",
+            "diff_ci_lo": f"time_diff_ci{_level(confidence)}_lo_s",
+            "diff_ci_hi": f"time_diff_ci{_level(confidence)}_hi_s",
             "success_from": "success_off",
             "success_to": "success_on",
             "point_from": "point_off",
@@ -791,6 +811,12 @@ def recruit_effect(
     return e.drop(columns=["key", "from", "to"])
 
 
+def _level(confidence: float) -> str:
+    """A confidence as the per cent in a column's name: 0.95 -> '95', 0.995 -> '99.5'."""
+    return f"{round(confidence * 100, 6):g}"
+
+
+# recruit_effect's columns at the default confidence
 RECRUIT_EFFECT_COLUMNS = [
     "n_pairs",
     "time_diff_mean_s",
@@ -950,20 +976,19 @@ def format_recruit_effect(e: pd.DataFrame, no_recruit: dict | None = None) -> st
         on, off, slower = "at recruit=on", "at recruit=off", "at recruit=on"
         known = "; ".join(dict.fromkeys(n.partition(": ")[2] for n, u in zip(notes, unknown) if u))
         why = f"; {RECRUITMENT_UNKNOWN} where marked ({known})"
+    # the interval's level, from its columns' names (recruit_effect)
+    lo = next(c for c in e.columns if c.startswith("time_diff_ci") and c.endswith("_lo_s"))
+    level = lo[len("time_diff_ci") : -len("_lo_s")]
+    hi = f"time_diff_ci{level}_hi_s"
     lines = [
         f"Recruitment effect, paired by trial seed (time {on} - {off}, over trials transported in "
-        f"both; 95 % t interval; A = P(slower {slower})){why}:"
+        f"both; {level} % t interval; A = P(slower {slower})){why}:"
     ]
+    fixed = {*RECRUIT_EFFECT_COLUMNS, lo, hi}
     for (_, r), u in zip(e.iterrows(), unknown):
-        where = _where(r, [c for c in e.columns if c not in RECRUIT_EFFECT_COLUMNS])
+        where = _where(r, [c for c in e.columns if c not in fixed])
         where += f" ({RECRUITMENT_UNKNOWN})" if u else ""
-        diff = _diff(
-            r["time_diff_mean_s"],
-            r["time_diff_ci95_lo_s"],
-            r["time_diff_ci95_hi_s"],
-            r["n_pairs"],
-            "95 % CI ",
-        )
+        diff = _diff(r["time_diff_mean_s"], r[lo], r[hi], r["n_pairs"], f"{level} % CI ")
         lines.append(
             f"  {where}: {diff}; "
             f"{_a(r['a_slower'], r['a_magnitude'])}; "

@@ -562,6 +562,47 @@ def test_recruit_effect_interval_is_student_t_at_small_n():
     assert e["a_slower"] == pytest.approx(u / 16) and e["a_magnitude"] == "large"
 
 
+def test_recruit_effect_names_and_prints_its_intervals_level():
+    """At confidence=0.9 the interval is a 90 % one, and its columns and text say so (they
+    said ci95 and 95 % at any level)."""
+    from scipy import stats as sps
+
+    on, off = [110.0, 125.0, 101.0, 130.0], [100.0, 100.0, 98.0, 90.0]
+    e = analysis.recruit_effect(paired_rows(on, off), confidence=0.9)
+    d = np.array(on) - np.array(off)
+    lo, hi = sps.t.interval(0.9, 3, loc=d.mean(), scale=sps.sem(d))
+    r = e.iloc[0]
+    assert (r["time_diff_ci90_lo_s"], r["time_diff_ci90_hi_s"]) == pytest.approx((lo, hi))
+    assert not any("ci95" in c for c in e.columns)
+    text = analysis.format_recruit_effect(e)
+    assert "90 % t interval" in text and "90 % CI" in text and "95" not in text
+    assert "95 % CI" in analysis.format_recruit_effect(analysis.recruit_effect(paired_rows(on, off)))
+
+
+def test_a_paired_transport_metric_leaves_out_the_trials_that_never_reached_the_nest():
+    """path_efficiency of a trial that never reached the nest is its partial path's, not a
+    transport's: the mean difference is over the pairs where both reached it, and A counts
+    such a trial as the least efficient (docs/statistics.md), as for the transport time."""
+    from scipy import stats as sps
+
+    on, off = [110.0, 125.0, 101.0, float("nan")], [100.0, 100.0, 98.0, 90.0]
+    tr = paired_rows(on, off)
+    tr["transported"] = tr["transport_time_s"].notna()
+    # partial paths of the failed trial: short, so counted as values they would win
+    tr["path_efficiency"] = np.where(tr["transported"], 1.0 + tr["transport_time_s"] / 1000, 0.5)
+    e = analysis.paired_effect(tr, "recruit", metric="path_efficiency").iloc[0]
+    assert (e["n_trials"], e["n_pairs"]) == (4, 3)
+    eff_on = np.array([1.110, 1.125, 1.101])
+    eff_off = np.array([1.100, 1.100, 1.098])
+    # key recruit: from False (off) to True (on)
+    assert e["diff_mean"] == pytest.approx((eff_on - eff_off).mean())
+    u = sps.mannwhitneyu([*eff_on, np.inf], [*eff_off, 1.090]).statistic
+    assert e["a_slower"] == pytest.approx(u / 16)
+    # a metric every trial has keeps every pair
+    tr["mean_pushers"] = np.arange(len(tr), dtype=float)
+    assert analysis.paired_effect(tr, "recruit", metric="mean_pushers").iloc[0]["n_pairs"] == 4
+
+
 def test_paired_effect_of_a_numeric_key_pairs_neighbouring_values():
     rows = []
     times = {3: [300.0, 280.0, 310.0], 5: [200.0, 190.0, 215.0], 8: [150.0, 150.0, float("nan")]}
