@@ -25,7 +25,7 @@ cluster: null         # null: one process, one batch; local | tcp://HOST:PORT | 
                       # Dask workers (pip install 'swarmvec[dask]'; README "From a laptop to a cluster")
 workers: null         # cluster=local: worker processes (null: one per core); slurm/pbs: jobs
 shard_trials: null    # trials per shard (null: chosen from the grid and the workers)
-record_every_s: 0.1   # s between recorded samples (trajectories.parquet, robots.parquet)
+record_every_s: 0.1   # s between recorded samples (trajectories.parquet, robots.parquet); a whole number of sim.dt_s
 
 sim:
   dt_s: 0.01                 # thesis section 2.3: steps of 0.01 s

@@ -31,7 +31,7 @@ _DEG = math.pi / 180.0
 DERIVED = {
     "sim": [
         ("time_limit_s", np.float64, "s", "sim.time_limit_s_per_kg x prey_mass"),
-        ("record_every", np.int64, "steps", "record_every_s / sim.dt_s, rounded, at least 1"),
+        ("record_every", np.int64, "steps", "record_every_s / sim.dt_s (a whole number, at least 1)"),
     ],
     "prey": [("mass_kg", np.float64, "kg", "prey_mass (the top-level factor)")],
     "robot": [("sideways", np.int64, "model", "robot.sideways as SIDEWAYS_SKID (0) or SIDEWAYS_GRIP (1)")],
@@ -244,6 +244,13 @@ def validate(cfg: dict) -> None:
     rec = _number(cfg, "record_every_s") / _number(cfg, "sim.dt_s")
     if rec < 1 - 1e-9:
         raise ParamError(f"record_every_s={get(cfg, 'record_every_s')}: must be >= sim.dt_s")
+    if abs(rec - round(rec)) > 1e-6 * rec:  # sampled every step that many steps: not rounded silently
+        dt = _number(cfg, "sim.dt_s")
+        lo, hi = max(1, math.floor(rec)), math.ceil(rec)
+        raise ParamError(
+            f"record_every_s={get(cfg, 'record_every_s')}: must be a whole number of steps of "
+            f"sim.dt_s={get(cfg, 'sim.dt_s')}, e.g. {lo * dt:g} or {hi * dt:g}"
+        )
     try:
         G.check(cfg)
     except G.GeometryError as e:

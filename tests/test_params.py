@@ -193,6 +193,23 @@ def test_boundary_values_are_accepted(override):
     batch.make_batch([compose(override)], 1, 0)
 
 
+def test_a_record_interval_of_no_whole_number_of_steps_is_refused_not_rounded(no_simulation):
+    """record_every_s=0.015 at sim.dt_s=0.01 was sampled every 0.02 s, silently; the samples
+    are at t = k * record_every_s (docs/outputs.md) only for a whole number of steps."""
+    with pytest.raises(
+        P.ParamError,
+        match=r"^record_every_s=0.015: must be a whole number of steps of sim.dt_s=0.01, e.g. 0.01 or 0.02$",
+    ):
+        P.build_point(with_value("record_every_s", 0.015))
+    from swarmvec.config import compose_one
+
+    with pytest.raises(ValueError, match="^record_every_s=0.015: must be a whole number of steps"):
+        compose_one(["record_every_s=0.015"])  # refused as typed, before any batch
+    for ok in ("record_every_s=0.1", "record_every_s=0.3", "record_every_s=0.07"):  # 0.3 / 0.01 = 29.999...
+        assert P.build_point(compose(ok)).sim.record_every == round(float(ok.split("=")[1]) / 0.01)
+    assert P.build_point(compose("record_every_s=0.015", "sim.dt_s=0.005")).sim.record_every == 3
+
+
 def test_start_poses_are_in_the_box_without_overlap():
     cfg = compose("n_robots=12")
     st = batch.make_batch([cfg], 20, 3).state
