@@ -1078,6 +1078,8 @@ def test_the_notebook_runs_on_a_sweep(out, monkeypatch):
     assert "95 % CI" in text and "Wilson" in text  # the intervals
     assert "Along prey_mass" in text  # the table along a swept key
     assert "Have I run enough trials?" in text
+    # the per-point table's transport metrics are over the successful trials, as the tables'
+    assert "path_efficiency (successful)" in text and "transport_time_s (successful)" in text
 
 
 def test_the_notebook_says_what_recruit_did_as_the_command_does(out, tmp_path, monkeypatch):
