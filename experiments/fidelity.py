@@ -175,10 +175,24 @@ def bow_and_side(tj: pd.DataFrame, overrides: list[str] = ()) -> pd.DataFrame:
     return far[keys].assign(above=far.dev.to_numpy() > 0.0).reset_index(drop=True)
 
 
+def parabola_length(h: float, chord: float) -> float:
+    """The arc length of a parabola of height h over a chord: (L/2)(sqrt(1 + a^2) +
+    asinh(a)/a), a = 4h/L; about L + 8 h^2 / (3 L) while h << L."""
+    a = 4.0 * h / chord
+    return chord if a == 0.0 else 0.5 * chord * (math.sqrt(1.0 + a * a) + math.asinh(a) / a)
+
+
 def bow_needed_m(path_m: float, straight_m: float) -> float:
     """The height of the one smooth (parabolic) bow whose length is path_m over a chord of
-    straight_m: path = L + 8 h^2 / (3 L) (as experiments/path_shape.py)."""
-    return math.sqrt(max(path_m - straight_m, 0.0) * 3.0 * straight_m / 8.0)
+    straight_m: parabola_length inverted (by bisection: it grows with h); 0 for a path no
+    longer than the chord."""
+    if not path_m > straight_m:
+        return 0.0
+    lo, hi = 0.0, path_m  # a bow as high as the path is long is longer than the path
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if parabola_length(mid, straight_m) < path_m else (lo, mid)
+    return 0.5 * (lo + hi)
 
 
 def run(seeds: list[int], trials: int, overrides: list[str]) -> tuple[pd.DataFrame, pd.DataFrame]:
@@ -355,7 +369,7 @@ def report(
     bs = bow_and_side(tj, overrides).merge(tr[["seed_master", "point", "trial", "prey_mass", "recruit"]])
     lines.append(
         f"  a smooth path of the point's mean length (successful trials) bows this far from the "
-        f"{chord:.2f} m chord (path = L + 8 h^2 / 3L); the share of trials whose prey strays farthest "
+        f"{chord:.2f} m chord (a parabola's arc length); the share of trials whose prey strays farthest "
         f"above the line (to the right of its travel)"
     )
     for (m, rec), g in bs.groupby(["prey_mass", "recruit"]):

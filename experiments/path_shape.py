@@ -18,8 +18,9 @@ any approach speed, as the thesis's literal impulse rule):
              under a second (hammering, zig-zag)
   dev        the median of each trial's largest distance from the straight start-nest line
   wall       the share of trials whose prey's rim comes within 1 cm of a wall
-  bow        the height a single smooth bow (a parabola) needs for the mean path: from
-             path = L + 8 h^2 / (3 L), L the straight distance less the arrival radius
+  bow        the height a single smooth bow (a parabola) needs for the mean path: the
+             parabola over L whose arc length is the path (about L + 8 h^2 / (3 L)), L the
+             straight distance less the arrival radius
 
 If the thesis's "almost straight" paths (Fig. 4.1) and its 13 m paths (Table 4.3) were both to
 hold, the wiggle would have to make up the difference; the table says whether it does.
@@ -33,7 +34,6 @@ own (`python -m swarmvec.sweep --help`: 2 its arguments refused, 74 its results 
 
 from __future__ import annotations
 
-import math
 import subprocess
 import sys
 import tempfile
@@ -97,6 +97,8 @@ def shape(out: Path) -> pd.DataFrame:
 
 
 def table(label: str, df: pd.DataFrame) -> str:
+    from fidelity import bow_needed_m  # beside this script (it imports swarmvec)
+
     head = (
         f"{label}\n{'point':<20}{'n':>4}{'path m':>9}{'0.1 s':>8}{'1 s':>8}{'5 s':>8}"
         f"{'wiggle':>8}{'dev m':>7}{'wall':>6}{'bow m':>7}"
@@ -111,7 +113,7 @@ def table(label: str, df: pd.DataFrame) -> str:
             lines.append(f"{name:<20}{0:>4}  no trial succeeded: no path to measure")
             continue
         L, path = g["straight_m"].mean(), g["path"].mean()
-        bow = math.sqrt(max(path - L, 0.0) * 3 * L / 8)
+        bow = bow_needed_m(path, L)
         lines.append(
             f"{name:<20}{len(g):>4}{path:>9.2f}"
             f"{g['p0.1'].mean():>8.2f}{g['p1'].mean():>8.2f}{g['p5'].mean():>8.2f}"

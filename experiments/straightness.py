@@ -38,7 +38,7 @@ from swarmvec import cli, io
 from swarmvec.errors import ConfigError, ResultsError
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from fidelity import EFFICIENCY, LINE_DEV_MAX_M, WALL_SHARE_MAX, stop_and_go  # noqa: E402
+from fidelity import EFFICIENCY, LINE_DEV_MAX_M, WALL_SHARE_MAX, parabola_length, stop_and_go  # noqa: E402
 
 STRAIGHT_M = 11.27  # the thesis's start-to-nest distance less the 0.8 m arrival radius
 THESIS_EFF = {3.0: (1.159, 1.167), 4.5: (1.186, 1.191)}  # Table 4.3, with / without recruitment
@@ -68,9 +68,8 @@ SETTINGS = [
 
 def parabolic_bow(h: float, L: float = STRAIGHT_M) -> float:
     """The efficiency of a path that bows once as a parabola of height h over a straight line
-    of length L: its arc length (L/2)(sqrt(1 + a^2) + asinh(a)/a), a = 4h/L, over L."""
-    a = 4.0 * h / L
-    return 1.0 if a == 0.0 else 0.5 * (math.sqrt(1.0 + a * a) + math.asinh(a) / a)
+    of length L: its arc length (fidelity.parabola_length) over L."""
+    return parabola_length(h, L) / L
 
 
 def measure(label: str, overrides: list[str], trials: int, seed: int) -> list[dict]:

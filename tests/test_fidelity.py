@@ -64,16 +64,19 @@ def test_first_touch_is_the_nest_distance_at_the_first_sample_whose_rim_touches_
     assert ft[(2, 1, 0)] == pytest.approx((1.0**2 + 0.2**2) ** 0.5)
 
 
-def test_bow_needed_is_the_parabola_whose_length_is_the_path(fid):
+@pytest.mark.parametrize("h", [0.8, 2.0, 3.2])
+def test_bow_needed_is_the_parabola_whose_length_is_the_path(fid, h):
     """A parabola y = 4 h x (L - x) / L^2 over a chord L: its arc length, by quadrature, is the
-    path whose bow bow_needed_m gives back (to the formula's order, h << L)."""
+    path whose bow bow_needed_m gives back, at the thesis's 3 m bows too (where L + 8 h^2 / 3L,
+    which the report used, put the bow of a 13.07 m path at 2.75 m instead of 2.94 m)."""
     import numpy as np
 
-    chord, h = 11.27, 0.8
+    chord = 11.27
     x = np.linspace(0.0, chord, 200_001)
     y = 4.0 * h * x * (chord - x) / chord**2
     arc = float(np.sum(np.hypot(np.diff(x), np.diff(y))))
-    assert fid.bow_needed_m(arc, chord) == pytest.approx(h, rel=0.01)
+    assert fid.bow_needed_m(arc, chord) == pytest.approx(h, rel=1e-6)
+    assert fid.parabola_length(h, chord) == pytest.approx(arc, rel=1e-9)
     assert fid.bow_needed_m(chord, chord) == 0.0
     assert fid.bow_needed_m(chord - 0.1, chord) == 0.0  # shorter than the chord: no bow
 
