@@ -400,6 +400,12 @@ def load_manifest(out: str | Path) -> dict:
 MERGE_PROG = "python -m swarmvec.merge"  # merge.PROG; merge imports the engine's fingerprints
 
 
+def _command_line(argv: list) -> str:
+    """A manifest's `command` as a shell line: its first item is the program as typed
+    ("python -m swarmvec.merge"), not one word to quote; the arguments are quoted."""
+    return " ".join([str(argv[0]), *(shlex.quote(str(a)) for a in argv[1:])])
+
+
 def describe_run(out: str | Path, manifest: dict) -> str:
     """What a run is and how to make it again, in a few lines (the notebook's header): its
     grid, master seed and `rerun`; of a merged dataset its master seeds (the one the paths
@@ -424,7 +430,7 @@ def describe_run(out: str | Path, manifest: dict) -> str:
     if per_point:
         lines.append(per_point)
     if manifest.get("command"):
-        lines.append(f"merged with: {' '.join(shlex.quote(str(a)) for a in manifest['command'])}")
+        lines.append(f"merged with: {_command_line(manifest['command'])}")
     else:  # merged from Python: the command that makes the same dataset
         paths = " ".join(shlex.quote(str(r["path"])) for r in runs)
         lines.append(f"merged with: {MERGE_PROG} {paths} --into {shlex.quote(str(out))}")
@@ -434,9 +440,7 @@ def describe_run(out: str | Path, manifest: dict) -> str:
         except (KeyError, ResultsError):
             own = {}
         of = ", ".join(map(str, master_seeds(own))) or str(r.get("master_seed"))
-        how = own.get("rerun") or (
-            " ".join(shlex.quote(str(a)) for a in own["command"]) if own.get("command") else "(not recorded)"
-        )
+        how = own.get("rerun") or (_command_line(own["command"]) if own.get("command") else "(not recorded)")
         lines.append(f"  {r['run']} (master seed{'s' if ',' in of else ''} {of}): {how}")
     return "\n".join(lines)
 

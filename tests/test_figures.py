@@ -1204,3 +1204,15 @@ def test_an_empty_path_option_is_refused_in_one_line(
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and f"argument {option}: '': empty; give a path" in err, err
     assert list(tmp_path.iterdir()) == [] and sorted(p.name for p in out.iterdir()) == before
+
+
+def test_a_merged_datasets_header_gives_the_merge_command_as_a_shell_line(merged):
+    """A merge made by the command records its argv with the program first, as typed
+    ("python -m swarmvec.merge"); the notebook's header prints it as a line the shell runs,
+    the program not quoted as one word (which the shell would take for a file's name)."""
+    man = analysis.load_manifest(merged)
+    runs = merged.parent
+    argv = ["python -m swarmvec.merge", str(runs / "s0"), str(runs / "s1"), "--into", str(merged)]
+    man = {**man, "command": argv}
+    header = analysis.describe_run(merged, man).splitlines()
+    assert f"merged with: python -m swarmvec.merge {runs / 's0'} {runs / 's1'} --into {merged}" in header
