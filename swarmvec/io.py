@@ -746,6 +746,8 @@ def check_complete(out: Path | str, partial: bool = False) -> None:
         return
     done, total = prog
     of = f"{done} of {total}" if total else f"{done}"
+    # every trial done (stopped before its tables and manifest were written): no bias to warn of
+    every = bool(total) and done >= total
     if not partial:
         from .outdir import held_by  # outdir imports io
 
@@ -756,6 +758,11 @@ def check_complete(out: Path | str, partial: bool = False) -> None:
             if holder is not None
             else "run the same sweep command again to finish it"
         )
+        if every:
+            raise ResultsError(
+                f"{out}: an incomplete run ({of} trials done, no manifest.json), {todo} "
+                f"(it computes no trial again); or read them with load(out, partial=True)"
+            )
         raise ResultsError(
             f"{out}: an incomplete run ({of} trials done, no manifest.json), {todo}; its "
             f"finished trials are a biased sample (short trials finish first): read them "
@@ -763,6 +770,9 @@ def check_complete(out: Path | str, partial: bool = False) -> None:
         )
     import warnings
 
+    if every:
+        warnings.warn(f"{out}: an incomplete run: {of} trials done, no manifest.json yet", stacklevel=3)
+        return
     warnings.warn(
         f"{out}: an incomplete run: {of} trials done; the statistics of its finished "
         f"trials are biased towards short trials",

@@ -480,6 +480,21 @@ def test_analysis_of_an_incomplete_run_is_refused_naming_done_and_total(tmp_path
     assert len(trials) == 4
 
 
+def test_an_interrupted_run_with_every_trial_done_is_no_biased_sample(tmp_path, capsys):
+    """Stopped after its last trial was saved and before its manifest: its trials are all there,
+    so it is not called a biased sample (it was: '6 of 6 trials done ... a biased sample')."""
+    out = tmp_path / "run"
+    with pytest.raises(api.Interrupted):
+        execute(out, on_chunk=interrupt_after(3))  # 6 of 6 saved
+    assert analysis.main([str(out)]) == 2
+    line = one_line(capsys.readouterr().err)
+    assert f"an incomplete run ({N_TRIALS} of {N_TRIALS} trials done, no manifest.json)" in line
+    assert "biased" not in line and "run the same sweep command again to finish it" in line
+    with pytest.warns(UserWarning, match="incomplete run: 6 of 6 trials done, no manifest.json yet") as w:
+        trials, _ = analysis.load(out, partial=True)
+    assert not any("biased" in str(x.message) for x in w) and len(trials) == N_TRIALS
+
+
 @pytest.mark.slow
 def test_multirun_with_out_writes_only_there(tmp_path):
     """-m ... out=DIR: the jobs' results in DIR/0, DIR/1, Hydra's records in DIR/.hydra, and
