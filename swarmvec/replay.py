@@ -33,6 +33,7 @@ from .analysis import (
     load,
     load_manifest,
     load_robots,
+    point_label,
     point_shown,
     recruit_label,
     recruitment_note,
@@ -132,6 +133,7 @@ class _Scene:
         speedup: float,
         recruit_note: str | None = None,
         seed: int | None = None,
+        swept: tuple = (),
     ):
         # laid out for 12.8 in wide and scaled by the dpi: the same picture at any size
         w, h = size
@@ -142,6 +144,8 @@ class _Scene:
         self.by_t = {t: g for t, g in rob.groupby("t_s")}
         self.prey = prey.set_index("t_s")
         self.row = row
+        # the run's other swept keys (strategy=..., scenario=...): what tells this point apart
+        self.swept = [c for c in swept if c not in ("prey_mass", "recruit", "n_robots") and c in row.index]
         ax = self.fig.add_axes((0.05, 0.08, 0.60, 0.86))
         draw_arena(ax, cfg)
         self.ax = ax
@@ -199,6 +203,8 @@ class _Scene:
             f"{number(c['prey_mass'])} kg prey, {recruit_label(c['recruit'], self.recruit_note)}, "
             f"{c['n_robots']} robots"
         )
+        if self.swept:
+            s += ", " + point_label(self.row, self.swept)
         if self.row["transported"]:
             s += f"; at the nest after {self.row['transport_time_s']:.1f} s"
         return s
@@ -367,6 +373,7 @@ def replay(
             speed,
             recruitment_note(manifest["points"][point]),
             manifest["master_seed"] if manifest.get("master_seeds") else None,
+            tuple(manifest.get("grid_keys", ())),
         )
         writer = _mp4_writer(tmp, size, round(fps)) if fmt == "mp4" else None
         with Frames(len(times), f"rendering {dest.name}", quiet=quiet) as bar:

@@ -566,6 +566,21 @@ def test_replay_gif_and_the_frame_shows_robots_clock_and_speedup(out, loaded, ca
         assert np.abs(pix - want).max() <= 12, (led, pix)
 
 
+def test_the_replays_title_names_the_points_other_swept_keys(tmp_path):
+    """strategy=thesis,random_walk: the two points' videos had the same title but for the
+    point's number (mass, recruitment, robots); the title now names the strategy too."""
+    out = tmp_path / "run"
+    swarmvec.run(
+        ["strategy=thesis,random_walk", "sim.max_steps=50"], trials=1, seed=0, out=out, record="robots"
+    )
+    manifest, rob, prey, row = replay._trial_data(out, 1, 0)
+    assert manifest["grid_keys"] == ["strategy"]
+    cfg = manifest["points"][1]["config"]
+    scene = replay._Scene(cfg, rob, prey, row, 1, 0, (800, 450), 10.0, swept=tuple(manifest["grid_keys"]))
+    title = scene.ax.get_title()
+    assert title.startswith("point 1, trial 0: 3 kg prey, ") and "strategy=random_walk" in title, title
+
+
 def test_the_status_lines_fit_in_the_frame_however_many_states(out):
     """Five robots in five states with long names: the FSM line wraps under itself instead
     of running off the frame's right edge, at the GIF's default size."""
@@ -1080,6 +1095,19 @@ def test_the_notebook_runs_on_a_sweep(out, monkeypatch):
     assert "Have I run enough trials?" in text
     # the per-point table's transport metrics are over the successful trials, as the tables'
     assert "path_efficiency (successful)" in text and "transport_time_s (successful)" in text
+
+
+def test_the_notebook_plots_against_the_first_key_swept_as_typed(tmp_path, monkeypatch):
+    """n_robots=3,5,8 recruit=on,off (the notebook's own example) was plotted against recruit,
+    the first swept key in the tables' column order; it is plotted against n_robots now."""
+    out = tmp_path / "run"
+    swarmvec.run(["recruit=on,off", "n_robots=3,5", "sim.max_steps=200"], trials=1, seed=0, out=out)
+    assert analysis.varying_columns(analysis.load(out)[0])[0] == "recruit"  # the column order
+    monkeypatch.delenv("SWARMVEC_BY", raising=False)
+    assert "plotted against: n_robots" not in _executed_notebook(out, monkeypatch)
+    out2 = tmp_path / "run2"
+    swarmvec.run(["n_robots=3,5", "recruit=on,off", "sim.max_steps=200"], trials=1, seed=0, out=out2)
+    assert "plotted against: n_robots" in _executed_notebook(out2, monkeypatch)
 
 
 def test_the_notebook_says_what_recruit_did_as_the_command_does(out, tmp_path, monkeypatch):
