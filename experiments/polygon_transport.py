@@ -32,11 +32,15 @@ def main(argv=None) -> int:
         limit = pt.config["sim"]["time_limit_s_per_kg"] * pt.config["prey_mass"]
         t = np.where(st.transport_step[sel] >= 0, st.transport_step[sel] * dt, np.nan)
         ok = t <= limit
-        q = np.percentile(t[ok], [25, 50, 75]) if ok.any() else [np.nan] * 3
         turn = np.degrees(np.abs(st.prey_th[sel]))
+        if ok.any():
+            q = np.percentile(t[ok], [25, 50, 75])
+            times = f"{q[1]:10.1f} [{q[0]:.1f}, {q[2]:.1f}]"
+        else:  # no transport: no time to give
+            times = f"{'—':>10} {'':12}"
         print(
             f"{pt.grid['scenario']:9} {pt.config['prey_mass']:4g} {ok.sum():4d}/{sel.sum():<4d}"
-            f" {q[1]:10.1f} [{q[0]:.1f}, {q[2]:.1f}] {np.median(turn):14.1f}, {turn.max():.1f}"
+            f" {times} {np.median(turn):14.1f}, {turn.max():.1f}"
         )
     return 0
 
