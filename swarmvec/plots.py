@@ -181,6 +181,8 @@ def arena_handles(cfg: dict, prey_start: bool = True, prey: bool = False) -> lis
     ]
     if prey:
         h.append(Patch(fc=style.PREY, ec=style.PREY_EDGE, label="prey"))
+    if any(len(s) for s in obstacles.shapes(cfg)):  # drawn in the walls' colour (draw_obstacles)
+        h.append(Line2D([], [], color=style.WALL, lw=2.5, label="obstacle (static, as the walls)"))
     if prey_start:
         h.append(Line2D([], [], ls="--", color=style.PREY_EDGE, label="prey start"))
     return h

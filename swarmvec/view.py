@@ -639,6 +639,9 @@ function legend() {
             "success ring: the prey's " +
             "centre inside it counts as transported</div>");
   rows.push("<div>" + preySwatch() + "prey</div>");
+  if (geo && (geo.segments.length || geo.discs.length))  // the selected point's own
+    rows.push('<div><i class="line" style="background:' + C.WALL + '"></i>' +
+              "obstacle (static, as the walls)</div>");
   rows.push('<div><i class="line" style="background:' + C.PREY_PATH + '"></i>prey path so far</div>');
   rows.push('<div><i class="line" style="background:' + C.IR_RAY + '"></i>IR ray (to what it hits)</div>');
   rows.push('<div><i class="ring" style="border-color:' + C.CAMERA + '"></i>camera range</div>');

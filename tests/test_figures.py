@@ -566,6 +566,19 @@ def test_replay_gif_and_the_frame_shows_robots_clock_and_speedup(out, loaded, ca
         assert np.abs(pix - want).max() <= 12, (led, pix)
 
 
+def test_the_arena_legend_names_the_obstacles_only_where_there_are_some():
+    """Obstacles are drawn in the walls' black; the figures' and the video's legend (arena_handles)
+    says what they are where the scenario has some."""
+    from swarmvec.config import compose_one
+
+    def labels(cfg):
+        return [h.get_label() for h in plots.arena_handles(cfg, prey=True)]
+
+    assert not any("obstacle" in s for s in labels(compose_one([])))
+    assert any("obstacle" in s for s in labels(compose_one(["scenario=obstacles"])))
+    assert any("obstacle" in s for s in labels(compose_one(["scenario.discs=[[4.0,3.0,0.3]]"])))
+
+
 def test_the_replays_title_names_the_points_other_swept_keys(tmp_path):
     """strategy=thesis,random_walk: the two points' videos had the same title but for the
     point's number (mass, recruitment, robots); the title now names the strategy too."""

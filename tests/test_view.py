@@ -499,6 +499,15 @@ def test_the_legend_shows_the_prey_in_its_shape(browser, poly_page, page):
     assert sw.tag_name == "i" and sw.value_of_css_property("border-radius") == "50%"
 
 
+def test_the_legend_names_the_obstacles_where_the_point_has_some(browser, poly_page, page):
+    """Obstacles are drawn in the walls' black: the legend says what they are (README: every
+    colour has a legend entry), at a point that has some only."""
+    browser.get(page.as_uri())  # a pillar among the robots
+    assert "obstacle" in browser.find_element("id", "legend").text
+    browser.get(poly_page.as_uri())
+    assert "obstacle" not in browser.find_element("id", "legend").text
+
+
 def test_the_page_draws_the_polygon_at_its_pose_and_casts_rays_at_it(browser, poly_page):
     """The outline the page drew is prey.vertices_m turned by the frame's angle; the prey's
     colour fills a corner outside the disc of prey.radius_m; the rays equal world.ray's
