@@ -679,7 +679,8 @@ def _metric_of(g: pd.DataFrame, metric: str) -> pd.Series:
 def paired_effect(
     trials: pd.DataFrame, key: str, metric: str = "transport_time_s", confidence: float = stats.CONFIDENCE
 ) -> pd.DataFrame:
-    """What changing `key` from one value to the next (in sorted order) does, for every
+    """What changing `key` from one value to the next (in sorted order; words in the order
+    swept: strategy=thesis,random_walk is thesis -> random_walk) does, for every
     setting of the other grid keys. Trial k of every grid point has the same seed (same
     start poses and noise draws, rng.derive_trial_seed), so trial k at one value is paired
     with trial k at the next: one row per (setting, neighbouring values) with
@@ -714,7 +715,7 @@ def paired_effect(
     groups = trials.groupby(others, sort=True, dropna=False) if others else [((), trials)]
     for setting, g in groups:
         setting = setting if isinstance(setting, tuple) else (setting,)
-        values = sorted(g[key].unique())
+        values = _in_order(g, key)
         for a, b in zip(values, values[1:]):
             ga = g[g[key] == a].set_index(pair)
             gb = g[g[key] == b].set_index(pair)
@@ -1199,7 +1200,30 @@ def by_key(
     check_key(trials, key, "key")
     series = [c for c in varying_columns(trials) if c != key]
     s = summary(trials, confidence, manifest)
-    return s.sort_values([*series, key], kind="stable").reset_index(drop=True)
+    return s.sort_values([*series, key], kind="stable", key=lambda v: _sweep_rank(v, s)).reset_index(
+        drop=True
+    )
+
+
+def _is_word(v: pd.Series) -> bool:
+    return not (pd.api.types.is_numeric_dtype(v) or pd.api.types.is_bool_dtype(v))
+
+
+def _sweep_rank(v: pd.Series, frame: pd.DataFrame) -> pd.Series:
+    """A column to sort by: numbers and flags as they are, words (strategy=thesis,obstacles)
+    by the grid point they first appear at: the order they were swept in, the first as typed
+    the baseline."""
+    if not _is_word(v):
+        return v
+    first = frame.assign(_v=v.to_numpy()).groupby("_v", sort=False)["point"].min()
+    return v.map(first)
+
+
+def _in_order(g: pd.DataFrame, key: str) -> list:
+    """The values of `key` in `g`: numbers and flags sorted, words in the order swept."""
+    if not _is_word(g[key]):
+        return sorted(g[key].unique())
+    return list(g.sort_values("point", kind="stable")[key].drop_duplicates())
 
 
 def _grid_cell(r, c: str, no_recruit: dict | None) -> str:

@@ -603,6 +603,40 @@ def test_a_paired_transport_metric_leaves_out_the_trials_that_never_reached_the_
     assert analysis.paired_effect(tr, "recruit", metric="mean_pushers").iloc[0]["n_pairs"] == 4
 
 
+def test_a_swept_words_effects_and_table_follow_the_sweeps_order():
+    """strategy=thesis,random_walk: the effect is thesis -> random_walk and the table along
+    strategy lists thesis first (both were alphabetical: random_walk -> thesis)."""
+    rows = []
+    for g, (name, ts) in enumerate(
+        {"thesis": [200.0, 210.0, 190.0], "random_walk": [300.0, 320.0, 280.0]}.items()
+    ):
+        for k, t in enumerate(ts):
+            rows.append(
+                dict(
+                    point=g,
+                    trial=k,
+                    prey_mass=3.0,
+                    recruit=True,
+                    n_robots=5,
+                    strategy=name,
+                    transport_time_s=t,
+                    success=True,
+                )
+            )
+    tr = pd.DataFrame(rows)
+    e = analysis.paired_effect(tr, "strategy")
+    assert e[["from", "to"]].values.tolist() == [["thesis", "random_walk"]]
+    assert e["diff_mean"].iloc[0] == pytest.approx(100.0)
+    full = make_trials(
+        [
+            {"prey_mass": 3.0, "recruit": True, "n_robots": 5, "strategy": s}
+            for s in ("thesis", "random_walk")
+        ],
+        [[200.0, 210.0], [300.0, 320.0]],
+    )
+    assert analysis.by_key(full, "strategy")["strategy"].tolist() == ["thesis", "random_walk"]
+
+
 def test_paired_effect_of_a_numeric_key_pairs_neighbouring_values():
     rows = []
     times = {3: [300.0, 280.0, 310.0], 5: [200.0, 190.0, 215.0], 8: [150.0, 150.0, float("nan")]}
