@@ -32,6 +32,13 @@ def main(name: str, doc: str, sizes: dict, run, argv=None) -> int:
     ap.add_argument("--quiet", action="store_true")
     a = ap.parse_args(argv)
     out = Path(a.out) if a.out else Path("results") / (name + ("" if a.size == "full" else f"-{a.size}"))
+    # where the study writes, before it runs (it was a traceback, or said as the optimiser's out=)
+    if out.exists() and not out.is_dir():
+        return ap.fail(f"--out {out}: exists and is not a directory; give a directory", 74)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        return ap.fail(f"--out {out}: cannot write there ({e.strerror or e}); give a writable directory", 74)
     try:
         text = run(out, a.size, a.seed, a.quiet)
     except ConfigError as e:  # one line, as swarmvec's commands say it

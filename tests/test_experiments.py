@@ -248,6 +248,23 @@ def test_a_scripts_own_refusals_are_one_line_before_it_runs(scripts, tmp_path, m
     assert sorted(p.name for p in tmp_path.iterdir()) == ["afile"]
 
 
+@pytest.mark.parametrize("study", ["study_fastest", "study_calibrate"])
+def test_a_studys_out_that_cannot_be_written_is_one_line_before_it_runs(study, scripts, tmp_path, capsys):
+    """study_fastest --out /proc/x was a FileNotFoundError traceback; study_calibrate's said it
+    as the optimiser's out=. Both now name --out, exit 74, before anything runs."""
+    mod, studies = scripts(study), scripts("studies")
+    (tmp_path / "afile").write_text("x")
+    cases = (
+        ("/proc/swarmvec-x", "cannot write there"),
+        (str(tmp_path / "afile"), "exists and is not a directory"),
+    )
+    for out, why in cases:
+        rc = studies.main(study, mod.__doc__, mod.SIZES, _never, ["--out", out])
+        assert rc == 74
+        line = one_line(capsys.readouterr().err)
+        assert line.startswith(f"{study}: error: --out {out}: {why}"), line
+
+
 def test_an_override_digest_reposition_angles_or_cluster_overhead_refuse_is_one_line(
     scripts, monkeypatch, capsys
 ):
