@@ -60,7 +60,7 @@ recruitment:               # thesis 3.3.3; used only when recruit is on
                            # facing the prey, gentler than approach: no overshoot on the spot)
   pair_dist_m: 0.9         # a white robot this near while waiting behind the prey: a partner is ready
   pair_min_wait_s: 1.0     # only a robot that has waited this long recruits (breaks the tie)
-  speed: 0.6               # the recruiter goes "slowly" towards the nest (0.27 m/s)
+  speed: 0.6               # the recruiter goes "slowly" towards the nest (0.25 m/s)
   out_timeout_s: 20.0      # and turns back after this long if it has found nobody
   nest_reached_m: 1.0      # or once odometry puts it this close to the nest
   heading_gain: 1.5        # turn command per radian of heading error, to the nest and back to the

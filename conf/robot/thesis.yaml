@@ -22,7 +22,7 @@ sideways: skid                # what a contact does across a robot's heading (co
                               #   "pushed out of their position by other robots" (4.3.5).
                               #  grip: the wheels' sideways Coulomb friction, wheel_grip_coeff below;
                               #   the thesis's controller does not work with it (robots that push from
-                              #   the wrong side are not pushed out of the way: 0/25 transports)
+                              #   the wrong side are not pushed out of the way: 4/25 transports at 3 kg, 0/25 at 4.5 kg)
 wheel_grip_coeff: 0.8         # sideways=grip only: rubber on a hard floor; a robot slides sideways
                               # when pushed across its heading harder than 0.8 x 3 kg x g = 23.5 N
 motor:                        # eq. 2.2: a small 12 V gear motor

@@ -107,7 +107,7 @@ states:
   come_back:                # head for the prey's last seen position (odometry) until in view
     action: to_prey
     led: off
-    timeout: 10.0           # 2.6 m at controller.recruitment.speed (0.26 m/s); the prey is back in
+    timeout: 10.0           # 2.5 m at controller.recruitment.speed (0.25 m/s); the prey is back in
                             # view within 1.8 s in 95 % of the returns measured (the walk ends
                             # 0.2 m beyond the camera's range), so a robot still looking after
                             # 10 s has been misled (odometry, or the prey moved): search
