@@ -8,7 +8,8 @@ bit-identical readings from the lists as from all robots (tests/test_neighbours.
 checks each reach). A new sensor is its kernel and reach (in its own module or here),
 one call in `sense` and one term in `reach`.
 
-The sensor models add noise as eq. 2.1, S' = S N(1, sigma).
+The IR sensors add noise as eq. 2.1, S' = S N(1, sigma), and so do the camera's distances; its
+bearings take additive noise (camera.py) and the bumpers none.
 """
 
 from typing import NamedTuple

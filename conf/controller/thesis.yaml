@@ -1,6 +1,7 @@
 # The behaviour-based controller of thesis chapter 3. The thesis gives no thresholds or
-# gains; each value below was chosen for what it means physically and then calibrated
-# (experiments/calibrate.py) against the thesis's Tables 4.3 and 4.4, once for all seeds.
+# gains; each value below was chosen for what it means physically, and those marked
+# (fitted*) were then calibrated against the thesis's Tables 4.3 and 4.4, once for all seeds
+# (experiments/calibrate.py checks the bands); the others are set by hand, as said there.
 # Speeds are fractions of the full motor voltage.
 # (fitted*): behaviour constants the thesis does not give, fitted by CMA-ES to the thesis's
 # Tables 4.3/4.4 (path length, transport time) and success counts with the sequential-impulse

@@ -1,7 +1,8 @@
 # Body: thesis Table 4.1. Motor and drive train: not in the thesis; physical choices for a
 # 3 kg, 0.2 m robot: a robot's stall push is 23.3 N, below the 3 kg prey's 35.3 N floor
 # friction (one robot alone cannot move it) and, for two, below the 4.5 kg prey's 53 N (three
-# are needed: the thesis's working assumption, 3.3.3); two move the 3 kg prey. Any stall push
+# are needed: the thesis's working assumption, 3.3, "Preparing for transporting the
+# prey"); two move the 3 kg prey. Any stall push
 # in (17.7, 26.5) N keeps those facts (tests/test_crosscheck.py checks them through the
 # physics). Within that range the winding's resistance, which sets the stall push, was fitted
 # with the behaviour constants (experiments/study_calibrate.py): nothing else pins it, and it

@@ -1,6 +1,6 @@
 # @package _global_
-# The thesis's arena (Table 4.1) with obstacles between the prey and the nest (thesis 5.2
-# names obstacles as future work). The straight line from the prey (11.5, 7.5) to the nest
+# The thesis's arena (Table 4.1) with obstacles between the prey and the nest (the thesis's
+# discussion, 5.1, names handling obstacles in the arena as a next step). The straight line from the prey (11.5, 7.5) to the nest
 # (1.2, 1.2) is cut by a wall and a crate and passes pillars; every obstacle leaves room
 # (>= 1 m) to go round it. Robots are placed clear of the obstacles (state._place).
 scenario:
