@@ -93,11 +93,14 @@ def test_machine_scaling_runs_the_reference_kernel_alone_and_on_threads_at_once(
     # the arithmetic, on a stand-in whose duration the host's load cannot change: a sleep
     # needs no core, so k copies at once take as long as one, and the machine reads k x.
     # (Timing the real kernel here read 0.49 for one thread against itself in CI on
-    # 2026-12-15: its 4 ms runs are within one scheduling stall of the shared host.)
-    assert 0.8 < bench_job.machine_scaling(1, reps=3, iters=0.05, kernel=time.sleep) < 1.25
-    assert 1.6 < bench_job.machine_scaling(2, reps=3, iters=0.05, kernel=time.sleep) < 2.5
+    # 2026-12-15: its 4 ms runs are within one scheduling stall of the shared host. 50 ms
+    # sleeps read 1.01 for two copies in CI on 2026-12-17, the host loaded some 4x over: a
+    # start delayed by a time slice. The sleeps are 0.2 s, and the bounds tell copies run
+    # together from copies run in turn, which read 1x at most.)
+    assert 0.8 < bench_job.machine_scaling(1, reps=3, iters=0.2, kernel=time.sleep) < 1.25
+    assert 1.4 < bench_job.machine_scaling(2, reps=3, iters=0.2, kernel=time.sleep) < 2.5
     # the copies are started together, not one after another (that would read 1x)
-    assert 2.4 < bench_job.machine_scaling(3, reps=3, iters=0.05, kernel=time.sleep) < 3.75
+    assert 1.8 < bench_job.machine_scaling(3, reps=3, iters=0.2, kernel=time.sleep) < 3.75
     # and the real kernel is timed: a figure, whatever the host is doing now
     two = bench_job.machine_scaling(2, reps=1, iters=300_000)
     assert 0 < two < math.inf
