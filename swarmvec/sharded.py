@@ -50,6 +50,9 @@ from .progress import Progress
 from .schema import RUN_KEYS
 
 RETRIES = 2  # a shard whose task raises is tried this many more times
+# with no shard back for this long, the driver looks for workers that joined (a restarted
+# one has a new address) and moves the shards kept to workers that are gone onto them
+STUCK_CHECK_S = 5.0
 SHARDS_PER_WORKER = 8  # the default shard size aims at this many shards per worker
 MAX_SHARD_TRIALS = 256  # ... and at most this many trials in one (memory, load balance)
 ORDER = ("robots", "trajectories", "trials")  # the trials file last: the shard's commit
@@ -252,6 +255,7 @@ class _Runner:
         self.refused: set[str] = set()
         self.refused_text: list[str] = []
         self.allowed: list[str] | None = None  # None: any worker
+        self.pinned: dict[str, list[str]] = {}  # a shard's key -> the workers it may run on
         self.failed: list[tuple] = []
         self.redone = 0
         self.bar = None
@@ -276,6 +280,16 @@ class _Runner:
                     f"the cluster ({self.cl.describe}) has no worker (waited {cluster.TCP_WAIT_S} s)"
                 ) from None
         got = self.client.run(shard.probe, self.canary, on_error="return")
+        self._check(got)
+        if not set(self.reports) - self.refused:
+            raise ClusterError(
+                f"no worker of the cluster ({self.cl.describe}) computes this "
+                f"machine's numbers: {'; '.join(self.refused_text)[:300]}; run the "
+                f"command on a node like the workers, or fix their environment"
+            )
+
+    def _check(self, got: dict) -> None:
+        """The workers' canary reports (client.run of shard.probe): kept, or refused."""
         for addr, rep in sorted(got.items()):
             if isinstance(rep, BaseException):
                 self.refuse(addr, f"its canary trial failed ({type(rep).__name__}: {rep})")
@@ -288,30 +302,31 @@ class _Runner:
                     f"machine's {self.want[:16]}... (another libm, CPU or library build "
                     f"computes other numbers)",
                 )
-        if not set(self.reports) - self.refused:
-            raise ClusterError(
-                f"no worker of the cluster ({self.cl.describe}) computes this "
-                f"machine's numbers: {'; '.join(self.refused_text)[:300]}; run the "
-                f"command on a node like the workers, or fix their environment"
-            )
 
     def refuse(self, addr: str, why: str) -> None:
-        if addr in self.refused:
-            return
-        self.refused.add(addr)
-        self.refused_text.append(f"{addr}: {why}")
-        self.say(f"refused worker {addr}: {why}; its shards run on the other workers")
-        if self.cl.owned:
-            try:
-                self.client.retire_workers([addr], close_workers=True)
-            except Exception:  # noqa: BLE001  (gone already)
-                pass
+        if addr not in self.refused:
+            self.refused.add(addr)
+            self.refused_text.append(f"{addr}: {why}")
+            others = [a for a in cluster.workers_of(self.client) if a not in self.refused]
+            where = "run on the other workers" if others else "wait for a worker that computes them"
+            self.say(f"refused worker {addr}: {why}; its shards {where}")
+            if self.cl.owned:
+                try:
+                    self.client.retire_workers([addr], close_workers=True)
+                except Exception:  # noqa: BLE001  (gone already)
+                    pass
+        self._keep_off()
+
+    def _keep_off(self) -> None:
+        """An external cluster's workers are not ours to close: the run keeps off the refused
+        ones by sending its shards to the others, those connected now."""
         good = [a for a in cluster.workers_of(self.client) if a not in self.refused]
-        # an external cluster's workers are not ours to close: the run keeps off them
         self.allowed = None if self.cl.owned else good
 
     def submit(self, spec: shard.Spec):
         key = f"swarmvec-{self.run_tag['run_id'][:8]}-{spec.point}-{spec.name}-{self.redone}"
+        if self.allowed is not None:
+            self.pinned[key] = list(self.allowed)
         return self.client.submit(
             shard.run,
             spec,
@@ -334,33 +349,97 @@ class _Runner:
             futures[f.key] = (f, spec)
         queue = as_completed([f for f, _ in futures.values()])
         try:
-            for fut in queue:
-                _, spec = futures.pop(fut.key)
-                if fut.status == "finished":
-                    self.write(spec, fut.result())
-                else:
-                    exc = fut.exception()
-                    if isinstance(exc, shard.CanaryMismatch):
-                        self.refuse(
-                            exc.worker,
-                            f"its canary trial's digest {exc.got[:16]}... is "
-                            f"not this machine's {self.want[:16]}...",
-                        )
-                        if self.allowed == []:
-                            raise ClusterError(
-                                f"every worker of {self.cl.describe} was refused "
-                                f"(canary): {'; '.join(self.refused_text)[:300]}"
-                            )
-                        self.redone += 1
-                        nf = self.submit(spec)
-                        futures[nf.key] = (nf, spec)
-                        queue.add(nf)
-                    else:
-                        self.failed.append((spec, exc))
-                fut.release()
+            while futures:
+                batch = queue.next_batch(block=False)
+                if not batch:
+                    if not self._wait(queue):
+                        self._unstick(futures, queue)
+                    continue
+                for fut in batch:
+                    self._one(fut, futures, queue)
         except BaseException:
             self.client.cancel([f for f, _ in futures.values()], force=True)
             raise
+
+    def _result(self, fut):
+        """A finished shard's result, or None if it was lost (its worker died before it was
+        fetched: Dask would compute it again, on the workers it is kept to, which may be gone)."""
+        while True:
+            try:
+                return fut.result(timeout=STUCK_CHECK_S)
+            except TimeoutError:
+                if fut.status != "finished":
+                    return None  # else still on its way
+
+    def _wait(self, queue) -> bool:
+        """Whether a shard came back within STUCK_CHECK_S."""
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < STUCK_CHECK_S:
+            if queue.has_ready():
+                return True
+            time.sleep(0.05)
+        self._show()  # the workers now (the line is redrawn as shards arrive)
+        return False
+
+    def _unstick(self, futures: dict, queue) -> None:
+        """Shards kept to workers that are all gone (an external cluster with a refused
+        worker: a restarted worker has a new address) would wait for ever: the workers that
+        joined are checked (their canary), and those shards go to the good ones now."""
+        if self.allowed is None:
+            return
+        now = set(cluster.workers_of(self.client))
+        new = sorted(now - set(self.reports) - self.refused)
+        if new:
+            self._check(self.client.run(shard.probe, self.canary, workers=new, on_error="return"))
+        self._keep_off()
+        if not self.allowed:
+            return
+        for key, (fut, spec) in list(futures.items()):
+            if fut.status == "pending" and not now & set(self.pinned.get(key, ())):
+                futures.pop(key)
+                self.pinned.pop(key, None)
+                fut.cancel()
+                self.redone += 1
+                nf = self.submit(spec)
+                futures[nf.key] = (nf, spec)
+                queue.add(nf)
+
+    def _one(self, fut, futures: dict, queue) -> None:
+        """A shard's future come back: written, resubmitted (its worker refused) or failed."""
+        if fut.key not in futures:  # moved by _unstick (cancelled): its new future stands
+            return
+        _, spec = futures.pop(fut.key)
+        self.pinned.pop(fut.key, None)
+        if fut.status == "finished":
+            res = self._result(fut)
+            if res is None:  # its result was lost with its worker: computed again
+                fut.cancel()
+                self._keep_off()
+                self.redone += 1
+                nf = self.submit(spec)
+                futures[nf.key] = (nf, spec)
+                queue.add(nf)
+                return
+            self.write(spec, res)
+        else:
+            exc = fut.exception()
+            if isinstance(exc, shard.CanaryMismatch):
+                self.refuse(
+                    exc.worker,
+                    f"its canary trial's digest {exc.got[:16]}... is not this machine's {self.want[:16]}...",
+                )
+                if self.allowed == []:
+                    raise ClusterError(
+                        f"every worker of {self.cl.describe} was refused "
+                        f"(canary): {'; '.join(self.refused_text)[:300]}"
+                    )
+                self.redone += 1
+                nf = self.submit(spec)
+                futures[nf.key] = (nf, spec)
+                queue.add(nf)
+            else:
+                self.failed.append((spec, exc))
+        fut.release()
 
     def write(self, spec: shard.Spec, res: dict) -> None:
         frames = res["tables"]
@@ -395,7 +474,8 @@ class _Runner:
 
     def _show(self) -> None:
         if self.bar is not None:
-            n = len(cluster.workers_of(self.client)) if self.bar.mode != "off" else 0
+            # the workers the run uses: connected and not refused
+            n = len(set(cluster.workers_of(self.client)) - self.refused) if self.bar.mode != "off" else 0
             self.bar.update(self.done, f"shards {self.shards_done}/{self.n_shards}, {n} workers")
 
     def failure_text(self, shown: str, total: int) -> str:

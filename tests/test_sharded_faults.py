@@ -84,6 +84,44 @@ def test_a_worker_killed_mid_run_has_its_shards_redone(walk_ref, tmp_path):
     assert res.manifest["n_trials"] == 2 * TRIALS
 
 
+@pytest.mark.slow
+def test_shards_kept_off_a_refused_worker_move_to_restarted_good_ones(walk_ref, tmp_path, capsys):
+    """On a cluster not the run's own, a refused worker cannot be closed: the shards go to the
+    good workers by address. When every good worker died, their restarts (new addresses) were
+    never used and the run waited for ever; now the shards move to them (audit, 2026-12-17)."""
+    import cluster_faults
+
+    c = cluster.connect("local", workers=3)
+    client = c.client
+    addrs = sorted(client.scheduler_info()["workers"])
+    bad, good = addrs[0], addrs[1:]
+    client.run(cluster_faults.break_canary, workers=[bad])
+    killed: list = []
+
+    def hook(info):
+        if killed:
+            return
+        pids = client.run(os.getpid, workers=good)
+        killed.extend(pids.values())
+        for pid in pids.values():
+            os.kill(pid, signal.SIGKILL)
+
+    try:
+        plan = expand(WALK)
+        given = {"trials": TRIALS, "seed": SEED, "out": str(tmp_path / "run"), "quiet": True}
+        settings = api.settle(plan, {**given, "cluster": client, "shard_trials": 8})
+        res = api.execute(plan, settings, on_chunk=hook)
+    finally:
+        client.run(cluster_faults.restore)
+        c.close()
+    assert len(killed) == 2 and not any(psutil.pid_exists(p) for p in killed)
+    same_as(tmp_path / "run", walk_ref)
+    workers = res.manifest["cluster"]["workers"]
+    # the restarted workers were checked (their canary) and recorded
+    assert len(workers) >= 4 and workers[bad]["digest"] == cluster_faults.WRONG
+    assert [r.split(": ")[0] for r in res.manifest["cluster"]["refused_workers"]] == [bad]
+
+
 # the command: more shards, so that a kill falls in the middle of the run
 CMD = [
     *WALK,
