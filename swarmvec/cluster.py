@@ -78,7 +78,24 @@ def quiet_logs() -> None:
 
 def connect(spec, workers: int | None = None) -> Cluster:
     """A Cluster for `spec` (see the module docstring); ClusterError when it cannot be
-    reached, ConfigError when Dask is missing or the setting is wrong."""
+    reached, ConfigError when Dask is missing or the setting is wrong. The command's own
+    SIGINT and SIGTERM handlers stay: a jobqueue cluster put one of its own that turned Ctrl-C
+    into a silent exit 0 (SystemExit) while the run waited for its first worker."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return _connect(spec, workers)
+    kept = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        return _connect(spec, workers)
+    finally:
+        for s, h in kept.items():
+            if h is not None and signal.getsignal(s) is not h:
+                signal.signal(s, h)
+
+
+def _connect(spec, workers: int | None) -> Cluster:
     dask, distributed = _dask()
     quiet_logs()
     if isinstance(spec, distributed.Client):

@@ -378,3 +378,27 @@ def test_the_grid_schema_keeps_a_points_types():
     out = shard.cast_grid(at, pa.schema([("x", pa.float64())]))
     assert out.schema.field("x").type == pa.float64() and out.column("x").to_pylist() == [3.0]
     assert np.array_equal(out.column("point").to_numpy(), [0])
+
+
+def test_connecting_keeps_the_commands_signal_handlers(monkeypatch):
+    """A jobqueue cluster (cluster=slurm without sbatch) put a SIGINT handler of its own that
+    made Ctrl-C, while the run waited for its first worker, a silent exit 0 (SystemExit); the
+    command's handlers are put back after connecting."""
+    import signal
+
+    def ours(signum, frame):
+        raise KeyboardInterrupt
+
+    def connect_that_takes_the_signals(spec, workers):
+        signal.signal(signal.SIGINT, lambda *a: (_ for _ in ()).throw(SystemExit()))
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        return "a cluster"
+
+    before = {s: signal.signal(s, ours) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        monkeypatch.setattr(cluster, "_connect", connect_that_takes_the_signals)
+        assert cluster.connect("slurm") == "a cluster"
+        assert signal.getsignal(signal.SIGINT) is ours and signal.getsignal(signal.SIGTERM) is ours
+    finally:
+        for s, h in before.items():
+            signal.signal(s, h)
