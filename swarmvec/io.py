@@ -758,14 +758,13 @@ def check_complete(out: Path | str, partial: bool = False) -> None:
             if holder is not None
             else "run the same sweep command again to finish it"
         )
-        if every:
-            raise ResultsError(
-                f"{out}: an incomplete run ({of} trials done, no manifest.json), {todo} "
-                f"(it computes no trial again); or read them with load(out, partial=True)"
-            )
+        why = (
+            " (it computes no trial again); or read them"
+            if every
+            else "; its finished trials are a biased sample (short trials finish first): read them"
+        )
         raise ResultsError(
-            f"{out}: an incomplete run ({of} trials done, no manifest.json), {todo}; its "
-            f"finished trials are a biased sample (short trials finish first): read them "
+            f"{out}: an incomplete run ({of} trials done, no manifest.json), {todo}{why} "
             f"with load(out, partial=True)"
         )
     import warnings

@@ -399,10 +399,14 @@ class _Runner:
                 futures.pop(key)
                 self.pinned.pop(key, None)
                 fut.cancel()
-                self.redone += 1
-                nf = self.submit(spec)
-                futures[nf.key] = (nf, spec)
-                queue.add(nf)
+                self._again(spec, futures, queue)
+
+    def _again(self, spec: shard.Spec, futures: dict, queue) -> None:
+        """Submit `spec` once more (a new key), to the workers allowed now."""
+        self.redone += 1
+        nf = self.submit(spec)
+        futures[nf.key] = (nf, spec)
+        queue.add(nf)
 
     def _one(self, fut, futures: dict, queue) -> None:
         """A shard's future come back: written, resubmitted (its worker refused) or failed."""
@@ -415,10 +419,7 @@ class _Runner:
             if res is None:  # its result was lost with its worker: computed again
                 fut.cancel()
                 self._keep_off()
-                self.redone += 1
-                nf = self.submit(spec)
-                futures[nf.key] = (nf, spec)
-                queue.add(nf)
+                self._again(spec, futures, queue)
                 return
             self.write(spec, res)
         else:
@@ -433,10 +434,7 @@ class _Runner:
                         f"every worker of {self.cl.describe} was refused "
                         f"(canary): {'; '.join(self.refused_text)[:300]}"
                     )
-                self.redone += 1
-                nf = self.submit(spec)
-                futures[nf.key] = (nf, spec)
-                queue.add(nf)
+                self._again(spec, futures, queue)
             else:
                 self.failed.append((spec, exc))
         fut.release()

@@ -603,27 +603,32 @@ def test_a_paired_transport_metric_leaves_out_the_trials_that_never_reached_the_
     assert analysis.paired_effect(tr, "recruit", metric="mean_pushers").iloc[0]["n_pairs"] == 4
 
 
+def timed_points(key: str, times: dict, **grid) -> pd.DataFrame:
+    """Trials of one grid point per value of `key` (3 kg, recruitment on), with transport
+    times `times[value]` (NaN: never transported)."""
+    rows = []
+    for g, (v, ts) in enumerate(times.items()):
+        for k, t in enumerate(ts):
+            rows.append(
+                {
+                    "point": g,
+                    "trial": k,
+                    "prey_mass": 3.0,
+                    "recruit": True,
+                    **grid,
+                    key: v,
+                    "transport_time_s": t,
+                    "success": t == t,
+                }
+            )
+    return pd.DataFrame(rows)
+
+
 def test_a_swept_words_effects_and_table_follow_the_sweeps_order():
     """strategy=thesis,random_walk: the effect is thesis -> random_walk and the table along
     strategy lists thesis first (both were alphabetical: random_walk -> thesis)."""
-    rows = []
-    for g, (name, ts) in enumerate(
-        {"thesis": [200.0, 210.0, 190.0], "random_walk": [300.0, 320.0, 280.0]}.items()
-    ):
-        for k, t in enumerate(ts):
-            rows.append(
-                dict(
-                    point=g,
-                    trial=k,
-                    prey_mass=3.0,
-                    recruit=True,
-                    n_robots=5,
-                    strategy=name,
-                    transport_time_s=t,
-                    success=True,
-                )
-            )
-    tr = pd.DataFrame(rows)
+    times = {"thesis": [200.0, 210.0, 190.0], "random_walk": [300.0, 320.0, 280.0]}
+    tr = timed_points("strategy", times, n_robots=5)
     e = analysis.paired_effect(tr, "strategy")
     assert e[["from", "to"]].values.tolist() == [["thesis", "random_walk"]]
     assert e["diff_mean"].iloc[0] == pytest.approx(100.0)
@@ -638,26 +643,13 @@ def test_a_swept_words_effects_and_table_follow_the_sweeps_order():
 
 
 def test_paired_effect_of_a_numeric_key_pairs_neighbouring_values():
-    rows = []
     times = {3: [300.0, 280.0, 310.0], 5: [200.0, 190.0, 215.0], 8: [150.0, 150.0, float("nan")]}
-    for g, (n, ts) in enumerate(times.items()):
-        for k, t in enumerate(ts):
-            rows.append(
-                dict(
-                    point=g,
-                    trial=k,
-                    prey_mass=3.0,
-                    recruit=True,
-                    n_robots=n,
-                    transport_time_s=t,
-                    success=t == t,
-                )
-            )
-    e = analysis.paired_effect(pd.DataFrame(rows), "n_robots")
+    tr = timed_points("n_robots", times)
+    e = analysis.paired_effect(tr, "n_robots")
     assert e[["from", "to", "n_trials", "n_pairs"]].values.tolist() == [[3, 5, 3, 3], [5, 8, 3, 2]]
     assert e["diff_mean"].tolist() == pytest.approx([(-100 - 90 - 95) / 3, (-50 - 40) / 2])
     assert e["a_slower"].iloc[0] == 0.0 and e["success_to"].tolist() == [3, 2]
-    assert analysis.paired_effect(pd.DataFrame(rows), "prey_mass").empty  # one value only
+    assert analysis.paired_effect(tr, "prey_mass").empty  # one value only
 
 
 @pytest.mark.parametrize(
